@@ -1,0 +1,41 @@
+// Subcommand registration. Each subcommand lives in its own cli/cmd_<name>.cpp and adds itself to
+// the root app; its callback stores the action that main() runs after parsing, so exceptions from
+// the work are mapped to exit codes in one place (0 success, 1 runtime failure, 2 usage/config).
+#ifndef DRUMLAB_CLI_COMMANDS_H_
+#define DRUMLAB_CLI_COMMANDS_H_
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+namespace drumlab::cli {
+
+using Action = std::function<int()>;
+
+void AddSimulate(CLI::App& root, Action& action);
+void AddImport(CLI::App& root, Action& action);
+void AddSynth(CLI::App& root, Action& action);
+void AddSynthFrames(CLI::App& synth, Action& action);
+void AddSynthExperiment(CLI::App& synth, Action& action);
+void AddCalibrate(CLI::App& root, Action& action);
+void AddDiagnose(CLI::App& root, Action& action);
+void AddReport(CLI::App& root, Action& action);
+void AddReproduce(CLI::App& root, Action& action);
+void AddThermography(CLI::App& root, Action& action);  // ISO 18434-1 helpers
+
+// Options every config-driven subcommand shares: the config file and --set overrides.
+struct ConfigArgs {
+  std::string config_path;
+  std::vector<std::string> overrides;
+  std::string out_dir;
+};
+void AddConfigOptions(CLI::App& app, ConfigArgs& args, bool config_required = true);
+
+// For subcommands whose module has not landed: prints a clear message and exits 2.
+int NotYetAvailable(const std::string& command, const std::string& issue);
+
+}  // namespace drumlab::cli
+
+#endif  // DRUMLAB_CLI_COMMANDS_H_

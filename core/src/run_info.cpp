@@ -1,0 +1,31 @@
+#include "drumlab/core/run_info.h"
+
+#include <ctime>
+#include <thread>
+
+#include <fmt/format.h>
+
+namespace drumlab {
+
+std::string Version() { return DRUMLAB_VERSION; }
+std::string GitDescribe() { return DRUMLAB_GIT_DESCRIBE; }
+
+std::string UtcTimestamp() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char buffer[32];
+  std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return buffer;
+}
+
+nlohmann::json RunMetadata() {
+  return {{"version", Version()},
+          {"git", GitDescribe()},
+          {"created_utc", UtcTimestamp()},
+          {"host_threads", std::thread::hardware_concurrency()},
+          {"compiler", fmt::format("{} {}", "gcc", __VERSION__)},
+          {"build_type", DRUMLAB_BUILD_TYPE}};
+}
+
+}  // namespace drumlab

@@ -1,0 +1,346 @@
+// Configuration of a drum run: geometry, materials, contact law, run control, thermal model and
+// the extra heat-transfer effects used by the gap diagnosis. SI units, temperatures in kelvin.
+// Defaults are the paper's case (Rangel et al., CILAMCE 2022, section 2.2 and Table 1).
+#ifndef DRUMLAB_SOLVER_CONFIG_H_
+#define DRUMLAB_SOLVER_CONFIG_H_
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "drumlab/core/config.h"
+
+namespace drumlab::solver {
+
+struct Material {
+  double density_kg_m3 = 7750.0;
+  double youngs_modulus_Pa = 40e6;         // value used in the simulation (softened)
+  double youngs_modulus_real_Pa = 200e9;   // physical value, for the contact-radius correction
+  double poisson_ratio = 0.24;
+  double conductivity_W_mK = 24.9;
+  double heat_capacity_J_kgK = 460.0;
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("density_kg_m3", density_kg_m3, "density [kg/m3]", config::Positive());
+    v.Field("youngs_modulus_Pa", youngs_modulus_Pa, "Young's modulus in the simulation [Pa]",
+            config::Positive());
+    v.Field("youngs_modulus_real_Pa", youngs_modulus_real_Pa, "physical Young's modulus [Pa]",
+            config::Positive());
+    v.Field("poisson_ratio", poisson_ratio, "Poisson's ratio [-]", config::InRange(-1.0, 0.5));
+    v.Field("conductivity_W_mK", conductivity_W_mK, "thermal conductivity [W/(m K)]",
+            config::Positive());
+    v.Field("heat_capacity_J_kgK", heat_capacity_J_kgK, "specific heat capacity [J/(kg K)]",
+            config::Positive());
+  }
+};
+
+struct WallConfig {
+  std::string material;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("material", material, "name of an entry of [materials]");
+  }
+};
+
+struct DrumConfig {
+  double inner_diameter_m = 0.25;
+  double depth_m = 0.0127;
+  double rpm = 55.0;                     // drum speed [rev/min], positive = counter-clockwise seen from the front
+  double axis_tilt_deg = 0.0;            // 0 = horizontal axis (the paper)
+  std::string geometry = "analytic";     // "analytic" (cylinder + two discs) or "stl"
+  std::vector<std::string> stl_files;    // one wall per file, relative to the config file
+  std::vector<std::string> stl_materials;  // material of each STL wall
+  double stl_scale = 1.0;                // multiplies STL coordinates (e.g. 1e-3 for mm files)
+  WallConfig ring{"wood_sandpaper"};
+  WallConfig back_wall{"acrylic"};
+  WallConfig front_wall{"mesh"};
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("inner_diameter_m", inner_diameter_m, "inner diameter of the ring [m]", config::Positive());
+    v.Field("depth_m", depth_m, "distance between the back and front walls [m]", config::Positive());
+    v.Field("rpm", rpm, "rotation speed [rev/min]", config::InRange(-600.0, 600.0));
+    v.Field("axis_tilt_deg", axis_tilt_deg, "tilt of the rotation axis from horizontal [deg]",
+            config::InRange(-90.0, 90.0));
+    v.Field("geometry", geometry, "wall representation", config::OneOf({"analytic", "stl"}));
+    v.Field("stl_files", stl_files, "STL wall files (ASCII or binary), drum frame, axis along z");
+    v.Field("stl_materials", stl_materials, "material of each STL file");
+    v.Field("stl_scale", stl_scale, "scale applied to STL coordinates", config::Positive());
+    v.Section("ring", ring);
+    v.Section("back_wall", back_wall);
+    v.Section("front_wall", front_wall);
+  }
+  void Check(config::Problems& p) const;
+};
+
+struct ParticlesConfig {
+  int count = 800;
+  double diameter_m = 0.00635;
+  std::string size_distribution = "monodisperse";  // "monodisperse", "uniform", "normal"
+  double diameter_spread_m = 0.0;  // half width (uniform) or standard deviation (normal)
+  std::string material = "steel";
+  std::uint64_t seed = 20221121;   // filling is deterministic for a seed
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("count", count, "number of particles", config::InRange(1, 1e7));
+    v.Field("diameter_m", diameter_m, "mean particle diameter [m]", config::Positive());
+    v.Field("size_distribution", size_distribution, "diameter distribution",
+            config::OneOf({"monodisperse", "uniform", "normal"}));
+    v.Field("diameter_spread_m", diameter_spread_m, "half width or std of the diameter [m]",
+            config::NonNegative());
+    v.Field("material", material, "name of an entry of [materials]");
+    v.Field("seed", seed, "random seed of the filling");
+  }
+};
+
+// Coefficients of one kind of pair (Coulomb friction, rolling resistance, restitution).
+struct PairCoefficients {
+  double static_friction = 0.8;
+  double dynamic_friction = 0.5;
+  double rolling_friction = 0.03;  // mu_r of Ai et al. 2011 model A (lever arm = mu_r R)
+  double restitution = 0.6;
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("static_friction", static_friction, "Coulomb coefficient to break sticking", config::NonNegative());
+    v.Field("dynamic_friction", dynamic_friction, "Coulomb coefficient while sliding", config::NonNegative());
+    v.Field("rolling_friction", rolling_friction, "rolling resistance coefficient", config::NonNegative());
+    v.Field("restitution", restitution, "normal coefficient of restitution", config::InRange(0.0, 1.0));
+  }
+  void Check(config::Problems& p) const;
+};
+
+struct ContactConfig {
+  std::string damping = "thornton";  // Thornton et al. 2013 gamma(e), or "tsuji"
+  std::string rolling = "constant_torque";  // Ai et al. 2011 model A
+  bool wall_rotation_in_rolling = true;  // false reproduces Kratos, which ignores the wall's spin
+  PairCoefficients particle_particle;
+  PairCoefficients particle_wall;
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("damping", damping, "normal/tangential damping model", config::OneOf({"thornton", "tsuji"}));
+    v.Field("rolling", rolling, "rolling resistance model", config::OneOf({"constant_torque", "none"}));
+    v.Field("wall_rotation_in_rolling", wall_rotation_in_rolling,
+            "use the wall's angular velocity in the relative rolling velocity");
+    v.Section("particle_particle", particle_particle);
+    v.Section("particle_wall", particle_wall);
+  }
+};
+
+struct RunConfig {
+  double duration_s = 1800.0;  // drum time after the bed has settled
+  double time_step_s = 1e-5;
+  int threads = 2;
+  double max_critical_fraction = 0.35;  // refuse dt above this fraction of the Rayleigh/Hertz step
+  double settle_max_s = 3.0;            // settling stops at rest or after this much time
+  double settle_kinetic_energy_J = 1e-7;  // "at rest" threshold on the bed's kinetic energy
+  double neighbour_skin_m = 0.0008;     // Verlet skin
+  int log_every_steps = 20000;
+  std::string restart_from;             // HDF5 restart file to continue from ("" = fill and settle)
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("duration_s", duration_s, "drum time to simulate after settling [s]", config::NonNegative());
+    v.Field("time_step_s", time_step_s, "mechanical time step [s]", config::Positive());
+    v.Field("threads", threads, "OpenMP threads", config::InRange(1, 1024));
+    v.Field("max_critical_fraction", max_critical_fraction,
+            "largest allowed dt as a fraction of the Rayleigh/Hertz critical step", config::InRange(1e-6, 1.0));
+    v.Field("settle_max_s", settle_max_s, "longest settling time [s]", config::Positive());
+    v.Field("settle_kinetic_energy_J", settle_kinetic_energy_J, "kinetic energy at rest [J]",
+            config::Positive());
+    v.Field("neighbour_skin_m", neighbour_skin_m, "Verlet skin of the neighbour list [m]", config::Positive());
+    v.Field("log_every_steps", log_every_steps, "steps between log-table rows", config::InRange(1, 1e12));
+    v.Field("restart_from", restart_from, "HDF5 restart file to continue from");
+  }
+};
+
+struct ThermalConfig {
+  bool enabled = true;
+  double lambda = 1.0;  // heat conversion coefficient of eq. 7 (paper: 0.30 at 15 rpm, 0.19 at 55 rpm)
+  std::string mode = "replay";  // "direct", "replay", "lumped"
+  double initial_temperature_K = 293.15;
+  double wall_temperature_K = 293.15;
+  std::string contact_radius = "geometric";  // overlap circle (Kratos) or "hertz" sqrt(R* delta)
+  std::string radius_correction = "zhou";    // eq. 12 exponent 0.2; "same_force" 1/3; "none"
+  std::string partition = "equal";           // eq. 6 share 0.5, or "conductivity" k_i/(k_i+k_j)
+  double direct_step_s = 0.0;    // thermal step of direct mode; 0 = automatic (checked stable)
+  double window_start_s = 4.0;   // developed-flow time before the recorded window starts [s]
+  double window_length_s = 4.0;  // recorded window [s]
+  double sample_interval_s = 0.002;  // interval between recorded contact samples [s]
+  double replay_step_s = 0.1;    // thermal step of replay and lumped modes [s]
+  double output_interval_s = 10.0;  // interval of the stored temperature curve [s]
+  bool adiabatic_walls = false;  // no particle-wall conduction (energy-balance checks)
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("enabled", enabled, "solve the thermal model");
+    v.Field("lambda", lambda, "heat conversion coefficient of dissipated power", config::InRange(0.0, 1.0));
+    v.Field("mode", mode, "long-time integration", config::OneOf({"direct", "replay", "lumped"}));
+    v.Field("initial_temperature_K", initial_temperature_K, "initial temperature [K]", config::Positive());
+    v.Field("wall_temperature_K", wall_temperature_K, "fixed wall temperature [K]", config::Positive());
+    v.Field("contact_radius", contact_radius, "simulated contact radius",
+            config::OneOf({"geometric", "hertz"}));
+    v.Field("radius_correction", radius_correction, "softened-modulus correction of the contact radius",
+            config::OneOf({"zhou", "same_force", "none"}));
+    v.Field("partition", partition, "share of generated heat per partner",
+            config::OneOf({"equal", "conductivity"}));
+    v.Field("direct_step_s", direct_step_s, "thermal step in direct mode, 0 = automatic [s]",
+            config::NonNegative());
+    v.Field("window_start_s", window_start_s, "start of the recorded window after settling [s]",
+            config::NonNegative());
+    v.Field("window_length_s", window_length_s, "length of the recorded window [s]", config::Positive());
+    v.Field("sample_interval_s", sample_interval_s, "interval of recorded contact samples [s]",
+            config::Positive());
+    v.Field("replay_step_s", replay_step_s, "thermal step of replay/lumped integration [s]", config::Positive());
+    v.Field("output_interval_s", output_interval_s, "interval of the stored temperature curve [s]",
+            config::Positive());
+    v.Field("adiabatic_walls", adiabatic_walls, "no particle-wall conduction (energy-balance checks)");
+  }
+};
+
+// Extra heat-transfer effects for the gap diagnosis; each off by default.
+struct ConvectionEffect {
+  bool enabled = false;
+  std::string model = "fixed";  // "fixed" h, or "ranz_marshall" on each particle's speed
+  double h_W_m2K = 10.0;
+  double air_temperature_K = 293.15;
+  double exposed_fraction = 0.5;  // share of a particle's surface exposed to air
+  // Air at 20 C (engineeringtoolbox), for Ranz-Marshall Nu = 2 + 0.6 Re^0.5 Pr^(1/3).
+  double air_conductivity_W_mK = 0.0257;
+  double air_kinematic_viscosity_m2_s = 15.11e-6;
+  double air_prandtl = 0.713;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("enabled", enabled, "loss to air from the exposed particle surface");
+    v.Field("model", model, "heat transfer coefficient model", config::OneOf({"fixed", "ranz_marshall"}));
+    v.Field("h_W_m2K", h_W_m2K, "fixed heat transfer coefficient [W/(m2 K)]", config::NonNegative());
+    v.Field("air_temperature_K", air_temperature_K, "air temperature [K]", config::Positive());
+    v.Field("exposed_fraction", exposed_fraction, "exposed share of the particle surface",
+            config::InRange(0.0, 1.0));
+    v.Field("air_conductivity_W_mK", air_conductivity_W_mK, "air conductivity (Ranz-Marshall) [W/(m K)]",
+            config::Positive());
+    v.Field("air_kinematic_viscosity_m2_s", air_kinematic_viscosity_m2_s,
+            "air kinematic viscosity (Ranz-Marshall) [m2/s]", config::Positive());
+    v.Field("air_prandtl", air_prandtl, "air Prandtl number (Ranz-Marshall) [-]", config::Positive());
+  }
+};
+
+struct WallHeatingEffect {
+  bool enabled = false;
+  double heat_capacity_J_K = 2000.0;  // lumped heat capacity of all walls
+  double loss_W_K = 0.5;              // conductance from the walls to ambient
+  template <class V>
+  void Visit(V& v) {
+    v.Field("enabled", enabled, "walls as a lumped heat capacity instead of fixed temperature");
+    v.Field("heat_capacity_J_K", heat_capacity_J_K, "wall heat capacity [J/K]", config::Positive());
+    v.Field("loss_W_K", loss_W_K, "wall-to-ambient conductance [W/K]", config::NonNegative());
+  }
+};
+
+struct RadiationEffect {
+  bool enabled = false;
+  double emissivity = 0.38;
+  double surroundings_K = 293.15;
+  double exposed_fraction = 0.5;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("enabled", enabled, "linearised radiative exchange with the surroundings");
+    v.Field("emissivity", emissivity, "particle emissivity", config::InRange(0.0, 1.0));
+    v.Field("surroundings_K", surroundings_K, "surroundings temperature [K]", config::Positive());
+    v.Field("exposed_fraction", exposed_fraction, "exposed share of the particle surface",
+            config::InRange(0.0, 1.0));
+  }
+};
+
+struct AmbientDriftEffect {
+  bool enabled = false;
+  double K_per_h = 0.5;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("enabled", enabled, "room (walls and air) warms linearly");
+    v.Field("K_per_h", K_per_h, "ambient warming rate [K/h]");
+  }
+};
+
+struct CameraGainEffect {
+  bool enabled = false;
+  double factor = 1.0;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("enabled", enabled, "measured rise is the true rise times factor (synthetic data only)");
+    v.Field("factor", factor, "camera gain on the temperature rise", config::Positive());
+  }
+};
+
+struct EffectsConfig {
+  ConvectionEffect convection;
+  WallHeatingEffect wall_heating;
+  RadiationEffect radiation;
+  AmbientDriftEffect ambient_drift;
+  CameraGainEffect camera_gain;
+  template <class V>
+  void Visit(V& v) {
+    v.Section("convection", convection);
+    v.Section("wall_heating", wall_heating);
+    v.Section("radiation", radiation);
+    v.Section("ambient_drift", ambient_drift);
+    v.Section("camera_gain", camera_gain);
+  }
+};
+
+struct OutputConfig {
+  double snapshot_interval_s = 0.0;     // HDF5 particle snapshots; 0 = only the final state
+  double timeseries_interval_s = 0.01;  // energy/observable table
+  template <class V>
+  void Visit(V& v) {
+    v.Field("snapshot_interval_s", snapshot_interval_s, "interval of particle snapshots, 0 = final only [s]",
+            config::NonNegative());
+    v.Field("timeseries_interval_s", timeseries_interval_s, "interval of the time-series table [s]",
+            config::Positive());
+  }
+};
+
+// Everything a drum run reads. The materials map starts with the paper's four materials.
+struct SimulationConfig {
+  DrumConfig drum;
+  ParticlesConfig particles;
+  std::map<std::string, Material> materials = PaperMaterials();
+  ContactConfig contact;
+  RunConfig run;
+  ThermalConfig thermal;
+  EffectsConfig effects;
+  OutputConfig output;
+  std::string base_dir;  // directory of the config file, for relative paths (not a key)
+
+  template <class V>
+  void Visit(V& v) {
+    v.Section("drum", drum);
+    v.Section("particles", particles);
+    v.Map("materials", materials);
+    v.Section("contact", contact);
+    v.Section("run", run);
+    v.Section("thermal", thermal);
+    v.Section("effects", effects);
+    v.Section("output", output);
+  }
+  void Check(config::Problems& p) const;
+
+  const Material& ParticleMaterial() const { return materials.at(particles.material); }
+  static std::map<std::string, Material> PaperMaterials();
+};
+
+// Reads a simulation config; `extra_sections` are top-level tables owned by other components
+// (e.g. "calibration") that are not errors here. Throws config::ConfigError with every problem.
+SimulationConfig LoadSimulationConfig(const config::Document& doc,
+                                      const std::vector<std::string>& extra_sections = {});
+
+// The effective configuration as TOML (written beside every result).
+std::string ToToml(const SimulationConfig& config);
+
+}  // namespace drumlab::solver
+
+#endif  // DRUMLAB_SOLVER_CONFIG_H_

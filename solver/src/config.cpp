@@ -1,0 +1,82 @@
+#include "drumlab/solver/config.h"
+
+#include <cmath>
+#include <numbers>
+
+#include <fmt/format.h>
+
+namespace drumlab::solver {
+
+std::map<std::string, Material> SimulationConfig::PaperMaterials() {
+  // Particles: section 2.1 of the paper; walls: Table 1 (simulation and real moduli, Poisson's
+  // ratio, conductivity). Wall densities and heat capacities are not in the paper; they are typical
+  // handbook values and only matter when a wall material is given to a particle.
+  std::map<std::string, Material> m;
+  m["steel"] = Material{7750.0, 40e6, 200e9, 0.24, 24.9, 460.0};
+  m["acrylic"] = Material{1180.0, 0.66e6, 3300e6, 0.37, 0.19, 1470.0};
+  m["mesh"] = Material{7900.0, 0.66e6, 3300e6, 0.37, 10.0, 500.0};
+  m["wood_sandpaper"] = Material{600.0, 2.0e6, 10000e6, 0.30, 0.20, 1700.0};
+  return m;
+}
+
+void DrumConfig::Check(config::Problems& p) const {
+  if (geometry == "stl") {
+    if (stl_files.empty()) p.Add("stl_files", "geometry = \"stl\" needs at least one STL file");
+    if (stl_materials.size() != stl_files.size())
+      p.Add("stl_materials", fmt::format("needs one material per STL file ({} files, {} materials)", stl_files.size(),
+                                         stl_materials.size()));
+  }
+}
+
+void PairCoefficients::Check(config::Problems& p) const {
+  if (dynamic_friction > static_friction)
+    p.Add("dynamic_friction", fmt::format("must not exceed static_friction ({} > {})", dynamic_friction, static_friction));
+}
+
+void SimulationConfig::Check(config::Problems& p) const {
+  auto require_material = [&](const std::string& key, const std::string& name) {
+    if (materials.count(name) == 0) {
+      std::string known;
+      for (const auto& [n, m] : materials) known += (known.empty() ? "" : ", ") + n;
+      p.Add(key, fmt::format("unknown material \"{}\" (known: {})", name, known));
+    }
+  };
+  require_material("particles.material", particles.material);
+  require_material("drum.ring.material", drum.ring.material);
+  require_material("drum.back_wall.material", drum.back_wall.material);
+  require_material("drum.front_wall.material", drum.front_wall.material);
+  for (std::size_t i = 0; i < drum.stl_materials.size(); ++i)
+    require_material("drum.stl_materials", drum.stl_materials[i]);
+
+  const double d_max = particles.diameter_m + 2.0 * particles.diameter_spread_m;
+  if (d_max >= drum.depth_m)
+    p.Add("particles.diameter_m", fmt::format("particles up to {} m do not fit in a drum {} m deep", d_max, drum.depth_m));
+  if (particles.size_distribution != "monodisperse" && particles.diameter_spread_m >= 0.5 * particles.diameter_m)
+    p.Add("particles.diameter_spread_m", "spread must be below half the mean diameter");
+  // A quick capacity bound; the filling itself reports a precise overfill.
+  const double drum_volume = std::numbers::pi * 0.25 * drum.inner_diameter_m * drum.inner_diameter_m * drum.depth_m;
+  const double solid = particles.count * std::numbers::pi / 6.0 * std::pow(particles.diameter_m, 3);
+  if (solid > 0.55 * drum_volume)
+    p.Add("particles.count", fmt::format("{} particles fill {:.0f} % of the drum volume as solid; a random packing "
+                                         "holds at most about 55 %", particles.count, 100.0 * solid / drum_volume));
+  if (thermal.sample_interval_s > thermal.window_length_s)
+    p.Add("thermal.sample_interval_s", "must not exceed thermal.window_length_s");
+  if (thermal.sample_interval_s < run.time_step_s)
+    p.Add("thermal.sample_interval_s", fmt::format("must be at least one time step ({} s)", run.time_step_s));
+}
+
+SimulationConfig LoadSimulationConfig(const config::Document& doc, const std::vector<std::string>& extra_sections) {
+  SimulationConfig cfg;
+  config::Loader loader(doc);
+  for (const std::string& s : extra_sections) loader.Ignore(s);
+  loader.Section("", cfg).Finish();
+  cfg.base_dir = doc.base_dir().string();
+  return cfg;
+}
+
+std::string ToToml(const SimulationConfig& config) {
+  SimulationConfig copy = config;
+  return config::ToToml(copy);
+}
+
+}  // namespace drumlab::solver

@@ -1,0 +1,6 @@
+# One folder per module, mirrored from the sources.
+foreach(module core solver thermography calibration reports cli)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()

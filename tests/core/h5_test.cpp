@@ -1,0 +1,119 @@
+#include "drumlab/h5/h5.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+
+#include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
+
+namespace drumlab::h5 {
+namespace {
+
+std::filesystem::path TempPath(const std::string& name) {
+  return std::filesystem::temp_directory_path() / ("drumlab_h5_" + std::to_string(::getpid()) + "_" + name);
+}
+
+void WriteSample(const std::filesystem::path& path) {
+  WriteAtomically(path, [](File& f) {
+    f.SetAttribute("creator", "drumlab");
+    f.SetAttribute("version", std::int64_t{3});
+    Group g = f.CreateGroup("experiments/rpm55_n800");
+    const std::vector<double> t{0, 300, 600};
+    const std::vector<double> mean{0.0, 1.25, 2.5};
+    g.WriteDoubles("time", t, {3}, "s");
+    g.WriteDoubles("temperature_mean", mean, {3}, "K");
+    g.SetMemberAttribute("temperature_mean", "ddof", 1.0);
+    const std::vector<double> repeats{0, 1, 2, 0, 1.5, 3};
+    g.WriteDoubles("repeats/temperature", repeats, {2, 3}, "K");
+    const std::vector<std::int64_t> n{5, 5, 5};
+    g.WriteInts("temperature_n", n, {3});
+    g.SetAttribute("drum_rpm", 55.0);
+    const std::vector<double> roi{10, 20, 30, 40};
+    g.SetAttribute("roi", roi);
+    AppendableDataset series = f.CreateAppendable("observables/energy", {2}, "J", 4);
+    for (int i = 0; i < 10; ++i) {
+      const double row[2] = {double(i), 2.0 * i};
+      series.Append(row);
+    }
+    EXPECT_EQ(series.rows(), 10u);
+  });
+}
+
+TEST(H5, WriteAndReadBack) {
+  const auto path = TempPath("sample.h5");
+  WriteSample(path);
+  File f = File::OpenReadOnly(path);
+  EXPECT_EQ(f.StringAttribute("creator"), "drumlab");
+  EXPECT_EQ(f.IntAttribute("version"), 3);
+  ASSERT_TRUE(f.Exists("experiments/rpm55_n800/time"));
+  EXPECT_FALSE(f.Exists("experiments/rpm15_n800/time"));
+  Group g = f.OpenGroup("experiments/rpm55_n800");
+  EXPECT_EQ(g.ReadDoubles("temperature_mean"), (std::vector<double>{0.0, 1.25, 2.5}));
+  EXPECT_EQ(g.MemberStringAttribute("temperature_mean", "unit"), "K");
+  EXPECT_DOUBLE_EQ(g.MemberDoubleAttribute("temperature_mean", "ddof"), 1.0);
+  Dims dims;
+  const auto repeats = g.ReadDoubles("repeats/temperature", &dims);
+  EXPECT_EQ(dims, (Dims{2, 3}));
+  EXPECT_DOUBLE_EQ(repeats[4], 1.5);
+  EXPECT_EQ(g.ReadInts("temperature_n"), (std::vector<std::int64_t>{5, 5, 5}));
+  EXPECT_DOUBLE_EQ(g.DoubleAttribute("drum_rpm"), 55.0);
+  EXPECT_EQ(g.DoublesAttribute("roi"), (std::vector<double>{10, 20, 30, 40}));
+  const auto energy = f.ReadDoubles("observables/energy", &dims);
+  EXPECT_EQ(dims, (Dims{10, 2}));
+  EXPECT_DOUBLE_EQ(energy[19], 18.0);
+  const auto children = f.Children();
+  EXPECT_EQ(children, (std::vector<std::string>{"experiments", "observables"}));
+  std::filesystem::remove(path);
+}
+
+TEST(H5, IdenticalContentGivesIdenticalBytes) {
+  const auto a = TempPath("a.h5");
+  const auto b = TempPath("b.h5");
+  WriteSample(a);
+  WriteSample(b);
+  EXPECT_EQ(ReadFile(a), ReadFile(b));  // no object time stamps
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
+}
+
+TEST(H5, ErrorsNameFileAndObject) {
+  const auto path = TempPath("err.h5");
+  WriteSample(path);
+  File f = File::OpenReadOnly(path);
+  try {
+    f.ReadDoubles("experiments/missing");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("/experiments/missing"), std::string::npos);
+  }
+  EXPECT_THROW(f.StringAttribute("nope"), InputError);
+  const auto not_h5 = TempPath("plain.txt");
+  { std::ofstream(not_h5) << "hello"; }
+  EXPECT_THROW(File::OpenReadOnly(not_h5), InputError);
+  EXPECT_THROW(File::OpenReadOnly(TempPath("absent.h5")), InputError);
+  std::filesystem::remove(path);
+  std::filesystem::remove(not_h5);
+}
+
+// The layout must be readable by h5py (Debian's system python3 has it; a pyenv python may not).
+TEST(H5, ReadableByH5py) {
+  if (std::system("/usr/bin/python3 -c 'import h5py' >/dev/null 2>&1") != 0) GTEST_SKIP() << "no h5py";
+  const auto path = TempPath("py.h5");
+  WriteSample(path);
+  const auto out = TempPath("py.txt");
+  const std::string cmd = "/usr/bin/python3 -c \"import h5py; f = h5py.File('" + path.string() +
+                          "', 'r'); g = f['experiments/rpm55_n800']; "
+                          "print(f.attrs['creator'], g['repeats/temperature'].shape, g['temperature_mean'][1], "
+                          "g['temperature_mean'].attrs['unit'], f['observables/energy'].shape)\" > " +
+                          out.string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  EXPECT_EQ(ReadFile(out), "drumlab (2, 3) 1.25 K (10, 2)\n");
+  std::filesystem::remove(path);
+  std::filesystem::remove(out);
+}
+
+}  // namespace
+}  // namespace drumlab::h5
