@@ -1,0 +1,619 @@
+#include "drumlab/thermography/readers.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <regex>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "bytes.h"
+#include "drumlab/core/errors.h"
+#include "fff.h"
+#include "metadata.h"
+
+namespace drumlab::thermography {
+
+using detail::ByteView;
+using detail::Fail;
+
+namespace {
+
+void ReadWholeFile(const std::filesystem::path& path, std::vector<std::uint8_t>* out) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) throw InputError(path.string() + ": cannot open: " + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    throw InputError(path.string() + ": not a regular file");
+  }
+  out->resize(static_cast<std::size_t>(st.st_size));
+  std::size_t done = 0;
+  while (done < out->size()) {
+    const ssize_t r = ::read(fd, out->data() + done, out->size() - done);
+    if (r <= 0) {
+      ::close(fd);
+      throw InputError(path.string() + ": read failed at offset " + std::to_string(done));
+    }
+    done += static_cast<std::size_t>(r);
+  }
+  ::close(fd);
+}
+
+std::vector<std::uint8_t>& ThreadBuffer() {
+  thread_local std::vector<std::uint8_t> buf;
+  return buf;
+}
+
+bool HasMagic(std::span<const std::uint8_t> b, std::initializer_list<std::uint8_t> m) {
+  if (b.size() < m.size()) return false;
+  return std::equal(m.begin(), m.end(), b.begin());
+}
+
+}  // namespace
+
+const char* ToString(FileFormat f) {
+  switch (f) {
+    case FileFormat::kFlirJpeg: return "flir_jpeg";
+    case FileFormat::kSeq: return "seq";
+    case FileFormat::kCsq: return "csq";
+    case FileFormat::kTiff: return "tiff";
+    case FileFormat::kPng: return "png";
+    case FileFormat::kCsv: return "csv";
+  }
+  return "?";
+}
+
+FileFormat DetectFormat(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string() + ": cannot open");
+  std::uint8_t head[64] = {};
+  in.read(reinterpret_cast<char*>(head), sizeof head);
+  const std::size_t n = static_cast<std::size_t>(in.gcount());
+  std::span<const std::uint8_t> b(head, n);
+  if (HasMagic(b, {'F', 'F', 'F', 0})) {
+    return (n >= 8 && std::memcmp(head + 4, "RTP", 3) == 0) ? FileFormat::kCsq : FileFormat::kSeq;
+  }
+  if (HasMagic(b, {0xff, 0xd8, 0xff})) return FileFormat::kFlirJpeg;
+  if (HasMagic(b, {'I', 'I', 42, 0}) || HasMagic(b, {'M', 'M', 0, 42})) return FileFormat::kTiff;
+  if (HasMagic(b, {0x89, 'P', 'N', 'G'})) return FileFormat::kPng;
+  if (n == 0) throw InputError(path.string() + ": offset 0: empty file, expected a thermal image");
+  bool text = true;
+  for (std::size_t i = 0; i < n; ++i)
+    if (head[i] == 0 || (head[i] < 0x09) || (head[i] > 0x0d && head[i] < 0x20)) text = false;
+  if (text) return FileFormat::kCsv;
+  throw InputError(path.string() + ": offset 0: unknown format; expected FLIR JPEG (FF D8 FF), SEQ/CSQ (\"FFF\\0\"), "
+                   "TIFF, PNG or a CSV matrix");
+}
+
+// ---------------------------------------------------------------- FLIR JPEG
+
+Frame DecodeFlirJpeg(std::span<const std::uint8_t> bytes, const std::string& name, bool pixels) {
+  ByteView v(bytes, name, 0, /*big_endian=*/true);  // JPEG marker lengths are big-endian
+  if (v.size() < 4 || v.data()[0] != 0xff || v.data()[1] != 0xd8)
+    Fail(name, 0, "expected JPEG start-of-image FF D8");
+  std::map<int, std::pair<std::size_t, std::size_t>> chunks;  // chunk number -> (offset, length)
+  int last_chunk = -1;
+  std::size_t pos = 2;
+  while (pos < v.size()) {
+    if (v.U8(pos, "JPEG marker") != 0xff) Fail(name, pos, "expected a JPEG marker (FF xx)");
+    std::size_t m = pos + 1;
+    while (m < v.size() && v.data()[m] == 0xff) ++m;  // fill bytes
+    const std::uint8_t marker = v.U8(m, "JPEG marker code");
+    pos = m + 1;
+    if (marker == 0xd9 || marker == 0xda) break;  // EOI / start of scan: FLIR segments come before
+    if ((marker >= 0xd0 && marker <= 0xd7) || marker == 0x01) continue;
+    const std::size_t len = v.U16(pos, "JPEG segment length");
+    if (len < 2) Fail(name, pos, "JPEG segment length must be >= 2");
+    v.Require(pos, len, "JPEG segment");
+    if (marker == 0xe1 && len >= 2 + 8 && std::memcmp(v.data() + pos + 2, "FLIR\0", 5) == 0) {
+      const int number = v.data()[pos + 2 + 6];
+      const int last = v.data()[pos + 2 + 7];
+      if (last_chunk >= 0 && last != last_chunk)
+        Fail(name, pos + 2 + 7, "FLIR APP1 chunk " + std::to_string(number) + " says the last chunk is " +
+                                    std::to_string(last) + ", earlier chunks said " + std::to_string(last_chunk));
+      last_chunk = last;
+      if (!chunks.emplace(number, std::make_pair(pos + 2 + 8, len - 2 - 8)).second)
+        Fail(name, pos + 2 + 6, "duplicate FLIR APP1 chunk " + std::to_string(number));
+    }
+    pos += len;
+  }
+  if (chunks.empty()) Fail(name, 0, "no FLIR APP1 segment: not a FLIR radiometric JPEG");
+  std::vector<std::uint8_t>& fff = ThreadBuffer();
+  fff.clear();
+  for (int k = 0; k <= last_chunk; ++k) {
+    auto it = chunks.find(k);
+    if (it == chunks.end())
+      Fail(name, v.size(), "FLIR APP1 chunk " + std::to_string(k) + " of 0.." + std::to_string(last_chunk) +
+                               " is missing (truncated file?)");
+    fff.insert(fff.end(), bytes.begin() + static_cast<std::ptrdiff_t>(it->second.first),
+               bytes.begin() + static_cast<std::ptrdiff_t>(it->second.first + it->second.second));
+  }
+  Frame frame;
+  detail::DecodeFffFrame(ByteView(fff, name + " [FFF stream reassembled from APP1]"), &frame, pixels);
+  frame.source = name;
+  return frame;
+}
+
+Frame ReadFlirJpeg(const std::filesystem::path& path) {
+  std::vector<std::uint8_t> bytes;
+  ReadWholeFile(path, &bytes);
+  return DecodeFlirJpeg(bytes, path.string());
+}
+
+// ---------------------------------------------------------------- TLinear TIFF / PNG
+
+namespace {
+
+// ImageDescription (tag 270) of the first IFD, or "".
+std::string TiffDescription(const ByteView& v0) {
+  ByteView v = v0;
+  v.set_big_endian(v.data()[0] == 'M');
+  const std::uint32_t ifd = v.U32(4, "TIFF first IFD offset");
+  const std::uint16_t n = v.U16(ifd, "TIFF IFD entry count");
+  for (std::uint16_t i = 0; i < n; ++i) {
+    const std::size_t e = ifd + 2 + 12u * i;
+    if (v.U16(e, "TIFF tag") != 270) continue;
+    const std::uint32_t count = v.U32(e + 4, "TIFF ImageDescription count");
+    const std::uint32_t off = count <= 4 ? static_cast<std::uint32_t>(e + 8) : v.U32(e + 8, "TIFF ImageDescription offset");
+    return v.Str(off, count, "TIFF ImageDescription");
+  }
+  return {};
+}
+
+std::string PngText(const ByteView& v0, const std::string& keyword) {
+  ByteView v = v0;
+  v.set_big_endian(true);
+  std::size_t pos = 8;
+  while (pos + 12 <= v.size()) {
+    const std::uint32_t len = v.U32(pos, "PNG chunk length");
+    v.Require(pos + 8, std::size_t{len} + 4, "PNG chunk data and CRC");
+    const char* type = reinterpret_cast<const char*>(v.data() + pos + 4);
+    if (std::memcmp(type, "tEXt", 4) == 0) {
+      std::string data(reinterpret_cast<const char*>(v.data() + pos + 8), len);
+      const std::size_t nul = data.find('\0');
+      if (nul != std::string::npos && data.substr(0, nul) == keyword) return data.substr(nul + 1);
+    }
+    if (std::memcmp(type, "IEND", 4) == 0 || std::memcmp(type, "IDAT", 4) == 0) break;
+    pos += 12 + std::size_t{len};
+  }
+  return {};
+}
+
+}  // namespace
+
+Frame DecodeTLinearImage(std::span<const std::uint8_t> bytes, const std::string& name, const ReadOptions& options,
+                         bool pixels) {
+  ByteView v(bytes, name);
+  Frame frame;
+  frame.source = name;
+  frame.kind = PixelKind::kTemperatureLinear;
+  frame.kelvin_per_count = options.tlinear_kelvin_per_count;
+  std::string text;
+  const bool tiff = HasMagic(bytes, {'I', 'I', 42, 0}) || HasMagic(bytes, {'M', 'M', 0, 42});
+  const bool png = HasMagic(bytes, {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'});
+  if (tiff) text = TiffDescription(v);
+  else if (png) text = PngText(v, "drumlab");
+  else Fail(name, 0, "expected a TIFF (II*\\0 / MM\\0*) or PNG signature");
+  if (text.find(detail::kTLinearMetadataKey) != std::string::npos) detail::DecodeTLinearMetadata(text, name, &frame);
+  if (!pixels) return frame;
+  cv::Mat img;
+  try {
+    img = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<std::uint8_t*>(bytes.data())),
+                       cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    Fail(name, 0, std::string("corrupt image: ") + e.what());
+  }
+  if (img.empty()) Fail(name, 0, "corrupt or truncated image: OpenCV could not decode it");
+  if (img.type() != CV_16UC1)
+    Fail(name, 0, "expected a single-channel 16-bit temperature-linear image, got OpenCV type " +
+                      std::to_string(img.type()) + " (" + std::to_string(img.channels()) + " channels)");
+  frame.width = img.cols;
+  frame.height = img.rows;
+  frame.counts.resize(frame.pixels());
+  for (int y = 0; y < img.rows; ++y)
+    std::memcpy(frame.counts.data() + static_cast<std::size_t>(y) * img.cols, img.ptr<std::uint16_t>(y),
+                static_cast<std::size_t>(img.cols) * 2);
+  return frame;
+}
+
+Frame ReadTLinearImage(const std::filesystem::path& path, const ReadOptions& options) {
+  std::vector<std::uint8_t>& bytes = ThreadBuffer();
+  ReadWholeFile(path, &bytes);
+  return DecodeTLinearImage(bytes, path.string(), options);
+}
+
+// ---------------------------------------------------------------- CSV
+
+Frame ParseCsvMatrix(std::string_view text, const std::string& name, const ReadOptions& options) {
+  Frame frame;
+  frame.source = name;
+  frame.kind = PixelKind::kTemperature;
+  const double offset = options.csv_celsius ? kCelsiusOffsetK : 0.0;
+  std::size_t pos = 0;
+  int line_no = 0;
+  int cols = -1;
+  int rows = 0;
+  std::string field;
+  std::vector<double> row;
+  while (pos <= text.size()) {
+    std::size_t end = text.find('\n', pos);
+    if (end == std::string_view::npos) end = text.size();
+    std::string_view line = text.substr(pos, end - pos);
+    pos = end + 1;
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    if (line.find_first_not_of(" \t;,") == std::string_view::npos) {
+      if (end >= text.size()) break;
+      continue;
+    }
+    const char sep = line.find(';') != std::string_view::npos ? ';'
+                     : line.find('\t') != std::string_view::npos ? '\t' : ',';
+    row.clear();
+    bool numeric = true;
+    std::string bad;
+    int bad_col = 0;
+    std::size_t p = 0;
+    int col = 0;
+    while (p <= line.size()) {
+      std::size_t q = line.find(sep, p);
+      if (q == std::string_view::npos) q = line.size();
+      std::string_view f = line.substr(p, q - p);
+      p = q + 1;
+      ++col;
+      while (!f.empty() && (f.front() == ' ' || f.front() == '"')) f.remove_prefix(1);
+      while (!f.empty() && (f.back() == ' ' || f.back() == '"')) f.remove_suffix(1);
+      if (f.empty()) {
+        if (q >= line.size()) break;  // trailing separator
+        numeric = false;
+        bad_col = col;
+        break;
+      }
+      field.assign(f);
+      if (sep != ',') std::replace(field.begin(), field.end(), ',', '.');  // decimal comma
+      double value = 0;
+      const char* b = field.data();
+      const char* e = field.data() + field.size();
+      if (*b == '+') ++b;
+      auto [ptr, ec] = std::from_chars(b, e, value);
+      if (ec != std::errc() || ptr != e || !std::isfinite(value)) {
+        numeric = false;
+        bad = field;
+        bad_col = col;
+        break;
+      }
+      row.push_back(value);
+      if (q >= line.size()) break;
+    }
+    if (!numeric) {
+      if (cols < 0) continue;  // export header line before the matrix
+      throw InputError(name + ":" + std::to_string(line_no) + ": field " + std::to_string(bad_col) +
+                       ": expected a number, got '" + bad + "'");
+    }
+    if (cols < 0) cols = static_cast<int>(row.size());
+    if (static_cast<int>(row.size()) != cols)
+      throw InputError(name + ":" + std::to_string(line_no) + ": expected " + std::to_string(cols) +
+                       " values (as in the first row), got " + std::to_string(row.size()));
+    for (double x : row) frame.temperature_K.push_back(static_cast<float>(x + offset));
+    ++rows;
+    if (end >= text.size()) break;
+  }
+  if (rows == 0) throw InputError(name + ":" + std::to_string(line_no) + ": no numeric matrix found");
+  frame.width = cols;
+  frame.height = rows;
+  return frame;
+}
+
+Frame ReadCsvMatrix(const std::filesystem::path& path, const ReadOptions& options) {
+  std::vector<std::uint8_t>& bytes = ThreadBuffer();
+  ReadWholeFile(path, &bytes);
+  return ParseCsvMatrix(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), path.string(),
+                        options);
+}
+
+// ---------------------------------------------------------------- SEQ / CSQ
+
+struct MultiFrameFile::Source {
+  int fd = -1;                    // file source
+  std::vector<std::uint8_t> mem;  // or an in-memory buffer
+  std::uint64_t size = 0;
+  std::string name;
+  ~Source() {
+    if (fd >= 0) ::close(fd);
+  }
+  void Read(std::uint64_t off, std::size_t n, std::uint8_t* dst) const {
+    if (off > size || n > size - off)
+      Fail(name, off, "truncated: expected " + std::to_string(n) + " bytes, file has " + std::to_string(size));
+    if (fd < 0) {
+      std::memcpy(dst, mem.data() + off, n);
+      return;
+    }
+    std::size_t done = 0;
+    while (done < n) {
+      const ssize_t r = ::pread(fd, dst + done, n - done, static_cast<off_t>(off + done));
+      if (r <= 0) Fail(name, off + done, "read failed");
+      done += static_cast<std::size_t>(r);
+    }
+  }
+};
+
+MultiFrameFile::MultiFrameFile(MultiFrameFile&&) noexcept = default;
+MultiFrameFile& MultiFrameFile::operator=(MultiFrameFile&&) noexcept = default;
+MultiFrameFile::~MultiFrameFile() = default;
+
+MultiFrameFile MultiFrameFile::Open(const std::filesystem::path& path) {
+  MultiFrameFile f;
+  f.name_ = path.string();
+  f.source_ = std::make_unique<Source>();
+  f.source_->name = f.name_;
+  f.source_->fd = ::open(path.c_str(), O_RDONLY);
+  if (f.source_->fd < 0) throw InputError(f.name_ + ": cannot open: " + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(f.source_->fd, &st) != 0 || !S_ISREG(st.st_mode)) throw InputError(f.name_ + ": not a regular file");
+  f.source_->size = static_cast<std::uint64_t>(st.st_size);
+  f.Index();
+  return f;
+}
+
+MultiFrameFile MultiFrameFile::FromBuffer(std::vector<std::uint8_t> bytes, std::string name) {
+  MultiFrameFile f;
+  f.name_ = std::move(name);
+  f.source_ = std::make_unique<Source>();
+  f.source_->name = f.name_;
+  f.source_->size = bytes.size();
+  f.source_->mem = std::move(bytes);
+  f.Index();
+  return f;
+}
+
+void MultiFrameFile::Index() {
+  const std::uint64_t size = source_->size;
+  if (size == 0) Fail(name_, 0, "empty file, expected an FFF frame");
+  std::vector<std::uint8_t> head;
+  bool& ends_with_eoi = ends_with_eoi_;
+  if (size >= 2) {
+    std::uint8_t tail[2];
+    source_->Read(size - 2, 2, tail);
+    ends_with_eoi = tail[0] == 0xff && tail[1] == 0xd9;
+  }
+  // Validates a frame candidate at `p`; on success stores it. Returns false with the reason.
+  auto try_frame = [&](std::uint64_t p, std::string* why, std::uint64_t* why_off, detail::FffHeader* h) {
+    const std::uint64_t avail = size - p;
+    head.resize(static_cast<std::size_t>(std::min<std::uint64_t>(avail, detail::kFffHeaderSize)));
+    source_->Read(p, head.size(), head.data());
+    ByteView hv(head, name_, p);
+    if (head.size() == detail::kFffHeaderSize && std::memcmp(head.data(), "FFF", 4) == 0) {
+      // Read the directory as well (bounded by the file), then validate everything.
+      ByteView t = hv;
+      std::uint32_t dir = t.U32(0x18, "dir"), cnt = t.U32(0x1c, "count");
+      if (t.U32(0x14, "version") >= 200 || t.U32(0x14, "version") < 100) {
+        t.set_big_endian(true);
+        dir = t.U32(0x18, "dir");
+        cnt = t.U32(0x1c, "count");
+      }
+      const std::uint64_t need = std::uint64_t{dir} + std::uint64_t{std::min<std::uint32_t>(cnt, 4096)} * 32;
+      if (need > detail::kFffHeaderSize && need <= avail) {
+        head.resize(static_cast<std::size_t>(need));
+        source_->Read(p, head.size(), head.data());
+      }
+    }
+    return detail::TryParseFffHeader(ByteView(head, name_, p), h, why, why_off, avail, ends_with_eoi);
+  };
+  std::uint64_t p = 0;
+  std::string why;
+  std::uint64_t why_off = 0;
+  detail::FffHeader h;
+  std::vector<std::uint8_t> scan;
+  while (p < size) {
+    if (try_frame(p, &why, &why_off, &h)) {
+      if (offsets_.empty()) format_ = (h.origin.rfind("RTP", 0) == 0 || h.version == 101) ? FileFormat::kCsq : FileFormat::kSeq;
+      offsets_.push_back(p);
+      extents_.push_back(h.extent);
+      p += h.extent;
+      continue;
+    }
+    // A frame must start here if the magic is here (first frame, or right after the previous
+    // frame's last record): its failure is the file's failure (truncated or corrupt frame).
+    const bool magic_here = head.size() >= 4 && std::memcmp(head.data(), "FFF", 4) == 0;
+    if (offsets_.empty() || magic_here) Fail(name_, why_off, why + " (frame " + std::to_string(offsets_.size()) + ")");
+    // Otherwise look for the next valid frame header (padding between frames); a spurious
+    // "FFF\0" inside pixel data fails validation and is skipped.
+    std::uint64_t q = p;
+    bool found = false;
+    bool nonzero = false;
+    const std::size_t kChunk = 1 << 16;
+    while (q < size && !found) {
+      scan.resize(static_cast<std::size_t>(std::min<std::uint64_t>(kChunk + 3, size - q)));
+      source_->Read(q, scan.size(), scan.data());
+      for (std::size_t i = 0; i + 4 <= scan.size() && i < kChunk; ++i) {
+        if (scan[i] != 0) nonzero = true;
+        if (scan[i] == 'F' && std::memcmp(scan.data() + i, "FFF", 4) == 0) {
+          std::string w2;
+          std::uint64_t o2 = 0;
+          detail::FffHeader h2;
+          if (try_frame(q + i, &w2, &o2, &h2)) {
+            p = q + i;
+            found = true;
+            break;
+          }
+        }
+      }
+      for (std::size_t i = std::min(scan.size(), kChunk); i < scan.size(); ++i) nonzero |= scan[i] != 0;
+      if (!found) q += kChunk;
+    }
+    if (!found) {
+      if (nonzero) Fail(name_, p, "expected another FFF frame header: " + std::to_string(size - p) +
+                                      " bytes after the last frame are not a frame (truncated or corrupt?)");
+      break;  // zero padding at the end
+    }
+  }
+}
+
+void MultiFrameFile::Read(std::size_t i, Frame* frame, bool pixels) const {
+  if (i >= offsets_.size()) throw std::out_of_range(name_ + ": frame index " + std::to_string(i) + " out of range");
+  buffer_.resize(static_cast<std::size_t>(extents_[i]));
+  source_->Read(offsets_[i], buffer_.size(), buffer_.data());
+  detail::DecodeFffFrame(ByteView(buffer_, name_, offsets_[i]), frame, pixels,
+                         ends_with_eoi_ && i + 1 == offsets_.size());
+  frame->source = name_ + "#" + std::to_string(i);
+}
+
+// ---------------------------------------------------------------- Recording
+
+TimeSource ParseTimeSource(const std::string& s) {
+  if (s == "auto") return TimeSource::kAuto;
+  if (s == "metadata") return TimeSource::kMetadata;
+  if (s == "filename") return TimeSource::kFileName;
+  if (s == "framerate") return TimeSource::kFrameRate;
+  throw UsageError("unknown time source '" + s + "' (expected auto, metadata, filename or framerate)");
+}
+
+namespace {
+
+bool Supported(const std::filesystem::path& p) {
+  std::string e = p.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return e == ".jpg" || e == ".jpeg" || e == ".seq" || e == ".csq" || e == ".tif" || e == ".tiff" || e == ".png" ||
+         e == ".csv";
+}
+
+std::optional<double> NumberInName(const std::filesystem::path& p) {
+  static const std::regex kNumber(R"((\d+(?:\.\d+)?))");
+  const std::string stem = p.stem().string();
+  std::optional<double> last;
+  for (auto it = std::sregex_iterator(stem.begin(), stem.end(), kNumber); it != std::sregex_iterator(); ++it)
+    last = std::stod((*it)[1].str());
+  return last;
+}
+
+}  // namespace
+
+FileFormat Recording::format(std::size_t i) const { return formats_.at(items_.at(i).file); }
+const std::filesystem::path& Recording::file(std::size_t i) const { return files_.at(items_.at(i).file); }
+
+Recording Recording::Open(const std::vector<std::filesystem::path>& inputs, const SequenceOptions& options) {
+  Recording r;
+  r.options_ = options;
+  if (inputs.empty()) throw UsageError("no input files given");
+  for (const auto& in : inputs) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(in, ec)) {
+      std::vector<std::filesystem::path> found;
+      for (const auto& e : std::filesystem::directory_iterator(in))
+        if (e.is_regular_file() && Supported(e.path())) found.push_back(e.path());
+      std::sort(found.begin(), found.end());
+      if (found.empty()) throw InputError(in.string() + ": folder holds no supported thermal files");
+      r.files_.insert(r.files_.end(), found.begin(), found.end());
+    } else if (std::filesystem::exists(in, ec)) {
+      r.files_.push_back(in);
+    } else {
+      throw InputError(in.string() + ": no such file or folder");
+    }
+  }
+  std::vector<std::optional<double>> stamps;
+  const bool want_meta = options.time_source == TimeSource::kAuto || options.time_source == TimeSource::kMetadata;
+  Frame meta;
+  for (std::size_t f = 0; f < r.files_.size(); ++f) {
+    const FileFormat fmt = DetectFormat(r.files_[f]);
+    r.formats_.push_back(fmt);
+    if (fmt == FileFormat::kSeq || fmt == FileFormat::kCsq) {
+      auto m = std::make_shared<MultiFrameFile>(MultiFrameFile::Open(r.files_[f]));
+      for (std::size_t k = 0; k < m->size(); ++k) {
+        r.items_.push_back({f, k});
+        if (want_meta) {
+          m->Read(k, &meta, false);
+          stamps.push_back(meta.unix_time_s);
+        } else {
+          stamps.push_back(std::nullopt);
+        }
+      }
+      r.multi_.push_back(std::move(m));
+      continue;
+    }
+    r.multi_.push_back(nullptr);
+    r.items_.push_back({f, 0});
+    std::optional<double> stamp;
+    if (want_meta && fmt != FileFormat::kCsv) {
+      std::vector<std::uint8_t> bytes;
+      ReadWholeFile(r.files_[f], &bytes);
+      stamp = (fmt == FileFormat::kFlirJpeg ? DecodeFlirJpeg(bytes, r.files_[f].string(), false)
+                                            : DecodeTLinearImage(bytes, r.files_[f].string(), options.read, false))
+                  .unix_time_s;
+    }
+    stamps.push_back(stamp);
+  }
+  const std::size_t n = r.items_.size();
+  auto all_stamped = [&] { return std::all_of(stamps.begin(), stamps.end(), [](const auto& s) { return s.has_value(); }); };
+  auto names_ok = [&] {
+    for (std::size_t i = 0; i < n; ++i)
+      if (r.multi_[r.items_[i].file] || !NumberInName(r.files_[r.items_[i].file])) return false;
+    return true;
+  };
+  TimeSource src = options.time_source;
+  if (src == TimeSource::kAuto) {
+    if (all_stamped()) src = TimeSource::kMetadata;
+    else if (names_ok()) src = TimeSource::kFileName;
+    else if (options.frame_rate_hz > 0) src = TimeSource::kFrameRate;
+    else
+      throw UsageError("cannot determine frame times: some frames carry no time stamp, some file names no number, "
+                       "and no frame rate was given (--frame-rate)");
+  }
+  r.time_source_ = src;
+  r.times_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    switch (src) {
+      case TimeSource::kMetadata:
+        if (!stamps[i])
+          throw UsageError(r.files_[r.items_[i].file].string() + ": frame " + std::to_string(r.items_[i].frame) +
+                           " has no time stamp (use --time-source filename or framerate)");
+        r.times_[i] = *stamps[i] - *stamps[0];
+        break;
+      case TimeSource::kFileName: {
+        if (r.multi_[r.items_[i].file])
+          throw UsageError(r.files_[r.items_[i].file].string() + ": file-name times need single-frame files");
+        auto t = NumberInName(r.files_[r.items_[i].file]);
+        if (!t) throw UsageError(r.files_[r.items_[i].file].string() + ": no number in the file name to take a time from");
+        r.times_[i] = *t * options.file_name_time_unit_s;
+        break;
+      }
+      case TimeSource::kFrameRate:
+        if (!(options.frame_rate_hz > 0)) throw UsageError("time source 'framerate' needs --frame-rate > 0");
+        r.times_[i] = static_cast<double>(i) / options.frame_rate_hz;
+        break;
+      case TimeSource::kAuto: break;
+    }
+  }
+  return r;
+}
+
+void Recording::Read(std::size_t i, Frame* frame) const {
+  const Item& it = items_.at(i);
+  const auto& path = files_[it.file];
+  if (multi_[it.file]) {
+    multi_[it.file]->Read(it.frame, frame);
+  } else {
+    switch (formats_[it.file]) {
+      case FileFormat::kFlirJpeg: {
+        std::vector<std::uint8_t> bytes;
+        ReadWholeFile(path, &bytes);
+        *frame = DecodeFlirJpeg(bytes, path.string());
+        break;
+      }
+      case FileFormat::kTiff:
+      case FileFormat::kPng: *frame = ReadTLinearImage(path, options_.read); break;
+      case FileFormat::kCsv: *frame = ReadCsvMatrix(path, options_.read); break;
+      default: break;
+    }
+  }
+  frame->time_s = times_[i];
+}
+
+}  // namespace drumlab::thermography
