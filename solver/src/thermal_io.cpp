@@ -1,0 +1,310 @@
+// HDF5 form of stored thermal windows, curves and heat tallies (layout in docs/thermal.md).
+#include "thermal_io.h"
+
+#include <sstream>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "drumlab/core/errors.h"
+
+namespace drumlab::solver {
+
+namespace {
+
+std::string JoinLines(const std::vector<std::string>& names) {
+  std::string s;
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    if (k) s += '\n';
+    s += names[k];
+  }
+  return s;
+}
+
+std::vector<std::string> SplitLines(const std::string& s, std::size_t expected) {
+  std::vector<std::string> out;
+  if (expected == 0) return out;
+  std::stringstream in(s);
+  std::string line;
+  while (std::getline(in, line)) out.push_back(line);
+  if (s.empty() || s.back() == '\n') out.push_back("");
+  return out;
+}
+
+[[noreturn]] void Bad(const h5::Group& g, const std::string& object, const std::string& what) {
+  throw InputError(fmt::format("{}: {}/{}: {}", g.file(), g.path(), object, what));
+}
+
+std::vector<double> ReadExact(const h5::Group& g, const std::string& name, const h5::Dims& expected) {
+  if (!g.Exists(name)) Bad(g, name, "missing dataset");
+  h5::Dims dims;
+  std::vector<double> v = g.ReadDoubles(name, &dims);
+  if (dims != expected) {
+    Bad(g, name, fmt::format("shape {}, expected {}", fmt::join(dims, "x"), fmt::join(expected, "x")));
+  }
+  return v;
+}
+
+std::vector<std::int64_t> ReadExactInts(const h5::Group& g, const std::string& name, const h5::Dims& expected) {
+  if (!g.Exists(name)) Bad(g, name, "missing dataset");
+  h5::Dims dims;
+  std::vector<std::int64_t> v = g.ReadInts(name, &dims);
+  if (dims != expected) Bad(g, name, "has an unexpected shape");
+  return v;
+}
+
+}  // namespace
+
+void WriteThermalWindow(h5::Group& group, const ThermalWindow& w) {
+  const std::size_t n = w.particles();
+  const std::size_t nb = w.blocks.size();
+  group.SetAttribute("format", kThermalWindowFormat);
+  group.SetAttribute("format_version", kThermalWindowVersion);
+  group.SetAttribute("window_start_s", w.window_start_s);
+  group.SetAttribute("block_s", w.block_s);
+  group.SetAttribute("sample_interval_s", w.sample_interval_s);
+  group.SetAttribute("frames_per_block", static_cast<std::int64_t>(w.frames_per_block));
+  group.SetAttribute("particles", static_cast<std::int64_t>(n));
+  group.SetAttribute("blocks", static_cast<std::int64_t>(nb));
+
+  const ThermalGeometry& g = w.geometry;
+  h5::Group particles = group.CreateGroup("particles");
+  particles.WriteDoubles("radius_m", g.radius_m, {n}, "m");
+  particles.WriteDoubles("mass_kg", g.mass_kg, {n}, "kg");
+  std::vector<std::int64_t> mat(g.material.begin(), g.material.end());
+  particles.WriteInts("material", mat, {n});
+
+  h5::Group materials = group.CreateGroup("materials");
+  const std::size_t nm = g.materials.size();
+  std::vector<double> e(nm), er(nm), nu(nm), k(nm), c(nm);
+  std::vector<std::string> names;
+  for (std::size_t q = 0; q < nm; ++q) {
+    e[q] = g.materials[q].youngs_modulus_Pa;
+    er[q] = g.materials[q].youngs_modulus_real_Pa;
+    nu[q] = g.materials[q].poisson_ratio;
+    k[q] = g.materials[q].conductivity_W_mK;
+    c[q] = g.materials[q].heat_capacity_J_kgK;
+    names.push_back(g.materials[q].name);
+  }
+  materials.SetAttribute("names", JoinLines(names));
+  materials.WriteDoubles("youngs_modulus_Pa", e, {nm}, "Pa");
+  materials.WriteDoubles("youngs_modulus_real_Pa", er, {nm}, "Pa");
+  materials.WriteDoubles("poisson_ratio", nu, {nm});
+  materials.WriteDoubles("conductivity_W_mK", k, {nm}, "W/(m K)");
+  materials.WriteDoubles("heat_capacity_J_kgK", c, {nm}, "J/(kg K)");
+
+  h5::Group walls = group.CreateGroup("walls");
+  std::vector<std::string> wall_names;
+  std::vector<std::int64_t> wall_mat;
+  for (const auto& wall : g.walls) {
+    wall_names.push_back(wall.name);
+    wall_mat.push_back(wall.material);
+  }
+  walls.SetAttribute("names", JoinLines(wall_names));
+  walls.WriteInts("material", wall_mat, {wall_mat.size()});
+
+  h5::Group blocks = group.CreateGroup("blocks");
+  std::vector<double> covered(nb), wall_share(nb * kMechanisms), absorbed(nb * kMechanisms * kPartners * n),
+      speed(nb * n), sqrt_speed(nb * n);
+  std::vector<std::int64_t> offset(nb + 1, 0);
+  std::vector<std::int64_t> ci, cj;
+  std::vector<double> rg, rh;
+  for (std::size_t b = 0; b < nb; ++b) {
+    const ThermalWindow::Block& blk = w.blocks[b];
+    covered[b] = blk.covered_s;
+    for (int m = 0; m < kMechanisms; ++m) wall_share[b * kMechanisms + m] = blk.wall_share_J[m];
+    for (int q = 0; q < kMechanisms * kPartners; ++q) {
+      for (std::size_t p = 0; p < n; ++p) {
+        absorbed[(b * kMechanisms * kPartners + q) * n + p] = p < blk.absorbed_J[q].size() ? blk.absorbed_J[q][p] : 0.0;
+      }
+    }
+    for (std::size_t p = 0; p < n; ++p) {
+      speed[b * n + p] = p < blk.mean_speed_m_s.size() ? blk.mean_speed_m_s[p] : 0.0;
+      sqrt_speed[b * n + p] = p < blk.mean_sqrt_speed.size() ? blk.mean_sqrt_speed[p] : 0.0;
+    }
+    ci.insert(ci.end(), blk.i.begin(), blk.i.end());
+    cj.insert(cj.end(), blk.j.begin(), blk.j.end());
+    rg.insert(rg.end(), blk.rc_geometric_m.begin(), blk.rc_geometric_m.end());
+    rh.insert(rh.end(), blk.rc_hertz_m.begin(), blk.rc_hertz_m.end());
+    offset[b + 1] = static_cast<std::int64_t>(ci.size());
+  }
+  blocks.WriteDoubles("covered_s", covered, {nb}, "s");
+  blocks.WriteDoubles("wall_share_J", wall_share, {nb, static_cast<std::size_t>(kMechanisms)}, "J");
+  blocks.WriteDoubles("absorbed_J", absorbed, {nb, static_cast<std::size_t>(kMechanisms * kPartners), n}, "J");
+  blocks.WriteDoubles("mean_speed_m_s", speed, {nb, n}, "m/s");
+  blocks.WriteDoubles("mean_sqrt_speed", sqrt_speed, {nb, n}, "(m/s)^0.5");
+  blocks.WriteInts("contact_offset", offset, {nb + 1});
+  h5::Group contacts = group.CreateGroup("contacts");
+  const std::size_t nc = ci.size();
+  contacts.WriteInts("i", ci, {nc});
+  contacts.WriteInts("j", cj, {nc});
+  contacts.WriteDoubles("rc_geometric_m", rg, {nc}, "m");
+  contacts.WriteDoubles("rc_hertz_m", rh, {nc}, "m");
+}
+
+ThermalWindow ReadThermalWindow(const h5::Group& group) {
+  if (!group.HasAttribute("format") || group.StringAttribute("format") != kThermalWindowFormat) {
+    Bad(group, "", fmt::format("not a thermal window (attribute format != \"{}\")", kThermalWindowFormat));
+  }
+  const std::int64_t version = group.IntAttribute("format_version");
+  if (version != kThermalWindowVersion) {
+    Bad(group, "", fmt::format("format_version {}, expected {}", version, kThermalWindowVersion));
+  }
+  ThermalWindow w;
+  w.window_start_s = group.DoubleAttribute("window_start_s");
+  w.block_s = group.DoubleAttribute("block_s");
+  w.sample_interval_s = group.DoubleAttribute("sample_interval_s");
+  w.frames_per_block = static_cast<int>(group.IntAttribute("frames_per_block"));
+  const std::int64_t n64 = group.IntAttribute("particles");
+  const std::int64_t nb64 = group.IntAttribute("blocks");
+  if (n64 < 1 || nb64 < 1) Bad(group, "", "particles and blocks must be positive");
+  const auto n = static_cast<std::size_t>(n64);
+  const auto nb = static_cast<std::size_t>(nb64);
+
+  const h5::Group particles = group.OpenGroup("particles");
+  w.geometry.radius_m = ReadExact(particles, "radius_m", {n});
+  w.geometry.mass_kg = ReadExact(particles, "mass_kg", {n});
+  for (std::int64_t m : ReadExactInts(particles, "material", {n})) w.geometry.material.push_back(static_cast<int>(m));
+
+  const h5::Group materials = group.OpenGroup("materials");
+  h5::Dims dims;
+  const std::vector<double> e = materials.ReadDoubles("youngs_modulus_Pa", &dims);
+  if (dims.size() != 1 || dims[0] == 0) Bad(materials, "youngs_modulus_Pa", "expected a non-empty vector");
+  const std::size_t nm = dims[0];
+  const std::vector<double> er = ReadExact(materials, "youngs_modulus_real_Pa", {nm});
+  const std::vector<double> nu = ReadExact(materials, "poisson_ratio", {nm});
+  const std::vector<double> k = ReadExact(materials, "conductivity_W_mK", {nm});
+  const std::vector<double> c = ReadExact(materials, "heat_capacity_J_kgK", {nm});
+  std::vector<std::string> names = SplitLines(materials.StringAttribute("names"), nm);
+  if (names.size() != nm) Bad(materials, "", fmt::format("attribute names has {} lines, expected {}", names.size(), nm));
+  for (std::size_t q = 0; q < nm; ++q) {
+    w.geometry.materials.push_back({names[q], e[q], er[q], nu[q], k[q], c[q]});
+  }
+  for (int m : w.geometry.material) {
+    if (m < 0 || static_cast<std::size_t>(m) >= nm) Bad(particles, "material", fmt::format("index {} out of range", m));
+  }
+  const h5::Group walls = group.OpenGroup("walls");
+  const std::vector<std::int64_t> wall_mat = walls.ReadInts("material", &dims);
+  const std::vector<std::string> wall_names = SplitLines(walls.StringAttribute("names"), wall_mat.size());
+  if (wall_names.size() != wall_mat.size()) Bad(walls, "", "names and material differ in length");
+  for (std::size_t q = 0; q < wall_mat.size(); ++q) {
+    if (wall_mat[q] < 0 || static_cast<std::size_t>(wall_mat[q]) >= nm) Bad(walls, "material", "index out of range");
+    w.geometry.walls.push_back({wall_names[q], static_cast<int>(wall_mat[q])});
+  }
+
+  const h5::Group blocks = group.OpenGroup("blocks");
+  const std::vector<double> covered = ReadExact(blocks, "covered_s", {nb});
+  const std::vector<double> wall_share = ReadExact(blocks, "wall_share_J", {nb, static_cast<std::size_t>(kMechanisms)});
+  const std::vector<double> absorbed =
+      ReadExact(blocks, "absorbed_J", {nb, static_cast<std::size_t>(kMechanisms * kPartners), n});
+  const std::vector<double> speed = ReadExact(blocks, "mean_speed_m_s", {nb, n});
+  const std::vector<double> sqrt_speed = ReadExact(blocks, "mean_sqrt_speed", {nb, n});
+  const std::vector<std::int64_t> offset = ReadExactInts(blocks, "contact_offset", {nb + 1});
+  const h5::Group contacts = group.OpenGroup("contacts");
+  const std::size_t nc = static_cast<std::size_t>(offset.back());
+  const std::vector<std::int64_t> ci = ReadExactInts(contacts, "i", {nc});
+  const std::vector<std::int64_t> cj = ReadExactInts(contacts, "j", {nc});
+  const std::vector<double> rg = ReadExact(contacts, "rc_geometric_m", {nc});
+  const std::vector<double> rh = ReadExact(contacts, "rc_hertz_m", {nc});
+  const auto nw = static_cast<std::int64_t>(w.geometry.walls.size());
+  for (std::size_t b = 0; b < nb; ++b) {
+    ThermalWindow::Block blk;
+    blk.covered_s = covered[b];
+    for (int m = 0; m < kMechanisms; ++m) blk.wall_share_J[m] = wall_share[b * kMechanisms + m];
+    for (int q = 0; q < kMechanisms * kPartners; ++q) {
+      blk.absorbed_J[q].resize(n);
+      for (std::size_t p = 0; p < n; ++p) blk.absorbed_J[q][p] = absorbed[(b * kMechanisms * kPartners + q) * n + p];
+    }
+    blk.mean_speed_m_s.assign(speed.begin() + b * n, speed.begin() + (b + 1) * n);
+    blk.mean_sqrt_speed.assign(sqrt_speed.begin() + b * n, sqrt_speed.begin() + (b + 1) * n);
+    if (offset[b] > offset[b + 1] || offset[b] < 0) Bad(blocks, "contact_offset", "offsets must be non-decreasing");
+    for (auto q = static_cast<std::size_t>(offset[b]); q < static_cast<std::size_t>(offset[b + 1]); ++q) {
+      if (ci[q] < 0 || ci[q] >= n64 || cj[q] >= n64 || cj[q] < -nw) {
+        Bad(contacts, "i/j", fmt::format("contact {} has an out-of-range index", q));
+      }
+      blk.i.push_back(static_cast<std::int32_t>(ci[q]));
+      blk.j.push_back(static_cast<std::int32_t>(cj[q]));
+      blk.rc_geometric_m.push_back(static_cast<float>(rg[q]));
+      blk.rc_hertz_m.push_back(static_cast<float>(rh[q]));
+    }
+    w.blocks.push_back(std::move(blk));
+  }
+  return w;
+}
+
+void WriteThermalWindow(const std::filesystem::path& path, const ThermalWindow& window) {
+  h5::WriteAtomically(path, [&](h5::File& file) {
+    h5::Group g = file.CreateGroup("thermal_window");
+    WriteThermalWindow(g, window);
+  });
+}
+
+ThermalWindow ReadThermalWindow(const std::filesystem::path& path) {
+  const h5::File file = h5::File::OpenReadOnly(path);
+  if (!file.Exists("thermal_window")) {
+    throw InputError(fmt::format("{}: no group /thermal_window (not a stored thermal window)", path.string()));
+  }
+  return ReadThermalWindow(file.OpenGroup("thermal_window"));
+}
+
+void WriteThermalCurve(h5::Group& g, const ThermalCurve& c, double lambda) {
+  const std::size_t n = c.time_s.size();
+  g.SetAttribute("mode", c.mode);
+  g.SetAttribute("lambda", lambda);
+  g.SetAttribute("initial_temperature_K", c.initial_temperature_K);
+  g.SetAttribute("camera_gain", c.camera_gain);
+  g.SetAttribute("heat_capacity_J_K", c.total_heat_capacity_J_K);
+  g.WriteDoubles("time_s", c.time_s, {n}, "s");
+  g.WriteDoubles("mean_rise_K", c.MeanRise(lambda), {n}, "K");
+  g.WriteDoubles("measured_rise_K", c.MeasuredRise(lambda), {n}, "K");
+  std::vector<double> sd(n);
+  for (std::size_t k = 0; k < n; ++k) sd[k] = c.StdK(k, lambda);
+  g.WriteDoubles("std_K", sd, {n}, "K");
+  g.WriteDoubles("wall_rise_K", c.WallRise(lambda), {n}, "K");
+  g.WriteDoubles("mean_rise_ambient_K", c.mean_rise_ambient_K, {n}, "K");
+  g.WriteDoubles("mean_rise_source_K", c.mean_rise_source_K, {n}, "K");
+  g.WriteDoubles("variance_ambient_K2", c.variance_ambient_K2, {n}, "K^2");
+  g.WriteDoubles("variance_source_K2", c.variance_source_K2, {n}, "K^2");
+  g.WriteDoubles("covariance_K2", c.covariance_K2, {n}, "K^2");
+  g.WriteDoubles("wall_rise_ambient_K", c.wall_rise_ambient_K, {n}, "K");
+  g.WriteDoubles("wall_rise_source_K", c.wall_rise_source_K, {n}, "K");
+  if (!c.final_rise_source_K.empty()) {
+    const std::size_t np = c.final_rise_source_K.size();
+    g.WriteDoubles("final_temperature_K", c.FinalTemperatures_K(lambda), {np}, "K");
+    g.WriteDoubles("final_rise_ambient_K", c.final_rise_ambient_K, {np}, "K");
+    g.WriteDoubles("final_rise_source_K", c.final_rise_source_K, {np}, "K");
+  }
+  const HeatBalance b = c.Balance(lambda);
+  h5::Group hb = g.CreateGroup("heat_balance");
+  hb.SetAttribute("generated_absorbed_J", b.generated_absorbed_J);
+  hb.SetAttribute("generated_wall_J", b.generated_wall_J);
+  hb.SetAttribute("particles_to_walls_J", b.particles_to_walls_J);
+  hb.SetAttribute("particles_to_air_J", b.particles_to_air_J);
+  hb.SetAttribute("particles_radiated_J", b.particles_radiated_J);
+  hb.SetAttribute("walls_to_room_J", b.walls_to_room_J);
+  hb.SetAttribute("particle_energy_change_J", b.particle_energy_change_J);
+  hb.SetAttribute("wall_energy_change_J", b.wall_energy_change_J);
+  hb.SetAttribute("residual_J", b.Residual_J());
+}
+
+void WriteHeatTally(h5::Group& g, const HeatTally& t, double lambda) {
+  g.SetAttribute("lambda", lambda);
+  g.SetAttribute("covered_s", t.covered_s);
+  std::vector<double> total(kMechanisms * kPartners);
+  for (int k = 0; k < kMechanisms * kPartners; ++k) total[k] = lambda * t.generated_J[k];
+  g.WriteDoubles("generated_J", total, {static_cast<std::size_t>(kMechanisms), static_cast<std::size_t>(kPartners)}, "J");
+  g.SetAttribute("mechanisms", fmt::format("{}", fmt::join(kMechanismNames, "\n")));
+  g.SetAttribute("partners", fmt::format("{}", fmt::join(kPartnerNames, "\n")));
+  const std::size_t rows = t.series_time_s.size();
+  if (rows > 0) {
+    std::vector<double> series(rows * kMechanisms * kPartners);
+    for (std::size_t r = 0; r < rows; ++r) {
+      for (int k = 0; k < kMechanisms * kPartners; ++k) series[r * kMechanisms * kPartners + k] = lambda * t.series_generated_J[r][k];
+    }
+    g.WriteDoubles("series_time_s", t.series_time_s, {rows}, "s");
+    g.WriteDoubles("series_generated_J", series,
+                   {rows, static_cast<std::size_t>(kMechanisms), static_cast<std::size_t>(kPartners)}, "J");
+  }
+}
+
+}  // namespace drumlab::solver

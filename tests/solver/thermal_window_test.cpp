@@ -1,0 +1,189 @@
+// Stored windows: recording, replay against direct, the HDF5 form, the lumped reduction.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "drumlab/core/errors.h"
+#include "drumlab/solver/thermal.h"
+#include "thermal_test_util.h"
+
+namespace drumlab::solver {
+namespace {
+
+using testing::Contact;
+using testing::EmptyFrame;
+using testing::PaperGeometry;
+using testing::WallContact;
+
+// A pseudo-periodic "flow": contacts appear and vanish, heat pulses move around.
+std::vector<ContactFrame> SyntheticCycle(const ThermalGeometry& g, int frames, double interval, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const int n = static_cast<int>(g.radius_m.size());
+  std::vector<ContactFrame> out;
+  for (int k = 0; k < frames; ++k) {
+    ContactFrame f = EmptyFrame(g, (k + 1) * interval, interval);
+    for (int i = 0; i < n; ++i) {
+      const int j = (i + 1 + k % 3) % n;
+      if (u(rng) < 0.7 && i != j) f.contacts.push_back(Contact(std::min(i, j), std::max(i, j), 4e-5 * u(rng)));
+      if (u(rng) < 0.5) f.contacts.push_back(WallContact(i, i % 3, 3e-5 * u(rng)));
+      f.absorbed_J[HeatIndex(Mechanism::kSliding, Partner::kParticleParticle)][i] = static_cast<float>(2e-5 * u(rng));
+      f.absorbed_J[HeatIndex(Mechanism::kViscous, Partner::kParticleWall)][i] = static_cast<float>(1e-5 * u(rng));
+      f.speed_m_s[i] = static_cast<float>(0.5 * u(rng));
+    }
+    f.wall_share_J = {1e-5 * u(rng), 0.0, 2e-6};
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+TEST(ThermalWindow, RecorderMergesContactsAndSumsEnergies) {
+  const ThermalGeometry g = PaperGeometry(3);
+  WindowRecorder rec(g, 4, 0.01);
+  for (int k = 0; k < 9; ++k) {  // two full blocks and one frame that is dropped
+    ContactFrame f = EmptyFrame(g, 0.01 * (k + 1), 0.01);
+    f.contacts.push_back(Contact(1, 0, 2e-5));  // reversed order: merged with (0, 1)
+    if (k % 2 == 0) f.contacts.push_back(WallContact(2, 1, 1e-5));
+    f.absorbed_J[HeatIndex(Mechanism::kRolling, Partner::kParticleWall)][2] = 1e-3f;
+    f.speed_m_s[0] = 0.25f;
+    f.wall_share_J[2] = 0.5e-3;
+    rec.Add(f);
+  }
+  const ThermalWindow w = rec.Finish();
+  ASSERT_EQ(w.blocks.size(), 2u);
+  EXPECT_NEAR(w.length_s(), 0.08, 1e-12);
+  EXPECT_NEAR(w.block_s, 0.04, 1e-15);
+  const ThermalWindow::Block& b = w.blocks[0];
+  ASSERT_EQ(b.i.size(), 2u);
+  // Sorted by key: the wall pair (2, -2) comes after (0, 1) because -2 is a large unsigned.
+  EXPECT_EQ(b.i[0], 0);
+  EXPECT_EQ(b.j[0], 1);
+  EXPECT_NEAR(b.rc_geometric_m[0], GeometricContactRadius(g.radius_m[0], g.radius_m[1], 2e-5), 1e-9);
+  EXPECT_EQ(b.i[1], 2);
+  EXPECT_EQ(b.j[1], -2);
+  // Present in 2 of 4 frames: the block mean radius is half.
+  EXPECT_NEAR(b.rc_geometric_m[1], 0.5 * GeometricWallContactRadius(g.radius_m[2], 1e-5), 1e-9);
+  EXPECT_NEAR(b.absorbed_J[HeatIndex(Mechanism::kRolling, Partner::kParticleWall)][2], 4e-3, 1e-9);
+  EXPECT_NEAR(b.mean_sqrt_speed[0], 0.5, 1e-7);
+  const HeatTally t = w.Tally();
+  EXPECT_NEAR(t.generated_J[HeatIndex(Mechanism::kRolling, Partner::kParticleWall)], 8 * 1e-3, 1e-9);
+  EXPECT_NEAR(t.generated_J[HeatIndex(Mechanism::kViscous, Partner::kParticleWall)], 8 * 0.5e-3, 1e-12);
+  EXPECT_NEAR(t.Total_J(), 8 * 1.5e-3, 1e-9);
+  EXPECT_NEAR(t.PartnerShares()[static_cast<int>(Partner::kParticleWall)], 1.0, 1e-12);
+}
+
+// With one frame per block, replaying a cycle is the same computation as direct mode fed with
+// the same cycle repeatedly.
+TEST(ThermalWindow, ReplayOfOneFramePerBlockEqualsDirect) {
+  const ThermalGeometry g = PaperGeometry(10);
+  const auto cycle = SyntheticCycle(g, 20, 0.05, 3);
+  ThermalConfig thermal;
+  thermal.output_interval_s = 0.5;
+  EffectsConfig effects;
+  effects.convection.enabled = true;
+  effects.convection.model = "ranz_marshall";
+  WindowRecorder rec(g, 1, 0.05);
+  for (const auto& f : cycle) rec.Add(f);
+  const ThermalWindow w = rec.Finish();
+  DirectThermal direct(g, thermal, effects);
+  for (int rep = 0; rep < 5; ++rep) {
+    for (const auto& f : cycle) direct.Consume(f);
+  }
+  const ThermalCurve d = direct.Finish();
+  const ThermalCurve r = IntegrateReplay(w, thermal, effects, 5.0);
+  ASSERT_EQ(d.time_s.size(), r.time_s.size());
+  for (std::size_t k = 0; k < d.time_s.size(); ++k) {
+    EXPECT_NEAR(d.time_s[k], r.time_s[k], 1e-9);
+    // float storage of radii and speeds in the window
+    EXPECT_NEAR(d.MeanRise(k, 1.0), r.MeanRise(k, 1.0), 1e-6 * std::abs(d.MeanRise(k, 1.0)) + 1e-12);
+  }
+}
+
+// Coarser thermal steps (block-averaged conductances, exact energies) change the mean rise very
+// little: the mean is set by the energy balance.
+TEST(ThermalWindow, BlockAveragingKeepsTheMeanRise) {
+  const ThermalGeometry g = PaperGeometry(10);
+  const auto cycle = SyntheticCycle(g, 40, 0.01, 5);
+  ThermalConfig thermal;
+  thermal.output_interval_s = 10.0;
+  WindowRecorder fine(g, 1, 0.01), coarse(g, 20, 0.01);
+  for (const auto& f : cycle) {
+    fine.Add(f);
+    coarse.Add(f);
+  }
+  const ThermalCurve a = IntegrateReplay(fine.Finish(), thermal, EffectsConfig{}, 60.0);
+  const ThermalCurve b = IntegrateReplay(coarse.Finish(), thermal, EffectsConfig{}, 60.0);
+  const std::size_t last = a.time_s.size() - 1;
+  EXPECT_NEAR(b.MeanRise(last, 1.0) / a.MeanRise(last, 1.0), 1.0, 1e-3);
+  EXPECT_NEAR(a.source.generated_absorbed_J, b.source.generated_absorbed_J, 1e-9 * a.source.generated_absorbed_J);
+}
+
+TEST(ThermalWindow, LumpedMatchesReplayForAWellMixedBed) {
+  const ThermalGeometry g = PaperGeometry(10);
+  const auto cycle = SyntheticCycle(g, 40, 0.01, 9);
+  WindowRecorder rec(g, 10, 0.01);
+  for (const auto& f : cycle) rec.Add(f);
+  const ThermalWindow w = rec.Finish();
+  ThermalConfig thermal;
+  thermal.output_interval_s = 60.0;
+  EffectsConfig effects;
+  effects.convection.enabled = true;
+  const ThermalCurve r = IntegrateReplay(w, thermal, effects, 1800.0);
+  const LumpedModel m = LumpedModelFromWindow(w, thermal);
+  const ThermalCurve l = LumpedCurve(m, thermal, effects, r.time_s);
+  EXPECT_NEAR(m.heat_capacity_J_K, 10 * g.mass_kg[0] * 460.0, 1e-12);
+  EXPECT_NEAR(m.absorbed_power_W * w.length_s(), w.Tally().absorbed_J[0] + w.Tally().absorbed_J[5], 1e-9);
+  const std::size_t last = r.time_s.size() - 1;
+  // Synthetic contacts move heat between particles quickly; the bed is nearly uniform.
+  EXPECT_NEAR(l.MeanRise(last, 1.0) / r.MeanRise(last, 1.0), 1.0, 0.03);
+}
+
+TEST(ThermalWindow, Hdf5RoundTripReproducesTheReplay) {
+  const ThermalGeometry g = PaperGeometry(7);
+  const auto cycle = SyntheticCycle(g, 12, 0.02, 11);
+  WindowRecorder rec(g, 3, 0.02);
+  for (const auto& f : cycle) rec.Add(f);
+  const ThermalWindow w = rec.Finish();
+  const auto path = std::filesystem::path(DRUMLAB_BINARY_DIR) / "tests" / "thermal_window_roundtrip.h5";
+  WriteThermalWindow(path, w);
+  const ThermalWindow back = ReadThermalWindow(path);
+  ASSERT_EQ(back.blocks.size(), w.blocks.size());
+  EXPECT_EQ(back.frames_per_block, 3);
+  EXPECT_EQ(back.geometry.walls.size(), 3u);
+  EXPECT_EQ(back.geometry.walls[2].name, "front_wall");
+  EXPECT_EQ(back.geometry.materials[3].name, "wood_sandpaper");
+  ThermalConfig thermal;
+  const ThermalCurve a = IntegrateReplay(w, thermal, EffectsConfig{}, 100.0);
+  const ThermalCurve b = IntegrateReplay(back, thermal, EffectsConfig{}, 100.0);
+  for (std::size_t k = 0; k < a.time_s.size(); ++k) EXPECT_EQ(a.MeanRise(k, 1.0), b.MeanRise(k, 1.0));
+  std::filesystem::remove(path);
+}
+
+TEST(ThermalWindow, ReadingSomethingElseNamesTheFile) {
+  const auto path = std::filesystem::path(DRUMLAB_BINARY_DIR) / "tests" / "not_a_window.h5";
+  {
+    std::ofstream out(path);
+    out << "plain text";
+  }
+  try {
+    ReadThermalWindow(path);
+    FAIL() << "expected an error";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("not_a_window.h5"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(ThermalWindow, EmptyWindowIsRefused) {
+  const ThermalGeometry g = PaperGeometry(2);
+  WindowRecorder rec(g, 5, 0.01);
+  rec.Add(EmptyFrame(g, 0.01, 0.01));
+  EXPECT_THROW(rec.Finish(), RuntimeFailure);
+  EXPECT_THROW(WindowRecorder(g, 0, 0.01), UsageError);
+}
+
+}  // namespace
+}  // namespace drumlab::solver
