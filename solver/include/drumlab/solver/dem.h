@@ -28,12 +28,9 @@
 
 #include "drumlab/solver/config.h"
 #include "drumlab/solver/thermal_frame.h"
+#include "drumlab/solver/vec3.h"
 
 namespace drumlab::solver {
-
-struct Vec3 {
-  double x = 0.0, y = 0.0, z = 0.0;
-};
 
 // Read-only view of the particles (structure of arrays, index = particle id, stable for a run).
 struct ParticleView {

@@ -1,0 +1,1031 @@
+// DEM engine: neighbour search, contact kernels (paper eqs. 4-5), integration, bookkeeping.
+#include "drumlab/solver/engine.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numbers>
+#include <numeric>
+
+#include <fmt/format.h>
+
+#include "drumlab/core/errors.h"
+#include "drumlab/solver/contact_law.h"
+#include "dem_internal.h"
+
+namespace drumlab::solver {
+
+using internal::ClosestOnTriangle;
+using internal::ContactConst;
+using internal::TriangleRegion;
+
+namespace {
+
+constexpr std::int64_t kKeyShift = 24;  // key = wall << 24 | triangle
+
+// Per-thread scratch, padded so threads do not share cache lines for the scalars.
+struct alignas(64) ThreadScalars {
+  std::array<double, kMechanisms * kPartners> dissipated{};
+  std::array<double, kMechanisms> wall_share{};
+  double input_work = 0.0;
+  double max_ratio = 0.0;
+  int max_ratio_particle = -1;
+  double max_disp2 = 0.0;
+  int fail_particle = -1;
+  int fail_cause = 0;  // 1 NaN, 2 outside, 3 overlap
+};
+
+struct ThreadForces {
+  std::vector<Vec3> f, t;
+  std::array<std::vector<double>, kMechanisms> heat;  // particle-particle heat per mechanism
+};
+
+struct WallHit {
+  std::int64_t key = -1;
+  int wall = 0;
+  Vec3 normal;  // from the particle centre towards the wall (lab frame)
+  Vec3 point;   // contact point (lab frame)
+  double overlap = 0.0;
+};
+
+inline Vec3 RotateZ(Vec3 a, double c, double s) { return {c * a.x - s * a.y, s * a.x + c * a.y, a.z}; }
+
+}  // namespace
+
+struct DemEngine::Impl {
+  EngineOptions opt;
+  std::vector<WallSpec> walls;
+  EngineState s;
+  EngineState checkpoint;
+  bool checkpoint_valid = false;
+  bool neighbours_valid = false;
+  std::vector<Vec3> vp, wp;  // velocity estimates at the force evaluation
+  std::vector<ThreadForces> buffers;
+  std::vector<ThreadScalars> scalars;
+  // contact constants per material pair and per (particle material, wall)
+  std::vector<ContactConst> pp_const;  // [mi * nm + mj]
+  std::vector<ContactConst> pw_const;  // [mi * nw + wall]
+  int nm = 0;
+  bool tsuji = false;
+  bool rolling = true;
+  bool lever_min = true;
+  double max_radius = 0.0;
+  bool has_mesh = false;
+  // mesh triangle grid in the wall frame
+  struct MeshGrid {
+    Vec3 lo;
+    double cell = 1.0;
+    int nx = 0, ny = 0, nz = 0;
+    std::vector<std::int32_t> start;  // nx*ny*nz + 1
+    std::vector<std::int64_t> items;  // wall << 24 | tri
+  } grid;
+  std::vector<std::uint32_t> stamp;
+  std::uint32_t stamp_value = 0;
+  std::vector<std::int64_t> stamp_keys;
+  // lab-frame planes for this step
+  std::vector<Vec3> plane_n, plane_p;
+  double cos_a = 1.0, sin_a = 0.0;
+
+  explicit Impl(EngineOptions o) : opt(std::move(o)) {
+    if (opt.threads < 1) opt.threads = 1;
+    tsuji = opt.damping == "tsuji";
+    rolling = opt.rolling != "none";
+    lever_min = opt.rolling_lever_arm != "effective_radius";
+    nm = static_cast<int>(opt.materials.size());
+    if (nm == 0) throw UsageError("DemEngine: no materials given");
+    for (auto& h : s.heat_J) h.clear();
+    BuildPairConstants();
+  }
+
+  ContactConst MakeConst(const Material& a, const Material& b, const PairCoefficients& pc, bool wall) const {
+    ContactConst c;
+    c.e_star = EffectiveYoung(a.youngs_modulus_Pa, a.poisson_ratio, b.youngs_modulus_Pa, b.poisson_ratio);
+    c.g_star = EffectiveShear(a.youngs_modulus_Pa, a.poisson_ratio, b.youngs_modulus_Pa, b.poisson_ratio);
+    c.damp = tsuji ? TsujiEta(pc.restitution) : ThorntonGamma(pc.restitution);
+    c.mu_s = std::max(pc.static_friction, pc.dynamic_friction);
+    c.mu_d = pc.dynamic_friction;
+    c.mu_r = rolling ? pc.rolling_friction : 0.0;
+    if (opt.partition == "conductivity") {
+      c.share_i = a.conductivity_W_mK / (a.conductivity_W_mK + b.conductivity_W_mK);
+    } else {
+      c.share_i = 0.5;
+    }
+    (void)wall;
+    return c;
+  }
+
+  void BuildPairConstants() {
+    pp_const.assign(static_cast<std::size_t>(nm * nm), {});
+    for (int a = 0; a < nm; ++a)
+      for (int b = 0; b < nm; ++b)
+        pp_const[a * nm + b] = MakeConst(opt.materials[a], opt.materials[b], opt.particle_particle, false);
+    const int nw = static_cast<int>(walls.size());
+    pw_const.assign(static_cast<std::size_t>(nm * std::max(nw, 1)), {});
+    for (int a = 0; a < nm; ++a)
+      for (int w = 0; w < nw; ++w)
+        pw_const[a * nw + w] =
+            MakeConst(opt.materials[a], opt.materials[walls[w].material], opt.particle_wall, true);
+  }
+
+  std::size_t n() const { return s.x.size(); }
+
+  void EnsureBuffers() {
+    const std::size_t np = n();
+    const int nt = opt.threads;
+    if (static_cast<int>(buffers.size()) != nt || (nt > 0 && buffers[0].f.size() != np)) {
+      buffers.assign(nt, {});
+      for (auto& b : buffers) {
+        b.f.assign(np, {});
+        b.t.assign(np, {});
+        for (auto& h : b.heat) h.assign(np, 0.0);
+      }
+    }
+    scalars.assign(nt, {});
+    vp.resize(np);
+    wp.resize(np);
+    for (auto& h : s.heat_J) h.resize(np, 0.0);
+    s.dissipated_J.resize(np, 0.0);
+    s.wall_key.resize(np * kWallSlots, -1);
+    s.wall_history.resize(np * kWallSlots);
+    stamp.resize(std::max<std::size_t>(stamp.size(), 1));
+  }
+
+  // ---- neighbour search ------------------------------------------------------------------
+  void BuildMeshGrid() {
+    has_mesh = false;
+    Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    std::size_t total = 0;
+    for (const auto& w : walls) {
+      if (w.kind != WallSpec::Kind::kMesh) continue;
+      has_mesh = true;
+      total += w.mesh.triangles.size();
+      for (const auto& t : w.mesh.triangles)
+        for (const auto& v : t) {
+          lo = {std::min(lo.x, v.x), std::min(lo.y, v.y), std::min(lo.z, v.z)};
+          hi = {std::max(hi.x, v.x), std::max(hi.y, v.y), std::max(hi.z, v.z)};
+        }
+    }
+    if (!has_mesh) return;
+    const double reach = max_radius + opt.skin_m;
+    grid.cell = std::max(2.0 * reach, 1e-9);
+    grid.lo = lo - Vec3{reach, reach, reach};
+    const Vec3 ext = hi - lo + Vec3{2 * reach, 2 * reach, 2 * reach};
+    // Keep the grid below ~2e6 cells.
+    while ((ext.x / grid.cell + 1) * (ext.y / grid.cell + 1) * (ext.z / grid.cell + 1) > 2e6) grid.cell *= 1.5;
+    grid.nx = static_cast<int>(ext.x / grid.cell) + 1;
+    grid.ny = static_cast<int>(ext.y / grid.cell) + 1;
+    grid.nz = static_cast<int>(ext.z / grid.cell) + 1;
+    const std::size_t cells = static_cast<std::size_t>(grid.nx) * grid.ny * grid.nz;
+    std::vector<std::vector<std::int64_t>> lists(cells);
+    for (int wi = 0; wi < static_cast<int>(walls.size()); ++wi) {
+      const auto& w = walls[wi];
+      if (w.kind != WallSpec::Kind::kMesh) continue;
+      for (std::size_t ti = 0; ti < w.mesh.triangles.size(); ++ti) {
+        const auto& t = w.mesh.triangles[ti];
+        Vec3 a{std::min({t[0].x, t[1].x, t[2].x}), std::min({t[0].y, t[1].y, t[2].y}),
+               std::min({t[0].z, t[1].z, t[2].z})};
+        Vec3 b{std::max({t[0].x, t[1].x, t[2].x}), std::max({t[0].y, t[1].y, t[2].y}),
+               std::max({t[0].z, t[1].z, t[2].z})};
+        const int x0 = CellIndex(a.x - grid.lo.x, grid.nx), x1 = CellIndex(b.x - grid.lo.x, grid.nx);
+        const int y0 = CellIndex(a.y - grid.lo.y, grid.ny), y1 = CellIndex(b.y - grid.lo.y, grid.ny);
+        const int z0 = CellIndex(a.z - grid.lo.z, grid.nz), z1 = CellIndex(b.z - grid.lo.z, grid.nz);
+        for (int cx = x0; cx <= x1; ++cx)
+          for (int cy = y0; cy <= y1; ++cy)
+            for (int cz = z0; cz <= z1; ++cz)
+              lists[(static_cast<std::size_t>(cz) * grid.ny + cy) * grid.nx + cx].push_back(
+                  (static_cast<std::int64_t>(wi) << kKeyShift) | static_cast<std::int64_t>(ti));
+      }
+    }
+    grid.start.assign(cells + 1, 0);
+    grid.items.clear();
+    grid.items.reserve(total * 4);
+    for (std::size_t c = 0; c < cells; ++c) {
+      grid.start[c] = static_cast<std::int32_t>(grid.items.size());
+      grid.items.insert(grid.items.end(), lists[c].begin(), lists[c].end());
+    }
+    grid.start[cells] = static_cast<std::int32_t>(grid.items.size());
+  }
+
+  int CellIndex(double offset, int count) const {
+    const int c = static_cast<int>(std::floor(offset / grid.cell));
+    return std::clamp(c, 0, count - 1);
+  }
+
+  const std::array<Vec3, 3>& Triangle(std::int64_t key) const {
+    return walls[key >> kKeyShift].mesh.triangles[key & ((std::int64_t{1} << kKeyShift) - 1)];
+  }
+
+  void BuildMeshCandidates() {
+    const std::size_t np = n();
+    s.mesh_candidates_offset.assign(np + 1, 0);
+    s.mesh_candidates.clear();
+    if (!has_mesh) return;
+    const double c = std::cos(s.wall_angle_rad), sn = std::sin(s.wall_angle_rad);
+    std::int64_t total_items = 0;
+    for (std::size_t i = 0; i < np; ++i) {
+      s.mesh_candidates_offset[i] = static_cast<std::int32_t>(s.mesh_candidates.size());
+      const Vec3 p = RotateZ(s.x[i], c, -sn);  // wall frame
+      const double reach = s.radius[i] + opt.skin_m;
+      const int x0 = CellIndex(p.x - reach - grid.lo.x, grid.nx), x1 = CellIndex(p.x + reach - grid.lo.x, grid.nx);
+      const int y0 = CellIndex(p.y - reach - grid.lo.y, grid.ny), y1 = CellIndex(p.y + reach - grid.lo.y, grid.ny);
+      const int z0 = CellIndex(p.z - reach - grid.lo.z, grid.nz), z1 = CellIndex(p.z + reach - grid.lo.z, grid.nz);
+      stamp_keys.clear();
+      for (int cz = z0; cz <= z1; ++cz)
+        for (int cy = y0; cy <= y1; ++cy)
+          for (int cx = x0; cx <= x1; ++cx) {
+            const std::size_t cell = (static_cast<std::size_t>(cz) * grid.ny + cy) * grid.nx + cx;
+            for (std::int32_t k = grid.start[cell]; k < grid.start[cell + 1]; ++k) stamp_keys.push_back(grid.items[k]);
+          }
+      std::sort(stamp_keys.begin(), stamp_keys.end());
+      stamp_keys.erase(std::unique(stamp_keys.begin(), stamp_keys.end()), stamp_keys.end());
+      total_items += static_cast<std::int64_t>(stamp_keys.size());
+      for (std::int64_t key : stamp_keys) {
+        const auto& t = Triangle(key);
+        TriangleRegion region;
+        const Vec3 q = ClosestOnTriangle(p, t[0], t[1], t[2], &region);
+        if (Norm2(q - p) <= reach * reach) s.mesh_candidates.push_back(static_cast<std::int32_t>(key));
+      }
+      (void)total_items;
+    }
+    s.mesh_candidates_offset[np] = static_cast<std::int32_t>(s.mesh_candidates.size());
+  }
+
+  void BuildNeighbours() {
+    const std::size_t np = n();
+    max_radius = 0.0;
+    for (double r : s.radius) max_radius = std::max(max_radius, r);
+    std::vector<std::int32_t> new_i, new_j;
+    if (np > 1) {
+      Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+      for (const auto& p : s.x) {
+        lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+        hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+      }
+      double cell = 2.0 * max_radius + opt.skin_m;
+      const Vec3 ext = hi - lo;
+      while ((ext.x / cell + 1) * (ext.y / cell + 1) * (ext.z / cell + 1) > 4.0 * static_cast<double>(np) + 1e5)
+        cell *= 1.5;
+      const int nx = static_cast<int>(ext.x / cell) + 1, ny = static_cast<int>(ext.y / cell) + 1,
+                nz = static_cast<int>(ext.z / cell) + 1;
+      const std::size_t cells = static_cast<std::size_t>(nx) * ny * nz;
+      std::vector<std::int32_t> head(cells, -1), next(np, -1), cell_of(np);
+      for (std::size_t i = np; i-- > 0;) {
+        const int cx = std::min(nx - 1, static_cast<int>((s.x[i].x - lo.x) / cell));
+        const int cy = std::min(ny - 1, static_cast<int>((s.x[i].y - lo.y) / cell));
+        const int cz = std::min(nz - 1, static_cast<int>((s.x[i].z - lo.z) / cell));
+        const std::size_t c = (static_cast<std::size_t>(cz) * ny + cy) * nx + cx;
+        cell_of[i] = static_cast<std::int32_t>(c);
+        next[i] = head[c];
+        head[c] = static_cast<std::int32_t>(i);
+      }
+      std::vector<std::int32_t> mine;
+      new_i.reserve(np * 8);
+      new_j.reserve(np * 8);
+      for (std::size_t i = 0; i < np; ++i) {
+        const std::size_t c = static_cast<std::size_t>(cell_of[i]);
+        const int cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny),
+                  cz = static_cast<int>(c / (static_cast<std::size_t>(nx) * ny));
+        mine.clear();
+        for (int dz = -1; dz <= 1; ++dz) {
+          const int z = cz + dz;
+          if (z < 0 || z >= nz) continue;
+          for (int dy = -1; dy <= 1; ++dy) {
+            const int y = cy + dy;
+            if (y < 0 || y >= ny) continue;
+            for (int dx = -1; dx <= 1; ++dx) {
+              const int x = cx + dx;
+              if (x < 0 || x >= nx) continue;
+              for (std::int32_t j = head[(static_cast<std::size_t>(z) * ny + y) * nx + x]; j >= 0; j = next[j]) {
+                if (static_cast<std::size_t>(j) <= i) continue;
+                const double reach = s.radius[i] + s.radius[j] + opt.skin_m;
+                if (Norm2(s.x[j] - s.x[i]) < reach * reach) mine.push_back(j);
+              }
+            }
+          }
+        }
+        std::sort(mine.begin(), mine.end());
+        for (std::int32_t j : mine) {
+          new_i.push_back(static_cast<std::int32_t>(i));
+          new_j.push_back(j);
+        }
+      }
+    }
+    // Carry the contact history over (both lists are sorted by (i, j)).
+    std::vector<ContactHistory> new_h(new_i.size());
+    std::size_t o = 0;
+    const std::size_t no = s.pair_i.size();
+    for (std::size_t k = 0; k < new_i.size(); ++k) {
+      while (o < no && (s.pair_i[o] < new_i[k] || (s.pair_i[o] == new_i[k] && s.pair_j[o] < new_j[k]))) ++o;
+      if (o < no && s.pair_i[o] == new_i[k] && s.pair_j[o] == new_j[k]) new_h[k] = s.pair_history[o];
+    }
+    s.pair_i = std::move(new_i);
+    s.pair_j = std::move(new_j);
+    s.pair_history = std::move(new_h);
+    s.x_ref = s.x;
+    if (has_mesh) {
+      const double c = std::cos(s.wall_angle_rad), sn = std::sin(s.wall_angle_rad);
+      s.x_ref_wall.resize(np);
+      for (std::size_t i = 0; i < np; ++i) s.x_ref_wall[i] = RotateZ(s.x[i], c, -sn);
+      BuildMeshCandidates();
+    } else {
+      s.x_ref_wall.clear();
+      s.mesh_candidates_offset.assign(np + 1, 0);
+      s.mesh_candidates.clear();
+    }
+    ++s.rebuilds;
+    neighbours_valid = true;
+  }
+
+  // ---- the step -----------------------------------------------------------------------------
+  void PrepareWalls() {
+    cos_a = std::cos(s.wall_angle_rad);
+    sin_a = std::sin(s.wall_angle_rad);
+    plane_n.resize(walls.size());
+    plane_p.resize(walls.size());
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+      if (walls[w].kind != WallSpec::Kind::kPlane) continue;
+      plane_n[w] = RotateZ(walls[w].normal, cos_a, sin_a);
+      plane_p[w] = RotateZ(walls[w].point, cos_a, sin_a);
+    }
+  }
+
+  // Wall hits of particle i at the current positions (lab frame).
+  int FindWallHits(std::size_t i, WallHit* hits, int capacity) const {
+    int count = 0;
+    const Vec3 x = s.x[i];
+    const double r = s.radius[i];
+    for (int w = 0; w < static_cast<int>(walls.size()); ++w) {
+      const auto& wall = walls[w];
+      if (wall.kind == WallSpec::Kind::kPlane) {
+        const double h = Dot(x - plane_p[w], plane_n[w]);
+        if (h < r && count < capacity) {
+          hits[count++] = {static_cast<std::int64_t>(w) << kKeyShift, w, -plane_n[w], x - h * plane_n[w], r - h};
+        }
+      } else if (wall.kind == WallSpec::Kind::kCylinder) {
+        const double r2 = x.x * x.x + x.y * x.y;
+        const double inner = wall.radius_m - r;
+        if (inner < 0 || r2 > inner * inner) {
+          const double rho = std::sqrt(r2);
+          if (rho > 0 && count < capacity) {
+            const Vec3 nrm{x.x / rho, x.y / rho, 0.0};
+            hits[count++] = {static_cast<std::int64_t>(w) << kKeyShift, w, nrm,
+                             Vec3{nrm.x * wall.radius_m, nrm.y * wall.radius_m, x.z}, rho + r - wall.radius_m};
+          }
+        }
+      }
+    }
+    if (!has_mesh) return count;
+    // Mesh walls: candidates from the last build, in the wall frame.
+    const Vec3 p = RotateZ(x, cos_a, -sin_a);
+    const int first_mesh = count;
+    struct MeshHit {
+      std::int64_t key;
+      Vec3 q;
+      double d2;
+      bool face;
+    };
+    MeshHit local[32];
+    int nl = 0;
+    for (std::int32_t k = s.mesh_candidates_offset[i]; k < s.mesh_candidates_offset[i + 1]; ++k) {
+      const std::int64_t key = s.mesh_candidates[k];
+      const auto& t = Triangle(key);
+      TriangleRegion region;
+      const Vec3 q = ClosestOnTriangle(p, t[0], t[1], t[2], &region);
+      const double d2 = Norm2(q - p);
+      if (d2 >= r * r || d2 <= 0 || nl >= 32) continue;
+      local[nl++] = {key, q, d2, region == TriangleRegion::kFace};
+    }
+    // Edge and vertex hits of a wall with a face hit are the same contact seen from a neighbour;
+    // edge/vertex hits at the same point (shared edges, fan centres) count once.
+    for (int a = 0; a < nl; ++a) {
+      const int wall_a = static_cast<int>(local[a].key >> kKeyShift);
+      bool keep = true;
+      if (!local[a].face) {
+        for (int b = 0; b < nl && keep; ++b) {
+          if (b == a || (local[b].key >> kKeyShift) != wall_a) continue;
+          if (local[b].face) keep = false;
+          else if (b < a && Norm2(local[b].q - local[a].q) <= 1e-18 + 1e-12 * local[a].d2) keep = false;
+        }
+      }
+      if (!keep || count >= capacity) continue;
+      const double d = std::sqrt(local[a].d2);
+      const Vec3 nw = (1.0 / d) * (local[a].q - p);
+      hits[count++] = {local[a].key, wall_a, RotateZ(nw, cos_a, sin_a), RotateZ(local[a].q, cos_a, sin_a), r - d};
+    }
+    (void)first_mesh;
+    return count;
+  }
+
+  // Normal + tangential force of one contact (Hertz + Thornton/Tsuji damping + Mindlin with
+  // history + Coulomb). `vrel` is the velocity of i relative to the partner at the contact point,
+  // `n` points from i towards the partner. Returns the force on i.
+  struct KernelOut {
+    Vec3 force;     // on i
+    Vec3 ft;        // tangential part (for torques)
+    double fn = 0;  // total normal force (>= 0)
+    double d_vis = 0;
+    double d_slide = 0;
+  };
+
+  inline void Kernel(const ContactConst& c, double r_eff, double m_eff, double delta, Vec3 n, Vec3 vrel,
+                     ContactHistory& h, KernelOut& o) const {
+    const double dt = opt.time_step_s;
+    const double sqrt_d = std::sqrt(delta);
+    const double sqrt_rd = std::sqrt(r_eff) * sqrt_d;
+    const double kn = 2.0 * c.e_star * sqrt_rd;     // tangent normal stiffness
+    const double fel = (2.0 / 3.0) * kn * delta;    // Hertz (4/3) E* sqrt(R*) delta^1.5
+    const double kt = 8.0 * c.g_star * sqrt_rd;     // Mindlin tangential stiffness
+    double cn, ct;
+    if (!tsuji) {
+      // Thornton 2013: c = 2 gamma sqrt(m* K), same gamma tangentially (Kratos, Yade).
+      cn = 2.0 * c.damp * std::sqrt(m_eff * kn);
+      ct = cn * std::sqrt(kt / kn);
+    } else {
+      cn = c.damp * std::sqrt(m_eff * (4.0 / 3.0) * c.e_star * std::sqrt(r_eff)) * std::sqrt(sqrt_d);
+      ct = cn * std::sqrt(kt / kn);
+    }
+    const double ddot = Dot(vrel, n);  // approach rate
+    double fvis = cn * ddot;
+    double fn = fel + fvis;
+    if (fn < 0.0 && !tsuji) {  // no attraction (the Thornton fit assumes F_n >= 0)
+      fvis = -fel;
+      fn = 0.0;
+    }
+    o.d_vis = fvis * ddot * dt;
+    const Vec3 vt = vrel - ddot * n;
+    Vec3 ft{};
+    if (h.overlap_m > 0.0) {
+      ft = h.tangential_force_N;
+      // Unloading: scale with the stiffness, K_t ~ sqrt(delta) (Kratos minoring factor).
+      if (delta < h.overlap_m) ft *= std::sqrt(delta / h.overlap_m);
+      // Rotate into the current tangent plane keeping the magnitude.
+      const double along = Dot(ft, n);
+      if (along != 0.0) {
+        const double before = Norm2(ft);
+        ft -= along * n;
+        const double after = Norm2(ft);
+        if (after > 0.0) ft *= std::sqrt(before / after);
+      }
+    }
+    const double stored_before = Norm2(ft);  // |F|^2 of the spring before this step's increment
+    const Vec3 trial = ft - (kt * dt) * vt;
+    const double trial2 = Norm2(trial);
+    const double mu = h.sliding ? c.mu_d : c.mu_s;
+    const double limit = mu * fn;
+    if (trial2 > limit * limit) {
+      // Sliding: the spring is held at the dynamic limit. Dissipated = work of the friction force
+      // on the slip minus the change of the spring energy: mu_k F_n v_t dt in steady sliding
+      // (eq. 8), plus the spring energy released when a sticking contact breaks (mu_s -> mu_k).
+      const double flim = c.mu_d * fn;
+      const double mag = std::sqrt(trial2);
+      ft = (mag > 0.0 ? flim / mag : 0.0) * trial;
+      o.d_slide = std::max(0.0, -Dot(ft, vt) * dt + (stored_before - flim * flim) / (2.0 * kt));
+      o.ft = ft;
+      h.sliding = 1;
+    } else {
+      ft = trial;
+      o.ft = trial - ct * vt;  // the tangential dashpot acts while sticking
+      o.d_vis += ct * Norm2(vt) * dt;
+      o.d_slide = 0.0;
+      h.sliding = 0;
+    }
+    h.tangential_force_N = ft;
+    h.overlap_m = delta;
+    o.fn = fn;
+    o.force = o.ft - fn * n;
+  }
+
+};
+
+// ------------------------------------------------------------------------------------------------
+
+DemEngine::DemEngine(EngineOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
+DemEngine::~DemEngine() = default;
+DemEngine::DemEngine(DemEngine&&) noexcept = default;
+DemEngine& DemEngine::operator=(DemEngine&&) noexcept = default;
+
+int DemEngine::AddParticle(Vec3 position, double radius_m, int material, Vec3 velocity, Vec3 angular_velocity) {
+  auto& s = impl_->s;
+  if (material < 0 || material >= impl_->nm) {
+    throw UsageError(fmt::format("AddParticle: material {} out of range (0..{})", material, impl_->nm - 1));
+  }
+  if (!(radius_m > 0)) throw UsageError(fmt::format("AddParticle: radius {} m must be positive", radius_m));
+  const double rho = impl_->opt.materials[material].density_kg_m3;
+  const double m = rho * 4.0 / 3.0 * std::numbers::pi * radius_m * radius_m * radius_m;
+  s.x.push_back(position);
+  s.v.push_back(velocity);
+  s.w.push_back(angular_velocity);
+  s.f.push_back(m * impl_->opt.gravity_m_s2);
+  s.t.push_back({});
+  s.radius.push_back(radius_m);
+  s.mass.push_back(m);
+  s.inertia.push_back(0.4 * m * radius_m * radius_m);
+  s.material.push_back(material);
+  s.dissipated_J.push_back(0.0);
+  for (auto& h : s.heat_J) h.push_back(0.0);
+  for (int k = 0; k < kWallSlots; ++k) {
+    s.wall_key.push_back(-1);
+    s.wall_history.push_back({});
+  }
+  impl_->neighbours_valid = false;
+  impl_->checkpoint_valid = false;
+  return static_cast<int>(s.x.size()) - 1;
+}
+
+int DemEngine::AddWall(WallSpec wall) {
+  if (wall.material < 0 || wall.material >= impl_->nm) {
+    throw UsageError(fmt::format("AddWall {}: material {} out of range", wall.name, wall.material));
+  }
+  if (wall.kind == WallSpec::Kind::kPlane) {
+    const double len = Norm(wall.normal);
+    if (!(len > 0)) throw UsageError(fmt::format("AddWall {}: plane normal is zero", wall.name));
+    wall.normal *= 1.0 / len;
+  }
+  impl_->walls.push_back(std::move(wall));
+  impl_->BuildPairConstants();
+  impl_->neighbours_valid = false;
+  return static_cast<int>(impl_->walls.size()) - 1;
+}
+
+void DemEngine::SetWallAngularVelocity(double omega_rad_s) { impl_->s.wall_omega_rad_s = omega_rad_s; }
+const EngineOptions& DemEngine::options() const { return impl_->opt; }
+const EngineState& DemEngine::state() const { return impl_->s; }
+EngineState& DemEngine::mutable_state() { return impl_->s; }
+void DemEngine::InvalidateNeighbours() { impl_->neighbours_valid = false; }
+const EngineState& DemEngine::last_good_state() const { return impl_->checkpoint_valid ? impl_->checkpoint : impl_->s; }
+std::size_t DemEngine::particle_count() const { return impl_->n(); }
+const std::vector<WallSpec>& DemEngine::walls() const { return impl_->walls; }
+
+void DemEngine::SetState(EngineState state) {
+  impl_->s = std::move(state);
+  impl_->max_radius = 0.0;
+  for (double r : impl_->s.radius) impl_->max_radius = std::max(impl_->max_radius, r);
+  impl_->BuildMeshGrid();
+  impl_->EnsureBuffers();
+  impl_->neighbours_valid = !impl_->s.x_ref.empty() || impl_->s.x.empty();
+  impl_->checkpoint = impl_->s;
+  impl_->checkpoint_valid = true;
+}
+
+void DemEngine::Step(std::int64_t steps) {
+  Impl& m = *impl_;
+  auto& s = m.s;
+  const std::size_t np = m.n();
+  if (steps <= 0 || np == 0) return;
+  m.EnsureBuffers();
+  if (!m.neighbours_valid) {
+    m.max_radius = 0.0;
+    for (double r : s.radius) m.max_radius = std::max(m.max_radius, r);
+    m.BuildMeshGrid();
+    m.BuildNeighbours();
+  }
+  if (!m.checkpoint_valid) {
+    m.checkpoint = s;
+    m.checkpoint_valid = true;
+  }
+  const int nt = m.opt.threads;
+  const double dt = m.opt.time_step_s;
+  const double half = 0.5 * dt;
+  const Vec3 g = m.opt.gravity_m_s2;
+  const double half_skin2 = 0.25 * m.opt.skin_m * m.opt.skin_m;
+  const double max_ratio_allowed = m.opt.max_overlap_ratio;
+  const bool contain = m.opt.contain_radius_m > 0;
+  const bool wall_spin_in_rolling = m.opt.wall_rotation_in_rolling;
+  const int nw = static_cast<int>(m.walls.size());
+  bool stop = false;
+  std::int64_t done = 0;
+
+#pragma omp parallel num_threads(nt)
+  {
+    const int tid = omp_get_thread_num();
+    ThreadForces& buf = m.buffers[tid];
+    ThreadScalars& sc = m.scalars[tid];
+    while (true) {
+      // ---- phase A: first half kick and drift (velocity Verlet) ----
+      double max_disp2 = 0.0;
+#pragma omp for schedule(static)
+      for (std::size_t i = 0; i < np; ++i) {
+        const double im = 1.0 / s.mass[i];
+        const double ii = 1.0 / s.inertia[i];
+        const Vec3 a = im * s.f[i];
+        const Vec3 al = ii * s.t[i];
+        s.v[i] += half * a;
+        s.w[i] += half * al;
+        s.x[i] += dt * s.v[i];
+        m.vp[i] = s.v[i] + half * a;  // estimate of the end-of-step velocity
+        m.wp[i] = s.w[i] + half * al;
+        max_disp2 = std::max(max_disp2, Norm2(s.x[i] - s.x_ref[i]));
+      }
+      sc.max_disp2 = max_disp2;
+#pragma omp barrier
+#pragma omp single
+      {
+        s.wall_angle_rad += s.wall_omega_rad_s * dt;
+        double worst = 0.0;
+        for (int k = 0; k < nt; ++k) worst = std::max(worst, m.scalars[k].max_disp2);
+        bool rebuild = worst > half_skin2;
+        if (!rebuild && m.has_mesh) {
+          const double c = std::cos(s.wall_angle_rad), sn = std::sin(s.wall_angle_rad);
+          for (std::size_t i = 0; i < np && !rebuild; ++i)
+            rebuild = Norm2(RotateZ(s.x[i], c, -sn) - s.x_ref_wall[i]) > half_skin2;
+        }
+        if (rebuild) m.BuildNeighbours();
+        m.PrepareWalls();
+      }
+      // ---- phase B: particle-particle contacts into this thread's buffer ----
+      const std::size_t npairs = s.pair_i.size();
+#pragma omp for schedule(static)
+      for (std::size_t p = 0; p < npairs; ++p) {
+        ContactHistory& h = s.pair_history[p];
+        const std::int32_t i = s.pair_i[p], j = s.pair_j[p];
+        const Vec3 d = s.x[j] - s.x[i];
+        const double dist2 = Norm2(d);
+        const double rsum = s.radius[i] + s.radius[j];
+        if (dist2 >= rsum * rsum) {
+          h = {};
+          continue;
+        }
+        const double dist = std::sqrt(dist2);
+        const Vec3 nrm = (1.0 / dist) * d;
+        const double delta = rsum - dist;
+        const double ratio = delta / std::min(s.radius[i], s.radius[j]);
+        if (ratio > sc.max_ratio) {
+          sc.max_ratio = ratio;
+          sc.max_ratio_particle = i;
+        }
+        const double ai = s.radius[i] - 0.5 * delta, aj = s.radius[j] - 0.5 * delta;
+        const Vec3 vrel = m.vp[i] - m.vp[j] + Cross(ai * m.wp[i] + aj * m.wp[j], nrm);
+        const double r_eff = s.radius[i] * s.radius[j] / rsum;
+        const double m_eff = s.mass[i] * s.mass[j] / (s.mass[i] + s.mass[j]);
+        const ContactConst& c = m.pp_const[s.material[i] * m.nm + s.material[j]];
+        Impl::KernelOut o;
+        m.Kernel(c, r_eff, m_eff, delta, nrm, vrel, h, o);
+        buf.f[i] += o.force;
+        buf.f[j] -= o.force;
+        const Vec3 tq = Cross(nrm, o.ft);
+        buf.t[i] += ai * tq;
+        buf.t[j] += aj * tq;
+        double d_roll = 0.0;
+        if (c.mu_r > 0.0 && o.fn > 0.0) {
+          const Vec3 wrel = m.wp[i] - m.wp[j];
+          const double s2 = Norm2(wrel);
+          if (s2 > 0.0) {
+            const double sp = std::sqrt(s2);
+            const double lever = m.lever_min ? std::min(s.radius[i], s.radius[j]) : r_eff;
+            double mr = c.mu_r * lever * o.fn;  // Ai et al. 2011 model A
+            // Cap: the torque may stop but not reverse the relative rotation within a step.
+            const double cap = sp / (dt * (1.0 / s.inertia[i] + 1.0 / s.inertia[j]));
+            if (mr > cap) mr = cap;
+            const Vec3 tr = (mr / sp) * wrel;
+            buf.t[i] -= tr;
+            buf.t[j] += tr;
+            d_roll = mr * sp * dt;
+          }
+        }
+        const int pp = static_cast<int>(Partner::kParticleParticle);
+        sc.dissipated[HeatIndex(Mechanism::kSliding, Partner::kParticleParticle)] += o.d_slide;
+        sc.dissipated[HeatIndex(Mechanism::kRolling, Partner::kParticleParticle)] += d_roll;
+        sc.dissipated[HeatIndex(Mechanism::kViscous, Partner::kParticleParticle)] += o.d_vis;
+        (void)pp;
+        const double si = c.share_i, sj = 1.0 - c.share_i;
+        buf.heat[0][i] += si * o.d_slide;
+        buf.heat[0][j] += sj * o.d_slide;
+        buf.heat[1][i] += si * d_roll;
+        buf.heat[1][j] += sj * d_roll;
+        buf.heat[2][i] += si * o.d_vis;
+        buf.heat[2][j] += sj * o.d_vis;
+      }
+      // ---- phase C: reduce, walls, second half kick, checks ----
+      const double omega = s.wall_omega_rad_s;
+      const Vec3 wall_spin{0.0, 0.0, wall_spin_in_rolling ? omega : 0.0};
+#pragma omp for schedule(static)
+      for (std::size_t i = 0; i < np; ++i) {
+        Vec3 f = s.mass[i] * g;
+        Vec3 t{};
+        for (int k = 0; k < nt; ++k) {
+          ThreadForces& b = m.buffers[k];
+          f += b.f[i];
+          t += b.t[i];
+          b.f[i] = {};
+          b.t[i] = {};
+          for (int mech = 0; mech < kMechanisms; ++mech) {
+            const double q = b.heat[mech][i];
+            if (q != 0.0) {
+              s.heat_J[HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleParticle)][i] += q;
+              s.dissipated_J[i] += q;
+              b.heat[mech][i] = 0.0;
+            }
+          }
+        }
+        // Wall contacts with history slots.
+        WallHit hits[kWallSlots];
+        const int nh = nw > 0 ? m.FindWallHits(i, hits, kWallSlots) : 0;
+        std::int64_t* keys = &s.wall_key[i * kWallSlots];
+        ContactHistory* hist = &s.wall_history[i * kWallSlots];
+        ContactHistory new_hist[kWallSlots];
+        for (int k = 0; k < nh; ++k) {
+          for (int slot = 0; slot < kWallSlots; ++slot)
+            if (keys[slot] == hits[k].key) {
+              new_hist[k] = hist[slot];
+              break;
+            }
+        }
+        const double ri = s.radius[i];
+        for (int k = 0; k < nh; ++k) {
+          const WallHit& hit = hits[k];
+          const double ratio = hit.overlap / ri;
+          if (ratio > sc.max_ratio) {
+            sc.max_ratio = ratio;
+            sc.max_ratio_particle = static_cast<int>(i);
+          }
+          const double arm = ri - hit.overlap;
+          const Vec3 vw{-omega * hit.point.y, omega * hit.point.x, 0.0};  // wall surface velocity
+          const Vec3 vrel = m.vp[i] + arm * Cross(m.wp[i], hit.normal) - vw;
+          const ContactConst& c = m.pw_const[s.material[i] * nw + hit.wall];
+          Impl::KernelOut o;
+          m.Kernel(c, ri, s.mass[i], hit.overlap, hit.normal, vrel, new_hist[k], o);
+          f += o.force;
+          t += arm * Cross(hit.normal, o.ft);
+          sc.input_work += Dot(o.force, vw) * dt;
+          double d_roll = 0.0;
+          if (c.mu_r > 0.0 && o.fn > 0.0) {
+            const Vec3 wrel = m.wp[i] - wall_spin;
+            const double s2 = Norm2(wrel);
+            if (s2 > 0.0) {
+              const double sp = std::sqrt(s2);
+              double mr = c.mu_r * ri * o.fn;
+              const double cap = sp * s.inertia[i] / dt;
+              if (mr > cap) mr = cap;
+              t -= (mr / sp) * wrel;
+              d_roll = mr * sp * dt;
+              // A spinning wall does work through the rolling torque too: the particle gains
+              // M.omega_i = -D + M.omega_wall, so M.omega_wall is input work.
+              sc.input_work -= Dot((mr / sp) * wrel, wall_spin) * dt;
+            }
+          }
+          const double sp_share = c.share_i, sw = 1.0 - c.share_i;
+          const double dd[3] = {o.d_slide, d_roll, o.d_vis};
+          for (int mech = 0; mech < kMechanisms; ++mech) {
+            const int idx = HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleWall);
+            sc.dissipated[idx] += dd[mech];
+            s.heat_J[idx][i] += sp_share * dd[mech];
+            s.dissipated_J[i] += sp_share * dd[mech];
+            sc.wall_share[mech] += sw * dd[mech];
+          }
+        }
+        for (int slot = 0; slot < kWallSlots; ++slot) {
+          if (slot < nh) {
+            keys[slot] = hits[slot].key;
+            hist[slot] = new_hist[slot];
+          } else {
+            keys[slot] = -1;
+            hist[slot] = {};
+          }
+        }
+        s.f[i] = f;
+        s.t[i] = t;
+        s.v[i] += (half / s.mass[i]) * f;
+        s.w[i] += (half / s.inertia[i]) * t;
+        const Vec3 x = s.x[i];
+        if (!std::isfinite(x.x + x.y + x.z + s.v[i].x + s.v[i].y + s.v[i].z + s.w[i].x + s.w[i].y + s.w[i].z)) {
+          if (sc.fail_particle < 0) {
+            sc.fail_particle = static_cast<int>(i);
+            sc.fail_cause = 1;
+          }
+        } else if (contain) {
+          const double rr = m.opt.contain_radius_m + ri;
+          if (x.x * x.x + x.y * x.y > rr * rr || x.z < m.opt.contain_z_min_m - ri ||
+              x.z > m.opt.contain_z_max_m + ri) {
+            if (sc.fail_particle < 0) {
+              sc.fail_particle = static_cast<int>(i);
+              sc.fail_cause = 2;
+            }
+          }
+        }
+      }
+      // implicit barrier: every particle done
+#pragma omp single
+      {
+        ++s.step;
+        s.time_s = static_cast<double>(s.step) * dt;
+        int fail_particle = -1, fail_cause = 0;
+        double worst_ratio = 0.0;
+        int worst_particle = -1;
+        for (int k = 0; k < nt; ++k) {
+          ThreadScalars& q = m.scalars[k];
+          for (int idx = 0; idx < kMechanisms * kPartners; ++idx) {
+            s.dissipated_total_J[idx] += q.dissipated[idx];
+            q.dissipated[idx] = 0.0;
+          }
+          for (int mech = 0; mech < kMechanisms; ++mech) {
+            s.wall_share_J[mech] += q.wall_share[mech];
+            q.wall_share[mech] = 0.0;
+          }
+          s.input_work_J += q.input_work;
+          q.input_work = 0.0;
+          if (q.max_ratio > worst_ratio) {
+            worst_ratio = q.max_ratio;
+            worst_particle = q.max_ratio_particle;
+          }
+          q.max_ratio = 0.0;
+          if (q.fail_particle >= 0 && (fail_particle < 0 || q.fail_particle < fail_particle)) {
+            fail_particle = q.fail_particle;
+            fail_cause = q.fail_cause;
+          }
+          q.fail_particle = -1;
+        }
+        s.max_overlap_ratio = std::max(s.max_overlap_ratio, worst_ratio);
+        if (fail_particle < 0 && worst_ratio > max_ratio_allowed) {
+          fail_particle = worst_particle;
+          fail_cause = 3;
+        }
+        ++done;
+        if (fail_particle >= 0) {
+          stop = true;
+          m.scalars[0].fail_particle = fail_particle;
+          m.scalars[0].fail_cause = fail_cause;
+          m.scalars[0].max_ratio = worst_ratio;
+        } else {
+          if (m.opt.checkpoint_every_steps > 0 && s.step % m.opt.checkpoint_every_steps == 0) m.checkpoint = s;
+          if (done >= steps) stop = true;
+        }
+      }
+      if (stop) break;
+    }
+  }
+  if (m.scalars[0].fail_particle >= 0) {
+    const int p = m.scalars[0].fail_particle;
+    const int cause = m.scalars[0].fail_cause;
+    const double ratio = m.scalars[0].max_ratio;
+    m.scalars[0].fail_particle = -1;
+    std::string what;
+    std::string cause_name;
+    const Vec3 x = s.x[p];
+    if (cause == 1) {
+      cause_name = "nan";
+      what = "position, velocity or angular velocity is not finite";
+    } else if (cause == 2) {
+      cause_name = "left_drum";
+      what = fmt::format("left the drum: at ({:.6g}, {:.6g}, {:.6g}) m, radius from the axis {:.6g} m, drum "
+                         "radius {:.6g} m, z range [{:.6g}, {:.6g}] m",
+                         x.x, x.y, x.z, std::hypot(x.x, x.y), m.opt.contain_radius_m, m.opt.contain_z_min_m,
+                         m.opt.contain_z_max_m);
+    } else {
+      cause_name = "overlap";
+      what = fmt::format("overlap {:.3g} % of its radius exceeds the limit {:.3g} % (time step too large or "
+                         "stiffness too low)",
+                         100.0 * ratio, 100.0 * max_ratio_allowed);
+    }
+    throw BlowUpError(fmt::format("DEM blow-up at step {} (t = {:.9g} s): particle {} {}; the last good state is "
+                                  "from step {}",
+                                  s.step, s.time_s, p, what, m.checkpoint.step),
+                      s.step, p, cause_name);
+  }
+}
+
+// ---- energies, contacts, frames --------------------------------------------------------------
+
+double DemEngine::KineticEnergy() const {
+  const auto& s = impl_->s;
+  double e = 0.0;
+  for (std::size_t i = 0; i < s.x.size(); ++i) e += 0.5 * (s.mass[i] * Norm2(s.v[i]) + s.inertia[i] * Norm2(s.w[i]));
+  return e;
+}
+
+double DemEngine::PotentialEnergy() const {
+  const auto& s = impl_->s;
+  double e = 0.0;
+  for (std::size_t i = 0; i < s.x.size(); ++i) e -= s.mass[i] * Dot(impl_->opt.gravity_m_s2, s.x[i]);
+  return e;
+}
+
+namespace {
+double SpringEnergy(const ContactConst& c, double r_eff, const ContactHistory& h) {
+  if (h.overlap_m <= 0.0) return 0.0;
+  const double sqrt_rd = std::sqrt(r_eff * h.overlap_m);
+  const double normal = (8.0 / 15.0) * c.e_star * sqrt_rd * h.overlap_m * h.overlap_m;  // (2/5) F delta
+  const double kt = 8.0 * c.g_star * sqrt_rd;
+  return normal + Norm2(h.tangential_force_N) / (2.0 * kt);
+}
+}  // namespace
+
+double DemEngine::ElasticEnergy() const {
+  const Impl& m = *impl_;
+  const auto& s = m.s;
+  double e = 0.0;
+  for (std::size_t p = 0; p < s.pair_i.size(); ++p) {
+    const int i = s.pair_i[p], j = s.pair_j[p];
+    e += SpringEnergy(m.pp_const[s.material[i] * m.nm + s.material[j]],
+                      s.radius[i] * s.radius[j] / (s.radius[i] + s.radius[j]), s.pair_history[p]);
+  }
+  const int nw = static_cast<int>(m.walls.size());
+  for (std::size_t i = 0; i < s.x.size() && nw > 0; ++i)
+    for (int k = 0; k < kWallSlots; ++k) {
+      const std::int64_t key = s.wall_key[i * kWallSlots + k];
+      if (key < 0) continue;
+      e += SpringEnergy(m.pw_const[s.material[i] * nw + static_cast<int>(key >> kKeyShift)], s.radius[i],
+                        s.wall_history[i * kWallSlots + k]);
+    }
+  return e;
+}
+
+void DemEngine::ResetLedger() {
+  auto& s = impl_->s;
+  impl_->EnsureBuffers();
+  s.input_work_J = 0.0;
+  s.dissipated_total_J.fill(0.0);
+  s.wall_share_J.fill(0.0);
+  for (auto& h : s.heat_J) std::fill(h.begin(), h.end(), 0.0);
+  std::fill(s.dissipated_J.begin(), s.dissipated_J.end(), 0.0);
+  s.initial_mechanical_J = KineticEnergy() + PotentialEnergy() + ElasticEnergy();
+  s.frame_start_time_s = s.time_s;
+  s.max_overlap_ratio = 0.0;
+}
+
+void DemEngine::ResetClock() {
+  auto& s = impl_->s;
+  s.step = 0;
+  s.time_s = 0.0;
+  s.frame_start_time_s = 0.0;
+}
+
+std::vector<ContactSample> DemEngine::Contacts() const {
+  const Impl& m = *impl_;
+  const auto& s = m.s;
+  std::vector<ContactSample> out;
+  out.reserve(s.pair_i.size() / 2 + s.x.size());
+  for (std::size_t p = 0; p < s.pair_i.size(); ++p) {
+    const auto& h = s.pair_history[p];
+    if (h.overlap_m <= 0.0) continue;
+    const int i = s.pair_i[p], j = s.pair_j[p];
+    const double r_eff = s.radius[i] * s.radius[j] / (s.radius[i] + s.radius[j]);
+    const double fel = 4.0 / 3.0 * m.pp_const[s.material[i] * m.nm + s.material[j]].e_star * std::sqrt(r_eff) *
+                       h.overlap_m * std::sqrt(h.overlap_m);
+    out.push_back({i, j, static_cast<float>(h.overlap_m), static_cast<float>(fel)});
+  }
+  const int nw = static_cast<int>(m.walls.size());
+  for (std::size_t i = 0; i < s.x.size() && nw > 0; ++i)
+    for (int k = 0; k < kWallSlots; ++k) {
+      const std::int64_t key = s.wall_key[i * kWallSlots + k];
+      const auto& h = s.wall_history[i * kWallSlots + k];
+      if (key < 0 || h.overlap_m <= 0.0) continue;
+      const int w = static_cast<int>(key >> kKeyShift);
+      const double fel = 4.0 / 3.0 * m.pw_const[s.material[i] * nw + w].e_star * std::sqrt(s.radius[i]) *
+                         h.overlap_m * std::sqrt(h.overlap_m);
+      out.push_back({static_cast<std::int32_t>(i), -1 - w, static_cast<float>(h.overlap_m), static_cast<float>(fel)});
+    }
+  return out;
+}
+
+std::vector<int> DemEngine::ContactCounts(const std::vector<int>& ignore_walls) const {
+  const auto& s = impl_->s;
+  std::vector<int> count(s.x.size(), 0);
+  for (std::size_t p = 0; p < s.pair_i.size(); ++p) {
+    if (s.pair_history[p].overlap_m <= 0.0) continue;
+    ++count[s.pair_i[p]];
+    ++count[s.pair_j[p]];
+  }
+  for (std::size_t i = 0; i < s.x.size(); ++i)
+    for (int k = 0; k < kWallSlots; ++k) {
+      const std::int64_t key = s.wall_key[i * kWallSlots + k];
+      if (key < 0 || s.wall_history[i * kWallSlots + k].overlap_m <= 0.0) continue;
+      const int w = static_cast<int>(key >> kKeyShift);
+      if (std::find(ignore_walls.begin(), ignore_walls.end(), w) != ignore_walls.end()) continue;
+      ++count[i];
+    }
+  return count;
+}
+
+void DemEngine::TakeFrame(ContactFrame* frame) {
+  auto& s = impl_->s;
+  impl_->EnsureBuffers();
+  frame->time_s = s.time_s;
+  frame->interval_s = s.time_s - s.frame_start_time_s;
+  frame->contacts = Contacts();
+  for (int k = 0; k < kMechanisms * kPartners; ++k) {
+    auto& dst = frame->absorbed_J[k];
+    dst.resize(s.x.size());
+    for (std::size_t i = 0; i < s.x.size(); ++i) dst[i] = static_cast<float>(s.heat_J[k][i]);
+    std::fill(s.heat_J[k].begin(), s.heat_J[k].end(), 0.0);
+  }
+  frame->wall_share_J = s.wall_share_J;
+  s.wall_share_J.fill(0.0);
+  frame->speed_m_s.resize(s.x.size());
+  for (std::size_t i = 0; i < s.x.size(); ++i) frame->speed_m_s[i] = static_cast<float>(Norm(s.v[i]));
+  s.frame_start_time_s = s.time_s;
+}
+
+double DemEngine::RayleighStep() const {
+  const auto& s = impl_->s;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < s.x.size(); ++i) {
+    const auto& mat = impl_->opt.materials[s.material[i]];
+    best = std::min(best, RayleighTimeStep(s.radius[i], mat.density_kg_m3, mat.youngs_modulus_Pa, mat.poisson_ratio));
+  }
+  return best;
+}
+
+}  // namespace drumlab::solver
