@@ -1,0 +1,71 @@
+// The forward model the calibration and the gap diagnosis work against: one experimental
+// condition (drum speed, particle count) evaluated for a set of mechanical parameters and a set of
+// extra heat-transfer effects, returned as the λ-free parts of its mean temperature rise.
+//
+// With no thermal feedback on the motion and a thermal model linear in temperature, the rise is
+// affine in the heat conversion coefficient λ of paper eq. (7):
+//
+//   rise(t; λ) = offset_K(t) + λ · unit_K(t)
+//
+// (calibration notes §5.3: offset = the λ = 0 relaxation, e.g. an ambient drift; unit = the
+// response to λ = 1). λ is therefore never searched: it is projected out in closed form.
+#ifndef DRUMLAB_CALIBRATION_FORWARD_MODEL_H_
+#define DRUMLAB_CALIBRATION_FORWARD_MODEL_H_
+
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "drumlab/solver/config.h"
+
+namespace drumlab::calibration {
+
+// One experimental condition and the times its curve is wanted at (the measured times).
+struct Condition {
+  std::string name;  // ConditionName(rpm, particles) unless the job names it otherwise
+  double rpm = 0.0;
+  int particles = 0;
+  std::vector<double> time_s;
+};
+
+// Values of the fitted mechanical parameters keyed by their full SimulationConfig key, e.g.
+// "contact.particle_particle.dynamic_friction" -> 0.4. A std::map keeps them sorted so equal sets
+// hash equally.
+struct MechanicalParameters {
+  std::map<std::string, double> values;
+  // FNV-1a over keys and the exact bit patterns of the values.
+  std::uint64_t Hash() const;
+  // "key=value, ..." for logs.
+  std::string ToString() const;
+};
+
+// The λ-free parts of one condition's mean temperature rise at condition.time_s.
+struct ConditionResponse {
+  std::vector<double> time_s;
+  std::vector<double> offset_K;  // rise at λ = 0 (after any camera gain)
+  std::vector<double> unit_K;    // additional rise per unit λ
+  double dissipated_power_W = std::numeric_limits<double>::quiet_NaN();  // into the bed at λ = 1
+  std::map<std::string, double> observables;  // flow observables, e.g. "dynamic_angle_deg"
+
+  std::vector<double> RiseAt(double lambda) const;
+  // Empty string or the first inconsistency (sizes, non-finite values).
+  std::string Validate(const Condition& condition) const;
+};
+
+// Implementations must be safe to call from several threads at once, throw (any std::exception)
+// when a simulation fails — the calibration logs and penalises the point, it never stops — and
+// cache the mechanics of (θ, condition), so that calls differing only in `effects` are cheap:
+// the diagnosis refits dozens of effect models on the same stored mechanics.
+class ForwardModel {
+ public:
+  virtual ~ForwardModel() = default;
+  virtual ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& condition,
+                                     const solver::EffectsConfig& effects) = 0;
+  virtual std::string Describe() const = 0;
+};
+
+}  // namespace drumlab::calibration
+
+#endif  // DRUMLAB_CALIBRATION_FORWARD_MODEL_H_

@@ -1,0 +1,257 @@
+// Calibration job file (TOML) and its resolved form.
+//
+//   name = "paper-twin"
+//   drum_config = "drum.toml"                 # SimulationConfig, relative to the job file
+//   [experiments.rpm15_n600]
+//   curves = "curves.csv"                     # core/curves.h CSV; or frames = "dir" (thermography)
+//   condition = "rpm15_n600"                  # name in the CSV (default: the table name)
+//   rpm = 15.0                                # 0 = take from the CSV
+//   particles = 600
+//   [experiments.rpm15_n600.observables.dynamic_angle_deg]
+//   value = 28.0
+//   std = 1.0
+//   [parameters.dynamic_friction]             # static_friction, dynamic_friction, restitution,
+//   lower = 0.1                               # rolling_friction -> contact.<pair>.<name>
+//   upper = 0.9
+//   start = 0.5
+//   pair = "both"                             # "both", "particle_particle", "particle_wall"
+//   [lambda]  mode = "shared" | "per_condition" | "fixed", value (fixed), lower, upper
+//   [targets] std_floor_K, standard_error, observable_weight
+//   [algorithm] name, local, screen_points, local_starts, max_evaluations, xtol_rel, ftol_rel,
+//               initial_step, seed, threads, screen ("halton")
+//   [uncertainty] enabled, relative_step
+//   [diagnosis] candidates, pairs, max_evaluations_per_fit, min_delta_aicc, min_holdout_gain
+//
+// Unknown keys are errors with file:line:column (core/config.h).
+#ifndef DRUMLAB_CALIBRATION_JOB_H_
+#define DRUMLAB_CALIBRATION_JOB_H_
+
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "drumlab/calibration/forward_model.h"
+#include "drumlab/core/config.h"
+#include "drumlab/core/curves.h"
+
+namespace drumlab::calibration {
+
+struct ObservableSpec {
+  double value = std::nan("");
+  double std = 1.0;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("value", value, "measured value");
+    v.Field("std", std, "standard deviation of the measurement", config::Positive());
+  }
+  void Check(config::Problems& p) const;
+};
+
+struct ExperimentSpec {
+  std::string curves;     // CSV (core/curves.h)
+  std::string condition;  // condition name inside the CSV; "" = the table name
+  std::string frames;     // folder of thermography frames, read through the import hook
+  double rpm = 0.0;       // 0 = from the CSV
+  int particles = 0;      // 0 = from the CSV
+  std::map<std::string, ObservableSpec> observables;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("curves", curves, "temperature-rise curves CSV");
+    v.Field("condition", condition, "condition name inside the CSV");
+    v.Field("frames", frames, "folder of thermography frames (import pipeline)");
+    v.Field("rpm", rpm, "drum speed [rev/min]", config::NonNegative());
+    v.Field("particles", particles, "particle count", config::NonNegative());
+    v.Map("observables", observables);
+  }
+  void Check(config::Problems& p) const;
+};
+
+struct ParameterSpec {
+  double lower = 0.0;
+  double upper = 1.0;
+  double start = std::nan("");  // NaN = middle of the bounds
+  std::string pair = "both";
+  template <class V>
+  void Visit(V& v) {
+    v.Field("lower", lower, "lower bound");
+    v.Field("upper", upper, "upper bound");
+    v.Field("start", start, "start value");
+    v.Field("pair", pair, "contact pair the coefficient applies to",
+            config::OneOf({"both", "particle_particle", "particle_wall"}));
+  }
+  void Check(config::Problems& p) const;
+};
+
+struct LambdaSpec {
+  std::string mode = "shared";
+  double value = 0.25;  // used when mode = "fixed"
+  double lower = 0.0;
+  double upper = 1.0;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("mode", mode, "lambda shared by all conditions, one per condition, or fixed",
+            config::OneOf({"shared", "per_condition", "fixed"}));
+    v.Field("value", value, "fixed lambda", config::InRange(0.0, 1.0));
+    v.Field("lower", lower, "lower clamp of the closed-form lambda", config::InRange(0.0, 1.0));
+    v.Field("upper", upper, "upper clamp of the closed-form lambda", config::InRange(0.0, 1.0));
+  }
+  void Check(config::Problems& p) const;
+};
+
+struct TargetsSpec {
+  double std_floor_K = 0.02;    // added in quadrature: camera / digitising floor
+  bool standard_error = true;   // weight the mean curve by std/sqrt(repeats)
+  double observable_weight = 1.0;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("std_floor_K", std_floor_K, "uncertainty floor added in quadrature [K]", config::Positive());
+    v.Field("standard_error", standard_error, "use std/sqrt(repeats) for the mean curve");
+    v.Field("observable_weight", observable_weight, "weight of the flow observables",
+            config::NonNegative());
+  }
+};
+
+struct AlgorithmSpec {
+  std::string name = "BOBYQA";
+  std::string local = "BOBYQA";  // local optimiser of MLSL
+  std::string screen = "halton";
+  int screen_points = 16;
+  int local_starts = 2;
+  int max_evaluations = 200;  // all phases together (screen, local searches, Jacobian)
+  double xtol_rel = 1e-3;
+  double ftol_rel = 1e-6;
+  double initial_step = 0.25;  // fraction of each parameter's range
+  std::uint64_t seed = 1;
+  int threads = 2;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("name", name, "NLopt algorithm",
+            config::OneOf({"BOBYQA", "SBPLX", "COBYLA", "NELDERMEAD", "DIRECT-L", "CRS2", "MLSL"}));
+    v.Field("local", local, "local algorithm of MLSL",
+            config::OneOf({"BOBYQA", "SBPLX", "COBYLA", "NELDERMEAD"}));
+    v.Field("screen", screen, "quasi-random screen design", config::OneOf({"halton"}));
+    v.Field("screen_points", screen_points, "points of the parallel screen", config::InRange(0, 100000));
+    v.Field("local_starts", local_starts, "local searches from the best screen points",
+            config::InRange(0, 1000));
+    v.Field("max_evaluations", max_evaluations, "evaluation budget", config::InRange(1, 1e9));
+    v.Field("xtol_rel", xtol_rel, "relative parameter tolerance", config::NonNegative());
+    v.Field("ftol_rel", ftol_rel, "relative objective tolerance", config::NonNegative());
+    v.Field("initial_step", initial_step, "initial step as a fraction of the range",
+            config::InRange(1e-6, 1.0));
+    v.Field("seed", seed, "seed of the screen and of NLopt's stochastic algorithms");
+    v.Field("threads", threads, "parallel evaluations", config::InRange(1, 1024));
+  }
+};
+
+struct UncertaintySpec {
+  bool enabled = true;
+  double relative_step = 0.02;  // finite-difference step as a fraction of the range
+  template <class V>
+  void Visit(V& v) {
+    v.Field("enabled", enabled, "Jacobian uncertainty at the optimum");
+    v.Field("relative_step", relative_step, "finite-difference step / range", config::InRange(1e-6, 0.5));
+  }
+};
+
+struct DiagnosisSpec {
+  std::vector<std::string> candidates = {"convection", "wall_heating", "radiation", "camera_gain",
+                                         "ambient_drift"};
+  bool pairs = true;
+  int max_evaluations_per_fit = 300;
+  double min_delta_aicc = 10.0;    // a verdict needs AICc at least this much below the baseline
+  double min_holdout_gain = 0.3;   // ... and held-out RMSE at least this fraction below it
+  template <class V>
+  void Visit(V& v) {
+    v.Field("candidates", candidates, "candidate effects");
+    v.Field("pairs", pairs, "also try pairs of candidates");
+    v.Field("max_evaluations_per_fit", max_evaluations_per_fit, "NLopt budget per refit",
+            config::InRange(1, 1e6));
+    v.Field("min_delta_aicc", min_delta_aicc, "AICc gain a verdict needs", config::NonNegative());
+    v.Field("min_holdout_gain", min_holdout_gain, "held-out RMSE gain a verdict needs",
+            config::InRange(0.0, 1.0));
+  }
+  void Check(config::Problems& p) const;
+};
+
+struct JobFile {
+  std::string name;
+  std::string drum_config;
+  std::map<std::string, ExperimentSpec> experiments;
+  std::map<std::string, ParameterSpec> parameters;
+  LambdaSpec lambda;
+  TargetsSpec targets;
+  AlgorithmSpec algorithm;
+  UncertaintySpec uncertainty;
+  DiagnosisSpec diagnosis;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("name", name, "job name");
+    v.Field("drum_config", drum_config, "drum configuration (SimulationConfig TOML)");
+    v.Map("experiments", experiments);
+    v.Map("parameters", parameters);
+    v.Section("lambda", lambda);
+    v.Section("targets", targets);
+    v.Section("algorithm", algorithm);
+    v.Section("uncertainty", uncertainty);
+    v.Section("diagnosis", diagnosis);
+  }
+};
+
+// A measured flow observable of one condition.
+struct Observable {
+  std::string name;
+  double value = 0.0;
+  double std = 1.0;
+};
+
+// One condition's data as the objective sees it.
+struct ConditionData {
+  Condition condition;
+  std::vector<double> rise_K;   // measured mean rise at condition.time_s
+  std::vector<double> sigma_K;  // its uncertainty (std/sqrt(n) ⊕ floor)
+  std::vector<Observable> observables;
+  ExperimentCurve curve;        // as read
+};
+
+// One fitted mechanical parameter.
+struct FittedParameter {
+  std::string name;               // job name, e.g. "dynamic_friction"
+  std::vector<std::string> keys;  // SimulationConfig keys it sets
+  double lower = 0.0, upper = 1.0, start = 0.5;
+};
+
+// The resolved job: paths absolute, curves read, parameters mapped to config keys.
+struct Job {
+  JobFile spec;
+  std::filesystem::path path;         // the job file
+  std::filesystem::path drum_config;  // absolute
+  std::vector<ConditionData> data;    // experiments in table order (sorted by name)
+  std::vector<FittedParameter> parameters;
+  std::string effective_toml;         // the job after --set overrides
+  std::uint64_t fingerprint = 0;      // of the data and targets: a log of another job is refused
+
+  MechanicalParameters Theta(const std::vector<double>& x) const;
+  std::vector<double> Start() const;
+};
+
+// Reads an experiment given as a frame folder (thermography import). Set by the CLI when the
+// thermography module provides its import; without it such an experiment is a UsageError.
+using FramesImporter = std::function<ExperimentCurve(const std::filesystem::path& folder,
+                                                     const std::string& condition)>;
+void SetFramesImporter(FramesImporter importer);
+
+// Parses, checks and resolves a job. Throws config::ConfigError (file:line:column and key) for
+// bad keys and values, InputError for unreadable curves.
+Job LoadJob(const std::filesystem::path& path, const std::vector<std::string>& overrides = {});
+Job LoadJob(const config::Document& doc);
+
+// Names of the mechanical parameters a job may fit.
+const std::vector<std::string>& MechanicalParameterNames();
+
+}  // namespace drumlab::calibration
+
+#endif  // DRUMLAB_CALIBRATION_JOB_H_

@@ -1,0 +1,101 @@
+// The forward model on the real solver: stored mechanics of (θ, condition) — a recorded window of
+// developed flow reduced to the solver's lumped model, or replayed — evaluated by the solver's
+// thermal code (solver/thermal.h) for any EffectsConfig, with no new DEM run per effect.
+#ifndef DRUMLAB_CALIBRATION_SOLVER_MODEL_H_
+#define DRUMLAB_CALIBRATION_SOLVER_MODEL_H_
+
+#include <filesystem>
+#include <functional>
+#include <future>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "drumlab/calibration/forward_model.h"
+#include "drumlab/solver/config.h"
+#include "drumlab/solver/thermal.h"
+
+namespace drumlab::calibration {
+
+// What the thermal side needs from one drum run.
+struct StoredMechanics {
+  solver::LumpedModel lumped;
+  std::shared_ptr<const solver::ThermalWindow> window;  // null when only the lumped model is stored
+  std::map<std::string, double> observables;           // "dynamic_angle_deg", "fraction_in_flight", ...
+};
+
+// Where stored mechanics come from. Get is called at most once per (θ, condition) by
+// SolverForwardModel, possibly from several threads for different keys; throws on a failed run.
+class MechanicsSource {
+ public:
+  virtual ~MechanicsSource() = default;
+  virtual StoredMechanics Get(const solver::SimulationConfig& config, const MechanicalParameters& theta,
+                              const Condition& condition) = 0;
+  virtual std::string Describe() const = 0;
+};
+
+// Mechanics from a function (tests, twin experiments on hand-made lumped models).
+class FunctionMechanicsSource : public MechanicsSource {
+ public:
+  using Function = std::function<StoredMechanics(const solver::SimulationConfig&, const MechanicalParameters&,
+                                                 const Condition&)>;
+  FunctionMechanicsSource(Function f, std::string description)
+      : f_(std::move(f)), description_(std::move(description)) {}
+  StoredMechanics Get(const solver::SimulationConfig& config, const MechanicalParameters& theta,
+                      const Condition& condition) override {
+    return f_(config, theta, condition);
+  }
+  std::string Describe() const override { return description_; }
+
+ private:
+  Function f_;
+  std::string description_;
+};
+
+// Runs the DEM (fill, settle, thermal.window_start_s of rotation, then records
+// thermal.window_length_s as a ThermalWindow) and keeps each window in `store_dir`
+// (mechanics_<key>.h5 + .json), so a later job with the same mechanics reads it instead.
+class DemMechanicsSource : public MechanicsSource {
+ public:
+  DemMechanicsSource(std::filesystem::path store_dir, int threads_per_run);
+  StoredMechanics Get(const solver::SimulationConfig& config, const MechanicalParameters& theta,
+                      const Condition& condition) override;
+  std::string Describe() const override;
+  // The file a (config, θ, condition) window is stored in.
+  std::filesystem::path StorePath(const solver::SimulationConfig& config) const;
+
+ private:
+  std::filesystem::path store_dir_;
+  int threads_per_run_;
+};
+
+class SolverForwardModel : public ForwardModel {
+ public:
+  // `mode`: "lumped" (exact bed-level ODE, microseconds per curve) or "replay" (the particle
+  // network cycled over the stored window). `duration_s` <= 0 = the last measured time.
+  SolverForwardModel(solver::SimulationConfig base, MechanicsSource* source, std::string mode = "lumped");
+  ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& condition,
+                             const solver::EffectsConfig& effects) override;
+  std::string Describe() const override;
+
+  // The drum config of one evaluation: the base with drum.rpm, particles.count and θ applied.
+  // Throws UsageError for a key that is not a contact coefficient.
+  static solver::SimulationConfig ConfigFor(const solver::SimulationConfig& base, const MechanicalParameters& theta,
+                                            const Condition& condition);
+  // The stored mechanics of (θ, condition), computed once and cached.
+  std::shared_ptr<const StoredMechanics> Mechanics(const MechanicalParameters& theta, const Condition& condition);
+  const solver::SimulationConfig& base() const { return base_; }
+
+ private:
+  solver::SimulationConfig base_;
+  MechanicsSource* source_;
+  std::string mode_;
+  std::mutex mutex_;
+  std::map<std::string, std::shared_future<std::shared_ptr<const StoredMechanics>>> cache_;
+  std::map<const solver::ThermalWindow*, std::shared_ptr<const solver::ReplayModel>> replay_;
+};
+
+}  // namespace drumlab::calibration
+
+#endif  // DRUMLAB_CALIBRATION_SOLVER_MODEL_H_

@@ -1,0 +1,845 @@
+// The calibration driver: a parallel quasi-random screen, then NLopt local searches from the best
+// screen points (NLopt evaluates one point at a time; calibration notes §5.2), all through a
+// durable evaluation log that doubles as a cache, so a killed job resumes without losing or
+// repeating an evaluation.
+#include "drumlab/calibration/calibrate.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+#include <Eigen/Dense>
+#include <nlopt.hpp>
+#include <spdlog/spdlog.h>
+
+#include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
+#include "drumlab/core/progress.h"
+#include "drumlab/core/run_info.h"
+#include "drumlab/h5/h5.h"
+#include "internal.h"
+
+namespace drumlab::calibration {
+
+namespace {
+
+constexpr const char* kLogVersion = "drumlab-calibration-log-1";
+
+nlohmann::json ResponseToJson(const ConditionResponse& r) {
+  nlohmann::json j;
+  j["offset_K"] = r.offset_K;
+  j["unit_K"] = r.unit_K;
+  if (std::isfinite(r.dissipated_power_W)) j["power_W"] = r.dissipated_power_W;
+  if (!r.observables.empty()) j["observables"] = r.observables;
+  return j;
+}
+
+ConditionResponse ResponseFromJson(const nlohmann::json& j, const Condition& c) {
+  ConditionResponse r;
+  r.time_s = c.time_s;
+  r.offset_K = j.at("offset_K").get<std::vector<double>>();
+  r.unit_K = j.at("unit_K").get<std::vector<double>>();
+  if (j.contains("power_W")) r.dissipated_power_W = j["power_W"].get<double>();
+  if (j.contains("observables")) r.observables = j["observables"].get<std::map<std::string, double>>();
+  return r;
+}
+
+// A record together with the model responses it came from (needed for the Jacobian).
+struct Entry {
+  EvaluationRecord record;
+  std::vector<ConditionResponse> responses;
+};
+
+Entry EvaluateEntry(const Problem& problem, const std::vector<double>& x, int threads, double penalty) {
+  auto [record, responses] = EvaluatePointWithResponses(problem, x, threads, penalty);
+  return Entry{std::move(record), std::move(responses)};
+}
+
+// Durable cache of evaluations keyed by the parameter hash (hits confirmed on the exact x).
+class Evaluator {
+ public:
+  Evaluator(const Options& options, const Problem& problem, Summary* summary)
+      : options_(options), problem_(problem), summary_(summary) {
+    if (!options.log_path.empty()) Open();
+  }
+
+  // The entry for x, from the cache or evaluated now. Thread-safe. Returns nullptr when the job
+  // has been stopped (budget for new evaluations reached).
+  std::shared_ptr<const Entry> Get(const std::vector<double>& x, const std::string& phase, int threads) {
+    const std::uint64_t hash = problem_.Theta(x).Hash();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      visited_.insert(hash);
+      if (auto hit = Find(hash, x)) {
+        ++summary_->cached_evaluations;
+        return hit;
+      }
+      if (stopped_) return nullptr;
+      if (options_.stop_after_new_evaluations > 0 && reserved_ >= options_.stop_after_new_evaluations) {
+        stopped_ = true;
+        return nullptr;
+      }
+      ++reserved_;
+    }
+    Entry entry;
+    if (options_.runner != nullptr) {
+      auto records = options_.runner->Run(problem_, {x}, options_.failure_penalty);
+      entry.record = records.at(0);
+    } else {
+      entry = EvaluateEntry(problem_, x, threads, options_.failure_penalty);
+    }
+    entry.record.phase = phase;
+    return Store(std::move(entry));
+  }
+
+  // Many points at once: cache hits answered, the rest evaluated in parallel.
+  std::vector<std::shared_ptr<const Entry>> GetBatch(const std::vector<std::vector<double>>& points,
+                                                     const std::string& phase) {
+    std::vector<std::shared_ptr<const Entry>> out(points.size());
+    std::vector<int> todo;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (std::size_t i = 0; i < points.size(); ++i) {
+        const std::uint64_t hash = problem_.Theta(points[i]).Hash();
+        visited_.insert(hash);
+        if (auto hit = Find(hash, points[i])) {
+          ++summary_->cached_evaluations;
+          out[i] = hit;
+          continue;
+        }
+        bool duplicate = false;  // the same point twice in one batch is evaluated once
+        for (int j : todo) duplicate = duplicate || points[j] == points[i];
+        if (duplicate) continue;
+        if (stopped_ || (options_.stop_after_new_evaluations > 0 &&
+                         reserved_ >= options_.stop_after_new_evaluations)) {
+          stopped_ = true;
+          continue;
+        }
+        ++reserved_;
+        todo.push_back(static_cast<int>(i));
+      }
+    }
+    if (options_.runner != nullptr && !todo.empty()) {
+      std::vector<std::vector<double>> xs;
+      for (int i : todo) xs.push_back(points[i]);
+      std::vector<EvaluationRecord> records = options_.runner->Run(problem_, xs, options_.failure_penalty);
+      for (std::size_t k = 0; k < todo.size(); ++k) {
+        Entry e{records[k], {}};
+        e.record.phase = phase;
+        out[todo[k]] = Store(std::move(e));
+      }
+    } else if (!todo.empty()) {
+      const int n = static_cast<int>(todo.size());
+      const int outer = std::max(1, std::min(options_.threads, n));
+      const int inner = std::max(1, options_.threads / outer);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(outer) if (outer > 1)
+      for (int k = 0; k < n; ++k) {
+        // EvaluateEntry catches every simulation failure; Store only appends to the log, whose
+        // failure (disk full) must not escape the parallel region either.
+        try {
+          Entry e = EvaluateEntry(problem_, points[todo[k]], inner, options_.failure_penalty);
+          e.record.phase = phase;
+          out[todo[k]] = Store(std::move(e));
+        } catch (const std::exception& ex) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          if (log_error_.empty()) log_error_ = ex.what();
+        }
+      }
+      if (!log_error_.empty()) throw RuntimeFailure(log_error_);
+    }
+    // Duplicates inside the batch.
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      if (out[i]) continue;
+      std::lock_guard<std::mutex> lock(mutex_);
+      out[i] = Find(problem_.Theta(points[i]).Hash(), points[i]);
+    }
+    return out;
+  }
+
+  bool stopped() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return stopped_;
+  }
+  int visited() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return static_cast<int>(visited_.size());
+  }
+  std::vector<std::shared_ptr<const Entry>> All() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return order_;
+  }
+  int new_evaluations() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return new_;
+  }
+
+ private:
+  void Open() {
+    const auto& path = options_.log_path;
+    if (std::filesystem::exists(path)) {
+      std::ifstream in(path, std::ios::binary);
+      std::string line;
+      int line_no = 0;
+      bool header = false;
+      bool ends_with_newline = true;
+      while (std::getline(in, line)) {
+        ++line_no;
+        ends_with_newline = !in.eof();
+        if (line.empty()) continue;
+        nlohmann::json j;
+        try {
+          j = nlohmann::json::parse(line);
+        } catch (const std::exception&) {
+          // A record torn by a kill while it was written: that evaluation did not complete.
+          spdlog::warn("{}:{}: ignoring a torn record (the job was killed while writing it)", path.string(),
+                       line_no);
+          continue;
+        }
+        if (j.value("type", std::string()) == "header") {
+          header = true;
+          if (j.value("fingerprint", std::uint64_t{0}) != problem_.fingerprint) {
+            throw UsageError(path.string() +
+                             ": this evaluation log belongs to another job (its data, parameters or "
+                             "targets differ); use another --out directory");
+          }
+          continue;
+        }
+        try {
+          Entry e;
+          e.record = EvaluationRecord::FromJson(j);
+          if (e.record.x.size() != problem_.parameters.size()) {
+            throw InputError("expected " + std::to_string(problem_.parameters.size()) + " parameters");
+          }
+          if (j.contains("responses")) {
+            const auto& rs = j["responses"];
+            for (std::size_t c = 0; c < problem_.data.size() && c < rs.size(); ++c) {
+              e.responses.push_back(ResponseFromJson(rs[c], problem_.data[c].condition));
+            }
+          }
+          auto p = std::make_shared<const Entry>(std::move(e));
+          cache_.emplace(p->record.hash, p);
+          order_.push_back(p);
+          sequence_ = std::max(sequence_, p->record.sequence + 1);
+        } catch (const std::exception& ex) {
+          throw InputError(path.string() + ":" + std::to_string(line_no) + ": not an evaluation record (" +
+                           ex.what() + ")");
+        }
+      }
+      if (!header && !order_.empty()) throw InputError(path.string() + ": evaluation log has no header line");
+      log_ = std::make_unique<AppendOnlyLog>(path);
+      if (!ends_with_newline) log_->Append("");  // terminate a torn last line
+      if (!header) WriteHeader();
+      summary_->evaluations = static_cast<int>(order_.size());
+      if (!order_.empty()) {
+        spdlog::info("resuming: {} evaluations read from {}", order_.size(), path.string());
+      }
+    } else {
+      std::filesystem::create_directories(path.parent_path().empty() ? "." : path.parent_path());
+      log_ = std::make_unique<AppendOnlyLog>(path);
+      WriteHeader();
+    }
+  }
+
+  void WriteHeader() {
+    nlohmann::json h;
+    h["type"] = "header";
+    h["version"] = kLogVersion;
+    h["fingerprint"] = problem_.fingerprint;
+    std::vector<std::string> names;
+    for (const auto& p : problem_.parameters) names.push_back(p.name);
+    h["parameters"] = names;
+    h["conditions"] = problem_.ConditionNames();
+    h["created_utc"] = UtcTimestamp();
+    log_->Append(h.dump());
+  }
+
+  std::shared_ptr<const Entry> Find(std::uint64_t hash, const std::vector<double>& x) const {
+    auto [lo, hi] = cache_.equal_range(hash);
+    for (auto it = lo; it != hi; ++it) {
+      if (it->second->record.x == x) return it->second;
+    }
+    return nullptr;
+  }
+
+  std::shared_ptr<const Entry> Store(Entry entry) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    entry.record.sequence = sequence_++;
+    if (log_) {
+      nlohmann::json j = entry.record.ToJson();
+      j["type"] = "evaluation";
+      if (!entry.responses.empty()) {
+        nlohmann::json rs = nlohmann::json::array();
+        for (const auto& r : entry.responses) rs.push_back(ResponseToJson(r));
+        j["responses"] = rs;
+      }
+      log_->Append(j.dump());
+    }
+    if (!entry.record.ok) {
+      ++summary_->failed_evaluations;
+      spdlog::warn("evaluation {} failed and is penalised: {}", entry.record.sequence, entry.record.error);
+    }
+    auto p = std::make_shared<const Entry>(std::move(entry));
+    cache_.emplace(p->record.hash, p);
+    order_.push_back(p);
+    ++new_;
+    return p;
+  }
+
+  const Options& options_;
+  const Problem& problem_;
+  Summary* summary_;
+  mutable std::mutex mutex_;
+  std::multimap<std::uint64_t, std::shared_ptr<const Entry>> cache_;
+  std::vector<std::shared_ptr<const Entry>> order_;
+  std::set<std::uint64_t> visited_;
+  std::unique_ptr<AppendOnlyLog> log_;
+  std::int64_t sequence_ = 0;
+  int reserved_ = 0;
+  int new_ = 0;
+  bool stopped_ = false;
+  std::string log_error_;
+};
+
+nlopt::algorithm LocalAlgorithm(const std::string& name) {
+  if (name == "BOBYQA") return nlopt::LN_BOBYQA;
+  if (name == "SBPLX") return nlopt::LN_SBPLX;
+  if (name == "COBYLA") return nlopt::LN_COBYLA;
+  if (name == "NELDERMEAD") return nlopt::LN_NELDERMEAD;
+  throw UsageError("algorithm `" + name + "` is not a local NLopt algorithm");
+}
+
+bool IsLocal(const std::string& name) {
+  return name == "BOBYQA" || name == "SBPLX" || name == "COBYLA" || name == "NELDERMEAD";
+}
+
+// Local algorithms whose runs do not touch NLopt's global random state (parallel-safe).
+bool IsDeterministicLocal(const std::string& name) {
+  return name == "BOBYQA" || name == "SBPLX" || name == "NELDERMEAD";
+}
+
+std::vector<double> ToX(const Problem& p, const std::vector<double>& u) {
+  std::vector<double> x(u.size());
+  for (std::size_t i = 0; i < u.size(); ++i) {
+    const auto& par = p.parameters[i];
+    x[i] = std::clamp(par.lower + u[i] * (par.upper - par.lower), par.lower, par.upper);
+  }
+  return x;
+}
+
+std::vector<double> ToU(const Problem& p, const std::vector<double>& x) {
+  std::vector<double> u(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const auto& par = p.parameters[i];
+    u[i] = (x[i] - par.lower) / (par.upper - par.lower);
+  }
+  return u;
+}
+
+struct SearchContext {
+  Evaluator* evaluator;
+  const Problem* problem;
+  std::string phase;
+  int threads;
+  nlopt::opt* opt;
+  double best = std::numeric_limits<double>::infinity();
+};
+
+double NloptObjective(unsigned n, const double* u, double* grad, void* data) {
+  (void)grad;  // derivative-free algorithms only
+  auto* ctx = static_cast<SearchContext*>(data);
+  const std::vector<double> x = ToX(*ctx->problem, std::vector<double>(u, u + n));
+  auto entry = ctx->evaluator->Get(x, ctx->phase, ctx->threads);
+  if (!entry) {
+    ctx->opt->force_stop();
+    return std::numeric_limits<double>::max();
+  }
+  ctx->best = std::min(ctx->best, entry->record.objective);
+  return entry->record.objective;
+}
+
+struct SearchResult {
+  std::string phase;
+  std::string result;  // NLopt's return code
+  bool converged = false;
+};
+
+SearchResult RunNlopt(nlopt::algorithm algorithm, const std::string& local_name, const Options& options,
+                      const Problem& problem, Evaluator& evaluator, const std::vector<double>& x0,
+                      int maxeval, const std::string& phase, int threads) {
+  const unsigned n = static_cast<unsigned>(problem.parameters.size());
+  nlopt::opt opt(algorithm, n);
+  opt.set_lower_bounds(std::vector<double>(n, 0.0));
+  opt.set_upper_bounds(std::vector<double>(n, 1.0));
+  opt.set_maxeval(std::max(1, maxeval));
+  opt.set_xtol_rel(options.xtol_rel);
+  opt.set_ftol_rel(options.ftol_rel);
+  if (IsLocal(options.algorithm) || algorithm == nlopt::LN_BOBYQA) {
+    opt.set_initial_step(std::vector<double>(n, options.initial_step));
+  }
+  if (algorithm == nlopt::G_MLSL_LDS) {
+    nlopt::opt local(LocalAlgorithm(local_name), n);
+    local.set_xtol_rel(std::max(options.xtol_rel, 1e-4));  // MLSL's defaults are far too tight
+    local.set_ftol_rel(std::max(options.ftol_rel, 1e-8));
+    local.set_initial_step(std::vector<double>(n, options.initial_step));
+    opt.set_local_optimizer(local);
+  }
+  SearchContext ctx{&evaluator, &problem, phase, threads, &opt};
+  opt.set_min_objective(NloptObjective, &ctx);
+  std::vector<double> u = ToU(problem, x0);
+  for (double& v : u) v = std::clamp(v, 0.0, 1.0);
+  double f = 0.0;
+  SearchResult out;
+  out.phase = phase;
+  try {
+    const nlopt::result r = opt.optimize(u, f);
+    out.converged = r == nlopt::XTOL_REACHED || r == nlopt::FTOL_REACHED || r == nlopt::STOPVAL_REACHED;
+    out.result = r == nlopt::MAXEVAL_REACHED ? "maxeval" : (out.converged ? "converged" : "stopped");
+  } catch (const nlopt::forced_stop&) {
+    out.result = "interrupted";
+  } catch (const nlopt::roundoff_limited&) {
+    out.result = "roundoff_limited";
+    out.converged = true;  // as far as the noise allows
+  } catch (const std::exception& e) {
+    out.result = std::string("failed: ") + e.what();
+    spdlog::warn("{}: NLopt stopped: {}", phase, e.what());
+  }
+  return out;
+}
+
+// Weighted residual vector r = (y - model)/σ (and the observables), and its Jacobian in
+// (θ, λ), from responses at θ and at θ ± h (calibration notes §5.2, §8 item 7).
+void ComputeUncertainty(const Options& options, const Problem& problem, Evaluator& evaluator,
+                        const std::vector<double>& x, const std::vector<double>& lambda,
+                        Summary* summary, int threads) {
+  const std::size_t p = problem.parameters.size();
+  const std::size_t nc = problem.data.size();
+  std::vector<std::string> names;
+  for (const auto& par : problem.parameters) names.push_back(par.name);
+  const bool shared = problem.lambda.mode == LambdaMode::kShared;
+  const bool fixed = problem.lambda.mode == LambdaMode::kFixed;
+  const std::size_t nl = fixed ? 0 : (shared ? 1 : nc);
+  if (!fixed) {
+    if (shared) names.push_back("lambda");
+    for (std::size_t c = 0; !shared && c < nc; ++c) names.push_back("lambda_" + problem.data[c].condition.name);
+  }
+  // Residual vector at x with λ given (not re-projected: the joint Jacobian).
+  auto residuals = [&](const std::vector<ConditionResponse>& rs) {
+    std::vector<double> r;
+    for (std::size_t c = 0; c < nc; ++c) {
+      const auto& d = problem.data[c];
+      for (std::size_t k = 0; k < d.rise_K.size(); ++k) {
+        r.push_back((d.rise_K[k] - rs[c].offset_K[k] - lambda[c] * rs[c].unit_K[k]) / d.sigma_K[k]);
+      }
+      for (const Observable& o : d.observables) {
+        const double m = rs[c].observables.count(o.name) ? rs[c].observables.at(o.name) : 0.0;
+        r.push_back(std::sqrt(problem.observable_weight) * (o.value - m) / o.std);
+      }
+    }
+    return r;
+  };
+  auto responses_at = [&](const std::vector<double>& xx) -> std::vector<ConditionResponse> {
+    auto e = evaluator.Get(xx, "jacobian", threads);
+    if (!e || !e->record.ok) return {};
+    if (e->responses.size() == nc) return e->responses;
+    // Records without stored responses (MPI farm): ask the model directly (its mechanics cache
+    // makes this cheap for points it has seen).
+    return EvaluateEntry(problem, xx, threads, options.failure_penalty).responses;
+  };
+  const auto base = responses_at(x);
+  if (base.empty()) {
+    summary->warnings.push_back("uncertainty: the best point could not be re-evaluated");
+    return;
+  }
+  const std::vector<double> r0 = residuals(base);
+  const std::size_t m = r0.size();
+  Eigen::MatrixXd jac(m, p + nl);
+  for (std::size_t i = 0; i < p; ++i) {
+    const auto& par = problem.parameters[i];
+    const double h = options.uncertainty_step * (par.upper - par.lower);
+    std::vector<double> xp = x, xm = x;
+    xp[i] = std::min(par.upper, x[i] + h);
+    xm[i] = std::max(par.lower, x[i] - h);
+    const auto rp_resp = responses_at(xp);
+    const auto rm_resp = responses_at(xm);
+    if (rp_resp.empty() || rm_resp.empty()) {
+      summary->warnings.push_back("uncertainty: a finite-difference point for " + par.name + " failed");
+      return;
+    }
+    const auto rp = residuals(rp_resp);
+    const auto rm = residuals(rm_resp);
+    for (std::size_t k = 0; k < m; ++k) jac(k, i) = (rp[k] - rm[k]) / (xp[i] - xm[i]);
+  }
+  // λ columns are analytic: ∂r/∂λ_c = -u/σ on condition c.
+  std::size_t row = 0;
+  for (std::size_t c = 0; c < nc; ++c) {
+    const auto& d = problem.data[c];
+    for (std::size_t k = 0; k < d.rise_K.size(); ++k, ++row) {
+      for (std::size_t l = 0; l < nl; ++l) jac(row, p + l) = 0.0;
+      if (nl > 0) jac(row, p + (shared ? 0 : c)) = -base[c].unit_K[k] / d.sigma_K[k];
+    }
+    for (std::size_t o = 0; o < d.observables.size(); ++o, ++row) {
+      for (std::size_t l = 0; l < nl; ++l) jac(row, p + l) = 0.0;
+    }
+  }
+  const Eigen::MatrixXd jtj = jac.transpose() * jac;
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(jtj, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::VectorXd s = svd.singularValues();
+  const std::size_t q = p + nl;
+  Eigen::VectorXd inv(q);
+  bool rank_deficient = false;
+  for (std::size_t i = 0; i < q; ++i) {
+    if (s(i) > 1e-12 * s(0) && s(i) > 0.0) {
+      inv(i) = 1.0 / s(i);
+    } else {
+      inv(i) = 0.0;
+      rank_deficient = true;
+    }
+  }
+  const Eigen::MatrixXd cov = svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose();
+  double chi2 = 0.0;
+  for (double v : r0) chi2 += v * v;
+  const double dof = std::max(1.0, static_cast<double>(m) - static_cast<double>(q));
+  const double scale = std::sqrt(std::max(1.0, chi2 / dof));
+  ParameterUncertainty& u = summary->uncertainty;
+  u.names = names;
+  u.value.assign(x.begin(), x.end());
+  if (!fixed) {
+    if (shared) u.value.push_back(lambda[0]);
+    for (std::size_t c = 0; !shared && c < nc; ++c) u.value.push_back(lambda[c]);
+  }
+  u.correlation.assign(q, std::vector<double>(q, 0.0));
+  for (std::size_t i = 0; i < q; ++i) {
+    u.std.push_back(std::sqrt(std::max(0.0, cov(i, i))));
+    u.std_scaled.push_back(u.std.back() * scale);
+  }
+  for (std::size_t i = 0; i < q; ++i) {
+    for (std::size_t j = 0; j < q; ++j) {
+      const double d = u.std[i] * u.std[j];
+      u.correlation[i][j] = d > 0.0 ? cov(i, j) / d : (i == j ? 1.0 : 0.0);
+    }
+  }
+  u.valid = !rank_deficient;
+  // Identifiability (calibration notes §2 item 2).
+  if (rank_deficient) {
+    Eigen::VectorXd v = svd.matrixV().col(q - 1);
+    std::ostringstream combo;
+    combo.precision(3);
+    for (std::size_t i = 0; i < q; ++i) {
+      if (std::abs(v(i)) > 0.1) combo << (combo.tellp() > 0 ? " " : "") << std::showpos << v(i) << "*" << names[i];
+    }
+    summary->warnings.push_back("not identifiable: the data do not constrain the combination " + combo.str() +
+                                " (singular Jacobian)");
+  }
+  for (std::size_t i = 0; i < p; ++i) {
+    const auto& par = problem.parameters[i];
+    if (u.std[i] > 0.5 * (par.upper - par.lower) || (rank_deficient && u.std[i] == 0.0)) {
+      summary->warnings.push_back("parameter " + par.name + " is not identifiable from the targets given (std " +
+                                  std::to_string(u.std[i]) + " vs range " +
+                                  std::to_string(par.upper - par.lower) + ")");
+    }
+  }
+  for (std::size_t i = 0; i < q; ++i) {
+    for (std::size_t j = i + 1; j < q; ++j) {
+      if (std::abs(u.correlation[i][j]) > 0.95) {
+        std::ostringstream w;
+        w.precision(3);
+        w << names[i] << " and " << names[j] << " are strongly correlated (r = " << u.correlation[i][j]
+          << "): the data determine a combination of them, not each";
+        summary->warnings.push_back(w.str());
+      }
+    }
+  }
+}
+
+}  // namespace
+
+std::string Options::Validate(const Problem& problem) const {
+  static const std::vector<std::string> algorithms = {"BOBYQA", "SBPLX", "COBYLA", "NELDERMEAD",
+                                                      "DIRECT-L", "CRS2", "MLSL"};
+  if (std::find(algorithms.begin(), algorithms.end(), algorithm) == algorithms.end()) {
+    return "unknown algorithm `" + algorithm + "`";
+  }
+  if (!IsLocal(local_algorithm)) return "MLSL's local algorithm must be BOBYQA, SBPLX, COBYLA or NELDERMEAD";
+  if (problem.model == nullptr) return "no forward model";
+  if (problem.data.empty()) return "no experiments";
+  if (max_evaluations < 1) return "max_evaluations must be positive";
+  if (threads < 1) return "threads must be positive";
+  if (algorithm == "BOBYQA" && problem.parameters.size() < 2 && !problem.parameters.empty()) {
+    return "BOBYQA needs at least two parameters; use SBPLX or COBYLA for one";
+  }
+  for (const auto& p : problem.parameters) {
+    if (!(p.upper > p.lower)) return "parameter " + p.name + ": upper bound must exceed the lower";
+  }
+  return {};
+}
+
+Problem MakeProblem(const Job& job, ForwardModel* model, const solver::EffectsConfig& effects) {
+  Problem p;
+  p.data = job.data;
+  p.parameters = job.parameters;
+  p.lambda.mode = ParseLambdaMode(job.spec.lambda.mode);
+  p.lambda.fixed_value = job.spec.lambda.value;
+  p.lambda.lower = job.spec.lambda.lower;
+  p.lambda.upper = job.spec.lambda.upper;
+  p.observable_weight = job.spec.targets.observable_weight;
+  p.effects = effects;
+  p.model = model;
+  p.fingerprint = job.fingerprint;
+  return p;
+}
+
+Options OptionsFromJob(const Job& job, const std::filesystem::path& out_dir) {
+  Options o;
+  const AlgorithmSpec& a = job.spec.algorithm;
+  o.algorithm = a.name;
+  o.local_algorithm = a.local;
+  o.screen_points = a.screen_points;
+  o.local_starts = a.local_starts;
+  o.max_evaluations = a.max_evaluations;
+  o.xtol_rel = a.xtol_rel;
+  o.ftol_rel = a.ftol_rel;
+  o.initial_step = a.initial_step;
+  o.seed = a.seed;
+  o.threads = a.threads;
+  o.uncertainty = job.spec.uncertainty.enabled;
+  o.uncertainty_step = job.spec.uncertainty.relative_step;
+  if (!out_dir.empty()) o.log_path = out_dir / "evaluations.jsonl";
+  return o;
+}
+
+void Calibrate(const Options& options, const Problem& problem, Summary* summary) {
+  if (summary == nullptr) throw UsageError("Calibrate: summary is null");
+  if (const std::string why = options.Validate(problem); !why.empty()) throw UsageError("calibration: " + why);
+  const auto start = std::chrono::steady_clock::now();
+  *summary = Summary{};
+  summary->model = problem.model->Describe();
+  for (const auto& p : problem.parameters) summary->names.push_back(p.name);
+  Evaluator evaluator(options, problem, summary);
+  const std::size_t n = problem.parameters.size();
+  const int jacobian_reserve = options.uncertainty ? static_cast<int>(2 * n + 1) : 0;
+
+  // 1. Screen: the start point plus a seeded Halton design, evaluated in parallel.
+  std::vector<std::vector<double>> points;
+  std::vector<double> x0;
+  for (const auto& p : problem.parameters) x0.push_back(p.start);
+  points.push_back(x0);
+  if (n > 0) {
+    for (const auto& u : HaltonDesign(std::max(0, options.screen_points - 1), static_cast<int>(n), options.seed)) {
+      points.push_back(ToX(problem, u));
+    }
+  }
+  if (static_cast<int>(points.size()) > options.max_evaluations) points.resize(options.max_evaluations);
+  Progress progress("calibration", options.max_evaluations);
+  auto screen = evaluator.GetBatch(points, "screen");
+  progress.Update(evaluator.visited(), "screen done");
+
+  std::vector<SearchResult> searches;
+  const int remaining = options.max_evaluations - static_cast<int>(points.size()) - jacobian_reserve;
+  if (n > 0 && remaining > 0 && !evaluator.stopped()) {
+    // Best distinct successful screen points, ties broken by design order (deterministic).
+    std::vector<int> order;
+    for (int i = 0; i < static_cast<int>(screen.size()); ++i) {
+      if (screen[i] && screen[i]->record.ok) order.push_back(i);
+    }
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      return screen[a]->record.objective < screen[b]->record.objective;
+    });
+    if (IsLocal(options.algorithm)) {
+      const int starts = std::max(1, std::min<int>(options.local_starts, static_cast<int>(order.size())));
+      if (order.empty()) {
+        summary->warnings.push_back("every screen point failed; local searches start from the start values");
+        order.push_back(0);
+      }
+      const int per_start = remaining / starts;
+      searches.resize(starts);
+      const bool parallel = IsDeterministicLocal(options.algorithm) && options.runner == nullptr;
+      const int outer = parallel ? std::max(1, std::min(options.threads, starts)) : 1;
+      const int inner = std::max(1, options.threads / outer);
+      std::vector<std::string> errors(starts);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(outer) if (outer > 1)
+      for (int s = 0; s < starts; ++s) {
+        try {
+          searches[s] = RunNlopt(LocalAlgorithm(options.algorithm), options.local_algorithm, options, problem,
+                                 evaluator, points[order[s]], per_start, "local" + std::to_string(s), inner);
+        } catch (const std::exception& e) {
+          errors[s] = e.what();
+        }
+      }
+      for (const auto& e : errors) {
+        if (!e.empty()) throw RuntimeFailure("calibration: " + e);
+      }
+    } else {
+      // Global algorithms run once over the remaining budget (NLopt's own sampling); their
+      // stochastic ones are seeded for reproducibility.
+      nlopt::srand(options.seed);
+      const nlopt::algorithm algorithm = options.algorithm == "DIRECT-L" ? nlopt::GN_DIRECT_L
+                                         : options.algorithm == "CRS2"   ? nlopt::GN_CRS2_LM
+                                                                         : nlopt::G_MLSL_LDS;
+      const std::vector<double> from = order.empty() ? x0 : points[order[0]];
+      searches.push_back(RunNlopt(algorithm, options.local_algorithm, options, problem, evaluator, from, remaining,
+                                  "global", options.threads));
+    }
+  }
+  progress.Update(evaluator.visited(), "searches done");
+
+  // Best over every evaluation of this job (earlier runs included: same objective).
+  std::shared_ptr<const Entry> best;
+  for (const auto& e : evaluator.All()) {
+    if (e->record.ok && (!best || e->record.objective < best->record.objective ||
+                         (e->record.objective == best->record.objective && e->record.sequence < best->record.sequence))) {
+      best = e;
+    }
+  }
+  if (!best) {
+    summary->status = evaluator.stopped() ? "interrupted" : "failed";
+    summary->warnings.push_back("no successful evaluation");
+  } else {
+    summary->best_x = best->record.x;
+    summary->objective = best->record.objective;
+    summary->lambda = best->record.lambda;
+    if (!evaluator.stopped() && options.uncertainty && n + 1 > 0) {
+      ComputeUncertainty(options, problem, evaluator, best->record.x, best->record.lambda, summary, options.threads);
+    }
+    // The best fit itself (model curves and residuals) for the report.
+    std::vector<ConditionResponse> responses = best->responses;
+    if (responses.size() != problem.data.size()) {
+      responses = EvaluateEntry(problem, best->record.x, options.threads, options.failure_penalty).responses;
+    }
+    if (responses.size() == problem.data.size()) {
+      summary->best_fit = ProjectLambda(problem.data, responses, problem.lambda, problem.observable_weight);
+    }
+    bool converged = false;
+    for (const auto& s : searches) converged = converged || s.converged;
+    summary->status = evaluator.stopped() ? "interrupted" : (converged ? "converged" : "budget");
+  }
+  // λ·P is all temperature data see (calibration notes §2 item 2).
+  bool observables = false;
+  for (const auto& d : problem.data) observables = observables || !d.observables.empty();
+  if (!observables && n > 0 && problem.lambda.mode != LambdaMode::kFixed) {
+    summary->warnings.push_back(
+        "lambda and the dissipated power appear only as a product in temperature data: with no flow "
+        "observables the mechanical parameters are constrained only through that product (and the curve "
+        "shape); add flow observables (e.g. dynamic_angle_deg) or fix lambda");
+  }
+  for (std::size_t i = 0; best && i < n; ++i) {
+    const auto& par = problem.parameters[i];
+    const double span = par.upper - par.lower;
+    if (best->record.x[i] <= par.lower + 1e-6 * span || best->record.x[i] >= par.upper - 1e-6 * span) {
+      summary->warnings.push_back("parameter " + par.name + " ends at a bound: widen the bounds");
+    }
+  }
+  for (const auto& e : evaluator.All()) summary->history.push_back(e->record);
+  summary->evaluations = static_cast<int>(summary->history.size());
+  summary->new_evaluations = evaluator.new_evaluations();
+  summary->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  progress.Finish(summary->status);
+}
+
+nlohmann::json Summary::ToJson(const Problem& problem) const {
+  nlohmann::json j;
+  j["status"] = status;
+  nlohmann::json best = nlohmann::json::object();
+  for (std::size_t i = 0; i < names.size() && i < best_x.size(); ++i) best[names[i]] = best_x[i];
+  j["best"] = best;
+  j["objective"] = objective;
+  j["evaluations"] = evaluations;
+  j["new_evaluations"] = new_evaluations;
+  j["cached_evaluations"] = cached_evaluations;
+  j["failed_evaluations"] = failed_evaluations;
+  j["wall_s"] = wall_s;
+  j["model"] = model;
+  nlohmann::json lam = nlohmann::json::object();
+  for (std::size_t c = 0; c < problem.data.size() && c < lambda.size(); ++c) {
+    lam[problem.data[c].condition.name] = lambda[c];
+  }
+  j["lambda"] = lam;
+  j["lambda_mode"] = problem.lambda.mode == LambdaMode::kShared         ? "shared"
+                     : problem.lambda.mode == LambdaMode::kPerCondition ? "per_condition"
+                                                                        : "fixed";
+  nlohmann::json per = nlohmann::json::object();
+  for (std::size_t c = 0; c < problem.data.size() && c < best_fit.chi2_per_condition.size(); ++c) {
+    per[problem.data[c].condition.name] = {{"chi2", best_fit.chi2_per_condition[c]},
+                                           {"rmse_K", best_fit.rmse_per_condition[c]},
+                                           {"points", problem.data[c].rise_K.size()}};
+  }
+  j["conditions"] = per;
+  j["chi2_temperature"] = best_fit.chi2_temperature;
+  j["chi2_observables"] = best_fit.chi2_observables;
+  if (!uncertainty.names.empty()) {
+    nlohmann::json u = nlohmann::json::object();
+    for (std::size_t i = 0; i < uncertainty.names.size(); ++i) {
+      u[uncertainty.names[i]] = {{"value", uncertainty.value[i]},
+                                 {"std", uncertainty.std[i]},
+                                 {"std_scaled", uncertainty.std_scaled[i]}};
+    }
+    j["uncertainty"] = u;
+    j["uncertainty_valid"] = uncertainty.valid;
+    j["correlation"] = {{"names", uncertainty.names}, {"matrix", uncertainty.correlation}};
+  }
+  j["warnings"] = warnings;
+  return j;
+}
+
+void WriteResults(const std::filesystem::path& out_dir, const Problem& problem, const Summary& summary) {
+  std::filesystem::create_directories(out_dir);
+  nlohmann::json j = summary.ToJson(problem);
+  j["metadata"] = RunMetadata();
+  h5::WriteAtomically(out_dir / "calibration.h5", [&](h5::File& f) {
+    f.SetAttribute("status", summary.status);
+    f.SetAttribute("model", summary.model);
+    std::string names;
+    for (const auto& n : summary.names) names += (names.empty() ? "" : ",") + n;
+    f.SetAttribute("parameters", names);
+    std::string conditions;
+    for (const auto& c : problem.ConditionNames()) conditions += (conditions.empty() ? "" : ",") + c;
+    f.SetAttribute("conditions", conditions);
+    h5::Group best = f.CreateGroup("best");
+    best.WriteDoubles("x", summary.best_x, {summary.best_x.size()});
+    best.WriteDoubles("lambda", summary.lambda, {summary.lambda.size()});
+    best.SetAttribute("objective", summary.objective);
+    const std::size_t rows = summary.history.size();
+    const std::size_t p = summary.names.size();
+    const std::size_t nc = problem.data.size();
+    std::vector<double> x(rows * p), obj(rows), lam(rows * nc, std::nan("")), wall(rows);
+    std::vector<std::int64_t> ok(rows), seq(rows);
+    for (std::size_t r = 0; r < rows; ++r) {
+      const auto& h = summary.history[r];
+      for (std::size_t i = 0; i < p && i < h.x.size(); ++i) x[r * p + i] = h.x[i];
+      for (std::size_t c = 0; c < nc && c < h.lambda.size(); ++c) lam[r * nc + c] = h.lambda[c];
+      obj[r] = h.objective;
+      wall[r] = h.wall_s;
+      ok[r] = h.ok ? 1 : 0;
+      seq[r] = h.sequence;
+    }
+    h5::Group hist = f.CreateGroup("history");
+    hist.WriteDoubles("x", x, {rows, p});
+    hist.WriteDoubles("objective", obj, {rows});
+    hist.WriteDoubles("lambda", lam, {rows, nc});
+    hist.WriteDoubles("wall_time", wall, {rows}, "s");
+    hist.WriteInts("ok", ok, {rows});
+    hist.WriteInts("sequence", seq, {rows});
+    if (!summary.uncertainty.names.empty()) {
+      const std::size_t q = summary.uncertainty.names.size();
+      h5::Group u = f.CreateGroup("uncertainty");
+      std::string un;
+      for (const auto& n : summary.uncertainty.names) un += (un.empty() ? "" : ",") + n;
+      u.SetAttribute("names", un);
+      u.WriteDoubles("value", summary.uncertainty.value, {q});
+      u.WriteDoubles("std", summary.uncertainty.std, {q});
+      u.WriteDoubles("std_scaled", summary.uncertainty.std_scaled, {q});
+      std::vector<double> corr;
+      for (const auto& row : summary.uncertainty.correlation) corr.insert(corr.end(), row.begin(), row.end());
+      u.WriteDoubles("correlation", corr, {q, q});
+    }
+  });
+  WriteJsonAtomically(out_dir / "summary.json", j);
+}
+
+}  // namespace drumlab::calibration

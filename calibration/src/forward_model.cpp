@@ -1,0 +1,56 @@
+#include "drumlab/calibration/forward_model.h"
+
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "hash.h"
+
+namespace drumlab::calibration {
+
+std::uint64_t MechanicalParameters::Hash() const {
+  Fnv1a h;
+  for (const auto& [key, value] : values) {
+    h.Add(key);
+    h.Add(value);
+  }
+  return h.value();
+}
+
+std::string MechanicalParameters::ToString() const {
+  std::ostringstream out;
+  out.precision(6);
+  bool first = true;
+  for (const auto& [key, value] : values) {
+    if (!first) out << ", ";
+    first = false;
+    out << key << '=' << value;
+  }
+  return out.str();
+}
+
+std::vector<double> ConditionResponse::RiseAt(double lambda) const {
+  std::vector<double> rise(unit_K.size());
+  for (std::size_t k = 0; k < rise.size(); ++k) rise[k] = offset_K[k] + lambda * unit_K[k];
+  return rise;
+}
+
+std::string ConditionResponse::Validate(const Condition& condition) const {
+  const std::size_t n = condition.time_s.size();
+  if (time_s.size() != n || offset_K.size() != n || unit_K.size() != n) {
+    std::ostringstream out;
+    out << "response of " << condition.name << " has " << time_s.size() << " times, "
+        << offset_K.size() << " offsets and " << unit_K.size() << " unit values; expected " << n;
+    return out.str();
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!std::isfinite(offset_K[k]) || !std::isfinite(unit_K[k])) {
+      std::ostringstream out;
+      out << "response of " << condition.name << " is not finite at t = " << condition.time_s[k] << " s";
+      return out.str();
+    }
+  }
+  return {};
+}
+
+}  // namespace drumlab::calibration

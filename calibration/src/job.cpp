@@ -1,0 +1,243 @@
+#include "drumlab/calibration/job.h"
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <sstream>
+
+#include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
+#include "hash.h"
+
+namespace drumlab::calibration {
+
+namespace {
+
+std::mutex importer_mutex;
+FramesImporter& Importer() {
+  static FramesImporter importer;
+  return importer;
+}
+
+}  // namespace
+
+void SetFramesImporter(FramesImporter importer) {
+  std::lock_guard<std::mutex> lock(importer_mutex);
+  Importer() = std::move(importer);
+}
+
+const std::vector<std::string>& MechanicalParameterNames() {
+  static const std::vector<std::string> names = {"static_friction", "dynamic_friction", "restitution",
+                                                 "rolling_friction"};
+  return names;
+}
+
+void ObservableSpec::Check(config::Problems& p) const {
+  if (!std::isfinite(value)) p.Add("value", "a measured value is required");
+}
+
+void ExperimentSpec::Check(config::Problems& p) const {
+  if (curves.empty() && frames.empty()) p.Add("curves", "give `curves` (CSV) or `frames` (folder)");
+  if (!curves.empty() && !frames.empty()) p.Add("frames", "give either `curves` or `frames`, not both");
+}
+
+void ParameterSpec::Check(config::Problems& p) const {
+  if (!(upper > lower)) p.Add("upper", "must be greater than `lower`");
+  if (std::isfinite(start) && (start < lower || start > upper)) p.Add("start", "must lie within [lower, upper]");
+}
+
+void LambdaSpec::Check(config::Problems& p) const {
+  if (!(upper > lower)) p.Add("upper", "must be greater than `lower`");
+}
+
+void DiagnosisSpec::Check(config::Problems& p) const {
+  static const std::vector<std::string> known = {"convection", "wall_heating", "radiation", "camera_gain",
+                                                 "ambient_drift"};
+  for (const std::string& c : candidates) {
+    if (std::find(known.begin(), known.end(), c) == known.end()) {
+      p.Add("candidates", "unknown effect `" + c +
+                              "`; expected convection, wall_heating, radiation, camera_gain or ambient_drift");
+    }
+  }
+}
+
+MechanicalParameters Job::Theta(const std::vector<double>& x) const {
+  MechanicalParameters theta;
+  for (std::size_t i = 0; i < parameters.size() && i < x.size(); ++i) {
+    for (const std::string& key : parameters[i].keys) theta.values[key] = x[i];
+  }
+  return theta;
+}
+
+std::vector<double> Job::Start() const {
+  std::vector<double> x;
+  for (const FittedParameter& p : parameters) x.push_back(p.start);
+  return x;
+}
+
+Job LoadJob(const std::filesystem::path& path, const std::vector<std::string>& overrides) {
+  config::Document doc = config::Document::FromFile(path);
+  doc.Override(overrides);
+  Job job = LoadJob(doc);
+  job.path = std::filesystem::absolute(path);
+  return job;
+}
+
+Job LoadJob(const config::Document& doc) {
+  Job job;
+  config::Read(doc, job.spec);
+  job.path = doc.source();
+  job.effective_toml = doc.ToToml();
+  const std::filesystem::path base = doc.base_dir();
+  std::vector<config::Problem> problems;
+  auto add = [&](const std::string& key, std::string message) {
+    problems.push_back(config::Problem{doc.LocationOf(key), key, std::move(message)});
+  };
+
+  // Parameters: the four contact coefficients, each on one or both pairs.
+  const auto& names = MechanicalParameterNames();
+  for (const auto& [name, spec] : job.spec.parameters) {
+    if (std::find(names.begin(), names.end(), name) == names.end()) {
+      add("parameters." + name,
+          "unknown parameter; expected static_friction, dynamic_friction, restitution or rolling_friction "
+          "(lambda is set in [lambda])");
+      continue;
+    }
+    FittedParameter p;
+    p.name = name;
+    if (spec.pair == "both" || spec.pair == "particle_particle") {
+      p.keys.push_back("contact.particle_particle." + name);
+    }
+    if (spec.pair == "both" || spec.pair == "particle_wall") p.keys.push_back("contact.particle_wall." + name);
+    p.lower = spec.lower;
+    p.upper = spec.upper;
+    p.start = std::isfinite(spec.start) ? spec.start : 0.5 * (spec.lower + spec.upper);
+    if (name == "restitution" && (p.lower < 0.0 || p.upper > 1.0)) {
+      add("parameters." + name, "restitution bounds must lie within [0, 1]");
+    }
+    if (p.lower < 0.0) add("parameters." + name + ".lower", "coefficients are non-negative");
+    job.parameters.push_back(std::move(p));
+  }
+
+  if (!job.spec.drum_config.empty()) {
+    job.drum_config = base / job.spec.drum_config;
+    if (!std::filesystem::exists(job.drum_config)) {
+      add("drum_config", "file not found: " + job.drum_config.string());
+    }
+  }
+  if (job.spec.experiments.empty()) add("experiments", "a job needs at least one [experiments.<name>]");
+
+  std::map<std::string, std::vector<ExperimentCurve>> csv_cache;
+  for (const auto& [name, spec] : job.spec.experiments) {
+    const std::string key = "experiments." + name;
+    const std::string wanted = spec.condition.empty() ? name : spec.condition;
+    ExperimentCurve curve;
+    bool have = false;
+    if (!spec.curves.empty()) {
+      const std::filesystem::path csv = base / spec.curves;
+      if (!std::filesystem::exists(csv)) {
+        add(key + ".curves", "file not found: " + csv.string());
+        continue;
+      }
+      auto it = csv_cache.find(csv.string());
+      if (it == csv_cache.end()) it = csv_cache.emplace(csv.string(), ReadCurvesCsv(csv)).first;
+      std::string available;
+      for (const ExperimentCurve& c : it->second) {
+        if (c.condition == wanted) {
+          curve = c;
+          have = true;
+        }
+        available += (available.empty() ? "" : ", ") + c.condition;
+      }
+      if (!have) {
+        add(key + (spec.condition.empty() ? ".curves" : ".condition"),
+            "no condition `" + wanted + "` in " + csv.string() + " (it has: " + available + ")");
+        continue;
+      }
+    } else if (!spec.frames.empty()) {
+      FramesImporter importer;
+      {
+        std::lock_guard<std::mutex> lock(importer_mutex);
+        importer = Importer();
+      }
+      if (!importer) {
+        add(key + ".frames",
+            "frame folders need the thermography import, which this build has not wired; convert the frames "
+            "with `drumlab import` and give `curves`");
+        continue;
+      }
+      curve = importer(base / spec.frames, wanted);
+      have = true;
+    } else {
+      continue;  // reported by ExperimentSpec::Check
+    }
+    if (const std::string why = curve.Validate(); !why.empty()) {
+      throw InputError(spec.curves + ": condition " + wanted + ": " + why);
+    }
+    if (spec.rpm > 0.0) {
+      if (curve.rpm > 0.0 && std::abs(curve.rpm - spec.rpm) > 1e-9) {
+        add(key + ".rpm", "the curves say " + std::to_string(curve.rpm) + " rpm");
+      }
+      curve.rpm = spec.rpm;
+    }
+    if (spec.particles > 0) {
+      if (curve.particles > 0 && curve.particles != spec.particles) {
+        add(key + ".particles", "the curves say " + std::to_string(curve.particles) + " particles");
+      }
+      curve.particles = spec.particles;
+    }
+    if (curve.rpm <= 0.0 || curve.particles <= 0) {
+      add(key, "rpm and particles are needed (in the job or in the curves)");
+      continue;
+    }
+    ConditionData data;
+    data.condition.name = name;
+    data.condition.rpm = curve.rpm;
+    data.condition.particles = curve.particles;
+    data.condition.time_s = curve.time_s;
+    data.rise_K = curve.temperature_rise_K;
+    const double floor = job.spec.targets.std_floor_K;
+    for (std::size_t k = 0; k < curve.time_s.size(); ++k) {
+      double s = k < curve.std_K.size() ? curve.std_K[k] : 0.0;
+      if (job.spec.targets.standard_error) s /= std::sqrt(std::max(1, curve.repeats));
+      data.sigma_K.push_back(std::sqrt(s * s + floor * floor));
+    }
+    for (const auto& [oname, ospec] : spec.observables) {
+      data.observables.push_back(Observable{oname, ospec.value, ospec.std});
+    }
+    data.curve = std::move(curve);
+    job.data.push_back(std::move(data));
+  }
+  if (!problems.empty()) throw config::ConfigError(std::move(problems));
+
+  // Fingerprint of everything the objective values depend on, so a log is never reused for
+  // another job (the algorithm and budget may change between runs).
+  Fnv1a h;
+  for (const ConditionData& d : job.data) {
+    h.Add(d.condition.name);
+    h.Add(d.condition.rpm);
+    h.Add(static_cast<std::int64_t>(d.condition.particles));
+    h.Add(d.condition.time_s);
+    h.Add(d.rise_K);
+    h.Add(d.sigma_K);
+    for (const Observable& o : d.observables) {
+      h.Add(o.name);
+      h.Add(o.value);
+      h.Add(o.std);
+    }
+  }
+  for (const FittedParameter& p : job.parameters) {
+    h.Add(p.name);
+    for (const std::string& k : p.keys) h.Add(k);
+  }
+  h.Add(job.spec.lambda.mode);
+  h.Add(job.spec.lambda.value);
+  h.Add(job.spec.lambda.lower);
+  h.Add(job.spec.lambda.upper);
+  h.Add(job.spec.targets.observable_weight);
+  if (!job.drum_config.empty()) h.Add(ReadFile(job.drum_config));
+  job.fingerprint = h.value();
+  return job;
+}
+
+}  // namespace drumlab::calibration

@@ -1,0 +1,211 @@
+// The variable-projection objective (calibration notes §5.3): for a θ the forward model gives
+// offset and unit responses; λ follows in closed form, weighted least squares with w = 1/σ².
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <random>
+
+#include "drumlab/calibration/calibrate.h"
+#include "drumlab/core/errors.h"
+#include "internal.h"
+
+namespace drumlab::calibration {
+
+LambdaMode ParseLambdaMode(const std::string& mode) {
+  if (mode == "shared") return LambdaMode::kShared;
+  if (mode == "per_condition") return LambdaMode::kPerCondition;
+  if (mode == "fixed") return LambdaMode::kFixed;
+  throw UsageError("lambda mode `" + mode + "`: expected shared, per_condition or fixed");
+}
+
+double OptimalLambda(const std::vector<const ConditionData*>& data,
+                     const std::vector<const ConditionResponse*>& responses, double lower,
+                     double upper) {
+  // minimise Σ w (y - o - λu)²  =>  λ* = Σ w u (y - o) / Σ w u²; the parabola's constrained
+  // minimum on [lower, upper] is the clamped value.
+  double num = 0.0, den = 0.0;
+  for (std::size_t c = 0; c < data.size(); ++c) {
+    const ConditionData& d = *data[c];
+    const ConditionResponse& r = *responses[c];
+    for (std::size_t k = 0; k < d.rise_K.size(); ++k) {
+      const double w = 1.0 / (d.sigma_K[k] * d.sigma_K[k]);
+      num += w * r.unit_K[k] * (d.rise_K[k] - r.offset_K[k]);
+      den += w * r.unit_K[k] * r.unit_K[k];
+    }
+  }
+  if (!(den > 0.0)) return lower;  // no sensitivity to λ: any value fits equally; take the bound
+  return std::clamp(num / den, lower, upper);
+}
+
+ProjectedFit ProjectLambda(const std::vector<ConditionData>& data,
+                           const std::vector<ConditionResponse>& responses,
+                           const LambdaOptions& lambda, double observable_weight) {
+  const std::size_t n = data.size();
+  ProjectedFit fit;
+  fit.lambda.assign(n, lambda.fixed_value);
+  if (lambda.mode == LambdaMode::kShared) {
+    std::vector<const ConditionData*> d;
+    std::vector<const ConditionResponse*> r;
+    for (std::size_t c = 0; c < n; ++c) {
+      d.push_back(&data[c]);
+      r.push_back(&responses[c]);
+    }
+    fit.lambda.assign(n, OptimalLambda(d, r, lambda.lower, lambda.upper));
+  } else if (lambda.mode == LambdaMode::kPerCondition) {
+    for (std::size_t c = 0; c < n; ++c) {
+      fit.lambda[c] = OptimalLambda({&data[c]}, {&responses[c]}, lambda.lower, lambda.upper);
+    }
+  }
+  for (std::size_t c = 0; c < n; ++c) {
+    const ConditionData& d = data[c];
+    std::vector<double> model = responses[c].RiseAt(fit.lambda[c]);
+    std::vector<double> residual(model.size());
+    double chi2 = 0.0, sq = 0.0;
+    for (std::size_t k = 0; k < model.size(); ++k) {
+      residual[k] = d.rise_K[k] - model[k];
+      chi2 += residual[k] * residual[k] / (d.sigma_K[k] * d.sigma_K[k]);
+      sq += residual[k] * residual[k];
+    }
+    fit.points += static_cast<int>(model.size());
+    fit.chi2_per_condition.push_back(chi2);
+    fit.rmse_per_condition.push_back(model.empty() ? 0.0 : std::sqrt(sq / model.size()));
+    fit.chi2_temperature += chi2;
+    for (const Observable& o : d.observables) {
+      auto it = responses[c].observables.find(o.name);
+      if (it == responses[c].observables.end()) {
+        throw RuntimeFailure("the forward model gives no observable `" + o.name + "` for " + d.condition.name);
+      }
+      const double z = (o.value - it->second) / o.std;
+      fit.chi2_observables += z * z;
+    }
+    fit.model_K.push_back(std::move(model));
+    fit.residual_K.push_back(std::move(residual));
+  }
+  fit.objective = fit.chi2_temperature + observable_weight * fit.chi2_observables;
+  return fit;
+}
+
+MechanicalParameters Problem::Theta(const std::vector<double>& x) const {
+  MechanicalParameters theta;
+  for (std::size_t i = 0; i < parameters.size() && i < x.size(); ++i) {
+    for (const std::string& key : parameters[i].keys) theta.values[key] = x[i];
+  }
+  return theta;
+}
+
+std::vector<std::string> Problem::ConditionNames() const {
+  std::vector<std::string> names;
+  for (const ConditionData& d : data) names.push_back(d.condition.name);
+  return names;
+}
+
+EvaluationRecord EvaluatePoint(const Problem& problem, const std::vector<double>& x, int threads,
+                               double failure_penalty) {
+  return EvaluatePointWithResponses(problem, x, threads, failure_penalty).first;
+}
+
+std::pair<EvaluationRecord, std::vector<ConditionResponse>> EvaluatePointWithResponses(
+    const Problem& problem, const std::vector<double>& x, int threads, double failure_penalty) {
+  const auto start = std::chrono::steady_clock::now();
+  EvaluationRecord record;
+  record.x = x;
+  const MechanicalParameters theta = problem.Theta(x);
+  record.hash = theta.Hash();
+  const int n = static_cast<int>(problem.data.size());
+  std::vector<ConditionResponse> responses(n);
+  std::vector<std::string> errors(n);
+  // Conditions are independent drum runs: run them side by side. Every exception is caught
+  // inside the parallel region (one escaping it would terminate the process).
+#pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, std::min(threads, n))) if (threads > 1)
+  for (int c = 0; c < n; ++c) {
+    try {
+      responses[c] = problem.model->Evaluate(theta, problem.data[c].condition, problem.effects);
+      errors[c] = responses[c].Validate(problem.data[c].condition);
+    } catch (const std::exception& e) {
+      errors[c] = problem.data[c].condition.name + ": " + e.what();
+    } catch (...) {
+      errors[c] = problem.data[c].condition.name + ": unknown failure";
+    }
+  }
+  for (const std::string& e : errors) {
+    if (!e.empty()) record.error += (record.error.empty() ? "" : "; ") + e;
+  }
+  if (record.error.empty()) {
+    try {
+      const ProjectedFit fit = ProjectLambda(problem.data, responses, problem.lambda, problem.observable_weight);
+      record.ok = std::isfinite(fit.objective);
+      if (!record.ok) record.error = "objective is not finite";
+      record.objective = fit.objective;
+      record.lambda = fit.lambda;
+      record.chi2_per_condition = fit.chi2_per_condition;
+      record.rmse_per_condition = fit.rmse_per_condition;
+      record.chi2_observables = fit.chi2_observables;
+    } catch (const std::exception& e) {
+      record.error = e.what();
+    }
+  }
+  if (!record.ok) record.objective = failure_penalty;
+  record.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!record.ok) responses.clear();
+  return {std::move(record), std::move(responses)};
+}
+
+nlohmann::json EvaluationRecord::ToJson() const {
+  nlohmann::json j;
+  j["hash"] = hash;
+  j["x"] = x;
+  j["ok"] = ok;
+  if (!ok) j["error"] = error;
+  j["objective"] = objective;
+  j["lambda"] = lambda;
+  j["chi2_per_condition"] = chi2_per_condition;
+  j["rmse_per_condition_K"] = rmse_per_condition;
+  j["chi2_observables"] = chi2_observables;
+  j["wall_s"] = wall_s;
+  j["phase"] = phase;
+  j["sequence"] = sequence;
+  return j;
+}
+
+EvaluationRecord EvaluationRecord::FromJson(const nlohmann::json& j) {
+  EvaluationRecord r;
+  r.hash = j.at("hash").get<std::uint64_t>();
+  r.x = j.at("x").get<std::vector<double>>();
+  r.ok = j.at("ok").get<bool>();
+  r.error = j.value("error", std::string());
+  r.objective = j.at("objective").get<double>();
+  r.lambda = j.at("lambda").get<std::vector<double>>();
+  r.chi2_per_condition = j.at("chi2_per_condition").get<std::vector<double>>();
+  r.rmse_per_condition = j.at("rmse_per_condition_K").get<std::vector<double>>();
+  r.chi2_observables = j.value("chi2_observables", 0.0);
+  r.wall_s = j.value("wall_s", 0.0);
+  r.phase = j.value("phase", std::string());
+  r.sequence = j.value("sequence", std::int64_t{0});
+  return r;
+}
+
+std::vector<std::vector<double>> HaltonDesign(int points, int dims, std::uint64_t seed) {
+  static const int primes[] = {2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53};
+  if (dims > static_cast<int>(std::size(primes))) throw UsageError("Halton design supports at most 16 dimensions");
+  // Cranley–Patterson rotation: one seeded uniform shift per dimension, modulo 1, keeps the
+  // low discrepancy and makes the design depend on the seed.
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  std::vector<double> shift(dims);
+  for (double& s : shift) s = uniform(rng);
+  std::vector<std::vector<double>> design(points, std::vector<double>(dims));
+  for (int i = 0; i < points; ++i) {
+    for (int d = 0; d < dims; ++d) {
+      double f = 1.0, r = 0.0;
+      for (int k = i + 1; k > 0; k /= primes[d]) {  // radical inverse of i+1 (skip the origin)
+        f /= primes[d];
+        r += f * (k % primes[d]);
+      }
+      design[i][d] = std::fmod(r + shift[d], 1.0);
+    }
+  }
+  return design;
+}
+
+}  // namespace drumlab::calibration

@@ -1,0 +1,145 @@
+#include "drumlab/calibration/solver_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "drumlab/core/errors.h"
+
+namespace drumlab::calibration {
+
+namespace {
+
+double* ContactField(solver::PairCoefficients& pair, const std::string& name) {
+  if (name == "static_friction") return &pair.static_friction;
+  if (name == "dynamic_friction") return &pair.dynamic_friction;
+  if (name == "rolling_friction") return &pair.rolling_friction;
+  if (name == "restitution") return &pair.restitution;
+  return nullptr;
+}
+
+// Linear interpolation of a curve at `times` (clamped at the ends).
+std::vector<double> Interpolate(const std::vector<double>& t, const std::vector<double>& y,
+                                const std::vector<double>& times) {
+  std::vector<double> out(times.size(), 0.0);
+  if (t.empty()) return out;
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    const double x = times[k];
+    auto it = std::lower_bound(t.begin(), t.end(), x);
+    if (it == t.begin()) {
+      out[k] = y.front();
+    } else if (it == t.end()) {
+      out[k] = y.back();
+    } else {
+      const std::size_t j = static_cast<std::size_t>(it - t.begin());
+      const double w = (x - t[j - 1]) / (t[j] - t[j - 1]);
+      out[k] = (1.0 - w) * y[j - 1] + w * y[j];
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+SolverForwardModel::SolverForwardModel(solver::SimulationConfig base, MechanicsSource* source, std::string mode)
+    : base_(std::move(base)), source_(source), mode_(std::move(mode)) {
+  if (source_ == nullptr) throw UsageError("SolverForwardModel: no mechanics source");
+  if (mode_ != "lumped" && mode_ != "replay") {
+    throw UsageError("SolverForwardModel: mode `" + mode_ + "`; expected lumped or replay");
+  }
+}
+
+solver::SimulationConfig SolverForwardModel::ConfigFor(const solver::SimulationConfig& base,
+                                                       const MechanicalParameters& theta, const Condition& condition) {
+  solver::SimulationConfig config = base;
+  config.drum.rpm = condition.rpm;
+  config.particles.count = condition.particles;
+  for (const auto& [key, value] : theta.values) {
+    // contact.<pair>.<coefficient>
+    const std::string prefix = "contact.";
+    double* field = nullptr;
+    if (key.rfind(prefix, 0) == 0) {
+      const std::string rest = key.substr(prefix.size());
+      const auto dot = rest.find('.');
+      if (dot != std::string::npos) {
+        const std::string pair = rest.substr(0, dot), name = rest.substr(dot + 1);
+        if (pair == "particle_particle") field = ContactField(config.contact.particle_particle, name);
+        if (pair == "particle_wall") field = ContactField(config.contact.particle_wall, name);
+      }
+    }
+    if (field == nullptr) throw UsageError("calibration parameter key `" + key + "` is not a contact coefficient");
+    *field = value;
+  }
+  // Coulomb: the static coefficient is never below the dynamic one.
+  for (solver::PairCoefficients* p : {&config.contact.particle_particle, &config.contact.particle_wall}) {
+    p->static_friction = std::max(p->static_friction, p->dynamic_friction);
+  }
+  return config;
+}
+
+std::shared_ptr<const StoredMechanics> SolverForwardModel::Mechanics(const MechanicalParameters& theta,
+                                                                     const Condition& condition) {
+  std::ostringstream key;
+  key << theta.Hash() << '/' << condition.rpm << '/' << condition.particles;
+  std::promise<std::shared_ptr<const StoredMechanics>> promise;
+  std::shared_future<std::shared_ptr<const StoredMechanics>> future;
+  bool owner = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = cache_.find(key.str());
+    if (it == cache_.end()) {
+      future = promise.get_future().share();
+      cache_.emplace(key.str(), future);
+      owner = true;
+    } else {
+      future = it->second;
+    }
+  }
+  if (owner) {
+    // One drum run per key even when several threads ask at once; the others wait on it.
+    try {
+      auto m = std::make_shared<StoredMechanics>(source_->Get(ConfigFor(base_, theta, condition), theta, condition));
+      promise.set_value(std::move(m));
+    } catch (...) {
+      promise.set_exception(std::current_exception());
+    }
+  }
+  return future.get();
+}
+
+ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta, const Condition& condition,
+                                               const solver::EffectsConfig& effects) {
+  const auto mech = Mechanics(theta, condition);
+  ConditionResponse r;
+  r.time_s = condition.time_s;
+  r.observables = mech->observables;
+  r.dissipated_power_W = mech->lumped.absorbed_power_W;
+  solver::ThermalCurve curve;
+  if (mode_ == "lumped" || !mech->window) {
+    curve = solver::LumpedCurve(mech->lumped, base_.thermal, effects, condition.time_s);
+    r.offset_K = curve.mean_rise_ambient_K;
+    r.unit_K = curve.mean_rise_source_K;
+  } else {
+    std::shared_ptr<const solver::ReplayModel> replay;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto& slot = replay_[mech->window.get()];
+      if (!slot) slot = std::make_shared<solver::ReplayModel>(solver::BuildReplayModel(*mech->window, base_.thermal));
+      replay = slot;
+    }
+    const double duration = condition.time_s.empty() ? 0.0 : condition.time_s.back();
+    curve = solver::IntegrateReplay(*mech->window, *replay, base_.thermal, effects, duration);
+    r.offset_K = Interpolate(curve.time_s, curve.mean_rise_ambient_K, condition.time_s);
+    r.unit_K = Interpolate(curve.time_s, curve.mean_rise_source_K, condition.time_s);
+  }
+  // The camera sees gain x the true rise (effects.camera_gain); both linear parts scale.
+  for (double& v : r.offset_K) v *= curve.camera_gain;
+  for (double& v : r.unit_K) v *= curve.camera_gain;
+  return r;
+}
+
+std::string SolverForwardModel::Describe() const {
+  return "solver " + mode_ + " thermal model on stored mechanics (" + source_->Describe() + ")";
+}
+
+}  // namespace drumlab::calibration

@@ -1,0 +1,176 @@
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "drumlab/calibration/job.h"
+#include "drumlab/core/config.h"
+#include "drumlab/core/curves.h"
+#include "drumlab/core/errors.h"
+#include "standin.h"
+
+namespace drumlab::calibration {
+namespace {
+
+namespace fs = std::filesystem;
+
+class CalibrationJob : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::path(DRUMLAB_BINARY_DIR) / "tests" / "calibration_job" /
+           ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    std::mt19937_64 rng(3);
+    std::vector<ExperimentCurve> curves;
+    for (auto [rpm, n] : {std::pair{15.0, 600}, std::pair{55.0, 600}}) {
+      Condition c{ConditionName(rpm, n), rpm, n, testing::PaperTimes()};
+      curves.push_back(testing::SynthCurve(testing::Mechanics({}, c), {}, 0.25, c, rng));
+    }
+    WriteCurvesCsv(dir_ / "curves.csv", curves);
+    std::ofstream(dir_ / "drum.toml") << "[drum]\nrpm = 35.0\n";
+  }
+  fs::path Write(const std::string& text) {
+    const fs::path p = dir_ / "job.toml";
+    std::ofstream(p) << text;
+    return p;
+  }
+  fs::path dir_;
+};
+
+const char* kGoodJob = R"(name = "twin"
+drum_config = "drum.toml"
+[experiments.rpm15_n600]
+curves = "curves.csv"
+[experiments.rpm15_n600.observables.dynamic_angle_deg]
+value = 32.5
+std = 0.5
+[experiments.fast]
+curves = "curves.csv"
+condition = "rpm55_n600"
+[parameters.dynamic_friction]
+lower = 0.1
+upper = 0.9
+start = 0.4
+[parameters.restitution]
+lower = 0.2
+upper = 0.95
+pair = "particle_wall"
+[lambda]
+mode = "per_condition"
+[algorithm]
+name = "SBPLX"
+max_evaluations = 50
+seed = 7
+)";
+
+TEST_F(CalibrationJob, ResolvesExperimentsParametersAndTargets) {
+  const Job job = LoadJob(Write(kGoodJob));
+  ASSERT_EQ(job.data.size(), 2u);
+  // Experiments are in table order (sorted by name): "fast" then "rpm15_n600".
+  EXPECT_EQ(job.data[0].condition.name, "fast");
+  EXPECT_DOUBLE_EQ(job.data[0].condition.rpm, 55.0);
+  EXPECT_EQ(job.data[0].condition.particles, 600);
+  EXPECT_EQ(job.data[1].condition.time_s.size(), 7u);
+  ASSERT_EQ(job.data[1].observables.size(), 1u);
+  EXPECT_DOUBLE_EQ(job.data[1].observables[0].value, 32.5);
+  // σ of the mean = std/sqrt(5) ⊕ 0.02 K floor.
+  const auto& c = job.data[1].curve;
+  EXPECT_NEAR(job.data[1].sigma_K[3], std::hypot(c.std_K[3] / std::sqrt(5.0), 0.02), 1e-12);
+  EXPECT_NEAR(job.data[1].sigma_K[0], 0.02, 1e-12);  // t = 0: only the floor
+  ASSERT_EQ(job.parameters.size(), 2u);
+  EXPECT_EQ(job.parameters[0].name, "dynamic_friction");
+  EXPECT_EQ(job.parameters[0].keys.size(), 2u);
+  EXPECT_EQ(job.parameters[1].keys, std::vector<std::string>{"contact.particle_wall.restitution"});
+  EXPECT_DOUBLE_EQ(job.parameters[1].start, 0.575);  // middle of the bounds
+  EXPECT_EQ(job.spec.lambda.mode, "per_condition");
+  EXPECT_EQ(job.spec.algorithm.name, "SBPLX");
+  EXPECT_EQ(job.spec.algorithm.seed, 7u);
+  const MechanicalParameters theta = job.Theta({0.3, 0.8});
+  EXPECT_DOUBLE_EQ(theta.values.at("contact.particle_particle.dynamic_friction"), 0.3);
+  EXPECT_DOUBLE_EQ(theta.values.at("contact.particle_wall.restitution"), 0.8);
+  EXPECT_EQ(theta.values.count("contact.particle_particle.restitution"), 0u);
+  EXPECT_TRUE(fs::equivalent(job.drum_config, dir_ / "drum.toml"));
+}
+
+TEST_F(CalibrationJob, OverridesChangeTheFingerprint) {
+  const fs::path p = Write(kGoodJob);
+  const Job a = LoadJob(p);
+  const Job b = LoadJob(p, {"algorithm.max_evaluations=80"});
+  const Job c = LoadJob(p, {"lambda.mode=\"shared\""});
+  EXPECT_EQ(b.spec.algorithm.max_evaluations, 80);
+  EXPECT_EQ(a.fingerprint, b.fingerprint);  // the budget does not change the objective
+  EXPECT_NE(a.fingerprint, c.fingerprint);
+}
+
+// A typo is an error naming the file, the line and the key.
+TEST_F(CalibrationJob, UnknownKeyIsRejectedWithFileLineAndKey) {
+  std::string text = kGoodJob;
+  text += "xtol_rell = 1e-3\n";  // line 25, inside [algorithm]
+  const fs::path p = Write(text);
+  try {
+    LoadJob(p);
+    FAIL() << "a bad job file was accepted";
+  } catch (const config::ConfigError& e) {
+    ASSERT_FALSE(e.problems().empty());
+    const config::Problem& problem = e.problems()[0];
+    EXPECT_EQ(problem.key, "algorithm.xtol_rell");
+    EXPECT_EQ(problem.where.line, 25);
+    EXPECT_NE(std::string(e.what()).find("job.toml:25"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("xtol_rell"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(CalibrationJob, BadValuesAndNamesAreRejected) {
+  std::string text = kGoodJob;
+  text += "[parameters.friction]\nlower = 0.1\nupper = 0.5\n";  // not a coefficient (line 25)
+  try {
+    LoadJob(Write(text));
+    FAIL() << "unknown parameter accepted";
+  } catch (const config::ConfigError& e) {
+    EXPECT_EQ(e.problems()[0].key, "parameters.friction");
+    EXPECT_EQ(e.problems()[0].where.line, 25);
+    EXPECT_NE(std::string(e.what()).find("dynamic_friction"), std::string::npos);
+  }
+  std::string bounds = kGoodJob;
+  bounds.replace(bounds.find("upper = 0.9"), 11, "upper = 0.05");
+  EXPECT_THROW(LoadJob(Write(bounds)), config::ConfigError);
+  std::string algo = kGoodJob;
+  algo.replace(algo.find("\"SBPLX\""), 7, "\"LBFGS\"");
+  EXPECT_THROW(LoadJob(Write(algo)), config::ConfigError);
+}
+
+TEST_F(CalibrationJob, MissingConditionNamesWhatTheCsvHas) {
+  std::string text = kGoodJob;
+  text.replace(text.find("\"rpm55_n600\""), 12, "\"rpm35_n600\"");
+  try {
+    LoadJob(Write(text));
+    FAIL();
+  } catch (const config::ConfigError& e) {
+    EXPECT_EQ(e.problems()[0].key, "experiments.fast.condition");
+    EXPECT_NE(std::string(e.what()).find("rpm15_n600, rpm55_n600"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(CalibrationJob, FrameFoldersNeedTheImportHook) {
+  const std::string text = "[experiments.a]\nframes = \"frames\"\nrpm = 15\nparticles = 600\n";
+  EXPECT_THROW(LoadJob(Write(text)), config::ConfigError);
+  SetFramesImporter([](const fs::path&, const std::string& name) {
+    ExperimentCurve c;
+    c.condition = name;
+    c.time_s = {0, 600};
+    c.temperature_rise_K = {0, 1};
+    c.std_K = {0, 0.1};
+    c.repeats = 5;
+    return c;
+  });
+  const Job job = LoadJob(Write(text));
+  SetFramesImporter(nullptr);
+  ASSERT_EQ(job.data.size(), 1u);
+  EXPECT_DOUBLE_EQ(job.data[0].rise_K[1], 1.0);
+  EXPECT_DOUBLE_EQ(job.data[0].condition.rpm, 15.0);
+}
+
+}  // namespace
+}  // namespace drumlab::calibration

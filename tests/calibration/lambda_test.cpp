@@ -1,0 +1,114 @@
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "drumlab/calibration/calibrate.h"
+#include "standin.h"
+
+namespace drumlab::calibration {
+namespace {
+
+struct Case {
+  std::vector<ConditionData> data;
+  std::vector<ConditionResponse> responses;
+};
+
+Case MakeCase(double lambda_15, double lambda_55, std::uint64_t seed) {
+  Case out;
+  std::mt19937_64 rng(seed);
+  testing::StandInModel model;
+  solver::EffectsConfig fx;
+  fx.ambient_drift.enabled = true;  // a non-zero offset part
+  fx.ambient_drift.K_per_h = 0.4;
+  for (auto [rpm, lambda] : {std::pair{15.0, lambda_15}, std::pair{55.0, lambda_55}}) {
+    Condition c{ConditionName(rpm, 600), rpm, 600, testing::PaperTimes()};
+    ExperimentCurve curve = testing::SynthCurve(testing::Mechanics({}, c), fx, lambda, c, rng);
+    ConditionData d;
+    d.condition = c;
+    d.rise_K = curve.temperature_rise_K;
+    for (double s : curve.std_K) d.sigma_K.push_back(std::hypot(s / std::sqrt(5.0), 0.02));
+    out.data.push_back(d);
+    out.responses.push_back(model.Evaluate({}, c, fx));
+  }
+  return out;
+}
+
+double Chi2(const Case& k, const std::vector<double>& lambda) {
+  double chi2 = 0.0;
+  for (std::size_t c = 0; c < k.data.size(); ++c) {
+    for (std::size_t i = 0; i < k.data[c].rise_K.size(); ++i) {
+      const double r = k.data[c].rise_K[i] - k.responses[c].offset_K[i] - lambda[c] * k.responses[c].unit_K[i];
+      chi2 += r * r / (k.data[c].sigma_K[i] * k.data[c].sigma_K[i]);
+    }
+  }
+  return chi2;
+}
+
+TEST(CalibrationLambda, SharedClosedFormEqualsBruteForceScan) {
+  const Case k = MakeCase(0.30, 0.19, 11);
+  const ProjectedFit fit = ProjectLambda(k.data, k.responses, LambdaOptions{LambdaMode::kShared});
+  double best = 0.0, best_chi2 = 1e300;
+  for (int i = 0; i <= 100000; ++i) {
+    const double l = i * 1e-5;
+    const double chi2 = Chi2(k, {l, l});
+    if (chi2 < best_chi2) best_chi2 = chi2, best = l;
+  }
+  EXPECT_NEAR(fit.lambda[0], best, 1e-5);
+  EXPECT_DOUBLE_EQ(fit.lambda[0], fit.lambda[1]);
+  EXPECT_NEAR(fit.chi2_temperature, best_chi2, 1e-6 * best_chi2 + 1e-9);
+  EXPECT_LE(fit.chi2_temperature, best_chi2 + 1e-9);
+  // Between the two conditions' own values.
+  EXPECT_GT(fit.lambda[0], 0.19);
+  EXPECT_LT(fit.lambda[0], 0.30);
+}
+
+TEST(CalibrationLambda, PerConditionClosedFormEqualsScanAndRecoversTruth) {
+  const Case k = MakeCase(0.30, 0.19, 12);
+  const ProjectedFit fit = ProjectLambda(k.data, k.responses, LambdaOptions{LambdaMode::kPerCondition});
+  for (std::size_t c = 0; c < 2; ++c) {
+    double best = 0.0, best_chi2 = 1e300;
+    for (int i = 0; i <= 100000; ++i) {
+      std::vector<double> l = fit.lambda;
+      l[c] = i * 1e-5;
+      const double chi2 = Chi2(k, l);
+      if (chi2 < best_chi2) best_chi2 = chi2, best = l[c];
+    }
+    EXPECT_NEAR(fit.lambda[c], best, 1e-5) << c;
+  }
+  EXPECT_NEAR(fit.lambda[0], 0.30, 0.02);
+  EXPECT_NEAR(fit.lambda[1], 0.19, 0.02);
+  // Per-condition λ is never worse than shared.
+  EXPECT_LE(fit.chi2_temperature,
+            ProjectLambda(k.data, k.responses, LambdaOptions{LambdaMode::kShared}).chi2_temperature);
+}
+
+TEST(CalibrationLambda, ClampedToTheBoundsLikeTheConstrainedScan) {
+  const Case k = MakeCase(1.4, 1.3, 13);  // data need λ > 1
+  const ProjectedFit fit = ProjectLambda(k.data, k.responses, LambdaOptions{LambdaMode::kShared, 0.0, 0.0, 1.0});
+  EXPECT_DOUBLE_EQ(fit.lambda[0], 1.0);
+  const ProjectedFit low = ProjectLambda(k.data, k.responses, LambdaOptions{LambdaMode::kShared, 0.0, 0.0, 0.5});
+  EXPECT_DOUBLE_EQ(low.lambda[0], 0.5);
+  EXPECT_LT(fit.chi2_temperature, low.chi2_temperature);
+  const ProjectedFit fixed = ProjectLambda(k.data, k.responses, LambdaOptions{LambdaMode::kFixed, 0.42});
+  EXPECT_DOUBLE_EQ(fixed.lambda[1], 0.42);
+  EXPECT_NEAR(fixed.chi2_temperature, Chi2(k, {0.42, 0.42}), 1e-9);
+}
+
+TEST(CalibrationLambda, HaltonDesignIsSeededAndSpaceFilling) {
+  const auto a = HaltonDesign(64, 3, 1), b = HaltonDesign(64, 3, 1), c = HaltonDesign(64, 3, 2);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+  for (int d = 0; d < 3; ++d) {
+    int low = 0;
+    for (const auto& p : a) {
+      ASSERT_GE(p[d], 0.0);
+      ASSERT_LT(p[d], 1.0);
+      low += p[d] < 0.5;
+    }
+    EXPECT_NEAR(low, 32, 2) << "dimension " << d;  // a low-discrepancy design halves evenly
+  }
+}
+
+}  // namespace
+}  // namespace drumlab::calibration
