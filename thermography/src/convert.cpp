@@ -1,0 +1,116 @@
+#include "drumlab/thermography/convert.h"
+
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "drumlab/core/errors.h"
+
+namespace drumlab::thermography {
+
+bool ObjectOverrides::any() const {
+  return emissivity || reflected_K || atmosphere_K || window_K || window_transmission || window_reflectance ||
+         distance_m || relative_humidity;
+}
+
+ObjectParameters ObjectOverrides::ApplyTo(ObjectParameters p) const {
+  if (emissivity) p.emissivity = *emissivity;
+  if (reflected_K) p.reflected_K = *reflected_K;
+  if (atmosphere_K) p.atmosphere_K = *atmosphere_K;
+  if (window_K) p.window_K = *window_K;
+  if (window_transmission) p.window_transmission = *window_transmission;
+  if (window_reflectance) p.window_reflectance = *window_reflectance;
+  if (distance_m) p.distance_m = *distance_m;
+  if (relative_humidity) p.relative_humidity = *relative_humidity;
+  return p;
+}
+
+TemperatureConverter::TemperatureConverter(ConversionOptions options) : options_(std::move(options)) {}
+
+std::optional<ObjectParameters> TemperatureConverter::EffectiveParameters(const Frame& f) const {
+  const CameraInfo* cam = f.camera ? &*f.camera : options_.fallback_camera ? &*options_.fallback_camera : nullptr;
+  if (!cam) return std::nullopt;
+  return options_.overrides.ApplyTo(cam->object);
+}
+
+namespace {
+
+std::string Key(const Frame& f, const CameraInfo* cam, const ObjectParameters& p, ObjectModel model) {
+  std::ostringstream s;
+  s.precision(17);
+  s << static_cast<int>(f.kind) << ' ' << f.kelvin_per_count << ' ' << static_cast<int>(model);
+  if (cam) {
+    s << ' ' << cam->planck.R1 << ' ' << cam->planck.R2 << ' ' << cam->planck.B << ' ' << cam->planck.F << ' '
+      << cam->planck.O << ' ' << cam->atmosphere.alpha1 << ' ' << cam->atmosphere.alpha2 << ' '
+      << cam->atmosphere.beta1 << ' ' << cam->atmosphere.beta2 << ' ' << cam->atmosphere.X;
+    const ObjectParameters& c = cam->object;
+    for (double v : {c.emissivity, c.distance_m, c.reflected_K, c.atmosphere_K, c.window_K, c.window_transmission,
+                     c.window_reflectance, c.relative_humidity})
+      s << ' ' << v;
+  }
+  for (double v : {p.emissivity, p.distance_m, p.reflected_K, p.atmosphere_K, p.window_K, p.window_transmission,
+                   p.window_reflectance, p.relative_humidity})
+    s << ' ' << v;
+  return s.str();
+}
+
+[[noreturn]] void RefuseOverrides(const Frame& f) {
+  throw UsageError(f.source + ": " + ToString(f.kind) +
+                   " data holds temperatures the camera already computed, and the file states no camera settings "
+                   "(Planck constants and object parameters) to undo them; new object parameters (--emissivity, "
+                   "--reflected-K, --window-transmission, ...) cannot be applied. Record radiometric data, or set "
+                   "them in the camera.");
+}
+
+}  // namespace
+
+const CountsToKelvinTable& TemperatureConverter::Table(const Frame& f) {
+  const CameraInfo* cam = f.camera ? &*f.camera : options_.fallback_camera ? &*options_.fallback_camera : nullptr;
+  const bool overrides = options_.overrides.any();
+  if (f.kind == PixelKind::kRadiometric && !cam)
+    throw InputError(f.source + ": radiometric frame without CameraInfo (Planck constants) cannot be converted");
+  if (f.kind == PixelKind::kTemperatureLinear && !(f.kelvin_per_count > 0))
+    throw InputError(f.source + ": temperature-linear frame without a kelvin-per-count resolution");
+  if (f.kind != PixelKind::kRadiometric && overrides && !cam) RefuseOverrides(f);
+  const ObjectParameters p = cam ? options_.overrides.ApplyTo(cam->object) : ObjectParameters{};
+  std::string key = Key(f, cam, p, options_.model);
+  if (key == key_ && !table_.empty()) return table_;
+  if (f.kind == PixelKind::kRadiometric) {
+    table_ = CountsToKelvinTable(ObjectTemperatureModel(cam->planck, cam->atmosphere, p, options_.model));
+  } else if (!overrides) {
+    const double k = f.kelvin_per_count;
+    table_ = CountsToKelvinTable::FromFunction([k](int c) { return c * k; });
+  } else {
+    // Undo the camera's stated correction, then apply the new parameters (same model form).
+    const ObjectTemperatureModel stated(cam->planck, cam->atmosphere, cam->object, options_.model);
+    const ObjectTemperatureModel wanted(cam->planck, cam->atmosphere, p, options_.model);
+    const double k = f.kelvin_per_count;
+    table_ = CountsToKelvinTable::FromFunction(
+        [&](int c) { return c == 0 ? std::nan("") : wanted.Temperature_K(stated.Raw(c * k)); });
+  }
+  key_ = std::move(key);
+  return table_;
+}
+
+void TemperatureConverter::Convert(const Frame& f, std::vector<float>* kelvin) {
+  kelvin->resize(f.pixels());
+  if (f.kind == PixelKind::kTemperature) {
+    if (f.temperature_K.size() != f.pixels()) throw InputError(f.source + ": temperature matrix size mismatch");
+    if (!options_.overrides.any()) {
+      std::memcpy(kelvin->data(), f.temperature_K.data(), f.pixels() * sizeof(float));
+      return;
+    }
+    const CameraInfo* cam = f.camera ? &*f.camera : options_.fallback_camera ? &*options_.fallback_camera : nullptr;
+    if (!cam) RefuseOverrides(f);
+    const ObjectTemperatureModel stated(cam->planck, cam->atmosphere, cam->object, options_.model);
+    const ObjectTemperatureModel wanted(cam->planck, cam->atmosphere, options_.overrides.ApplyTo(cam->object),
+                                        options_.model);
+    for (std::size_t i = 0; i < f.pixels(); ++i)
+      (*kelvin)[i] = static_cast<float>(wanted.Temperature_K(stated.Raw(f.temperature_K[i])));
+    return;
+  }
+  if (f.counts.size() != f.pixels()) throw InputError(f.source + ": pixel buffer size mismatch");
+  Table(f).Apply(f.counts, *kelvin);
+}
+
+}  // namespace drumlab::thermography

@@ -1,0 +1,237 @@
+#include "drumlab/thermography/import.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fmt/format.h>
+
+#include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
+#include "drumlab/h5/h5.h"
+#include "metadata.h"
+
+namespace drumlab::thermography {
+
+std::string ImportOptions::Validate() const {
+  if (rois.empty()) return "at least one ROI is needed (--roi X,Y,W,H)";
+  if (roi_within_bed && !drum) return "ROI within the bed needs the drum circle (--drum CX,CY,R)";
+  if (drum && !(drum->radius_px > 0)) return "drum radius must be > 0 px";
+  return {};
+}
+
+nlohmann::json ImportSummary::ToJson(const ImportOptions& options) const {
+  nlohmann::json j;
+  j["frames"] = frames;
+  j["files"] = files;
+  j["formats"] = formats;
+  j["pixel_kind"] = pixel_kind;
+  const char* ts[] = {"auto", "metadata", "filename", "framerate"};
+  j["time_source"] = ts[static_cast<int>(time_source)];
+  j["object_model"] = ToString(options.conversion.model);
+  nlohmann::json rois = nlohmann::json::array();
+  for (const Roi& r : options.rois) rois.push_back(r.ToString());
+  j["rois"] = rois;
+  j["roi_std_ddof"] = 0;
+  if (options.drum)
+    j["drum_circle_px"] = {options.drum->center_x_px, options.drum->center_y_px, options.drum->radius_px};
+  j["roi_within_bed"] = options.roi_within_bed;
+  if (camera) j["camera"] = detail::ToJson(*camera);
+  if (effective) j["object_parameters_used"] = detail::ToJson(*effective);
+  nlohmann::json ov;
+  const ObjectOverrides& o = options.conversion.overrides;
+  if (o.emissivity) ov["emissivity"] = *o.emissivity;
+  if (o.reflected_K) ov["reflected_K"] = *o.reflected_K;
+  if (o.atmosphere_K) ov["atmosphere_K"] = *o.atmosphere_K;
+  if (o.window_K) ov["window_K"] = *o.window_K;
+  if (o.window_transmission) ov["window_transmission"] = *o.window_transmission;
+  if (o.window_reflectance) ov["window_reflectance"] = *o.window_reflectance;
+  if (o.distance_m) ov["distance_m"] = *o.distance_m;
+  if (o.relative_humidity) ov["relative_humidity"] = *o.relative_humidity;
+  j["overrides"] = ov.is_null() ? nlohmann::json::object() : ov;
+  j["elapsed_s"] = elapsed_s;
+  j["frames_per_s"] = frames_per_s;
+  return j;
+}
+
+std::vector<FrameResult> ImportRecording(const Recording& rec, const ImportOptions& options, ImportSummary* summary) {
+  if (auto why = options.Validate(); !why.empty()) throw UsageError(why);
+  const auto start = std::chrono::steady_clock::now();
+  TemperatureConverter conv(options.conversion);
+  std::vector<FrameResult> out;
+  out.reserve(rec.size());
+  Frame frame;
+  std::vector<float> kelvin;
+  std::vector<float> scratch;
+  std::vector<std::vector<std::int32_t>> roi_pixels;
+  int w = -1, h = -1;
+  ImportSummary sum;
+  for (std::size_t i = 0; i < rec.size(); ++i) {
+    rec.Read(i, &frame);
+    if (w < 0) {
+      w = frame.width;
+      h = frame.height;
+      for (const Roi& r : options.rois) roi_pixels.push_back(RoiPixelIndices(r, w, h));
+      sum.camera = frame.camera;
+      sum.effective = conv.EffectiveParameters(frame);
+      sum.pixel_kind = ToString(frame.kind);
+    } else if (frame.width != w || frame.height != h) {
+      throw InputError(frame.source + ": frame is " + std::to_string(frame.width) + "x" + std::to_string(frame.height) +
+                       ", expected " + std::to_string(w) + "x" + std::to_string(h) + " as the first frame");
+    }
+    conv.Convert(frame, &kelvin);
+    FrameResult r;
+    r.frame = i;
+    r.time_s = frame.time_s;
+    BedAnalysis bed;
+    if (options.drum) {
+      bed = AnalyseBed(kelvin, w, h, *options.drum, options.bed);
+      r.bed_found = bed.found;
+      r.bed_angle_deg = bed.found ? bed.angle_deg : std::nan("");
+      r.bed_fill_fraction = bed.fill_fraction;
+      r.bed_pixels = bed.pixels;
+    }
+    for (const auto& px : roi_pixels) {
+      if (options.roi_within_bed) r.rois.push_back(ComputeRoiStats(kelvin, px, bed.mask, &scratch));
+      else r.rois.push_back(ComputeRoiStats(kelvin, px, &scratch));
+    }
+    out.push_back(std::move(r));
+  }
+  const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (summary) {
+    sum.frames = rec.size();
+    sum.time_source = rec.time_source();
+    std::string last;
+    for (std::size_t i = 0; i < rec.size(); ++i) {
+      if (rec.file(i).string() == last) continue;
+      last = rec.file(i).string();
+      sum.files.push_back(last);
+      sum.formats.push_back(ToString(rec.format(i)));
+    }
+    sum.elapsed_s = el;
+    sum.frames_per_s = el > 0 ? rec.size() / el : 0.0;
+    *summary = std::move(sum);
+  }
+  return out;
+}
+
+std::vector<FrameResult> ImportFiles(const std::vector<std::filesystem::path>& inputs, const ImportOptions& options,
+                                     ImportSummary* summary) {
+  return ImportRecording(Recording::Open(inputs, options.sequence), options, summary);
+}
+
+std::vector<double> EveryTimes(double every_s, double end_s) {
+  if (!(every_s > 0)) throw UsageError("sampling interval must be > 0 s");
+  std::vector<double> t;
+  for (int k = 0;; ++k) {
+    const double v = k * every_s;
+    if (v > end_s * (1 + 1e-9) + 1e-9) break;
+    t.push_back(v);
+  }
+  return t;
+}
+
+std::vector<FrameResult> SampleAtTimes(const std::vector<FrameResult>& frames, const std::vector<double>& times,
+                                       double tolerance_s) {
+  std::vector<FrameResult> out;
+  for (double t : times) {
+    const FrameResult* best = nullptr;
+    for (const FrameResult& f : frames)
+      if (!best || std::abs(f.time_s - t) < std::abs(best->time_s - t)) best = &f;
+    if (!best || std::abs(best->time_s - t) > tolerance_s)
+      throw UsageError(fmt::format("no frame within {} s of the sampling time {} s (nearest at {} s)", tolerance_s, t,
+                                   best ? best->time_s : std::nan("")));
+    FrameResult r = *best;
+    r.time_s = t;
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+ExperimentCurve BuildCurve(const std::vector<std::vector<FrameResult>>& reps, const std::string& condition, double rpm,
+                           int particles, std::size_t roi, int ddof) {
+  if (reps.empty()) throw UsageError("no repeats to aggregate");
+  ExperimentCurve c;
+  c.condition = condition;
+  c.rpm = rpm;
+  c.particles = particles;
+  for (const FrameResult& f : reps.front()) c.time_s.push_back(f.time_s);
+  for (const auto& rep : reps) {
+    if (rep.size() != c.time_s.size())
+      throw UsageError("repeats of '" + condition + "' are sampled at different numbers of times");
+    std::vector<double> rise;
+    for (std::size_t k = 0; k < rep.size(); ++k) {
+      if (std::abs(rep[k].time_s - c.time_s[k]) > 1e-9)
+        throw UsageError("repeats of '" + condition + "' are sampled at different times");
+      rise.push_back(rep[k].rois.at(roi).mean_K - rep.front().rois.at(roi).mean_K);
+    }
+    c.repeats_K.push_back(std::move(rise));
+  }
+  c.AggregateRepeats(ddof);
+  return c;
+}
+
+void WriteRoiCsv(const std::filesystem::path& path, const std::vector<FrameResult>& frames, std::size_t roi) {
+  std::string s = "frame,time_s,mean_K,std_K,median_K,pixels\n";
+  for (const FrameResult& f : frames) {
+    const RoiStats& r = f.rois.at(roi);
+    s += fmt::format("{},{:.6f},{:.6f},{:.6f},{:.6f},{}\n", f.frame, f.time_s, r.mean_K, r.std_K, r.median_K, r.pixels);
+  }
+  WriteFileAtomically(path, s);
+}
+
+void WriteBedCsv(const std::filesystem::path& path, const std::vector<FrameResult>& frames) {
+  std::string s = "frame,time_s,found,angle_deg,fill_fraction,pixels\n";
+  for (const FrameResult& f : frames)
+    s += fmt::format("{},{:.6f},{},{:.4f},{:.6f},{}\n", f.frame, f.time_s, f.bed_found ? 1 : 0, f.bed_angle_deg,
+                     f.bed_fill_fraction, f.bed_pixels);
+  WriteFileAtomically(path, s);
+}
+
+void WriteImportHdf5(const std::filesystem::path& path, const std::vector<FrameResult>& frames,
+                     const ImportOptions& options, const ImportSummary& summary) {
+  h5::WriteAtomically(path, [&](h5::File& file) {
+    const std::size_t n = frames.size();
+    std::vector<std::int64_t> idx(n);
+    std::vector<double> t(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      idx[i] = static_cast<std::int64_t>(frames[i].frame);
+      t[i] = frames[i].time_s;
+    }
+    h5::Group g = file.CreateGroup("frames");
+    g.WriteInts("frame", idx, {n});
+    g.WriteDoubles("time_s", t, {n}, "s");
+    for (std::size_t k = 0; k < options.rois.size(); ++k) {
+      h5::Group r = file.CreateGroup("roi_" + std::to_string(k));
+      r.SetAttribute("roi", options.rois[k].ToString());
+      std::vector<double> mean(n), sd(n), med(n);
+      std::vector<std::int64_t> px(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        mean[i] = frames[i].rois[k].mean_K;
+        sd[i] = frames[i].rois[k].std_K;
+        med[i] = frames[i].rois[k].median_K;
+        px[i] = frames[i].rois[k].pixels;
+      }
+      r.WriteDoubles("mean_K", mean, {n}, "K");
+      r.WriteDoubles("std_K", sd, {n}, "K");
+      r.SetMemberAttribute("std_K", "ddof", 0.0);
+      r.WriteDoubles("median_K", med, {n}, "K");
+      r.WriteInts("pixels", px, {n});
+    }
+    if (options.drum) {
+      h5::Group b = file.CreateGroup("bed");
+      std::vector<double> ang(n), fill(n);
+      std::vector<std::int64_t> found(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        ang[i] = frames[i].bed_angle_deg;
+        fill[i] = frames[i].bed_fill_fraction;
+        found[i] = frames[i].bed_found;
+      }
+      b.WriteDoubles("angle_deg", ang, {n}, "deg");
+      b.WriteDoubles("fill_fraction", fill, {n});
+      b.WriteInts("found", found, {n});
+    }
+    file.SetAttribute("summary", summary.ToJson(options).dump());
+  });
+}
+
+}  // namespace drumlab::thermography
