@@ -3,7 +3,7 @@ foreach(test_source ${DRUMLAB_THERMOGRAPHY_TESTS})
   get_filename_component(test_name ${test_source} NAME_WE)
   string(REPLACE "_test" "" short ${test_name})
   drumlab_add_test(ThermographyTest_${short} SOURCES ${test_source}
-    LIBS drumlab::thermography drumlab::core)
+    LIBS drumlab::thermography drumlab::core drumlab::h5)
   target_include_directories(ThermographyTest_${short} PRIVATE ${PROJECT_SOURCE_DIR}/thermography/src)
 endforeach()
 if(DRUMLAB_BUILD_FUZZ)
