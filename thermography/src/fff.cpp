@@ -232,11 +232,11 @@ void DecodeRawData(const ByteView& r0, Frame* frame) {
     Fail(r.file(), r.base() + 2, "expected RawData width and height in 1..16384, got " + std::to_string(w) + "x" +
                                      std::to_string(h));
   const std::size_t n = static_cast<std::size_t>(w) * h;
-  ByteView p = r.Sub(32, r.size() >= 32 ? r.size() - 32 : 32, "RawData payload");
+  r.Require(0, 32, "32-byte RawData header");
+  ByteView p = r.Sub(32, r.size() - 32, "RawData payload");
   frame->width = w;
   frame->height = h;
   frame->kind = PixelKind::kRadiometric;
-  frame->counts.resize(n);
   frame->near_lossless = 0;
   static const std::uint8_t kJpeg[3] = {0xff, 0xd8, 0xff};
   if (StartsWith(p, 0, kPngMagic, 8)) {
@@ -252,6 +252,7 @@ void DecodeRawData(const ByteView& r0, Frame* frame) {
       Fail(p.file(), p.base(), "expected a 16-bit grey PNG of " + std::to_string(w) + "x" + std::to_string(h) +
                                    ", got " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + " type " +
                                    std::to_string(img.type()));
+    frame->counts.resize(n);
     // FLIR writes the PNG samples byte-swapped (FLIR.pm; notes §3.1).
     for (int y = 0; y < h; ++y) {
       const std::uint16_t* row = img.ptr<std::uint16_t>(y);
@@ -282,11 +283,13 @@ void DecodeRawData(const ByteView& r0, Frame* frame) {
     size_t need = 0;
     check(charls_jpegls_decoder_get_destination_size(dec.d, 0, &need), "size");
     if (need != n * 2) Fail(p.file(), p.base(), "unexpected JPEG-LS destination size " + std::to_string(need));
+    frame->counts.resize(n);
     check(charls_jpegls_decoder_decode_to_buffer(dec.d, frame->counts.data(), n * 2, 0), "decode");
     frame->near_lossless = near;
     return;
   }
   p.Require(0, n * 2, "16-bit raw pixels");
+  frame->counts.resize(n);
   if (!r.big_endian() && std::endian::native == std::endian::little) {
     std::memcpy(frame->counts.data(), p.data(), n * 2);
   } else {
@@ -381,6 +384,7 @@ std::string EncodeCameraInfo(const CameraInfo& c) {
 
 std::string EncodeMeasurementInfo(const std::vector<MeasurementTool>& tools) {
   std::string s(12, '\0');
+  PutU16(s, 0, 2);  // byte-order marker: exiftool toggles to little-endian when it reads >= 0x100
   for (const MeasurementTool& t : tools) {
     const std::size_t coord = t.params.size() * 2;
     const std::size_t len = std::max<std::size_t>(0x28, 0x24 + coord + 2 * t.label.size() + 2);

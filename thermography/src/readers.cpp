@@ -153,12 +153,25 @@ Frame ReadFlirJpeg(const std::filesystem::path& path) {
 
 namespace {
 
-// ImageDescription (tag 270) of the first IFD, or "".
+constexpr std::uint64_t kMaxPixels = 8192ull * 8192ull;
+
+// ImageDescription (tag 270) of the first IFD, or ""; checks the image size against kMaxPixels
+// before any decoder allocates for it.
 std::string TiffDescription(const ByteView& v0) {
   ByteView v = v0;
   v.set_big_endian(v.data()[0] == 'M');
   const std::uint32_t ifd = v.U32(4, "TIFF first IFD offset");
   const std::uint16_t n = v.U16(ifd, "TIFF IFD entry count");
+  std::uint64_t dims[2] = {0, 0};
+  for (std::uint16_t i = 0; i < n; ++i) {
+    const std::size_t e = ifd + 2 + 12u * i;
+    const std::uint16_t tag = v.U16(e, "TIFF tag");
+    if (tag == 256 || tag == 257)
+      dims[tag - 256] = v.U16(e + 2, "TIFF type") == 3 ? v.U16(e + 8, "TIFF size") : v.U32(e + 8, "TIFF size");
+  }
+  if (dims[0] * dims[1] > kMaxPixels)
+    Fail(v.file(), ifd, "TIFF image of " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) +
+                            " pixels exceeds the 8192x8192 limit");
   for (std::uint16_t i = 0; i < n; ++i) {
     const std::size_t e = ifd + 2 + 12u * i;
     if (v.U16(e, "TIFF tag") != 270) continue;
@@ -172,6 +185,9 @@ std::string TiffDescription(const ByteView& v0) {
 std::string PngText(const ByteView& v0, const std::string& keyword) {
   ByteView v = v0;
   v.set_big_endian(true);
+  const std::uint64_t w = v.U32(16, "PNG IHDR width"), h = v.U32(20, "PNG IHDR height");
+  if (w * h > kMaxPixels)
+    Fail(v.file(), 16, "PNG image of " + std::to_string(w) + "x" + std::to_string(h) + " pixels exceeds the 8192x8192 limit");
   std::size_t pos = 8;
   while (pos + 12 <= v.size()) {
     const std::uint32_t len = v.U32(pos, "PNG chunk length");
