@@ -1,10 +1,50 @@
+// drumlab simulate CONFIG [--set k=v]... --out DIR [--window FILE]
+#include <iostream>
+#include <memory>
+
 #include "commands.h"
+#include "drumlab/core/config.h"
+#include "drumlab/core/errors.h"
+#include "drumlab/solver/config.h"
+#include "drumlab/solver/run.h"
 
 namespace drumlab::cli {
 
+namespace {
+
+struct SimulateArgs {
+  ConfigArgs config;
+  std::string window_from;
+  bool no_window = false;
+};
+
+int RunSimulate(const SimulateArgs& args) {
+  if (args.config.out_dir.empty()) throw UsageError("simulate: --out DIR is required");
+  config::Document doc = config::Document::FromFile(args.config.config_path);
+  doc.Override(args.config.overrides);
+  solver::RunOptions options;
+  options.config = solver::LoadSimulationConfig(doc, {"calibration", "diagnosis"});
+  options.out_dir = args.config.out_dir;
+  options.window_from = args.window_from;
+  options.store_window = !args.no_window;
+  solver::RunSummary summary;
+  solver::Run(options, &summary);
+  std::cout << summary.BriefReport() << "results in " << options.out_dir.string() << "\n";
+  return 0;
+}
+
+}  // namespace
+
 void AddSimulate(CLI::App& root, Action& action) {
   auto* app = root.add_subcommand("simulate", "run the thermal DEM of the drum from a config");
-  app->callback([&action] { action = [] { return NotYetAvailable("simulate", "issue 3/4"); }; });
+  auto args = std::make_shared<SimulateArgs>();
+  AddConfigOptions(*app, args->config);
+  app->add_option("--window", args->window_from,
+                  "thermal-only run on a stored window (results.h5 of an earlier run or a window file); "
+                  "thermal.mode must be replay or lumped")
+      ->check(CLI::ExistingFile);
+  app->add_flag("--no-window", args->no_window, "do not store the recorded window in results.h5");
+  app->callback([&action, args] { action = [args] { return RunSimulate(*args); }; });
 }
 
 }  // namespace drumlab::cli

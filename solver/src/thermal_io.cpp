@@ -241,10 +241,12 @@ void WriteThermalWindow(const std::filesystem::path& path, const ThermalWindow& 
 
 ThermalWindow ReadThermalWindow(const std::filesystem::path& path) {
   const h5::File file = h5::File::OpenReadOnly(path);
-  if (!file.Exists("thermal_window")) {
-    throw InputError(fmt::format("{}: no group /thermal_window (not a stored thermal window)", path.string()));
+  // A window file, or the results.h5 of a replay/lumped run.
+  for (const char* where : {"thermal_window", "thermal/window"}) {
+    if (file.Exists(where)) return ReadThermalWindow(file.OpenGroup(where));
   }
-  return ReadThermalWindow(file.OpenGroup("thermal_window"));
+  throw InputError(fmt::format("{}: no group /thermal_window or /thermal/window (not a stored thermal window)",
+                               path.string()));
 }
 
 void WriteThermalCurve(h5::Group& g, const ThermalCurve& c, double lambda) {

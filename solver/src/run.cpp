@@ -1,0 +1,358 @@
+// solver::Run: mechanics plus the thermal model in the chosen mode, and the result files.
+#include "drumlab/solver/run.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <optional>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "drumlab/core/curves.h"
+#include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
+#include "drumlab/core/run_info.h"
+#include "drumlab/h5/h5.h"
+#include "thermal_io.h"
+
+namespace drumlab::solver {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+// n such that n * unit == value within 1e-6 relative, or -1.
+long long WholeMultiple(double value, double unit) {
+  if (!(unit > 0.0) || !(value > 0.0)) return -1;
+  const double q = value / unit;
+  const long long n = std::llround(q);
+  if (n < 1 || std::abs(q - static_cast<double>(n)) > 1e-6 * std::max(1.0, q)) return -1;
+  return n;
+}
+
+double FrameInterval(const ThermalConfig& t) {
+  if (t.mode == "direct" && t.direct_step_s > 0.0) return t.direct_step_s;
+  return t.sample_interval_s;
+}
+
+nlohmann::json BalanceJson(const HeatBalance& b) {
+  return {{"generated_absorbed_J", b.generated_absorbed_J},
+          {"generated_wall_J", b.generated_wall_J},
+          {"particles_to_walls_J", b.particles_to_walls_J},
+          {"particles_to_air_J", b.particles_to_air_J},
+          {"particles_radiated_J", b.particles_radiated_J},
+          {"walls_to_room_J", b.walls_to_room_J},
+          {"particle_energy_change_J", b.particle_energy_change_J},
+          {"wall_energy_change_J", b.wall_energy_change_J},
+          {"residual_J", b.Residual_J()}};
+}
+
+nlohmann::json LumpedJson(const LumpedModel& m) {
+  return {{"heat_capacity_J_K", m.heat_capacity_J_K},
+          {"absorbed_power_W", m.absorbed_power_W},
+          {"wall_share_power_W", m.wall_share_power_W},
+          {"wall_conductance_W_K", m.wall_conductance_W_K},
+          {"particle_conductance_W_K", m.particle_conductance_W_K},
+          {"surface_area_m2", m.surface_area_m2},
+          {"ranz_marshall_s1_m", m.ranz_marshall_s1_m},
+          {"ranz_marshall_s2", m.ranz_marshall_s2}};
+}
+
+void WriteLumped(h5::Group& g, const LumpedModel& m) {
+  g.SetAttribute("heat_capacity_J_K", m.heat_capacity_J_K);
+  g.SetAttribute("absorbed_power_W", m.absorbed_power_W);
+  g.SetAttribute("wall_share_power_W", m.wall_share_power_W);
+  g.SetAttribute("wall_conductance_W_K", m.wall_conductance_W_K);
+  g.SetAttribute("particle_conductance_W_K", m.particle_conductance_W_K);
+  g.SetAttribute("surface_area_m2", m.surface_area_m2);
+  g.SetAttribute("ranz_marshall_s1_m", m.ranz_marshall_s1_m);
+  g.SetAttribute("ranz_marshall_s2", m.ranz_marshall_s2);
+}
+
+}  // namespace
+
+bool RunOptions::IsValid(std::string* why) const {
+  auto fail = [&](std::string reason) {
+    if (why) *why = std::move(reason);
+    return false;
+  };
+  const ThermalConfig& t = config.thermal;
+  if (!window_from.empty()) {
+    if (!t.enabled) return fail("a stored window (--window) needs thermal.enabled = true");
+    if (t.mode == "direct") {
+      return fail("thermal.mode = \"direct\" needs new mechanics; a stored window runs in replay or lumped mode");
+    }
+    return true;
+  }
+  if (!t.enabled) return true;
+  const double dt = config.run.time_step_s;
+  const double frame = FrameInterval(t);
+  if (frame < dt * (1.0 - 1e-9)) {
+    return fail(fmt::format("thermal frame interval {} s is shorter than the time step {} s", frame, dt));
+  }
+  if (t.mode == "replay" || t.mode == "lumped") {
+    if (WholeMultiple(t.replay_step_s, t.sample_interval_s) < 0) {
+      return fail(fmt::format("thermal.replay_step_s = {} s must be a whole multiple of thermal.sample_interval_s = {} s",
+                              t.replay_step_s, t.sample_interval_s));
+    }
+    if (WholeMultiple(t.window_length_s, t.replay_step_s) < 0) {
+      return fail(fmt::format("thermal.window_length_s = {} s must be a whole multiple of thermal.replay_step_s = {} s",
+                              t.window_length_s, t.replay_step_s));
+    }
+  }
+  return true;
+}
+
+nlohmann::json HeatJson(const HeatTally& tally, double lambda) {
+  nlohmann::json j = nlohmann::json::object();
+  for (int m = 0; m < kMechanisms; ++m) {
+    nlohmann::json per = nlohmann::json::object();
+    for (int p = 0; p < kPartners; ++p) per[kPartnerNames[p]] = lambda * tally.generated_J[m * kPartners + p];
+    j[kMechanismNames[m]] = per;
+  }
+  j["total"] = lambda * tally.Total_J();
+  return j;
+}
+
+nlohmann::json RunSummary::ToJson() const {
+  nlohmann::json j = ran_mechanics ? solver::ToJson(mechanics) : nlohmann::json::object();
+  j["thermal_mode"] = thermal_mode;
+  j["lambda"] = lambda;
+  j["mean_temperature_rise_K"] = mean_temperature_rise_K;
+  j["heat_generated_J"] = HeatJson(heat, lambda);
+  nlohmann::json t;
+  t["enabled"] = thermal_enabled;
+  if (thermal_enabled) {
+    t["duration_s"] = curve.time_s.empty() ? 0.0 : curve.time_s.back();
+    t["measured_rise_K"] = measured_rise_K;
+    t["temperature_std_K"] = temperature_std_K;
+    t["temperature_min_K"] = temperature_min_K;
+    t["temperature_max_K"] = temperature_max_K;
+    t["heat_capacity_J_K"] = curve.total_heat_capacity_J_K;
+    t["thermal_steps"] = curve.thermal_steps;
+    t["heat_balance_J"] = BalanceJson(curve.Balance(lambda));
+    // lambda = 1 responses, for calibrating lambda without a new run.
+    t["final_rise_source_K"] = curve.mean_rise_source_K.empty() ? 0.0 : curve.mean_rise_source_K.back();
+    t["final_rise_ambient_K"] = curve.mean_rise_ambient_K.empty() ? 0.0 : curve.mean_rise_ambient_K.back();
+    const HeatTally& shares_from = window_heat.covered_s > 0.0 ? window_heat : heat;
+    const auto ms = shares_from.MechanismShares();
+    const auto ps = shares_from.PartnerShares();
+    for (int m = 0; m < kMechanisms; ++m) t["mechanism_share"][kMechanismNames[m]] = ms[m];
+    for (int p = 0; p < kPartners; ++p) t["partner_share"][kPartnerNames[p]] = ps[p];
+    if (window_heat.covered_s > 0.0) {
+      t["window"] = {{"length_s", window_heat.covered_s},
+                     {"generated_power_W", window_heat.Total_J() / window_heat.covered_s},
+                     {"heat_generated_J", HeatJson(window_heat, lambda)}};
+      t["lumped"] = LumpedJson(lumped);
+    }
+  }
+  t["mechanics_wall_s"] = mechanics_wall_s;
+  t["thermal_wall_s"] = thermal_wall_s;
+  j["thermal"] = t;
+  j["total_wall_s"] = total_wall_s;
+  return j;
+}
+
+std::string RunSummary::BriefReport() const {
+  std::string s;
+  if (ran_mechanics) {
+    s += fmt::format("mechanics: {} particles, {:.3f} s drum time, {} steps, {:.1f} s wall ({:.3g} particle-steps/s)\n",
+                     mechanics.particles, mechanics.simulated_time_s, mechanics.steps, mechanics.wall_time_s,
+                     mechanics.particle_steps_per_s);
+  }
+  if (thermal_enabled) {
+    s += fmt::format("thermal ({}): lambda {:.3f}, mean rise {:.4f} K after {:.0f} s (std {:.4f} K), heat {:.4g} J, "
+                     "{:.2f} s wall\n",
+                     thermal_mode, lambda, mean_temperature_rise_K, curve.time_s.empty() ? 0.0 : curve.time_s.back(),
+                     temperature_std_K, lambda * heat.Total_J(), thermal_wall_s);
+  }
+  return s;
+}
+
+void Run(const RunOptions& options, RunSummary* summary) {
+  if (summary == nullptr) throw UsageError("solver::Run: summary must not be null");
+  std::string why;
+  if (!options.IsValid(&why)) throw UsageError(why);
+  const auto t_begin = Clock::now();
+  const SimulationConfig& cfg = options.config;
+  const ThermalConfig& th = cfg.thermal;
+  RunSummary& out = *summary;
+  out = RunSummary{};
+  out.lambda = th.lambda;
+  out.thermal_enabled = th.enabled;
+  out.thermal_mode = th.enabled ? th.mode : "off";
+  out.out_dir = options.out_dir;
+  const bool write = !options.out_dir.empty();
+  if (write) {
+    std::filesystem::create_directories(options.out_dir);
+    WriteFileAtomically(options.out_dir / "config.toml", ToToml(cfg));
+  }
+
+  std::optional<DemSimulation> sim;
+  ThermalGeometry geometry;
+  ThermalWindow window;
+  bool have_window = false;
+  const bool windowed = th.enabled && (th.mode == "replay" || th.mode == "lumped");
+  std::optional<DirectThermal> direct;
+  double direct_thermal_s = 0.0;  // thermal work inside the frame sink (direct mode)
+
+  if (!options.window_from.empty()) {
+    window = ReadThermalWindow(options.window_from);
+    geometry = window.geometry;
+    have_window = true;
+    out.heat = window.Tally();
+  } else {
+    const auto t_mech = Clock::now();
+    if (cfg.run.restart_from.empty()) {
+      sim.emplace(cfg);
+      sim->FillAndSettle();
+    } else {
+      std::filesystem::path restart = cfg.run.restart_from;
+      if (restart.is_relative() && !cfg.base_dir.empty()) restart = std::filesystem::path(cfg.base_dir) / restart;
+      sim.emplace(DemSimulation::FromRestart(cfg, restart));
+    }
+    if (write) sim->SetOutputDirectory(options.out_dir);
+    geometry = sim->Geometry();
+    const double frame = FrameInterval(th);
+    // Heat series per mechanism at the replay step (or the frame interval when coarser).
+    out.heat.interval_s = std::max(frame, std::min(th.replay_step_s, th.output_interval_s));
+    if (!th.enabled) {
+      sim->Advance(cfg.run.duration_s);
+    } else if (th.mode == "direct") {
+      direct.emplace(geometry, th, cfg.effects);
+      sim->SetSnapshotField("temperature_K", "K", [&] {
+        std::vector<double> t(geometry.radius_m.size());
+        for (std::size_t i = 0; i < t.size(); ++i) t[i] = direct->network().Temperature_K(i, th.lambda);
+        return t;
+      });
+      sim->SetFrameSink(
+          [&](const ContactFrame& f) {
+            const auto t0 = Clock::now();
+            direct->Consume(f);
+            out.heat.Add(f);
+            direct_thermal_s += Seconds(t0, Clock::now());
+          },
+          frame);
+      sim->Advance(cfg.run.duration_s);
+    } else {
+      const int per_block = static_cast<int>(WholeMultiple(th.replay_step_s, th.sample_interval_s));
+      const auto blocks = static_cast<std::size_t>(WholeMultiple(th.window_length_s, th.replay_step_s));
+      WindowRecorder recorder(geometry, per_block, th.sample_interval_s);
+      const double record_from = sim->drum_time_s() + th.window_start_s;
+      const double eps = 0.25 * th.sample_interval_s;
+      sim->SetFrameSink(
+          [&](const ContactFrame& f) {
+            out.heat.Add(f);
+            if (f.time_s - f.interval_s >= record_from - eps && recorder.blocks() < blocks) recorder.Add(f);
+          },
+          th.sample_interval_s);
+      sim->Advance(th.window_start_s + th.window_length_s);
+      window = recorder.Finish();
+      have_window = true;
+    }
+    out.mechanics_wall_s = Seconds(t_mech, Clock::now());
+    out.ran_mechanics = true;
+    out.mechanics = sim->Summary();
+  }
+
+  const auto t_thermal = Clock::now();
+  if (have_window) {
+    out.window_heat = window.Tally();
+    out.lumped = LumpedModelFromWindow(window, th);
+    spdlog::info("thermal window: {:.2f} s from drum time {:.2f} s, {} blocks of {:.3f} s, {:.0f} contacts per block",
+                 window.length_s(), window.window_start_s, window.blocks.size(), window.block_s, window.MeanContacts());
+  }
+  if (windowed) {
+    if (th.mode == "replay") {
+      out.curve = IntegrateReplay(window, th, cfg.effects, cfg.run.duration_s);
+    } else {
+      const std::vector<double> times = OutputTimes(cfg.run.duration_s, th.output_interval_s);
+      out.curve = LumpedCurve(out.lumped, th, cfg.effects, times);
+    }
+  } else if (direct) {
+    out.curve = direct->Finish();
+  }
+  out.thermal_wall_s = Seconds(t_thermal, Clock::now()) + direct_thermal_s;
+
+  if (th.enabled && !out.curve.time_s.empty()) {
+    const std::size_t last = out.curve.time_s.size() - 1;
+    out.mean_temperature_rise_K = out.curve.MeanRise(last, th.lambda);
+    out.measured_rise_K = out.curve.camera_gain * out.mean_temperature_rise_K;
+    out.temperature_std_K = out.curve.StdK(last, th.lambda);
+    const std::vector<double> final_t = out.curve.FinalTemperatures_K(th.lambda);
+    if (!final_t.empty()) {
+      out.temperature_min_K = *std::min_element(final_t.begin(), final_t.end());
+      out.temperature_max_K = *std::max_element(final_t.begin(), final_t.end());
+    } else {
+      out.temperature_min_K = out.temperature_max_K = th.initial_temperature_K + out.mean_temperature_rise_K;
+    }
+  }
+  out.total_wall_s = Seconds(t_begin, Clock::now());
+
+  if (!write) return;
+  h5::WriteAtomically(options.out_dir / "results.h5", [&](h5::File& file) {
+    h5::Group root = file.CreateGroup("thermal");
+    root.SetAttribute("mode", out.thermal_mode);
+    root.SetAttribute("lambda", th.lambda);
+    root.SetAttribute("contact_radius", th.contact_radius);
+    root.SetAttribute("radius_correction", th.radius_correction);
+    root.SetAttribute("partition", th.partition);
+    if (th.enabled && !out.curve.time_s.empty()) {
+      h5::Group curve = root.CreateGroup("curve");
+      WriteThermalCurve(curve, out.curve, th.lambda);
+    }
+    h5::Group heat = root.CreateGroup("heat");
+    WriteHeatTally(heat, out.heat, th.lambda);
+    if (have_window) {
+      h5::Group wheat = root.CreateGroup("window_heat");
+      WriteHeatTally(wheat, out.window_heat, th.lambda);
+      h5::Group lumped = root.CreateGroup("lumped");
+      WriteLumped(lumped, out.lumped);
+      if (options.store_window) {
+        h5::Group w = root.CreateGroup("window");
+        WriteThermalWindow(w, window);
+      }
+    }
+    // The paper's Fig. 4: final particle temperatures over their positions.
+    h5::Group fin = root.CreateGroup("final");
+    const std::size_t n = geometry.radius_m.size();
+    fin.WriteDoubles("radius_m", geometry.radius_m, {n}, "m");
+    if (sim) {
+      const ParticleView p = sim->particles();
+      std::vector<double> pos(3 * n);
+      for (std::size_t i = 0; i < n; ++i) {
+        pos[3 * i] = p.position_m[i].x;
+        pos[3 * i + 1] = p.position_m[i].y;
+        pos[3 * i + 2] = p.position_m[i].z;
+      }
+      fin.WriteDoubles("position_m", pos, {n, 3}, "m");
+      fin.SetAttribute("position_time_s", sim->drum_time_s());
+    }
+    if (!out.curve.final_rise_source_K.empty()) {
+      fin.WriteDoubles("temperature_K", out.curve.FinalTemperatures_K(th.lambda), {n}, "K");
+    }
+  });
+  if (th.enabled && !out.curve.time_s.empty()) {
+    ExperimentCurve c;
+    const int particles = static_cast<int>(geometry.radius_m.size());
+    c.condition = ConditionName(cfg.drum.rpm, particles);
+    c.rpm = cfg.drum.rpm;
+    c.particles = particles;
+    c.time_s = out.curve.time_s;
+    c.temperature_rise_K = out.curve.MeasuredRise(th.lambda);
+    c.std_K.assign(c.time_s.size(), 0.0);  // one simulated run: no spread over repeats
+    c.repeats = 1;
+    WriteCurvesCsv(options.out_dir / "curve.csv", {c});
+  }
+  nlohmann::json j = out.ToJson();
+  j["config"] = ToToml(cfg);
+  j["config_file"] = "config.toml";
+  j["version"] = Version();
+  j["run_info"] = RunMetadata();
+  WriteJsonAtomically(options.out_dir / "summary.json", j);
+}
+
+}  // namespace drumlab::solver
