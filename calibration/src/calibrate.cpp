@@ -434,9 +434,11 @@ void ComputeUncertainty(const Options& options, const Problem& problem, Evaluato
     std::vector<double> r;
     for (std::size_t c = 0; c < nc; ++c) {
       const auto& d = problem.data[c];
+      std::vector<double> res(d.rise_K.size());
       for (std::size_t k = 0; k < d.rise_K.size(); ++k) {
-        r.push_back((d.rise_K[k] - rs[c].offset_K[k] - lambda[c] * rs[c].unit_K[k]) / d.sigma_K[k]);
+        res[k] = d.rise_K[k] - rs[c].offset_K[k] - lambda[c] * rs[c].unit_K[k];
       }
+      for (double z : Whiten(d, res)) r.push_back(z);
       for (const Observable& o : d.observables) {
         const double m = rs[c].observables.count(o.name) ? rs[c].observables.at(o.name) : 0.0;
         r.push_back(std::sqrt(problem.observable_weight) * (o.value - m) / o.std);
@@ -480,9 +482,10 @@ void ComputeUncertainty(const Options& options, const Problem& problem, Evaluato
   std::size_t row = 0;
   for (std::size_t c = 0; c < nc; ++c) {
     const auto& d = problem.data[c];
+    const std::vector<double> wu = Whiten(d, base[c].unit_K);
     for (std::size_t k = 0; k < d.rise_K.size(); ++k, ++row) {
       for (std::size_t l = 0; l < nl; ++l) jac(row, p + l) = 0.0;
-      if (nl > 0) jac(row, p + (shared ? 0 : c)) = -base[c].unit_K[k] / d.sigma_K[k];
+      if (nl > 0) jac(row, p + (shared ? 0 : c)) = -wu[k];
     }
     for (std::size_t o = 0; o < d.observables.size(); ++o, ++row) {
       for (std::size_t l = 0; l < nl; ++l) jac(row, p + l) = 0.0;

@@ -75,6 +75,50 @@ std::vector<double> Job::Start() const {
   return x;
 }
 
+ConditionData MakeConditionData(const ExperimentCurve& curve, const TargetsSpec& targets, std::string name) {
+  ConditionData data;
+  data.condition.name = name.empty() ? curve.condition : std::move(name);
+  data.condition.rpm = curve.rpm;
+  data.condition.particles = curve.particles;
+  data.condition.time_s = curve.time_s;
+  data.rise_K = curve.temperature_rise_K;
+  const double floor = targets.std_floor_K;
+  for (std::size_t k = 0; k < curve.time_s.size(); ++k) {
+    double s = k < curve.std_K.size() ? curve.std_K[k] : 0.0;
+    if (targets.standard_error) s /= std::sqrt(std::max(1, curve.repeats));
+    data.sigma_K.push_back(std::sqrt(s * s + floor * floor));
+  }
+  // Split the measured variance into a gain part ∝ rise² and a white part (2-parameter
+  // non-negative least squares over the readings with a rise).
+  double saa = 0, sab = 0, sbb = 0, say = 0, sby = 0;
+  int used = 0;
+  for (std::size_t k = 0; k < curve.time_s.size() && k < curve.std_K.size(); ++k) {
+    if (curve.time_s[k] <= 0.0) continue;
+    const double a = curve.temperature_rise_K[k] * curve.temperature_rise_K[k], y = curve.std_K[k] * curve.std_K[k];
+    saa += a * a, sab += a, sbb += 1.0, say += a * y, sby += y;
+    ++used;
+  }
+  double gain2 = 0.0, white2 = 0.0;
+  if (used >= 3) {
+    const double det = saa * sbb - sab * sab;
+    if (std::abs(det) > 1e-300) {
+      gain2 = (say * sbb - sab * sby) / det;
+      white2 = (saa * sby - sab * say) / det;
+    }
+    if (gain2 < 0.0) gain2 = 0.0, white2 = sby / sbb;
+    if (white2 < 0.0) white2 = 0.0, gain2 = saa > 0.0 ? say / saa : 0.0;
+  } else {
+    white2 = used > 0 ? sby / used : 0.0;
+  }
+  const double n = targets.standard_error ? std::max(1, curve.repeats) : 1;
+  data.gain_variance = gain2 / n;
+  for (std::size_t k = 0; k < curve.time_s.size(); ++k) {
+    data.white_sigma_K.push_back(std::sqrt(white2 / n + floor * floor));
+  }
+  data.curve = curve;
+  return data;
+}
+
 Job LoadJob(const std::filesystem::path& path, const std::vector<std::string>& overrides) {
   config::Document doc = config::Document::FromFile(path);
   doc.Override(overrides);
@@ -190,22 +234,10 @@ Job LoadJob(const config::Document& doc) {
       add(key, "rpm and particles are needed (in the job or in the curves)");
       continue;
     }
-    ConditionData data;
-    data.condition.name = name;
-    data.condition.rpm = curve.rpm;
-    data.condition.particles = curve.particles;
-    data.condition.time_s = curve.time_s;
-    data.rise_K = curve.temperature_rise_K;
-    const double floor = job.spec.targets.std_floor_K;
-    for (std::size_t k = 0; k < curve.time_s.size(); ++k) {
-      double s = k < curve.std_K.size() ? curve.std_K[k] : 0.0;
-      if (job.spec.targets.standard_error) s /= std::sqrt(std::max(1, curve.repeats));
-      data.sigma_K.push_back(std::sqrt(s * s + floor * floor));
-    }
+    ConditionData data = MakeConditionData(curve, job.spec.targets, name);
     for (const auto& [oname, ospec] : spec.observables) {
       data.observables.push_back(Observable{oname, ospec.value, ospec.std});
     }
-    data.curve = std::move(curve);
     job.data.push_back(std::move(data));
   }
   if (!problems.empty()) throw config::ConfigError(std::move(problems));

@@ -1,5 +1,6 @@
 // The variable-projection objective (calibration notes §5.3): for a θ the forward model gives
-// offset and unit responses; λ follows in closed form, weighted least squares with w = 1/σ².
+// offset and unit responses; λ follows in closed form, (generalised) least squares with the
+// covariance of the mean curve (Whiten).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -19,6 +20,31 @@ LambdaMode ParseLambdaMode(const std::string& mode) {
   throw UsageError("lambda mode `" + mode + "`: expected shared, per_condition or fixed");
 }
 
+std::vector<double> Whiten(const ConditionData& d, const std::vector<double>& r) {
+  const std::size_t n = r.size();
+  const bool white = d.white_sigma_K.size() == n && d.gain_variance > 0.0;
+  std::vector<double> z(n);
+  if (!white) {
+    for (std::size_t k = 0; k < n; ++k) z[k] = r[k] / d.sigma_K[k];
+    return z;
+  }
+  // Σ = D + s² v vᵀ: Σ⁻¹ = D^-½ (I - β q qᵀ) D^-½ with q̃ = D^-½ v, q = q̃/|q̃|,
+  // β = s²|q̃|²/(1 + s²|q̃|²); W = (I - γ q qᵀ) D^-½ with (1 - γ)² = 1 - β.
+  std::vector<double> q(n);
+  double qq = 0.0, qz = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    z[k] = r[k] / d.white_sigma_K[k];
+    q[k] = d.rise_K[k] / d.white_sigma_K[k];
+    qq += q[k] * q[k];
+  }
+  if (!(qq > 0.0)) return z;
+  const double beta = d.gain_variance * qq / (1.0 + d.gain_variance * qq);
+  const double gamma = 1.0 - std::sqrt(1.0 - beta);
+  for (std::size_t k = 0; k < n; ++k) qz += q[k] * z[k];
+  for (std::size_t k = 0; k < n; ++k) z[k] -= gamma * q[k] * qz / qq;
+  return z;
+}
+
 double OptimalLambda(const std::vector<const ConditionData*>& data,
                      const std::vector<const ConditionResponse*>& responses, double lower,
                      double upper) {
@@ -28,10 +54,12 @@ double OptimalLambda(const std::vector<const ConditionData*>& data,
   for (std::size_t c = 0; c < data.size(); ++c) {
     const ConditionData& d = *data[c];
     const ConditionResponse& r = *responses[c];
-    for (std::size_t k = 0; k < d.rise_K.size(); ++k) {
-      const double w = 1.0 / (d.sigma_K[k] * d.sigma_K[k]);
-      num += w * r.unit_K[k] * (d.rise_K[k] - r.offset_K[k]);
-      den += w * r.unit_K[k] * r.unit_K[k];
+    std::vector<double> y(d.rise_K.size());
+    for (std::size_t k = 0; k < y.size(); ++k) y[k] = d.rise_K[k] - r.offset_K[k];
+    const std::vector<double> wu = Whiten(d, r.unit_K), wy = Whiten(d, y);
+    for (std::size_t k = 0; k < y.size(); ++k) {
+      num += wu[k] * wy[k];
+      den += wu[k] * wu[k];
     }
   }
   if (!(den > 0.0)) return lower;  // no sensitivity to λ: any value fits equally; take the bound
@@ -64,9 +92,9 @@ ProjectedFit ProjectLambda(const std::vector<ConditionData>& data,
     double chi2 = 0.0, sq = 0.0;
     for (std::size_t k = 0; k < model.size(); ++k) {
       residual[k] = d.rise_K[k] - model[k];
-      chi2 += residual[k] * residual[k] / (d.sigma_K[k] * d.sigma_K[k]);
       sq += residual[k] * residual[k];
     }
+    for (double z : Whiten(d, residual)) chi2 += z * z;
     fit.points += static_cast<int>(model.size());
     fit.chi2_per_condition.push_back(chi2);
     fit.rmse_per_condition.push_back(model.empty() ? 0.0 : std::sqrt(sq / model.size()));

@@ -31,7 +31,11 @@ struct LambdaOptions {
   double upper = 1.0;
 };
 
-// Weighted least-squares λ for y ≈ offset + λ·unit (weights 1/σ²), clamped to [lower, upper]
+// Whitened residual W r with WᵀW = Σ⁻¹, Σ = diag(white_sigma²) + gain_variance · y yᵀ (y the
+// measured rise; Sherman–Morrison). With no gain part this is r/σ. χ² = |W r|².
+std::vector<double> Whiten(const ConditionData& data, const std::vector<double>& r);
+
+// Generalised least-squares λ for y ≈ offset + λ·unit (covariance of Whiten), clamped to [lower, upper]
 // (the objective is a parabola in λ, so clamping gives the constrained optimum exactly).
 // All conditions passed are pooled into one λ (call once per condition for per-condition λ).
 double OptimalLambda(const std::vector<const ConditionData*>& data,

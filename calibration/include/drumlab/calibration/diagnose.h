@@ -75,8 +75,10 @@ struct CandidateResult {
   double akaike_weight = 0.0;
   double holdout_rmse_K = 0.0;  // leave one condition out
   std::vector<double> holdout_rmse_per_condition;
-  double shrink_percent = 0.0;          // RMSE gap removed vs the baseline
-  double holdout_shrink_percent = 0.0;  // held-out RMSE gap removed
+  // Gap = sqrt(RMSE² - noise²), noise = RMS of the mean curves' σ; shrink = gap removed.
+  double shrink_percent = 0.0;
+  double rmse_shrink_percent = 0.0;     // plain RMSE reduction vs the baseline
+  double holdout_shrink_percent = 0.0;  // held-out gap removed
   bool plausible = true;
   bool identifiable = true;  // false for camera_gain (absorbed by λ)
   std::vector<std::string> flags;
@@ -117,6 +119,7 @@ struct DiagnosisSummary {
   int evaluations = 0;
   double wall_s = 0.0;
   int points = 0;
+  double noise_rms_K = 0.0;  // RMS σ of the mean curves: the RMSE a perfect model leaves
 
   nlohmann::json ToJson() const;
   // A short Markdown section for the report.

@@ -212,7 +212,13 @@ struct Observable {
 struct ConditionData {
   Condition condition;
   std::vector<double> rise_K;   // measured mean rise at condition.time_s
-  std::vector<double> sigma_K;  // its uncertainty (std/sqrt(n) ⊕ floor)
+  std::vector<double> sigma_K;  // its uncertainty (std/sqrt(n) ⊕ floor), the diagonal
+  // Repeat-to-repeat spread is mostly a per-repeat factor on the whole curve (contact, ROI,
+  // packing), so the errors of the mean curve are correlated in time. The measured std is split
+  // as std² = s_g² rise² + s_w² (least squares over the readings); the mean curve's covariance is
+  // then diag(white_sigma_K²) + gain_variance · rise riseᵀ (gain_variance = s_g²/n).
+  std::vector<double> white_sigma_K;
+  double gain_variance = 0.0;
   std::vector<Observable> observables;
   ExperimentCurve curve;        // as read
 };
@@ -237,6 +243,9 @@ struct Job {
   MechanicalParameters Theta(const std::vector<double>& x) const;
   std::vector<double> Start() const;
 };
+
+// The objective's view of one measured curve: σ = std/sqrt(repeats) (or std) ⊕ the floor.
+ConditionData MakeConditionData(const ExperimentCurve& curve, const TargetsSpec& targets, std::string name = {});
 
 // Reads an experiment given as a frame folder (thermography import). Set by the CLI when the
 // thermography module provides its import; without it such an experiment is a UsageError.

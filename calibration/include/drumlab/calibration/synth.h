@@ -1,0 +1,59 @@
+// Synthetic experiments for the withheld-effect benchmark (issue 7 item 4): curves made by the
+// forward model with effects switched on that the calibrated model is not told about, five
+// repeats per condition with repeat-to-repeat spread, and the calibration job of the baseline.
+#ifndef DRUMLAB_CALIBRATION_SYNTH_H_
+#define DRUMLAB_CALIBRATION_SYNTH_H_
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "drumlab/calibration/forward_model.h"
+#include "drumlab/core/config.h"
+#include "drumlab/core/curves.h"
+
+namespace drumlab::calibration {
+
+// The [synth] section of a truth file.
+struct SynthSpec {
+  std::vector<double> rpm = {15.0, 35.0, 55.0, 35.0, 35.0};
+  std::vector<double> particles = {600.0, 600.0, 600.0, 400.0, 800.0};
+  std::vector<double> times_s = {0, 300, 600, 900, 1200, 1500, 1800};  // a reading every 5 min
+  int repeats = 5;
+  double repeat_gain_spread = 0.04;  // std of the per-repeat factor on the rise (contact, ROI)
+  double noise_K = 0.05;             // per-reading camera noise
+  std::uint64_t seed = 1;
+  bool frames = false;               // render camera frames (thermography) and read them back
+  template <class V>
+  void Visit(V& v) {
+    v.Field("rpm", rpm, "drum speed of each condition [rev/min]", config::Positive());
+    v.Field("particles", particles, "particle count of each condition", config::Positive());
+    v.Field("times_s", times_s, "reading times [s]", config::NonNegative());
+    v.Field("repeats", repeats, "repeats per condition", config::InRange(2, 1000));
+    v.Field("repeat_gain_spread", repeat_gain_spread, "std of the per-repeat gain [-]", config::InRange(0.0, 0.5));
+    v.Field("noise_K", noise_K, "per-reading noise [K]", config::NonNegative());
+    v.Field("seed", seed, "random seed of the spread and noise");
+    v.Field("frames", frames, "render frames through the thermography module and import them");
+  }
+  void Check(config::Problems& p) const;
+  std::vector<Condition> Conditions() const;
+};
+
+// Mean curves and raw repeats of every condition at λ, with `effects` on, for mechanics θ.
+// The truth (noise-free measured rise) is returned in `truth_K`.
+std::vector<ExperimentCurve> SynthesizeCurves(const SynthSpec& spec, ForwardModel& model,
+                                              const MechanicalParameters& theta,
+                                              const solver::EffectsConfig& effects, double lambda,
+                                              std::vector<std::vector<double>>* truth_K);
+
+// The calibration job of a synthetic experiment for the baseline model: experiments from
+// `curves_file` (relative to the job), `drum_config` relative too, shared λ.
+std::string SynthJobToml(const std::vector<ExperimentCurve>& curves, const std::string& curves_file,
+                         const std::string& drum_config);
+
+}  // namespace drumlab::calibration
+
+#endif  // DRUMLAB_CALIBRATION_SYNTH_H_

@@ -1,0 +1,837 @@
+// Sim-to-real gap diagnosis (calibration notes §6, §8): residual signatures of the calibrated
+// baseline, candidate effects refitted with λ and ranked by AICc and leave-one-condition-out
+// error, and an integral-form sparse regression on the residuals as a second opinion.
+#include "drumlab/calibration/diagnose.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include <Eigen/Dense>
+#include <nlopt.hpp>
+
+#include "drumlab/core/errors.h"
+
+namespace drumlab::calibration {
+
+namespace {
+
+// One fitted parameter of a candidate: bounds of the search and the physically plausible range
+// (calibration notes §7): h of a 6.35 mm sphere is never below the conduction limit Nu = 2,
+// h = 2 k_air / d = 8.1 W/m²K (lower bound 5 leaves margin; forced flow reaches ~50); emissivity
+// is at most 1, so linearised radiation is at most 4σT³ = 5.7 W/m²K — the two losses have the same
+// shape and are told apart by these ranges. Walls: PMMA plates 250-1700 J/K each plus the ring;
+// a controlled room drifts well under 3 K/h; a camera gain beyond ±20 % is an operator error.
+struct ParamSpec {
+  std::string key;
+  double lower, upper, start;
+  bool log_scale;
+  double plausible_lo, plausible_hi;
+};
+
+std::vector<ParamSpec> SpecsOf(const std::string& effect) {
+  if (effect == "convection") return {{"convection.h_W_m2K", 0.0, 150.0, 10.0, false, 5.0, 100.0}};
+  if (effect == "wall_heating") {
+    return {{"wall_heating.heat_capacity_J_K", 20.0, 1e5, 1000.0, true, 100.0, 2e4},
+            {"wall_heating.loss_W_K", 0.0, 20.0, 0.5, false, 0.0, 10.0}};
+  }
+  if (effect == "radiation") return {{"radiation.emissivity", 0.0, 1.0, 0.4, false, 0.02, 0.999}};
+  if (effect == "ambient_drift") return {{"ambient_drift.K_per_h", -6.0, 6.0, 0.0, false, -3.0, 3.0}};
+  if (effect == "camera_gain") return {{"camera_gain.factor", 0.5, 2.0, 1.0, false, 0.8, 1.25}};
+  throw UsageError("unknown candidate effect `" + effect + "`");
+}
+
+std::vector<std::string> Split(const std::string& effect) {
+  std::vector<std::string> parts;
+  std::stringstream ss(effect);
+  std::string p;
+  while (std::getline(ss, p, '+')) parts.push_back(p);
+  return parts;
+}
+
+double FromUnit(const ParamSpec& s, double z) {
+  z = std::clamp(z, 0.0, 1.0);
+  if (s.log_scale) return s.lower * std::pow(s.upper / s.lower, z);
+  return s.lower + z * (s.upper - s.lower);
+}
+
+double ToUnit(const ParamSpec& s, double v) {
+  if (s.log_scale) return std::log(v / s.lower) / std::log(s.upper / s.lower);
+  return (v - s.lower) / (s.upper - s.lower);
+}
+
+// Upper tail of the χ² distribution (Wilson–Hilferty; plenty for a flag).
+double Chi2PValue(double chi2, double dof) {
+  if (dof <= 0.0) return 1.0;
+  const double z = (std::cbrt(chi2 / dof) - (1.0 - 2.0 / (9.0 * dof))) / std::sqrt(2.0 / (9.0 * dof));
+  return 0.5 * std::erfc(z / std::sqrt(2.0));
+}
+
+class Fitter {
+ public:
+  Fitter(const DiagnosisProblem& problem, int max_evaluations)
+      : problem_(problem), max_evaluations_(max_evaluations) {}
+
+  struct Fit {
+    std::vector<double> values;  // physical parameter values
+    double lambda = 0.0;
+    double chi2 = 1e300;
+    int evaluations = 0;
+  };
+
+  // Responses of the conditions in `use` (all when empty) for parameters `values`.
+  std::vector<ConditionResponse> Responses(const std::vector<ParamSpec>& specs, const std::vector<double>& values,
+                                           const std::vector<int>& use) const {
+    solver::EffectsConfig fx = problem_.baseline;
+    for (std::size_t i = 0; i < specs.size(); ++i) SetEffectParameter(fx, specs[i].key, values[i]);
+    std::vector<ConditionResponse> out;
+    for (int c : use) out.push_back(problem_.model->Evaluate(problem_.theta, problem_.data[c].condition, fx));
+    evaluations_ += 1;
+    return out;
+  }
+
+  std::pair<double, double> SharedLambdaChi2(const std::vector<ConditionResponse>& rs, const std::vector<int>& use) const {
+    std::vector<const ConditionData*> d;
+    std::vector<const ConditionResponse*> r;
+    for (std::size_t k = 0; k < use.size(); ++k) {
+      d.push_back(&problem_.data[use[k]]);
+      r.push_back(&rs[k]);
+    }
+    const double lambda = OptimalLambda(d, r, problem_.lambda_lower, problem_.lambda_upper);
+    double chi2 = 0.0;
+    for (std::size_t k = 0; k < use.size(); ++k) {
+      const ConditionData& cd = *d[k];
+      std::vector<double> res(cd.rise_K.size());
+      for (std::size_t i = 0; i < cd.rise_K.size(); ++i) res[i] = cd.rise_K[i] - rs[k].offset_K[i] - lambda * rs[k].unit_K[i];
+      for (double z : Whiten(cd, res)) chi2 += z * z;
+    }
+    return {lambda, chi2};
+  }
+
+  // Grid over the unit cube, then a bounded local polish from the best grid point.
+  Fit Run(const std::vector<ParamSpec>& specs, const std::vector<int>& use) const {
+    Fit best;
+    const int n = static_cast<int>(specs.size());
+    const int before = evaluations_.load();
+    auto objective = [&](const std::vector<double>& z) {
+      std::vector<double> v(n);
+      for (int i = 0; i < n; ++i) v[i] = FromUnit(specs[i], z[i]);
+      try {
+        const auto rs = Responses(specs, v, use);
+        const auto [lambda, chi2] = SharedLambdaChi2(rs, use);
+        if (std::isfinite(chi2) && chi2 < best.chi2) {
+          best.chi2 = chi2;
+          best.values = v;
+          best.lambda = lambda;
+        }
+        return std::isfinite(chi2) ? chi2 : 1e300;
+      } catch (const std::exception&) {
+        return 1e300;  // an effect value the thermal model refuses: not a fit
+      }
+    };
+    if (n == 0) {
+      objective({});
+      best.evaluations = evaluations_.load() - before;
+      return best;
+    }
+    const int per_dim = n == 1 ? 9 : (n == 2 ? 5 : 3);
+    std::vector<double> best_z(n, 0.5);
+    double best_f = 1e301;
+    std::vector<int> idx(n, 0);
+    while (true) {
+      std::vector<double> z(n);
+      for (int i = 0; i < n; ++i) z[i] = (idx[i] + 0.5) / per_dim;
+      const double f = objective(z);
+      if (f < best_f) best_f = f, best_z = z;
+      int d = 0;
+      while (d < n && ++idx[d] == per_dim) idx[d++] = 0;
+      if (d == n) break;
+    }
+    // Start value of the spec as a grid point too (the default effect magnitude).
+    {
+      std::vector<double> z(n);
+      for (int i = 0; i < n; ++i) z[i] = ToUnit(specs[i], specs[i].start);
+      const double f = objective(z);
+      if (f < best_f) best_f = f, best_z = z;
+    }
+    const int left = std::max(4, max_evaluations_ - static_cast<int>(std::pow(per_dim, n)) - 1);
+    nlopt::opt opt(n >= 2 ? nlopt::LN_BOBYQA : nlopt::LN_SBPLX, n);
+    opt.set_lower_bounds(std::vector<double>(n, 0.0));
+    opt.set_upper_bounds(std::vector<double>(n, 1.0));
+    opt.set_maxeval(left);
+    opt.set_xtol_abs(1e-6);
+    opt.set_ftol_abs(1e-7);
+    opt.set_initial_step(std::vector<double>(n, 0.5 / per_dim));
+    auto fn = [](unsigned m, const double* z, double*, void* data) {
+      auto* f = static_cast<decltype(objective)*>(data);
+      return (*f)(std::vector<double>(z, z + m));
+    };
+    opt.set_min_objective(fn, &objective);
+    double f = 0.0;
+    try {
+      opt.optimize(best_z, f);
+    } catch (const std::exception&) {
+      // roundoff-limited or forced stop: the best point seen is kept
+    }
+    best.evaluations = evaluations_.load() - before;
+    return best;
+  }
+
+  int evaluations() const { return evaluations_.load(); }
+
+ private:
+  const DiagnosisProblem& problem_;
+  int max_evaluations_;
+  mutable std::atomic<int> evaluations_{0};
+};
+
+std::vector<int> AllConditions(std::size_t n) {
+  std::vector<int> v(n);
+  std::iota(v.begin(), v.end(), 0);
+  return v;
+}
+
+// Points that carry information (t > 0: the rise is zero at the start by definition).
+int InformativePoints(const std::vector<ConditionData>& data) {
+  int n = 0;
+  for (const auto& d : data) {
+    for (double t : d.condition.time_s) n += t > 0.0;
+  }
+  return n;
+}
+
+double Aicc(double chi2, int k, int n) {
+  // -2 ln L = χ² + const with the measured σ; AICc = AIC + 2k(k+1)/(n-k-1) (calibration notes §6).
+  const double denom = std::max(1, n - k - 1);
+  return chi2 + 2.0 * k + 2.0 * k * (k + 1) / denom;
+}
+
+// Full evaluation of one candidate (or the baseline when `effect` is empty).
+CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, const std::string& effect,
+                         int n_points) {
+  CandidateResult out;
+  out.effect = effect.empty() ? "baseline" : effect;
+  std::vector<ParamSpec> specs;
+  for (const std::string& part : effect.empty() ? std::vector<std::string>{} : Split(effect)) {
+    for (const ParamSpec& s : SpecsOf(part)) specs.push_back(s);
+  }
+  const std::size_t nc = problem.data.size();
+  const std::vector<int> all = AllConditions(nc);
+  const Fitter::Fit fit = fitter.Run(specs, all);
+  out.evaluations = fit.evaluations;
+  out.lambda = fit.lambda;
+  out.chi2 = fit.chi2;
+  const int k = static_cast<int>(specs.size()) + 1;
+  out.aicc = Aicc(fit.chi2, k, n_points);
+  // Per-condition residuals, and per-condition λ with the effect's parameters held.
+  const auto rs = fitter.Responses(specs, fit.values, all);
+  double sq = 0.0;
+  int count = 0;
+  for (std::size_t c = 0; c < nc; ++c) {
+    const ConditionData& d = problem.data[c];
+    double chi2 = 0.0, s = 0.0;
+    std::vector<double> res(d.rise_K.size());
+    for (std::size_t i = 0; i < d.rise_K.size(); ++i) {
+      const double r = d.rise_K[i] - rs[c].offset_K[i] - fit.lambda * rs[c].unit_K[i];
+      res[i] = r;
+      if (d.condition.time_s[i] > 0.0) s += r * r, ++count;
+    }
+    for (double z : Whiten(d, res)) chi2 += z * z;
+    sq += s;
+    out.chi2_per_condition.push_back(chi2);
+    const int pts = std::max(1, static_cast<int>(std::count_if(d.condition.time_s.begin(), d.condition.time_s.end(),
+                                                               [](double t) { return t > 0.0; })));
+    out.rmse_per_condition.push_back(std::sqrt(s / pts));
+    out.lambda_per_condition.push_back(
+        OptimalLambda({&problem.data[c]}, {&rs[c]}, problem.lambda_lower, problem.lambda_upper));
+  }
+  out.rmse_K = std::sqrt(sq / std::max(1, count));
+  {
+    const auto& l = out.lambda_per_condition;
+    const double mean = std::accumulate(l.begin(), l.end(), 0.0) / l.size();
+    double var = 0.0;
+    for (double v : l) var += (v - mean) * (v - mean);
+    out.lambda_cv = mean > 0.0 && l.size() > 1 ? std::sqrt(var / (l.size() - 1)) / mean : 0.0;
+  }
+  // Uncertainty: Jacobian of the weighted residuals in (effect parameters, λ).
+  {
+    auto residuals = [&](const std::vector<double>& values, double lambda) {
+      const auto rr = fitter.Responses(specs, values, all);
+      std::vector<double> r;
+      for (std::size_t c = 0; c < nc; ++c) {
+        const ConditionData& d = problem.data[c];
+        std::vector<double> res(d.rise_K.size());
+        for (std::size_t i = 0; i < d.rise_K.size(); ++i) res[i] = d.rise_K[i] - rr[c].offset_K[i] - lambda * rr[c].unit_K[i];
+        for (double z : Whiten(d, res)) r.push_back(z);
+      }
+      return r;
+    };
+    const std::vector<double> r0 = residuals(fit.values, fit.lambda);
+    const std::size_t m = r0.size(), q = specs.size() + 1;
+    Eigen::MatrixXd jac(m, q);
+    for (std::size_t i = 0; i < specs.size(); ++i) {
+      const double h = 1e-4 * (specs[i].upper - specs[i].lower) + 1e-6 * std::abs(fit.values[i]);
+      std::vector<double> vp = fit.values, vm = fit.values;
+      vp[i] = std::min(specs[i].upper, vp[i] + h);
+      vm[i] = std::max(specs[i].lower, vm[i] - h);
+      const auto rp = residuals(vp, fit.lambda), rm = residuals(vm, fit.lambda);
+      for (std::size_t j = 0; j < m; ++j) jac(j, i) = (rp[j] - rm[j]) / (vp[i] - vm[i]);
+    }
+    std::size_t row = 0;
+    for (std::size_t c = 0; c < nc; ++c) {
+      const std::vector<double> wu = Whiten(problem.data[c], rs[c].unit_K);
+      for (std::size_t i = 0; i < problem.data[c].rise_K.size(); ++i, ++row) jac(row, q - 1) = -wu[i];
+    }
+    const Eigen::MatrixXd jtj = jac.transpose() * jac;
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd(jtj, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Eigen::VectorXd sv = svd.singularValues();
+    Eigen::VectorXd inv(q);
+    bool singular = false;
+    for (std::size_t i = 0; i < q; ++i) {
+      const bool ok = sv(i) > 1e-10 * sv(0) && sv(i) > 0.0;
+      inv(i) = ok ? 1.0 / sv(i) : 0.0;
+      singular = singular || !ok;
+    }
+    const Eigen::MatrixXd cov = svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose();
+    const double dof = std::max(1.0, static_cast<double>(n_points) - static_cast<double>(q));
+    const double scale = std::sqrt(std::max(1.0, fit.chi2 / dof));
+    for (std::size_t i = 0; i < specs.size(); ++i) {
+      FittedEffectParameter p;
+      p.key = specs[i].key;
+      p.value = fit.values[i];
+      p.std = std::sqrt(std::max(0.0, cov(i, i))) * scale;
+      p.lower = specs[i].lower;
+      p.upper = specs[i].upper;
+      out.params.push_back(p);
+    }
+    out.lambda_std = std::sqrt(std::max(0.0, cov(q - 1, q - 1))) * scale;
+    if (singular && !specs.empty()) {
+      out.identifiable = false;
+      out.flags.push_back("parameters not identifiable jointly with lambda (singular Jacobian)");
+    }
+  }
+  // Plausibility (calibration notes §7).
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    const ParamSpec& s = specs[i];
+    const double v = fit.values[i];
+    const double span = s.upper - s.lower;
+    if (v < s.plausible_lo || v > s.plausible_hi) {
+      std::ostringstream f;
+      f << s.key << " = " << v << " outside the plausible range [" << s.plausible_lo << ", " << s.plausible_hi << "]";
+      out.flags.push_back(f.str());
+      out.plausible = false;
+    } else if ((!s.log_scale && (v <= s.lower + 1e-4 * span || v >= s.upper - 1e-4 * span)) ||
+               (s.log_scale && (v <= s.lower * 1.001 || v >= s.upper * 0.999))) {
+      out.flags.push_back(s.key + " at the bound of its search range");
+      out.plausible = false;
+    }
+  }
+  if (fit.lambda <= problem.lambda_lower + 1e-9 || fit.lambda >= problem.lambda_upper - 1e-9) {
+    out.flags.push_back("lambda at its bound");
+    out.plausible = false;
+  }
+  if (effect.find("camera_gain") != std::string::npos) {
+    out.identifiable = false;
+    out.flags.push_back("camera gain multiplies the rise exactly like lambda: indistinguishable in temperature data");
+  }
+  // Leave one condition out: fit on the others, predict the one left out.
+  if (nc >= 2) {
+    double sq_h = 0.0;
+    int count_h = 0;
+    for (std::size_t h = 0; h < nc; ++h) {
+      std::vector<int> use;
+      for (std::size_t c = 0; c < nc; ++c) {
+        if (c != h) use.push_back(static_cast<int>(c));
+      }
+      const Fitter::Fit f = fitter.Run(specs, use);
+      const auto rh = fitter.Responses(specs, f.values, {static_cast<int>(h)});
+      const ConditionData& d = problem.data[h];
+      double s = 0.0;
+      int pts = 0;
+      for (std::size_t i = 0; i < d.rise_K.size(); ++i) {
+        if (d.condition.time_s[i] <= 0.0) continue;
+        const double r = d.rise_K[i] - rh[0].offset_K[i] - f.lambda * rh[0].unit_K[i];
+        s += r * r;
+        ++pts;
+      }
+      sq_h += s;
+      count_h += pts;
+      out.holdout_rmse_per_condition.push_back(std::sqrt(s / std::max(1, pts)));
+      out.evaluations += f.evaluations;
+    }
+    out.holdout_rmse_K = std::sqrt(sq_h / std::max(1, count_h));
+  }
+  return out;
+}
+
+// Residual signature of one condition (calibration notes §2 item 5, §8 item 4).
+ConditionWhere Where(const ConditionData& d, const std::vector<double>& model, double chi2) {
+  ConditionWhere w;
+  w.condition = d.condition.name;
+  w.chi2 = chi2;
+  const std::size_t n = d.rise_K.size();
+  const double t_end = d.condition.time_s.empty() ? 1.0 : std::max(1e-9, d.condition.time_s.back());
+  // Weighted regression r/σ ≈ α ŷ/σ + β τ(1-τ)/σ: α = a scale (source) error, β > 0 concave
+  // data (a missing loss: curvature and asymptote), β < 0 convex data (late drift).
+  Eigen::MatrixXd a(n, 2);
+  Eigen::VectorXd b(n);
+  int pts = 0;
+  const double peak = std::max(1e-9, *std::max_element(model.begin(), model.end()));
+  std::vector<double> hump(n), res(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double tau = d.condition.time_s[i] / t_end;
+    hump[i] = tau * (1.0 - tau) * peak;
+    res[i] = d.rise_K[i] - model[i];
+    pts += d.condition.time_s[i] > 0.0;
+  }
+  const std::vector<double> wm = Whiten(d, model), wh = Whiten(d, hump), wr = Whiten(d, res);
+  for (std::size_t i = 0; i < n; ++i) a(i, 0) = wm[i], a(i, 1) = wh[i], b(i) = wr[i];
+  w.points = pts;
+  w.chi2_p_value = Chi2PValue(chi2, std::max(1, pts));
+  const Eigen::MatrixXd ata = a.transpose() * a;
+  if (std::abs(ata.determinant()) > 1e-12 * ata.norm() * ata.norm()) {
+    const Eigen::MatrixXd inv = ata.inverse();
+    const Eigen::VectorXd coef = inv * a.transpose() * b;
+    w.z_source = coef(0) / std::sqrt(std::max(1e-300, inv(0, 0)));
+    w.z_curvature = coef(1) / std::sqrt(std::max(1e-300, inv(1, 1)));
+  }
+  if (w.chi2_p_value > 0.01) {
+    w.signature = "consistent";
+  } else if (std::abs(w.z_source) >= std::abs(w.z_curvature)) {
+    w.signature = "early_slope";
+  } else {
+    w.signature = w.z_curvature > 0.0 ? "curvature_asymptote" : "late_drift";
+  }
+  // Worst window: consecutive measurement interval with the largest RMS of residual/σ.
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const double z1 = b(i), z2 = b(i + 1);
+    const double rms = std::sqrt(0.5 * (z1 * z1 + z2 * z2));
+    if (rms > w.worst_window_rms_sigma) {
+      w.worst_window_rms_sigma = rms;
+      w.worst_window_start_s = d.condition.time_s[i];
+      w.worst_window_end_s = d.condition.time_s[i + 1];
+    }
+  }
+  return w;
+}
+
+// Integral-form sparse regression of the baseline residuals (SINDy with 5-minute sampling,
+// calibration notes §6): d(t) = y - ŷ regressed on integrals of the measured rise, sequentially
+// thresholded (|coef/std| < 3 dropped).
+std::vector<SparseTerm> SparseRegression(const std::vector<ConditionData>& data,
+                                         const std::vector<std::vector<double>>& model, std::string* verdict) {
+  struct Term {
+    const char* name;
+    const char* effect;
+  };
+  const Term terms[] = {{"-(N/600) * int(dT dt)", "convection|radiation"},
+                        {"-(N/600) * sqrt(rpm/35) * int(dT dt)", "convection"},
+                        {"t", "ambient_drift"},
+                        {"(N/600) * int(int(dT dt) dt)", "wall_heating"},
+                        {"model rise (scale)", "camera_gain|lambda"}};
+  const int nt = 5;
+  std::vector<std::vector<double>> rows;
+  std::vector<double> rhs;
+  for (std::size_t c = 0; c < data.size(); ++c) {
+    const ConditionData& d = data[c];
+    const double nscale = d.condition.particles / 600.0;
+    const double sscale = std::sqrt(std::max(0.0, d.condition.rpm) / 35.0);
+    const std::size_t n = d.rise_K.size();
+    double i1 = 0.0, i2 = 0.0;
+    std::vector<std::vector<double>> cols(nt, std::vector<double>(n, 0.0));
+    std::vector<double> res(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      if (k > 0) {
+        const double dt = d.condition.time_s[k] - d.condition.time_s[k - 1];
+        const double prev_i1 = i1;
+        i1 += 0.5 * dt * (d.rise_K[k] + d.rise_K[k - 1]);
+        i2 += 0.5 * dt * (i1 + prev_i1);
+      }
+      cols[0][k] = -nscale * i1 / 3600.0;
+      cols[1][k] = -nscale * sscale * i1 / 3600.0;
+      cols[2][k] = d.condition.time_s[k] / 3600.0;
+      cols[3][k] = nscale * i2 / (3600.0 * 3600.0);
+      cols[4][k] = model[c][k];
+      res[k] = d.rise_K[k] - model[c][k];
+    }
+    // Whitened with the curve's covariance, like every other fit here.
+    for (auto& col : cols) col = Whiten(d, col);
+    res = Whiten(d, res);
+    for (std::size_t k = 0; k < n; ++k) {
+      if (d.condition.time_s[k] <= 0.0) continue;
+      rows.push_back({cols[0][k], cols[1][k], cols[2][k], cols[3][k], cols[4][k]});
+      rhs.push_back(res[k]);
+    }
+  }
+  std::vector<bool> active(nt, true);
+  std::vector<SparseTerm> out(nt);
+  for (int i = 0; i < nt; ++i) out[i] = SparseTerm{terms[i].name, terms[i].effect, 0.0, 0.0, false};
+  for (int iter = 0; iter < nt; ++iter) {
+    std::vector<int> cols;
+    for (int i = 0; i < nt; ++i) {
+      if (active[i]) cols.push_back(i);
+    }
+    if (cols.empty() || rows.size() <= cols.size()) break;
+    Eigen::MatrixXd a(rows.size(), cols.size());
+    Eigen::VectorXd b(rows.size());
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      for (std::size_t j = 0; j < cols.size(); ++j) a(r, j) = rows[r][cols[j]];
+      b(r) = rhs[r];
+    }
+    const Eigen::MatrixXd ata = a.transpose() * a;
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd(ata, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Eigen::VectorXd sv = svd.singularValues();
+    Eigen::VectorXd inv(cols.size());
+    for (int j = 0; j < static_cast<int>(cols.size()); ++j) inv(j) = sv(j) > 1e-10 * sv(0) ? 1.0 / sv(j) : 0.0;
+    const Eigen::MatrixXd cov = svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose();
+    const Eigen::VectorXd coef = cov * a.transpose() * b;
+    const double dof = std::max(1.0, static_cast<double>(rows.size() - cols.size()));
+    const double s2 = std::max(1.0, (a * coef - b).squaredNorm() / dof);
+    bool dropped = false;
+    int weakest = -1;
+    double weakest_z = 1e300;
+    for (std::size_t j = 0; j < cols.size(); ++j) {
+      const double sd = std::sqrt(std::max(1e-300, cov(j, j) * s2));
+      out[cols[j]].coefficient = coef(j);
+      out[cols[j]].std = sd;
+      const double z = std::abs(coef(j)) / sd;
+      if (z < weakest_z) weakest_z = z, weakest = cols[j];
+    }
+    // Drop the weakest term below the threshold, one at a time (stepwise STLSQ).
+    if (weakest >= 0 && weakest_z < 3.0) {
+      active[weakest] = false;
+      out[weakest].coefficient = 0.0;
+      dropped = true;
+    }
+    if (!dropped) break;
+  }
+  std::string v;
+  for (int i = 0; i < nt; ++i) {
+    out[i].active = active[i] && out[i].coefficient != 0.0;
+    // A "loss" with a negative coefficient is a heat gain: not physical for these terms.
+    if (out[i].active && i <= 1 && out[i].coefficient < 0.0) out[i].active = false;
+    if (out[i].active && i != 4) v += (v.empty() ? "" : "+") + std::string(out[i].effect);
+  }
+  *verdict = v.empty() ? "none" : v;
+  return out;
+}
+
+}  // namespace
+
+const std::vector<std::string>& CandidateEffects() {
+  static const std::vector<std::string> c = {"convection", "wall_heating", "radiation", "camera_gain",
+                                             "ambient_drift"};
+  return c;
+}
+
+void SetEffectParameter(solver::EffectsConfig& fx, const std::string& key, double value) {
+  if (key == "convection.h_W_m2K") {
+    fx.convection.enabled = true;
+    fx.convection.model = "fixed";
+    fx.convection.h_W_m2K = value;
+  } else if (key == "wall_heating.heat_capacity_J_K") {
+    fx.wall_heating.enabled = true;
+    fx.wall_heating.heat_capacity_J_K = value;
+  } else if (key == "wall_heating.loss_W_K") {
+    fx.wall_heating.enabled = true;
+    fx.wall_heating.loss_W_K = value;
+  } else if (key == "radiation.emissivity") {
+    fx.radiation.enabled = true;
+    fx.radiation.emissivity = value;
+  } else if (key == "ambient_drift.K_per_h") {
+    fx.ambient_drift.enabled = true;
+    fx.ambient_drift.K_per_h = value;
+  } else if (key == "camera_gain.factor") {
+    fx.camera_gain.enabled = true;
+    fx.camera_gain.factor = value;
+  } else {
+    throw UsageError("unknown effect parameter `" + key + "`");
+  }
+}
+
+std::string DiagnosisOptions::Validate() const {
+  for (const auto& c : candidates) {
+    const auto& known = CandidateEffects();
+    if (std::find(known.begin(), known.end(), c) == known.end()) return "unknown candidate effect `" + c + "`";
+  }
+  if (max_evaluations_per_fit < 10) return "max_evaluations_per_fit must be at least 10";
+  return {};
+}
+
+DiagnosisOptions DiagnosisOptionsFromJob(const Job& job) {
+  DiagnosisOptions o;
+  o.candidates = job.spec.diagnosis.candidates;
+  o.pairs = job.spec.diagnosis.pairs;
+  o.max_evaluations_per_fit = job.spec.diagnosis.max_evaluations_per_fit;
+  o.min_delta_aicc = job.spec.diagnosis.min_delta_aicc;
+  o.min_holdout_gain = job.spec.diagnosis.min_holdout_gain;
+  o.threads = job.spec.algorithm.threads;
+  return o;
+}
+
+void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& problem, DiagnosisSummary* summary) {
+  if (summary == nullptr) throw UsageError("Diagnose: summary is null");
+  if (const std::string why = options.Validate(); !why.empty()) throw UsageError("diagnosis: " + why);
+  if (problem.model == nullptr || problem.data.empty()) throw UsageError("diagnosis: no model or no data");
+  const auto start = std::chrono::steady_clock::now();
+  *summary = DiagnosisSummary{};
+  DiagnosisSummary& s = *summary;
+  for (const auto& d : problem.data) s.conditions.push_back(d.condition.name);
+  const int n_points = InformativePoints(problem.data);
+  s.points = n_points;
+  Fitter fitter(problem, options.max_evaluations_per_fit);
+
+  // Baseline: the calibrated model, one λ for all conditions.
+  s.baseline = Evaluate(problem, fitter, "", n_points);
+  s.baseline_lambda_per_condition = s.baseline.lambda_per_condition;
+  s.baseline_lambda_cv = s.baseline.lambda_cv;
+  {
+    const auto rs = fitter.Responses({}, {}, AllConditions(problem.data.size()));
+    std::vector<std::vector<double>> model;
+    for (std::size_t c = 0; c < problem.data.size(); ++c) {
+      model.push_back(rs[c].RiseAt(s.baseline.lambda));
+      s.where.push_back(Where(problem.data[c], model.back(), s.baseline.chi2_per_condition[c]));
+    }
+    s.sparse = SparseRegression(problem.data, model, &s.sparse_verdict);
+  }
+
+  // Candidates alone, then pairs (camera gain excluded from pairs: it only rescales λ).
+  std::vector<std::string> effects = options.candidates;
+  if (options.pairs) {
+    for (std::size_t i = 0; i < options.candidates.size(); ++i) {
+      for (std::size_t j = i + 1; j < options.candidates.size(); ++j) {
+        if (options.candidates[i] == "camera_gain" || options.candidates[j] == "camera_gain") continue;
+        effects.push_back(options.candidates[i] + "+" + options.candidates[j]);
+      }
+    }
+  }
+  std::vector<CandidateResult> results(effects.size());
+  std::vector<std::string> errors(effects.size());
+  const int threads = std::max(1, options.threads);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1)
+  for (int i = 0; i < static_cast<int>(effects.size()); ++i) {
+    try {
+      results[i] = Evaluate(problem, fitter, effects[i], n_points);
+    } catch (const std::exception& e) {
+      errors[i] = effects[i] + ": " + e.what();
+    }
+  }
+  for (const auto& e : errors) {
+    if (!e.empty()) throw RuntimeFailure("diagnosis: " + e);
+  }
+  const double base_rmse = s.baseline.rmse_K, base_hold = s.baseline.holdout_rmse_K;
+  double min_aicc = s.baseline.aicc;
+  // The gap is what the RMSE has beyond the noise of the mean curves (their measured σ): a
+  // perfect model still leaves that much.
+  double noise2 = 0.0;
+  int noise_n = 0;
+  for (const auto& d : problem.data) {
+    for (std::size_t k = 0; k < d.rise_K.size(); ++k) {
+      if (d.condition.time_s[k] > 0.0) noise2 += d.sigma_K[k] * d.sigma_K[k], ++noise_n;
+    }
+  }
+  s.noise_rms_K = std::sqrt(noise2 / std::max(1, noise_n));
+  auto gap = [&](double rmse) { return std::sqrt(std::max(0.0, rmse * rmse - s.noise_rms_K * s.noise_rms_K)); };
+  for (auto& r : results) {
+    r.delta_aicc = r.aicc - s.baseline.aicc;
+    r.rmse_shrink_percent = base_rmse > 0.0 ? 100.0 * (1.0 - r.rmse_K / base_rmse) : 0.0;
+    r.shrink_percent = gap(base_rmse) > 0.0 ? 100.0 * (1.0 - gap(r.rmse_K) / gap(base_rmse)) : 0.0;
+    r.holdout_shrink_percent = gap(base_hold) > 0.0 ? 100.0 * (1.0 - gap(r.holdout_rmse_K) / gap(base_hold)) : 0.0;
+    min_aicc = std::min(min_aicc, r.aicc);
+  }
+  // Akaike weights over the baseline and every candidate, relative to the best (no overflow).
+  double wsum = std::exp(-0.5 * (s.baseline.aicc - min_aicc));
+  for (const auto& r : results) wsum += std::exp(-0.5 * (r.aicc - min_aicc));
+  for (auto& r : results) r.akaike_weight = std::exp(-0.5 * (r.aicc - min_aicc)) / wsum;
+  s.baseline.akaike_weight = std::exp(-0.5 * (s.baseline.aicc - min_aicc)) / wsum;
+  std::stable_sort(results.begin(), results.end(),
+                   [](const CandidateResult& a, const CandidateResult& b) { return a.aicc < b.aicc; });
+  s.ranking = results;
+
+  // Verdict: a gap must exist, and the effect must earn its place by AICc, by held-out error,
+  // and by being physically plausible; a second effect must earn its place again.
+  const double dof = std::max(1, n_points - 1);
+  const double p_base = Chi2PValue(s.baseline.chi2, dof);
+  auto eligible = [&](const CandidateResult& r) {
+    return r.identifiable && r.plausible && r.delta_aicc <= -options.min_delta_aicc &&
+           r.holdout_rmse_K <= (1.0 - options.min_holdout_gain) * base_hold;
+  };
+  const CandidateResult* single = nullptr;
+  const CandidateResult* pair = nullptr;
+  for (const auto& r : s.ranking) {
+    const bool is_pair = r.effect.find('+') != std::string::npos;
+    if (!eligible(r)) continue;
+    if (!is_pair && !single) single = &r;
+    if (is_pair && !pair) pair = &r;
+  }
+  std::ostringstream reason;
+  reason.precision(3);
+  if (p_base > 0.01) {
+    s.verdict = "none";
+    reason << "the baseline is consistent with the measured spread (chi2 = " << s.baseline.chi2 << " for " << n_points
+           << " points, p = " << p_base << "): no gap to explain";
+  } else if (!single && !pair) {
+    s.verdict = "none";
+    reason << "a gap exists (chi2 = " << s.baseline.chi2 << ", p = " << p_base
+           << ") but no candidate explains it: none is plausible, better by " << options.min_delta_aicc
+           << " in AICc and better held out by " << 100.0 * options.min_holdout_gain << " %";
+    if (!s.ranking.empty()) reason << " (best of the bad ones: " << s.ranking[0].effect << ")";
+  } else if (pair && (!single || pair->aicc < single->aicc - options.min_delta_aicc)) {
+    s.verdict = pair->effect;
+    reason << pair->effect << ": delta AICc " << pair->delta_aicc << ", held-out RMSE " << pair->holdout_rmse_K
+           << " K vs " << base_hold << " K";
+    if (single) reason << "; better than " << single->effect << " alone by " << single->aicc - pair->aicc << " in AICc";
+  } else {
+    s.verdict = single->effect;
+    reason << single->effect << ": delta AICc " << single->delta_aicc << ", held-out RMSE " << single->holdout_rmse_K
+           << " K vs " << base_hold << " K, gap shrunk " << single->shrink_percent << " %";
+  }
+  s.verdict_reason = reason.str();
+  s.notes.push_back(
+      "camera_gain: a gain on the measured rise multiplies the curve exactly as lambda does, so temperature data "
+      "cannot detect it (the fitted lambda absorbs it: lambda_fit = gain x lambda); check the emissivity setting or "
+      "compare with a thermocouple");
+  s.notes.push_back(
+      "convection (fixed h) and radiation (linearised) are both losses proportional to T - T_ambient over the "
+      "exposed surface: with the same exposed area their curves differ only through the magnitude, and the ranking "
+      "between them rests on the plausible ranges of h and emissivity");
+  {
+    std::ostringstream n;
+    n.precision(3);
+    n << "lambda per condition (baseline) has CV " << 100.0 * s.baseline_lambda_cv
+      << " %: a right model fits all conditions with one lambda";
+    s.notes.push_back(n.str());
+  }
+  s.evaluations = fitter.evaluations();
+  s.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+namespace {
+
+nlohmann::json CandidateJson(const CandidateResult& r, const std::vector<std::string>& conditions) {
+  nlohmann::json j;
+  j["effect"] = r.effect;
+  j["delta_aicc"] = r.delta_aicc;
+  j["aicc"] = r.aicc;
+  j["akaike_weight"] = r.akaike_weight;
+  j["holdout_rmse_K"] = r.holdout_rmse_K;
+  j["rmse_K"] = r.rmse_K;
+  j["chi2"] = r.chi2;
+  j["shrink_percent"] = r.shrink_percent;
+  j["rmse_shrink_percent"] = r.rmse_shrink_percent;
+  j["holdout_shrink_percent"] = r.holdout_shrink_percent;
+  nlohmann::json params = nlohmann::json::object();
+  for (const auto& p : r.params) params[p.key] = {{"value", p.value}, {"std", p.std}};
+  j["params"] = params;
+  j["lambda"] = r.lambda;
+  j["lambda_std"] = r.lambda_std;
+  j["lambda_cv"] = r.lambda_cv;
+  nlohmann::json per = nlohmann::json::object();
+  for (std::size_t c = 0; c < conditions.size() && c < r.rmse_per_condition.size(); ++c) {
+    per[conditions[c]] = {{"rmse_K", r.rmse_per_condition[c]},
+                          {"chi2", r.chi2_per_condition[c]},
+                          {"lambda", r.lambda_per_condition[c]},
+                          {"holdout_rmse_K", c < r.holdout_rmse_per_condition.size() ? r.holdout_rmse_per_condition[c]
+                                                                                      : 0.0}};
+  }
+  j["per_condition"] = per;
+  j["plausible"] = r.plausible;
+  j["identifiable"] = r.identifiable;
+  j["flags"] = r.flags;
+  j["evaluations"] = r.evaluations;
+  return j;
+}
+
+}  // namespace
+
+nlohmann::json DiagnosisSummary::ToJson() const {
+  nlohmann::json j;
+  j["conditions"] = conditions;
+  j["points"] = points;
+  nlohmann::json base;
+  nlohmann::json rmse = nlohmann::json::object(), chi2 = nlohmann::json::object(), lam = nlohmann::json::object();
+  for (std::size_t c = 0; c < conditions.size(); ++c) {
+    rmse[conditions[c]] = baseline.rmse_per_condition[c];
+    chi2[conditions[c]] = baseline.chi2_per_condition[c];
+    lam[conditions[c]] = baseline_lambda_per_condition[c];
+  }
+  base["rmse_K"] = rmse;
+  base["chi2"] = chi2;
+  base["lambda"] = lam;
+  base["lambda_shared"] = baseline.lambda;
+  base["lambda_shared_std"] = baseline.lambda_std;
+  base["lambda_cv"] = baseline_lambda_cv;
+  base["rmse_total_K"] = baseline.rmse_K;
+  base["chi2_total"] = baseline.chi2;
+  base["aicc"] = baseline.aicc;
+  base["holdout_rmse_K"] = baseline.holdout_rmse_K;
+  base["noise_rms_K"] = noise_rms_K;
+  nlohmann::json hold = nlohmann::json::object();
+  for (std::size_t c = 0; c < conditions.size() && c < baseline.holdout_rmse_per_condition.size(); ++c) {
+    hold[conditions[c]] = baseline.holdout_rmse_per_condition[c];
+  }
+  base["holdout_rmse_per_condition_K"] = hold;
+  j["baseline"] = base;
+  nlohmann::json where_j = nlohmann::json::object();
+  for (const auto& w : where) {
+    where_j[w.condition] = {{"signature", w.signature},
+                            {"worst_window_s", {w.worst_window_start_s, w.worst_window_end_s}},
+                            {"worst_window_rms_sigma", w.worst_window_rms_sigma},
+                            {"chi2", w.chi2},
+                            {"points", w.points},
+                            {"p_value", w.chi2_p_value},
+                            {"z_source", w.z_source},
+                            {"z_curvature", w.z_curvature}};
+  }
+  j["where"] = where_j;
+  nlohmann::json ranking_j = nlohmann::json::array();
+  for (const auto& r : ranking) ranking_j.push_back(CandidateJson(r, conditions));
+  j["ranking"] = ranking_j;
+  j["verdict"] = verdict;
+  j["verdict_reason"] = verdict_reason;
+  nlohmann::json sparse_j = nlohmann::json::array();
+  for (const auto& t : sparse) {
+    sparse_j.push_back({{"term", t.term}, {"effect", t.effect}, {"coefficient", t.coefficient}, {"std", t.std},
+                        {"active", t.active}});
+  }
+  j["sparse_regression"] = {{"terms", sparse_j}, {"verdict", sparse_verdict}};
+  j["notes"] = notes;
+  j["evaluations"] = evaluations;
+  j["wall_s"] = wall_s;
+  return j;
+}
+
+std::string DiagnosisSummary::ToMarkdown() const {
+  std::ostringstream o;
+  o.precision(3);
+  o << "## Sim-to-real gap diagnosis\n\n";
+  o << "**Verdict: " << verdict << "** — " << verdict_reason << "\n\n";
+  o << "Baseline (shared lambda " << baseline.lambda << "): RMSE " << baseline.rmse_K << " K, chi2 " << baseline.chi2
+    << " over " << points << " points, held-out RMSE " << baseline.holdout_rmse_K << " K, lambda CV "
+    << 100.0 * baseline_lambda_cv << " %.\n\n";
+  o << "| condition | signature | chi2 | lambda alone | worst window [s] |\n|---|---|---|---|---|\n";
+  for (std::size_t c = 0; c < where.size(); ++c) {
+    o << "| " << where[c].condition << " | " << where[c].signature << " | " << where[c].chi2 << " | "
+      << baseline_lambda_per_condition[c] << " | " << where[c].worst_window_start_s << "-" << where[c].worst_window_end_s
+      << " |\n";
+  }
+  o << "\n| rank | effect | dAICc | RMSE [K] | held-out RMSE [K] | shrink % | parameters | flags |\n"
+       "|---|---|---|---|---|---|---|---|\n";
+  for (std::size_t i = 0; i < ranking.size(); ++i) {
+    const auto& r = ranking[i];
+    o << "| " << i + 1 << " | " << r.effect << " | " << r.delta_aicc << " | " << r.rmse_K << " | " << r.holdout_rmse_K
+      << " | " << r.shrink_percent << " | ";
+    for (const auto& p : r.params) o << p.key << " = " << p.value << " ± " << p.std << "; ";
+    o << " | ";
+    for (const auto& f : r.flags) o << f << "; ";
+    o << " |\n";
+  }
+  o << "\nSparse regression (second opinion): " << sparse_verdict << "\n\n";
+  for (const auto& n : notes) o << "- " << n << "\n";
+  return o.str();
+}
+
+}  // namespace drumlab::calibration

@@ -1,0 +1,79 @@
+#include "drumlab/calibration/synth.h"
+
+#include <cmath>
+#include <random>
+#include <sstream>
+
+#include "drumlab/core/errors.h"
+
+namespace drumlab::calibration {
+
+void SynthSpec::Check(config::Problems& p) const {
+  if (rpm.size() != particles.size()) p.Add("particles", "needs one entry per entry of `rpm`");
+  if (rpm.empty()) p.Add("rpm", "at least one condition is needed");
+  for (std::size_t i = 1; i < times_s.size(); ++i) {
+    if (!(times_s[i] > times_s[i - 1])) p.Add("times_s", "must increase");
+  }
+  if (times_s.size() < 2) p.Add("times_s", "at least two reading times are needed");
+}
+
+std::vector<Condition> SynthSpec::Conditions() const {
+  std::vector<Condition> out;
+  for (std::size_t i = 0; i < rpm.size() && i < particles.size(); ++i) {
+    const int n = static_cast<int>(std::lround(particles[i]));
+    out.push_back(Condition{ConditionName(rpm[i], n), rpm[i], n, times_s});
+  }
+  return out;
+}
+
+std::vector<ExperimentCurve> SynthesizeCurves(const SynthSpec& spec, ForwardModel& model,
+                                              const MechanicalParameters& theta,
+                                              const solver::EffectsConfig& effects, double lambda,
+                                              std::vector<std::vector<double>>* truth_K) {
+  std::mt19937_64 rng(spec.seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::vector<ExperimentCurve> curves;
+  if (truth_K) truth_K->clear();
+  for (const Condition& c : spec.Conditions()) {
+    const ConditionResponse r = model.Evaluate(theta, c, effects);
+    if (const std::string why = r.Validate(c); !why.empty()) throw RuntimeFailure("synthetic experiment: " + why);
+    const std::vector<double> truth = r.RiseAt(lambda);
+    if (truth_K) truth_K->push_back(truth);
+    ExperimentCurve curve;
+    curve.condition = c.name;
+    curve.rpm = c.rpm;
+    curve.particles = c.particles;
+    curve.time_s = c.time_s;
+    for (int k = 0; k < spec.repeats; ++k) {
+      // Repeat-to-repeat spread: a per-repeat factor (contact with the walls, ROI placement,
+      // packing) on the rise, plus camera noise per reading; each reading is relative to the
+      // repeat's own start, so the first rise is exactly zero.
+      const double gain = 1.0 + spec.repeat_gain_spread * normal(rng);
+      const double start_noise = spec.noise_K * normal(rng);
+      std::vector<double> rep;
+      for (std::size_t i = 0; i < truth.size(); ++i) {
+        rep.push_back(i == 0 ? 0.0 : gain * truth[i] + spec.noise_K * normal(rng) - start_noise);
+      }
+      curve.repeats_K.push_back(std::move(rep));
+    }
+    curve.AggregateRepeats(1);
+    curves.push_back(std::move(curve));
+  }
+  return curves;
+}
+
+std::string SynthJobToml(const std::vector<ExperimentCurve>& curves, const std::string& curves_file,
+                         const std::string& drum_config) {
+  std::ostringstream o;
+  o << "# Calibration job of a synthetic experiment for the baseline model (all effects off).\n"
+    << "# `drumlab diagnose job.toml --out D` runs as is; `drumlab calibrate` fits lambda.\n"
+    << "name = \"synthetic\"\n"
+    << "drum_config = \"" << drum_config << "\"\n\n";
+  for (const ExperimentCurve& c : curves) {
+    o << "[experiments." << c.condition << "]\ncurves = \"" << curves_file << "\"\n\n";
+  }
+  o << "[lambda]\nmode = \"shared\"\n\n[algorithm]\nname = \"SBPLX\"\nscreen_points = 1\nmax_evaluations = 20\n";
+  return o.str();
+}
+
+}  // namespace drumlab::calibration

@@ -1,0 +1,106 @@
+// Withheld-effect twin experiments on the solver's lumped thermal model (solver/thermal.h) with
+// stand-in mechanics: the diagnosis must name the effect that made the data, and nothing on the
+// null case.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "drumlab/calibration/diagnose.h"
+#include "drumlab/calibration/solver_model.h"
+#include "drumlab/calibration/synth.h"
+#include "paper_mechanics.h"
+
+namespace drumlab::calibration {
+namespace {
+
+struct Run {
+  DiagnosisSummary summary;
+};
+
+DiagnosisSummary DiagnoseTwin(const solver::EffectsConfig& truth, std::uint64_t seed = 1) {
+  FunctionMechanicsSource source(testing::PaperMechanics, "paper stand-in");
+  SolverForwardModel model(solver::SimulationConfig{}, &source, "lumped");
+  SynthSpec spec;
+  spec.seed = seed;
+  const auto curves = SynthesizeCurves(spec, model, {}, truth, 0.25, nullptr);
+  DiagnosisProblem problem;
+  for (const auto& c : curves) problem.data.push_back(MakeConditionData(c, TargetsSpec{}));
+  problem.model = &model;
+  DiagnosisOptions options;
+  DiagnosisSummary s;
+  Diagnose(options, problem, &s);
+  return s;
+}
+
+const CandidateResult& Find(const DiagnosisSummary& s, const std::string& effect) {
+  for (const auto& r : s.ranking) {
+    if (r.effect == effect) return r;
+  }
+  throw std::runtime_error("no candidate " + effect);
+}
+
+TEST(CalibrationDiagnose, NullCaseGivesNoVerdict) {
+  const DiagnosisSummary s = DiagnoseTwin({});
+  EXPECT_EQ(s.verdict, "none") << s.verdict_reason;
+  EXPECT_NEAR(s.baseline.lambda, 0.25, 0.02);
+  for (const auto& w : s.where) EXPECT_EQ(w.signature, "consistent") << w.condition;
+  EXPECT_LT(s.baseline_lambda_cv, 0.08);
+  EXPECT_EQ(s.ranking.size(), 5u + 6u);  // five alone, six pairs without the camera gain
+}
+
+TEST(CalibrationDiagnose, WithheldConvectionIsFoundAndTheGapShrinks) {
+  solver::EffectsConfig truth;
+  truth.convection.enabled = true;
+  truth.convection.h_W_m2K = 15.0;
+  const DiagnosisSummary s = DiagnoseTwin(truth);
+  EXPECT_EQ(s.verdict, "convection") << s.verdict_reason;
+  ASSERT_FALSE(s.ranking.empty());
+  const CandidateResult& c = Find(s, "convection");
+  ASSERT_EQ(c.params.size(), 1u);
+  EXPECT_LT(std::abs(c.params[0].value - 15.0), 3.0 * c.params[0].std + 1e-9)
+      << c.params[0].value << " ± " << c.params[0].std;
+  EXPECT_GT(c.shrink_percent, 80.0);
+  EXPECT_LT(c.holdout_rmse_K, s.baseline.holdout_rmse_K);
+  EXPECT_NEAR(c.lambda, 0.25, 3.0 * c.lambda_std + 0.01);
+  // A missing loss makes the baseline's residuals concave (curvature / asymptote).
+  int curvature = 0;
+  for (const auto& w : s.where) curvature += w.signature == "curvature_asymptote";
+  EXPECT_GE(curvature, 3);
+  // Radiation cannot take the convection's magnitude (ε ≤ 1) and is flagged.
+  EXPECT_FALSE(Find(s, "radiation").plausible);
+}
+
+TEST(CalibrationDiagnose, CameraGainIsReportedAsIndistinguishableNotDetected) {
+  solver::EffectsConfig truth;
+  truth.camera_gain.enabled = true;
+  truth.camera_gain.factor = 1.1;
+  const DiagnosisSummary s = DiagnoseTwin(truth);
+  EXPECT_EQ(s.verdict, "none") << s.verdict_reason;
+  EXPECT_NEAR(s.baseline.lambda, 0.275, 0.02);  // λ absorbs the gain
+  EXPECT_FALSE(Find(s, "camera_gain").identifiable);
+  bool note = false;
+  for (const auto& n : s.notes) note = note || n.find("camera_gain") != std::string::npos;
+  EXPECT_TRUE(note);
+}
+
+TEST(CalibrationDiagnose, JsonHasTheContractKeys) {
+  solver::EffectsConfig truth;
+  truth.ambient_drift.enabled = true;
+  truth.ambient_drift.K_per_h = 1.5;
+  const DiagnosisSummary s = DiagnoseTwin(truth);
+  const nlohmann::json j = s.ToJson();
+  for (const char* k : {"baseline", "ranking", "verdict", "where"}) EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_TRUE(j["baseline"]["rmse_K"].contains("rpm15_n600"));
+  EXPECT_TRUE(j["baseline"]["chi2"].contains("rpm35_n800"));
+  EXPECT_TRUE(j["baseline"]["lambda"].contains("rpm55_n600"));
+  for (const char* k : {"effect", "delta_aicc", "holdout_rmse_K", "rmse_K", "shrink_percent", "params"}) {
+    EXPECT_TRUE(j["ranking"][0].contains(k)) << k;
+  }
+  EXPECT_TRUE(j["where"]["rpm15_n600"].contains("signature"));
+  EXPECT_EQ(j["where"]["rpm15_n600"]["worst_window_s"].size(), 2u);
+  EXPECT_EQ(s.verdict, "ambient_drift") << s.verdict_reason;
+  EXPECT_FALSE(s.ToMarkdown().empty());
+}
+
+}  // namespace
+}  // namespace drumlab::calibration
