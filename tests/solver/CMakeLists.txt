@@ -7,3 +7,5 @@ foreach(name contact_law_test dem_mechanics_test dem_drum_test)
     drumlab_add_test(solver_${name} SOURCES ${name}.cpp LIBS drumlab::solver drumlab::core drumlab::h5)
   endif()
 endforeach()
+# Heat generation through the DEM engine's frames into the thermal model.
+drumlab_add_test(solver_thermal_generation_test SOURCES thermal_generation_test.cpp LIBS drumlab::solver drumlab::core drumlab::h5)
