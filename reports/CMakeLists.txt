@@ -1,4 +1,4 @@
 file(GLOB DRUMLAB_REPORTS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 drumlab_add_library(reports SOURCES ${DRUMLAB_REPORTS_SOURCES}
   PUBLIC_LIBS drumlab::core
-  PRIVATE_LIBS drumlab::h5)
+  PRIVATE_LIBS drumlab::h5 fmt::fmt)

@@ -1,0 +1,118 @@
+// The stored results of one job directory, as the report reads them. Every part is optional: a
+// part that is missing or unreadable keeps an empty value and a reason ("no such file ...",
+// "file:line: ..."), so the report shows "not available: <reason>" instead of failing or making
+// a number up. Nothing here runs a simulation.
+//
+// Layout of a job directory (docs/reports.md has the full description):
+//   curves.csv                               measured curves (core/curves.h)
+//   simulations/<condition>/summary.json     `drumlab simulate` summary (config, version, wall time)
+//   simulations/<condition>/results.h5       temperature curve, heat per mechanism, final particles
+//   calibration/summary.json                 `drumlab calibrate` summary
+//   calibration/*.jsonl                      evaluation log (one JSON object per line)
+//   diagnosis/diagnosis.json                 `drumlab diagnose` result
+#ifndef DRUMLAB_REPORTS_RESULTS_H_
+#define DRUMLAB_REPORTS_RESULTS_H_
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "drumlab/core/curves.h"
+
+namespace drumlab::reports {
+
+// Heat series order: mechanism-major, the same as solver::HeatIndex(m, p) = m * 2 + p.
+inline constexpr int kHeatSeries = 6;
+inline constexpr const char* kHeatMechanisms[3] = {"sliding", "rolling", "viscous"};
+inline constexpr const char* kHeatPartners[2] = {"particle_particle", "particle_wall"};
+// "sliding_particle_particle", ...
+std::string HeatSeriesName(int index);
+
+struct SimulationResult {
+  std::string condition;  // the folder name under simulations/
+  std::filesystem::path dir;
+
+  nlohmann::json summary;     // summary.json as stored; null when unreadable
+  std::string summary_error;  // why it is null
+
+  // Bed-mean temperature rise over drum time, as the camera sees it (measured_rise_K: camera
+  // gain applied) or, in files without it, the true mean rise.
+  std::vector<double> time_s;
+  std::vector<double> mean_rise_K;
+  std::string curve_dataset;  // which HDF5 dataset it came from
+  std::string curve_error;
+
+  // Heat generated per mechanism and partner during each sampling interval ending at
+  // heat_time_s[k] [J], at the run's lambda.
+  std::vector<double> heat_time_s;
+  std::array<std::vector<double>, kHeatSeries> heat_J;
+  std::string heat_error;
+
+  // Final particle state (drum frame, axis along z).
+  std::vector<double> x_m, y_m, radius_m, temperature_K;
+  double snapshot_time_s = 0.0;
+  double drum_radius_m = 0.0;  // 0 = unknown
+  std::string particles_error;
+
+  bool has_curve() const { return !time_s.empty(); }
+  bool has_heat() const { return !heat_time_s.empty(); }
+  bool has_particles() const { return !x_m.empty(); }
+};
+
+struct Evaluation {
+  long long sequence = 0;
+  double objective = 0.0;
+  bool ok = true;
+  std::string phase;
+};
+
+struct CalibrationResult {
+  nlohmann::json summary;  // calibration/summary.json; null when unreadable
+  std::string summary_error;
+  std::filesystem::path log_path;
+  std::vector<Evaluation> evaluations;  // completion order
+  std::string log_error;
+};
+
+struct DiagnosisResult {
+  nlohmann::json doc;  // diagnosis/diagnosis.json; null when unreadable
+  std::string error;
+};
+
+// A summary.json found anywhere in the job, for the run-metadata section.
+struct MetadataSource {
+  std::string label;  // "simulations/rpm15_n800", "calibration", "diagnosis", "job"
+  std::filesystem::path path;
+  nlohmann::json summary;
+};
+
+struct JobResults {
+  std::filesystem::path dir;
+  std::vector<ExperimentCurve> measured;
+  std::string measured_error;
+  std::vector<SimulationResult> simulations;  // sorted by condition
+  std::string simulations_error;               // set when there is no simulations/ folder
+  CalibrationResult calibration;
+  DiagnosisResult diagnosis;
+  std::vector<MetadataSource> metadata;
+  std::vector<std::filesystem::path> inputs;  // files that were read
+};
+
+// Reads what exists under `dir`. Throws UsageError only when `dir` is not a directory; every
+// other problem is recorded as a reason in the result.
+JobResults LoadJobResults(const std::filesystem::path& dir);
+
+// Reads one results.h5 into `result` (curve, heat series, particles), recording reasons for the
+// parts that are missing. Never throws.
+void LoadSimulationResults(const std::filesystem::path& results_h5, SimulationResult* result);
+
+// Reads an evaluation log (JSON lines; lines without "objective" such as a header are skipped).
+// Throws InputError "file:line: ..." on a line that is not JSON.
+std::vector<Evaluation> ReadEvaluationLog(const std::filesystem::path& path);
+
+}  // namespace drumlab::reports
+
+#endif  // DRUMLAB_REPORTS_RESULTS_H_

@@ -1,0 +1,290 @@
+#include "drumlab/reports/results.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <regex>
+#include <system_error>
+
+#include <fmt/format.h>
+
+#include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
+#include "drumlab/h5/h5.h"
+
+namespace fs = std::filesystem;
+
+namespace drumlab::reports {
+
+std::string HeatSeriesName(int index) {
+  return fmt::format("{}_{}", kHeatMechanisms[index / 2], kHeatPartners[index % 2]);
+}
+
+namespace {
+
+// Reads a JSON file; on failure returns null and sets `error`.
+nlohmann::json ReadJsonFile(const fs::path& path, std::string* error) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) {
+    *error = fmt::format("no file {}", path.string());
+    return nullptr;
+  }
+  try {
+    return nlohmann::json::parse(ReadFile(path));
+  } catch (const nlohmann::json::parse_error& e) {
+    *error = fmt::format("{}: not valid JSON (byte {}): {}", path.string(), e.byte, e.what());
+  } catch (const std::exception& e) {
+    *error = fmt::format("{}: {}", path.string(), e.what());
+  }
+  return nullptr;
+}
+
+// Drum radius from a summary's config: a JSON object {"drum": {"inner_diameter_m": ...}} or the
+// TOML text of the config.
+double DrumRadiusFromConfig(const nlohmann::json& summary) {
+  if (!summary.is_object() || !summary.contains("config")) return 0.0;
+  const auto& config = summary["config"];
+  if (config.is_object() && config.contains("drum") && config["drum"].is_object()) {
+    const auto& drum = config["drum"];
+    if (drum.contains("inner_diameter_m") && drum["inner_diameter_m"].is_number())
+      return 0.5 * drum["inner_diameter_m"].get<double>();
+  }
+  if (config.is_string()) {
+    static const std::regex kKey(R"(inner_diameter_m\s*=\s*([-+0-9.eE]+))");
+    std::smatch match;
+    const std::string text = config.get<std::string>();
+    if (std::regex_search(text, match, kKey)) return 0.5 * std::strtod(match[1].str().c_str(), nullptr);
+  }
+  return 0.0;
+}
+
+// The layout `drumlab simulate` writes (solver/src/run.cpp, thermal_io.cpp; docs/reports.md):
+//   /thermal/curve/{time_s, measured_rise_K, mean_rise_K}          bed-mean rise over drum time
+//   /thermal/heat/{series_time_s [S], series_generated_J [S,3,2]}  heat per interval, HeatIndex order
+//   /thermal/final/{position_m [N,3], radius_m [N], temperature_K [N]}, attribute position_time_s
+void LoadCurve(const h5::File& file, SimulationResult* r) {
+  if (!file.Exists("thermal/curve/time_s")) {
+    r->curve_error = fmt::format("{}: no temperature curve (/thermal/curve/time_s)", file.file());
+    return;
+  }
+  const h5::Group g = file.OpenGroup("thermal/curve");
+  // The rise as the camera sees it (camera gain applied) is what is compared with measurements.
+  const char* name = g.Exists("measured_rise_K") ? "measured_rise_K" : "mean_rise_K";
+  if (!g.Exists(name)) {
+    r->curve_error = fmt::format("{}: /thermal/curve has no measured_rise_K or mean_rise_K", file.file());
+    return;
+  }
+  std::vector<double> time = g.ReadDoubles("time_s");
+  std::vector<double> rise = g.ReadDoubles(name);
+  if (time.size() != rise.size() || time.empty()) {
+    r->curve_error = fmt::format("{}: /thermal/curve has {} times and {} values of {}", file.file(), time.size(),
+                                 rise.size(), name);
+    return;
+  }
+  r->time_s = std::move(time);
+  r->mean_rise_K = std::move(rise);
+  r->curve_dataset = fmt::format("/thermal/curve/{}", name);
+}
+
+void LoadHeat(const h5::File& file, SimulationResult* r) {
+  if (!file.Exists("thermal/heat/series_time_s") || !file.Exists("thermal/heat/series_generated_J")) {
+    r->heat_error = fmt::format("{}: no heat-generation time series (/thermal/heat/series_generated_J)", file.file());
+    return;
+  }
+  const h5::Group g = file.OpenGroup("thermal/heat");
+  std::vector<double> time = g.ReadDoubles("series_time_s");
+  h5::Dims dims;
+  const std::vector<double> series = g.ReadDoubles("series_generated_J", &dims);
+  if (dims.size() != 3 || dims[0] != time.size() || dims[1] != 3 || dims[2] != 2) {
+    r->heat_error = fmt::format("{}: /thermal/heat/series_generated_J must be [{}, 3, 2] (time, mechanism, partner)",
+                                file.file(), time.size());
+    return;
+  }
+  for (int s = 0; s < kHeatSeries; ++s) {
+    auto& out = r->heat_J[static_cast<std::size_t>(s)];
+    out.resize(time.size());
+    for (std::size_t k = 0; k < time.size(); ++k) out[k] = series[k * kHeatSeries + static_cast<std::size_t>(s)];
+  }
+  r->heat_time_s = std::move(time);
+}
+
+void LoadParticles(const h5::File& file, SimulationResult* r) {
+  if (!file.Exists("thermal/final/position_m")) {
+    r->particles_error = fmt::format("{}: no final particle positions (/thermal/final/position_m)", file.file());
+    return;
+  }
+  const h5::Group g = file.OpenGroup("thermal/final");
+  h5::Dims dims;
+  const std::vector<double> position = g.ReadDoubles("position_m", &dims);
+  if (dims.size() != 2 || dims[1] != 3) {
+    r->particles_error = fmt::format("{}: /thermal/final/position_m must be [N, 3]", file.file());
+    return;
+  }
+  const std::size_t n = dims[0];
+  if (!g.Exists("temperature_K")) {
+    r->particles_error = fmt::format("{}: no final particle temperatures (/thermal/final/temperature_K)", file.file());
+    return;
+  }
+  std::vector<double> temperature = g.ReadDoubles("temperature_K");
+  std::vector<double> radius = g.Exists("radius_m") ? g.ReadDoubles("radius_m") : std::vector<double>();
+  if (temperature.size() != n || radius.size() != n) {
+    r->particles_error = fmt::format("{}: {} particle positions but {} temperatures and {} radii", file.file(), n,
+                                     temperature.size(), radius.size());
+    return;
+  }
+  if (g.HasAttribute("position_time_s")) r->snapshot_time_s = g.DoubleAttribute("position_time_s");
+  r->x_m.resize(n);
+  r->y_m.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    r->x_m[i] = position[3 * i];
+    r->y_m[i] = position[3 * i + 1];
+  }
+  r->radius_m = std::move(radius);
+  r->temperature_K = std::move(temperature);
+}
+
+}  // namespace
+
+void LoadSimulationResults(const fs::path& results_h5, SimulationResult* r) {
+  std::error_code ec;
+  if (!fs::exists(results_h5, ec)) {
+    const std::string reason = fmt::format("no file {}", results_h5.string());
+    r->curve_error = r->heat_error = r->particles_error = reason;
+    return;
+  }
+  // Each part on its own, so one broken dataset does not hide the others.
+  auto guarded = [&](auto&& load, std::string* error) {
+    try {
+      const h5::File file = h5::File::OpenReadOnly(results_h5);
+      load(file, r);
+    } catch (const std::exception& e) {
+      *error = e.what();
+    }
+  };
+  guarded(LoadCurve, &r->curve_error);
+  guarded(LoadHeat, &r->heat_error);
+  guarded(LoadParticles, &r->particles_error);
+}
+
+std::vector<Evaluation> ReadEvaluationLog(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(fmt::format("{}: cannot open evaluation log", path.string()));
+  std::vector<Evaluation> out;
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(line);
+    } catch (const nlohmann::json::parse_error& e) {
+      // A killed writer can leave a torn last line; anything else is a corrupt log.
+      if (in.peek() == std::char_traits<char>::eof()) break;
+      throw InputError(fmt::format("{}:{}: expected one JSON object per line: {}", path.string(), line_no, e.what()));
+    }
+    if (!j.is_object() || !j.contains("objective") || !j["objective"].is_number()) continue;
+    Evaluation e;
+    e.objective = j["objective"].get<double>();
+    e.ok = !j.contains("ok") || !j["ok"].is_boolean() || j["ok"].get<bool>();
+    e.sequence = j.contains("sequence") && j["sequence"].is_number_integer() ? j["sequence"].get<long long>()
+                                                                                : static_cast<long long>(out.size());
+    if (j.contains("phase") && j["phase"].is_string()) e.phase = j["phase"].get<std::string>();
+    out.push_back(e);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const Evaluation& a, const Evaluation& b) { return a.sequence < b.sequence; });
+  return out;
+}
+
+JobResults LoadJobResults(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw UsageError(fmt::format("{}: not a job directory", dir.string()));
+  JobResults job;
+  job.dir = dir;
+
+  // Measured curves.
+  const fs::path curves = dir / "curves.csv";
+  if (!fs::exists(curves, ec)) {
+    job.measured_error = fmt::format("no file {}", curves.string());
+  } else {
+    try {
+      job.measured = ReadCurvesCsv(curves);
+      job.inputs.push_back(curves);
+      if (job.measured.empty()) job.measured_error = fmt::format("{}: no curves", curves.string());
+    } catch (const std::exception& e) {
+      job.measured_error = e.what();
+    }
+  }
+
+  // Simulations.
+  const fs::path sims = dir / "simulations";
+  if (!fs::is_directory(sims, ec)) {
+    job.simulations_error = fmt::format("no folder {}", sims.string());
+  } else {
+    for (const auto& entry : fs::directory_iterator(sims, ec)) {
+      if (!entry.is_directory()) continue;
+      SimulationResult r;
+      r.condition = entry.path().filename().string();
+      r.dir = entry.path();
+      r.summary = ReadJsonFile(entry.path() / "summary.json", &r.summary_error);
+      if (!r.summary.is_null()) {
+        job.inputs.push_back(entry.path() / "summary.json");
+        job.metadata.push_back({"simulations/" + r.condition, entry.path() / "summary.json", r.summary});
+      }
+      LoadSimulationResults(entry.path() / "results.h5", &r);
+      if (r.has_curve() || r.has_heat() || r.has_particles()) job.inputs.push_back(entry.path() / "results.h5");
+      if (r.drum_radius_m <= 0.0) r.drum_radius_m = DrumRadiusFromConfig(r.summary);
+      job.simulations.push_back(std::move(r));
+    }
+    std::sort(job.simulations.begin(), job.simulations.end(),
+              [](const SimulationResult& a, const SimulationResult& b) { return a.condition < b.condition; });
+    if (job.simulations.empty()) job.simulations_error = fmt::format("{}: no simulation folders", sims.string());
+  }
+
+  // Calibration.
+  const fs::path cal = dir / "calibration";
+  job.calibration.summary = ReadJsonFile(cal / "summary.json", &job.calibration.summary_error);
+  if (!job.calibration.summary.is_null()) {
+    job.inputs.push_back(cal / "summary.json");
+    job.metadata.push_back({"calibration", cal / "summary.json", job.calibration.summary});
+  }
+  {
+    std::vector<fs::path> logs;
+    if (fs::is_directory(cal, ec))
+      for (const auto& entry : fs::directory_iterator(cal, ec))
+        if (entry.is_regular_file() && entry.path().extension() == ".jsonl") logs.push_back(entry.path());
+    std::sort(logs.begin(), logs.end());
+    if (logs.empty()) {
+      job.calibration.log_error = fmt::format("no evaluation log ({}/*.jsonl)", cal.string());
+    } else {
+      job.calibration.log_path = logs.front();
+      try {
+        job.calibration.evaluations = ReadEvaluationLog(logs.front());
+        job.inputs.push_back(logs.front());
+        if (job.calibration.evaluations.empty())
+          job.calibration.log_error = fmt::format("{}: no evaluations", logs.front().string());
+      } catch (const std::exception& e) {
+        job.calibration.log_error = e.what();
+      }
+    }
+  }
+
+  // Diagnosis.
+  const fs::path diag = dir / "diagnosis" / "diagnosis.json";
+  job.diagnosis.doc = ReadJsonFile(diag, &job.diagnosis.error);
+  if (!job.diagnosis.doc.is_null()) {
+    job.inputs.push_back(diag);
+    if (!job.diagnosis.doc.is_object()) {
+      job.diagnosis.error = fmt::format("{}: expected a JSON object", diag.string());
+      job.diagnosis.doc = nullptr;
+    }
+  }
+  std::string ignored;
+  const nlohmann::json diag_summary = ReadJsonFile(dir / "diagnosis" / "summary.json", &ignored);
+  if (!diag_summary.is_null()) job.metadata.push_back({"diagnosis", dir / "diagnosis" / "summary.json", diag_summary});
+  const nlohmann::json job_summary = ReadJsonFile(dir / "summary.json", &ignored);
+  if (!job_summary.is_null()) job.metadata.push_back({"job", dir / "summary.json", job_summary});
+  return job;
+}
+
+}  // namespace drumlab::reports

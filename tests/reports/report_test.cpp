@@ -1,0 +1,564 @@
+// The report of a small fixture job: well-formed XHTML, every figure present (inline SVG, PNG,
+// data, script), the stored values in the tables, Fig. 5's stack summing to 1, graceful
+// degradation of missing or broken inputs, and a non-blank headless-Chromium screenshot.
+#include "drumlab/reports/report.h"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <pugixml.hpp>
+
+#include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
+#include "drumlab/reports/results.h"
+#include "fixture.h"
+
+namespace fs = std::filesystem;
+
+namespace drumlab::reports {
+namespace {
+
+using testing::WriteFixtureJob;
+
+fs::path TestDir(const std::string& name) {
+  const fs::path dir = fs::path(DRUMLAB_BINARY_DIR) / "tests" / "reports_tmp" / fmt::format("{}-{}", name, ::getpid());
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Removes a test's folder when the test passed (kept for inspection when it failed).
+struct CleanUpIfPassed {
+  fs::path dir;
+  ~CleanUpIfPassed() {
+    if (!::testing::Test::HasFailure()) {
+      std::error_code ec;
+      fs::remove_all(dir, ec);
+    }
+  }
+};
+
+bool HasProgram(const std::string& name) {
+  return std::system(fmt::format("command -v {} > /dev/null 2>&1", name).c_str()) == 0;
+}
+
+std::string AllText(const pugi::xml_node& node) {
+  std::string s;
+  for (const auto& n : node.select_nodes(".//text()")) s += n.node().value();
+  return s;
+}
+
+// Rows of a table (by id) as text cells.
+std::vector<std::vector<std::string>> TableRows(const pugi::xml_document& doc, const std::string& id) {
+  std::vector<std::vector<std::string>> rows;
+  const auto table = doc.select_node(fmt::format("//table[@id='{}']", id).c_str()).node();
+  for (const auto& tr : table.select_nodes("./tbody/tr")) {
+    std::vector<std::string> row;
+    for (const auto& td : tr.node().children("td")) row.push_back(AllText(td));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+const std::vector<std::string>* FindRow(const std::vector<std::vector<std::string>>& rows, const std::string& first) {
+  for (const auto& r : rows)
+    if (!r.empty() && r[0] == first) return &r;
+  return nullptr;
+}
+
+bool XmllintAccepts(const fs::path& file, std::string* output) {
+  const fs::path log = file.parent_path() / "xmllint.log";
+  const int rc = std::system(fmt::format("xmllint --noout '{}' > '{}' 2>&1", file.string(), log.string()).c_str());
+  *output = ReadFile(log);
+  fs::remove(log);
+  return rc == 0;
+}
+
+// Share of pixels that differ from white by more than a little, and the number of distinct
+// (quantised) colours: a blank or single-colour image fails both.
+struct PixelStats {
+  double non_white = 0.0;
+  std::size_t colours = 0;
+};
+PixelStats Pixels(const fs::path& png) {
+  const cv::Mat image = cv::imread(png.string(), cv::IMREAD_COLOR);
+  PixelStats stats;
+  if (image.empty()) return stats;
+  std::size_t non_white = 0;
+  std::set<int> colours;
+  for (int y = 0; y < image.rows; ++y)
+    for (int x = 0; x < image.cols; ++x) {
+      const cv::Vec3b p = image.at<cv::Vec3b>(y, x);
+      if (p[0] < 235 || p[1] < 235 || p[2] < 235) ++non_white;
+      colours.insert((p[0] / 16) * 256 + (p[1] / 16) * 16 + p[2] / 16);
+    }
+  stats.non_white = static_cast<double>(non_white) / static_cast<double>(image.total());
+  stats.colours = colours.size();
+  return stats;
+}
+
+class ReportsFixtureJob : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(TestDir("fixture"));
+    WriteFixtureJob(*dir_ / "job");
+    ReportOptions options;
+    options.job_dir = *dir_ / "job";
+    summary_ = new ReportSummary;
+    WriteReport(options, summary_);
+    doc_ = new pugi::xml_document;
+    parse_ = doc_->load_file((*dir_ / "job" / "report" / "index.html").c_str());
+  }
+  static void TearDownTestSuite() {
+    const auto* suite = ::testing::UnitTest::GetInstance()->current_test_suite();
+    std::error_code ec;
+    if (suite && !suite->Failed()) fs::remove_all(*dir_, ec);
+    delete doc_;
+    delete summary_;
+    delete dir_;
+  }
+  static fs::path report() { return *dir_ / "job" / "report"; }
+
+  static fs::path* dir_;
+  static ReportSummary* summary_;
+  static pugi::xml_document* doc_;
+  static pugi::xml_parse_result parse_;
+};
+fs::path* ReportsFixtureJob::dir_ = nullptr;
+ReportSummary* ReportsFixtureJob::summary_ = nullptr;
+pugi::xml_document* ReportsFixtureJob::doc_ = nullptr;
+pugi::xml_parse_result ReportsFixtureJob::parse_;
+
+TEST_F(ReportsFixtureJob, PageIsWellFormedXhtmlWithoutScriptsOrExternalResources) {
+  ASSERT_TRUE(parse_) << parse_.description() << " at offset " << parse_.offset;
+  const auto html = doc_->child("html");
+  ASSERT_TRUE(html);
+  EXPECT_STREQ(html.attribute("xmlns").value(), "http://www.w3.org/1999/xhtml");
+  EXPECT_TRUE(doc_->select_nodes("//script").empty());
+  EXPECT_TRUE(doc_->select_nodes("//link").empty());
+  EXPECT_TRUE(doc_->select_nodes("//img").empty());
+  const std::string page = ReadFile(report() / "index.html");
+  EXPECT_EQ(page.find("http://fonts"), std::string::npos);
+  EXPECT_EQ(page.find("@import"), std::string::npos);
+  EXPECT_EQ(page.find("@@DRUMLAB_FIGURE"), std::string::npos);
+  // Inlined SVGs keep their ids apart.
+  std::map<std::string, int> ids;
+  for (const auto& n : doc_->select_nodes("//*[@id]")) ++ids[n.node().attribute("id").value()];
+  for (const auto& [id, count] : ids) EXPECT_EQ(count, 1) << "duplicate id " << id;
+  if (HasProgram("xmllint")) {
+    std::string output;
+    EXPECT_TRUE(XmllintAccepts(report() / "index.html", &output)) << output;
+  }
+}
+
+TEST_F(ReportsFixtureJob, EveryFigureIsInlinedAndHasItsFilesBeside) {
+  if (!HasProgram("gnuplot")) GTEST_SKIP() << "gnuplot not installed";
+  const std::vector<std::string> expected = {
+      "fig2_measured",        "fig3_comparison",           "fig4_particles_rpm15_n800",
+      "fig5_heat_rpm15_n800", "fig5_heat_rpm55_n800",      "fig6_calibration_convergence",
+      "fig7_parameter_uncertainty", "fig8_diagnosis_before_after"};
+  const auto j = nlohmann::json::parse(ReadFile(report() / "summary.json"));
+  EXPECT_EQ(j["kind"], "drumlab report");
+  std::vector<std::string> listed;
+  for (const auto& f : j["figures"]) {
+    listed.push_back(f["id"]);
+    EXPECT_TRUE(f["rendered"].get<bool>()) << f.dump();
+    for (const char* key : {"svg", "png", "data", "script"}) {
+      const fs::path p = report() / f[key].get<std::string>();
+      EXPECT_TRUE(fs::is_regular_file(p)) << p;
+      EXPECT_GT(fs::file_size(p), 100u) << p;
+    }
+    const auto svg = doc_->select_node(fmt::format("//figure[@id='{}']//svg", f["id"].get<std::string>()).c_str());
+    EXPECT_TRUE(svg) << "figure " << f["id"] << " not inlined";
+    const PixelStats png = Pixels(report() / f["png"].get<std::string>());
+    EXPECT_GT(png.non_white, 0.01) << f["png"];
+    EXPECT_GT(png.colours, 3u) << f["png"];
+  }
+  EXPECT_EQ(listed, expected);
+  // The script re-renders the figure from its folder, as a user would restyle it.
+  const fs::path copy = *dir_ / "rerender";
+  fs::create_directories(copy);
+  for (const char* ext : {".dat", ".gp"})
+    fs::copy_file(report() / "figures" / (std::string("fig3_comparison") + ext), copy / (std::string("fig3_comparison") + ext),
+                  fs::copy_options::overwrite_existing);
+  ASSERT_EQ(std::system(fmt::format("cd '{}' && gnuplot fig3_comparison.gp", copy.string()).c_str()), 0);
+  EXPECT_GT(fs::file_size(copy / "fig3_comparison.svg"), 1000u);
+  EXPECT_GT(fs::file_size(copy / "fig3_comparison.png"), 1000u);
+  EXPECT_LT(summary_->wall_s, 5.0) << "rendering the fixture took " << summary_->wall_s << " s";
+}
+
+TEST_F(ReportsFixtureJob, ComparisonMetricsMatchTheStoredCurves) {
+  const auto rows = TableRows(*doc_, "comparison-metrics");
+  ASSERT_EQ(rows.size(), 2u);
+  // rpm15: simulated = measured + 0.1 K at every measured time. The measured values are the ones
+  // stored in curves.csv (rounded by the CSV writer), not the fixture's formula.
+  const auto* r15 = FindRow(rows, "rpm15_n800");
+  ASSERT_NE(r15, nullptr);
+  const auto curves = ReadCurvesCsv(*dir_ / "job" / "curves.csv");
+  const ExperimentCurve& m15 = curves[0];
+  const ExperimentCurve& m55 = curves[1];
+  ASSERT_EQ(m15.condition, "rpm15_n800");
+  ASSERT_EQ(m55.condition, "rpm55_n800");
+  double mean = 0.0;
+  for (double v : m15.temperature_rise_K) mean += v / 31.0;
+  double ss_tot = 0.0, ss_res = 0.0;
+  for (std::size_t k = 0; k < 31; ++k) {
+    ss_tot += std::pow(m15.temperature_rise_K[k] - mean, 2);
+    ss_res += std::pow(m15.temperature_rise_K[k] - testing::SimulatedRise15(m15.time_s[k]), 2);
+  }
+  EXPECT_EQ((*r15)[1], "31");
+  EXPECT_EQ((*r15)[2], "0.1");   // RMSE
+  EXPECT_EQ((*r15)[3], "0.1");   // MAE
+  EXPECT_EQ((*r15)[4], "0.1");   // max |Δ|
+  EXPECT_EQ((*r15)[5], FormatNumber(1.0 - ss_res / ss_tot, 4));
+  EXPECT_EQ((*r15)[6], "-0.1");  // bias
+  EXPECT_EQ((*r15)[7], FormatNumber(m15.temperature_rise_K.back()));
+  EXPECT_EQ((*r15)[8], FormatNumber(testing::SimulatedRise15(1800.0)));
+  // rpm55: simulated = 0.9 x the formula.
+  const auto* r55 = FindRow(rows, "rpm55_n800");
+  ASSERT_NE(r55, nullptr);
+  double sq = 0.0, mx = 0.0;
+  for (std::size_t k = 0; k < 31; ++k) {
+    const double r = m55.temperature_rise_K[k] - testing::SimulatedRise55(m55.time_s[k]);
+    sq += r * r;
+    mx = std::max(mx, std::abs(r));
+  }
+  EXPECT_EQ((*r55)[2], FormatNumber(std::sqrt(sq / 31.0), 4));
+  EXPECT_EQ((*r55)[4], FormatNumber(mx, 4));
+  // The residual column of the figure's data holds measured - simulated.
+  const std::string data = ReadFile(report() / "figures" / "fig3_comparison.dat");
+  std::istringstream in(data);
+  std::string line;
+  std::size_t checked = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream row(line);
+    double time = 0, measured = 0, sd = 0, sim = 0, residual = 0;
+    if (!(row >> time >> measured >> sd >> sim >> residual)) break;  // first block only
+    ASSERT_LT(checked, m15.time_s.size());
+    EXPECT_DOUBLE_EQ(measured, m15.temperature_rise_K[checked]);
+    EXPECT_DOUBLE_EQ(sd, m15.std_K[checked]);
+    EXPECT_NEAR(sim, testing::SimulatedRise15(time), 1e-12);
+    EXPECT_NEAR(residual, measured - sim, 1e-12);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 31u);
+}
+
+TEST_F(ReportsFixtureJob, StoredValuesAppearInTheTables) {
+  // Measured curves.
+  const auto measured = TableRows(*doc_, "measured-table");
+  ASSERT_EQ(measured.size(), 3u);
+  const auto* m35 = FindRow(measured, "rpm35_n600");
+  ASSERT_NE(m35, nullptr);
+  EXPECT_EQ((*m35)[3], "5");
+  EXPECT_EQ((*m35)[8], FormatNumber(0.12 + 0.002 * 30));
+  // Simulation metadata.
+  const auto meta = TableRows(*doc_, "metadata-table");
+  const auto* s15 = FindRow(meta, "simulations/rpm15_n800");
+  ASSERT_NE(s15, nullptr);
+  EXPECT_EQ((*s15)[1], "0.1.0");
+  EXPECT_EQ((*s15)[2], "fixture-git");
+  EXPECT_EQ((*s15)[4], "123.456");
+  EXPECT_EQ((*s15)[9], "1.1664e+07");
+  EXPECT_EQ((*s15)[10], "0.00123");
+  EXPECT_EQ((*s15)[12], "rolling");
+  EXPECT_NE(FindRow(meta, "calibration"), nullptr);
+  const std::string page = ReadFile(report() / "index.html");
+  EXPECT_NE(page.find("inner_diameter_m = 0.2"), std::string::npos);  // the stored config
+  // Heat totals from summary.json and their p-p share: (12.5 + 2.5 + 5) / 25.
+  const auto heat = TableRows(*doc_, "heat-table");
+  ASSERT_GE(heat.size(), 2u);
+  EXPECT_EQ(heat[0][0], "rpm15_n800");
+  EXPECT_EQ(heat[0][2], "12.5");  // sliding p-p first in stack order
+  EXPECT_EQ(heat[0][8], "0.8");
+  EXPECT_EQ(heat[0][9], "0.2");
+  // Calibration.
+  const auto cal = TableRows(*doc_, "calibration-summary");
+  ASSERT_EQ(cal.size(), 1u);
+  EXPECT_EQ(cal[0][0], "converged");
+  EXPECT_EQ(cal[0][1], "17.25");
+  EXPECT_EQ(cal[0][2], "42");
+  EXPECT_EQ(cal[0][6], "321.5");
+  EXPECT_EQ(cal[0][7], "[0.3, 0.19]");
+  const auto best = TableRows(*doc_, "calibration-best");
+  ASSERT_NE(FindRow(best, "dynamic_friction"), nullptr);
+  EXPECT_EQ((*FindRow(best, "dynamic_friction"))[1], "0.3125");
+  const auto unc = TableRows(*doc_, "calibration-uncertainty");
+  ASSERT_EQ(unc.size(), 3u);
+  EXPECT_EQ(unc[1][0], "rolling_friction");
+  EXPECT_EQ(unc[1][2], "0.0042");
+  EXPECT_EQ(unc[1][3], "0.0084");
+  EXPECT_EQ(unc[0][4], "4");  // 100 * 0.0125 / 0.3125
+  const auto corr = TableRows(*doc_, "calibration-correlation");
+  ASSERT_EQ(corr.size(), 3u);
+  EXPECT_EQ(corr[0][2], "-0.61");
+  // Diagnosis.
+  EXPECT_EQ(AllText(doc_->select_node("//*[@id='diagnosis-verdict']").node()), "convection");
+  const auto ranking = TableRows(*doc_, "diagnosis-ranking");
+  ASSERT_EQ(ranking.size(), 2u);
+  EXPECT_EQ(ranking[0][1], "convection");
+  EXPECT_EQ(ranking[0][2], "-42.5");
+  EXPECT_EQ(ranking[0][3], "0.1811");
+  EXPECT_EQ(ranking[0][4], "0.1592");
+  EXPECT_EQ(ranking[0][5], "63.2");
+  EXPECT_EQ(ranking[0][6], "convection.h_W_m2K = 7.5 ± 0.8");
+  const auto where = TableRows(*doc_, "diagnosis-where");
+  ASSERT_EQ(where.size(), 2u);
+  EXPECT_EQ(where[0][1], "curvature_asymptote");
+  EXPECT_EQ(where[0][5], "20 – 30");
+  EXPECT_EQ(where[1][6], "4.5");
+  const auto baseline = TableRows(*doc_, "diagnosis-baseline");
+  ASSERT_EQ(baseline.size(), 3u);
+  EXPECT_EQ(baseline[0][1], "0.4321");
+  EXPECT_EQ(baseline[2][3], "0.19");
+  // Particles: 200 at 304 + 0.01 j K.
+  const auto particles = TableRows(*doc_, "particles-table");
+  ASSERT_EQ(particles.size(), 1u);
+  EXPECT_EQ(particles[0][1], "200");
+  EXPECT_EQ(particles[0][4], "304");
+  EXPECT_EQ(particles[0][5], "304.09");
+}
+
+TEST_F(ReportsFixtureJob, HeatStackSumsToOneAndMatchesTheStoredShares) {
+  for (const char* condition : {"rpm15_n800", "rpm55_n800"}) {
+    const std::string data = ReadFile(report() / "figures" / fmt::format("fig5_heat_{}.dat", condition));
+    std::istringstream in(data);
+    std::string line;
+    int rows = 0;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream row(line);
+      std::vector<double> v;
+      double x;
+      while (row >> x) v.push_back(x);
+      ASSERT_EQ(v.size(), 13u) << line;
+      double sum = 0.0;
+      for (int c = 1; c <= 6; ++c) sum += v[static_cast<std::size_t>(c)];
+      EXPECT_NEAR(sum, 1.0, 1e-12);
+      EXPECT_NEAR(v[12], 1.0, 1e-12) << "top of the stack";
+      for (int c = 8; c <= 12; ++c) EXPECT_LE(v[static_cast<std::size_t>(c) - 1], v[static_cast<std::size_t>(c)] + 1e-15);
+      const int k = static_cast<int>(std::lround(v[0] / 90.0));
+      // Stack order: sliding, rolling, viscous p-p, then p-w -> series 0, 2, 4, 1, 3, 5.
+      const int order[6] = {0, 2, 4, 1, 3, 5};
+      double total = 0.0;
+      for (int s = 0; s < 6; ++s) total += std::string(condition) == "rpm15_n800" ? testing::Heat15(s, k) : testing::Heat55(s, k);
+      for (int c = 0; c < 6; ++c) {
+        const double e = std::string(condition) == "rpm15_n800" ? testing::Heat15(order[c], k) : testing::Heat55(order[c], k);
+        EXPECT_NEAR(v[static_cast<std::size_t>(c) + 1], e / total, 1e-12) << condition << " t=" << v[0];
+      }
+      ++rows;
+    }
+    EXPECT_EQ(rows, 20) << condition << ": the sample without heat is left out, 20 remain";
+  }
+}
+
+TEST_F(ReportsFixtureJob, PartlyMissingInputsAreNamed) {
+  // rpm55 has no particle state: its Fig. 4 is "not available" with the reason, rpm15's is there.
+  const auto section = doc_->select_node("//section[@id='particles']").node();
+  const std::string text = AllText(section);
+  EXPECT_NE(text.find("not available: rpm55_n800:"), std::string::npos) << text;
+  EXPECT_NE(text.find("/thermal/final/position_m"), std::string::npos);
+  // rpm35 has a measured curve and no simulation: it is simply not compared.
+  EXPECT_EQ(FindRow(TableRows(*doc_, "comparison-metrics"), "rpm35_n600"), nullptr);
+  for (const auto& s : summary_->sections) EXPECT_TRUE(s.available) << s.id;
+}
+
+TEST_F(ReportsFixtureJob, HeadlessChromiumScreenshotIsNotBlank) {
+  const std::string chromium = HasProgram("chromium") ? "chromium" : (HasProgram("chromium-browser") ? "chromium-browser" : "");
+  if (chromium.empty()) GTEST_SKIP() << "chromium not installed";
+  const fs::path shot = *dir_ / "screenshot.png";
+  const fs::path profile = *dir_ / "chromium-profile";
+  const std::string command = fmt::format(
+      "timeout 90 {} --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --disable-background-networking "
+      "--disable-component-update --disable-sync --no-first-run --hide-scrollbars --user-data-dir='{}' "
+      "--screenshot='{}' --window-size=1280,2400 'file://{}' > '{}' 2>&1",
+      chromium, profile.string(), shot.string(), (report() / "index.html").string(), (*dir_ / "chromium.log").string());
+  const int rc = std::system(command.c_str());
+  ASSERT_EQ(rc, 0) << ReadFile(*dir_ / "chromium.log");
+  ASSERT_TRUE(fs::exists(shot)) << ReadFile(*dir_ / "chromium.log");
+  const PixelStats stats = Pixels(shot);
+  EXPECT_GT(stats.non_white, 0.05) << "screenshot is (nearly) blank";
+  EXPECT_GT(stats.colours, 20u) << "screenshot has almost no colours: the figures did not draw";
+}
+
+// ---------------------------------------------------------------------------------------------
+
+pugi::xml_document ParseOrFail(const fs::path& path) {
+  pugi::xml_document doc;
+  const auto result = doc.load_file(path.c_str());
+  EXPECT_TRUE(result) << path << ": " << result.description() << " at offset " << result.offset;
+  return doc;
+}
+
+TEST(ReportsDegrade, EmptyJobDirectoryGivesAReportOfMissingSections) {
+  const fs::path dir = TestDir("empty");
+  CleanUpIfPassed cleanup{dir};
+  fs::create_directories(dir / "job");
+  ReportOptions options;
+  options.job_dir = dir / "job";
+  ReportSummary summary;
+  WriteReport(options, &summary);
+  EXPECT_TRUE(summary.figures.empty());
+  ASSERT_EQ(summary.sections.size(), 7u);
+  for (const auto& s : summary.sections) {
+    EXPECT_FALSE(s.available) << s.id;
+    EXPECT_FALSE(s.missing.empty()) << s.id;
+  }
+  const auto doc = ParseOrFail(dir / "job" / "report" / "index.html");
+  const auto na = doc.select_nodes("//p[@class='na']");
+  EXPECT_GE(na.size(), 7u);
+  EXPECT_NE(AllText(doc.select_node("//section[@id='measured']").node()).find("curves.csv"), std::string::npos);
+  const auto j = nlohmann::json::parse(ReadFile(dir / "job" / "report" / "summary.json"));
+  EXPECT_TRUE(j["figures"].empty());
+  EXPECT_EQ(j["sections"].size(), 7u);
+}
+
+TEST(ReportsDegrade, BrokenInputsAreReportedWithFileAndLine) {
+  const fs::path dir = TestDir("broken");
+  CleanUpIfPassed cleanup{dir};
+  const fs::path job = dir / "job";
+  WriteFixtureJob(job);
+  WriteFileAtomically(job / "curves.csv",
+                      "condition,rpm,particles,time_s,temperature_rise_K,std_K,repeats\nrpm15_n800,15,800,0,0.1,0.1,5\n"
+                      "rpm15_n800,15,800,sixty,0.2,0.1,5\n");
+  WriteFileAtomically(job / "diagnosis" / "diagnosis.json", "{\"verdict\": ");
+  WriteFileAtomically(job / "simulations" / "rpm55_n800" / "results.h5", "this is not an HDF5 file");
+  WriteFileAtomically(job / "calibration" / "evaluations.jsonl", "{\"objective\": 1}\nnot json\n{\"objective\": 2}\n");
+  ReportOptions options;
+  options.job_dir = job;
+  ReportSummary summary;
+  WriteReport(options, &summary);
+  const auto doc = ParseOrFail(job / "report" / "index.html");
+  const std::string measured = AllText(doc.select_node("//section[@id='measured']").node());
+  EXPECT_NE(measured.find("curves.csv:3"), std::string::npos) << measured;
+  EXPECT_NE(measured.find("time_s"), std::string::npos) << measured;
+  const std::string diagnosis = AllText(doc.select_node("//section[@id='diagnosis']").node());
+  EXPECT_NE(diagnosis.find("diagnosis.json: not valid JSON"), std::string::npos) << diagnosis;
+  const std::string heat = AllText(doc.select_node("//section[@id='heat']").node());
+  EXPECT_NE(heat.find("rpm55_n800"), std::string::npos);
+  EXPECT_NE(heat.find("results.h5"), std::string::npos) << heat;
+  const std::string cal = AllText(doc.select_node("//section[@id='calibration']").node());
+  EXPECT_NE(cal.find("evaluations.jsonl:2"), std::string::npos) << cal;
+  // What is intact still shows: rpm15's heat figure and the calibration summary.
+  bool heat15 = false;
+  for (const auto& f : summary.figures) heat15 = heat15 || f.id == "fig5_heat_rpm15_n800";
+  EXPECT_TRUE(heat15);
+  EXPECT_EQ(TableRows(doc, "calibration-summary").size(), 1u);
+}
+
+TEST(ReportsDegrade, WithoutGnuplotTheDataAndScriptsAreStillWritten) {
+  const fs::path dir = TestDir("nognuplot");
+  CleanUpIfPassed cleanup{dir};
+  WriteFixtureJob(dir / "job", {.measured = true, .simulations = false, .calibration = false, .diagnosis = false});
+  ReportOptions options;
+  options.job_dir = dir / "job";
+  options.gnuplot = "/nonexistent/gnuplot";
+  ReportSummary summary;
+  WriteReport(options, &summary);
+  ASSERT_EQ(summary.figures.size(), 1u);
+  EXPECT_FALSE(summary.figures[0].rendered);
+  EXPECT_NE(summary.figures[0].reason.find("gnuplot not found"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir / "job" / "report" / "figures" / "fig2_measured.dat"));
+  EXPECT_TRUE(fs::exists(dir / "job" / "report" / "figures" / "fig2_measured.gp"));
+  const auto doc = ParseOrFail(dir / "job" / "report" / "index.html");
+  const std::string text = AllText(doc.select_node("//figure[@id='fig2_measured']").node());
+  EXPECT_NE(text.find("not available: figure not rendered: gnuplot not found"), std::string::npos) << text;
+  EXPECT_EQ(TableRows(doc, "measured-table").size(), 3u);  // the numbers still show
+}
+
+TEST(ReportsDegrade, RegeneratingReplacesTheReportAndUnrelatedFoldersAreRefused) {
+  const fs::path dir = TestDir("regenerate");
+  CleanUpIfPassed cleanup{dir};
+  WriteFixtureJob(dir / "job", {.measured = true, .simulations = false, .calibration = false, .diagnosis = false});
+  ReportOptions options;
+  options.job_dir = dir / "job";
+  options.out_dir = dir / "out";
+  options.png = false;
+  ReportSummary summary;
+  WriteReport(options, &summary);
+  WriteFileAtomically(dir / "out" / "stale.txt", "left from an older report");
+  WriteReport(options, &summary);
+  EXPECT_TRUE(fs::exists(dir / "out" / "index.html"));
+  EXPECT_FALSE(fs::exists(dir / "out" / "stale.txt"));
+  EXPECT_FALSE(fs::exists(dir / "out" / "figures" / "fig2_measured.png"));
+  for (const auto& entry : fs::directory_iterator(dir))  // no staging folder left behind
+    EXPECT_EQ(entry.path().filename().string().find(".out."), std::string::npos) << entry.path();
+  // A folder that is not a report is never replaced.
+  fs::create_directories(dir / "precious");
+  WriteFileAtomically(dir / "precious" / "data.txt", "keep me");
+  options.out_dir = dir / "precious";
+  EXPECT_THROW(WriteReport(options, &summary), UsageError);
+  EXPECT_TRUE(fs::exists(dir / "precious" / "data.txt"));
+  options.job_dir = dir / "does-not-exist";
+  EXPECT_THROW(WriteReport(options, &summary), UsageError);
+}
+
+TEST(ReportsDegrade, CommandLineWritesTheReportAndMapsErrorsToExitCodes) {
+  const fs::path drumlab = fs::path(DRUMLAB_BINARY_DIR) / "drumlab";
+  if (!fs::exists(drumlab)) GTEST_SKIP() << "drumlab executable not built";
+  const fs::path dir = TestDir("cli");
+  CleanUpIfPassed cleanup{dir};
+  WriteFixtureJob(dir / "job", {.measured = true, .simulations = true, .calibration = false, .diagnosis = false});
+  const int ok = std::system(fmt::format("'{}' -q report '{}' --out '{}' > /dev/null 2>&1", drumlab.string(),
+                                         (dir / "job").string(), (dir / "r").string()).c_str());
+  EXPECT_EQ(WEXITSTATUS(ok), 0);
+  EXPECT_TRUE(fs::exists(dir / "r" / "index.html"));
+  EXPECT_TRUE(fs::exists(dir / "r" / "summary.json"));
+  const int missing = std::system(
+      fmt::format("'{}' -q report '{}' > /dev/null 2>&1", drumlab.string(), (dir / "nothing-here").string()).c_str());
+  EXPECT_EQ(WEXITSTATUS(missing), 2);
+  fs::create_directories(dir / "precious");
+  WriteFileAtomically(dir / "precious" / "x", "x");
+  const int refused = std::system(fmt::format("'{}' -q report '{}' --out '{}' > /dev/null 2>&1", drumlab.string(),
+                                              (dir / "job").string(), (dir / "precious").string()).c_str());
+  EXPECT_EQ(WEXITSTATUS(refused), 2);
+}
+
+TEST(ReportsResults, LoaderReadsTheFixtureAsStored) {
+  const fs::path dir = TestDir("loader");
+  CleanUpIfPassed cleanup{dir};
+  WriteFixtureJob(dir / "job");
+  const JobResults job = LoadJobResults(dir / "job");
+  ASSERT_EQ(job.measured.size(), 3u);
+  ASSERT_EQ(job.simulations.size(), 2u);
+  const SimulationResult& s15 = job.simulations[0];
+  EXPECT_EQ(s15.condition, "rpm15_n800");
+  ASSERT_EQ(s15.time_s.size(), 61u);
+  EXPECT_DOUBLE_EQ(s15.mean_rise_K[10], testing::SimulatedRise15(300.0));
+  EXPECT_EQ(s15.curve_dataset, "/thermal/curve/measured_rise_K");
+  // [time, mechanism, partner] unpacked to the mechanism-major series.
+  ASSERT_EQ(s15.heat_time_s.size(), 21u);
+  for (int s = 0; s < 6; ++s)
+    for (int k = 0; k < 21; ++k)
+      EXPECT_DOUBLE_EQ(s15.heat_J[static_cast<std::size_t>(s)][static_cast<std::size_t>(k)], testing::Heat15(s, k));
+  EXPECT_EQ(s15.x_m.size(), 200u);
+  EXPECT_DOUBLE_EQ(s15.drum_radius_m, 0.1);  // from the stored config's inner_diameter_m
+  EXPECT_DOUBLE_EQ(s15.snapshot_time_s, 1800.0);
+  const SimulationResult& s55 = job.simulations[1];
+  EXPECT_FALSE(s55.has_particles());
+  EXPECT_NE(s55.particles_error.find("results.h5"), std::string::npos);
+  EXPECT_NEAR(s55.heat_J[0][3], testing::Heat55(0, 3), 1e-12);
+  // The log skips its header and the torn last line, and keeps the failed evaluation flagged.
+  ASSERT_EQ(job.calibration.evaluations.size(), 42u);
+  EXPECT_FALSE(job.calibration.evaluations[7].ok);
+  EXPECT_EQ(job.calibration.evaluations[20].phase, "local0");
+  EXPECT_TRUE(job.diagnosis.doc.is_object());
+  EXPECT_EQ(job.metadata.size(), 3u);
+}
+
+}  // namespace
+}  // namespace drumlab::reports
