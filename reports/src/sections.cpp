@@ -91,6 +91,12 @@ std::string Cell(const nlohmann::json* v) {
     for (const auto& e : *v) s += (s.empty() ? "" : ", ") + Cell(&e);
     return "[" + s + "]";
   }
+  if (v->is_object() && v->size() <= 16 &&
+      std::all_of(v->begin(), v->end(), [](const nlohmann::json& e) { return e.is_primitive(); })) {
+    std::string s;
+    for (auto it = v->begin(); it != v->end(); ++it) s += (s.empty() ? "" : ", ") + Escape(it.key()) + " = " + Cell(&*it);
+    return s;
+  }
   return Escape(v->dump());
 }
 std::string Cell(const nlohmann::json& j, const std::string& key) { return Cell(Get(j, key)); }
@@ -602,18 +608,19 @@ Section CalibrationSection(const JobResults& job) {
     s.html += NotAvailable(s.record.missing.back());
   }
 
-  // Uncertainty: {"uncertainty": {names, value, std, std_scaled, correlation, valid}}.
+  // Uncertainty as `drumlab calibrate` stores it: "uncertainty": {"<name>": {value, std,
+  // std_scaled}}, "uncertainty_valid", "correlation": {"names": [...], "matrix": [[...]]}.
+  struct Uncertain {
+    std::string name;
+    double value, std, std_scaled;
+  };
+  std::vector<Uncertain> params;
   const nlohmann::json* u = Get(sum, "uncertainty");
-  if (!u) u = Get(sum, "uncertainties");
-  const nlohmann::json* names = u ? Get(*u, "names") : nullptr;
-  if (u && names && names->is_array() && !names->empty()) {
-    const auto* value = Get(*u, "value");
-    const auto* sd = Get(*u, "std");
-    const auto* sd_scaled = Get(*u, "std_scaled");
-    auto at = [](const nlohmann::json* a, std::size_t k) {
-      return a && a->is_array() && k < a->size() && (*a)[k].is_number() ? (*a)[k].get<double>()
-                                                                        : std::numeric_limits<double>::quiet_NaN();
-    };
+  if (u && u->is_object()) {
+    for (auto it = u->begin(); it != u->end(); ++it)
+      if (it->is_object()) params.push_back({it.key(), GetNumber(*it, "value"), GetNumber(*it, "std"), GetNumber(*it, "std_scaled")});
+  }
+  if (!params.empty()) {
     Table t;
     t.id = "calibration-uncertainty";
     t.header = {"parameter", "value", "SD", "SD scaled", "relative SD [%]"};
@@ -623,15 +630,17 @@ Section CalibrationSection(const JobResults& job) {
     f.title = "Parameter uncertainty";
     f.columns = "Columns: index name value std std_scaled relative_std_percent relative_std_scaled_percent.";
     f.height_px = 460;
-    for (std::size_t k = 0; k < names->size(); ++k) {
-      const std::string name = (*names)[k].is_string() ? (*names)[k].get<std::string>() : (*names)[k].dump();
-      const double v = at(value, k), e = at(sd, k), es = at(sd_scaled, k);
-      const double rel = std::abs(v) > 0.0 ? 100.0 * e / std::abs(v) : std::numeric_limits<double>::quiet_NaN();
-      const double rel_s = std::abs(v) > 0.0 ? 100.0 * es / std::abs(v) : std::numeric_limits<double>::quiet_NaN();
-      t.rows.push_back({Escape(name), Num(v), Num(e), Num(es), Num(rel, 4)});
-      f.data += fmt::format("{} \"{}\" {} {} {} {} {}\n", k, SafeName(name), Dat(v), Dat(e), Dat(es), Dat(rel), Dat(rel_s));
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    for (std::size_t k = 0; k < params.size(); ++k) {
+      const Uncertain& p = params[k];
+      const double rel = std::abs(p.value) > 0.0 ? 100.0 * p.std / std::abs(p.value) : nan;
+      const double rel_s = std::abs(p.value) > 0.0 ? 100.0 * p.std_scaled / std::abs(p.value) : nan;
+      t.rows.push_back({Escape(p.name), Num(p.value), Num(p.std), Num(p.std_scaled), Num(rel, 4)});
+      f.data += fmt::format("{} \"{}\" {} {} {} {} {}\n", k, SafeName(p.name), Dat(p.value), Dat(p.std),
+                            Dat(p.std_scaled), Dat(rel), Dat(rel_s));
     }
-    const bool valid = !Get(*u, "valid") || !(*u)["valid"].is_boolean() || (*u)["valid"].get<bool>();
+    const auto* valid_j = Get(sum, "uncertainty_valid");
+    const bool valid = !valid_j || !valid_j->is_boolean() || valid_j->get<bool>();
     f.body = "set style data histograms\nset style histogram clustered gap 1\nset style fill solid 0.8 noborder\n"
              "set ylabel 'relative standard deviation [%]'\nset yrange [0:*]\nset grid ytics\nset key left top\n"
              "set xtics rotate by -20\n"
@@ -639,32 +648,54 @@ Section CalibrationSection(const JobResults& job) {
              "     datafile using 7 lc rgb '#ff7f0e' title 'SD scaled by sqrt(chi2/dof)'\n";
     f.caption = Escape(std::string("Standard deviation of each fitted parameter relative to its value, from the "
                                    "Jacobian at the optimum ((JᵀJ)⁻¹), unscaled and scaled by sqrt(max(1, χ²/dof)).") +
-                       (valid ? "" : " The stored uncertainty is flagged as not valid."));
+                       (valid ? "" : " The stored uncertainty is flagged as not valid (uncertainty_valid = false)."));
     s.html += FigurePlaceholder(f.id) + t.Html();
     s.figures.push_back(std::move(f));
-    // Correlation matrix as a coloured table.
-    if (const auto* c = Get(*u, "correlation"); c && c->is_array() && c->size() == names->size()) {
-      Table ct;
-      ct.id = "calibration-correlation";
-      ct.css_class = "data corr";
-      ct.header = {"correlation"};
-      for (const auto& n : *names) ct.header.push_back(Cell(&n));
-      for (std::size_t i = 0; i < c->size(); ++i) {
-        std::vector<std::string> row = {Cell(&(*names)[i])};
-        for (std::size_t j = 0; j < names->size(); ++j) {
-          const double r = at(&(*c)[i], j);
-          const int shade = std::isfinite(r) ? static_cast<int>(255 - 150 * std::min(1.0, std::abs(r))) : 255;
-          const std::string colour = r >= 0 ? fmt::format("rgb({},{},255)", shade, shade)
-                                            : fmt::format("rgb(255,{},{})", shade, shade);
-          row.push_back(fmt::format("<span class=\"cell\" style=\"background:{}\">{}</span>", colour, Num(r, 3)));
-        }
-        ct.rows.push_back(std::move(row));
-      }
-      s.html += ct.Html();
-    }
   } else {
-    s.record.missing.push_back("parameter uncertainty: not stored in calibration/summary.json");
+    s.record.missing.push_back("parameter uncertainty: calibration/summary.json has no \"uncertainty\"");
     s.html += NotAvailable(s.record.missing.back());
+  }
+  // Correlation matrix as a coloured table.
+  const nlohmann::json* corr = Get(sum, "correlation");
+  const nlohmann::json* corr_names = corr ? Get(*corr, "names") : nullptr;
+  const nlohmann::json* matrix = corr ? Get(*corr, "matrix") : nullptr;
+  if (corr_names && matrix && corr_names->is_array() && matrix->is_array() && matrix->size() == corr_names->size() &&
+      !corr_names->empty()) {
+    Table ct;
+    ct.id = "calibration-correlation";
+    ct.css_class = "data corr";
+    ct.header = {"correlation"};
+    for (const auto& n : *corr_names) ct.header.push_back(Cell(&n));
+    for (std::size_t i = 0; i < matrix->size(); ++i) {
+      std::vector<std::string> row = {Cell(&(*corr_names)[i])};
+      const auto& line = (*matrix)[i];
+      for (std::size_t j = 0; j < corr_names->size(); ++j) {
+        const double r = line.is_array() && j < line.size() && line[j].is_number() ? line[j].get<double>()
+                                                                                   : std::numeric_limits<double>::quiet_NaN();
+        const int shade = std::isfinite(r) ? static_cast<int>(255 - 150 * std::min(1.0, std::abs(r))) : 255;
+        const std::string colour = r >= 0 ? fmt::format("rgb({},{},255)", shade, shade)
+                                          : fmt::format("rgb(255,{},{})", shade, shade);
+        row.push_back(fmt::format("<span class=\"cell\" style=\"background:{}\">{}</span>", colour, Num(r, 3)));
+      }
+      ct.rows.push_back(std::move(row));
+    }
+    s.html += ct.Html();
+  }
+  // Best fit per condition.
+  if (const auto* conditions = Get(sum, "conditions"); conditions && conditions->is_object() && !conditions->empty()) {
+    Table t;
+    t.id = "calibration-conditions";
+    t.header = {"condition", "χ²", "RMSE [K]", "points", "λ"};
+    const auto* lambda = Get(sum, "lambda");
+    for (auto it = conditions->begin(); it != conditions->end(); ++it)
+      t.rows.push_back({Escape(it.key()), Cell(*it, "chi2"), Cell(*it, "rmse_K"), Cell(*it, "points"),
+                        lambda && lambda->is_object() ? Cell(*lambda, it.key()) : "—"});
+    s.html += "<h3>Best fit per condition</h3>\n" + t.Html();
+  }
+  if (const auto* warnings = Get(sum, "warnings"); warnings && warnings->is_array() && !warnings->empty()) {
+    s.html += "<ul class=\"notes\">\n";
+    for (const auto& w : *warnings) s.html += "<li>" + Cell(&w) + "</li>\n";
+    s.html += "</ul>\n";
   }
   if (!sum.is_null()) s.html += StoredValuesTable(sum, "all stored calibration values");
   s.html += "</section>\n";
@@ -772,26 +803,33 @@ Section DiagnosisSection(const JobResults& job) {
                         verdict.empty() ? "—" : Escape(verdict),
                         Get(d, "verdict_reason") ? " — " + Escape(GetString(d, "verdict_reason")) : std::string());
 
-  // Baseline per condition.
-  if (const auto* b = Get(d, "baseline")) {
+  // Baseline as `drumlab diagnose` stores it: per-condition objects rmse_K, chi2, lambda (λ fitted
+  // to that condition alone) and holdout_rmse_per_condition_K, plus the shared-λ totals.
+  if (const auto* b = Get(d, "baseline"); b && b->is_object()) {
     Table t;
     t.id = "diagnosis-baseline";
     t.header = {"baseline", "RMSE [K]", "χ²", "λ", "AICc", "held-out RMSE [K]"};
-    t.rows.push_back({"all conditions", Cell(*b, "rmse_K"), Cell(*b, "chi2"), Cell(*b, "lambda"), Cell(*b, "aicc"),
-                      Cell(*b, "holdout_rmse_K")});
-    // Per-condition rows where the arrays are stored.
-    const auto* conditions = Get(d, "conditions");
-    const auto* rmse = Get(*b, "rmse_per_condition");
-    const auto* chi2 = Get(*b, "chi2_per_condition");
-    const auto* lambda = Get(d, "baseline_lambda_per_condition");
-    if (!lambda) lambda = Get(*b, "lambda_per_condition");
-    if (conditions && conditions->is_array()) {
-      for (std::size_t k = 0; k < conditions->size(); ++k) {
-        auto at = [&](const nlohmann::json* a) { return a && a->is_array() && k < a->size() ? Cell(&(*a)[k]) : "—"; };
-        t.rows.push_back({Cell(&(*conditions)[k]), at(rmse), at(chi2), at(lambda), "", at(Get(*b, "holdout_rmse_per_condition"))});
-      }
-    }
+    std::string lambda = Cell(*b, "lambda_shared");
+    if (Get(*b, "lambda_shared_std")) lambda += " ± " + Cell(*b, "lambda_shared_std");
+    t.rows.push_back({"all conditions, shared λ", Cell(*b, "rmse_total_K"), Cell(*b, "chi2_total"), lambda,
+                      Cell(*b, "aicc"), Cell(*b, "holdout_rmse_K")});
+    std::vector<std::string> names;
+    if (const auto* c = Get(d, "conditions"); c && c->is_array())
+      for (const auto& n : *c) names.push_back(n.is_string() ? n.get<std::string>() : n.dump());
+    auto per = [&](const char* key, const std::string& condition) {
+      const auto* m = Get(*b, key);
+      return m && m->is_object() ? Cell(*m, condition) : std::string("—");
+    };
+    for (const auto& c : names)
+      t.rows.push_back({Escape(c), per("rmse_K", c), per("chi2", c), per("lambda", c) + " (alone)", "",
+                        per("holdout_rmse_per_condition_K", c)});
     s.html += t.Html();
+    if (Get(*b, "lambda_cv") || Get(*b, "noise_rms_K"))
+      s.html += fmt::format("<p>Coefficient of variation of the per-condition λ: {}; RMS measurement noise: {} K.</p>\n",
+                            Cell(*b, "lambda_cv"), Cell(*b, "noise_rms_K"));
+  } else {
+    s.record.missing.push_back("baseline: diagnosis.json has no \"baseline\" object");
+    s.html += NotAvailable(s.record.missing.back());
   }
 
   // Before/after curves.
@@ -833,11 +871,16 @@ Section DiagnosisSection(const JobResults& job) {
   if (const auto* ranking = Get(d, "ranking"); ranking && ranking->is_array() && !ranking->empty()) {
     Table t;
     t.id = "diagnosis-ranking";
-    t.header = {"rank", "effect", "ΔAICc", "held-out RMSE [K]", "RMSE [K]", "gap shrink [%]", "fitted parameters"};
+    t.header = {"rank", "effect", "ΔAICc", "held-out RMSE [K]", "RMSE [K]", "gap shrink [%]", "λ",
+                "fitted parameters", "flags"};
     for (std::size_t k = 0; k < ranking->size(); ++k) {
       const auto& c = (*ranking)[k];
+      std::string flags;
+      if (const auto* f = Get(c, "flags"); f && f->is_array())
+        for (const auto& x : *f) flags += (flags.empty() ? "" : "<br/>") + Cell(&x);
       t.rows.push_back({std::to_string(k + 1), Cell(c, "effect"), Cell(c, "delta_aicc"), Cell(c, "holdout_rmse_K"),
-                        Cell(c, "rmse_K"), Cell(c, "shrink_percent"), ParamsCell(c)});
+                        Cell(c, "rmse_K"), Cell(c, "shrink_percent"), Cell(c, "lambda"), ParamsCell(c),
+                        flags.empty() ? "—" : flags});
     }
     s.html += "<h3>Ranking of the candidate effects</h3>\n" + t.Html();
   } else {
@@ -845,22 +888,21 @@ Section DiagnosisSection(const JobResults& job) {
     s.html += NotAvailable(s.record.missing.back());
   }
 
-  // Where the gap lies.
-  if (const auto* where = Get(d, "where"); where && (where->is_array() || where->is_object()) && !where->empty()) {
+  // Where the gap lies: {"<condition>": {signature, worst_window_s: [start, end], ...}}.
+  if (const auto* where = Get(d, "where"); where && where->is_object() && !where->empty()) {
     Table t;
     t.id = "diagnosis-where";
-    t.header = {"condition", "signature", "χ²", "points", "p-value", "worst window [min]", "RMS residual/σ there"};
-    auto row = [&](const std::string& name, const nlohmann::json& w) {
+    t.header = {"condition", "signature", "χ²", "points", "p-value", "worst window [min]", "RMS residual/σ there",
+                "z source", "z curvature"};
+    for (auto it = where->begin(); it != where->end(); ++it) {
+      const nlohmann::json& w = *it;
       std::string window = "—";
-      const double a = GetNumber(w, "worst_window_start_s"), b = GetNumber(w, "worst_window_end_s");
-      if (std::isfinite(a) && std::isfinite(b)) window = Num(a / 60.0, 4) + " – " + Num(b / 60.0, 4);
-      t.rows.push_back({Escape(name), Cell(w, "signature"), Cell(w, "chi2"), Cell(w, "points"), Cell(w, "chi2_p_value"),
-                        window, Cell(w, "worst_window_rms_sigma")});
-    };
-    if (where->is_array())
-      for (const auto& w : *where) row(GetString(w, "condition"), w);
-    else
-      for (auto it = where->begin(); it != where->end(); ++it) row(it.key(), *it);
+      if (const auto* ws = Get(w, "worst_window_s"); ws && ws->is_array() && ws->size() == 2 && (*ws)[0].is_number() &&
+                                                     (*ws)[1].is_number())
+        window = Num((*ws)[0].get<double>() / 60.0, 4) + " – " + Num((*ws)[1].get<double>() / 60.0, 4);
+      t.rows.push_back({Escape(it.key()), Cell(w, "signature"), Cell(w, "chi2"), Cell(w, "points"), Cell(w, "p_value"),
+                        window, Cell(w, "worst_window_rms_sigma"), Cell(w, "z_source"), Cell(w, "z_curvature")});
+    }
     s.html += "<h3>Where the gap lies</h3>\n" + t.Html();
   } else {
     s.record.missing.push_back("where: diagnosis.json has no \"where\" entries");
@@ -906,7 +948,9 @@ Section MetadataSection(const JobResults& job) {
                 "simulated time [s]", "particle steps/s", "energy balance error", "thermal mode", "regime"};
     for (const auto& m : job.metadata) {
       const nlohmann::json& j = m.summary;
-      const nlohmann::json* wall = Meta(j, "wall_time_s");
+      // The whole run's wall time where it is stored (simulate: total_wall_s), else the part stored.
+      const nlohmann::json* wall = Meta(j, "total_wall_s");
+      if (!wall) wall = Meta(j, "wall_time_s");
       if (!wall) wall = Meta(j, "wall_s");
       t.rows.push_back({Escape(m.label), Cell(Meta(j, "version")), Cell(Meta(j, "git")), Cell(Meta(j, "created_utc")),
                         Cell(wall), Cell(Meta(j, "threads")), Cell(Meta(j, "particles")), Cell(Meta(j, "steps")),

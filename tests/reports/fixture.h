@@ -43,14 +43,17 @@ inline double Heat55(int s, int k) {
   return w[static_cast<std::size_t>(s)] * 2.0;
 }
 
+// Shaped as `drumlab simulate` writes it (solver RunSummary::ToJson + config, version, run_info).
 inline nlohmann::json SimulationSummary(int particles, double wall_s, const char* regime) {
   nlohmann::json heat = {{"sliding", {{"particle_particle", 12.5}, {"particle_wall", 2.5}}},
                          {"rolling", {{"particle_particle", 2.5}, {"particle_wall", 1.25}}},
-                         {"viscous", {{"particle_particle", 5.0}, {"particle_wall", 1.25}}}};
+                         {"viscous", {{"particle_particle", 5.0}, {"particle_wall", 1.25}}},
+                         {"total", 25.0}};
   return {{"particles", particles},
           {"steps", 1800000},
           {"simulated_time_s", 1800.0},
-          {"wall_time_s", wall_s},
+          {"wall_time_s", wall_s - 10.0},
+          {"total_wall_s", wall_s},
           {"threads", 2},
           {"particle_steps_per_s", 11664000.0},
           {"energy_balance_relative_error", 0.00123},
@@ -58,11 +61,14 @@ inline nlohmann::json SimulationSummary(int particles, double wall_s, const char
           {"heat_generated_J", heat},
           {"mean_temperature_rise_K", 4.1},
           {"thermal_mode", "replay"},
+          {"lambda", 0.25},
+          {"thermal", {{"enabled", true}, {"measured_rise_K", 4.305}, {"mechanics_wall_s", wall_s - 10.0}}},
           {"dynamic_angle_of_repose_deg", 31.5},
           {"regime", regime},
           {"config", "[drum]\ninner_diameter_m = 0.2\ndepth_m = 0.01\nrpm = 15.0\n\n[particles]\ncount = 800\n"},
+          {"config_file", "config.toml"},
           {"version", "0.1.0"},
-          {"git", "fixture-git"}};
+          {"run_info", {{"version", "0.1.0"}, {"git", "fixture-git"}, {"created_utc", "2026-12-14T21:42:30Z"}}}};
 }
 
 struct FixtureParts {
@@ -153,25 +159,34 @@ inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts
   if (parts.calibration) {
     const fs::path cal = dir / "calibration";
     fs::create_directories(cal);
+    // Shaped as calibration::Summary::ToJson + metadata.
     nlohmann::json summary = {
         {"status", "converged"},
+        {"best", {{"dynamic_friction", 0.3125}, {"rolling_friction", 0.0421}}},
         {"objective", 17.25},
         {"evaluations", 42},
         {"new_evaluations", 40},
         {"cached_evaluations", 2},
         {"failed_evaluations", 1},
         {"wall_s", 321.5},
-        {"lambda", {0.3, 0.19}},
-        {"best", {{"dynamic_friction", 0.3125}, {"rolling_friction", 0.0421}}},
+        {"model", "lumped on stored mechanics"},
+        {"lambda", {{"rpm15_n800", 0.3}, {"rpm55_n800", 0.19}}},
+        {"lambda_mode", "per_condition"},
+        {"conditions",
+         {{"rpm15_n800", {{"chi2", 8.5}, {"rmse_K", 0.0875}, {"points", 31}}},
+          {"rpm55_n800", {{"chi2", 8.75}, {"rmse_K", 0.0925}, {"points", 31}}}}},
+        {"chi2_temperature", 17.25},
+        {"chi2_observables", 0.0},
         {"uncertainty",
+         {{"dynamic_friction", {{"value", 0.3125}, {"std", 0.0125}, {"std_scaled", 0.025}}},
+          {"lambda", {{"value", 0.25}, {"std", 0.01}, {"std_scaled", 0.02}}},
+          {"rolling_friction", {{"value", 0.0421}, {"std", 0.0042}, {"std_scaled", 0.0084}}}}},
+        {"uncertainty_valid", true},
+        {"correlation",
          {{"names", {"dynamic_friction", "rolling_friction", "lambda"}},
-          {"value", {0.3125, 0.0421, 0.25}},
-          {"std", {0.0125, 0.0042, 0.01}},
-          {"std_scaled", {0.025, 0.0084, 0.02}},
-          {"correlation", {{1.0, -0.61, 0.2}, {-0.61, 1.0, 0.1}, {0.2, 0.1, 1.0}}},
-          {"valid", true}}},
-        {"version", "0.1.0"},
-        {"config", "name = \"fixture\"\n"}};
+          {"matrix", {{1.0, -0.61, 0.2}, {-0.61, 1.0, 0.1}, {0.2, 0.1, 1.0}}}}},
+        {"warnings", {"fixture warning: screen used 16 points"}},
+        {"metadata", {{"version", "0.1.0"}, {"git", "fixture-git"}, {"created_utc", "2026-12-14T21:50:00Z"}}}};
     WriteJsonAtomically(cal / "summary.json", summary);
     std::string log = R"({"header": "drumlab calibration log", "fingerprint": 12345})" "\n";
     for (int k = 0; k < 42; ++k) {
@@ -203,28 +218,47 @@ inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts
       c["best_K"] = after;
       curves.push_back(c);
     }
+    // Shaped as calibration::DiagnosisSummary::ToJson (+ the before/after "curves" the report
+    // reads when present; docs/reports.md).
     nlohmann::json d = {
         {"conditions", {"rpm15_n800", "rpm55_n800"}},
+        {"points", 62},
         {"baseline",
-         {{"effect", "baseline"}, {"rmse_K", 0.4321}, {"chi2", 512.5}, {"lambda", 0.27}, {"aicc", 100.0},
-          {"rmse_per_condition", {0.41, 0.45}}, {"chi2_per_condition", {250.5, 262.0}}}},
-        {"baseline_lambda_per_condition", {0.3, 0.19}},
+         {{"rmse_K", {{"rpm15_n800", 0.41}, {"rpm55_n800", 0.45}}},
+          {"chi2", {{"rpm15_n800", 250.5}, {"rpm55_n800", 262.0}}},
+          {"lambda", {{"rpm15_n800", 0.3}, {"rpm55_n800", 0.19}}},
+          {"lambda_shared", 0.27},
+          {"lambda_shared_std", 0.015},
+          {"lambda_cv", 0.2245},
+          {"rmse_total_K", 0.4321},
+          {"chi2_total", 512.5},
+          {"aicc", 100.0},
+          {"holdout_rmse_K", 0.5125},
+          {"noise_rms_K", 0.05},
+          {"holdout_rmse_per_condition_K", {{"rpm15_n800", 0.49}, {"rpm55_n800", 0.535}}}}},
+        {"where",
+         {{"rpm15_n800",
+           {{"signature", "curvature_asymptote"}, {"worst_window_s", {1200.0, 1800.0}}, {"worst_window_rms_sigma", 3.25},
+            {"chi2", 210.5}, {"points", 31}, {"p_value", 1e-6}, {"z_source", 1.5}, {"z_curvature", 6.25}}},
+          {"rpm55_n800",
+           {{"signature", "early_slope"}, {"worst_window_s", {0.0, 300.0}}, {"worst_window_rms_sigma", 4.5},
+            {"chi2", 301.75}, {"points", 31}, {"p_value", 2e-9}, {"z_source", 7.5}, {"z_curvature", 0.5}}}}},
         {"ranking",
-         {{{"effect", "convection"}, {"delta_aicc", -42.5}, {"holdout_rmse_K", 0.1811}, {"rmse_K", 0.1592},
-           {"shrink_percent", 63.2}, {"params", {{{"key", "convection.h_W_m2K"}, {"value", 7.5}, {"std", 0.8}}}}},
-          {{"effect", "radiation"}, {"delta_aicc", -12.25}, {"holdout_rmse_K", 0.2905}, {"rmse_K", 0.2611},
-           {"shrink_percent", 39.6}, {"params", {{{"key", "radiation.emissivity"}, {"value", 0.93}, {"std", 0.05}}}}}}},
+         {{{"effect", "convection"}, {"delta_aicc", -42.5}, {"aicc", 57.5}, {"holdout_rmse_K", 0.1811},
+           {"rmse_K", 0.1592}, {"shrink_percent", 63.2}, {"params", {{"convection.h_W_m2K", {{"value", 7.5}, {"std", 0.8}}}}},
+           {"lambda", 0.41}, {"flags", nlohmann::json::array()}, {"plausible", true}, {"identifiable", true}},
+          {{"effect", "radiation"}, {"delta_aicc", -12.25}, {"aicc", 87.75}, {"holdout_rmse_K", 0.2905},
+           {"rmse_K", 0.2611}, {"shrink_percent", 39.6}, {"params", {{"radiation.emissivity", {{"value", 0.93}, {"std", 0.05}}}}},
+           {"lambda", 0.36}, {"flags", {"emissivity at its upper bound"}}, {"plausible", true}, {"identifiable", true}}}},
         {"verdict", "convection"},
         {"verdict_reason", "largest AICc gain and held-out RMSE gain above the thresholds"},
-        {"where",
-         {{{"condition", "rpm15_n800"}, {"signature", "curvature_asymptote"}, {"chi2", 210.5}, {"points", 31},
-           {"chi2_p_value", 1e-6}, {"worst_window_start_s", 1200.0}, {"worst_window_end_s", 1800.0},
-           {"worst_window_rms_sigma", 3.25}},
-          {{"condition", "rpm55_n800"}, {"signature", "early_slope"}, {"chi2", 301.75}, {"points", 31},
-           {"chi2_p_value", 2e-9}, {"worst_window_start_s", 0.0}, {"worst_window_end_s", 300.0},
-           {"worst_window_rms_sigma", 4.5}}}},
         {"curves", curves},
-        {"notes", {"camera_gain is absorbed by lambda and never a verdict"}}};
+        {"notes", {"camera_gain is absorbed by lambda and never a verdict"}},
+        {"evaluations", 420},
+        {"wall_s", 12.5},
+        {"metadata", {{"version", "0.1.0"}, {"git", "fixture-git"}}}};
+    WriteJsonAtomically(diag / "summary.json", {{"verdict", "convection"}, {"evaluations", 420}, {"wall_s", 12.5},
+                                                {"metadata", {{"version", "0.1.0"}, {"git", "fixture-git"}}}});
     WriteJsonAtomically(diag / "diagnosis.json", d);
   }
 }

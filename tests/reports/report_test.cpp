@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -197,6 +198,7 @@ TEST_F(ReportsFixtureJob, EveryFigureIsInlinedAndHasItsFilesBeside) {
   ASSERT_EQ(std::system(fmt::format("cd '{}' && gnuplot fig3_comparison.gp", copy.string()).c_str()), 0);
   EXPECT_GT(fs::file_size(copy / "fig3_comparison.svg"), 1000u);
   EXPECT_GT(fs::file_size(copy / "fig3_comparison.png"), 1000u);
+  std::cout << "fixture report: " << summary_->figures.size() << " figures in " << summary_->wall_s << " s\n";
   EXPECT_LT(summary_->wall_s, 5.0) << "rendering the fixture took " << summary_->wall_s << " s";
 }
 
@@ -293,15 +295,18 @@ TEST_F(ReportsFixtureJob, StoredValuesAppearInTheTables) {
   EXPECT_EQ(cal[0][1], "17.25");
   EXPECT_EQ(cal[0][2], "42");
   EXPECT_EQ(cal[0][6], "321.5");
-  EXPECT_EQ(cal[0][7], "[0.3, 0.19]");
+  EXPECT_EQ(cal[0][7], "rpm15_n800 = 0.3, rpm55_n800 = 0.19");
+  const auto per = TableRows(*doc_, "calibration-conditions");
+  ASSERT_EQ(per.size(), 2u);
+  EXPECT_EQ(per[0], (std::vector<std::string>{"rpm15_n800", "8.5", "0.0875", "31", "0.3"}));
   const auto best = TableRows(*doc_, "calibration-best");
   ASSERT_NE(FindRow(best, "dynamic_friction"), nullptr);
   EXPECT_EQ((*FindRow(best, "dynamic_friction"))[1], "0.3125");
   const auto unc = TableRows(*doc_, "calibration-uncertainty");
   ASSERT_EQ(unc.size(), 3u);
-  EXPECT_EQ(unc[1][0], "rolling_friction");
-  EXPECT_EQ(unc[1][2], "0.0042");
-  EXPECT_EQ(unc[1][3], "0.0084");
+  EXPECT_EQ(unc[2][0], "rolling_friction");
+  EXPECT_EQ(unc[2][2], "0.0042");
+  EXPECT_EQ(unc[2][3], "0.0084");
   EXPECT_EQ(unc[0][4], "4");  // 100 * 0.0125 / 0.3125
   const auto corr = TableRows(*doc_, "calibration-correlation");
   ASSERT_EQ(corr.size(), 3u);
@@ -315,16 +320,23 @@ TEST_F(ReportsFixtureJob, StoredValuesAppearInTheTables) {
   EXPECT_EQ(ranking[0][3], "0.1811");
   EXPECT_EQ(ranking[0][4], "0.1592");
   EXPECT_EQ(ranking[0][5], "63.2");
-  EXPECT_EQ(ranking[0][6], "convection.h_W_m2K = 7.5 ± 0.8");
+  EXPECT_EQ(ranking[0][6], "0.41");
+  EXPECT_EQ(ranking[0][7], "convection.h_W_m2K = 7.5 ± 0.8");
+  EXPECT_EQ(ranking[1][8], "emissivity at its upper bound");
   const auto where = TableRows(*doc_, "diagnosis-where");
   ASSERT_EQ(where.size(), 2u);
   EXPECT_EQ(where[0][1], "curvature_asymptote");
   EXPECT_EQ(where[0][5], "20 – 30");
   EXPECT_EQ(where[1][6], "4.5");
+  EXPECT_EQ(where[0][4], "1e-06");
+  EXPECT_EQ(where[0][8], "6.25");
   const auto baseline = TableRows(*doc_, "diagnosis-baseline");
   ASSERT_EQ(baseline.size(), 3u);
   EXPECT_EQ(baseline[0][1], "0.4321");
-  EXPECT_EQ(baseline[2][3], "0.19");
+  EXPECT_EQ(baseline[0][3], "0.27 ± 0.015");
+  EXPECT_EQ(baseline[0][5], "0.5125");
+  EXPECT_EQ(baseline[2][3], "0.19 (alone)");
+  EXPECT_EQ(baseline[2][5], "0.535");
   // Particles: 200 at 304 + 0.01 j K.
   const auto particles = TableRows(*doc_, "particles-table");
   ASSERT_EQ(particles.size(), 1u);
@@ -557,7 +569,7 @@ TEST(ReportsResults, LoaderReadsTheFixtureAsStored) {
   EXPECT_FALSE(job.calibration.evaluations[7].ok);
   EXPECT_EQ(job.calibration.evaluations[20].phase, "local0");
   EXPECT_TRUE(job.diagnosis.doc.is_object());
-  EXPECT_EQ(job.metadata.size(), 3u);
+  EXPECT_EQ(job.metadata.size(), 4u);  // two simulations, calibration, diagnosis
 }
 
 }  // namespace
