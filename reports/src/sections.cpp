@@ -639,10 +639,17 @@ Section CalibrationSection(const JobResults& job) {
       f.data += fmt::format("{} \"{}\" {} {} {} {} {}\n", k, SafeName(p.name), Dat(p.value), Dat(p.std),
                             Dat(p.std_scaled), Dat(rel), Dat(rel_s));
     }
+    // Headroom above the tallest bar (gnuplot's autoscale can end exactly at it).
+    double tallest = 0.0;
+    for (const Uncertain& p : params)
+      if (std::abs(p.value) > 0.0)
+        tallest = std::max({tallest, 100.0 * p.std / std::abs(p.value), 100.0 * p.std_scaled / std::abs(p.value)});
+    const std::string y_range =
+        tallest > 0.0 && std::isfinite(tallest) ? fmt::format("set yrange [0:{}]\n", Dat(1.15 * tallest)) : "set yrange [0:*]\n";
     const auto* valid_j = Get(sum, "uncertainty_valid");
     const bool valid = !valid_j || !valid_j->is_boolean() || valid_j->get<bool>();
     f.body = "set style data histograms\nset style histogram clustered gap 1\nset style fill solid 0.8 noborder\n"
-             "set ylabel 'relative standard deviation [%]'\nset yrange [0:*]\nset grid ytics\nset key left top\n"
+             "set ylabel 'relative standard deviation [%]'\n" + y_range + "set grid ytics\nset key left top\n"
              "set xtics rotate by -20\n"
              "plot datafile using 6:xtic(2) lc rgb '#1f77b4' title 'SD from the measured std', \\\n"
              "     datafile using 7 lc rgb '#ff7f0e' title 'SD scaled by sqrt(chi2/dof)'\n";
