@@ -162,6 +162,67 @@ std::string SafeName(const std::string& name) {
 // ---------------------------------------------------------------------------------------------
 // Fig. 2: measured curves ± std.
 
+namespace {
+
+// The paper's Fig. 2 has two panels: (a) speeds at the common particle count, (b) particle counts
+// at the common speed. Returns the two groups (indices into `curves`) when the data have that
+// shape (each group >= 2 curves, together covering all), else empty groups.
+struct Fig2Panels {
+  std::vector<std::size_t> by_rpm, by_particles;
+  int particles = 0;
+  double rpm = 0.0;
+};
+Fig2Panels PaperPanels(const std::vector<ExperimentCurve>& curves) {
+  Fig2Panels p;
+  std::map<int, int> per_count;
+  std::map<double, int> per_rpm;
+  for (const auto& c : curves) {
+    ++per_count[c.particles];
+    ++per_rpm[c.rpm];
+  }
+  auto most = [](const auto& m) {
+    auto best = m.begin();
+    for (auto it = m.begin(); it != m.end(); ++it)
+      if (it->second > best->second) best = it;
+    return best->first;
+  };
+  p.particles = most(per_count);
+  p.rpm = most(per_rpm);
+  std::size_t covered = 0;
+  for (std::size_t k = 0; k < curves.size(); ++k) {
+    const bool a = curves[k].particles == p.particles, b = curves[k].rpm == p.rpm;
+    if (a) p.by_rpm.push_back(k);
+    if (b) p.by_particles.push_back(k);
+    if (a || b) ++covered;
+  }
+  if (p.by_rpm.size() < 2 || p.by_particles.size() < 2 || covered != curves.size()) {
+    p.by_rpm.clear();
+    p.by_particles.clear();
+  }
+  return p;
+}
+
+std::string MeasuredPlot(const std::vector<ExperimentCurve>& curves, const std::vector<std::size_t>& which) {
+  std::string plot;
+  for (std::size_t k : which) {
+    const ExperimentCurve& c = curves[k];
+    const std::string title = GnuplotQuote(fmt::format("{} (n={})", c.condition, c.repeats));
+    plot += fmt::format("{}datafile index {} using ($1/60):($2-$3):($2+$3) with filledcurves fc rgb '{}' "
+                        "fs transparent solid 0.18 noborder notitle, \\\n",
+                        plot.empty() ? "plot " : "     ", k, Colour(k));
+    if (c.time_s.size() <= 40)
+      plot += fmt::format("     datafile index {} using ($1/60):2:3 with yerrorlines lc rgb '{}' pt 7 ps 0.6 lw 1.5 "
+                          "title {}, \\\n", k, Colour(k), title);
+    else
+      plot += fmt::format("     datafile index {} using ($1/60):2 with lines lc rgb '{}' lw 2 title {}, \\\n", k,
+                          Colour(k), title);
+  }
+  plot.resize(plot.size() - 4);  // drop the last ", \\\n"
+  return plot + "\n";
+}
+
+}  // namespace
+
 Section MeasuredSection(const JobResults& job) {
   Section s;
   s.record = {"measured", "Measured temperature rise (paper Fig. 2)", false, {}};
@@ -177,40 +238,45 @@ Section MeasuredSection(const JobResults& job) {
   f.section = s.record.id;
   f.title = "Measured temperature rise, mean ± 1 SD over the repeats";
   f.columns = "Columns: time_s temperature_rise_K std_K; one block (gnuplot index) per condition, in the order "
-              "of the legend.";
-  std::string plot;
+              "of the table.";
   Table t;
   t.id = "measured-table";
   t.header = {"condition", "rpm", "particles", "repeats (n)", "points", "duration [min]", "final rise [K]",
               "SD at end [K]", "largest SD [K]"};
+  std::vector<std::size_t> all;
   for (std::size_t k = 0; k < job.measured.size(); ++k) {
     const ExperimentCurve& c = job.measured[k];
+    all.push_back(k);
     f.data += fmt::format("# block {}: {}\n", k, c.condition);
     for (std::size_t i = 0; i < c.time_s.size(); ++i)
       f.data += fmt::format("{} {} {}\n", Dat(c.time_s[i]), Dat(c.temperature_rise_K[i]), Dat(c.std_K[i]));
     f.data += "\n\n";
-    const std::string title = GnuplotQuote(fmt::format("{} (n={})", c.condition, c.repeats));
-    plot += fmt::format("{}datafile index {} using ($1/60):($2-$3):($2+$3) with filledcurves fc rgb '{}' "
-                        "fs transparent solid 0.18 noborder notitle, \\\n",
-                        plot.empty() ? "plot " : "     ", k, Colour(k));
-    if (c.time_s.size() <= 40)
-      plot += fmt::format("     datafile index {} using ($1/60):2:3 with yerrorlines lc rgb '{}' pt 7 ps 0.6 lw 1.5 "
-                          "title {}, \\\n", k, Colour(k), title);
-    else
-      plot += fmt::format("     datafile index {} using ($1/60):2 with lines lc rgb '{}' lw 2 title {}, \\\n", k,
-                          Colour(k), title);
     const double largest = c.std_K.empty() ? 0.0 : *std::max_element(c.std_K.begin(), c.std_K.end());
     t.rows.push_back({Escape(c.condition), Num(c.rpm), std::to_string(c.particles), std::to_string(c.repeats),
                       std::to_string(c.time_s.size()), Num(c.time_s.back() / 60.0, 4),
                       Num(c.temperature_rise_K.back()), Num(c.std_K.back()), Num(largest)});
   }
-  plot.resize(plot.size() - 4);  // drop the last ", \\\n"
-  f.body = "set xlabel 'time [min]'\nset ylabel 'temperature rise [K]'\nset grid\nset key left top\n" + plot + "\n";
+  const std::string common = "set xlabel 'time [min]'\nset ylabel 'temperature rise [K]'\nset grid\nset key left top\n";
+  const Fig2Panels panels = PaperPanels(job.measured);
+  std::string layout;
+  if (!panels.by_rpm.empty()) {
+    f.width_px = 1200;
+    f.height_px = 520;
+    f.body = "set multiplot layout 1,2\n" + common +
+             fmt::format("set title {}\n", GnuplotQuote(fmt::format("(a) {} particles, different speeds", panels.particles))) +
+             MeasuredPlot(job.measured, panels.by_rpm) +
+             fmt::format("set title {}\n", GnuplotQuote(fmt::format("(b) {} rpm, different particle counts", Num(panels.rpm)))) +
+             MeasuredPlot(job.measured, panels.by_particles) + "unset multiplot\n";
+    layout = fmt::format(" As in the paper: (a) the speeds at {} particles, (b) the particle counts at {} rpm.",
+                         panels.particles, Num(panels.rpm));
+  } else {
+    f.body = common + MeasuredPlot(job.measured, all);
+  }
   const int ddof = job.measured.front().ddof;
   f.caption = Escape(fmt::format(
       "Measured temperature rise of each condition: mean over the repeats (line) and ± 1 sample standard "
-      "deviation (ddof = {}) as band{}. n = number of repeats.",
-      ddof, job.measured.front().time_s.size() <= 40 ? " and error bars" : ""));
+      "deviation (ddof = {}) as band{}. n = number of repeats.{}",
+      ddof, job.measured.front().time_s.size() <= 40 ? " and error bars" : "", layout));
   s.html += FigurePlaceholder(f.id) + t.Html() + "</section>\n";
   s.figures.push_back(std::move(f));
   return s;

@@ -540,6 +540,44 @@ TEST(ReportsDegrade, CommandLineWritesTheReportAndMapsErrorsToExitCodes) {
   EXPECT_EQ(WEXITSTATUS(refused), 2);
 }
 
+TEST(ReportsMeasured, ThePapersFiveConditionsGiveItsTwoPanels) {
+  const fs::path dir = TestDir("paper5");
+  CleanUpIfPassed cleanup{dir};
+  std::vector<ExperimentCurve> curves;
+  for (auto [rpm, n] : std::vector<std::pair<double, int>>{{15, 600}, {35, 600}, {55, 600}, {35, 400}, {35, 800}}) {
+    ExperimentCurve c;
+    c.condition = ConditionName(rpm, n);
+    c.rpm = rpm;
+    c.particles = n;
+    c.repeats = 5;
+    c.time_s = testing::Grid(120.0, 1800.0);
+    for (double t : c.time_s) {
+      c.temperature_rise_K.push_back(rpm / 10.0 * (1.0 - std::exp(-t / 600.0)));
+      c.std_K.push_back(0.1);
+    }
+    curves.push_back(c);
+  }
+  fs::create_directories(dir / "job");
+  WriteCurvesCsv(dir / "job" / "curves.csv", curves);
+  ReportOptions options;
+  options.job_dir = dir / "job";
+  ReportSummary summary;
+  WriteReport(options, &summary);
+  const std::string script = ReadFile(dir / "job" / "report" / "figures" / "fig2_measured.gp");
+  EXPECT_NE(script.find("set multiplot layout 1,2"), std::string::npos);
+  EXPECT_NE(script.find("(a) 600 particles, different speeds"), std::string::npos);
+  EXPECT_NE(script.find("(b) 35 rpm, different particle counts"), std::string::npos);
+  // Panel (a) plots blocks 0-2 (n = 600), panel (b) blocks 1, 3, 4 (35 rpm).
+  const std::size_t b = script.find("(b) 35 rpm");
+  EXPECT_NE(script.find("index 2 "), std::string::npos);
+  EXPECT_EQ(script.find("index 3 "), script.find("index 3 ", b));
+  EXPECT_NE(script.find("index 1 ", b), std::string::npos);
+  if (HasProgram("gnuplot")) {
+    ASSERT_EQ(summary.figures.size(), 1u);
+    EXPECT_TRUE(summary.figures[0].rendered) << summary.figures[0].reason;
+  }
+}
+
 TEST(ReportsResults, LoaderReadsTheFixtureAsStored) {
   const fs::path dir = TestDir("loader");
   CleanUpIfPassed cleanup{dir};
