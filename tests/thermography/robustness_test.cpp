@@ -147,6 +147,25 @@ TEST(Robustness, SpecificMessages) {
   EXPECT_EQ(Outcome(fs[2], seq), "");
 }
 
+TEST(Robustness, FuzzFindingsStayFixed) {
+  // libFuzzer (tlinear_png): a tEXt chunk whose length runs 1.6 GB past the end made libpng
+  // allocate for it; the chunk walk now rejects it before libpng sees the file.
+  const auto fs = Formats();
+  Bytes png = fs[5].bytes;
+  const std::size_t text = 33;  // our tEXt chunk follows IHDR
+  ASSERT_EQ(std::string(png.begin() + text + 4, png.begin() + text + 8), "tEXt");
+  png[text] = 0x65;
+  std::string m = Outcome(fs[5], png);
+  EXPECT_NE(m.find("t.png: offset 37: truncated"), std::string::npos) << m;
+  // Not 16-bit grey: refused before decoding.
+  png = fs[5].bytes;
+  png[25] = 2;
+  m = Outcome(fs[5], png);
+  EXPECT_NE(m.find("expected a 16-bit greyscale PNG"), std::string::npos) << m;
+  // libFuzzer (csv): rows of quotes only gave a 0-column matrix and memcpy(nullptr, ...).
+  EXPECT_THROW(ParseCsvMatrix("\"\"\"\n\"\n", "quotes.csv"), InputError);
+}
+
 TEST(Robustness, SpuriousFrameMarkerInsidePixelDataIsSkipped) {
   // A frame followed by padding whose bytes contain "FFF\0" but no valid header, then a frame.
   const auto fs = Formats();

@@ -97,7 +97,7 @@ void TemperatureConverter::Convert(const Frame& f, std::vector<float>* kelvin) {
   if (f.kind == PixelKind::kTemperature) {
     if (f.temperature_K.size() != f.pixels()) throw InputError(f.source + ": temperature matrix size mismatch");
     if (!options_.overrides.any()) {
-      std::memcpy(kelvin->data(), f.temperature_K.data(), f.pixels() * sizeof(float));
+      if (f.pixels() > 0) std::memcpy(kelvin->data(), f.temperature_K.data(), f.pixels() * sizeof(float));
       return;
     }
     const CameraInfo* cam = f.camera ? &*f.camera : options_.fallback_camera ? &*options_.fallback_camera : nullptr;

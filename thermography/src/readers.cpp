@@ -185,23 +185,30 @@ std::string TiffDescription(const ByteView& v0) {
 std::string PngText(const ByteView& v0, const std::string& keyword) {
   ByteView v = v0;
   v.set_big_endian(true);
+  if (v.size() < 33 || std::memcmp(v.data() + 12, "IHDR", 4) != 0) Fail(v.file(), 12, "expected the PNG IHDR chunk");
   const std::uint64_t w = v.U32(16, "PNG IHDR width"), h = v.U32(20, "PNG IHDR height");
   if (w * h > kMaxPixels)
     Fail(v.file(), 16, "PNG image of " + std::to_string(w) + "x" + std::to_string(h) + " pixels exceeds the 8192x8192 limit");
+  if (v.U8(24, "PNG bit depth") != 16 || v.U8(25, "PNG colour type") != 0)
+    Fail(v.file(), 24, "expected a 16-bit greyscale PNG (bit depth 16, colour type 0), got bit depth " +
+                           std::to_string(v.data()[24]) + ", colour type " + std::to_string(v.data()[25]));
+  // Walk every chunk up to IEND first: a length running past the end of the file is reported
+  // here, before libpng would allocate for it.
+  std::string found;
   std::size_t pos = 8;
-  while (pos + 12 <= v.size()) {
+  for (;;) {
     const std::uint32_t len = v.U32(pos, "PNG chunk length");
-    v.Require(pos + 8, std::size_t{len} + 4, "PNG chunk data and CRC");
+    v.Require(pos + 4, std::size_t{len} + 8, "PNG chunk type, data and CRC");
     const char* type = reinterpret_cast<const char*>(v.data() + pos + 4);
-    if (std::memcmp(type, "tEXt", 4) == 0) {
+    if (std::memcmp(type, "tEXt", 4) == 0 && found.empty()) {
       std::string data(reinterpret_cast<const char*>(v.data() + pos + 8), len);
       const std::size_t nul = data.find('\0');
-      if (nul != std::string::npos && data.substr(0, nul) == keyword) return data.substr(nul + 1);
+      if (nul != std::string::npos && data.substr(0, nul) == keyword) found = data.substr(nul + 1);
     }
-    if (std::memcmp(type, "IEND", 4) == 0 || std::memcmp(type, "IDAT", 4) == 0) break;
+    if (std::memcmp(type, "IEND", 4) == 0) break;
     pos += 12 + std::size_t{len};
   }
-  return {};
+  return found;
 }
 
 }  // namespace
@@ -314,6 +321,7 @@ Frame ParseCsvMatrix(std::string_view text, const std::string& name, const ReadO
       throw InputError(name + ":" + std::to_string(line_no) + ": field " + std::to_string(bad_col) +
                        ": expected a number, got '" + bad + "'");
     }
+    if (row.empty()) continue;  // only quotes and separators
     if (cols < 0) cols = static_cast<int>(row.size());
     if (static_cast<int>(row.size()) != cols)
       throw InputError(name + ":" + std::to_string(line_no) + ": expected " + std::to_string(cols) +
