@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <set>
 #include <system_error>
 
 #include <fmt/format.h>
@@ -80,30 +81,32 @@ details { margin: 0.5em 0; }
 footer { margin-top: 3em; font-size: 0.8em; color: #666; }
 )css";
 
-std::string FigureHtml(const FigureRecord& f, const std::string& caption, const fs::path& figures_dir,
+// The figure element; a figure whose SVG cannot be inlined is marked not rendered in `f`.
+std::string FigureHtml(FigureRecord* record, const std::string& caption, const fs::path& figures_dir,
                        std::vector<std::string>* warnings) {
+  FigureRecord& f = *record;
   std::string links = fmt::format("<a href=\"figures/{0}\">SVG</a>{1}<a href=\"figures/{2}\">data</a>"
                                   "<a href=\"figures/{3}\">gnuplot script</a>",
                                   internal::Escape(f.svg),
                                   f.png.empty() ? std::string() : fmt::format("<a href=\"figures/{}\">PNG</a>", internal::Escape(f.png)),
                                   internal::Escape(f.data), internal::Escape(f.script));
   std::string inner;
-  std::string reason = f.reason;
   if (f.rendered) {
     try {
       inner = "<div class=\"svg\">" + internal::InlineSvg(ReadFile(figures_dir / f.svg), f.id + "-") + "</div>\n";
     } catch (const std::exception& e) {
-      reason = e.what();
+      f.rendered = false;
+      f.reason = e.what();
     }
   }
   if (inner.empty()) {
-    warnings->push_back(fmt::format("figure {} not rendered: {}", f.id, reason));
-    inner = fmt::format("<p class=\"na\">not available: figure not rendered: {}</p>\n", internal::Escape(reason));
+    warnings->push_back(fmt::format("figure {} not rendered: {}", f.id, f.reason));
+    inner = fmt::format("<p class=\"na\">not available: figure not rendered: {}</p>\n", internal::Escape(f.reason));
     links = fmt::format("<a href=\"figures/{}\">data</a><a href=\"figures/{}\">gnuplot script</a>",
                         internal::Escape(f.data), internal::Escape(f.script));
   }
   return fmt::format("<figure id=\"{}\" class=\"figure{}\">\n{}<figcaption><strong>{}.</strong> {} {}</figcaption>\n</figure>\n",
-                     internal::Escape(f.id), f.rendered && reason.empty() ? "" : " not-rendered", inner,
+                     internal::Escape(f.id), f.rendered ? "" : " not-rendered", inner,
                      internal::Escape(f.title), caption, links);
 }
 
@@ -156,8 +159,23 @@ void WriteReport(const ReportOptions& options, ReportSummary* summary) {
 
     std::vector<FigureRecord> figures;
     std::vector<std::string> captions;
-    for (const auto& s : sections)
-      for (const auto& f : s.figures) {
+    // Figure ids are file stems: two conditions whose names differ only in characters that
+    // SafeName replaces would collide, so later ones get a numeric suffix.
+    std::set<std::string> used_ids;
+    for (auto& s : sections)
+      for (auto& f : s.figures) {
+        const std::string base = f.id;
+        for (int k = 2; used_ids.count(f.id) > 0; ++k) f.id = fmt::format("{}_{}", base, k);
+        used_ids.insert(f.id);
+        if (f.id != base) {
+          const std::string placeholder = internal::FigurePlaceholder(base);
+          // The figure that kept the plain id comes first in its section; this one is the next.
+          auto pos = s.html.find(placeholder);
+          if (const auto next = pos == std::string::npos ? pos : s.html.find(placeholder, pos + 1);
+              next != std::string::npos)
+            pos = next;
+          if (pos != std::string::npos) s.html.replace(pos, placeholder.size(), internal::FigurePlaceholder(f.id));
+        }
         figures.push_back(internal::WriteFigureFiles(figures_dir, f, options.png));
         captions.push_back(f.caption);
       }
@@ -187,7 +205,7 @@ void WriteReport(const ReportOptions& options, ReportSummary* summary) {
         const std::string placeholder = internal::FigurePlaceholder(s.figures[k].id);
         const auto pos = html.find(placeholder);
         const std::string figure_html =
-            FigureHtml(figures[next_figure], captions[next_figure], figures_dir, &summary->warnings);
+            FigureHtml(&figures[next_figure], captions[next_figure], figures_dir, &summary->warnings);
         if (pos == std::string::npos) html += figure_html;
         else html.replace(pos, placeholder.size(), figure_html);
       }

@@ -905,7 +905,28 @@ Section DiagnosisSection(const JobResults& job) {
     s.html += NotAvailable(s.record.missing.back());
   }
 
-  // Before/after curves.
+  // Worst windows of the baseline residual, shaded on the diagnosis figure.
+  struct Window {
+    double start_s, end_s;
+    std::string signature;
+  };
+  std::map<std::string, Window> windows;
+  if (const auto* where = Get(d, "where"); where && where->is_object())
+    for (auto it = where->begin(); it != where->end(); ++it)
+      if (const auto* ws = Get(*it, "worst_window_s"); ws && ws->is_array() && ws->size() == 2 &&
+                                                       (*ws)[0].is_number() && (*ws)[1].is_number())
+        windows[it.key()] = {(*ws)[0].get<double>(), (*ws)[1].get<double>(), GetString(*it, "signature")};
+  auto shade = [&](const std::string& condition, std::size_t k) {
+    const auto it = windows.find(condition);
+    if (it == windows.end()) return std::string();
+    return fmt::format("set object {} rect from {}, graph 0 to {}, graph 1 fc rgb '{}' fs transparent solid 0.10 "
+                       "noborder behind\n",
+                       k + 1, Dat(it->second.start_s / 60.0), Dat(it->second.end_s / 60.0), Colour(k));
+  };
+  const std::string shading_note =
+      windows.empty() ? std::string() : " Shaded: the worst time window of each condition's baseline residual.";
+
+  // Before/after curves, or, without them, the measured curves with the worst windows.
   std::string reason;
   const std::vector<DiagnosisCurve> curves = DiagnosisCurves(job, &reason);
   if (!curves.empty()) {
@@ -914,9 +935,10 @@ Section DiagnosisSection(const JobResults& job) {
     f.section = s.record.id;
     f.title = "Measured curves with the baseline model and with the winning effect";
     f.columns = "Columns: time_s measured_K std_K baseline_K best_K; one block (gnuplot index) per condition.";
-    std::string plot;
+    std::string plot, objects;
     for (std::size_t k = 0; k < curves.size(); ++k) {
       const DiagnosisCurve& c = curves[k];
+      objects += shade(c.condition, k);
       f.data += fmt::format("# block {}: {}\n", k, c.condition);
       for (std::size_t i = 0; i < c.time_s.size(); ++i)
         f.data += fmt::format("{} {} {} {} {}\n", Dat(c.time_s[i]), Dat(c.measured_K[i]), Dat(c.std_K[i]),
@@ -930,14 +952,46 @@ Section DiagnosisSection(const JobResults& job) {
                           Colour(k), GnuplotQuote(c.condition + " with " + (verdict.empty() ? "best effect" : verdict)));
     }
     plot.resize(plot.size() - 4);
-    f.body = "set xlabel 'time [min]'\nset ylabel 'temperature rise [K]'\nset grid\nset key left top\n" + plot + "\n";
+    f.body = "set xlabel 'time [min]'\nset ylabel 'temperature rise [K]'\nset grid\nset key left top\n" + objects +
+             plot + "\n";
     f.caption = Escape("Measured mean rise (markers, ± uncertainty used in the fit), the calibrated baseline (dashed) "
-                       "and the model with the winning effect (solid), as stored in diagnosis.json.");
+                       "and the model with the winning effect (solid), as stored in diagnosis.json." + shading_note);
     s.html += FigurePlaceholder(f.id);
     s.figures.push_back(std::move(f));
   } else {
     s.record.missing.push_back("before/after curves: " + reason);
     s.html += NotAvailable(s.record.missing.back());
+    // What is stored still locates the gap: the measured curves with the worst windows.
+    std::vector<const ExperimentCurve*> measured;
+    for (const auto& [condition, w] : windows)
+      if (const ExperimentCurve* m = FindMeasured(job, condition)) measured.push_back(m);
+    if (!measured.empty()) {
+      FigureSpec f;
+      f.id = "fig8_diagnosis_where";
+      f.section = s.record.id;
+      f.title = "Where the gap lies: worst window of the baseline residual on the measured curves";
+      f.columns = "Columns: time_s temperature_rise_K std_K (curves.csv); one block (gnuplot index) per condition.";
+      std::string plot, objects;
+      for (std::size_t k = 0; k < measured.size(); ++k) {
+        const ExperimentCurve& c = *measured[k];
+        objects += shade(c.condition, k);
+        f.data += fmt::format("# block {}: {}\n", k, c.condition);
+        for (std::size_t i = 0; i < c.time_s.size(); ++i)
+          f.data += fmt::format("{} {} {}\n", Dat(c.time_s[i]), Dat(c.temperature_rise_K[i]), Dat(c.std_K[i]));
+        f.data += "\n\n";
+        plot += fmt::format("{}datafile index {} using ($1/60):2:3 with yerrorlines lc rgb '{}' pt 7 ps 0.5 title {}, \\\n",
+                            plot.empty() ? "plot " : "     ", k, Colour(k),
+                            GnuplotQuote(fmt::format("{} ({})", c.condition, windows[c.condition].signature)));
+      }
+      plot.resize(plot.size() - 4);
+      f.body = "set xlabel 'time [min]'\nset ylabel 'temperature rise [K]'\nset grid\nset key left top\n" + objects +
+               plot + "\n";
+      f.caption = Escape("Measured mean rise ± 1 SD of the diagnosed conditions with the worst time window of the "
+                         "calibrated baseline's residual shaded and the residual signature in the legend, from "
+                         "diagnosis.json \"where\" (the model curves themselves are not stored).");
+      s.html += FigurePlaceholder(f.id);
+      s.figures.push_back(std::move(f));
+    }
   }
 
   // Ranking.

@@ -76,6 +76,7 @@ struct FixtureParts {
   bool simulations = true;
   bool calibration = true;
   bool diagnosis = true;
+  bool diagnosis_curves = true;  // `drumlab diagnose` does not store them (yet)
 };
 
 inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts = {}) {
@@ -252,7 +253,7 @@ inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts
            {"lambda", 0.36}, {"flags", {"emissivity at its upper bound"}}, {"plausible", true}, {"identifiable", true}}}},
         {"verdict", "convection"},
         {"verdict_reason", "largest AICc gain and held-out RMSE gain above the thresholds"},
-        {"curves", curves},
+        {"curves", parts.diagnosis_curves ? curves : nlohmann::json()},
         {"notes", {"camera_gain is absorbed by lambda and never a verdict"}},
         {"evaluations", 420},
         {"wall_s", 12.5},

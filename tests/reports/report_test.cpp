@@ -540,6 +540,59 @@ TEST(ReportsDegrade, CommandLineWritesTheReportAndMapsErrorsToExitCodes) {
   EXPECT_EQ(WEXITSTATUS(refused), 2);
 }
 
+TEST(ReportsDegrade, WithoutStoredModelCurvesTheDiagnosisShowsWhereOnTheMeasuredCurves) {
+  const fs::path dir = TestDir("nocurves");
+  CleanUpIfPassed cleanup{dir};
+  testing::FixtureParts parts;
+  parts.simulations = false;
+  parts.calibration = false;
+  parts.diagnosis_curves = false;
+  WriteFixtureJob(dir / "job", parts);
+  ReportOptions options;
+  options.job_dir = dir / "job";
+  ReportSummary summary;
+  WriteReport(options, &summary);
+  std::vector<std::string> ids;
+  for (const auto& f : summary.figures) ids.push_back(f.id);
+  EXPECT_EQ(ids, (std::vector<std::string>{"fig2_measured", "fig8_diagnosis_where"}));
+  const std::string script = ReadFile(dir / "job" / "report" / "figures" / "fig8_diagnosis_where.gp");
+  EXPECT_NE(script.find("rect from 20, graph 0 to 30, graph 1"), std::string::npos) << script;  // 1200-1800 s
+  EXPECT_NE(script.find("rect from 0, graph 0 to 5, graph 1"), std::string::npos) << script;    // 0-300 s
+  EXPECT_NE(script.find("rpm15_n800 (curvature_asymptote)"), std::string::npos);
+  const auto doc = ParseOrFail(dir / "job" / "report" / "index.html");
+  const std::string text = AllText(doc.select_node("//section[@id='diagnosis']").node());
+  EXPECT_NE(text.find("not available: before/after curves: diagnosis.json has no \"curves\""), std::string::npos)
+      << text;
+  EXPECT_EQ(TableRows(doc, "diagnosis-ranking").size(), 2u);
+}
+
+TEST(ReportsDegrade, ConditionNamesThatCollideAsFileNamesGetDistinctFigures) {
+  const fs::path dir = TestDir("collide");
+  CleanUpIfPassed cleanup{dir};
+  testing::FixtureParts parts;
+  parts.measured = false;
+  parts.calibration = false;
+  parts.diagnosis = false;
+  WriteFixtureJob(dir / "job", parts);
+  fs::rename(dir / "job" / "simulations" / "rpm55_n800", dir / "job" / "simulations" / "a b");
+  fs::rename(dir / "job" / "simulations" / "rpm15_n800", dir / "job" / "simulations" / "a_b");
+  ReportOptions options;
+  options.job_dir = dir / "job";
+  options.png = false;
+  ReportSummary summary;
+  WriteReport(options, &summary);
+  std::vector<std::string> ids;
+  for (const auto& f : summary.figures) ids.push_back(f.id);
+  EXPECT_EQ(ids, (std::vector<std::string>{"fig4_particles_a_b", "fig5_heat_a_b", "fig5_heat_a_b_2"}));
+  const auto doc = ParseOrFail(dir / "job" / "report" / "index.html");
+  EXPECT_TRUE(doc.select_node("//figure[@id='fig5_heat_a_b']"));
+  EXPECT_TRUE(doc.select_node("//figure[@id='fig5_heat_a_b_2']"));
+  // Each figure shows its own condition: "a b" sorts first and keeps the plain id.
+  EXPECT_NE(AllText(doc.select_node("//figure[@id='fig5_heat_a_b']").node()).find("a b:"), std::string::npos);
+  EXPECT_NE(AllText(doc.select_node("//figure[@id='fig5_heat_a_b_2']").node()).find("a_b:"), std::string::npos);
+  EXPECT_EQ(ReadFile(dir / "job" / "report" / "index.html").find("@@DRUMLAB_FIGURE"), std::string::npos);
+}
+
 TEST(ReportsMeasured, ThePapersFiveConditionsGiveItsTwoPanels) {
   const fs::path dir = TestDir("paper5");
   CleanUpIfPassed cleanup{dir};
