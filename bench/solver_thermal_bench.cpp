@@ -196,7 +196,7 @@ int ReplayMode(const Args& a) {
   const SimulationConfig c = LoadConfig(a);
   const ThermalWindow w = ReadThermalWindow(a.window);
   const auto t0 = Clock::now();
-  const ThermalCurve r = IntegrateReplay(w, c.thermal, c.effects, c.run.duration_s);
+  const ThermalCurve r = IntegrateReplay(w, c.thermal, c.effects, c.run.duration_s, c.particles.seed);
   const double replay_s = Since(t0);
   const LumpedModel m = LumpedModelFromWindow(w, c.thermal);
   const std::vector<double> times = OutputTimes(c.run.duration_s, 300.0);
@@ -207,9 +207,9 @@ int ReplayMode(const Args& a) {
   }
   const double lumped_s = Since(t1) / a.calls;
   std::printf("replay particles=%zu window_s=%.3f blocks=%zu duration_s=%g thermal_steps=%d replay_wall_s=%.3f "
-              "rise_K=%.6g lumped_rise_K=%.6g lumped_curve_us=%.2f (checksum %.3g)\n",
+              "rise_K=%.6g std_K=%.4g lumped_rise_K=%.6g lumped_curve_us=%.2f (checksum %.3g)\n",
               w.particles(), w.length_s(), w.blocks.size(), c.run.duration_s, r.thermal_steps, replay_s,
-              FinalRise(r, c.thermal.lambda), LumpedMeasuredRise(m, c.thermal, c.effects, c.thermal.lambda, times).back(),
+              FinalRise(r, c.thermal.lambda), r.StdK(r.time_s.size() - 1, c.thermal.lambda), LumpedMeasuredRise(m, c.thermal, c.effects, c.thermal.lambda, times).back(),
               1e6 * lumped_s, sink);
   return 0;
 }

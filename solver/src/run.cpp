@@ -267,7 +267,7 @@ void Run(const RunOptions& options, RunSummary* summary) {
   }
   if (windowed) {
     if (th.mode == "replay") {
-      out.curve = IntegrateReplay(window, th, cfg.effects, cfg.run.duration_s);
+      out.curve = IntegrateReplay(window, th, cfg.effects, cfg.run.duration_s, cfg.particles.seed);
     } else {
       const std::vector<double> times = OutputTimes(cfg.run.duration_s, th.output_interval_s);
       out.curve = LumpedCurve(out.lumped, th, cfg.effects, times);

@@ -131,6 +131,18 @@ void ThermalNetwork::SetInitialTemperatures(std::span<const double> temperature_
   }
 }
 
+void ThermalNetwork::Permute(std::span<const std::int32_t> from) {
+  const std::size_t n = capacity_.size();
+  if (from.size() != n) throw UsageError("Permute: wrong permutation size");
+  std::vector<double> tmp(n);
+  for (Part* p : {&ambient_, &source_}) {
+    for (std::vector<double>* v : {&p->rise, &p->initial}) {
+      for (std::size_t i = 0; i < n; ++i) tmp[i] = (*v)[from[i]];
+      v->swap(tmp);
+    }
+  }
+}
+
 double ThermalNetwork::ConvectionConductance(std::size_t i, double sqrt_speed) const {
   const ConvectionEffect& c = effects_.convection;
   if (!c.enabled) return 0.0;

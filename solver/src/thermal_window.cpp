@@ -2,6 +2,9 @@
 // accumulated exactly) and cycled over the whole run (recurrence, Lichtenegger & Pirker 2016).
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <random>
+#include <tuple>
 
 #include "drumlab/core/errors.h"
 #include "drumlab/solver/thermal.h"
@@ -188,13 +191,30 @@ ReplayModel BuildReplayModel(const ThermalWindow& window, const ThermalConfig& t
 }
 
 ThermalCurve IntegrateReplay(const ThermalWindow& window, const ThermalConfig& thermal,
-                             const EffectsConfig& effects, double duration_s) {
-  return IntegrateReplay(window, BuildReplayModel(window, thermal), thermal, effects, duration_s);
+                             const EffectsConfig& effects, double duration_s, std::uint64_t seed) {
+  return IntegrateReplay(window, BuildReplayModel(window, thermal), thermal, effects, duration_s, seed);
 }
+
+namespace {
+
+// Groups of interchangeable particles (same radius, mass and material).
+std::vector<std::vector<std::int32_t>> IdenticalGroups(const ThermalGeometry& g) {
+  std::map<std::tuple<double, double, int>, std::vector<std::int32_t>> groups;
+  for (std::size_t i = 0; i < g.radius_m.size(); ++i) {
+    groups[{g.radius_m[i], g.mass_kg[i], g.material[i]}].push_back(static_cast<std::int32_t>(i));
+  }
+  std::vector<std::vector<std::int32_t>> out;
+  for (auto& [key, members] : groups) {
+    if (members.size() > 1) out.push_back(std::move(members));
+  }
+  return out;
+}
+
+}  // namespace
 
 ThermalCurve IntegrateReplay(const ThermalWindow& window, const ReplayModel& model,
                              const ThermalConfig& thermal, const EffectsConfig& effects,
-                             double duration_s) {
+                             double duration_s, std::uint64_t seed) {
   if (model.links.empty()) throw UsageError("replay: empty replay model");
   ThermalNetwork network(window.geometry, thermal, effects);
   ThermalCurve curve;
@@ -204,8 +224,21 @@ ThermalCurve IntegrateReplay(const ThermalWindow& window, const ReplayModel& mod
   double next_output = thermal.output_interval_s;
   std::vector<double> absorbed(window.particles());
   const std::size_t nb = model.links.size();
+  const auto groups = thermal.replay_shuffle ? IdenticalGroups(window.geometry) : std::vector<std::vector<std::int32_t>>{};
+  std::mt19937_64 rng(seed);
+  std::vector<std::int32_t> from(window.particles());
   std::size_t b = 0;
+  bool first_cycle = true;
   while (network.time_s() < duration_s - eps) {
+    if (b == 0 && !first_cycle && !groups.empty()) {
+      for (std::size_t i = 0; i < from.size(); ++i) from[i] = static_cast<std::int32_t>(i);
+      for (const auto& members : groups) {
+        std::vector<std::int32_t> shuffled = members;
+        std::shuffle(shuffled.begin(), shuffled.end(), rng);
+        for (std::size_t k = 0; k < members.size(); ++k) from[members[k]] = shuffled[k];
+      }
+      network.Permute(from);
+    }
     const ThermalWindow::Block& block = window.blocks[b];
     const double covered = block.covered_s > 0.0 ? block.covered_s : model.block_s;
     const double dt = std::min(covered, duration_s - network.time_s());
@@ -218,6 +251,7 @@ ThermalCurve IntegrateReplay(const ThermalWindow& window, const ReplayModel& mod
       while (next_output <= network.time_s() + eps) next_output += thermal.output_interval_s;
     }
     b = (b + 1) % nb;
+    if (b == 0) first_cycle = false;
   }
   if (curve.time_s.back() < network.time_s() - eps) network.Record(curve);
   network.Finish(curve);

@@ -82,6 +82,7 @@ TEST(ThermalWindow, ReplayOfOneFramePerBlockEqualsDirect) {
   const auto cycle = SyntheticCycle(g, 20, 0.05, 3);
   ThermalConfig thermal;
   thermal.output_interval_s = 0.5;
+  thermal.replay_shuffle = false;  // the same particles every cycle, as direct sees them
   EffectsConfig effects;
   effects.convection.enabled = true;
   effects.convection.model = "ranz_marshall";
@@ -119,6 +120,31 @@ TEST(ThermalWindow, BlockAveragingKeepsTheMeanRise) {
   const std::size_t last = a.time_s.size() - 1;
   EXPECT_NEAR(b.MeanRise(last, 1.0) / a.MeanRise(last, 1.0), 1.0, 1e-3);
   EXPECT_NEAR(a.source.generated_absorbed_J, b.source.generated_absorbed_J, 1e-9 * a.source.generated_absorbed_J);
+}
+
+// Without relabelling, the particle heated in the window is heated again every cycle; with it,
+// the heat is spread as mixing would spread it. Without losses the mean is the same to round-off
+// (with wall contacts it may differ: which particle touches the wall matters).
+TEST(ThermalWindow, ShuffleSpreadsARepeatedHotSpotAndKeepsTheMean) {
+  const int n = 50;
+  const ThermalGeometry g = PaperGeometry(n);
+  ContactFrame f = EmptyFrame(g, 0.0, 0.1);
+  f.absorbed_J[HeatIndex(Mechanism::kSliding, Partner::kParticleParticle)][0] = 1e-3f;  // one hot particle
+  const ThermalWindow w = testing::RepeatedWindow(g, f, 10);  // 1 s window, no wall losses
+  ThermalConfig thermal;
+  thermal.output_interval_s = 100.0;
+  thermal.replay_shuffle = false;
+  const ThermalCurve fixed = IntegrateReplay(w, thermal, EffectsConfig{}, 1000.0);
+  thermal.replay_shuffle = true;
+  const ThermalCurve mixed = IntegrateReplay(w, thermal, EffectsConfig{}, 1000.0);
+  const std::size_t last = fixed.time_s.size() - 1;
+  EXPECT_NEAR(mixed.MeanRise(last, 1.0), fixed.MeanRise(last, 1.0), 1e-9 * fixed.MeanRise(last, 1.0));
+  // 1000 cycles: the hot particle alone holds all heat without relabelling (std = mean sqrt(n-1));
+  // relabelled, each particle gets Binomial(1000, 1/n) pulses: std/mean ~ sqrt(n / 1000) ~ 0.22.
+  EXPECT_NEAR(fixed.StdK(last, 1.0) / fixed.MeanRise(last, 1.0), std::sqrt(n - 1.0), 0.05 * std::sqrt(n - 1.0));
+  const double ratio = mixed.StdK(last, 1.0) / mixed.MeanRise(last, 1.0);
+  EXPECT_GT(ratio, 0.1);
+  EXPECT_LT(ratio, 0.4);
 }
 
 TEST(ThermalWindow, LumpedMatchesReplayForAWellMixedBed) {

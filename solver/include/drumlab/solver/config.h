@@ -117,6 +117,7 @@ struct ContactConfig {
   std::string damping = "thornton";  // Thornton et al. 2013 gamma(e), or "tsuji"
   std::string rolling = "constant_torque";  // Ai et al. 2011 model A
   bool wall_rotation_in_rolling = true;  // false reproduces Kratos, which ignores the wall's spin
+  std::string rolling_lever_arm = "min_radius";  // Kratos min(R_i, R_j); "effective_radius" R* (LIGGGHTS)
   PairCoefficients particle_particle;
   PairCoefficients particle_wall;
 
@@ -126,6 +127,8 @@ struct ContactConfig {
     v.Field("rolling", rolling, "rolling resistance model", config::OneOf({"constant_torque", "none"}));
     v.Field("wall_rotation_in_rolling", wall_rotation_in_rolling,
             "use the wall's angular velocity in the relative rolling velocity");
+    v.Field("rolling_lever_arm", rolling_lever_arm, "lever arm of the rolling torque",
+            config::OneOf({"min_radius", "effective_radius"}));
     v.Section("particle_particle", particle_particle);
     v.Section("particle_wall", particle_wall);
   }
@@ -141,6 +144,10 @@ struct RunConfig {
   double neighbour_skin_m = 0.0008;     // Verlet skin
   int log_every_steps = 20000;
   std::string restart_from;             // HDF5 restart file to continue from ("" = fill and settle)
+  // Blow-up limits on overlap / R. With the paper's softened moduli the 55 rpm drum reaches 7.7 %
+  // between particles and 28 % at the 0.66-2 MPa walls (measured), so 5 % would stop it.
+  double max_overlap_ratio = 0.15;      // blow-up: a particle-particle overlap above this fraction of R
+  double max_wall_overlap_ratio = 0.5;  // blow-up: a particle-wall overlap above this fraction of R
 
   template <class V>
   void Visit(V& v) {
@@ -155,6 +162,10 @@ struct RunConfig {
     v.Field("neighbour_skin_m", neighbour_skin_m, "Verlet skin of the neighbour list [m]", config::Positive());
     v.Field("log_every_steps", log_every_steps, "steps between log-table rows", config::InRange(1, 1e12));
     v.Field("restart_from", restart_from, "HDF5 restart file to continue from");
+    v.Field("max_overlap_ratio", max_overlap_ratio,
+            "blow-up when a particle-particle overlap exceeds this fraction of R", config::InRange(1e-6, 1.0));
+    v.Field("max_wall_overlap_ratio", max_wall_overlap_ratio,
+            "blow-up when a particle-wall overlap exceeds this fraction of R", config::InRange(1e-6, 1.0));
   }
 };
 
@@ -174,6 +185,9 @@ struct ThermalConfig {
   double replay_step_s = 0.1;    // thermal step of replay and lumped modes [s]
   double output_interval_s = 10.0;  // interval of the stored temperature curve [s]
   bool adiabatic_walls = false;  // no particle-wall conduction (energy-balance checks)
+  // Replay: relabel identical particles at random at each new cycle of the window, so a particle
+  // that happened to be heated in the window is not heated again every cycle (mixing).
+  bool replay_shuffle = true;
 
   template <class V>
   void Visit(V& v) {
@@ -199,6 +213,8 @@ struct ThermalConfig {
     v.Field("output_interval_s", output_interval_s, "interval of the stored temperature curve [s]",
             config::Positive());
     v.Field("adiabatic_walls", adiabatic_walls, "no particle-wall conduction (energy-balance checks)");
+    v.Field("replay_shuffle", replay_shuffle,
+            "replay: relabel identical particles at random at each cycle of the window (mixing)");
   }
 };
 

@@ -165,6 +165,9 @@ class ThermalNetwork {
 
   // Overrides the initial temperatures (ambient part; tests, restarts).
   void SetInitialTemperatures(std::span<const double> temperature_K);
+  // Relabels particles: particle i takes the state of particle from[i]. Only between particles of
+  // equal heat capacity (replay mixing), so every energy stays exact.
+  void Permute(std::span<const std::int32_t> from);
 
   double time_s() const { return time_s_; }
   std::size_t particles() const { return capacity_.size(); }
@@ -321,12 +324,16 @@ struct ReplayModel {
 ReplayModel BuildReplayModel(const ThermalWindow& window, const ThermalConfig& thermal);
 
 // Integrates the network over duration_s by cycling the window; the thermal step is the window's
-// block length. Output every thermal.output_interval_s.
+// block length. Output every thermal.output_interval_s. With thermal.replay_shuffle, particles of
+// equal radius, mass and material are relabelled at random (seeded by `seed`) at the start of
+// every cycle after the first: the window's heating pattern then falls on different particles
+// each cycle, as mixing would have it, instead of heating the same ones 450 times.
 ThermalCurve IntegrateReplay(const ThermalWindow& window, const ThermalConfig& thermal,
-                             const EffectsConfig& effects, double duration_s);
+                             const EffectsConfig& effects, double duration_s,
+                             std::uint64_t seed = 20221121);
 ThermalCurve IntegrateReplay(const ThermalWindow& window, const ReplayModel& model,
                              const ThermalConfig& thermal, const EffectsConfig& effects,
-                             double duration_s);
+                             double duration_s, std::uint64_t seed = 20221121);
 
 // ---------------------------------------------------------------------------------------------
 // Lumped: the bed as one temperature (and the walls as a second with wall heating):
