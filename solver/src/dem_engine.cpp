@@ -31,8 +31,10 @@ struct alignas(64) ThreadScalars {
   std::array<double, kMechanisms * kPartners> dissipated{};
   std::array<double, kMechanisms> wall_share{};
   double input_work = 0.0;
-  double max_ratio = 0.0;
+  double max_ratio = 0.0;  // particle-particle overlap / radius
   int max_ratio_particle = -1;
+  double max_ratio_wall = 0.0;
+  int max_ratio_particle_wall = -1;
   double max_disp2 = 0.0;
   int fail_particle = -1;
   int fail_cause = 0;  // 1 NaN, 2 outside, 3 overlap
@@ -85,9 +87,15 @@ struct DemEngine::Impl {
   std::vector<std::uint32_t> stamp;
   std::uint32_t stamp_value = 0;
   std::vector<std::int64_t> stamp_keys;
-  // lab-frame planes for this step
-  std::vector<Vec3> plane_n, plane_p;
-  double cos_a = 1.0, sin_a = 0.0;
+  // Wall geometry at the current angle, one copy per thread (threads run a step apart at most).
+  struct WallFrame {
+    double cos_a = 1.0, sin_a = 0.0;
+    std::vector<Vec3> plane_n, plane_p;
+  };
+  std::vector<WallFrame> frames;
+  bool uniform = false;  // one radius and one material: pair constants precomputed
+  double uniform_r_eff = 0.0, uniform_m_eff = 0.0, uniform_sqrt_r_eff = 0.0;
+  EngineTimings timings;
 
   explicit Impl(EngineOptions o) : opt(std::move(o)) {
     if (opt.threads < 1) opt.threads = 1;
@@ -108,6 +116,7 @@ struct DemEngine::Impl {
     c.mu_s = std::max(pc.static_friction, pc.dynamic_friction);
     c.mu_d = pc.dynamic_friction;
     c.mu_r = rolling ? pc.rolling_friction : 0.0;
+    c.ct_ratio = std::sqrt(4.0 * c.g_star / c.e_star);
     if (opt.partition == "conductivity") {
       c.share_i = a.conductivity_W_mK / (a.conductivity_W_mK + b.conductivity_W_mK);
     } else {
@@ -143,7 +152,7 @@ struct DemEngine::Impl {
         for (auto& h : b.heat) h.assign(np, 0.0);
       }
     }
-    scalars.assign(nt, {});
+    scalars.assign(2 * static_cast<std::size_t>(nt), {});
     vp.resize(np);
     wp.resize(np);
     for (auto& h : s.heat_J) h.resize(np, 0.0);
@@ -218,12 +227,12 @@ struct DemEngine::Impl {
     return walls[key >> kKeyShift].mesh.triangles[key & ((std::int64_t{1} << kKeyShift) - 1)];
   }
 
-  void BuildMeshCandidates() {
+  void BuildMeshCandidates(double angle) {
     const std::size_t np = n();
     s.mesh_candidates_offset.assign(np + 1, 0);
     s.mesh_candidates.clear();
     if (!has_mesh) return;
-    const double c = std::cos(s.wall_angle_rad), sn = std::sin(s.wall_angle_rad);
+    const double c = std::cos(angle), sn = std::sin(angle);
     std::int64_t total_items = 0;
     for (std::size_t i = 0; i < np; ++i) {
       s.mesh_candidates_offset[i] = static_cast<std::int32_t>(s.mesh_candidates.size());
@@ -253,7 +262,7 @@ struct DemEngine::Impl {
     s.mesh_candidates_offset[np] = static_cast<std::int32_t>(s.mesh_candidates.size());
   }
 
-  void BuildNeighbours() {
+  void BuildNeighbours(double angle) {
     const std::size_t np = n();
     max_radius = 0.0;
     for (double r : s.radius) max_radius = std::max(max_radius, r);
@@ -326,10 +335,10 @@ struct DemEngine::Impl {
     s.pair_history = std::move(new_h);
     s.x_ref = s.x;
     if (has_mesh) {
-      const double c = std::cos(s.wall_angle_rad), sn = std::sin(s.wall_angle_rad);
+      const double c = std::cos(angle), sn = std::sin(angle);
       s.x_ref_wall.resize(np);
       for (std::size_t i = 0; i < np; ++i) s.x_ref_wall[i] = RotateZ(s.x[i], c, -sn);
-      BuildMeshCandidates();
+      BuildMeshCandidates(angle);
     } else {
       s.x_ref_wall.clear();
       s.mesh_candidates_offset.assign(np + 1, 0);
@@ -340,20 +349,34 @@ struct DemEngine::Impl {
   }
 
   // ---- the step -----------------------------------------------------------------------------
-  void PrepareWalls() {
-    cos_a = std::cos(s.wall_angle_rad);
-    sin_a = std::sin(s.wall_angle_rad);
-    plane_n.resize(walls.size());
-    plane_p.resize(walls.size());
+  void PrepareWalls(double angle, WallFrame& wf) const {
+    wf.cos_a = std::cos(angle);
+    wf.sin_a = std::sin(angle);
+    wf.plane_n.resize(walls.size());
+    wf.plane_p.resize(walls.size());
     for (std::size_t w = 0; w < walls.size(); ++w) {
       if (walls[w].kind != WallSpec::Kind::kPlane) continue;
-      plane_n[w] = RotateZ(walls[w].normal, cos_a, sin_a);
-      plane_p[w] = RotateZ(walls[w].point, cos_a, sin_a);
+      wf.plane_n[w] = RotateZ(walls[w].normal, wf.cos_a, wf.sin_a);
+      wf.plane_p[w] = RotateZ(walls[w].point, wf.cos_a, wf.sin_a);
+    }
+  }
+
+  void PrepareUniform() {
+    uniform = !s.x.empty();
+    for (std::size_t i = 1; i < s.x.size() && uniform; ++i)
+      uniform = s.radius[i] == s.radius[0] && s.material[i] == s.material[0] && s.mass[i] == s.mass[0];
+    if (uniform) {
+      uniform_r_eff = s.radius[0] * s.radius[0] / (s.radius[0] + s.radius[0]);
+      uniform_m_eff = s.mass[0] * s.mass[0] / (s.mass[0] + s.mass[0]);
+      uniform_sqrt_r_eff = std::sqrt(uniform_r_eff);
     }
   }
 
   // Wall hits of particle i at the current positions (lab frame).
-  int FindWallHits(std::size_t i, WallHit* hits, int capacity) const {
+  int FindWallHits(std::size_t i, const WallFrame& wf, WallHit* hits, int capacity) const {
+    const std::vector<Vec3>& plane_p = wf.plane_p;
+    const std::vector<Vec3>& plane_n = wf.plane_n;
+    const double cos_a = wf.cos_a, sin_a = wf.sin_a;
     int count = 0;
     const Vec3 x = s.x[i];
     const double r = s.radius[i];
@@ -430,11 +453,11 @@ struct DemEngine::Impl {
     double d_slide = 0;
   };
 
-  inline void Kernel(const ContactConst& c, double r_eff, double m_eff, double delta, Vec3 n, Vec3 vrel,
+  inline void Kernel(const ContactConst& c, double sqrt_r_eff, double m_eff, double delta, Vec3 n, Vec3 vrel,
                      ContactHistory& h, KernelOut& o) const {
     const double dt = opt.time_step_s;
     const double sqrt_d = std::sqrt(delta);
-    const double sqrt_rd = std::sqrt(r_eff) * sqrt_d;
+    const double sqrt_rd = sqrt_r_eff * sqrt_d;
     const double kn = 2.0 * c.e_star * sqrt_rd;     // tangent normal stiffness
     const double fel = (2.0 / 3.0) * kn * delta;    // Hertz (4/3) E* sqrt(R*) delta^1.5
     const double kt = 8.0 * c.g_star * sqrt_rd;     // Mindlin tangential stiffness
@@ -442,11 +465,10 @@ struct DemEngine::Impl {
     if (!tsuji) {
       // Thornton 2013: c = 2 gamma sqrt(m* K), same gamma tangentially (Kratos, Yade).
       cn = 2.0 * c.damp * std::sqrt(m_eff * kn);
-      ct = cn * std::sqrt(kt / kn);
     } else {
-      cn = c.damp * std::sqrt(m_eff * (4.0 / 3.0) * c.e_star * std::sqrt(r_eff)) * std::sqrt(sqrt_d);
-      ct = cn * std::sqrt(kt / kn);
+      cn = c.damp * std::sqrt(m_eff * (4.0 / 3.0) * c.e_star * sqrt_r_eff * sqrt_d);
     }
+    ct = cn * c.ct_ratio;  // sqrt(K_t / K_n) = sqrt(4 G* / E*)
     const double ddot = Dot(vrel, n);  // approach rate
     double fvis = cn * ddot;
     double fn = fel + fvis;
@@ -470,28 +492,32 @@ struct DemEngine::Impl {
         if (after > 0.0) ft *= std::sqrt(before / after);
       }
     }
-    const double stored_before = Norm2(ft);  // |F|^2 of the spring before this step's increment
     const Vec3 trial = ft - (kt * dt) * vt;
     const double trial2 = Norm2(trial);
     const double mu = h.sliding ? c.mu_d : c.mu_s;
     const double limit = mu * fn;
     if (trial2 > limit * limit) {
-      // Sliding: the spring is held at the dynamic limit. Dissipated = work of the friction force
-      // on the slip minus the change of the spring energy: mu_k F_n v_t dt in steady sliding
-      // (eq. 8), plus the spring energy released when a sticking contact breaks (mu_s -> mu_k).
+      // Sliding: the spring is held at the dynamic limit mu_k F_n.
       const double flim = c.mu_d * fn;
       const double mag = std::sqrt(trial2);
       ft = (mag > 0.0 ? flim / mag : 0.0) * trial;
-      o.d_slide = std::max(0.0, -Dot(ft, vt) * dt + (stored_before - flim * flim) / (2.0 * kt));
       o.ft = ft;
       h.sliding = 1;
     } else {
       ft = trial;
       o.ft = trial - ct * vt;  // the tangential dashpot acts while sticking
       o.d_vis += ct * Norm2(vt) * dt;
-      o.d_slide = 0.0;
       h.sliding = 0;
     }
+    // Friction dissipation = work of the elastic tangential force on the relative motion minus the
+    // change of the energy stored in the spring. While sliding this is mu_k F_n v_t dt (eq. 8)
+    // plus the spring energy released when a sticking contact breaks (mu_s -> mu_k); while
+    // sticking it is the Mindlin micro-slip loss of the incremental spring (stiffness change and
+    // unloading scaling), zero for a spring of constant stiffness.
+    const double stored_old = h.overlap_m > 0.0 ? h.tangential_energy_J : 0.0;
+    const double stored_new = Norm2(ft) / (2.0 * kt);
+    o.d_slide = std::max(0.0, -Dot(ft, vt) * dt - (stored_new - stored_old));
+    h.tangential_energy_J = stored_new;
     h.tangential_force_N = ft;
     h.overlap_m = delta;
     o.fn = fn;
@@ -565,7 +591,15 @@ void DemEngine::SetState(EngineState state) {
   for (double r : impl_->s.radius) impl_->max_radius = std::max(impl_->max_radius, r);
   impl_->BuildMeshGrid();
   impl_->EnsureBuffers();
-  impl_->neighbours_valid = !impl_->s.x_ref.empty() || impl_->s.x.empty();
+  // A state from another wall geometry (e.g. an analytic restart continued on meshes) has no mesh
+  // candidates: rebuild the lists then.
+  impl_->neighbours_valid = impl_->s.x_ref.size() == impl_->s.x.size() &&
+                            (!impl_->has_mesh || impl_->s.x_ref_wall.size() == impl_->s.x.size());
+  if (impl_->has_mesh && impl_->s.x_ref_wall.size() != impl_->s.x.size()) {
+    // Wall keys of another geometry mean other contacts: start the wall contacts afresh.
+    std::fill(impl_->s.wall_key.begin(), impl_->s.wall_key.end(), -1);
+    std::fill(impl_->s.wall_history.begin(), impl_->s.wall_history.end(), ContactHistory{});
+  }
   impl_->checkpoint = impl_->s;
   impl_->checkpoint_valid = true;
 }
@@ -580,8 +614,9 @@ void DemEngine::Step(std::int64_t steps) {
     m.max_radius = 0.0;
     for (double r : s.radius) m.max_radius = std::max(m.max_radius, r);
     m.BuildMeshGrid();
-    m.BuildNeighbours();
+    m.BuildNeighbours(s.wall_angle_rad);
   }
+  m.PrepareUniform();
   if (!m.checkpoint_valid) {
     m.checkpoint = s;
     m.checkpoint_valid = true;
@@ -591,22 +626,81 @@ void DemEngine::Step(std::int64_t steps) {
   const double half = 0.5 * dt;
   const Vec3 g = m.opt.gravity_m_s2;
   const double half_skin2 = 0.25 * m.opt.skin_m * m.opt.skin_m;
-  const double max_ratio_allowed = m.opt.max_overlap_ratio;
   const bool contain = m.opt.contain_radius_m > 0;
   const bool wall_spin_in_rolling = m.opt.wall_rotation_in_rolling;
   const int nw = static_cast<int>(m.walls.size());
-  bool stop = false;
-  std::int64_t done = 0;
+  const double omega = s.wall_omega_rad_s;
+  const Vec3 wall_spin{0.0, 0.0, wall_spin_in_rolling ? omega : 0.0};
+  const std::int64_t first_step = s.step;
+  const std::int64_t every = m.opt.checkpoint_every_steps;
+  std::int64_t completed = 0;     // steps whose bookkeeping is done
+  double completed_angle = s.wall_angle_rad;
+  const double start_wall = omp_get_wtime();
+  const double neighbour_before = m.timings.neighbour_s;
+  m.frames.resize(nt);
+  for (auto& q : m.scalars) q = {};
+
+  // Adds the per-thread scalars of step `k` (parity k & 1) to the state; master only.
+  auto bookkeep = [&](std::int64_t k, double angle) {
+    const int par = static_cast<int>(k & 1);
+    for (int t = 0; t < nt; ++t) {
+      const ThreadScalars& q = m.scalars[par * nt + t];
+      for (int idx = 0; idx < kMechanisms * kPartners; ++idx) s.dissipated_total_J[idx] += q.dissipated[idx];
+      for (int mech = 0; mech < kMechanisms; ++mech) s.wall_share_J[mech] += q.wall_share[mech];
+      s.input_work_J += q.input_work;
+      s.max_overlap_ratio = std::max(s.max_overlap_ratio, q.max_ratio);
+      s.max_wall_overlap_ratio = std::max(s.max_wall_overlap_ratio, q.max_ratio_wall);
+    }
+    ++s.step;
+    s.time_s = static_cast<double>(s.step) * dt;
+    s.wall_angle_rad = angle;
+    completed = k + 1;
+    completed_angle = angle;
+  };
+  // True when step k (parity k & 1) failed a check; same answer on every thread.
+  auto failed = [&](std::int64_t k) {
+    const int par = static_cast<int>(k & 1);
+    for (int t = 0; t < nt; ++t) {
+      const ThreadScalars& q = m.scalars[par * nt + t];
+      if (q.fail_particle >= 0 || q.max_ratio > m.opt.max_overlap_ratio ||
+          q.max_ratio_wall > m.opt.max_wall_overlap_ratio)
+        return true;
+    }
+    return false;
+  };
+  bool failure = false;
+  std::int64_t failed_step = -1;
 
 #pragma omp parallel num_threads(nt)
   {
     const int tid = omp_get_thread_num();
     ThreadForces& buf = m.buffers[tid];
-    ThreadScalars& sc = m.scalars[tid];
-    while (true) {
-      // ---- phase A: first half kick and drift (velocity Verlet) ----
+    Impl::WallFrame& wf = m.frames[tid];
+    double angle = s.wall_angle_rad;
+    double prev_angle = angle;
+    double t0 = 0.0, t1 = 0.0;
+    for (std::int64_t k = 0; k < steps; ++k) {
+      const int par = static_cast<int>(k & 1);
+      ThreadScalars& sc = m.scalars[par * nt + tid];
+      sc = {};  // read by everybody during step k + 1 only; see the notes in Step's comment
+      // A checkpoint needs the state at the end of step k - 1: all threads stop here.
+      if (k > 0 && every > 0 && (first_step + k) % every == 0) {
+#pragma omp barrier
+#pragma omp single
+        {
+          if (!failed(k - 1)) {
+            bookkeep(k - 1, prev_angle);
+            m.checkpoint = s;
+          }
+        }
+      }
+      // ---- phase A: first half kick and drift (velocity Verlet), same chunks as phase C ----
+      if (tid == 0) t0 = omp_get_wtime();
+      prev_angle = angle;
+      angle += omega * dt;
+      m.PrepareWalls(angle, wf);
       double max_disp2 = 0.0;
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait
       for (std::size_t i = 0; i < np; ++i) {
         const double im = 1.0 / s.mass[i];
         const double ii = 1.0 / s.inertia[i];
@@ -618,22 +712,30 @@ void DemEngine::Step(std::int64_t steps) {
         m.vp[i] = s.v[i] + half * a;  // estimate of the end-of-step velocity
         m.wp[i] = s.w[i] + half * al;
         max_disp2 = std::max(max_disp2, Norm2(s.x[i] - s.x_ref[i]));
+        if (m.has_mesh) max_disp2 = std::max(max_disp2, Norm2(RotateZ(s.x[i], wf.cos_a, -wf.sin_a) - s.x_ref_wall[i]));
       }
       sc.max_disp2 = max_disp2;
 #pragma omp barrier
+      // Everybody sees the previous step's checks and the displacements: same decisions.
+      if (k > 0 && failed(k - 1)) {
+        if (tid == 0) failed_step = k - 1;
+        break;
+      }
+      if (tid == 0 && k > 0 && completed < k) bookkeep(k - 1, prev_angle);
+      double worst = 0.0;
+      for (int t = 0; t < nt; ++t) worst = std::max(worst, m.scalars[par * nt + t].max_disp2);
+      if (worst > half_skin2) {
 #pragma omp single
-      {
-        s.wall_angle_rad += s.wall_omega_rad_s * dt;
-        double worst = 0.0;
-        for (int k = 0; k < nt; ++k) worst = std::max(worst, m.scalars[k].max_disp2);
-        bool rebuild = worst > half_skin2;
-        if (!rebuild && m.has_mesh) {
-          const double c = std::cos(s.wall_angle_rad), sn = std::sin(s.wall_angle_rad);
-          for (std::size_t i = 0; i < np && !rebuild; ++i)
-            rebuild = Norm2(RotateZ(s.x[i], c, -sn) - s.x_ref_wall[i]) > half_skin2;
+        {
+          const double ta = omp_get_wtime();
+          m.BuildNeighbours(angle);
+          m.timings.neighbour_s += omp_get_wtime() - ta;
         }
-        if (rebuild) m.BuildNeighbours();
-        m.PrepareWalls();
+      }
+      if (tid == 0) {
+        t1 = omp_get_wtime();
+        m.timings.integrate_s += t1 - t0;
+        t0 = t1;
       }
       // ---- phase B: particle-particle contacts into this thread's buffer ----
       const std::size_t npairs = s.pair_i.size();
@@ -645,24 +747,41 @@ void DemEngine::Step(std::int64_t steps) {
         const double dist2 = Norm2(d);
         const double rsum = s.radius[i] + s.radius[j];
         if (dist2 >= rsum * rsum) {
-          h = {};
+          if (h.overlap_m > 0.0) {
+            // The contact opened: the energy left in the tangential spring is lost (friction).
+            const double q = h.tangential_energy_J;
+            const double si = m.pp_const[s.material[i] * m.nm + s.material[j]].share_i;
+            sc.dissipated[HeatIndex(Mechanism::kSliding, Partner::kParticleParticle)] += q;
+            buf.heat[0][i] += si * q;
+            buf.heat[0][j] += (1.0 - si) * q;
+            h = {};
+          }
           continue;
         }
         const double dist = std::sqrt(dist2);
         const Vec3 nrm = (1.0 / dist) * d;
         const double delta = rsum - dist;
-        const double ratio = delta / std::min(s.radius[i], s.radius[j]);
+        const double ri = s.radius[i], rj = s.radius[j];
+        const double ratio = delta / std::min(ri, rj);
         if (ratio > sc.max_ratio) {
           sc.max_ratio = ratio;
           sc.max_ratio_particle = i;
         }
-        const double ai = s.radius[i] - 0.5 * delta, aj = s.radius[j] - 0.5 * delta;
+        const double ai = ri - 0.5 * delta, aj = rj - 0.5 * delta;
         const Vec3 vrel = m.vp[i] - m.vp[j] + Cross(ai * m.wp[i] + aj * m.wp[j], nrm);
-        const double r_eff = s.radius[i] * s.radius[j] / rsum;
-        const double m_eff = s.mass[i] * s.mass[j] / (s.mass[i] + s.mass[j]);
+        double r_eff, m_eff, sqrt_r_eff;
+        if (m.uniform) {
+          r_eff = m.uniform_r_eff;
+          m_eff = m.uniform_m_eff;
+          sqrt_r_eff = m.uniform_sqrt_r_eff;
+        } else {
+          r_eff = ri * rj / rsum;
+          m_eff = s.mass[i] * s.mass[j] / (s.mass[i] + s.mass[j]);
+          sqrt_r_eff = std::sqrt(r_eff);
+        }
         const ContactConst& c = m.pp_const[s.material[i] * m.nm + s.material[j]];
         Impl::KernelOut o;
-        m.Kernel(c, r_eff, m_eff, delta, nrm, vrel, h, o);
+        m.Kernel(c, sqrt_r_eff, m_eff, delta, nrm, vrel, h, o);
         buf.f[i] += o.force;
         buf.f[j] -= o.force;
         const Vec3 tq = Cross(nrm, o.ft);
@@ -674,7 +793,7 @@ void DemEngine::Step(std::int64_t steps) {
           const double s2 = Norm2(wrel);
           if (s2 > 0.0) {
             const double sp = std::sqrt(s2);
-            const double lever = m.lever_min ? std::min(s.radius[i], s.radius[j]) : r_eff;
+            const double lever = m.lever_min ? std::min(ri, rj) : r_eff;
             double mr = c.mu_r * lever * o.fn;  // Ai et al. 2011 model A
             // Cap: the torque may stop but not reverse the relative rotation within a step.
             const double cap = sp / (dt * (1.0 / s.inertia[i] + 1.0 / s.inertia[j]));
@@ -685,11 +804,9 @@ void DemEngine::Step(std::int64_t steps) {
             d_roll = mr * sp * dt;
           }
         }
-        const int pp = static_cast<int>(Partner::kParticleParticle);
         sc.dissipated[HeatIndex(Mechanism::kSliding, Partner::kParticleParticle)] += o.d_slide;
         sc.dissipated[HeatIndex(Mechanism::kRolling, Partner::kParticleParticle)] += d_roll;
         sc.dissipated[HeatIndex(Mechanism::kViscous, Partner::kParticleParticle)] += o.d_vis;
-        (void)pp;
         const double si = c.share_i, sj = 1.0 - c.share_i;
         buf.heat[0][i] += si * o.d_slide;
         buf.heat[0][j] += sj * o.d_slide;
@@ -698,55 +815,77 @@ void DemEngine::Step(std::int64_t steps) {
         buf.heat[2][i] += si * o.d_vis;
         buf.heat[2][j] += sj * o.d_vis;
       }
-      // ---- phase C: reduce, walls, second half kick, checks ----
-      const double omega = s.wall_omega_rad_s;
-      const Vec3 wall_spin{0.0, 0.0, wall_spin_in_rolling ? omega : 0.0};
-#pragma omp for schedule(static)
+      if (tid == 0) {
+        t1 = omp_get_wtime();
+        m.timings.pair_s += t1 - t0;
+        t0 = t1;
+      }
+      // ---- phase C: reduce, walls, second half kick, checks (no barrier after: phase A of
+      // the next step touches only this thread's particles) ----
+#pragma omp for schedule(static) nowait
       for (std::size_t i = 0; i < np; ++i) {
         Vec3 f = s.mass[i] * g;
         Vec3 t{};
-        for (int k = 0; k < nt; ++k) {
-          ThreadForces& b = m.buffers[k];
-          f += b.f[i];
-          t += b.t[i];
-          b.f[i] = {};
-          b.t[i] = {};
+        for (int b = 0; b < nt; ++b) {
+          ThreadForces& tb = m.buffers[b];
+          f += tb.f[i];
+          t += tb.t[i];
+          tb.f[i] = {};
+          tb.t[i] = {};
           for (int mech = 0; mech < kMechanisms; ++mech) {
-            const double q = b.heat[mech][i];
+            const double q = tb.heat[mech][i];
             if (q != 0.0) {
               s.heat_J[HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleParticle)][i] += q;
               s.dissipated_J[i] += q;
-              b.heat[mech][i] = 0.0;
+              tb.heat[mech][i] = 0.0;
             }
           }
         }
-        // Wall contacts with history slots.
+        // Wall contacts with history slots (keys contiguous from slot 0).
         WallHit hits[kWallSlots];
-        const int nh = nw > 0 ? m.FindWallHits(i, hits, kWallSlots) : 0;
+        const int nh = nw > 0 ? m.FindWallHits(i, wf, hits, kWallSlots) : 0;
         std::int64_t* keys = &s.wall_key[i * kWallSlots];
         ContactHistory* hist = &s.wall_history[i * kWallSlots];
+        int old_count = 0;
+        while (old_count < kWallSlots && keys[old_count] >= 0) ++old_count;
         ContactHistory new_hist[kWallSlots];
-        for (int k = 0; k < nh; ++k) {
-          for (int slot = 0; slot < kWallSlots; ++slot)
-            if (keys[slot] == hits[k].key) {
-              new_hist[k] = hist[slot];
+        bool matched[kWallSlots] = {};
+        bool found[kWallSlots] = {};
+        for (int k2 = 0; k2 < nh; ++k2) {
+          for (int slot = 0; slot < old_count; ++slot)
+            if (keys[slot] == hits[k2].key) {
+              new_hist[k2] = hist[slot];
+              matched[slot] = found[k2] = true;
+              break;
+            }
+        }
+        // A contact that moved onto a neighbouring triangle of the same mesh keeps its history
+        // (tangential spring and stick/slip state), or a sliding particle would regain static
+        // friction at every facet.
+        for (int k2 = 0; k2 < nh; ++k2) {
+          if (found[k2]) continue;
+          for (int slot = 0; slot < old_count; ++slot)
+            if (!matched[slot] && (keys[slot] >> kKeyShift) == hits[k2].wall) {
+              new_hist[k2] = hist[slot];
+              matched[slot] = found[k2] = true;
               break;
             }
         }
         const double ri = s.radius[i];
-        for (int k = 0; k < nh; ++k) {
-          const WallHit& hit = hits[k];
+        const double sqrt_ri = std::sqrt(ri);
+        for (int k2 = 0; k2 < nh; ++k2) {
+          const WallHit& hit = hits[k2];
           const double ratio = hit.overlap / ri;
-          if (ratio > sc.max_ratio) {
-            sc.max_ratio = ratio;
-            sc.max_ratio_particle = static_cast<int>(i);
+          if (ratio > sc.max_ratio_wall) {
+            sc.max_ratio_wall = ratio;
+            sc.max_ratio_particle_wall = static_cast<int>(i);
           }
           const double arm = ri - hit.overlap;
           const Vec3 vw{-omega * hit.point.y, omega * hit.point.x, 0.0};  // wall surface velocity
           const Vec3 vrel = m.vp[i] + arm * Cross(m.wp[i], hit.normal) - vw;
           const ContactConst& c = m.pw_const[s.material[i] * nw + hit.wall];
           Impl::KernelOut o;
-          m.Kernel(c, ri, s.mass[i], hit.overlap, hit.normal, vrel, new_hist[k], o);
+          m.Kernel(c, sqrt_ri, s.mass[i], hit.overlap, hit.normal, vrel, new_hist[k2], o);
           f += o.force;
           t += arm * Cross(hit.normal, o.ft);
           sc.input_work += Dot(o.force, vw) * dt;
@@ -776,14 +915,25 @@ void DemEngine::Step(std::int64_t steps) {
             sc.wall_share[mech] += sw * dd[mech];
           }
         }
-        for (int slot = 0; slot < kWallSlots; ++slot) {
-          if (slot < nh) {
-            keys[slot] = hits[slot].key;
-            hist[slot] = new_hist[slot];
-          } else {
-            keys[slot] = -1;
-            hist[slot] = {};
-          }
+        // Slots of contacts that opened: their tangential spring energy is lost (friction).
+        for (int slot = 0; slot < old_count; ++slot) {
+          if (matched[slot] || hist[slot].overlap_m <= 0.0) continue;
+          const double q = hist[slot].tangential_energy_J;
+          const int wall = static_cast<int>(keys[slot] >> kKeyShift);
+          const double share = m.pw_const[s.material[i] * nw + wall].share_i;
+          const int idx = HeatIndex(Mechanism::kSliding, Partner::kParticleWall);
+          sc.dissipated[idx] += q;
+          s.heat_J[idx][i] += share * q;
+          s.dissipated_J[i] += share * q;
+          sc.wall_share[0] += (1.0 - share) * q;
+        }
+        for (int slot = 0; slot < nh; ++slot) {
+          keys[slot] = hits[slot].key;
+          hist[slot] = new_hist[slot];
+        }
+        for (int slot = nh; slot < old_count; ++slot) {
+          keys[slot] = -1;
+          hist[slot] = {};
         }
         s.f[i] = f;
         s.t[i] = t;
@@ -806,61 +956,52 @@ void DemEngine::Step(std::int64_t steps) {
           }
         }
       }
-      // implicit barrier: every particle done
-#pragma omp single
-      {
-        ++s.step;
-        s.time_s = static_cast<double>(s.step) * dt;
-        int fail_particle = -1, fail_cause = 0;
-        double worst_ratio = 0.0;
-        int worst_particle = -1;
-        for (int k = 0; k < nt; ++k) {
-          ThreadScalars& q = m.scalars[k];
-          for (int idx = 0; idx < kMechanisms * kPartners; ++idx) {
-            s.dissipated_total_J[idx] += q.dissipated[idx];
-            q.dissipated[idx] = 0.0;
-          }
-          for (int mech = 0; mech < kMechanisms; ++mech) {
-            s.wall_share_J[mech] += q.wall_share[mech];
-            q.wall_share[mech] = 0.0;
-          }
-          s.input_work_J += q.input_work;
-          q.input_work = 0.0;
-          if (q.max_ratio > worst_ratio) {
-            worst_ratio = q.max_ratio;
-            worst_particle = q.max_ratio_particle;
-          }
-          q.max_ratio = 0.0;
-          if (q.fail_particle >= 0 && (fail_particle < 0 || q.fail_particle < fail_particle)) {
-            fail_particle = q.fail_particle;
-            fail_cause = q.fail_cause;
-          }
-          q.fail_particle = -1;
-        }
-        s.max_overlap_ratio = std::max(s.max_overlap_ratio, worst_ratio);
-        if (fail_particle < 0 && worst_ratio > max_ratio_allowed) {
-          fail_particle = worst_particle;
-          fail_cause = 3;
-        }
-        ++done;
-        if (fail_particle >= 0) {
-          stop = true;
-          m.scalars[0].fail_particle = fail_particle;
-          m.scalars[0].fail_cause = fail_cause;
-          m.scalars[0].max_ratio = worst_ratio;
-        } else {
-          if (m.opt.checkpoint_every_steps > 0 && s.step % m.opt.checkpoint_every_steps == 0) m.checkpoint = s;
-          if (done >= steps) stop = true;
-        }
+      if (tid == 0) {
+        t1 = omp_get_wtime();
+        m.timings.particle_s += t1 - t0;
       }
-      if (stop) break;
+    }
+#pragma omp barrier
+#pragma omp single
+    {
+      // The last step (or the failing one) is checked and booked here.
+      const std::int64_t last = failed_step >= 0 ? failed_step : steps - 1;
+      if (failed_step < 0 && failed(last)) failed_step = last;
+      if (completed <= last) bookkeep(last, failed_step >= 0 && failed_step < steps - 1 ? prev_angle : angle);
+      failure = failed_step >= 0;
     }
   }
-  if (m.scalars[0].fail_particle >= 0) {
-    const int p = m.scalars[0].fail_particle;
-    const int cause = m.scalars[0].fail_cause;
-    const double ratio = m.scalars[0].max_ratio;
-    m.scalars[0].fail_particle = -1;
+  (void)completed_angle;
+  m.timings.total_s += omp_get_wtime() - start_wall;
+  // The master's phase-A window contains the rebuilds done in the single section.
+  m.timings.integrate_s -= m.timings.neighbour_s - neighbour_before;
+  if (failure) {
+    const int par = static_cast<int>(failed_step & 1);
+    int p = -1, cause = 0;
+    double ratio = 0.0, limit = 0.0;
+    bool wall = false;
+    for (int t = 0; t < nt && p < 0; ++t) {
+      const ThreadScalars& q = m.scalars[par * nt + t];
+      if (q.fail_particle >= 0) {
+        p = q.fail_particle;
+        cause = q.fail_cause;
+      }
+    }
+    for (int t = 0; t < nt && p < 0; ++t) {
+      const ThreadScalars& q = m.scalars[par * nt + t];
+      if (q.max_ratio > m.opt.max_overlap_ratio) {
+        p = q.max_ratio_particle;
+        cause = 3;
+        ratio = q.max_ratio;
+        limit = m.opt.max_overlap_ratio;
+      } else if (q.max_ratio_wall > m.opt.max_wall_overlap_ratio) {
+        p = q.max_ratio_particle_wall;
+        cause = 3;
+        ratio = q.max_ratio_wall;
+        limit = m.opt.max_wall_overlap_ratio;
+        wall = true;
+      }
+    }
     std::string what;
     std::string cause_name;
     const Vec3 x = s.x[p];
@@ -875,9 +1016,9 @@ void DemEngine::Step(std::int64_t steps) {
                          m.opt.contain_z_max_m);
     } else {
       cause_name = "overlap";
-      what = fmt::format("overlap {:.3g} % of its radius exceeds the limit {:.3g} % (time step too large or "
-                         "stiffness too low)",
-                         100.0 * ratio, 100.0 * max_ratio_allowed);
+      what = fmt::format("has a {} overlap of {:.3g} % of its radius, above the limit {:.3g} % (time step too "
+                         "large or stiffness too low)",
+                         wall ? "particle-wall" : "particle-particle", 100.0 * ratio, 100.0 * limit);
     }
     throw BlowUpError(fmt::format("DEM blow-up at step {} (t = {:.9g} s): particle {} {}; the last good state is "
                                   "from step {}",
@@ -907,8 +1048,7 @@ double SpringEnergy(const ContactConst& c, double r_eff, const ContactHistory& h
   if (h.overlap_m <= 0.0) return 0.0;
   const double sqrt_rd = std::sqrt(r_eff * h.overlap_m);
   const double normal = (8.0 / 15.0) * c.e_star * sqrt_rd * h.overlap_m * h.overlap_m;  // (2/5) F delta
-  const double kt = 8.0 * c.g_star * sqrt_rd;
-  return normal + Norm2(h.tangential_force_N) / (2.0 * kt);
+  return normal + h.tangential_energy_J;
 }
 }  // namespace
 
@@ -943,6 +1083,7 @@ void DemEngine::ResetLedger() {
   s.initial_mechanical_J = KineticEnergy() + PotentialEnergy() + ElasticEnergy();
   s.frame_start_time_s = s.time_s;
   s.max_overlap_ratio = 0.0;
+  s.max_wall_overlap_ratio = 0.0;
 }
 
 void DemEngine::ResetClock() {
@@ -1017,6 +1158,8 @@ void DemEngine::TakeFrame(ContactFrame* frame) {
   for (std::size_t i = 0; i < s.x.size(); ++i) frame->speed_m_s[i] = static_cast<float>(Norm(s.v[i]));
   s.frame_start_time_s = s.time_s;
 }
+
+const EngineTimings& DemEngine::timings() const { return impl_->timings; }
 
 double DemEngine::RayleighStep() const {
   const auto& s = impl_->s;

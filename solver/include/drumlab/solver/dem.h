@@ -91,13 +91,16 @@ struct MechanicsSummary {
   // Time averages over the samples of the time series (all of them, or the last half when the
   // run is long enough to drop the transient).
   double dynamic_angle_of_repose_deg = 0.0;
+  double centre_of_mass_angle_deg = 0.0;
+  double surface_curvature_deg = 0.0;
   double fraction_in_flight = 0.0;
   double froude_number = 0.0;
   std::string regime;
   double critical_time_step_s = 0.0;  // min(Rayleigh, Hertz)
   double time_step_s = 0.0;
   double mean_contacts_per_particle = 0.0;
-  double max_overlap_ratio = 0.0;     // largest overlap / radius seen
+  double max_overlap_ratio = 0.0;       // largest particle-particle overlap / radius seen
+  double max_wall_overlap_ratio = 0.0;  // largest particle-wall overlap / radius seen
   std::int64_t neighbour_rebuilds = 0;
   TimingBreakdown timing;
 };

@@ -33,7 +33,8 @@ struct EngineOptions {
   std::string rolling_lever_arm = "min_radius";  // min(R_i, R_j) (Kratos), or "effective_radius"
   std::string partition = "equal";          // heat share 0.5, or "conductivity" k_i/(k_i + k_j)
   double skin_m = 0.0008;
-  double max_overlap_ratio = 0.05;          // blow-up when an overlap exceeds this fraction of R
+  double max_overlap_ratio = 0.05;          // blow-up: particle-particle overlap above this fraction of R
+  double max_wall_overlap_ratio = 0.05;     // blow-up: particle-wall overlap above this fraction of R
   PairCoefficients particle_particle;
   PairCoefficients particle_wall;
   std::vector<Material> materials;          // indexed by particle and wall material ids
@@ -77,6 +78,7 @@ class BlowUpError : public RuntimeFailure {
 struct ContactHistory {
   Vec3 tangential_force_N;
   double overlap_m = 0.0;  // 0 when not in contact
+  double tangential_energy_J = 0.0;  // |F_t|^2 / (2 K_t) stored in the spring
   std::uint8_t sliding = 0;
 };
 
@@ -108,10 +110,20 @@ struct EngineState {
   std::array<std::vector<double>, kMechanisms * kPartners> heat_J;
   std::array<double, kMechanisms> wall_share_J{};
   double frame_start_time_s = 0.0;
-  double max_overlap_ratio = 0.0;  // largest seen since the last ledger reset
+  double max_overlap_ratio = 0.0;       // largest particle-particle overlap / R since the ledger reset
+  double max_wall_overlap_ratio = 0.0;  // largest particle-wall overlap / R since the ledger reset
 };
 
 inline constexpr int kWallSlots = 8;
+
+// Wall-clock time spent by the master thread in each phase of Step.
+struct EngineTimings {
+  double neighbour_s = 0.0;   // cell list, Verlet list, history carry-over, mesh candidates
+  double pair_s = 0.0;        // particle-particle contacts
+  double particle_s = 0.0;    // reduction, wall contacts, second half kick, checks
+  double integrate_s = 0.0;   // first half kick and drift
+  double total_s = 0.0;
+};
 
 class DemEngine {
  public:
@@ -158,6 +170,7 @@ class DemEngine {
 
   // Critical steps: Rayleigh of the smallest particle and Hertz at `speed` for the softest pair.
   double RayleighStep() const;
+  const EngineTimings& timings() const;
 
   struct Impl;
 

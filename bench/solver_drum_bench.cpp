@@ -1,0 +1,105 @@
+// The paper's drum (800 steel spheres, 55 rpm, dt 1e-5 s): fill and settle, then time the
+// rotation and print particle-steps per second.
+//
+//   solver_drum_bench [--particles N] [--rpm R] [--time S] [--threads T] [--settled FILE]
+//                     [--geometry analytic|stl] [--summary]
+// --settled FILE stores the settled bed on the first run and reuses it afterwards.
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "drumlab/core/progress.h"
+#include "drumlab/solver/dem.h"
+#include "drumlab/solver/stl.h"
+
+int main(int argc, char** argv) {
+  using namespace drumlab::solver;
+  SimulationConfig c;
+  c.drum.rpm = 55.0;
+  c.particles.count = 800;
+  c.run.threads = 2;
+  double time_s = 0.5;
+  double warm_s = 0.2;
+  std::string settled;
+  bool summary = false;
+  std::string out_dir;
+  std::vector<std::string> sets;
+  for (int k = 1; k < argc; ++k) {
+    const std::string a = argv[k];
+    auto next = [&]() -> std::string {
+      if (k + 1 >= argc) {
+        std::fprintf(stderr, "%s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++k];
+    };
+    if (a == "--particles") c.particles.count = std::stoi(next());
+    else if (a == "--rpm") c.drum.rpm = std::stod(next());
+    else if (a == "--time") time_s = std::stod(next());
+    else if (a == "--warmup") warm_s = std::stod(next());
+    else if (a == "--threads") c.run.threads = std::stoi(next());
+    else if (a == "--settled") settled = next();
+    else if (a == "--geometry") c.drum.geometry = next();
+    else if (a == "--summary") summary = true;
+    else if (a == "--out") out_dir = next();
+    else if (a == "--set") sets.push_back(next());
+    else if (a == "--max-overlap") c.run.max_overlap_ratio = c.run.max_wall_overlap_ratio = std::stod(next());
+    else {
+      std::fprintf(stderr, "unknown option %s\n", a.c_str());
+      return 2;
+    }
+  }
+  if (!sets.empty()) {
+    // Overrides in the config syntax, applied on top of the options above.
+    drumlab::config::Document doc = drumlab::config::Document::FromString(ToToml(c), "bench");
+    doc.Override(sets);
+    c = LoadSimulationConfig(doc);
+  }
+  if (c.drum.geometry == "stl") {
+    const auto dir = std::filesystem::temp_directory_path() / "drumlab_bench_stl";
+    std::filesystem::create_directories(dir);
+    const auto meshes = MakeDrumMeshes(c.drum.inner_diameter_m, c.drum.depth_m, 360);
+    const char* names[3] = {"ring.stl", "back.stl", "front.stl"};
+    for (int k = 0; k < 3; ++k) {
+      WriteStlBinary(dir / names[k], meshes[k]);
+      c.drum.stl_files.push_back((dir / names[k]).string());
+    }
+    c.drum.stl_materials = {c.drum.ring.material, c.drum.back_wall.material, c.drum.front_wall.material};
+  }
+  c.run.log_every_steps = 1000000000;
+  drumlab::Progress::SetQuiet(true);
+  spdlog::set_level(spdlog::level::warn);
+  try {
+    DemSimulation sim = [&]() {
+      if (!settled.empty() && std::filesystem::exists(settled)) return DemSimulation::FromRestart(c, settled);
+      DemSimulation s(c);
+      s.FillAndSettle();
+      if (!settled.empty()) s.SaveRestart(settled);
+      return s;
+    }();
+    if (!out_dir.empty()) sim.SetOutputDirectory(out_dir);
+    sim.Advance(warm_s);  // develop the flow before timing
+    const MechanicsSummary before = sim.Summary();
+    sim.Advance(time_s);
+    const MechanicsSummary after = sim.Summary();
+    const double steps = static_cast<double>(after.steps - before.steps);
+    const double wall = after.wall_time_s - before.wall_time_s;
+    const double rate = steps * after.particles / wall;
+    std::printf("drumlab particles=%d rpm=%g dt=%g threads=%d geometry=%s steps=%.0f wall_s=%.3f "
+                "particle_steps_per_s=%.4g contacts_per_particle=%.2f regime=%s\n",
+                after.particles, c.drum.rpm, c.run.time_step_s, c.run.threads, c.drum.geometry.c_str(), steps, wall,
+                rate, after.mean_contacts_per_particle, after.regime.c_str());
+    std::printf("timing_s neighbour=%.3f forces=%.3f integrate=%.3f output=%.3f\n", after.timing.neighbour_s,
+                after.timing.forces_s, after.timing.integrate_s, after.timing.output_s);
+    if (summary) std::printf("%s\n", ToJson(after).dump(2).c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,49 @@
+// Snapshot writer (H5MD-like HDF5 + XDMF sidecar) and restart I/O of the engine state.
+#ifndef DRUMLAB_SOLVER_SRC_DEM_OUTPUT_H_
+#define DRUMLAB_SOLVER_SRC_DEM_OUTPUT_H_
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "drumlab/h5/h5.h"
+#include "drumlab/solver/engine.h"
+
+namespace drumlab::solver::internal {
+
+// /particles/all/<field>/{value [T, N(, 3)], step [T], time [T]} plus /particles/all/radius and
+// /particles/all/material (time independent), and <file>.xdmf beside it (Temporal collection of
+// Polyvertex grids with hyperslab references) for ParaView.
+class SnapshotWriter {
+ public:
+  SnapshotWriter(const std::filesystem::path& h5_path, const EngineState& state);
+  struct Field {
+    std::string name;
+    std::string unit;
+    std::vector<double> values;  // N (scalar) or 3N (vector)
+  };
+  void Write(std::int64_t step, double time_s, const std::vector<Field>& fields);
+  std::size_t count() const { return times_.size(); }
+
+ private:
+  void WriteXdmf() const;
+  std::filesystem::path path_;
+  h5::File file_;
+  std::size_t n_;
+  struct Series {
+    std::string name;
+    int components;
+    std::unique_ptr<h5::AppendableDataset> value, step, time;
+  };
+  std::vector<Series> series_;
+  std::vector<double> times_;
+};
+
+void WriteEngineState(h5::Group& group, const EngineState& s);
+EngineState ReadEngineState(const h5::Group& group);
+
+}  // namespace drumlab::solver::internal
+
+#endif  // DRUMLAB_SOLVER_SRC_DEM_OUTPUT_H_
