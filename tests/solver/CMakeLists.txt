@@ -9,3 +9,5 @@ foreach(name contact_law_test dem_mechanics_test dem_drum_test)
 endforeach()
 # Heat generation through the DEM engine's frames into the thermal model.
 drumlab_add_test(solver_thermal_generation_test SOURCES thermal_generation_test.cpp LIBS drumlab::solver drumlab::core drumlab::h5)
+# solver::Run end to end on a tiny bed.
+drumlab_add_test(solver_thermal_run_test SOURCES thermal_run_test.cpp LIBS drumlab::solver drumlab::core drumlab::h5)

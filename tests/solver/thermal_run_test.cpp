@@ -1,0 +1,142 @@
+// solver::Run end to end on a tiny bed: files, summary keys, heat = lambda x dissipated, reuse of
+// the stored window without new mechanics, and option validation.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "drumlab/core/curves.h"
+#include "drumlab/core/errors.h"
+#include "drumlab/core/progress.h"
+#include "drumlab/solver/run.h"
+
+namespace drumlab::solver {
+namespace {
+
+SimulationConfig Tiny(const std::string& mode) {
+  SimulationConfig c;
+  c.particles.count = 24;
+  c.drum.rpm = 55.0;
+  c.run.threads = 1;
+  c.run.time_step_s = 2e-5;
+  c.run.settle_max_s = 0.15;
+  c.run.duration_s = 30.0;
+  c.run.log_every_steps = 1000000;
+  c.thermal.mode = mode;
+  c.thermal.lambda = 0.19;
+  c.thermal.window_start_s = 0.1;
+  c.thermal.window_length_s = 0.1;
+  c.thermal.sample_interval_s = 0.002;
+  c.thermal.replay_step_s = 0.02;
+  c.thermal.output_interval_s = 5.0;
+  return c;
+}
+
+std::filesystem::path OutDir(const std::string& name) {
+  const auto dir = std::filesystem::path(DRUMLAB_BINARY_DIR) / "tests" / ("thermal_run_" + name);
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+nlohmann::json ReadJson(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+TEST(ThermalRun, ReplayWritesEverythingAndHeatIsLambdaTimesDissipation) {
+  Progress::SetQuiet(true);
+  RunOptions o;
+  o.config = Tiny("replay");
+  o.out_dir = OutDir("replay");
+  RunSummary s;
+  solver::Run(o, &s);
+  EXPECT_TRUE(s.ran_mechanics);
+  EXPECT_EQ(s.thermal_mode, "replay");
+  for (const char* f : {"summary.json", "results.h5", "curve.csv", "config.toml"}) {
+    EXPECT_TRUE(std::filesystem::exists(o.out_dir / f)) << f;
+  }
+  const nlohmann::json j = ReadJson(o.out_dir / "summary.json");
+  EXPECT_EQ(j["thermal_mode"], "replay");
+  ASSERT_TRUE(j.contains("dissipated_J"));
+  ASSERT_TRUE(j.contains("heat_generated_J"));
+  double total = 0.0;
+  for (const char* m : kMechanismNames) {
+    for (const char* p : kPartnerNames) {
+      const double d = j["dissipated_J"][m][p];
+      const double h = j["heat_generated_J"][m][p];
+      EXPECT_NEAR(h, 0.19 * d, 1e-6 * std::abs(d) + 1e-15) << m << " " << p;
+      total += d;
+    }
+  }
+  ASSERT_GT(total, 0.0);
+  EXPECT_GT(j["mean_temperature_rise_K"].get<double>(), 0.0);
+  EXPECT_NEAR(j["thermal"]["duration_s"].get<double>(), 30.0, 1e-6);
+  EXPECT_NEAR(j["thermal"]["heat_balance_J"]["residual_J"].get<double>(), 0.0, 1e-9);
+  EXPECT_TRUE(j.contains("version"));
+  const auto curves = ReadCurvesCsv(o.out_dir / "curve.csv");
+  ASSERT_EQ(curves.size(), 1u);
+  EXPECT_EQ(curves[0].condition, "rpm55_n24");
+  EXPECT_NEAR(curves[0].temperature_rise_K.back(), s.mean_temperature_rise_K, 1e-8);
+  EXPECT_NEAR(curves[0].time_s.back(), 30.0, 1e-6);
+
+  // The stored window reproduces the replay without mechanics, and serves lumped mode.
+  RunOptions again;
+  again.config = Tiny("replay");
+  again.window_from = o.out_dir / "results.h5";
+  again.out_dir = OutDir("replay_again");
+  RunSummary s2;
+  solver::Run(again, &s2);
+  EXPECT_FALSE(s2.ran_mechanics);
+  EXPECT_NEAR(s2.mean_temperature_rise_K, s.mean_temperature_rise_K, 1e-12 + 1e-9 * s.mean_temperature_rise_K);
+  again.config.thermal.mode = "lumped";
+  again.out_dir = OutDir("lumped_again");
+  RunSummary s3;
+  solver::Run(again, &s3);
+  EXPECT_EQ(s3.thermal_mode, "lumped");
+  EXPECT_NEAR(s3.mean_temperature_rise_K / s.mean_temperature_rise_K, 1.0, 0.1);
+  // lambda from the stored parts: the lambda = 1 part scales.
+  EXPECT_NEAR(s.curve.MeanRise(s.curve.time_s.size() - 1, 1.0) * 0.19, s.mean_temperature_rise_K, 1e-12);
+}
+
+TEST(ThermalRun, DirectModeAndMechanicsOnly) {
+  Progress::SetQuiet(true);
+  RunOptions o;
+  o.config = Tiny("direct");
+  o.config.run.duration_s = 0.1;
+  o.config.thermal.output_interval_s = 0.05;
+  RunSummary s;
+  solver::Run(o, &s);
+  EXPECT_EQ(s.thermal_mode, "direct");
+  EXPECT_NEAR(s.curve.time_s.back(), 0.1, 1e-9);
+  EXPECT_NEAR(s.curve.Balance(1.0).generated_absorbed_J, [&] {
+    double a = 0.0;
+    for (double x : s.heat.absorbed_J) a += x;
+    return a;
+  }(), 1e-9);
+  RunOptions m = o;
+  m.config.thermal.enabled = false;
+  RunSummary sm;
+  solver::Run(m, &sm);
+  EXPECT_EQ(sm.thermal_mode, "off");
+  EXPECT_TRUE(sm.curve.time_s.empty());
+}
+
+TEST(ThermalRun, InvalidOptionsAreRefusedWithAReason) {
+  RunOptions o;
+  o.config = Tiny("replay");
+  o.config.thermal.replay_step_s = 0.003;  // not a multiple of 0.002
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("replay_step_s"), std::string::npos) << why;
+  o.config = Tiny("direct");
+  o.window_from = "some.h5";
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("direct"), std::string::npos) << why;
+  RunSummary s;
+  EXPECT_THROW(solver::Run(o, &s), UsageError);
+}
+
+}  // namespace
+}  // namespace drumlab::solver
