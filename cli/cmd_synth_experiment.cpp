@@ -1,10 +1,114 @@
+// drumlab synth experiment TRUTH.toml --out DIR [--set k=v]... [--store DIR] [--mode replay|lumped]
+// A synthetic experiment with effects the calibrated model is not told about (issue 7 item 4):
+// DIR/curves.csv (five repeats per condition), DIR/truth.json, DIR/drum.toml (the truth with
+// every effect off) and DIR/job.toml, so that `drumlab diagnose DIR/job.toml --out D` runs as is.
+#include <iostream>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
 #include "commands.h"
+#include "drumlab/calibration/solver_model.h"
+#include "drumlab/calibration/synth.h"
+#include "drumlab/core/config.h"
+#include "drumlab/core/curves.h"
+#include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
+#include "drumlab/core/run_info.h"
+#include "drumlab/solver/config.h"
 
 namespace drumlab::cli {
 
+namespace {
+
+struct SynthExperimentArgs {
+  ConfigArgs config;
+  std::string store_dir;
+  std::string mode;
+};
+
+int RunSynthExperiment(const SynthExperimentArgs& args) {
+  using namespace calibration;
+  if (args.config.out_dir.empty()) throw UsageError("synth experiment: --out DIR is required");
+  const std::filesystem::path out = args.config.out_dir;
+  config::Document doc = config::Document::FromFile(args.config.config_path);
+  doc.Override(args.config.overrides);
+  solver::SimulationConfig truth = solver::LoadSimulationConfig(doc, {"synth", "calibration", "diagnosis"});
+  SynthSpec spec;
+  config::Loader loader(doc);
+  loader.Section("synth", spec);
+  for (const char* s : {"drum", "particles", "materials", "contact", "run", "thermal", "effects", "output",
+                        "calibration", "diagnosis"}) {
+    loader.Ignore(s);
+  }
+  loader.Finish();
+
+  const std::filesystem::path store = args.store_dir.empty() ? out / "mechanics" : std::filesystem::path(args.store_dir);
+  const std::string mode = !args.mode.empty() ? args.mode
+                           : (truth.thermal.mode == "lumped" || truth.thermal.mode == "replay") ? truth.thermal.mode
+                                                                                                 : "replay";
+  DemMechanicsSource source(store, truth.run.threads);
+  SolverForwardModel model(truth, &source, mode);
+  std::vector<std::vector<double>> truth_K;
+  const std::vector<ExperimentCurve> curves =
+      SynthesizeCurves(spec, model, {}, truth.effects, truth.thermal.lambda, &truth_K);
+  if (spec.frames) {
+    spdlog::warn("synth.frames = true: rendering through the thermography module is not wired into `synth "
+                 "experiment` yet; the curves are written directly");
+  }
+  WriteCurvesCsv(out / "curves.csv", curves);
+  solver::SimulationConfig baseline = truth;
+  baseline.effects = solver::EffectsConfig{};  // the calibrated model is not told about any effect
+  WriteFileAtomically(out / "drum.toml", "# Baseline drum config of the synthetic experiment: every effect off.\n" +
+                                             solver::ToToml(baseline));
+  WriteFileAtomically(out / "job.toml", SynthJobToml(curves, "curves.csv", "drum.toml"));
+  nlohmann::json t;
+  t["lambda"] = truth.thermal.lambda;
+  solver::EffectsConfig effects = truth.effects;
+  t["effects_toml"] = config::ToToml(effects, "effects");
+  t["thermal_mode"] = mode;
+  t["mechanics_store"] = store.string();
+  nlohmann::json conditions = nlohmann::json::object();
+  for (std::size_t c = 0; c < curves.size(); ++c) {
+    conditions[curves[c].condition] = {{"rpm", curves[c].rpm},
+                                       {"particles", curves[c].particles},
+                                       {"time_s", curves[c].time_s},
+                                       {"truth_rise_K", truth_K[c]},
+                                       {"mean_rise_K", curves[c].temperature_rise_K},
+                                       {"std_K", curves[c].std_K}};
+  }
+  t["conditions"] = conditions;
+  t["spread"] = {{"repeats", spec.repeats},
+                 {"repeat_gain_spread", spec.repeat_gain_spread},
+                 {"noise_K", spec.noise_K},
+                 {"seed", spec.seed}};
+  t["frames"] = false;
+  WriteJsonAtomically(out / "truth.json", t);
+  nlohmann::json s;
+  s["curves"] = "curves.csv";
+  s["job"] = "job.toml";
+  s["truth"] = "truth.json";
+  s["conditions"] = curves.size();
+  s["metadata"] = RunMetadata();
+  WriteJsonAtomically(out / "summary.json", s);
+  std::cout << "synthetic experiment of " << curves.size() << " conditions x " << spec.repeats << " repeats in "
+            << out.string() << "\nnext: drumlab diagnose " << (out / "job.toml").string() << " --out "
+            << (out / "diagnosis").string() << "\n";
+  return 0;
+}
+
+}  // namespace
+
 void AddSynthExperiment(CLI::App& synth, Action& action) {
-  auto* app = synth.add_subcommand("experiment", "make a synthetic experiment with withheld effects and its calibration job");
-  app->callback([&action] { action = [] { return NotYetAvailable("synth experiment", "issue 7"); }; });
+  auto* app = synth.add_subcommand("experiment",
+                                   "make a synthetic experiment with withheld effects and its calibration job");
+  auto args = std::make_shared<SynthExperimentArgs>();
+  AddConfigOptions(*app, args->config);
+  app->add_option("--store", args->store_dir, "stored mechanics (default: DIR/mechanics)");
+  app->add_option("--mode", args->mode, "thermal model of the truth: replay or lumped (default: the config's)")
+      ->check(CLI::IsMember({"replay", "lumped"}));
+  app->callback([&action, args] { action = [args] { return RunSynthExperiment(*args); }; });
 }
 
 }  // namespace drumlab::cli

@@ -90,8 +90,10 @@ class Evaluator {
     }
     Entry entry;
     if (options_.runner != nullptr) {
-      auto records = options_.runner->Run(problem_, {x}, options_.failure_penalty);
+      std::vector<std::vector<ConditionResponse>> rs;
+      auto records = options_.runner->Run(problem_, {x}, options_.failure_penalty, &rs);
       entry.record = records.at(0);
+      if (!rs.empty()) entry.responses = std::move(rs[0]);
     } else {
       entry = EvaluateEntry(problem_, x, threads, options_.failure_penalty);
     }
@@ -129,9 +131,10 @@ class Evaluator {
     if (options_.runner != nullptr && !todo.empty()) {
       std::vector<std::vector<double>> xs;
       for (int i : todo) xs.push_back(points[i]);
-      std::vector<EvaluationRecord> records = options_.runner->Run(problem_, xs, options_.failure_penalty);
+      std::vector<std::vector<ConditionResponse>> rs;
+      std::vector<EvaluationRecord> records = options_.runner->Run(problem_, xs, options_.failure_penalty, &rs);
       for (std::size_t k = 0; k < todo.size(); ++k) {
-        Entry e{records[k], {}};
+        Entry e{records[k], k < rs.size() ? rs[k] : std::vector<ConditionResponse>{}};
         e.record.phase = phase;
         out[todo[k]] = Store(std::move(e));
       }

@@ -142,4 +142,18 @@ std::string SolverForwardModel::Describe() const {
   return "solver " + mode_ + " thermal model on stored mechanics (" + source_->Describe() + ")";
 }
 
+JobModel MakeJobModel(const std::filesystem::path& drum_config, const std::vector<std::string>& overrides,
+                      const std::filesystem::path& store_dir, const std::string& mode, int threads_per_run) {
+  if (drum_config.empty()) throw UsageError("the job names no drum_config; the solver model needs one");
+  config::Document doc = config::Document::FromFile(drum_config);
+  doc.Override(overrides);
+  JobModel m;
+  m.base = solver::LoadSimulationConfig(doc, {"calibration", "diagnosis", "synth"});
+  std::string use = mode;
+  if (use.empty()) use = (m.base.thermal.mode == "lumped" || m.base.thermal.mode == "replay") ? m.base.thermal.mode : "replay";
+  m.source = std::make_unique<DemMechanicsSource>(store_dir, threads_per_run);
+  m.model = std::make_unique<SolverForwardModel>(m.base, m.source.get(), use);
+  return m;
+}
+
 }  // namespace drumlab::calibration

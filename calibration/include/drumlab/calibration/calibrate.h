@@ -99,9 +99,11 @@ EvaluationRecord EvaluatePoint(const Problem& problem, const std::vector<double>
 class BatchRunner {
  public:
   virtual ~BatchRunner() = default;
+  // `responses` (may be null) receives each point's model responses (empty for a failed one).
   virtual std::vector<EvaluationRecord> Run(const Problem& problem,
                                             const std::vector<std::vector<double>>& points,
-                                            double failure_penalty) = 0;
+                                            double failure_penalty,
+                                            std::vector<std::vector<ConditionResponse>>* responses) = 0;
   virtual int Slots() const = 0;  // how many points it evaluates at once
 };
 

@@ -11,6 +11,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "drumlab/calibration/forward_model.h"
 #include "drumlab/solver/config.h"
@@ -95,6 +96,17 @@ class SolverForwardModel : public ForwardModel {
   std::map<std::string, std::shared_future<std::shared_ptr<const StoredMechanics>>> cache_;
   std::map<const solver::ThermalWindow*, std::shared_ptr<const solver::ReplayModel>> replay_;
 };
+
+// The forward model of a job: its drum config (with `overrides`), DEM mechanics stored in
+// `store_dir`, thermal evaluation in `mode` ("" = thermal.mode of the drum config when it is
+// replay or lumped, else replay).
+struct JobModel {
+  solver::SimulationConfig base;
+  std::unique_ptr<DemMechanicsSource> source;
+  std::unique_ptr<SolverForwardModel> model;
+};
+JobModel MakeJobModel(const std::filesystem::path& drum_config, const std::vector<std::string>& overrides,
+                      const std::filesystem::path& store_dir, const std::string& mode, int threads_per_run);
 
 }  // namespace drumlab::calibration
 

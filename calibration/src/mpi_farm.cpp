@@ -1,0 +1,194 @@
+#include "drumlab/calibration/mpi_farm.h"
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <cstdlib>
+#include <deque>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "drumlab/core/errors.h"
+
+#ifdef DRUMLAB_WITH_MPI
+#include <mpi.h>
+#endif
+
+namespace drumlab::calibration {
+
+bool LaunchedUnderMpi() {
+  for (const char* var : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "MPI_LOCALNRANKS"}) {
+    if (const char* v = std::getenv(var); v != nullptr && std::atoi(v) > 1) return true;
+  }
+  return false;
+}
+
+#ifndef DRUMLAB_WITH_MPI
+
+bool MpiAvailable() { return false; }
+MpiFarm::MpiFarm() { throw UsageError("this drumlab was built without MPI (configure with DRUMLAB_WITH_MPI=ON)"); }
+MpiFarm::~MpiFarm() = default;
+void MpiFarm::Serve(const Problem&) {}
+std::vector<EvaluationRecord> MpiFarm::Run(const Problem&, const std::vector<std::vector<double>>&, double,
+                                           std::vector<std::vector<ConditionResponse>>*) {
+  return {};
+}
+void MpiFarm::StopWorkers() {}
+
+#else
+
+namespace {
+
+constexpr int kTagTask = 1;
+constexpr int kTagResult = 2;
+constexpr int kTagStop = 3;
+
+void SendString(const std::string& s, int dest, int tag) {
+  MPI_Send(s.data(), static_cast<int>(s.size()), MPI_CHAR, dest, tag, MPI_COMM_WORLD);
+}
+
+std::string ReceiveString(int source, int tag, MPI_Status* status) {
+  MPI_Status probe;
+  MPI_Probe(source, tag, MPI_COMM_WORLD, &probe);
+  int count = 0;
+  MPI_Get_count(&probe, MPI_CHAR, &count);
+  std::string s(static_cast<std::size_t>(count), '\0');
+  MPI_Recv(s.data(), count, MPI_CHAR, probe.MPI_SOURCE, probe.MPI_TAG, MPI_COMM_WORLD, status);
+  return s;
+}
+
+}  // namespace
+
+bool MpiAvailable() { return true; }
+
+MpiFarm::MpiFarm() {
+  int initialised = 0;
+  MPI_Initialized(&initialised);
+  if (!initialised) {
+    int provided = 0;
+    MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
+  }
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+  MPI_Comm_size(MPI_COMM_WORLD, &size_);
+}
+
+MpiFarm::~MpiFarm() {
+  if (rank_ == 0) StopWorkers();
+  int finalised = 0;
+  MPI_Finalized(&finalised);
+  if (!finalised) MPI_Finalize();
+}
+
+void MpiFarm::StopWorkers() {
+  if (stopped_ || rank_ != 0) return;
+  stopped_ = true;
+  for (int r = 1; r < size_; ++r) SendString("", r, kTagStop);
+}
+
+void MpiFarm::Serve(const Problem& problem) {
+  while (true) {
+    MPI_Status probe;
+    MPI_Probe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &probe);
+    MPI_Status status;
+    const std::string msg = ReceiveString(0, probe.MPI_TAG, &status);
+    if (probe.MPI_TAG == kTagStop) return;
+    const nlohmann::json task = nlohmann::json::parse(msg);
+    const std::vector<double> x = task.at("x").get<std::vector<double>>();
+    const int c = task.at("c").get<int>();
+    nlohmann::json out;
+    out["id"] = task.at("id");
+    const auto start = std::chrono::steady_clock::now();
+    try {
+      const ConditionResponse r = problem.model->Evaluate(problem.Theta(x), problem.data.at(c).condition, problem.effects);
+      if (const std::string why = r.Validate(problem.data.at(c).condition); !why.empty()) throw RuntimeFailure(why);
+      out["ok"] = true;
+      out["offset_K"] = r.offset_K;
+      out["unit_K"] = r.unit_K;
+      out["power_W"] = std::isfinite(r.dissipated_power_W) ? r.dissipated_power_W : -1.0;
+      out["observables"] = r.observables;
+    } catch (const std::exception& e) {
+      out["ok"] = false;
+      out["error"] = problem.data.at(c).condition.name + ": " + e.what();
+    }
+    out["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    SendString(out.dump(), 0, kTagResult);
+  }
+}
+
+std::vector<EvaluationRecord> MpiFarm::Run(const Problem& problem, const std::vector<std::vector<double>>& points,
+                                           double failure_penalty,
+                                           std::vector<std::vector<ConditionResponse>>* responses_out) {
+  if (rank_ != 0) throw UsageError("MpiFarm::Run is for rank 0");
+  const std::size_t nc = problem.data.size();
+  std::deque<std::pair<std::size_t, std::size_t>> queue;
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    for (std::size_t c = 0; c < nc; ++c) queue.emplace_back(p, c);
+  }
+  std::vector<std::vector<ConditionResponse>> responses(points.size(), std::vector<ConditionResponse>(nc));
+  std::vector<std::string> errors(points.size());
+  std::vector<double> wall(points.size(), 0.0);
+  auto send = [&](int worker) {
+    const auto [p, c] = queue.front();
+    queue.pop_front();
+    nlohmann::json task{{"id", p * nc + c}, {"x", points[p]}, {"c", c}};
+    SendString(task.dump(), worker, kTagTask);
+  };
+  int busy = 0;
+  for (int w = 1; w < size_ && !queue.empty(); ++w, ++busy) send(w);
+  while (busy > 0) {
+    MPI_Status status;
+    const nlohmann::json r = nlohmann::json::parse(ReceiveString(MPI_ANY_SOURCE, kTagResult, &status));
+    --busy;
+    const std::size_t id = r.at("id").get<std::size_t>(), p = id / nc, c = id % nc;
+    wall[p] = std::max(wall[p], r.value("wall_s", 0.0));
+    if (r.at("ok").get<bool>()) {
+      ConditionResponse& cr = responses[p][c];
+      cr.time_s = problem.data[c].condition.time_s;
+      cr.offset_K = r.at("offset_K").get<std::vector<double>>();
+      cr.unit_K = r.at("unit_K").get<std::vector<double>>();
+      const double power = r.value("power_W", -1.0);
+      if (power >= 0.0) cr.dissipated_power_W = power;
+      cr.observables = r.at("observables").get<std::map<std::string, double>>();
+    } else {
+      errors[p] += (errors[p].empty() ? "" : "; ") + r.value("error", std::string("failed"));
+    }
+    if (!queue.empty()) {
+      send(status.MPI_SOURCE);
+      ++busy;
+    }
+  }
+  std::vector<EvaluationRecord> out(points.size());
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    EvaluationRecord& rec = out[p];
+    rec.x = points[p];
+    rec.hash = problem.Theta(points[p]).Hash();
+    rec.wall_s = wall[p];
+    rec.error = errors[p];
+    if (errors[p].empty()) {
+      try {
+        const ProjectedFit fit = ProjectLambda(problem.data, responses[p], problem.lambda, problem.observable_weight);
+        rec.ok = std::isfinite(fit.objective);
+        rec.objective = fit.objective;
+        rec.lambda = fit.lambda;
+        rec.chi2_per_condition = fit.chi2_per_condition;
+        rec.rmse_per_condition = fit.rmse_per_condition;
+        rec.chi2_observables = fit.chi2_observables;
+      } catch (const std::exception& e) {
+        rec.error = e.what();
+      }
+    }
+    if (!rec.ok) rec.objective = failure_penalty;
+  }
+  if (responses_out != nullptr) {
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      if (!out[p].ok) responses[p].clear();
+    }
+    *responses_out = std::move(responses);
+  }
+  return out;
+}
+
+#endif
+
+}  // namespace drumlab::calibration
