@@ -241,7 +241,9 @@ ThermalCurve IntegrateReplay(const ThermalWindow& window, const ReplayModel& mod
     }
     const ThermalWindow::Block& block = window.blocks[b];
     const double covered = block.covered_s > 0.0 ? block.covered_s : model.block_s;
-    const double dt = std::min(covered, duration_s - network.time_s());
+    const double remaining = duration_s - network.time_s();
+    // The last step absorbs the round-off of the accumulated time, so the curve ends at duration_s.
+    const double dt = remaining < covered + eps ? remaining : covered;
     // Power is conserved exactly: the block's energy over its covered time, times this step.
     const double scale = dt / covered;
     for (std::size_t p = 0; p < absorbed.size(); ++p) absorbed[p] = model.absorbed_J[b][p] * scale;
