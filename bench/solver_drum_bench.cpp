@@ -2,7 +2,8 @@
 // rotation and print particle-steps per second.
 //
 //   solver_drum_bench [--particles N] [--rpm R] [--time S] [--threads T] [--settled FILE]
-//                     [--geometry analytic|stl] [--summary]
+//                     [--geometry analytic|stl] [--summary] [--set key=value]... [--out DIR]
+//   solver_drum_bench --write-stl DIR   writes the drum as ring.stl, back.stl, front.stl
 // --settled FILE stores the settled bed on the first run and reuses it afterwards.
 #include <cstdio>
 #include <cstdlib>
@@ -29,6 +30,7 @@ int main(int argc, char** argv) {
   bool summary = false;
   std::string out_dir;
   std::vector<std::string> sets;
+  std::string write_stl;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     auto next = [&]() -> std::string {
@@ -48,11 +50,20 @@ int main(int argc, char** argv) {
     else if (a == "--summary") summary = true;
     else if (a == "--out") out_dir = next();
     else if (a == "--set") sets.push_back(next());
+    else if (a == "--write-stl") write_stl = next();
     else if (a == "--max-overlap") c.run.max_overlap_ratio = c.run.max_wall_overlap_ratio = std::stod(next());
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
     }
+  }
+  if (!write_stl.empty()) {
+    // The drum as ASCII STL (ring, back, front), e.g. for the LIGGGHTS deck.
+    std::filesystem::create_directories(write_stl);
+    const auto meshes = MakeDrumMeshes(c.drum.inner_diameter_m, c.drum.depth_m, 360);
+    const char* names[3] = {"ring.stl", "back.stl", "front.stl"};
+    for (int k = 0; k < 3; ++k) WriteStlAscii(std::filesystem::path(write_stl) / names[k], meshes[k]);
+    return 0;
   }
   if (!sets.empty()) {
     // Overrides in the config syntax, applied on top of the options above.
@@ -94,8 +105,9 @@ int main(int argc, char** argv) {
                 "particle_steps_per_s=%.4g contacts_per_particle=%.2f regime=%s\n",
                 after.particles, c.drum.rpm, c.run.time_step_s, c.run.threads, c.drum.geometry.c_str(), steps, wall,
                 rate, after.mean_contacts_per_particle, after.regime.c_str());
-    std::printf("timing_s neighbour=%.3f forces=%.3f integrate=%.3f output=%.3f\n", after.timing.neighbour_s,
-                after.timing.forces_s, after.timing.integrate_s, after.timing.output_s);
+    std::printf("timing_s neighbour=%.3f forces=%.3f (pairs %.3f, walls+kick %.3f) integrate=%.3f output=%.3f\n",
+                after.timing.neighbour_s, after.timing.forces_s, after.timing.pair_forces_s,
+                after.timing.forces_s - after.timing.pair_forces_s, after.timing.integrate_s, after.timing.output_s);
     if (summary) std::printf("%s\n", ToJson(after).dump(2).c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

@@ -2,6 +2,9 @@
 #include "drumlab/solver/engine.h"
 
 #include <omp.h>
+#include <sched.h>
+
+#include <atomic>
 
 #include <algorithm>
 #include <cmath>
@@ -55,6 +58,52 @@ struct WallHit {
 
 inline Vec3 RotateZ(Vec3 a, double c, double s) { return {c * a.x - s * a.y, s * a.x + c * a.y, a.z}; }
 
+// A barrier that spins briefly and then yields the core. OpenMP's barrier spins for a long time
+// (GOMP_SPINCOUNT), which on a shared machine with more runnable threads than cores costs a time
+// slice per barrier; yielding keeps an oversubscribed run near the one-thread speed while an idle
+// machine still sees a spinning barrier.
+class YieldingBarrier {
+ public:
+  explicit YieldingBarrier(int threads) : threads_(threads) {}
+  void Wait() {
+    if (threads_ == 1) return;
+    const int gen = generation_.load(std::memory_order_acquire);
+    if (arrived_.fetch_add(1, std::memory_order_acq_rel) == threads_ - 1) {
+      arrived_.store(0, std::memory_order_relaxed);
+      generation_.fetch_add(1, std::memory_order_release);
+      return;
+    }
+    for (int spin = 0; generation_.load(std::memory_order_acquire) == gen; ++spin) {
+      if (spin < 2000) {
+        __builtin_ia32_pause();
+      } else {
+        sched_yield();
+      }
+    }
+  }
+
+ private:
+  const int threads_;
+  std::atomic<int> arrived_{0};
+  std::atomic<int> generation_{0};
+};
+
+struct MeshHit {
+  std::int64_t key;
+  Vec3 q;
+  double d2;
+  bool face;
+};
+constexpr int kMaxMeshHits = 32;
+
+// Per-thread scratch for the wall loop, allocated once: arrays of Vec3-holding structs on the
+// stack would be zeroed for every particle and step.
+struct WallScratch {
+  WallHit hits[kWallSlots];
+  ContactHistory new_hist[kWallSlots];
+  MeshHit mesh[kMaxMeshHits];
+};
+
 }  // namespace
 
 struct DemEngine::Impl {
@@ -93,6 +142,7 @@ struct DemEngine::Impl {
     std::vector<Vec3> plane_n, plane_p;
   };
   std::vector<WallFrame> frames;
+  std::vector<WallScratch> scratch;
   bool uniform = false;  // one radius and one material: pair constants precomputed
   double uniform_r_eff = 0.0, uniform_m_eff = 0.0, uniform_sqrt_r_eff = 0.0;
   EngineTimings timings;
@@ -373,7 +423,7 @@ struct DemEngine::Impl {
   }
 
   // Wall hits of particle i at the current positions (lab frame).
-  int FindWallHits(std::size_t i, const WallFrame& wf, WallHit* hits, int capacity) const {
+  int FindWallHits(std::size_t i, const WallFrame& wf, WallHit* hits, int capacity, MeshHit* mesh_scratch) const {
     const std::vector<Vec3>& plane_p = wf.plane_p;
     const std::vector<Vec3>& plane_n = wf.plane_n;
     const double cos_a = wf.cos_a, sin_a = wf.sin_a;
@@ -404,13 +454,7 @@ struct DemEngine::Impl {
     // Mesh walls: candidates from the last build, in the wall frame.
     const Vec3 p = RotateZ(x, cos_a, -sin_a);
     const int first_mesh = count;
-    struct MeshHit {
-      std::int64_t key;
-      Vec3 q;
-      double d2;
-      bool face;
-    };
-    MeshHit local[32];
+    MeshHit* local = mesh_scratch;
     int nl = 0;
     for (std::int32_t k = s.mesh_candidates_offset[i]; k < s.mesh_candidates_offset[i + 1]; ++k) {
       const std::int64_t key = s.mesh_candidates[k];
@@ -418,7 +462,7 @@ struct DemEngine::Impl {
       TriangleRegion region;
       const Vec3 q = ClosestOnTriangle(p, t[0], t[1], t[2], &region);
       const double d2 = Norm2(q - p);
-      if (d2 >= r * r || d2 <= 0 || nl >= 32) continue;
+      if (d2 >= r * r || d2 <= 0 || nl >= kMaxMeshHits) continue;
       local[nl++] = {key, q, d2, region == TriangleRegion::kFace};
     }
     // Edge and vertex hits of a wall with a face hit are the same contact seen from a neighbour;
@@ -638,6 +682,7 @@ void DemEngine::Step(std::int64_t steps) {
   const double start_wall = omp_get_wtime();
   const double neighbour_before = m.timings.neighbour_s;
   m.frames.resize(nt);
+  m.scratch.resize(nt);
   for (auto& q : m.scalars) q = {};
 
   // Adds the per-thread scalars of step `k` (parity k & 1) to the state; master only.
@@ -670,12 +715,14 @@ void DemEngine::Step(std::int64_t steps) {
   };
   bool failure = false;
   std::int64_t failed_step = -1;
+  YieldingBarrier barrier(nt);
 
 #pragma omp parallel num_threads(nt)
   {
     const int tid = omp_get_thread_num();
     ThreadForces& buf = m.buffers[tid];
     Impl::WallFrame& wf = m.frames[tid];
+    WallScratch& scratch = m.scratch[tid];
     double angle = s.wall_angle_rad;
     double prev_angle = angle;
     double t0 = 0.0, t1 = 0.0;
@@ -685,14 +732,12 @@ void DemEngine::Step(std::int64_t steps) {
       sc = {};  // read by everybody during step k + 1 only; see the notes in Step's comment
       // A checkpoint needs the state at the end of step k - 1: all threads stop here.
       if (k > 0 && every > 0 && (first_step + k) % every == 0) {
-#pragma omp barrier
-#pragma omp single
-        {
-          if (!failed(k - 1)) {
-            bookkeep(k - 1, prev_angle);
-            m.checkpoint = s;
-          }
+        barrier.Wait();
+        if (tid == 0 && !failed(k - 1)) {
+          bookkeep(k - 1, prev_angle);
+          m.checkpoint = s;
         }
+        barrier.Wait();
       }
       // ---- phase A: first half kick and drift (velocity Verlet), same chunks as phase C ----
       if (tid == 0) t0 = omp_get_wtime();
@@ -715,7 +760,7 @@ void DemEngine::Step(std::int64_t steps) {
         if (m.has_mesh) max_disp2 = std::max(max_disp2, Norm2(RotateZ(s.x[i], wf.cos_a, -wf.sin_a) - s.x_ref_wall[i]));
       }
       sc.max_disp2 = max_disp2;
-#pragma omp barrier
+      barrier.Wait();
       // Everybody sees the previous step's checks and the displacements: same decisions.
       if (k > 0 && failed(k - 1)) {
         if (tid == 0) failed_step = k - 1;
@@ -724,13 +769,13 @@ void DemEngine::Step(std::int64_t steps) {
       if (tid == 0 && k > 0 && completed < k) bookkeep(k - 1, prev_angle);
       double worst = 0.0;
       for (int t = 0; t < nt; ++t) worst = std::max(worst, m.scalars[par * nt + t].max_disp2);
-      if (worst > half_skin2) {
-#pragma omp single
-        {
+      if (worst > half_skin2) {  // the same decision on every thread
+        if (tid == 0) {
           const double ta = omp_get_wtime();
           m.BuildNeighbours(angle);
           m.timings.neighbour_s += omp_get_wtime() - ta;
         }
+        barrier.Wait();
       }
       if (tid == 0) {
         t1 = omp_get_wtime();
@@ -739,7 +784,7 @@ void DemEngine::Step(std::int64_t steps) {
       }
       // ---- phase B: particle-particle contacts into this thread's buffer ----
       const std::size_t npairs = s.pair_i.size();
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait
       for (std::size_t p = 0; p < npairs; ++p) {
         ContactHistory& h = s.pair_history[p];
         const std::int32_t i = s.pair_i[p], j = s.pair_j[p];
@@ -815,6 +860,7 @@ void DemEngine::Step(std::int64_t steps) {
         buf.heat[2][i] += si * o.d_vis;
         buf.heat[2][j] += sj * o.d_vis;
       }
+      barrier.Wait();
       if (tid == 0) {
         t1 = omp_get_wtime();
         m.timings.pair_s += t1 - t0;
@@ -842,13 +888,14 @@ void DemEngine::Step(std::int64_t steps) {
           }
         }
         // Wall contacts with history slots (keys contiguous from slot 0).
-        WallHit hits[kWallSlots];
-        const int nh = nw > 0 ? m.FindWallHits(i, wf, hits, kWallSlots) : 0;
+        WallHit* hits = scratch.hits;
+        const int nh = nw > 0 ? m.FindWallHits(i, wf, hits, kWallSlots, scratch.mesh) : 0;
         std::int64_t* keys = &s.wall_key[i * kWallSlots];
         ContactHistory* hist = &s.wall_history[i * kWallSlots];
         int old_count = 0;
         while (old_count < kWallSlots && keys[old_count] >= 0) ++old_count;
-        ContactHistory new_hist[kWallSlots];
+        ContactHistory* new_hist = scratch.new_hist;
+        for (int k2 = 0; k2 < nh; ++k2) new_hist[k2] = ContactHistory{};
         bool matched[kWallSlots] = {};
         bool found[kWallSlots] = {};
         for (int k2 = 0; k2 < nh; ++k2) {

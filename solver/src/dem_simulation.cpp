@@ -155,6 +155,7 @@ nlohmann::json ToJson(const MechanicsSummary& s) {
   j["neighbour_rebuilds"] = s.neighbour_rebuilds;
   j["timing_s"] = {{"neighbour", s.timing.neighbour_s},
                    {"forces", s.timing.forces_s},
+                   {"pair_forces", s.timing.pair_forces_s},
                    {"integrate", s.timing.integrate_s},
                    {"output", s.timing.output_s},
                    {"total", s.timing.total_s}};
@@ -700,6 +701,7 @@ MechanicsSummary DemSimulation::Summary() const {
   const auto& t = m.engine->timings();
   out.timing.neighbour_s = t.neighbour_s;
   out.timing.forces_s = t.pair_s + t.particle_s;
+  out.timing.pair_forces_s = t.pair_s;
   out.timing.integrate_s = t.integrate_s;
   out.timing.output_s = m.output_s;
   out.timing.total_s = t.total_s + m.output_s;

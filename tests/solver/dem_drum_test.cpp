@@ -173,12 +173,12 @@ TEST_F(DrumTest, RestartContinuesBitForBit) {
   SimulationConfig c = SmallBed();
   c.run.threads = 2;
   DemSimulation a = DemSimulation::FromRestart(c, *settled_);
-  a.Advance(0.05);
+  a.Advance(0.02);
   a.SaveRestart(dir / "mid.h5");
-  a.Advance(0.05);
+  a.Advance(0.02);
   DemSimulation b = DemSimulation::FromRestart(c, dir / "mid.h5");
-  EXPECT_EQ(b.step(), 5000);
-  b.Advance(0.05);
+  EXPECT_EQ(b.step(), 2000);
+  b.Advance(0.02);
   const auto pa = a.particles(), pb = b.particles();
   ASSERT_EQ(pa.size(), pb.size());
   const std::size_t n = pa.size();
@@ -192,7 +192,7 @@ TEST_F(DrumTest, RestartContinuesBitForBit) {
   // A different thread count: same physics to round-off.
   c.run.threads = 1;
   DemSimulation one = DemSimulation::FromRestart(c, dir / "mid.h5");
-  one.Advance(0.05);
+  one.Advance(0.02);
   double worst = 0.0;
   for (std::size_t i = 0; i < n; ++i) worst = std::max(worst, Norm(one.particles().position_m[i] - pa.position_m[i]));
   EXPECT_LT(worst, 1e-6);

@@ -71,8 +71,9 @@ struct FlowObservables {
 
 struct TimingBreakdown {
   double neighbour_s = 0.0;
-  double forces_s = 0.0;
-  double integrate_s = 0.0;
+  double forces_s = 0.0;       // particle-particle and wall contacts (incl. the second half kick)
+  double pair_forces_s = 0.0;  // the particle-particle part of forces_s
+  double integrate_s = 0.0;    // first half kick and drift
   double output_s = 0.0;  // frames, snapshots, time series, log
   double total_s = 0.0;
 };
