@@ -3,7 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <regex>
+#include <cstdlib>
+#include <string_view>
 #include <system_error>
 
 #include <fmt/format.h>
@@ -50,10 +51,18 @@ double DrumRadiusFromConfig(const nlohmann::json& summary) {
       return 0.5 * drum["inner_diameter_m"].get<double>();
   }
   if (config.is_string()) {
-    static const std::regex kKey(R"(inner_diameter_m\s*=\s*([-+0-9.eE]+))");
-    std::smatch match;
+    // `inner_diameter_m = <number>` in the TOML text (no std::regex: GCC 12 warns inside it).
     const std::string text = config.get<std::string>();
-    if (std::regex_search(text, match, kKey)) return 0.5 * std::strtod(match[1].str().c_str(), nullptr);
+    for (std::size_t pos = text.find("inner_diameter_m"); pos != std::string::npos;
+         pos = text.find("inner_diameter_m", pos + 1)) {
+      std::size_t k = pos + std::string_view("inner_diameter_m").size();
+      while (k < text.size() && (text[k] == ' ' || text[k] == '\t')) ++k;
+      if (k >= text.size() || text[k] != '=') continue;
+      const char* start = text.c_str() + k + 1;
+      char* end = nullptr;
+      const double d = std::strtod(start, &end);
+      if (end != start && d > 0.0 && std::isfinite(d)) return 0.5 * d;
+    }
   }
   return 0.0;
 }
