@@ -4,6 +4,7 @@
 // Files are written first (not timed), then read from the page cache; times are wall clock of
 // ImportRecording including Recording::Open (indexing, time stamps).
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -34,7 +35,9 @@ int main(int argc, char** argv) {
   ImportOptions o;
   o.rois = {SuggestedBedRoi(s, 80)};
   if (bed) o.drum = s.drum;
-  std::printf("format,frames,frames_per_s,mean_K_first,bytes_per_frame\n");
+  // frames_per_s: wall clock; cpu_frames_per_s: process CPU time (less sensitive to other jobs
+  // on a shared machine; the import is single-threaded).
+  std::printf("format,frames,frames_per_s,cpu_frames_per_s,all_threads_frames_per_s,mean_K_first,bytes_per_frame\n");
   for (SynthFormat fmt : AllSynthFormats()) {
     const int n = fmt == SynthFormat::kCsv ? csv_frames : frames;
     std::vector<double> times(static_cast<std::size_t>(n));
@@ -47,9 +50,17 @@ int main(int argc, char** argv) {
     // Warm-up pass (page cache, allocations), then the timed pass.
     (void)ImportFiles(files.files, o);
     const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
     const auto res = ImportFiles(files.files, o);
+    const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("%s,%d,%.1f,%.4f,%ju\n", ToString(fmt), n, n / el, res.front().rois[0].mean_K, bytes / n);
+    ImportOptions all = o;
+    all.threads = 0;
+    const auto t1 = std::chrono::steady_clock::now();
+    (void)ImportFiles(files.files, all);
+    const double el_all = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    std::printf("%s,%d,%.1f,%.1f,%.1f,%.4f,%ju\n", ToString(fmt), n, n / el, n / cpu, n / el_all,
+                res.front().rois[0].mean_K, bytes / n);
     std::fflush(stdout);
     std::filesystem::remove_all(d);
   }

@@ -40,6 +40,7 @@ struct ImportArgs {
   double rpm = 0.0;
   int particles = 0;
   std::string curves_csv;
+  int threads = 0;
 };
 
 std::optional<double> ToFraction(std::optional<double> h) {
@@ -76,6 +77,7 @@ int RunImport(const ImportArgs& a) {
   o.sequence.read.csv_celsius = !a.csv_kelvin;
   if (!a.drum.empty()) o.drum = th::ParseDrumCircle(a.drum);
   o.roi_within_bed = a.roi_in_bed;
+  o.threads = a.threads;
   if (auto why = o.Validate(); !why.empty()) throw UsageError(why);
   if (a.out_dir.empty()) throw UsageError("--out DIR is required");
   const std::filesystem::path out(a.out_dir);
@@ -180,6 +182,7 @@ void AddImport(CLI::App& root, Action& action) {
   app->add_option("--rpm", a->rpm, "drum speed for the curves CSV");
   app->add_option("--particles", a->particles, "particle count for the curves CSV");
   app->add_option("--curves-csv", a->curves_csv, "write the temperature-rise curve (mean, std ddof=1, n) here");
+  app->add_option("--threads", a->threads, "frames decoded in parallel (0 = all cores; results do not depend on it)");
   app->callback([&action, a] { action = [a] { return RunImport(*a); }; });
 }
 

@@ -160,6 +160,30 @@ TEST(Import, SamplingRepeatsAndCurve) {
   EXPECT_THROW(SampleAtTimes(reps[0], {900.0}, 1.0), UsageError);
 }
 
+TEST(Import, ParallelImportEqualsSerial) {
+  SceneOptions s = DrumScene();
+  std::vector<double> times;
+  for (int k = 0; k < 12; ++k) times.push_back(k * 10.0);
+  const auto dir = testing::TempDir("parallel");
+  const auto files = RenderRecording(s, times, [](double t) { return 300.0 + 0.01 * t; }, SynthFormat::kCsq, dir);
+  ImportOptions o;
+  o.rois = {SuggestedBedRoi(s, 20), Roi::Parse("poly:100,150;200,150;150,200")};
+  o.drum = s.drum;
+  const auto serial = ImportFiles(files.files, o);
+  o.threads = 2;
+  const auto parallel = ImportFiles(files.files, o);
+  ASSERT_EQ(serial.size(), parallel.size());
+  for (std::size_t i = 0; i < serial.size(); ++i) {
+    EXPECT_EQ(parallel[i].frame, i);
+    EXPECT_EQ(serial[i].time_s, parallel[i].time_s);
+    for (std::size_t k = 0; k < 2; ++k) {
+      EXPECT_EQ(serial[i].rois[k].mean_K, parallel[i].rois[k].mean_K);
+      EXPECT_EQ(serial[i].rois[k].median_K, parallel[i].rois[k].median_K);
+    }
+    EXPECT_EQ(serial[i].bed_angle_deg, parallel[i].bed_angle_deg);
+  }
+}
+
 TEST(Import, TemperatureLinearOverridesNeedStatedSettings) {
   SceneOptions s = DrumScene();
   s.netd_K = 0;

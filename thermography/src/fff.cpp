@@ -63,6 +63,36 @@ struct CharlsEncoder {
 
 }  // namespace
 
+std::string ValidatePng(const ByteView& v0, std::uint64_t max_pixels, const std::string& keyword) {
+  ByteView v = v0;
+  v.set_big_endian(true);
+  if (v.size() < 33 || std::memcmp(v.data() + 12, "IHDR", 4) != 0) Fail(v.file(), v.base() + 12, "expected the PNG IHDR chunk");
+  const std::uint64_t w = v.U32(16, "PNG IHDR width"), h = v.U32(20, "PNG IHDR height");
+  if (w * h > max_pixels)
+    Fail(v.file(), v.base() + 16, "PNG image of " + std::to_string(w) + "x" + std::to_string(h) +
+                                      " pixels exceeds the size limit");
+  if (v.U8(24, "PNG bit depth") != 16 || v.U8(25, "PNG colour type") != 0)
+    Fail(v.file(), v.base() + 24, "expected a 16-bit greyscale PNG (bit depth 16, colour type 0), got bit depth " +
+                                      std::to_string(v.data()[24]) + ", colour type " + std::to_string(v.data()[25]));
+  // Walk every chunk up to IEND: a length running past the end is reported here, before libpng
+  // would allocate for it (libFuzzer finding: a 1.6 GB tEXt length).
+  std::string found;
+  std::size_t pos = 8;
+  for (;;) {
+    const std::uint32_t len = v.U32(pos, "PNG chunk length");
+    v.Require(pos + 4, std::size_t{len} + 8, "PNG chunk type, data and CRC");
+    const char* type = reinterpret_cast<const char*>(v.data() + pos + 4);
+    if (!keyword.empty() && found.empty() && std::memcmp(type, "tEXt", 4) == 0) {
+      std::string data(reinterpret_cast<const char*>(v.data() + pos + 8), len);
+      const std::size_t nul = data.find('\0');
+      if (nul != std::string::npos && data.substr(0, nul) == keyword) found = data.substr(nul + 1);
+    }
+    if (std::memcmp(type, "IEND", 4) == 0) break;
+    pos += 12 + std::size_t{len};
+  }
+  return found;
+}
+
 bool TryParseFffHeader(const ByteView& v, FffHeader* h, std::string* why, std::uint64_t* why_offset,
                        std::uint64_t available, bool file_ends_with_eoi) {
   if (available == 0) available = v.size();
@@ -240,6 +270,7 @@ void DecodeRawData(const ByteView& r0, Frame* frame) {
   frame->near_lossless = 0;
   static const std::uint8_t kJpeg[3] = {0xff, 0xd8, 0xff};
   if (StartsWith(p, 0, kPngMagic, 8)) {
+    ValidatePng(p, static_cast<std::uint64_t>(n));
     cv::Mat buf(1, static_cast<int>(p.size()), CV_8UC1, const_cast<std::uint8_t*>(p.data()));
     cv::Mat img;
     try {

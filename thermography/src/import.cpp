@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
+
+#include <omp.h>
 #include <fmt/format.h>
 
 #include "drumlab/core/errors.h"
@@ -53,49 +56,81 @@ nlohmann::json ImportSummary::ToJson(const ImportOptions& options) const {
   return j;
 }
 
-std::vector<FrameResult> ImportRecording(const Recording& rec, const ImportOptions& options, ImportSummary* summary) {
-  if (auto why = options.Validate(); !why.empty()) throw UsageError(why);
-  const auto start = std::chrono::steady_clock::now();
-  TemperatureConverter conv(options.conversion);
-  std::vector<FrameResult> out;
-  out.reserve(rec.size());
+namespace {
+
+// Per-thread state of the import loop.
+struct Worker {
+  explicit Worker(const ConversionOptions& c) : conv(c) {}
+  TemperatureConverter conv;
   Frame frame;
   std::vector<float> kelvin;
   std::vector<float> scratch;
-  std::vector<std::vector<std::int32_t>> roi_pixels;
-  int w = -1, h = -1;
-  ImportSummary sum;
-  for (std::size_t i = 0; i < rec.size(); ++i) {
-    rec.Read(i, &frame);
-    if (w < 0) {
-      w = frame.width;
-      h = frame.height;
-      for (const Roi& r : options.rois) roi_pixels.push_back(RoiPixelIndices(r, w, h));
-      sum.camera = frame.camera;
-      sum.effective = conv.EffectiveParameters(frame);
-      sum.pixel_kind = ToString(frame.kind);
-    } else if (frame.width != w || frame.height != h) {
-      throw InputError(frame.source + ": frame is " + std::to_string(frame.width) + "x" + std::to_string(frame.height) +
-                       ", expected " + std::to_string(w) + "x" + std::to_string(h) + " as the first frame");
-    }
-    conv.Convert(frame, &kelvin);
-    FrameResult r;
-    r.frame = i;
-    r.time_s = frame.time_s;
-    BedAnalysis bed;
-    if (options.drum) {
-      bed = AnalyseBed(kelvin, w, h, *options.drum, options.bed);
-      r.bed_found = bed.found;
-      r.bed_angle_deg = bed.found ? bed.angle_deg : std::nan("");
-      r.bed_fill_fraction = bed.fill_fraction;
-      r.bed_pixels = bed.pixels;
-    }
-    for (const auto& px : roi_pixels) {
-      if (options.roi_within_bed) r.rois.push_back(ComputeRoiStats(kelvin, px, bed.mask, &scratch));
-      else r.rois.push_back(ComputeRoiStats(kelvin, px, &scratch));
-    }
-    out.push_back(std::move(r));
+};
+
+FrameResult ProcessFrame(const Recording& rec, std::size_t i, const ImportOptions& options,
+                         const std::vector<std::vector<std::int32_t>>& roi_pixels, int w, int h, Worker& wk) {
+  rec.Read(i, &wk.frame);
+  if (wk.frame.width != w || wk.frame.height != h)
+    throw InputError(wk.frame.source + ": frame is " + std::to_string(wk.frame.width) + "x" +
+                     std::to_string(wk.frame.height) + ", expected " + std::to_string(w) + "x" + std::to_string(h) +
+                     " as the first frame");
+  wk.conv.Convert(wk.frame, &wk.kelvin);
+  FrameResult r;
+  r.frame = i;
+  r.time_s = wk.frame.time_s;
+  BedAnalysis bed;
+  if (options.drum) {
+    bed = AnalyseBed(wk.kelvin, w, h, *options.drum, options.bed);
+    r.bed_found = bed.found;
+    r.bed_angle_deg = bed.found ? bed.angle_deg : std::nan("");
+    r.bed_fill_fraction = bed.fill_fraction;
+    r.bed_pixels = bed.pixels;
   }
+  for (const auto& px : roi_pixels) {
+    if (options.roi_within_bed) r.rois.push_back(ComputeRoiStats(wk.kelvin, px, bed.mask, &wk.scratch));
+    else r.rois.push_back(ComputeRoiStats(wk.kelvin, px, &wk.scratch));
+  }
+  return r;
+}
+
+}  // namespace
+
+std::vector<FrameResult> ImportRecording(const Recording& rec, const ImportOptions& options, ImportSummary* summary) {
+  if (auto why = options.Validate(); !why.empty()) throw UsageError(why);
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<FrameResult> out(rec.size());
+  if (rec.size() == 0) return out;
+  ImportSummary sum;
+  // The first frame fixes the size and the ROI pixels and gives the summary's metadata.
+  Worker first(options.conversion);
+  rec.Read(0, &first.frame);
+  const int w = first.frame.width, h = first.frame.height;
+  std::vector<std::vector<std::int32_t>> roi_pixels;
+  for (const Roi& r : options.rois) roi_pixels.push_back(RoiPixelIndices(r, w, h));
+  sum.camera = first.frame.camera;
+  sum.effective = first.conv.EffectiveParameters(first.frame);
+  sum.pixel_kind = ToString(first.frame.kind);
+  out[0] = ProcessFrame(rec, 0, options, roi_pixels, w, h, first);
+  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  std::exception_ptr error;
+  std::size_t error_frame = rec.size();
+#pragma omp parallel num_threads(threads)
+  {
+    Worker wk(options.conversion);
+#pragma omp for schedule(dynamic, 4)
+    for (std::size_t i = 1; i < rec.size(); ++i) {
+      try {
+        out[i] = ProcessFrame(rec, i, options, roi_pixels, w, h, wk);
+      } catch (...) {
+#pragma omp critical(drumlab_thermography_import_error)
+        if (i < error_frame) {  // report the earliest failing frame, as a serial run would
+          error_frame = i;
+          error = std::current_exception();
+        }
+      }
+    }
+  }
+  if (error) std::rethrow_exception(error);
   const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (summary) {
     sum.frames = rec.size();

@@ -182,35 +182,6 @@ std::string TiffDescription(const ByteView& v0) {
   return {};
 }
 
-std::string PngText(const ByteView& v0, const std::string& keyword) {
-  ByteView v = v0;
-  v.set_big_endian(true);
-  if (v.size() < 33 || std::memcmp(v.data() + 12, "IHDR", 4) != 0) Fail(v.file(), 12, "expected the PNG IHDR chunk");
-  const std::uint64_t w = v.U32(16, "PNG IHDR width"), h = v.U32(20, "PNG IHDR height");
-  if (w * h > kMaxPixels)
-    Fail(v.file(), 16, "PNG image of " + std::to_string(w) + "x" + std::to_string(h) + " pixels exceeds the 8192x8192 limit");
-  if (v.U8(24, "PNG bit depth") != 16 || v.U8(25, "PNG colour type") != 0)
-    Fail(v.file(), 24, "expected a 16-bit greyscale PNG (bit depth 16, colour type 0), got bit depth " +
-                           std::to_string(v.data()[24]) + ", colour type " + std::to_string(v.data()[25]));
-  // Walk every chunk up to IEND first: a length running past the end of the file is reported
-  // here, before libpng would allocate for it.
-  std::string found;
-  std::size_t pos = 8;
-  for (;;) {
-    const std::uint32_t len = v.U32(pos, "PNG chunk length");
-    v.Require(pos + 4, std::size_t{len} + 8, "PNG chunk type, data and CRC");
-    const char* type = reinterpret_cast<const char*>(v.data() + pos + 4);
-    if (std::memcmp(type, "tEXt", 4) == 0 && found.empty()) {
-      std::string data(reinterpret_cast<const char*>(v.data() + pos + 8), len);
-      const std::size_t nul = data.find('\0');
-      if (nul != std::string::npos && data.substr(0, nul) == keyword) found = data.substr(nul + 1);
-    }
-    if (std::memcmp(type, "IEND", 4) == 0) break;
-    pos += 12 + std::size_t{len};
-  }
-  return found;
-}
-
 }  // namespace
 
 Frame DecodeTLinearImage(std::span<const std::uint8_t> bytes, const std::string& name, const ReadOptions& options,
@@ -224,7 +195,7 @@ Frame DecodeTLinearImage(std::span<const std::uint8_t> bytes, const std::string&
   const bool tiff = HasMagic(bytes, {'I', 'I', 42, 0}) || HasMagic(bytes, {'M', 'M', 0, 42});
   const bool png = HasMagic(bytes, {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'});
   if (tiff) text = TiffDescription(v);
-  else if (png) text = PngText(v, "drumlab");
+  else if (png) text = detail::ValidatePng(v, kMaxPixels, "drumlab");
   else Fail(name, 0, "expected a TIFF (II*\\0 / MM\\0*) or PNG signature");
   if (text.find(detail::kTLinearMetadataKey) != std::string::npos) detail::DecodeTLinearMetadata(text, name, &frame);
   if (!pixels) return frame;
@@ -483,9 +454,10 @@ void MultiFrameFile::Index() {
 
 void MultiFrameFile::Read(std::size_t i, Frame* frame, bool pixels) const {
   if (i >= offsets_.size()) throw std::out_of_range(name_ + ": frame index " + std::to_string(i) + " out of range");
-  buffer_.resize(static_cast<std::size_t>(extents_[i]));
-  source_->Read(offsets_[i], buffer_.size(), buffer_.data());
-  detail::DecodeFffFrame(ByteView(buffer_, name_, offsets_[i]), frame, pixels,
+  thread_local std::vector<std::uint8_t> buffer;
+  buffer.resize(static_cast<std::size_t>(extents_[i]));
+  source_->Read(offsets_[i], buffer.size(), buffer.data());
+  detail::DecodeFffFrame(ByteView(buffer, name_, offsets_[i]), frame, pixels,
                          ends_with_eoi_ && i + 1 == offsets_.size());
   frame->source = name_ + "#" + std::to_string(i);
 }

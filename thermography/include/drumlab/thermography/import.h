@@ -24,6 +24,7 @@ struct ImportOptions {
   std::optional<DrumCircle> drum;  // enables the bed analysis per frame
   BedOptions bed;
   bool roi_within_bed = false;  // ROI statistics over ROI AND bed mask (needs `drum`)
+  int threads = 1;  // frames decoded in parallel (OpenMP); 0 = all cores. Results do not depend on it.
   std::string Validate() const;  // empty when usable
 };
 

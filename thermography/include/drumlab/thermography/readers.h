@@ -54,7 +54,8 @@ class MultiFrameFile {
   std::size_t size() const { return offsets_.size(); }
   FileFormat format() const { return format_; }
   const std::vector<std::uint64_t>& offsets() const { return offsets_; }
-  // Reads frame i into `frame` (buffers reused). `pixels` = false: metadata only.
+  // Reads frame i into `frame` (buffers reused). `pixels` = false: metadata only. Thread-safe
+  // (positional reads, per-thread buffers).
   void Read(std::size_t i, Frame* frame, bool pixels = true) const;
   Frame Read(std::size_t i) const {
     Frame f;
@@ -71,7 +72,6 @@ class MultiFrameFile {
   FileFormat format_ = FileFormat::kSeq;
   std::vector<std::uint64_t> offsets_;
   std::vector<std::uint64_t> extents_;
-  mutable std::vector<std::uint8_t> buffer_;
   bool ends_with_eoi_ = false;
 };
 
@@ -102,7 +102,7 @@ class Recording {
   FileFormat format(std::size_t i) const;
   const std::filesystem::path& file(std::size_t i) const;
   TimeSource time_source() const { return time_source_; }
-  // Reads frame i (time_s filled in).
+  // Reads frame i (time_s filled in). Thread-safe.
   void Read(std::size_t i, Frame* frame) const;
 
  private:
