@@ -123,6 +123,7 @@ struct DemEngine::Impl {
   bool tsuji = false;
   bool rolling = true;
   bool lever_min = true;
+  double friction_decay_ = 0.0;  // s/m; 0 = stick/slip friction
   double max_radius = 0.0;
   bool has_mesh = false;
   // mesh triangle grid in the wall frame
@@ -152,6 +153,7 @@ struct DemEngine::Impl {
     tsuji = opt.damping == "tsuji";
     rolling = opt.rolling != "none";
     lever_min = opt.rolling_lever_arm != "effective_radius";
+    friction_decay_ = opt.friction == "velocity_decay" ? opt.friction_decay_s_m : 0.0;
     nm = static_cast<int>(opt.materials.size());
     if (nm == 0) throw UsageError("DemEngine: no materials given");
     for (auto& h : s.heat_J) h.clear();
@@ -538,11 +540,20 @@ struct DemEngine::Impl {
     }
     const Vec3 trial = ft - (kt * dt) * vt;
     const double trial2 = Norm2(trial);
-    const double mu = h.sliding ? c.mu_d : c.mu_s;
+    double mu, mu_slide;
+    if (friction_decay_ <= 0.0) {
+      // Stick/slip: mu_s breaks a sticking contact, mu_k holds while it slides.
+      mu = h.sliding ? c.mu_d : c.mu_s;
+      mu_slide = c.mu_d;
+    } else {
+      // Kratos-style: mu = mu_k + (mu_s - mu_k) exp(-decay |v_t|), no stick/slip memory.
+      mu = c.mu_d + (c.mu_s - c.mu_d) * std::exp(-friction_decay_ * std::sqrt(Norm2(vt)));
+      mu_slide = mu;
+    }
     const double limit = mu * fn;
     if (trial2 > limit * limit) {
-      // Sliding: the spring is held at the dynamic limit mu_k F_n.
-      const double flim = c.mu_d * fn;
+      // Sliding: the spring is held at the sliding limit (mu_k F_n for stick/slip).
+      const double flim = mu_slide * fn;
       const double mag = std::sqrt(trial2);
       ft = (mag > 0.0 ? flim / mag : 0.0) * trial;
       o.ft = ft;

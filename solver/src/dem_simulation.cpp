@@ -280,6 +280,8 @@ struct DemSimulation::Impl {
     o.rolling = cfg.contact.rolling;
     o.wall_rotation_in_rolling = cfg.contact.wall_rotation_in_rolling;
     o.rolling_lever_arm = cfg.contact.rolling_lever_arm;
+    o.friction = cfg.contact.friction;
+    o.friction_decay_s_m = cfg.contact.friction_decay_s_m;
     o.partition = cfg.thermal.partition;
     o.skin_m = cfg.run.neighbour_skin_m;
     o.max_overlap_ratio = cfg.run.max_overlap_ratio;
@@ -356,7 +358,12 @@ struct DemSimulation::Impl {
 
   FlowObservables Observe() const {
     const auto& s = engine->state();
-    return ComputeFlowObservables(s.x, s.radius, s.mass, InFlight(), omega, ring_radius, kGravity, s.time_s);
+    FlowObservables o = ComputeFlowObservables(s.x, s.radius, s.mass, InFlight(), omega, ring_radius, kGravity, s.time_s);
+    const auto all = engine->ContactCounts({});
+    o.fraction_free = all.empty() ? 0.0
+                                  : static_cast<double>(std::count(all.begin(), all.end(), 0)) /
+                                        static_cast<double>(all.size());
+    return o;
   }
 
   EnergyLedger Ledger() const {
@@ -477,7 +484,7 @@ void DemSimulation::SetOutputDirectory(const std::filesystem::path& dir) {
     for (int k = 0; k < kMechanisms; ++k)
       for (int p = 0; p < kPartners; ++p) h += fmt::format(",dissipated_{}_{}_J", kMechanismNames[k], kPartnerNames[p]);
     h += ",balance_relative_error,dynamic_angle_of_repose_deg,centre_of_mass_angle_deg,fraction_in_flight,"
-         "surface_curvature_deg,contacts,regime";
+         "surface_curvature_deg,contacts,regime,fraction_free";
     m.timeseries->Append(h);
   }
 }
@@ -580,6 +587,7 @@ void DemSimulation::Advance(double drum_time_s) {
         row += fmt::format(",{:.4g},{:.4g},{:.4g},{:.4g},{:.4g},{},{}", l.BalanceRelativeError(),
                            obs.dynamic_angle_of_repose_deg, obs.centre_of_mass_angle_deg, obs.fraction_in_flight,
                            obs.surface_curvature_deg, contacts, obs.regime);
+        row += fmt::format(",{:.4g}", obs.fraction_free);
         m.timeseries->Append(row);
       }
     }
@@ -608,9 +616,12 @@ void DemSimulation::Advance(double drum_time_s) {
     m.output_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - o0).count();
   }
   const auto& t = e.timings();
-  spdlog::debug("timing: neighbour {:.3f} s, pair forces {:.3f} s, walls+kick {:.3f} s, kick+drift {:.3f} s, output "
-                "{:.3f} s",
-                t.neighbour_s, t.pair_s, t.particle_s, t.integrate_s, m.output_s);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  spdlog::info("advanced {} steps in {:.2f} s wall ({:.3g} particle-steps/s); totals: neighbour {:.2f} s, pair forces "
+               "{:.2f} s, wall forces + kick {:.2f} s, kick + drift {:.2f} s, output {:.2f} s",
+               target - start, wall,
+               wall > 0 ? static_cast<double>(target - start) * static_cast<double>(e.particle_count()) / wall : 0.0,
+               t.neighbour_s, t.pair_s, t.particle_s, t.integrate_s, m.output_s);
 }
 
 ThermalGeometry DemSimulation::Geometry() const {

@@ -1,5 +1,6 @@
 #include "drumlab/solver/stl.h"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -174,17 +175,36 @@ void WriteStlBinary(const std::filesystem::path& path, const TriangleMesh& mesh)
 std::vector<TriangleMesh> MakeDrumMeshes(double inner_diameter_m, double depth_m, int segments) {
   const double r = 0.5 * inner_diameter_m;
   TriangleMesh ring{"ring", {}}, back{"back_wall", {}}, front{"front_wall", {}};
+  auto at = [&](double radius, int k, double z) {
+    const double a = 2.0 * std::numbers::pi * k / segments;
+    return Vec3{radius * std::cos(a), radius * std::sin(a), z};
+  };
   for (int k = 0; k < segments; ++k) {
-    const double a0 = 2.0 * std::numbers::pi * k / segments;
-    const double a1 = 2.0 * std::numbers::pi * (k + 1) / segments;
-    const Vec3 p0{r * std::cos(a0), r * std::sin(a0), 0.0};
-    const Vec3 p1{r * std::cos(a1), r * std::sin(a1), 0.0};
-    const Vec3 q0{p0.x, p0.y, depth_m};
-    const Vec3 q1{p1.x, p1.y, depth_m};
+    const Vec3 p0 = at(r, k, 0.0), p1 = at(r, k + 1, 0.0);
+    const Vec3 q0 = at(r, k, depth_m), q1 = at(r, k + 1, depth_m);
     ring.triangles.push_back({p0, p1, q1});
     ring.triangles.push_back({p0, q1, q0});
-    back.triangles.push_back({Vec3{0, 0, 0}, p1, p0});
-    front.triangles.push_back({Vec3{0, 0, depth_m}, q0, q1});
+  }
+  // Discs as concentric bands about as wide as the ring facets are long (no long slivers, whose
+  // bounding boxes would cover half the drum in a mesh neighbour search).
+  const double facet = 2.0 * std::numbers::pi * r / segments;
+  const int bands = std::max(1, static_cast<int>(std::ceil(r / std::max(facet, r / 64.0))));
+  for (int b = 0; b < bands; ++b) {
+    const double r0 = r * b / bands, r1 = r * (b + 1) / bands;
+    for (int k = 0; k < segments; ++k) {
+      for (double z : {0.0, depth_m}) {
+        TriangleMesh& disc = z == 0.0 ? back : front;
+        const Vec3 a0 = at(r0, k, z), a1 = at(r0, k + 1, z), b0 = at(r1, k, z), b1 = at(r1, k + 1, z);
+        // Normals towards the inside of the drum: +z at the back, -z at the front.
+        if (z == 0.0) {
+          if (b > 0) disc.triangles.push_back({a0, b1, a1});
+          disc.triangles.push_back({a0, b0, b1});
+        } else {
+          if (b > 0) disc.triangles.push_back({a0, a1, b1});
+          disc.triangles.push_back({a0, b1, b0});
+        }
+      }
+    }
   }
   return {ring, back, front};
 }

@@ -331,7 +331,7 @@ TEST(Observables, RegimeRules) {
   EXPECT_EQ(ClassifyRegime(in), "rolling");
   in.surface_curvature_deg = 20.0;
   EXPECT_EQ(ClassifyRegime(in), "cascading");
-  in.fraction_in_flight = 0.1;
+  in.fraction_in_flight = 0.3;
   EXPECT_EQ(ClassifyRegime(in), "cataracting");
   in.froude_number = 1.2;
   EXPECT_EQ(ClassifyRegime(in), "centrifuging");

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "drumlab/solver/contact_law.h"
@@ -87,6 +88,8 @@ void ChungOoiTest1(const Material& m, double f_max, double d_max, double t_c) {
   e.AddParticle({-r - 1e-5, 0, 0}, r, 0, {10, 0, 0});
   e.AddParticle({r + 1e-5, 0, 0}, r, 0, {-10, 0, 0});
   const ImpactResult res = RunImpact(e, 20000);
+  std::printf("test 1: F_max %+.2f %%, delta_max %+.2f %%, t_c %+.2f %%\n", 100 * (res.max_force_N / f_max - 1),
+              100 * (res.max_overlap_m / d_max - 1), 100 * (res.duration_s / t_c - 1));
   EXPECT_NEAR(res.max_force_N / f_max, 1.0, 0.02) << res.max_force_N;
   EXPECT_NEAR(res.max_overlap_m / d_max, 1.0, 0.02) << res.max_overlap_m;
   EXPECT_NEAR(res.duration_s / t_c, 1.0, 0.02) << res.duration_s;
@@ -104,6 +107,8 @@ void ChungOoiTest2(const Material& m, double f_max, double d_max, double t_c) {
   e.AddWall(Plane(1));
   e.AddParticle({0, 0.1 + 1e-6, 0}, 0.1, 0, {0, -0.2, 0});
   const ImpactResult res = RunImpact(e, 20000);
+  std::printf("test 2: F_max %+.2f %%, delta_max %+.2f %%, t_c %+.2f %%\n", 100 * (res.max_force_N / f_max - 1),
+              100 * (res.max_overlap_m / d_max - 1), 100 * (res.duration_s / t_c - 1));
   EXPECT_NEAR(res.max_force_N / f_max, 1.0, 0.02) << res.max_force_N;
   EXPECT_NEAR(res.max_overlap_m / d_max, 1.0, 0.02) << res.max_overlap_m;
   EXPECT_NEAR(res.duration_s / t_c, 1.0, 0.02) << res.duration_s;
@@ -131,6 +136,8 @@ TEST(ChungOoi, Test3RestitutionRecovered) {
   const Material alumina = Mat(380e9, 0.23, 4000);
   const Material cast_iron = Mat(100e9, 0.25, 7000);
   for (double e_in : {0.1, 0.3, 0.5, 0.6, 0.8, 0.9}) {
+    std::printf("test 3: e_in %.1f: alumina %+.2f %%, cast iron %+.2f %%\n", e_in,
+                100 * (Rebound(alumina, e_in, "thornton") / e_in - 1), 100 * (Rebound(cast_iron, e_in, "thornton") / e_in - 1));
     EXPECT_NEAR(Rebound(alumina, e_in, "thornton") / e_in, 1.0, 0.02) << "alumina e=" << e_in;
     EXPECT_NEAR(Rebound(cast_iron, e_in, "thornton") / e_in, 1.0, 0.02) << "cast iron e=" << e_in;
   }
@@ -139,9 +146,13 @@ TEST(ChungOoi, Test3RestitutionRecovered) {
 TEST(ChungOoi, Test3ElasticPeakAndDuration) {
   ImpactResult res;
   EXPECT_NEAR(Rebound(Mat(380e9, 0.23, 4000), 1.0, "thornton", &res), 1.0, 0.005);
+  std::printf("test 3 e=1 alumina: F_max %+.2f %%, t_c %+.2f %%\n", 100 * (res.max_force_N / 615 - 1),
+              100 * (res.duration_s / 6.1e-6 - 1));
   EXPECT_NEAR(res.max_force_N / 615.0, 1.0, 0.02) << res.max_force_N;
   EXPECT_NEAR(res.duration_s / 6.1e-6, 1.0, 0.02) << res.duration_s;
   EXPECT_NEAR(Rebound(Mat(100e9, 0.25, 7000), 1.0, "thornton", &res), 1.0, 0.005);
+  std::printf("test 3 e=1 cast iron: F_max %+.2f %%, t_c %+.2f %%\n", 100 * (res.max_force_N / 507 - 1),
+              100 * (res.duration_s / 13.0e-6 - 1));
   EXPECT_NEAR(res.max_force_N / 507.0, 1.0, 0.02) << res.max_force_N;
   EXPECT_NEAR(res.duration_s / 13.0e-6, 1.0, 0.02) << res.duration_s;
 }
@@ -176,6 +187,10 @@ TEST(ChungOoi, Test4ObliqueGrossSliding) {
   // dem-notes.md: 45 deg -> e_t 0.818, omega' -502 rad/s; 60 deg -> 0.895, -355 rad/s. Spin
   // about -z for motion along +x on a plane with normal +y (right-handed: rolling forward is -z).
   const Oblique a45 = ObliqueImpact(45.0);
+  const Oblique a60p = ObliqueImpact(60.0);
+  std::printf("test 4: 45 deg e_t %+.2f %%, omega %+.2f %%; 60 deg e_t %+.2f %%, omega %+.2f %%\n",
+              100 * (a45.tangential_restitution / 0.818 - 1), 100 * (a45.spin_rad_s / -502.0 - 1),
+              100 * (a60p.tangential_restitution / 0.895 - 1), 100 * (a60p.spin_rad_s / -355.0 - 1));
   EXPECT_NEAR(a45.tangential_restitution / 0.818, 1.0, 0.02) << a45.tangential_restitution;
   EXPECT_NEAR(a45.spin_rad_s / -502.0, 1.0, 0.02) << a45.spin_rad_s;
   const Oblique a60 = ObliqueImpact(60.0);

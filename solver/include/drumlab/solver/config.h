@@ -118,6 +118,10 @@ struct ContactConfig {
   std::string rolling = "constant_torque";  // Ai et al. 2011 model A
   bool wall_rotation_in_rolling = true;  // false reproduces Kratos, which ignores the wall's spin
   std::string rolling_lever_arm = "min_radius";  // Kratos min(R_i, R_j); "effective_radius" R* (LIGGGHTS)
+  // "stick_slip": mu_s breaks sticking, mu_k while sliding (per-contact state); "velocity_decay":
+  // mu = mu_k + (mu_s - mu_k) exp(-friction_decay_s_m |v_t|) as in Kratos' Coulomb laws.
+  std::string friction = "stick_slip";
+  double friction_decay_s_m = 500.0;
   PairCoefficients particle_particle;
   PairCoefficients particle_wall;
 
@@ -129,6 +133,9 @@ struct ContactConfig {
             "use the wall's angular velocity in the relative rolling velocity");
     v.Field("rolling_lever_arm", rolling_lever_arm, "lever arm of the rolling torque",
             config::OneOf({"min_radius", "effective_radius"}));
+    v.Field("friction", friction, "Coulomb friction law", config::OneOf({"stick_slip", "velocity_decay"}));
+    v.Field("friction_decay_s_m", friction_decay_s_m, "decay of static to dynamic friction with slip speed [s/m]",
+            config::NonNegative());
     v.Section("particle_particle", particle_particle);
     v.Section("particle_wall", particle_wall);
   }

@@ -64,6 +64,7 @@ struct FlowObservables {
   Vec3 centre_of_mass_m;                      // of the bed, drum frame origin
   double centre_of_mass_angle_deg = 0.0;      // angle of the COM from the downward vertical
   double fraction_in_flight = 0.0;            // no particle contact and no ring contact
+  double fraction_free = 0.0;                 // no contact at all (discs included): free flight
   double froude_number = 0.0;                 // omega^2 R / g
   double surface_curvature_deg = 0.0;         // upper-half minus lower-half surface angle
   std::string regime;                          // slipping ... centrifuging (see observables.h)

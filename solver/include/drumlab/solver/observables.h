@@ -19,7 +19,7 @@
 namespace drumlab::solver {
 
 struct RegimeThresholds {
-  double cataract_flight = 0.02;
+  double cataract_flight = 0.2;  // 800-particle paper drum: 0.11 at 15 rpm, 0.35 at 55 rpm (measured)
   double slip_com_deg = 3.0;
   double slump_std_deg = 5.0;
   double cascade_curvature_deg = 12.0;
