@@ -65,7 +65,7 @@ double BatchelorOBrienConductance(double k1_W_mK, double k2_W_mK, double contact
 
 ConductanceTable::ConductanceTable(const ThermalGeometry& geometry, ContactRadiusModel radius,
                                    RadiusCorrection correction, bool adiabatic_walls)
-    : geometry_(&geometry), radius_(radius) {
+    : radius_m_(geometry.radius_m), material_(geometry.material), radius_(radius) {
   materials_ = static_cast<int>(geometry.materials.size());
   walls_ = static_cast<int>(geometry.walls.size());
   if (materials_ == 0) throw UsageError("thermal geometry has no materials");
@@ -106,21 +106,21 @@ ConductanceTable::ConductanceTable(const ThermalGeometry& geometry, ContactRadiu
 }
 
 double ConductanceTable::Factor(std::int32_t i, std::int32_t j) const {
-  const int mi = geometry_->material[i];
-  if (j >= 0) return pair_factor_[static_cast<std::size_t>(mi) * materials_ + geometry_->material[j]];
+  const int mi = material_[i];
+  if (j >= 0) return pair_factor_[static_cast<std::size_t>(mi) * materials_ + material_[j]];
   const int w = -1 - j;
   if (w >= walls_) return 0.0;
   return wall_factor_[static_cast<std::size_t>(mi) * walls_ + w];
 }
 
 double ConductanceTable::SimulatedRadius(const ContactSample& c) const {
-  const double ri = geometry_->radius_m[c.i];
+  const double ri = radius_m_[c.i];
   const double delta = c.overlap_m;
   if (c.is_wall()) {
     return radius_ == ContactRadiusModel::kGeometric ? GeometricWallContactRadius(ri, delta)
                                                      : HertzContactRadius(ri, delta);
   }
-  const double rj = geometry_->radius_m[c.j];
+  const double rj = radius_m_[c.j];
   return radius_ == ContactRadiusModel::kGeometric ? GeometricContactRadius(ri, rj, delta)
                                                    : HertzContactRadius(ri * rj / (ri + rj), delta);
 }

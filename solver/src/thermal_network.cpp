@@ -81,7 +81,7 @@ std::vector<double> OutputTimes(double duration_s, double interval_s) {
 
 ThermalNetwork::ThermalNetwork(const ThermalGeometry& geometry, const ThermalConfig& thermal,
                                const EffectsConfig& effects)
-    : geometry_(&geometry), thermal_(thermal), effects_(effects) {
+    : radius_m_(geometry.radius_m), thermal_(thermal), effects_(effects) {
   const std::size_t n = geometry.radius_m.size();
   if (geometry.mass_kg.size() != n || geometry.material.size() != n) {
     throw UsageError("thermal geometry: radius, mass and material arrays differ in length");
@@ -149,7 +149,7 @@ double ThermalNetwork::ConvectionConductance(std::size_t i, double sqrt_speed) c
   double h = c.h_W_m2K;
   if (c.model == "ranz_marshall") {
     // Nu = 2 + 0.6 Re^0.5 Pr^(1/3), Re = |v| d / nu_air (Ranz & Marshall 1952).
-    const double d = 2.0 * geometry_->radius_m[i];
+    const double d = 2.0 * radius_m_[i];
     const double nu = 2.0 + 0.6 * std::sqrt(d / c.air_kinematic_viscosity_m2_s) * sqrt_speed *
                                 std::cbrt(c.air_prandtl);
     h = nu * c.air_conductivity_W_mK / d;

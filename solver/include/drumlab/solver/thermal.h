@@ -78,7 +78,8 @@ class ConductanceTable {
   ContactRadiusModel radius_model() const { return radius_; }
 
  private:
-  const ThermalGeometry* geometry_;
+  std::vector<double> radius_m_;  // copies: the table does not depend on the caller's geometry
+  std::vector<int> material_;
   ContactRadiusModel radius_;
   int materials_ = 0;
   std::vector<double> pair_factor_;  // [material_i * materials + material_j]
@@ -194,7 +195,7 @@ class ThermalNetwork {
   };
   void AmbientAt(double t, double* wall, double* air, double* surroundings) const;
 
-  const ThermalGeometry* geometry_;
+  std::vector<double> radius_m_;
   ThermalConfig thermal_;
   EffectsConfig effects_;
   std::vector<double> capacity_;      // m c_p [J/K]
