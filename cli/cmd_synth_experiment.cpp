@@ -48,7 +48,9 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
   const std::string mode = !args.mode.empty() ? args.mode
                            : (truth.thermal.mode == "lumped" || truth.thermal.mode == "replay") ? truth.thermal.mode
                                                                                                  : "replay";
-  DemMechanicsSource source(store, truth.run.threads);
+  solver::SimulationConfig packing = truth;
+  packing.effects = solver::EffectsConfig{};
+  DemMechanicsSource source(store, truth.run.threads, packing);
   SolverForwardModel model(truth, &source, mode);
   std::vector<std::vector<double>> truth_K;
   const std::vector<ExperimentCurve> curves =

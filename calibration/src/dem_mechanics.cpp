@@ -3,6 +3,7 @@
 // is kept on disk so that every later thermal evaluation — any λ, any effect — replays it.
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -18,6 +19,39 @@ namespace drumlab::calibration {
 
 DemMechanicsSource::DemMechanicsSource(std::filesystem::path store_dir, int threads_per_run)
     : store_dir_(std::move(store_dir)), threads_per_run_(std::max(1, threads_per_run)) {}
+
+DemMechanicsSource::DemMechanicsSource(std::filesystem::path store_dir, int threads_per_run,
+                                       solver::SimulationConfig packing)
+    : store_dir_(std::move(store_dir)),
+      threads_per_run_(std::max(1, threads_per_run)),
+      have_packing_(true),
+      packing_(std::move(packing)) {}
+
+std::filesystem::path DemMechanicsSource::SettledPacking(const solver::SimulationConfig& config) {
+  solver::SimulationConfig c = packing_;
+  c.particles.count = config.particles.count;
+  c.drum.rpm = 0.0;  // the drum is still while the bed settles
+  c.thermal = solver::ThermalConfig{};
+  c.effects = solver::EffectsConfig{};
+  c.run.threads = threads_per_run_;
+  c.run.time_step_s = config.run.time_step_s;
+  Fnv1a h;
+  h.Add(solver::ToToml(c));
+  std::ostringstream name;
+  name << "settled_" << std::hex << h.value() << ".h5";
+  const std::filesystem::path path = store_dir_ / name.str();
+  std::lock_guard<std::mutex> lock(packing_mutex_);  // one settling per packing, others wait
+  if (!std::filesystem::exists(path)) {
+    spdlog::info("settling the packing of {} particles once: {}", c.particles.count, path.filename().string());
+    solver::DemSimulation sim(c);
+    sim.FillAndSettle();
+    std::filesystem::create_directories(store_dir_);
+    const std::filesystem::path tmp = path.string() + ".tmp";
+    sim.SaveRestart(tmp);
+    std::filesystem::rename(tmp, path);
+  }
+  return path;
+}
 
 std::string DemMechanicsSource::Describe() const {
   return "DEM runs, windows stored in " + store_dir_.string();
@@ -37,6 +71,13 @@ std::filesystem::path DemMechanicsSource::StorePath(const solver::SimulationConf
   h.Add(config.thermal.window_length_s);
   h.Add(config.thermal.sample_interval_s);
   h.Add(config.thermal.replay_step_s);
+  if (have_packing_) {  // the packing's coefficients shape the bed every θ starts from
+    solver::SimulationConfig p = packing_;
+    p.thermal = solver::ThermalConfig{};
+    p.effects = solver::EffectsConfig{};
+    p.run.threads = 1;
+    h.Add(solver::ToToml(p));
+  }
   std::ostringstream name;
   name << "mechanics_" << std::hex << h.value() << ".h5";
   return store_dir_ / name.str();
@@ -59,8 +100,11 @@ StoredMechanics DemMechanicsSource::Get(const solver::SimulationConfig& config_i
     return out;
   }
   spdlog::info("drum run for {} ({}): {}", condition.name, theta.ToString(), path.filename().string());
-  solver::DemSimulation sim(config);
-  sim.FillAndSettle();
+  solver::DemSimulation sim =
+      have_packing_                     ? solver::DemSimulation::FromRestart(config, SettledPacking(config))
+      : !config.run.restart_from.empty() ? solver::DemSimulation::FromRestart(config, config.run.restart_from)
+                                         : solver::DemSimulation(config);
+  if (!have_packing_ && config.run.restart_from.empty()) sim.FillAndSettle();
   sim.Advance(config.thermal.window_start_s);
   const double sample = config.thermal.sample_interval_s;
   const int per_block = std::max(1, static_cast<int>(std::lround(config.thermal.replay_step_s / sample)));

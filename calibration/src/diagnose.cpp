@@ -21,7 +21,7 @@ namespace {
 
 // One fitted parameter of a candidate: bounds of the search and the physically plausible range
 // (calibration notes §7): h of a 6.35 mm sphere is never below the conduction limit Nu = 2,
-// h = 2 k_air / d = 8.1 W/m²K (lower bound 5 leaves margin; forced flow reaches ~50); emissivity
+// h = 2 k_air / d = 8.1 W/m²K (lower bound 7 leaves margin; forced flow reaches ~50); emissivity
 // is at most 1, so linearised radiation is at most 4σT³ = 5.7 W/m²K — the two losses have the same
 // shape and are told apart by these ranges. Walls: PMMA plates 250-1700 J/K each plus the ring;
 // a controlled room drifts well under 3 K/h; a camera gain beyond ±20 % is an operator error.
@@ -33,10 +33,10 @@ struct ParamSpec {
 };
 
 std::vector<ParamSpec> SpecsOf(const std::string& effect) {
-  if (effect == "convection") return {{"convection.h_W_m2K", 0.0, 150.0, 10.0, false, 5.0, 100.0}};
+  if (effect == "convection") return {{"convection.h_W_m2K", 0.0, 150.0, 10.0, false, 7.0, 100.0}};
   if (effect == "wall_heating") {
     return {{"wall_heating.heat_capacity_J_K", 20.0, 1e5, 1000.0, true, 100.0, 2e4},
-            {"wall_heating.loss_W_K", 0.0, 20.0, 0.5, false, 0.0, 10.0}};
+            {"wall_heating.loss_W_K", 0.005, 20.0, 0.5, true, 0.0, 10.0}};
   }
   if (effect == "radiation") return {{"radiation.emissivity", 0.0, 1.0, 0.4, false, 0.02, 0.999}};
   if (effect == "ambient_drift") return {{"ambient_drift.K_per_h", -6.0, 6.0, 0.0, false, -3.0, 3.0}};
@@ -657,7 +657,7 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& problem, 
   const double p_base = Chi2PValue(s.baseline.chi2, dof);
   auto eligible = [&](const CandidateResult& r) {
     return r.identifiable && r.plausible && r.delta_aicc <= -options.min_delta_aicc &&
-           r.holdout_rmse_K <= (1.0 - options.min_holdout_gain) * base_hold;
+           r.holdout_shrink_percent >= 100.0 * options.min_holdout_gain;
   };
   const CandidateResult* single = nullptr;
   const CandidateResult* pair = nullptr;
@@ -677,7 +677,7 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& problem, 
     s.verdict = "none";
     reason << "a gap exists (chi2 = " << s.baseline.chi2 << ", p = " << p_base
            << ") but no candidate explains it: none is plausible, better by " << options.min_delta_aicc
-           << " in AICc and better held out by " << 100.0 * options.min_holdout_gain << " %";
+           << " in AICc and shrinks the held-out gap by " << 100.0 * options.min_holdout_gain << " %";
     if (!s.ranking.empty()) reason << " (best of the bad ones: " << s.ranking[0].effect << ")";
   } else if (pair && (!single || pair->aicc < single->aicc - options.min_delta_aicc)) {
     s.verdict = pair->effect;
@@ -688,6 +688,19 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& problem, 
     s.verdict = single->effect;
     reason << single->effect << ": delta AICc " << single->delta_aicc << ", held-out RMSE " << single->holdout_rmse_K
            << " K vs " << base_hold << " K, gap shrunk " << single->shrink_percent << " %";
+  }
+  // A runner-up within 2 in AICc is as good an explanation: say so.
+  if (s.verdict != "none") {
+    const CandidateResult* chosen = nullptr;
+    for (const auto& r : s.ranking) {
+      if (r.effect == s.verdict) chosen = &r;
+    }
+    for (const auto& r : s.ranking) {
+      if (chosen && &r != chosen && eligible(r) && std::abs(r.aicc - chosen->aicc) < 2.0 &&
+          r.effect.find(s.verdict) == std::string::npos) {
+        reason << "; " << r.effect << " explains the data about as well (|dAICc| < 2)";
+      }
+    }
   }
   s.verdict_reason = reason.str();
   s.notes.push_back(

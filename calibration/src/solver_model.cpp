@@ -151,7 +151,7 @@ JobModel MakeJobModel(const std::filesystem::path& drum_config, const std::vecto
   m.base = solver::LoadSimulationConfig(doc, {"calibration", "diagnosis", "synth"});
   std::string use = mode;
   if (use.empty()) use = (m.base.thermal.mode == "lumped" || m.base.thermal.mode == "replay") ? m.base.thermal.mode : "replay";
-  m.source = std::make_unique<DemMechanicsSource>(store_dir, threads_per_run);
+  m.source = std::make_unique<DemMechanicsSource>(store_dir, threads_per_run, m.base);
   m.model = std::make_unique<SolverForwardModel>(m.base, m.source.get(), use);
   return m;
 }

@@ -44,7 +44,7 @@ inline StandInMechanics Mechanics(const MechanicalParameters& theta, const Condi
   // Quasi-static input M g r sin(beta) omega, scaled by how dissipative the contacts are.
   s.power_W = n * m * 9.81 * r_cm * std::sin(s.angle_deg * std::numbers::pi / 180.0) * omega *
               (1.0 + 0.6 * (1.0 - e)) * (1.0 + 0.4 * mu_k);
-  s.wall_conductance_W_K = 0.1 * n / 600.0;
+  s.wall_conductance_W_K = 0.25 * n / 600.0;  // every particle of the 2-layer bed touches a side wall
   s.area_m2 = n * std::numbers::pi * d * d;
   return s;
 }

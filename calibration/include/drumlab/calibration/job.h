@@ -163,7 +163,7 @@ struct DiagnosisSpec {
   bool pairs = true;
   int max_evaluations_per_fit = 300;
   double min_delta_aicc = 10.0;    // a verdict needs AICc at least this much below the baseline
-  double min_holdout_gain = 0.3;   // ... and held-out RMSE at least this fraction below it
+  double min_holdout_gain = 0.3;   // ... and the held-out gap shrunk by at least this fraction
   template <class V>
   void Visit(V& v) {
     v.Field("candidates", candidates, "candidate effects");
@@ -171,7 +171,7 @@ struct DiagnosisSpec {
     v.Field("max_evaluations_per_fit", max_evaluations_per_fit, "NLopt budget per refit",
             config::InRange(1, 1e6));
     v.Field("min_delta_aicc", min_delta_aicc, "AICc gain a verdict needs", config::NonNegative());
-    v.Field("min_holdout_gain", min_holdout_gain, "held-out RMSE gain a verdict needs",
+    v.Field("min_holdout_gain", min_holdout_gain, "share of the held-out gap a verdict must remove",
             config::InRange(0.0, 1.0));
   }
   void Check(config::Problems& p) const;

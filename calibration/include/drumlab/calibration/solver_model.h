@@ -57,9 +57,14 @@ class FunctionMechanicsSource : public MechanicsSource {
 // Runs the DEM (fill, settle, thermal.window_start_s of rotation, then records
 // thermal.window_length_s as a ThermalWindow) and keeps each window in `store_dir`
 // (mechanics_<key>.h5 + .json), so a later job with the same mechanics reads it instead.
+//
+// Every θ of a condition starts from the same packing (calibration notes §5.2: common random
+// numbers): the bed is filled and settled once with the `packing` config's coefficients (the
+// job's drum config), saved as settled_<key>.h5, and each θ continues from that restart.
 class DemMechanicsSource : public MechanicsSource {
  public:
   DemMechanicsSource(std::filesystem::path store_dir, int threads_per_run);
+  DemMechanicsSource(std::filesystem::path store_dir, int threads_per_run, solver::SimulationConfig packing);
   StoredMechanics Get(const solver::SimulationConfig& config, const MechanicalParameters& theta,
                       const Condition& condition) override;
   std::string Describe() const override;
@@ -67,8 +72,14 @@ class DemMechanicsSource : public MechanicsSource {
   std::filesystem::path StorePath(const solver::SimulationConfig& config) const;
 
  private:
+  // The settled packing of `config`'s particle count (created once, shared by every θ).
+  std::filesystem::path SettledPacking(const solver::SimulationConfig& config);
+
   std::filesystem::path store_dir_;
   int threads_per_run_;
+  bool have_packing_ = false;
+  solver::SimulationConfig packing_;
+  std::mutex packing_mutex_;
 };
 
 class SolverForwardModel : public ForwardModel {

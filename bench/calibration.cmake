@@ -1,0 +1,10 @@
+# Calibration benchmarks (programs, not tests).
+add_executable(calibration_fit_bench ${CMAKE_CURRENT_SOURCE_DIR}/calibration_fit.cpp)
+target_link_libraries(calibration_fit_bench PRIVATE drumlab::calibration drumlab::solver drumlab::core
+                                                    nlohmann_json::nlohmann_json)
+drumlab_set_warnings(calibration_fit_bench)
+add_executable(calibration_withheld_bench ${CMAKE_CURRENT_SOURCE_DIR}/calibration_withheld.cpp)
+target_include_directories(calibration_withheld_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/calibration)
+target_link_libraries(calibration_withheld_bench PRIVATE drumlab::calibration drumlab::solver drumlab::core
+                                                         nlohmann_json::nlohmann_json)
+drumlab_set_warnings(calibration_withheld_bench)
