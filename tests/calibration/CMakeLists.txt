@@ -4,3 +4,15 @@ drumlab_add_test(calibration_calibrate_test SOURCES calibrate_test.cpp
                  LIBS drumlab::calibration drumlab::core drumlab::h5 nlohmann_json::nlohmann_json)
 drumlab_add_test(calibration_diagnose_test SOURCES diagnose_test.cpp
                  LIBS drumlab::calibration drumlab::solver drumlab::core nlohmann_json::nlohmann_json)
+if(DRUMLAB_WITH_MPI)
+  # Two ranks on one machine (issue 6 item 5); root in containers needs OpenMPI's explicit consent.
+  add_executable(calibration_mpi_farm_test mpi_farm_test.cpp)
+  target_link_libraries(calibration_mpi_farm_test PRIVATE drumlab::calibration drumlab::core)
+  set_target_properties(calibration_mpi_farm_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  drumlab_set_warnings(calibration_mpi_farm_test)
+  add_test(NAME CalibrationMpiFarm.TwoRanksMatchOneProcess
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe
+                   $<TARGET_FILE:calibration_mpi_farm_test>)
+  set_tests_properties(CalibrationMpiFarm.TwoRanksMatchOneProcess PROPERTIES
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1" TIMEOUT 120)
+endif()
