@@ -4,7 +4,8 @@
 #
 #   bench/run_drum_bench.sh [BUILD_DIR]        (default: build)
 # Environment: THREADS (drumlab threads and LIGGGHTS MPI ranks, default 2), RUN_S (timed drum
-# time, default 0.5), LIGGGHTS_ONE_RANK=1 also times LIGGGHTS on one rank.
+# time, default 0.5), LIGGGHTS_RUN_S (LIGGGHTS timed drum time after 0.4 s of settling and 0.1 s
+# of rotation, default 0.2), LIGGGHTS_ONE_RANK=1 also times LIGGGHTS on one rank.
 #
 # drumlab's OpenMP threads either spin (the default) or sleep (OMP_WAIT_POLICY=passive) at
 # barriers; on a shared, oversubscribed machine spinning is ten times slower, on an idle one it is
@@ -34,14 +35,14 @@ ours=$(echo "$line" | grep '^drumlab' | rate_of)
 liggghts_rate=""
 if command -v liggghts > /dev/null; then
   "$bench" --write-stl "$work/stl"
-  run_steps=$(python3 -c "print(int(round($run_s / 1e-5)))")
+  run_steps=$(python3 -c "print(int(round(${LIGGGHTS_RUN_S:-0.2} / 1e-5)))")
   lig() {  # ranks log
     local ranks=$1 log=$2 launcher=()
     if [[ $ranks -gt 1 ]]; then
-      launcher=(mpirun --allow-run-as-root --oversubscribe -np "$ranks")
+      launcher=(mpirun --allow-run-as-root --oversubscribe --mca mpi_yield_when_idle 1 -np "$ranks")
     fi
     (cd "$work" && timeout 600 "${launcher[@]}" liggghts -in "$here/liggghts/in.drum" -var stldir "$work/stl" \
-        -var settle_steps 50000 -var warm_steps 20000 -var run_steps "$run_steps" -var rpm 55 -log "$log" \
+        -var settle_steps 40000 -var warm_steps 10000 -var run_steps "$run_steps" -var rpm 55 -log "$log" \
         > "$log.out" 2>&1) || { echo "LIGGGHTS failed, see $log.out:" >&2; tail -5 "$log.out" >&2; return 1; }
     # The last "Loop time of T on P procs for N steps with A atoms" is the timed run.
     python3 - "$log" <<'PY'

@@ -60,7 +60,8 @@ int main(int argc, char** argv) {
   if (!write_stl.empty()) {
     // The drum as ASCII STL (ring, back, front), e.g. for the LIGGGHTS deck.
     std::filesystem::create_directories(write_stl);
-    const auto meshes = MakeDrumMeshes(c.drum.inner_diameter_m, c.drum.depth_m, 360);
+    // Discs in 12.5 mm bands of 120 sectors: LIGGGHTS slows down badly with many small triangles.
+    const auto meshes = MakeDrumMeshes(c.drum.inner_diameter_m, c.drum.depth_m, 360, 120, 0.0125);
     const char* names[3] = {"ring.stl", "back.stl", "front.stl"};
     for (int k = 0; k < 3; ++k) WriteStlAscii(std::filesystem::path(write_stl) / names[k], meshes[k]);
     return 0;

@@ -172,13 +172,15 @@ void WriteStlBinary(const std::filesystem::path& path, const TriangleMesh& mesh)
   WriteFileAtomically(path, out);
 }
 
-std::vector<TriangleMesh> MakeDrumMeshes(double inner_diameter_m, double depth_m, int segments) {
+std::vector<TriangleMesh> MakeDrumMeshes(double inner_diameter_m, double depth_m, int segments, int disc_segments,
+                                         double disc_band_m) {
   const double r = 0.5 * inner_diameter_m;
   TriangleMesh ring{"ring", {}}, back{"back_wall", {}}, front{"front_wall", {}};
-  auto at = [&](double radius, int k, double z) {
-    const double a = 2.0 * std::numbers::pi * k / segments;
+  auto at_n = [](double radius, int k, int n, double z) {
+    const double a = 2.0 * std::numbers::pi * k / n;
     return Vec3{radius * std::cos(a), radius * std::sin(a), z};
   };
+  auto at = [&](double radius, int k, double z) { return at_n(radius, k, segments, z); };
   for (int k = 0; k < segments; ++k) {
     const Vec3 p0 = at(r, k, 0.0), p1 = at(r, k + 1, 0.0);
     const Vec3 q0 = at(r, k, depth_m), q1 = at(r, k + 1, depth_m);
@@ -187,14 +189,16 @@ std::vector<TriangleMesh> MakeDrumMeshes(double inner_diameter_m, double depth_m
   }
   // Discs as concentric bands about as wide as the ring facets are long (no long slivers, whose
   // bounding boxes would cover half the drum in a mesh neighbour search).
-  const double facet = 2.0 * std::numbers::pi * r / segments;
+  const int ds = disc_segments > 0 ? disc_segments : segments;
+  const double facet = disc_band_m > 0 ? disc_band_m : 2.0 * std::numbers::pi * r / segments;
   const int bands = std::max(1, static_cast<int>(std::ceil(r / std::max(facet, r / 64.0))));
   for (int b = 0; b < bands; ++b) {
     const double r0 = r * b / bands, r1 = r * (b + 1) / bands;
-    for (int k = 0; k < segments; ++k) {
+    for (int k = 0; k < ds; ++k) {
       for (double z : {0.0, depth_m}) {
         TriangleMesh& disc = z == 0.0 ? back : front;
-        const Vec3 a0 = at(r0, k, z), a1 = at(r0, k + 1, z), b0 = at(r1, k, z), b1 = at(r1, k + 1, z);
+        const Vec3 a0 = at_n(r0, k, ds, z), a1 = at_n(r0, k + 1, ds, z), b0 = at_n(r1, k, ds, z),
+                   b1 = at_n(r1, k + 1, ds, z);
         // Normals towards the inside of the drum: +z at the back, -z at the front.
         if (z == 0.0) {
           if (b > 0) disc.triangles.push_back({a0, b1, a1});

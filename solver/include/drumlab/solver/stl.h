@@ -25,8 +25,11 @@ void WriteStlAscii(const std::filesystem::path& path, const TriangleMesh& mesh);
 void WriteStlBinary(const std::filesystem::path& path, const TriangleMesh& mesh);
 
 // The drum as three meshes in the drum frame (axis z, back disc at z = 0, front at z = depth):
-// the ring as `segments` flat facets (vertices on the circle of radius D/2) and each disc as a fan.
-std::vector<TriangleMesh> MakeDrumMeshes(double inner_diameter_m, double depth_m, int segments);
+// the ring as `segments` flat facets (vertices on the circle of radius D/2) and each disc as
+// concentric bands `disc_band_m` wide (0: as wide as a ring facet) of `disc_segments` sectors
+// (0: `segments`).
+std::vector<TriangleMesh> MakeDrumMeshes(double inner_diameter_m, double depth_m, int segments,
+                                         int disc_segments = 0, double disc_band_m = 0.0);
 
 }  // namespace drumlab::solver
 
