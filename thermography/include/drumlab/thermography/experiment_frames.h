@@ -1,0 +1,36 @@
+// Camera recordings of a whole experimental condition on disk: one sub-folder per repeat plus a
+// `recording.toml` manifest (ROI, drum circle, reading interval). The synthetic experiment writes
+// it (the measured rise of each repeat rendered as camera frames); calibration jobs read it back
+// through the import pipeline, so the embedded dataset exercises the real readers end to end.
+//
+//   <folder>/recording.toml   roi = "X,Y,W,H", drum = "CX,CY,R", every_s, end_s, format, ...
+//   <folder>/repeat_1/...     a SEQ/CSQ file or single-frame files, in time order
+//   <folder>/repeat_2/...
+#ifndef DRUMLAB_THERMOGRAPHY_EXPERIMENT_FRAMES_H_
+#define DRUMLAB_THERMOGRAPHY_EXPERIMENT_FRAMES_H_
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "drumlab/core/curves.h"
+#include "drumlab/thermography/synth.h"
+
+namespace drumlab::thermography {
+
+// Renders every repeat of `curve` (curve.repeats_K[r][k] is the rise at curve.time_s[k]; the bed
+// is at `scene.background_K` + rise, linear between readings) as one recording in `format`,
+// writes the manifest, and returns the ROI used (the suggested bed ROI of the scene).
+// Each repeat gets its own noise seed (scene.seed + repeat).
+Roi WriteConditionRecordings(const ExperimentCurve& curve, const SceneOptions& scene, SynthFormat format,
+                             const std::filesystem::path& folder);
+
+// Imports every repeat of a condition folder, samples each at the manifest's reading times and
+// aggregates the repeats (rise over each repeat's first reading, std with ddof 1, n).
+// Throws InputError naming the folder or manifest line when something is missing.
+ExperimentCurve ImportConditionRecordings(const std::filesystem::path& folder, const std::string& condition,
+                                          double rpm, int particles, int threads = 1);
+
+}  // namespace drumlab::thermography
+
+#endif  // DRUMLAB_THERMOGRAPHY_EXPERIMENT_FRAMES_H_
