@@ -40,6 +40,8 @@ int main(int argc, char** argv) {
       {"convection h=15", "convection", {{"convection.h_W_m2K", 15.0}}},
       {"wall_heating C=800 G=0.3", "wall_heating",
        {{"wall_heating.heat_capacity_J_K", 800.0}, {"wall_heating.loss_W_K", 0.3}}},
+      {"wall_heating C=400 G=0.1", "wall_heating",
+       {{"wall_heating.heat_capacity_J_K", 400.0}, {"wall_heating.loss_W_K", 0.1}}},
       {"radiation eps=0.38", "radiation", {{"radiation.emissivity", 0.38}}},
       {"radiation eps=0.9", "radiation", {{"radiation.emissivity", 0.9}}},
       {"ambient_drift 1 K/h", "ambient_drift", {{"ambient_drift.K_per_h", 1.0}}},

@@ -138,14 +138,12 @@ class Fitter {
       return best;
     }
     const int per_dim = n == 1 ? 9 : (n == 2 ? 5 : 3);
-    std::vector<double> best_z(n, 0.5);
-    double best_f = 1e301;
+    std::vector<std::pair<double, std::vector<double>>> grid;
     std::vector<int> idx(n, 0);
     while (true) {
       std::vector<double> z(n);
       for (int i = 0; i < n; ++i) z[i] = (idx[i] + 0.5) / per_dim;
-      const double f = objective(z);
-      if (f < best_f) best_f = f, best_z = z;
+      grid.emplace_back(objective(z), z);
       int d = 0;
       while (d < n && ++idx[d] == per_dim) idx[d++] = 0;
       if (d == n) break;
@@ -154,27 +152,33 @@ class Fitter {
     {
       std::vector<double> z(n);
       for (int i = 0; i < n; ++i) z[i] = ToUnit(specs[i], specs[i].start);
-      const double f = objective(z);
-      if (f < best_f) best_f = f, best_z = z;
+      grid.emplace_back(objective(z), z);
     }
-    const int left = std::max(4, max_evaluations_ - static_cast<int>(std::pow(per_dim, n)) - 1);
-    nlopt::opt opt(n >= 2 ? nlopt::LN_BOBYQA : nlopt::LN_SBPLX, n);
-    opt.set_lower_bounds(std::vector<double>(n, 0.0));
-    opt.set_upper_bounds(std::vector<double>(n, 1.0));
-    opt.set_maxeval(left);
-    opt.set_xtol_abs(1e-6);
-    opt.set_ftol_abs(1e-7);
-    opt.set_initial_step(std::vector<double>(n, 0.5 / per_dim));
-    auto fn = [](unsigned m, const double* z, double*, void* data) {
-      auto* f = static_cast<decltype(objective)*>(data);
-      return (*f)(std::vector<double>(z, z + m));
-    };
-    opt.set_min_objective(fn, &objective);
-    double f = 0.0;
-    try {
-      opt.optimize(best_z, f);
-    } catch (const std::exception&) {
-      // roundoff-limited or forced stop: the best point seen is kept
+    std::stable_sort(grid.begin(), grid.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    // Polish the best grid points (more than one: two-parameter effects such as the wall's
+    // capacity and loss have curved valleys with more than one basin).
+    const int polishes = n == 1 ? 1 : 3;
+    const int left = std::max(4, (max_evaluations_ - static_cast<int>(grid.size())) / polishes);
+    for (int k = 0; k < polishes && k < static_cast<int>(grid.size()); ++k) {
+      std::vector<double> z = grid[k].second;
+      nlopt::opt opt(n >= 2 ? nlopt::LN_BOBYQA : nlopt::LN_SBPLX, n);
+      opt.set_lower_bounds(std::vector<double>(n, 0.0));
+      opt.set_upper_bounds(std::vector<double>(n, 1.0));
+      opt.set_maxeval(left);
+      opt.set_xtol_abs(1e-6);
+      opt.set_ftol_abs(1e-7);
+      opt.set_initial_step(std::vector<double>(n, 0.5 / per_dim));
+      auto fn = [](unsigned m, const double* zz, double*, void* data) {
+        auto* f = static_cast<decltype(objective)*>(data);
+        return (*f)(std::vector<double>(zz, zz + m));
+      };
+      opt.set_min_objective(fn, &objective);
+      double f = 0.0;
+      try {
+        opt.optimize(z, f);
+      } catch (const std::exception&) {
+        // roundoff-limited or forced stop: the best point seen is kept
+      }
     }
     best.evaluations = evaluations_.load() - before;
     return best;
@@ -325,8 +329,8 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
       out.plausible = false;
     } else if ((!s.log_scale && (v <= s.lower + 1e-4 * span || v >= s.upper - 1e-4 * span)) ||
                (s.log_scale && (v <= s.lower * 1.001 || v >= s.upper * 0.999))) {
-      out.flags.push_back(s.key + " at the bound of its search range");
-      out.plausible = false;
+      // Informational: the bound itself is plausible (e.g. no wall loss), but its σ is one-sided.
+      out.flags.push_back(s.key + " at the bound of its search range (its std is not meaningful)");
     }
   }
   if (fit.lambda <= problem.lambda_lower + 1e-9 || fit.lambda >= problem.lambda_upper - 1e-9) {
