@@ -7,3 +7,5 @@ foreach(module solver thermography calibration reports)
   endif()
 endforeach()
 drumlab_set_warnings(drumlab)
+# `drumlab reproduce` finds the embedded dataset of this source tree from any working directory.
+target_compile_definitions(drumlab PRIVATE DRUMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,10 +1,95 @@
+// drumlab reproduce [--data DIR] [--out DIR]: the main job. On a dataset folder (by default the
+// embedded synthetic one in data/embedded) it imports the camera recordings of every condition,
+// calibrates λ against the measured curves, diagnoses the remaining gap and writes the report,
+// chaining the same subcommands a user would run by hand:
+//   import (through the job's frame folders) -> calibrate -> diagnose -> report.
+#include <chrono>
+#include <iostream>
+#include <memory>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
 #include "commands.h"
+#include "drumlab/calibration/job.h"
+#include "drumlab/core/curves.h"
+#include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
+#include "drumlab/core/run_info.h"
 
 namespace drumlab::cli {
 
+namespace {
+
+struct ReproduceArgs {
+  std::string data_dir = std::string(DRUMLAB_SOURCE_DIR) + "/data/embedded";
+  std::string out_dir = "out/reproduce";
+};
+
+int RunReproduce(const ReproduceArgs& args) {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  const std::filesystem::path data = args.data_dir;
+  const std::filesystem::path out = std::filesystem::absolute(args.out_dir);
+  const std::filesystem::path job_path = data / "job.toml";
+  if (!std::filesystem::exists(job_path)) {
+    throw UsageError(fmt::format("{}: no job.toml; a dataset folder holds job.toml, its drum config, frames/ and "
+                                 "mechanics/ (regenerate the embedded one with scripts/make-embedded-data)",
+                                 data.string()));
+  }
+  nlohmann::json steps = nlohmann::json::array();
+  auto step = [&](const std::string& name, const std::vector<std::string>& argv) {
+    const auto t0 = Clock::now();
+    spdlog::info("reproduce: {} ...", name);
+    const int rc = RunSubcommand(argv);
+    const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+    steps.push_back({{"step", name}, {"wall_s", wall}, {"exit_code", rc}});
+    spdlog::info("reproduce: {} done in {:.1f} s", name, wall);
+    if (rc != 0) throw RuntimeFailure(fmt::format("reproduce: step `{}` failed with exit code {}", name, rc));
+  };
+
+  // 1. Import: loading the job reads every frame folder through the thermography pipeline; the
+  //    measured curves go to out/curves.csv for the report (and for users who want them as CSV).
+  {
+    const auto t0 = Clock::now();
+    spdlog::info("reproduce: import ...");
+    const calibration::Job job = calibration::LoadJob(job_path);
+    std::vector<ExperimentCurve> curves;
+    for (const calibration::ConditionData& d : job.data) curves.push_back(d.curve);
+    WriteCurvesCsv(out / "curves.csv", curves);
+    const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+    steps.push_back({{"step", "import"}, {"wall_s", wall}, {"exit_code", 0}, {"conditions", curves.size()}});
+    spdlog::info("reproduce: import of {} conditions done in {:.1f} s", curves.size(), wall);
+  }
+  const std::string store = (data / "mechanics").string();
+  step("calibrate", {"calibrate", job_path.string(), "--out", (out / "calibration").string(), "--store", store});
+  step("diagnose", {"diagnose", job_path.string(), "--out", (out / "diagnosis").string(), "--calibration",
+                    (out / "calibration").string(), "--store", store});
+  step("report", {"report", out.string()});
+
+  nlohmann::json summary;
+  summary["dataset"] = std::filesystem::absolute(data).string();
+  summary["job"] = std::filesystem::absolute(job_path).string();
+  summary["steps"] = steps;
+  summary["wall_time_s"] = std::chrono::duration<double>(Clock::now() - start).count();
+  summary["report"] = (out / "report" / "index.html").string();
+  summary["metadata"] = RunMetadata();
+  WriteJsonAtomically(out / "summary.json", summary);
+  std::cout << "report: " << (out / "report" / "index.html").string() << "\n";
+  return 0;
+}
+
+}  // namespace
+
 void AddReproduce(CLI::App& root, Action& action) {
-  auto* app = root.add_subcommand("reproduce", "the main job");
-  app->callback([&action] { action = [] { return NotYetAvailable("reproduce", " import, calibrate, diagnose and report on the embedded dataset:issue 8"); }; });
+  auto* app = root.add_subcommand(
+      "reproduce", "the main job: import, calibrate, diagnose and report on a dataset (default: the embedded one)");
+  auto args = std::make_shared<ReproduceArgs>();
+  app->add_option("--data", args->data_dir, "dataset folder with job.toml (default: data/embedded of the source tree)")
+      ->check(CLI::ExistingDirectory);
+  app->add_option("--out", args->out_dir, "output directory (default: out/reproduce)");
+  app->callback([&action, args] { action = [args] { return RunReproduce(*args); }; });
 }
 
 }  // namespace drumlab::cli

@@ -2,6 +2,7 @@
 // A synthetic experiment with effects the calibrated model is not told about (issue 7 item 4):
 // DIR/curves.csv (five repeats per condition), DIR/truth.json, DIR/drum.toml (the truth with
 // every effect off) and DIR/job.toml, so that `drumlab diagnose DIR/job.toml --out D` runs as is.
+#include <algorithm>
 #include <iostream>
 #include <memory>
 
@@ -17,6 +18,7 @@
 #include "drumlab/core/files.h"
 #include "drumlab/core/run_info.h"
 #include "drumlab/solver/config.h"
+#include "drumlab/thermography/experiment_frames.h"
 
 namespace drumlab::cli {
 
@@ -55,16 +57,31 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
   std::vector<std::vector<double>> truth_K;
   const std::vector<ExperimentCurve> curves =
       SynthesizeCurves(spec, model, {}, truth.effects, truth.thermal.lambda, &truth_K);
-  if (spec.frames) {
-    spdlog::warn("synth.frames = true: rendering through the thermography module is not wired into `synth "
-                 "experiment` yet; the curves are written directly");
-  }
   WriteCurvesCsv(out / "curves.csv", curves);
+  if (spec.frames) {
+    // What the camera would have recorded: every repeat rendered as frames in a real camera file
+    // format (mesh window, reflections, NETD noise, 16-bit quantisation), read back by the job.
+    thermography::SceneOptions scene;
+    scene.width = spec.frame_width_px;
+    scene.height = spec.frame_width_px * 3 / 4;
+    scene.drum = thermography::DrumCircle{0.5 * scene.width, 0.5 * scene.height, 0.42 * scene.height};
+    scene.ring_width_px = std::max(2.0, 0.03 * scene.width);
+    scene.background_K = truth.thermal.initial_temperature_K;
+    scene.ring_K = truth.thermal.wall_temperature_K;
+    scene.seed = spec.seed;
+    const thermography::SynthFormat format = thermography::ParseSynthFormat(spec.frames_format);
+    for (const ExperimentCurve& c : curves) {
+      // Filling ratio 18/27/36 % for 400/600/800 particles (paper section 2.1).
+      scene.fill_fraction = std::clamp(0.36 * c.particles / 800.0, 0.05, 0.6);
+      thermography::WriteConditionRecordings(c, scene, format, out / "frames" / c.condition);
+    }
+  }
   solver::SimulationConfig baseline = truth;
   baseline.effects = solver::EffectsConfig{};  // the calibrated model is not told about any effect
   WriteFileAtomically(out / "drum.toml", "# Baseline drum config of the synthetic experiment: every effect off.\n" +
                                              solver::ToToml(baseline));
-  WriteFileAtomically(out / "job.toml", SynthJobToml(curves, "curves.csv", "drum.toml"));
+  WriteFileAtomically(out / "job.toml",
+                      SynthJobToml(curves, "curves.csv", "drum.toml", spec.frames ? "frames" : ""));
   nlohmann::json t;
   t["lambda"] = truth.thermal.lambda;
   solver::EffectsConfig effects = truth.effects;
@@ -85,7 +102,8 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
                  {"repeat_gain_spread", spec.repeat_gain_spread},
                  {"noise_K", spec.noise_K},
                  {"seed", spec.seed}};
-  t["frames"] = false;
+  t["frames"] = spec.frames;
+  t["frames_format"] = spec.frames ? spec.frames_format : "";
   WriteJsonAtomically(out / "truth.json", t);
   nlohmann::json s;
   s["curves"] = "curves.csv";

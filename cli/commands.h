@@ -33,8 +33,9 @@ struct ConfigArgs {
 };
 void AddConfigOptions(CLI::App& app, ConfigArgs& args, bool config_required = true);
 
-// For subcommands whose module has not landed: prints a clear message and exits 2.
-int NotYetAvailable(const std::string& command, const std::string& issue);
+// Runs one subcommand in process, e.g. {"calibrate", "job.toml", "--out", "dir"}; returns its exit
+// code, throws what it throws (main maps exceptions to exit codes).
+int RunSubcommand(const std::vector<std::string>& args);
 
 }  // namespace drumlab::cli
 

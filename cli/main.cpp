@@ -3,6 +3,8 @@
 #include <exception>
 #include <iostream>
 
+#include <fmt/format.h>
+
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
@@ -11,6 +13,8 @@
 #include "drumlab/core/errors.h"
 #include "drumlab/core/progress.h"
 #include "drumlab/core/run_info.h"
+#include "drumlab/calibration/job.h"
+#include "drumlab/thermography/experiment_frames.h"
 
 namespace drumlab::cli {
 
@@ -24,10 +28,35 @@ void AddConfigOptions(CLI::App& app, ConfigArgs& args, bool config_required) {
   app.add_option("--out", args.out_dir, "output directory (summary.json and results)");
 }
 
-int NotYetAvailable(const std::string& command, const std::string& issue) {
-  std::cerr << "drumlab " << command << ": this subcommand's module is not available yet ("
-            << issue << ")\n";
-  return 2;
+namespace {
+
+// Every subcommand on one app; used by main() and by jobs that chain subcommands in process.
+void AddAllSubcommands(CLI::App& app, Action& action) {
+  AddSimulate(app, action);
+  AddImport(app, action);
+  AddSynth(app, action);
+  AddCalibrate(app, action);
+  AddDiagnose(app, action);
+  AddReport(app, action);
+  AddReproduce(app, action);
+  AddThermography(app, action);
+}
+
+}  // namespace
+
+int RunSubcommand(const std::vector<std::string>& args) {
+  CLI::App app{"drumlab"};
+  app.require_subcommand(1);
+  Action action;
+  AddAllSubcommands(app, action);
+  std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes argv reversed
+  try {
+    app.parse(reversed);
+  } catch (const CLI::ParseError& e) {
+    throw UsageError(fmt::format("{}: {}", args.empty() ? "" : args.front(), e.what()));
+  }
+  if (!action) throw UsageError("no subcommand");
+  return action();
 }
 
 }  // namespace drumlab::cli
@@ -44,14 +73,11 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", verbose, "more log output (repeatable)");
 
   cli::Action action;
-  cli::AddSimulate(app, action);
-  cli::AddImport(app, action);
-  cli::AddSynth(app, action);
-  cli::AddCalibrate(app, action);
-  cli::AddDiagnose(app, action);
-  cli::AddReport(app, action);
-  cli::AddReproduce(app, action);
-  cli::AddThermography(app, action);
+  cli::AddAllSubcommands(app, action);
+  // Calibration jobs may name frame folders; the thermography import reads them.
+  calibration::SetFramesImporter([](const std::filesystem::path& folder, const std::string& condition) {
+    return thermography::ImportConditionRecordings(folder, condition, 0.0, 0);
+  });
 
   try {
     app.parse(argc, argv);

@@ -63,14 +63,19 @@ std::vector<ExperimentCurve> SynthesizeCurves(const SynthSpec& spec, ForwardMode
 }
 
 std::string SynthJobToml(const std::vector<ExperimentCurve>& curves, const std::string& curves_file,
-                         const std::string& drum_config) {
+                         const std::string& drum_config, const std::string& frames_dir) {
   std::ostringstream o;
   o << "# Calibration job of a synthetic experiment for the baseline model (all effects off).\n"
     << "# `drumlab diagnose job.toml --out D` runs as is; `drumlab calibrate` fits lambda.\n"
     << "name = \"synthetic\"\n"
     << "drum_config = \"" << drum_config << "\"\n\n";
   for (const ExperimentCurve& c : curves) {
-    o << "[experiments." << c.condition << "]\ncurves = \"" << curves_file << "\"\n\n";
+    if (frames_dir.empty()) {
+      o << "[experiments." << c.condition << "]\ncurves = \"" << curves_file << "\"\n\n";
+    } else {
+      o << "[experiments." << c.condition << "]\nframes = \"" << frames_dir << "/" << c.condition << "\"\nrpm = "
+        << c.rpm << "\nparticles = " << c.particles << "\n\n";
+    }
   }
   o << "[lambda]\nmode = \"shared\"\n\n[algorithm]\nname = \"SBPLX\"\nscreen_points = 1\nmax_evaluations = 20\n";
   return o.str();

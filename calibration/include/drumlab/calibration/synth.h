@@ -27,6 +27,8 @@ struct SynthSpec {
   double noise_K = 0.05;             // per-reading camera noise
   std::uint64_t seed = 1;
   bool frames = false;               // render camera frames (thermography) and read them back
+  std::string frames_format = "csq"; // flir-jpeg, flir-jpeg-png, seq, csq, tiff, png, csv
+  int frame_width_px = 160;          // small frames keep the embedded dataset small
   template <class V>
   void Visit(V& v) {
     v.Field("rpm", rpm, "drum speed of each condition [rev/min]", config::Positive());
@@ -37,6 +39,9 @@ struct SynthSpec {
     v.Field("noise_K", noise_K, "per-reading noise [K]", config::NonNegative());
     v.Field("seed", seed, "random seed of the spread and noise");
     v.Field("frames", frames, "render frames through the thermography module and import them");
+    v.Field("frames_format", frames_format, "file format of the rendered recordings",
+            config::OneOf({"flir-jpeg", "flir-jpeg-png", "seq", "csq", "tiff", "png", "csv"}));
+    v.Field("frame_width_px", frame_width_px, "width of the rendered frames (4:3) [px]", config::InRange(64, 1024));
   }
   void Check(config::Problems& p) const;
   std::vector<Condition> Conditions() const;
@@ -50,9 +55,11 @@ std::vector<ExperimentCurve> SynthesizeCurves(const SynthSpec& spec, ForwardMode
                                               std::vector<std::vector<double>>* truth_K);
 
 // The calibration job of a synthetic experiment for the baseline model: experiments from
-// `curves_file` (relative to the job), `drum_config` relative too, shared λ.
+// `curves_file` (relative to the job), or, when `frames_dir` is given, from the camera recordings
+// in `frames_dir/<condition>` (read through the thermography import); `drum_config` relative
+// too, shared λ.
 std::string SynthJobToml(const std::vector<ExperimentCurve>& curves, const std::string& curves_file,
-                         const std::string& drum_config);
+                         const std::string& drum_config, const std::string& frames_dir = {});
 
 }  // namespace drumlab::calibration
 
