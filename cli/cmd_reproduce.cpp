@@ -2,7 +2,8 @@
 // embedded synthetic one in data/embedded) it imports the camera recordings of every condition,
 // calibrates λ against the measured curves, diagnoses the remaining gap and writes the report,
 // chaining the same subcommands a user would run by hand:
-//   import (through the job's frame folders) -> calibrate -> diagnose -> report.
+//   import (through the job's frame folders) -> calibrate -> diagnose -> simulate (the calibrated
+//   model of each condition, replayed on its stored window) -> report.
 #include <chrono>
 #include <iostream>
 #include <memory>
@@ -17,6 +18,7 @@
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
 #include "drumlab/core/run_info.h"
+#include "drumlab/h5/experiments.h"
 
 namespace drumlab::cli {
 
@@ -50,7 +52,8 @@ int RunReproduce(const ReproduceArgs& args) {
   };
 
   // 1. Import: loading the job reads every frame folder through the thermography pipeline; the
-  //    measured curves go to out/curves.csv for the report (and for users who want them as CSV).
+  //    measured curves go to out/curves.csv and out/curves.h5 (with the repeats) for the report and
+//    for users.
   {
     const auto t0 = Clock::now();
     spdlog::info("reproduce: import ...");
@@ -58,6 +61,7 @@ int RunReproduce(const ReproduceArgs& args) {
     std::vector<ExperimentCurve> curves;
     for (const calibration::ConditionData& d : job.data) curves.push_back(d.curve);
     WriteCurvesCsv(out / "curves.csv", curves);
+    h5::WriteAtomically(out / "curves.h5", [&](h5::File& f) { h5::WriteExperiments(f, curves); });
     const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
     steps.push_back({{"step", "import"}, {"wall_s", wall}, {"exit_code", 0}, {"conditions", curves.size()}});
     spdlog::info("reproduce: import of {} conditions done in {:.1f} s", curves.size(), wall);
@@ -66,6 +70,50 @@ int RunReproduce(const ReproduceArgs& args) {
   step("calibrate", {"calibrate", job_path.string(), "--out", (out / "calibration").string(), "--store", store});
   step("diagnose", {"diagnose", job_path.string(), "--out", (out / "diagnosis").string(), "--calibration",
                     (out / "calibration").string(), "--store", store});
+  // 4. The calibrated model per condition on its stored window (no new DEM run): the simulated
+  //    curves of the report's Fig. 3. The fullest bed is also run through the DEM once (about a
+  //    minute), because the particle picture (Fig. 4) and the heat per mechanism over time (Fig. 5)
+  //    need the particles themselves, which a stored window does not keep.
+  {
+    const calibration::Job job = calibration::LoadJob(job_path);
+    const nlohmann::json cal = nlohmann::json::parse(ReadFile(out / "calibration" / "summary.json"));
+    std::string fullest;
+    int most = 0;
+    for (const calibration::ConditionData& d : job.data) {
+      if (d.curve.particles > most) {
+        most = d.curve.particles;
+        fullest = d.curve.condition;
+      }
+    }
+    for (const calibration::ConditionData& d : job.data) {
+      const std::string& name = d.curve.condition;
+      const double lambda = cal.at("lambda").at(name).get<double>();
+      std::vector<std::string> argv = {"simulate", job.drum_config.string(), "--set",
+                                       fmt::format("drum.rpm={}", d.curve.rpm), "--set",
+                                       fmt::format("particles.count={}", d.curve.particles), "--set",
+                                       fmt::format("thermal.lambda={}", lambda), "--out",
+                                       (out / "simulations" / name).string()};
+      if (name == fullest) {
+        step("simulate " + name + " (DEM)", argv);
+        continue;
+      }
+      std::filesystem::path window;
+      for (const auto& entry : std::filesystem::directory_iterator(store)) {
+        if (entry.path().extension() != ".json") continue;
+        const nlohmann::json meta = nlohmann::json::parse(ReadFile(entry.path()));
+        if (meta.value("condition", "") == name) {
+          window = std::filesystem::path(entry.path()).replace_extension(".h5");
+          break;
+        }
+      }
+      if (window.empty() || !std::filesystem::exists(window)) {
+        spdlog::warn("reproduce: no stored window for {} in {}; the report shows no simulation of it", name, store);
+        continue;
+      }
+      argv.insert(argv.end(), {"--window", window.string()});
+      step("simulate " + name, argv);
+    }
+  }
   step("report", {"report", out.string()});
 
   nlohmann::json summary;

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 
@@ -111,6 +112,44 @@ TEST(H5, ReadableByH5py) {
                           out.string();
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   EXPECT_EQ(ReadFile(out), "drumlab (2, 3) 1.25 K (10, 2)\n");
+  std::filesystem::remove(path);
+  std::filesystem::remove(out);
+}
+
+}  // namespace
+}  // namespace drumlab::h5
+
+#include "drumlab/h5/experiments.h"
+
+namespace drumlab::h5 {
+namespace {
+
+TEST(H5Experiments, CurvesWithRepeatsRoundTripAndH5pyReadsThem) {
+  ExperimentCurve c;
+  c.condition = "rpm15_n600";
+  c.rpm = 15;
+  c.particles = 600;
+  c.time_s = {0, 300, 600};
+  c.repeats_K = {{0, 0.5, 0.9}, {0, 0.7, 1.1}};
+  c.AggregateRepeats(1);
+  const auto path = TempPath("experiments.h5");
+  WriteAtomically(path, [&](File& f) { WriteExperiments(f, {c}); });
+  const File f = File::OpenReadOnly(path);
+  const auto back = ReadExperiments(f);
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0].condition, "rpm15_n600");
+  EXPECT_EQ(back[0].particles, 600);
+  EXPECT_EQ(back[0].repeats, 2);
+  EXPECT_EQ(back[0].ddof, 1);
+  EXPECT_EQ(back[0].repeats_K, c.repeats_K);
+  EXPECT_NEAR(back[0].std_K[1], std::sqrt(0.02), 1e-12);
+  if (std::system("/usr/bin/python3 -c 'import h5py' >/dev/null 2>&1") != 0) GTEST_SKIP() << "no h5py";
+  const auto out = TempPath("exp.txt");
+  const std::string cmd = "/usr/bin/python3 -c \"import h5py; g = h5py.File('" + path.string() +
+                          "', 'r')['experiments/rpm15_n600']; print(g['repeats/temperature'].shape, "
+                          "g['temperature_std'].attrs['ddof'], g['temperature_n'][0])\" > " + out.string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  EXPECT_EQ(ReadFile(out), "(2, 3) 1.0 2\n");
   std::filesystem::remove(path);
   std::filesystem::remove(out);
 }

@@ -17,13 +17,17 @@
 #include "drumlab/solver/observables.h"
 #include "drumlab/solver/stl.h"
 
+#include <unistd.h>
+
 namespace drumlab::solver {
 namespace {
 
 namespace fs = std::filesystem;
 
+// Per process: ctest -j runs the tests of one suite in parallel processes.
 fs::path TempDir(const std::string& name) {
-  const fs::path p = fs::path(DRUMLAB_BINARY_DIR) / "tests" / "dem_drum_test" / name;
+  const fs::path p =
+      fs::path(DRUMLAB_BINARY_DIR) / "tests" / "dem_drum_test" / (name + "_" + std::to_string(::getpid()));
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
