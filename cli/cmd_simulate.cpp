@@ -19,11 +19,12 @@ struct SimulateArgs {
 };
 
 int RunSimulate(const SimulateArgs& args) {
-  if (args.config.out_dir.empty()) throw UsageError("simulate: --out DIR is required");
+  // The configuration is checked first, so every problem in it is reported even without --out.
   config::Document doc = config::Document::FromFile(args.config.config_path);
   doc.Override(args.config.overrides);
   solver::RunOptions options;
   options.config = solver::LoadSimulationConfig(doc, {"calibration", "diagnosis"});
+  if (args.config.out_dir.empty()) throw UsageError("simulate: --out DIR is required");
   options.out_dir = args.config.out_dir;
   options.window_from = args.window_from;
   options.store_window = !args.no_window;

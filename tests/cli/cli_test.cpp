@@ -1,0 +1,63 @@
+// The executable's contract: subcommands listed, exit codes, configuration errors that name the
+// file, the key and a suggestion.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <string>
+
+namespace {
+
+struct Result {
+  int exit_code = -1;
+  std::string output;
+};
+
+Result RunDrumlab(const std::string& args) {
+  const std::string cmd = std::string(DRUMLAB_BINARY_DIR) + "/drumlab " + args + " 2>&1";
+  Result r;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (pipe == nullptr) return r;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) r.output += buffer;
+  const int status = ::pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+const std::string kPaper = std::string(DRUMLAB_SOURCE_DIR) + "/data/paper/drum.toml";
+
+TEST(Cli, HelpListsEverySubcommand) {
+  const Result r = RunDrumlab("--help");
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* sub : {"simulate", "import", "synth", "calibrate", "diagnose", "report", "reproduce"})
+    EXPECT_NE(r.output.find(sub), std::string::npos) << sub;
+}
+
+TEST(Cli, UnknownKeyExitsTwoNamingFileKeyAndSuggestion) {
+  const Result r = RunDrumlab("simulate " + kPaper + " --set drum.rpmm=3");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("drum.toml"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("`drum.rpmm`: unknown key; did you mean `drum.rpm`?"), std::string::npos) << r.output;
+}
+
+TEST(Cli, UsageErrorsExitTwo) {
+  EXPECT_EQ(RunDrumlab("").exit_code, 2);
+  EXPECT_EQ(RunDrumlab("frobnicate").exit_code, 2);
+  EXPECT_EQ(RunDrumlab("simulate /nonexistent/drum.toml").exit_code, 2);
+  EXPECT_EQ(RunDrumlab("simulate " + kPaper + " --set thermal.mode=fast").exit_code, 2);
+}
+
+TEST(Cli, RuntimeFailureExitsOne) {
+  // A corrupt camera file is a runtime failure (the input is bad, the usage is fine).
+  const std::string path = std::string(DRUMLAB_BINARY_DIR) + "/tests/cli_corrupt_" + std::to_string(::getpid()) + ".seq";
+  { FILE* f = std::fopen(path.c_str(), "wb"); std::fputs("FFF\0not a real sequence", f); std::fclose(f); }
+  const Result r = RunDrumlab("import " + path + " --roi 0,0,2,2 --out " + path + ".out");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(path), std::string::npos) << r.output;
+  std::remove(path.c_str());
+}
+
+}  // namespace
