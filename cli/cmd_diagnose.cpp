@@ -26,6 +26,35 @@ struct DiagnoseArgs {
   std::string mode = "lumped";
 };
 
+// The report's before/after figure: each condition's measured curve with the baseline model and
+// the verdict's model, each at its own fitted shared λ (no verdict: the baseline only).
+nlohmann::json BeforeAfterCurves(const calibration::DiagnosisProblem& problem,
+                                 const calibration::DiagnosisSummary& summary) {
+  using namespace calibration;
+  const CandidateResult* winner = nullptr;
+  for (const CandidateResult& c : summary.ranking) {
+    if (c.effect == summary.verdict) winner = &c;
+  }
+  solver::EffectsConfig best = problem.baseline;
+  if (winner != nullptr) {
+    for (const FittedEffectParameter& p : winner->params) SetEffectParameter(best, p.key, p.value);
+  }
+  nlohmann::json curves = nlohmann::json::object();
+  for (const ConditionData& d : problem.data) {
+    nlohmann::json c = {{"time_s", d.condition.time_s},
+                        {"measured_K", d.rise_K},
+                        {"std_K", d.curve.std_K},
+                        {"baseline_K", problem.model->Evaluate(problem.theta, d.condition, problem.baseline)
+                                           .RiseAt(summary.baseline.lambda)}};
+    if (winner != nullptr) {
+      c["best_K"] = problem.model->Evaluate(problem.theta, d.condition, best).RiseAt(winner->lambda);
+      c["best_effect"] = winner->effect;
+    }
+    curves[d.condition.name] = c;
+  }
+  return curves;
+}
+
 int RunDiagnose(const DiagnoseArgs& args) {
   using namespace calibration;
   if (args.out_dir.empty()) throw UsageError("diagnose: --out DIR is required");
@@ -57,6 +86,7 @@ int RunDiagnose(const DiagnoseArgs& args) {
   Diagnose(DiagnosisOptionsFromJob(job), problem, &summary);
   const std::filesystem::path out = args.out_dir;
   nlohmann::json j = summary.ToJson();
+  j["curves"] = BeforeAfterCurves(problem, summary);
   j["mechanics"] = problem.theta.values;
   j["model"] = jm.model->Describe();
   j["metadata"] = RunMetadata();
