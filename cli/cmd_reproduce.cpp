@@ -54,15 +54,15 @@ int RunReproduce(const ReproduceArgs& args) {
   // 1. Import: loading the job reads every frame folder through the thermography pipeline; the
   //    measured curves go to out/curves.csv and out/curves.h5 (with the repeats) for the report and
 //    for users.
+  const auto t_import = Clock::now();
+  spdlog::info("reproduce: import ...");
+  const calibration::Job job = calibration::LoadJob(job_path);
   {
-    const auto t0 = Clock::now();
-    spdlog::info("reproduce: import ...");
-    const calibration::Job job = calibration::LoadJob(job_path);
     std::vector<ExperimentCurve> curves;
     for (const calibration::ConditionData& d : job.data) curves.push_back(d.curve);
     WriteCurvesCsv(out / "curves.csv", curves);
     h5::WriteAtomically(out / "curves.h5", [&](h5::File& f) { h5::WriteExperiments(f, curves); });
-    const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+    const double wall = std::chrono::duration<double>(Clock::now() - t_import).count();
     steps.push_back({{"step", "import"}, {"wall_s", wall}, {"exit_code", 0}, {"conditions", curves.size()}});
     spdlog::info("reproduce: import of {} conditions done in {:.1f} s", curves.size(), wall);
   }
@@ -75,7 +75,6 @@ int RunReproduce(const ReproduceArgs& args) {
   //    minute), because the particle picture (Fig. 4) and the heat per mechanism over time (Fig. 5)
   //    need the particles themselves, which a stored window does not keep.
   {
-    const calibration::Job job = calibration::LoadJob(job_path);
     const nlohmann::json cal = nlohmann::json::parse(ReadFile(out / "calibration" / "summary.json"));
     std::string fullest;
     int most = 0;
