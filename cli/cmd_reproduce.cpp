@@ -53,7 +53,7 @@ int RunReproduce(const ReproduceArgs& args) {
 
   // 1. Import: loading the job reads every frame folder through the thermography pipeline; the
   //    measured curves go to out/curves.csv and out/curves.h5 (with the repeats) for the report and
-//    for users.
+  //    for users.
   const auto t_import = Clock::now();
   spdlog::info("reproduce: import ...");
   const calibration::Job job = calibration::LoadJob(job_path);
