@@ -1206,8 +1206,7 @@ void DemEngine::TakeFrame(ContactFrame* frame) {
   frame->contacts = Contacts();
   for (int k = 0; k < kMechanisms * kPartners; ++k) {
     auto& dst = frame->absorbed_J[k];
-    dst.resize(s.x.size());
-    for (std::size_t i = 0; i < s.x.size(); ++i) dst[i] = static_cast<float>(s.heat_J[k][i]);
+    dst.assign(s.heat_J[k].begin(), s.heat_J[k].end());  // double: heat = lambda x dissipation to round-off
     std::fill(s.heat_J[k].begin(), s.heat_J[k].end(), 0.0);
   }
   frame->wall_share_J = s.wall_share_J;

@@ -388,7 +388,7 @@ void HeatTally::Add(const ContactFrame& frame) {
   std::array<double, kMechanisms * kPartners> inc{};
   for (int k = 0; k < kMechanisms * kPartners; ++k) {
     double s = 0.0;
-    for (float x : frame.absorbed_J[k]) s += x;
+    for (double x : frame.absorbed_J[k]) s += x;
     absorbed_J[k] += s;
     inc[k] = s;
   }

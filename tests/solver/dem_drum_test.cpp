@@ -147,7 +147,7 @@ TEST_F(DrumTest, FrameHeatEqualsDissipatedEnergy) {
           ++frames;
           interval += f.interval_s;
           for (const auto& per_particle : f.absorbed_J)
-            for (float q : per_particle) absorbed += q;
+            for (double q : per_particle) absorbed += q;
           for (double q : f.wall_share_J) wall += q;
           contacts += f.contacts.size();
           EXPECT_EQ(f.speed_m_s.size(), 60u);
@@ -158,7 +158,7 @@ TEST_F(DrumTest, FrameHeatEqualsDissipatedEnergy) {
     EXPECT_NEAR(interval, 0.2, 1e-9);
     EXPECT_GT(contacts, 100u * 30u);
     const double dissipated = sim.energy().Dissipated();
-    EXPECT_NEAR((absorbed + wall) / dissipated, 1.0, 1e-5) << partition;
+    EXPECT_NEAR((absorbed + wall) / dissipated, 1.0, 1e-12) << partition;
     // Walls take half of the particle-wall heat with equal partition; with conductivity far
     // less than half (steel 24.9 W/mK against acrylic 0.19, mesh 10, wood 0.2).
     const auto& d = sim.energy().dissipated_J;

@@ -105,12 +105,12 @@ TEST(ThermalGeneration, SlidingSphereTurnsMuMgDistanceIntoHeat) {
   const double expected = mu * m * 9.81 * distance;
   const double sliding = tally.generated_J[HeatIndex(Mechanism::kSliding, Partner::kParticleWall)];
   EXPECT_NEAR(sliding / expected, 1.0, 0.01) << sliding << " vs " << expected;
-  // The tally is the mechanics' own dissipation (float frames: 1e-6).
+  // The tally is the mechanics' own dissipation, to round-off (frames carry doubles).
   EXPECT_NEAR(sliding, e.state().dissipated_total_J[HeatIndex(Mechanism::kSliding, Partner::kParticleWall)],
-              1e-6 * sliding);
+              1e-12 * sliding);
   // Half goes into the particle, half into the wall; lambda scales the temperature.
   const double c = m * 460.0;
-  EXPECT_NEAR(tally.wall_share_J[static_cast<int>(Mechanism::kSliding)], 0.5 * sliding, 1e-6 * sliding);
+  EXPECT_NEAR(tally.wall_share_J[static_cast<int>(Mechanism::kSliding)], 0.5 * sliding, 1e-12 * sliding);
   const ThermalCurve curve = thermal.Finish();
   EXPECT_NEAR(curve.MeanRise(curve.time_s.size() - 1, lambda) * c, lambda * 0.5 * tally.Total_J(), 1e-9 * tally.Total_J());
   EXPECT_NEAR(curve.Balance(lambda).generated_absorbed_J, lambda * 0.5 * tally.Total_J(), 1e-9 * tally.Total_J());

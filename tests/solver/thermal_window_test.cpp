@@ -31,7 +31,7 @@ std::vector<ContactFrame> SyntheticCycle(const ThermalGeometry& g, int frames, d
       if (u(rng) < 0.7 && i != j) f.contacts.push_back(Contact(std::min(i, j), std::max(i, j), 4e-5 * u(rng)));
       if (u(rng) < 0.5) f.contacts.push_back(WallContact(i, i % 3, 3e-5 * u(rng)));
       f.absorbed_J[HeatIndex(Mechanism::kSliding, Partner::kParticleParticle)][i] = static_cast<float>(2e-5 * u(rng));
-      f.absorbed_J[HeatIndex(Mechanism::kViscous, Partner::kParticleWall)][i] = static_cast<float>(1e-5 * u(rng));
+      f.absorbed_J[HeatIndex(Mechanism::kViscous, Partner::kParticleWall)][i] = 1e-5 * u(rng);
       f.speed_m_s[i] = static_cast<float>(0.5 * u(rng));
     }
     f.wall_share_J = {1e-5 * u(rng), 0.0, 2e-6};

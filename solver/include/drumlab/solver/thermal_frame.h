@@ -39,7 +39,7 @@ struct ContactFrame {
   std::vector<ContactSample> contacts;
   // absorbed_J[HeatIndex(m, p)][i]: heat particle i absorbed during the interval from mechanism m
   // at contacts with partner kind p, at lambda = 1 and after the partition rule.
-  std::array<std::vector<float>, kMechanisms * kPartners> absorbed_J;
+  std::array<std::vector<double>, kMechanisms * kPartners> absorbed_J;
   // The walls' share of the generated heat per mechanism (leaves the particle system) [J].
   std::array<double, kMechanisms> wall_share_J{};
   std::vector<float> speed_m_s;  // particle speed relative to the (still) air at the frame time
