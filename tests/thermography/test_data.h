@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <string>
+#include <unistd.h>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -27,8 +29,10 @@ inline std::vector<float> Floats(const std::filesystem::path& p) {
   return f;
 }
 
+// Per process: ctest -j runs the tests of one file in parallel processes that use the same names.
 inline std::filesystem::path TempDir(const std::string& name) {
-  auto d = std::filesystem::path(DRUMLAB_BINARY_DIR) / "test-tmp" / "thermography" / name;
+  auto d = std::filesystem::path(DRUMLAB_BINARY_DIR) / "test-tmp" / "thermography" /
+           (name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;
