@@ -6,6 +6,7 @@
 //   model of each condition, replayed on its stored window) -> report.
 #include <chrono>
 #include <iostream>
+#include <map>
 #include <memory>
 
 #include <fmt/format.h>
@@ -76,6 +77,13 @@ int RunReproduce(const ReproduceArgs& args) {
   //    need the particles themselves, which a stored window does not keep.
   {
     const nlohmann::json cal = nlohmann::json::parse(ReadFile(out / "calibration" / "summary.json"));
+    // Stored window of each condition, from the store's metadata files (read once).
+    std::map<std::string, std::filesystem::path> windows;
+    for (const auto& entry : std::filesystem::directory_iterator(store)) {
+      if (entry.path().extension() != ".json") continue;
+      const nlohmann::json meta = nlohmann::json::parse(ReadFile(entry.path()));
+      windows.emplace(meta.value("condition", ""), std::filesystem::path(entry.path()).replace_extension(".h5"));
+    }
     std::string fullest;
     int most = 0;
     for (const calibration::ConditionData& d : job.data) {
@@ -96,15 +104,8 @@ int RunReproduce(const ReproduceArgs& args) {
         step("simulate " + name + " (DEM)", argv);
         continue;
       }
-      std::filesystem::path window;
-      for (const auto& entry : std::filesystem::directory_iterator(store)) {
-        if (entry.path().extension() != ".json") continue;
-        const nlohmann::json meta = nlohmann::json::parse(ReadFile(entry.path()));
-        if (meta.value("condition", "") == name) {
-          window = std::filesystem::path(entry.path()).replace_extension(".h5");
-          break;
-        }
-      }
+      const auto found = windows.find(name);
+      const std::filesystem::path window = found == windows.end() ? std::filesystem::path() : found->second;
       if (window.empty() || !std::filesystem::exists(window)) {
         spdlog::warn("reproduce: no stored window for {} in {}; the report shows no simulation of it", name, store);
         continue;
