@@ -38,6 +38,22 @@ if(NOT CHARLS_FOUND)
                                                      INTERFACE_INCLUDE_DIRECTORIES ${CHARLS_INCLUDE_DIR})
 endif()
 
+# libdeflate (PNG inflate in the thermography readers) ships no CMake package on Debian 12 either.
+if(PkgConfig_FOUND)
+  pkg_check_modules(LIBDEFLATE QUIET IMPORTED_TARGET libdeflate)
+endif()
+if(NOT LIBDEFLATE_FOUND)
+  find_path(LIBDEFLATE_INCLUDE_DIR libdeflate.h)
+  find_library(LIBDEFLATE_LIBRARY deflate)
+  if(NOT LIBDEFLATE_INCLUDE_DIR OR NOT LIBDEFLATE_LIBRARY)
+    message(FATAL_ERROR "drumlab: dependency 'libdeflate' not found. Install the Debian package "
+                        "'libdeflate-dev' (or run scripts/install-deps).")
+  endif()
+  add_library(PkgConfig::LIBDEFLATE UNKNOWN IMPORTED)
+  set_target_properties(PkgConfig::LIBDEFLATE PROPERTIES IMPORTED_LOCATION ${LIBDEFLATE_LIBRARY}
+                                                         INTERFACE_INCLUDE_DIRECTORIES ${LIBDEFLATE_INCLUDE_DIR})
+endif()
+
 find_program(GNUPLOT_EXECUTABLE gnuplot)
 if(NOT GNUPLOT_EXECUTABLE)
   message(WARNING "drumlab: gnuplot not found (Debian package 'gnuplot-nox'); `drumlab report` "
