@@ -1,7 +1,9 @@
 #include "drumlab/core/curves.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -35,6 +37,23 @@ std::vector<std::string> SplitCsv(const std::string& line) {
 
 std::string ConditionName(double rpm, int particles) {
   return fmt::format("rpm{:g}_n{}", rpm, particles);
+}
+
+double InterpolateLinear(std::span<const double> x, std::span<const double> y, double at, OutsideRange outside) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::size_t n = std::min(x.size(), y.size());
+  if (n == 0 || !std::isfinite(at)) return nan;
+  if (at < x[0]) return outside == OutsideRange::kClamp ? y[0] : nan;
+  if (at > x[n - 1]) return outside == OutsideRange::kClamp ? y[n - 1] : nan;
+  const auto end = x.begin() + static_cast<std::ptrdiff_t>(n);
+  const std::size_t hi = static_cast<std::size_t>(std::upper_bound(x.begin(), end, at) - x.begin());
+  if (hi >= n) return y[n - 1];  // at == x.back()
+  if (hi == 0) return y[0];
+  const std::size_t lo = hi - 1;
+  const double dx = x[hi] - x[lo];
+  if (dx <= 0.0) return y[hi];
+  const double w = (at - x[lo]) / dx;
+  return y[lo] + w * (y[hi] - y[lo]);
 }
 
 std::string ExperimentCurve::Validate() const {

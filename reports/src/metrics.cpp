@@ -4,24 +4,9 @@
 #include <cmath>
 #include <limits>
 
-namespace drumlab::reports {
+#include "drumlab/core/curves.h"
 
-double Interpolate(std::span<const double> x, std::span<const double> y, double at) {
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  const std::size_t n = std::min(x.size(), y.size());
-  if (n == 0 || !std::isfinite(at)) return nan;
-  if (at < x[0] || at > x[n - 1]) return nan;
-  if (n == 1) return y[0];
-  auto it = std::upper_bound(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(n), at);
-  std::size_t hi = static_cast<std::size_t>(it - x.begin());
-  if (hi >= n) return y[n - 1];  // at == x.back()
-  if (hi == 0) return y[0];
-  const std::size_t lo = hi - 1;
-  const double dx = x[hi] - x[lo];
-  if (dx <= 0.0) return y[hi];
-  const double w = (at - x[lo]) / dx;
-  return y[lo] + w * (y[hi] - y[lo]);
-}
+namespace drumlab::reports {
 
 CurveMetrics CompareCurves(std::span<const double> measured_time_s,
                            std::span<const double> measured_K,
@@ -33,7 +18,7 @@ CurveMetrics CompareCurves(std::span<const double> measured_time_s,
   m.residual_K.assign(n, std::numeric_limits<double>::quiet_NaN());
   double sum_sq = 0.0, sum_abs = 0.0, sum = 0.0, sum_measured = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
-    const double sim = Interpolate(simulated_time_s, simulated_K, measured_time_s[k]);
+    const double sim = InterpolateLinear(simulated_time_s, simulated_K, measured_time_s[k], OutsideRange::kNan);
     if (!std::isfinite(sim) || !std::isfinite(measured_K[k])) {
       ++m.outside;
       continue;

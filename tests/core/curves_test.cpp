@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "drumlab/core/errors.h"
@@ -68,6 +69,23 @@ TEST(Curves, MalformedRowsNameLineAndColumn) {
   ExpectRejected(header + "c,55,800,0,0.1,-1,5\n", "column `std_K`: expected >= 0");
   ExpectRejected(header + "c,55,80.5,0,0.1,0.1,5\n", "column `particles`: expected a positive integer");
   ExpectRejected("", "empty file");
+}
+
+TEST(Curves, LinearInterpolationClampsOrRefusesOutsideTheRange) {
+  const std::vector<double> x = {0.0, 10.0, 20.0};
+  const std::vector<double> y = {1.0, 3.0, 2.0};
+  for (OutsideRange outside : {OutsideRange::kClamp, OutsideRange::kNan}) {
+    EXPECT_DOUBLE_EQ(InterpolateLinear(x, y, 0.0, outside), 1.0);
+    EXPECT_DOUBLE_EQ(InterpolateLinear(x, y, 5.0, outside), 2.0);
+    EXPECT_DOUBLE_EQ(InterpolateLinear(x, y, 15.0, outside), 2.5);
+    EXPECT_DOUBLE_EQ(InterpolateLinear(x, y, 20.0, outside), 2.0);
+    EXPECT_TRUE(std::isnan(InterpolateLinear({}, {}, 1.0, outside)));
+    EXPECT_TRUE(std::isnan(InterpolateLinear(x, y, std::nan(""), outside)));
+  }
+  EXPECT_TRUE(std::isnan(InterpolateLinear(x, y, -0.1, OutsideRange::kNan)));
+  EXPECT_TRUE(std::isnan(InterpolateLinear(x, y, 20.1, OutsideRange::kNan)));
+  EXPECT_DOUBLE_EQ(InterpolateLinear(x, y, -0.1, OutsideRange::kClamp), 1.0);
+  EXPECT_DOUBLE_EQ(InterpolateLinear(x, y, 20.1, OutsideRange::kClamp), 2.0);
 }
 
 }  // namespace

@@ -10,18 +10,6 @@
 namespace drumlab::reports {
 namespace {
 
-TEST(ReportsMetrics, InterpolatesInsideAndRefusesToExtrapolate) {
-  const std::vector<double> x = {0.0, 10.0, 20.0};
-  const std::vector<double> y = {1.0, 3.0, 2.0};
-  EXPECT_DOUBLE_EQ(Interpolate(x, y, 0.0), 1.0);
-  EXPECT_DOUBLE_EQ(Interpolate(x, y, 5.0), 2.0);
-  EXPECT_DOUBLE_EQ(Interpolate(x, y, 15.0), 2.5);
-  EXPECT_DOUBLE_EQ(Interpolate(x, y, 20.0), 2.0);
-  EXPECT_TRUE(std::isnan(Interpolate(x, y, -0.1)));
-  EXPECT_TRUE(std::isnan(Interpolate(x, y, 20.1)));
-  EXPECT_TRUE(std::isnan(Interpolate({}, {}, 1.0)));
-}
-
 TEST(ReportsMetrics, CurveMetricsByHand) {
   // residuals measured - simulated = 0, 0, -1: RMSE sqrt(1/3), MAE 1/3, max 1,
   // SS_tot about the mean 2 = 2, so R² = 1 - 1/2.

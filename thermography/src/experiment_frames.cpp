@@ -1,10 +1,9 @@
 #include "drumlab/thermography/experiment_frames.h"
 
-#include <algorithm>
-
 #include <fmt/format.h>
 
 #include "drumlab/core/config.h"
+#include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
 #include "drumlab/thermography/import.h"
@@ -42,15 +41,6 @@ struct Manifest {
   }
 };
 
-double Interpolate(const std::vector<double>& t, const std::vector<double>& y, double x) {
-  if (x <= t.front()) return y.front();
-  if (x >= t.back()) return y.back();
-  const auto it = std::upper_bound(t.begin(), t.end(), x);
-  const std::size_t k = static_cast<std::size_t>(it - t.begin());
-  const double w = (x - t[k - 1]) / (t[k] - t[k - 1]);
-  return y[k - 1] + w * (y[k] - y[k - 1]);
-}
-
 std::string RepeatFolder(int r) { return fmt::format("repeat_{}", r + 1); }
 
 }  // namespace
@@ -65,9 +55,10 @@ Roi WriteConditionRecordings(const ExperimentCurve& curve, const SceneOptions& s
     SceneOptions repeat_scene = scene;
     repeat_scene.seed = scene.seed + r;
     const std::vector<double>& rise = curve.repeats_K[r];
-    RenderRecording(repeat_scene, curve.time_s,
-                    [&](double t) { return scene.background_K + Interpolate(curve.time_s, rise, t); }, format,
-                    folder / RepeatFolder(static_cast<int>(r)));
+    const auto temperature_K = [&](double t) {
+      return scene.background_K + InterpolateLinear(curve.time_s, rise, t, OutsideRange::kClamp);
+    };
+    RenderRecording(repeat_scene, curve.time_s, temperature_K, format, folder / RepeatFolder(static_cast<int>(r)));
   }
   const double every = curve.time_s.size() > 1 ? curve.time_s[1] - curve.time_s[0] : curve.time_s.back();
   const std::string manifest = fmt::format(

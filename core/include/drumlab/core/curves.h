@@ -4,6 +4,7 @@
 #define DRUMLAB_CORE_CURVES_H_
 
 #include <filesystem>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,15 @@ struct ExperimentCurve {
 std::vector<ExperimentCurve> ReadCurvesCsv(const std::filesystem::path& path);
 // Writes atomically. The ddof is stated in a leading comment line "# std ddof=1".
 void WriteCurvesCsv(const std::filesystem::path& path, const std::vector<ExperimentCurve>& curves);
+
+// What linear interpolation returns outside [x.front(), x.back()].
+enum class OutsideRange {
+  kClamp,  // the end value (a recording's first/last frame holds)
+  kNan,    // NaN: the caller must not extrapolate (a report never extends a simulated curve)
+};
+
+// Piecewise-linear y(at) through (x, y), x ascending; NaN for empty input or a non-finite `at`.
+double InterpolateLinear(std::span<const double> x, std::span<const double> y, double at, OutsideRange outside);
 
 // Condition name used across the project: "rpm<rpm>_n<particles>", e.g. "rpm55_n800".
 std::string ConditionName(double rpm, int particles);

@@ -12,10 +12,6 @@
 
 namespace drumlab::reports {
 
-// Linear interpolation of (x, y) at `at`; x ascending. Returns NaN outside [x.front(), x.back()]
-// (the report never extrapolates a simulated curve).
-double Interpolate(std::span<const double> x, std::span<const double> y, double at);
-
 struct CurveMetrics {
   int points = 0;     // measured points inside the simulated time range
   int outside = 0;    // measured points outside it (not compared)
