@@ -24,6 +24,7 @@
 
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
+#include "drumlab/core/run_info.h"
 #include "drumlab/reports/results.h"
 #include "fixture.h"
 
@@ -502,9 +503,12 @@ TEST(ReportsDegrade, RegeneratingReplacesTheReportAndUnrelatedFoldersAreRefused)
   options.png = false;
   ReportSummary summary;
   WriteReport(options, &summary);
+  const std::string first_page = ReadFile(dir / "out" / "index.html");
   WriteFileAtomically(dir / "out" / "stale.txt", "left from an older report");
   WriteReport(options, &summary);
-  EXPECT_TRUE(fs::exists(dir / "out" / "index.html"));
+  // The same stored results give the same page: no clock on it (the time is in summary.json).
+  EXPECT_EQ(ReadFile(dir / "out" / "index.html"), first_page);
+  EXPECT_EQ(first_page.find(UtcTimestamp().substr(0, 13)), std::string::npos);
   EXPECT_FALSE(fs::exists(dir / "out" / "stale.txt"));
   EXPECT_FALSE(fs::exists(dir / "out" / "figures" / "fig2_measured.png"));
   for (const auto& entry : fs::directory_iterator(dir))  // no staging folder left behind
