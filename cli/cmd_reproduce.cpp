@@ -15,11 +15,14 @@
 
 #include "commands.h"
 #include "drumlab/calibration/job.h"
+#include "drumlab/calibration/solver_model.h"
+#include "drumlab/core/config.h"
 #include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
 #include "drumlab/core/run_info.h"
 #include "drumlab/h5/experiments.h"
+#include "drumlab/solver/config.h"
 
 namespace drumlab::cli {
 
@@ -29,6 +32,22 @@ struct ReproduceArgs {
   std::string data_dir = std::string(DRUMLAB_SOURCE_DIR) + "/data/embedded";
   std::string out_dir = "out/reproduce";
 };
+
+// `--set` overrides that give the drum config the calibrated contact coefficients θ, with the
+// static friction raised where the forward model raises it (never below the dynamic one).
+std::vector<std::string> MechanicsOverrides(const solver::SimulationConfig& drum,
+                                            const calibration::MechanicalParameters& theta) {
+  const calibration::Condition any{"", drum.drum.rpm, drum.particles.count, {}};
+  const solver::SimulationConfig fitted = calibration::SolverForwardModel::ConfigFor(drum, theta, any);
+  std::vector<std::string> sets;
+  for (const auto& [key, value] : theta.values) sets.push_back(fmt::format("{}={}", key, value));
+  if (fitted.contact.particle_particle.static_friction != drum.contact.particle_particle.static_friction)
+    sets.push_back(fmt::format("contact.particle_particle.static_friction={}",
+                               fitted.contact.particle_particle.static_friction));
+  if (fitted.contact.particle_wall.static_friction != drum.contact.particle_wall.static_friction)
+    sets.push_back(fmt::format("contact.particle_wall.static_friction={}", fitted.contact.particle_wall.static_friction));
+  return sets;
+}
 
 int RunReproduce(const ReproduceArgs& args) {
   using Clock = std::chrono::steady_clock;
@@ -77,13 +96,21 @@ int RunReproduce(const ReproduceArgs& args) {
   //    need the particles themselves, which a stored window does not keep.
   {
     const nlohmann::json cal = nlohmann::json::parse(ReadFile(out / "calibration" / "summary.json"));
-    // Stored window of each condition, from the store's metadata files (read once).
+    // The calibrated mechanics θ, as the calibration's forward model saw it.
+    std::vector<double> best_x;
+    for (const calibration::FittedParameter& p : job.parameters) best_x.push_back(cal.at("best").at(p.name).get<double>());
+    const calibration::MechanicalParameters theta = job.Theta(best_x);
+    // The store's window of each condition at that θ (the store may hold windows of every point the
+    // calibration tried), from the metadata files, read once.
     std::map<std::string, std::filesystem::path> windows;
     for (const auto& entry : std::filesystem::directory_iterator(store)) {
       if (entry.path().extension() != ".json") continue;
       const nlohmann::json meta = nlohmann::json::parse(ReadFile(entry.path()));
+      if (meta.value("theta", nlohmann::json::object()).get<std::map<std::string, double>>() != theta.values) continue;
       windows.emplace(meta.value("condition", ""), std::filesystem::path(entry.path()).replace_extension(".h5"));
     }
+    const config::Document drum_doc = config::Document::FromFile(job.drum_config);
+    const solver::SimulationConfig drum = solver::LoadSimulationConfig(drum_doc, {"calibration", "diagnosis"});
     std::string fullest;
     int most = 0;
     for (const calibration::ConditionData& d : job.data) {
@@ -100,17 +127,19 @@ int RunReproduce(const ReproduceArgs& args) {
                                        fmt::format("particles.count={}", d.curve.particles), "--set",
                                        fmt::format("thermal.lambda={}", lambda), "--out",
                                        (out / "simulations" / name).string()};
+      for (const std::string& set : MechanicsOverrides(drum, theta)) argv.insert(argv.end(), {"--set", set});
       if (name == fullest) {
         step("simulate " + name + " (DEM)", argv);
         continue;
       }
       const auto found = windows.find(name);
-      const std::filesystem::path window = found == windows.end() ? std::filesystem::path() : found->second;
-      if (window.empty() || !std::filesystem::exists(window)) {
-        spdlog::warn("reproduce: no stored window for {} in {}; the report shows no simulation of it", name, store);
+      if (found == windows.end() || !std::filesystem::exists(found->second)) {
+        spdlog::warn("reproduce: no stored window for {} at the calibrated mechanics ({}) in {}; the report shows no "
+                     "simulation of it",
+                     name, theta.ToString(), store);
         continue;
       }
-      argv.insert(argv.end(), {"--window", window.string()});
+      argv.insert(argv.end(), {"--window", found->second.string()});
       step("simulate " + name, argv);
     }
   }
