@@ -6,6 +6,8 @@ foreach(test_source ${DRUMLAB_THERMOGRAPHY_TESTS})
     LIBS drumlab::thermography drumlab::core drumlab::h5)
   target_include_directories(ThermographyTest_${short} PRIVATE ${PROJECT_SOURCE_DIR}/thermography/src)
 endforeach()
+# The PNG reader is checked against libpng (through OpenCV); its test writes PNGs with libdeflate.
+target_link_libraries(ThermographyTest_png16 PRIVATE opencv_core opencv_imgcodecs PkgConfig::LIBDEFLATE)
 if(DRUMLAB_BUILD_FUZZ)
   add_subdirectory(fuzz)
 endif()

@@ -1,7 +1,10 @@
 // ROI statistics, bed analysis, sampling, repeats -> curve, temperature-linear refusal and
 // re-correction, CSV parsing, ISO 18434-1 helpers.
+#include <charconv>
 #include <cmath>
 #include <fstream>
+#include <cstdio>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -251,9 +254,16 @@ TEST(Import, CsvVariants) {
     ParseCsvMatrix("1,2\n3,x\n", "bad.csv");
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("bad.csv:2: field 2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bad.csv:2:3: expected a number, got 'x'"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(ParseCsvMatrix("1,2\n3\n", "ragged.csv"), InputError);
+  try {
+    ParseCsvMatrix("1;2;3\n4;5\n", "ragged.csv");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("ragged.csv:2:4: expected 3 values (as in the first row), got 2"),
+              std::string::npos)
+        << e.what();
+  }
   EXPECT_THROW(ParseCsvMatrix("no numbers here\n", "empty.csv"), InputError);
   // Writer options round-trip.
   const auto dir = testing::TempDir("csv");
@@ -265,6 +275,59 @@ TEST(Import, CsvVariants) {
   const Frame m = ReadCsvMatrix(dir / "m.csv");
   ASSERT_EQ(m.width, 3);
   for (int i = 0; i < 6; ++i) EXPECT_NEAR(m.temperature_K[i], k[i], 1e-3);
+}
+
+// The hand-written number scanner must give the very doubles std::from_chars gives, in every
+// spelling an export may use; forms it does not handle itself (exponents, 20+ digits) go to
+// from_chars, quotes and blanks around a value are tolerated.
+TEST(Import, CsvValuesEqualFromChars) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> t(-40.0, 1500.0);
+  std::vector<std::string> fields;
+  char buf[64];
+  for (int i = 0; i < 20000; ++i) {
+    std::snprintf(buf, sizeof buf, "%.*f", i % 7, t(rng));
+    fields.push_back(buf);
+  }
+  for (const char* f : {"0", "-0.0", "+12.5", ".5", "7.", "123456789012345678", "1234567890123456789012",
+                        "0.1234567890123456789", "9007199254740993", "1e3", "-2.5E-2", "12345678901234567.5"})
+    fields.push_back(f);
+  for (const char* sep : {",", ";", "\t"}) {
+    const bool comma = std::string(sep) != ",";
+    std::string text = "Frame;1\n";  // an export header line
+    for (std::size_t i = 0; i < fields.size(); ++i) {
+      std::string f = fields[i];
+      if (comma) std::replace(f.begin(), f.end(), '.', ',');
+      if (i % 11 == 3) f = "\"" + f + "\"";
+      if (i % 13 == 5) f = " " + f + " ";
+      text += f + ((i + 1) % 4 == 0 ? "\r\n" : sep);
+    }
+    ReadOptions kelvin;
+    kelvin.csv_celsius = false;
+    const Frame m = ParseCsvMatrix(text, "values.csv", kelvin);
+    ASSERT_EQ(m.width, 4);
+    ASSERT_EQ(m.temperature_K.size(), fields.size()) << sep;
+    for (std::size_t i = 0; i < fields.size(); ++i) {
+      const std::string& f = fields[i];
+      double want = 0;
+      std::from_chars(f.data() + (f[0] == '+'), f.data() + f.size(), want);
+      ASSERT_EQ(m.temperature_K[i], static_cast<float>(want)) << f << " sep " << sep;
+    }
+  }
+  // A last line without a line break, and its errors.
+  EXPECT_EQ(ParseCsvMatrix("1,2\n3,4.5", "end.csv").temperature_K[3], static_cast<float>(4.5 + 273.15));
+  try {
+    ParseCsvMatrix("1,2\n3, x", "end.csv");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("end.csv:2:4: expected a number, got 'x'"), std::string::npos) << e.what();
+  }
+  // Frames reuse one Frame: a smaller matrix after a larger one is not padded with old values.
+  Frame f;
+  ParseCsvMatrix("1,2,3\n4,5,6\n", "big.csv", {}, &f);
+  ParseCsvMatrix("7\n", "small.csv", {}, &f);
+  EXPECT_EQ(f.temperature_K.size(), 1u);
+  EXPECT_EQ(f.source, "small.csv");
 }
 
 TEST(Import, FolderWithFileNameAndFrameRateTimes) {

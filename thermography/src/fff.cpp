@@ -11,6 +11,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "png16.h"
+
 namespace drumlab::thermography {
 
 const char* ToString(PixelKind kind) {
@@ -62,36 +64,6 @@ struct CharlsEncoder {
 };
 
 }  // namespace
-
-std::string ValidatePng(const ByteView& v0, std::uint64_t max_pixels, const std::string& keyword) {
-  ByteView v = v0;
-  v.set_big_endian(true);
-  if (v.size() < 33 || std::memcmp(v.data() + 12, "IHDR", 4) != 0) Fail(v.file(), v.base() + 12, "expected the PNG IHDR chunk");
-  const std::uint64_t w = v.U32(16, "PNG IHDR width"), h = v.U32(20, "PNG IHDR height");
-  if (w * h > max_pixels)
-    Fail(v.file(), v.base() + 16, "PNG image of " + std::to_string(w) + "x" + std::to_string(h) +
-                                      " pixels exceeds the size limit");
-  if (v.U8(24, "PNG bit depth") != 16 || v.U8(25, "PNG colour type") != 0)
-    Fail(v.file(), v.base() + 24, "expected a 16-bit greyscale PNG (bit depth 16, colour type 0), got bit depth " +
-                                      std::to_string(v.data()[24]) + ", colour type " + std::to_string(v.data()[25]));
-  // Walk every chunk up to IEND: a length running past the end is reported here, before libpng
-  // would allocate for it (libFuzzer finding: a 1.6 GB tEXt length).
-  std::string found;
-  std::size_t pos = 8;
-  for (;;) {
-    const std::uint32_t len = v.U32(pos, "PNG chunk length");
-    v.Require(pos + 4, std::size_t{len} + 8, "PNG chunk type, data and CRC");
-    const char* type = reinterpret_cast<const char*>(v.data() + pos + 4);
-    if (!keyword.empty() && found.empty() && std::memcmp(type, "tEXt", 4) == 0) {
-      std::string data(reinterpret_cast<const char*>(v.data() + pos + 8), len);
-      const std::size_t nul = data.find('\0');
-      if (nul != std::string::npos && data.substr(0, nul) == keyword) found = data.substr(nul + 1);
-    }
-    if (std::memcmp(type, "IEND", 4) == 0) break;
-    pos += 12 + std::size_t{len};
-  }
-  return found;
-}
 
 bool TryParseFffHeader(const ByteView& v, FffHeader* h, std::string* why, std::uint64_t* why_offset,
                        std::uint64_t available, bool file_ends_with_eoi) {
@@ -270,26 +242,11 @@ void DecodeRawData(const ByteView& r0, Frame* frame) {
   frame->near_lossless = 0;
   static const std::uint8_t kJpeg[3] = {0xff, 0xd8, 0xff};
   if (StartsWith(p, 0, kPngMagic, 8)) {
-    ValidatePng(p, static_cast<std::uint64_t>(n));
-    cv::Mat buf(1, static_cast<int>(p.size()), CV_8UC1, const_cast<std::uint8_t*>(p.data()));
-    cv::Mat img;
-    try {
-      img = cv::imdecode(buf, cv::IMREAD_UNCHANGED);
-    } catch (const cv::Exception& e) {
-      Fail(p.file(), p.base(), std::string("corrupt PNG raw image: ") + e.what());
-    }
-    if (img.empty()) Fail(p.file(), p.base(), "corrupt PNG raw image (OpenCV could not decode it)");
-    if (img.type() != CV_16UC1 || img.cols != w || img.rows != h)
+    const PngInfo png = DecodePng16(p, static_cast<std::uint64_t>(n), PngSampleOrder::kByteSwapped, &frame->counts);
+    if (png.width != w || png.height != h)
       Fail(p.file(), p.base(), "expected a 16-bit grey PNG of " + std::to_string(w) + "x" + std::to_string(h) +
-                                   ", got " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + " type " +
-                                   std::to_string(img.type()));
-    frame->counts.resize(n);
-    // FLIR writes the PNG samples byte-swapped (FLIR.pm; notes §3.1).
-    for (int y = 0; y < h; ++y) {
-      const std::uint16_t* row = img.ptr<std::uint16_t>(y);
-      std::uint16_t* out = frame->counts.data() + static_cast<std::size_t>(y) * w;
-      for (int x = 0; x < w; ++x) out[x] = static_cast<std::uint16_t>(row[x] << 8 | row[x] >> 8);
-    }
+                                   " (RawData header), got " + std::to_string(png.width) + "x" +
+                                   std::to_string(png.height));
     return;
   }
   if (StartsWith(p, 0, kJpeg, 3)) {
@@ -451,7 +408,7 @@ std::string EncodeRawData(int w, int h, const std::vector<std::uint16_t>& counts
       for (int x = 0; x < w; ++x) row[x] = static_cast<std::uint16_t>(in[x] << 8 | in[x] >> 8);
     }
     std::vector<std::uint8_t> png;
-    if (!cv::imencode(".png", img, png)) throw RuntimeFailure("PNG encoding of the raw image failed");
+    if (!cv::imencode(".png", img, png, {cv::IMWRITE_PNG_COMPRESSION, kPngZlibLevel})) throw RuntimeFailure("PNG encoding of the raw image failed");
     s.append(reinterpret_cast<const char*>(png.data()), png.size());
   } else {
     CharlsEncoder enc_;

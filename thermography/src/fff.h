@@ -61,10 +61,6 @@ void DecodeRawData(const ByteView& record, Frame* frame);
 // Decodes a whole FFF frame (header at v[0]); `pixels` false reads the metadata only.
 void DecodeFffFrame(const ByteView& v, Frame* frame, bool pixels = true, bool file_ends_with_eoi = false);
 
-// Checks a PNG before libpng sees it: IHDR first, 16-bit greyscale, at most `max_pixels`, every
-// chunk (up to IEND) inside the buffer. Returns the text of the first tEXt chunk with `keyword`.
-std::string ValidatePng(const ByteView& v, std::uint64_t max_pixels, const std::string& keyword = {});
-
 std::string EncodeCameraInfo(const CameraInfo& info);
 std::string EncodeMeasurementInfo(const std::vector<MeasurementTool>& tools);
 std::string EncodeRawData(int width, int height, const std::vector<std::uint16_t>& counts, RawEncoding enc);

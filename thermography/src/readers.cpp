@@ -19,6 +19,7 @@
 #include "drumlab/core/errors.h"
 #include "fff.h"
 #include "metadata.h"
+#include "png16.h"
 
 namespace drumlab::thermography {
 
@@ -48,9 +49,28 @@ void ReadWholeFile(const std::filesystem::path& path, std::vector<std::uint8_t>*
   ::close(fd);
 }
 
-std::vector<std::uint8_t>& ThreadBuffer() {
+// Per-thread buffers reused from frame to frame: a whole single-frame file, and the FFF stream
+// reassembled from a JPEG's APP1 chunks.
+std::vector<std::uint8_t>& FileBuffer() {
   thread_local std::vector<std::uint8_t> buf;
   return buf;
+}
+std::vector<std::uint8_t>& FffBuffer() {
+  thread_local std::vector<std::uint8_t> buf;
+  return buf;
+}
+
+// Clears what a single-frame reader may leave from the previous frame in a reused Frame.
+void ResetFrame(Frame* f, const std::string& name, PixelKind kind) {
+  f->kind = kind;
+  f->kelvin_per_count = 0.0;
+  f->unix_time_s.reset();
+  f->camera.reset();
+  f->tools.clear();
+  f->near_lossless = 0;
+  f->source = name;
+  if (kind == PixelKind::kTemperature) f->counts.clear();
+  else f->temperature_K.clear();
 }
 
 bool HasMagic(std::span<const std::uint8_t> b, std::initializer_list<std::uint8_t> m) {
@@ -96,7 +116,7 @@ FileFormat DetectFormat(const std::filesystem::path& path) {
 
 // ---------------------------------------------------------------- FLIR JPEG
 
-Frame DecodeFlirJpeg(std::span<const std::uint8_t> bytes, const std::string& name, bool pixels) {
+void DecodeFlirJpeg(std::span<const std::uint8_t> bytes, const std::string& name, Frame* frame, bool pixels) {
   ByteView v(bytes, name, 0, /*big_endian=*/true);  // JPEG marker lengths are big-endian
   if (v.size() < 4 || v.data()[0] != 0xff || v.data()[1] != 0xd8)
     Fail(name, 0, "expected JPEG start-of-image FF D8");
@@ -127,7 +147,7 @@ Frame DecodeFlirJpeg(std::span<const std::uint8_t> bytes, const std::string& nam
     pos += len;
   }
   if (chunks.empty()) Fail(name, 0, "no FLIR APP1 segment: not a FLIR radiometric JPEG");
-  std::vector<std::uint8_t>& fff = ThreadBuffer();
+  std::vector<std::uint8_t>& fff = FffBuffer();
   fff.clear();
   for (int k = 0; k <= last_chunk; ++k) {
     auto it = chunks.find(k);
@@ -137,14 +157,18 @@ Frame DecodeFlirJpeg(std::span<const std::uint8_t> bytes, const std::string& nam
     fff.insert(fff.end(), bytes.begin() + static_cast<std::ptrdiff_t>(it->second.first),
                bytes.begin() + static_cast<std::ptrdiff_t>(it->second.first + it->second.second));
   }
+  detail::DecodeFffFrame(ByteView(fff, name + " [FFF stream reassembled from APP1]"), frame, pixels);
+  frame->source = name;
+}
+
+Frame DecodeFlirJpeg(std::span<const std::uint8_t> bytes, const std::string& name, bool pixels) {
   Frame frame;
-  detail::DecodeFffFrame(ByteView(fff, name + " [FFF stream reassembled from APP1]"), &frame, pixels);
-  frame.source = name;
+  DecodeFlirJpeg(bytes, name, &frame, pixels);
   return frame;
 }
 
 Frame ReadFlirJpeg(const std::filesystem::path& path) {
-  std::vector<std::uint8_t> bytes;
+  std::vector<std::uint8_t>& bytes = FileBuffer();
   ReadWholeFile(path, &bytes);
   return DecodeFlirJpeg(bytes, path.string());
 }
@@ -184,21 +208,27 @@ std::string TiffDescription(const ByteView& v0) {
 
 }  // namespace
 
-Frame DecodeTLinearImage(std::span<const std::uint8_t> bytes, const std::string& name, const ReadOptions& options,
-                         bool pixels) {
+void DecodeTLinearImage(std::span<const std::uint8_t> bytes, const std::string& name, const ReadOptions& options,
+                        Frame* frame, bool pixels) {
   ByteView v(bytes, name);
-  Frame frame;
-  frame.source = name;
-  frame.kind = PixelKind::kTemperatureLinear;
-  frame.kelvin_per_count = options.tlinear_kelvin_per_count;
-  std::string text;
+  ResetFrame(frame, name, PixelKind::kTemperatureLinear);
+  frame->kelvin_per_count = options.tlinear_kelvin_per_count;
   const bool tiff = HasMagic(bytes, {'I', 'I', 42, 0}) || HasMagic(bytes, {'M', 'M', 0, 42});
   const bool png = HasMagic(bytes, {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'});
-  if (tiff) text = TiffDescription(v);
-  else if (png) text = detail::ValidatePng(v, kMaxPixels, "drumlab");
-  else Fail(name, 0, "expected a TIFF (II*\\0 / MM\\0*) or PNG signature");
-  if (text.find(detail::kTLinearMetadataKey) != std::string::npos) detail::DecodeTLinearMetadata(text, name, &frame);
-  if (!pixels) return frame;
+  if (!tiff && !png) Fail(name, 0, "expected a TIFF (II*\\0 / MM\\0*) or PNG signature");
+  std::string text;
+  if (png) {
+    const detail::PngInfo info =
+        pixels ? detail::DecodePng16(v, kMaxPixels, detail::PngSampleOrder::kBigEndian, &frame->counts, "drumlab")
+               : detail::ParsePng16(v, kMaxPixels, "drumlab");
+    frame->width = info.width;
+    frame->height = info.height;
+    text = info.text;
+  } else {
+    text = TiffDescription(v);
+  }
+  if (text.find(detail::kTLinearMetadataKey) != std::string::npos) detail::DecodeTLinearMetadata(text, name, frame);
+  if (!pixels || png) return;
   cv::Mat img;
   try {
     img = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<std::uint8_t*>(bytes.data())),
@@ -210,105 +240,192 @@ Frame DecodeTLinearImage(std::span<const std::uint8_t> bytes, const std::string&
   if (img.type() != CV_16UC1)
     Fail(name, 0, "expected a single-channel 16-bit temperature-linear image, got OpenCV type " +
                       std::to_string(img.type()) + " (" + std::to_string(img.channels()) + " channels)");
-  frame.width = img.cols;
-  frame.height = img.rows;
-  frame.counts.resize(frame.pixels());
+  frame->width = img.cols;
+  frame->height = img.rows;
+  frame->counts.resize(frame->pixels());
   for (int y = 0; y < img.rows; ++y)
-    std::memcpy(frame.counts.data() + static_cast<std::size_t>(y) * img.cols, img.ptr<std::uint16_t>(y),
+    std::memcpy(frame->counts.data() + static_cast<std::size_t>(y) * img.cols, img.ptr<std::uint16_t>(y),
                 static_cast<std::size_t>(img.cols) * 2);
+}
+
+Frame DecodeTLinearImage(std::span<const std::uint8_t> bytes, const std::string& name, const ReadOptions& options,
+                         bool pixels) {
+  Frame frame;
+  DecodeTLinearImage(bytes, name, options, &frame, pixels);
   return frame;
 }
 
 Frame ReadTLinearImage(const std::filesystem::path& path, const ReadOptions& options) {
-  std::vector<std::uint8_t>& bytes = ThreadBuffer();
+  std::vector<std::uint8_t>& bytes = FileBuffer();
   ReadWholeFile(path, &bytes);
   return DecodeTLinearImage(bytes, path.string(), options);
 }
 
 // ---------------------------------------------------------------- CSV
 
-Frame ParseCsvMatrix(std::string_view text, const std::string& name, const ReadOptions& options) {
-  Frame frame;
-  frame.source = name;
-  frame.kind = PixelKind::kTemperature;
+namespace {
+
+constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                             1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
+// Appends the digits at p to `mantissa` (stops at the line's terminator). Byte by byte on purpose: the branch predictor learns an
+// export's fixed digit counts, so the scan runs ahead without waiting for each load (a word-wise
+// scan makes every field's end depend on a load and was slower).
+struct Digits {
+  const char* end;
+  std::uint64_t mantissa;
+};
+inline Digits ScanDigits(const char* p, std::uint64_t mantissa) {
+  for (; static_cast<unsigned>(*p - '0') < 10; ++p) mantissa = mantissa * 10 + static_cast<unsigned>(*p - '0');
+  return {p, mantissa};
+}
+
+// [-]digits[.digits] (or `decimal` for the point) with at most 19 digits whose integer mantissa
+// is below 2^53 and at most 22 of them after the point: mantissa / 10^k is then one correctly
+// rounded division of two exact doubles, the same double std::from_chars gives (Clinger's fast
+// path). `end` nullptr where from_chars has to decide (exponents, inf/nan, long mantissas, no
+// digits).
+struct Number {
+  const char* end;
+  double value;
+};
+inline Number ParsePlainDecimal(const char* p, char decimal) {
+  const bool negative = *p == '-';
+  if (negative) ++p;
+  Digits d = ScanDigits(p, 0);
+  std::ptrdiff_t digits = d.end - p, fraction = 0;
+  if (*d.end == '.' || *d.end == decimal) {
+    const char* const point = d.end + 1;
+    d = ScanDigits(point, d.mantissa);
+    fraction = d.end - point;
+    digits += fraction;
+  }
+  if (digits == 0 || digits > 19 || fraction > 22 || d.mantissa > (std::uint64_t{1} << 53)) return {nullptr, 0};
+  if (*d.end == 'e' || *d.end == 'E') return {nullptr, 0};
+  const double v = static_cast<double>(d.mantissa) / kPow10[fraction];
+  return {d.end, negative ? -v : v};
+}
+
+// Rare forms (exponents, long mantissas, inf/nan): std::from_chars on the field as written,
+// finite values only.
+Number ParseWithFromChars(const char* p, const char* end, char sep, char decimal) {
+  const char* f_end = static_cast<const char*>(std::memchr(p, sep, static_cast<std::size_t>(end - p)));
+  if (!f_end) f_end = end;
+  while (f_end > p && (f_end[-1] == ' ' || f_end[-1] == '"')) --f_end;
+  std::string token(p, f_end);
+  std::replace(token.begin(), token.end(), decimal, '.');
+  double value = 0;
+  const auto [ptr, ec] = std::from_chars(token.data(), token.data() + token.size(), value);
+  if (ec != std::errc() || ptr != token.data() + token.size() || !std::isfinite(value)) return {nullptr, 0};
+  return {f_end, value};
+}
+
+// One line's values into dst (room for (end - line) / 2 + 1 of them). Returns how many, or the
+// start of the first field that is not a number in *bad. *end must be readable and '\n' or '\r':
+// no scan here checks for the end, every one stops at that byte.
+std::size_t ParseCsvRow(const char* line, const char* end, char sep, double offset, float* dst, const char** bad) {
+  const char decimal = sep == ',' ? '.' : ',';  // decimal commas only where ',' does not separate
+  std::size_t n = 0;
+  const char* p = line;
+  for (;;) {
+    while (*p == ' ' || *p == '"') ++p;
+    if (p == end) return n;  // trailing separator (or a line of quotes only)
+    const char* const field = p;
+    if (*p == sep) break;
+    if (*p == '+') ++p;
+    Number v = ParsePlainDecimal(p, decimal);
+    if (!v.end) v = ParseWithFromChars(p, end, sep, decimal);
+    const char* q = v.end;
+    if (!q) {
+      *bad = field;
+      return n;
+    }
+    while (*q == ' ' || *q == '"') ++q;
+    if (q != end && *q != sep) {
+      *bad = field;
+      return n;
+    }
+    dst[n++] = static_cast<float>(v.value + offset);
+    if (q == end) return n;
+    p = q + 1;
+  }
+  *bad = p;  // an empty field before a separator
+  return n;
+}
+
+}  // namespace
+
+void ParseCsvMatrix(std::string_view text, const std::string& name, const ReadOptions& options, Frame* frame) {
+  ResetFrame(frame, name, PixelKind::kTemperature);
+  // Values go to out[0, count): grown a row's worth at a time (no capacity check per value) and
+  // cut to `count` at the end, so a reused frame's buffer is neither cleared nor refilled.
+  std::vector<float>& out = frame->temperature_K;
+  std::size_t count = 0;
   const double offset = options.csv_celsius ? kCelsiusOffsetK : 0.0;
-  std::size_t pos = 0;
+  const char* const text_end = text.data() + text.size();
+  const char* line = text.data();
   int line_no = 0;
-  int cols = -1;
+  std::size_t cols = 0;  // 0 until the first numeric row
   int rows = 0;
-  std::string field;
-  std::vector<double> row;
-  while (pos <= text.size()) {
-    std::size_t end = text.find('\n', pos);
-    if (end == std::string_view::npos) end = text.size();
-    std::string_view line = text.substr(pos, end - pos);
-    pos = end + 1;
+  auto where = [&name](int number, const char* start, const char* at) {
+    return name + ":" + std::to_string(number) + ":" + std::to_string(at - start + 1);
+  };
+  while (line <= text_end) {
+    const char* nl = static_cast<const char*>(std::memchr(line, '\n', static_cast<std::size_t>(text_end - line)));
+    const char* end = nl ? nl : text_end;
     ++line_no;
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    if (line.find_first_not_of(" \t;,") == std::string_view::npos) {
-      if (end >= text.size()) break;
+    const char* next = end + 1;
+    if (end > line && end[-1] == '\r') --end;
+    const std::string_view l(line, static_cast<std::size_t>(end - line));
+    if (l.find_first_not_of(" \t;,") == std::string_view::npos) {
+      line = next;
       continue;
     }
-    const char sep = line.find(';') != std::string_view::npos ? ';'
-                     : line.find('\t') != std::string_view::npos ? '\t' : ',';
-    row.clear();
-    bool numeric = true;
-    std::string bad;
-    int bad_col = 0;
-    std::size_t p = 0;
-    int col = 0;
-    while (p <= line.size()) {
-      std::size_t q = line.find(sep, p);
-      if (q == std::string_view::npos) q = line.size();
-      std::string_view f = line.substr(p, q - p);
-      p = q + 1;
-      ++col;
-      while (!f.empty() && (f.front() == ' ' || f.front() == '"')) f.remove_prefix(1);
-      while (!f.empty() && (f.back() == ' ' || f.back() == '"')) f.remove_suffix(1);
-      if (f.empty()) {
-        if (q >= line.size()) break;  // trailing separator
-        numeric = false;
-        bad_col = col;
-        break;
-      }
-      field.assign(f);
-      if (sep != ',') std::replace(field.begin(), field.end(), ',', '.');  // decimal comma
-      double value = 0;
-      const char* b = field.data();
-      const char* e = field.data() + field.size();
-      if (*b == '+') ++b;
-      auto [ptr, ec] = std::from_chars(b, e, value);
-      if (ec != std::errc() || ptr != e || !std::isfinite(value)) {
-        numeric = false;
-        bad = field;
-        bad_col = col;
-        break;
-      }
-      row.push_back(value);
-      if (q >= line.size()) break;
+    const char sep = l.find(';') != std::string_view::npos ? ';' : l.find('\t') != std::string_view::npos ? '\t' : ',';
+    if (out.size() < count + l.size() / 2 + 1) out.resize(count + l.size() / 2 + 1);  // >= 2 characters a value but the last
+    const char* bad = nullptr;
+    std::size_t n = 0;
+    if (end < text_end) {
+      n = ParseCsvRow(line, end, sep, offset, out.data() + count, &bad);
+    } else {  // the last line has no terminator in the buffer: parse a terminated copy
+      thread_local std::string last;
+      last.assign(l).push_back('\n');
+      n = ParseCsvRow(last.data(), last.data() + l.size(), sep, offset, out.data() + count, &bad);
+      if (bad) bad = line + (bad - last.data());
     }
-    if (!numeric) {
-      if (cols < 0) continue;  // export header line before the matrix
-      throw InputError(name + ":" + std::to_string(line_no) + ": field " + std::to_string(bad_col) +
-                       ": expected a number, got '" + bad + "'");
+    if (bad) {
+      if (cols == 0) {  // export header line before the matrix
+        line = next;
+        continue;
+      }
+      const char* bad_end = bad;
+      while (bad_end < end && *bad_end != sep) ++bad_end;
+      throw InputError(where(line_no, line, bad) + ": expected a number, got '" + std::string(bad, bad_end) + "'");
     }
-    if (row.empty()) continue;  // only quotes and separators
-    if (cols < 0) cols = static_cast<int>(row.size());
-    if (static_cast<int>(row.size()) != cols)
-      throw InputError(name + ":" + std::to_string(line_no) + ": expected " + std::to_string(cols) +
-                       " values (as in the first row), got " + std::to_string(row.size()));
-    for (double x : row) frame.temperature_K.push_back(static_cast<float>(x + offset));
-    ++rows;
-    if (end >= text.size()) break;
+    if (n > 0) {  // else only quotes and separators
+      if (cols == 0) cols = n;
+      if (n != cols)
+        throw InputError(where(line_no, line, end) + ": expected " + std::to_string(cols) +
+                         " values (as in the first row), got " + std::to_string(n));
+      count += n;
+      ++rows;
+    }
+    line = next;
   }
+  out.resize(count);
   if (rows == 0) throw InputError(name + ":" + std::to_string(line_no) + ": no numeric matrix found");
-  frame.width = cols;
-  frame.height = rows;
+  frame->width = static_cast<int>(cols);
+  frame->height = rows;
+}
+
+Frame ParseCsvMatrix(std::string_view text, const std::string& name, const ReadOptions& options) {
+  Frame frame;
+  ParseCsvMatrix(text, name, options, &frame);
   return frame;
 }
 
 Frame ReadCsvMatrix(const std::filesystem::path& path, const ReadOptions& options) {
-  std::vector<std::uint8_t>& bytes = ThreadBuffer();
+  std::vector<std::uint8_t>& bytes = FileBuffer();
   ReadWholeFile(path, &bytes);
   return ParseCsvMatrix(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), path.string(),
                         options);
@@ -459,7 +576,7 @@ void MultiFrameFile::Read(std::size_t i, Frame* frame, bool pixels) const {
   source_->Read(offsets_[i], buffer.size(), buffer.data());
   detail::DecodeFffFrame(ByteView(buffer, name_, offsets_[i]), frame, pixels,
                          ends_with_eoi_ && i + 1 == offsets_.size());
-  frame->source = name_ + "#" + std::to_string(i);
+  frame->source.assign(name_).append("#").append(std::to_string(i));  // reuses the string's capacity
 }
 
 // ---------------------------------------------------------------- Recording
@@ -538,11 +655,11 @@ Recording Recording::Open(const std::vector<std::filesystem::path>& inputs, cons
     r.items_.push_back({f, 0});
     std::optional<double> stamp;
     if (want_meta && fmt != FileFormat::kCsv) {
-      std::vector<std::uint8_t> bytes;
+      std::vector<std::uint8_t>& bytes = FileBuffer();
       ReadWholeFile(r.files_[f], &bytes);
-      stamp = (fmt == FileFormat::kFlirJpeg ? DecodeFlirJpeg(bytes, r.files_[f].string(), false)
-                                            : DecodeTLinearImage(bytes, r.files_[f].string(), options.read, false))
-                  .unix_time_s;
+      if (fmt == FileFormat::kFlirJpeg) DecodeFlirJpeg(bytes, r.files_[f].string(), &meta, false);
+      else DecodeTLinearImage(bytes, r.files_[f].string(), options.read, &meta, false);
+      stamp = meta.unix_time_s;
     }
     stamps.push_back(stamp);
   }
@@ -596,17 +713,15 @@ void Recording::Read(std::size_t i, Frame* frame) const {
   if (multi_[it.file]) {
     multi_[it.file]->Read(it.frame, frame);
   } else {
+    std::vector<std::uint8_t>& bytes = FileBuffer();
+    ReadWholeFile(path, &bytes);
     switch (formats_[it.file]) {
-      case FileFormat::kFlirJpeg: {
-        std::vector<std::uint8_t> bytes;
-        ReadWholeFile(path, &bytes);
-        *frame = DecodeFlirJpeg(bytes, path.string());
+      case FileFormat::kFlirJpeg: DecodeFlirJpeg(bytes, path.string(), frame); break;
+      case FileFormat::kCsv:
+        ParseCsvMatrix(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), path.string(),
+                       options_.read, frame);
         break;
-      }
-      case FileFormat::kTiff:
-      case FileFormat::kPng: *frame = ReadTLinearImage(path, options_.read); break;
-      case FileFormat::kCsv: *frame = ReadCsvMatrix(path, options_.read); break;
-      default: break;
+      default: DecodeTLinearImage(bytes, path.string(), options_.read, frame); break;  // TIFF, PNG
     }
   }
   frame->time_s = times_[i];

@@ -13,6 +13,7 @@
 #include "drumlab/core/files.h"
 #include "fff.h"
 #include "metadata.h"
+#include "png16.h"
 
 namespace drumlab::thermography {
 
@@ -151,7 +152,7 @@ void WriteTLinearPng(const std::filesystem::path& path, const Frame& f) {
   RequireCounts(f, PixelKind::kTemperatureLinear, "WriteTLinearPng");
   cv::Mat img(f.height, f.width, CV_16UC1, const_cast<std::uint16_t*>(f.counts.data()));
   std::vector<std::uint8_t> png;
-  if (!cv::imencode(".png", img, png, {cv::IMWRITE_PNG_COMPRESSION, 1})) throw RuntimeFailure("PNG encoding failed");
+  if (!cv::imencode(".png", img, png, {cv::IMWRITE_PNG_COMPRESSION, detail::kPngZlibLevel})) throw RuntimeFailure("PNG encoding failed");
   // tEXt "drumlab" chunk right after IHDR (8-byte signature + 25-byte IHDR chunk).
   const std::string text = std::string("drumlab") + '\0' + detail::EncodeTLinearMetadata(f);
   std::string chunk;

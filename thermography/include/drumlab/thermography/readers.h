@@ -40,6 +40,11 @@ Frame ReadCsvMatrix(const std::filesystem::path& path, const ReadOptions& option
 // lines that are not all numbers (export headers) are skipped; after the first numeric row every
 // row must have the same number of values.
 Frame ParseCsvMatrix(std::string_view text, const std::string& name, const ReadOptions& options = {});
+// The same into an existing frame, reusing its buffers (the import loop: no allocation per frame).
+void DecodeFlirJpeg(std::span<const std::uint8_t> bytes, const std::string& name, Frame* frame, bool pixels = true);
+void DecodeTLinearImage(std::span<const std::uint8_t> bytes, const std::string& name, const ReadOptions& options,
+                        Frame* frame, bool pixels = true);
+void ParseCsvMatrix(std::string_view text, const std::string& name, const ReadOptions& options, Frame* frame);
 
 // SEQ or CSQ: concatenated FFF frames, indexed on open (every frame header and directory
 // validated; a spurious "FFF\0" inside pixel data is rejected), pixels read on demand.
