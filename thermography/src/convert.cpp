@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstring>
-#include <sstream>
 
 #include "drumlab/core/errors.h"
 
@@ -35,25 +34,6 @@ std::optional<ObjectParameters> TemperatureConverter::EffectiveParameters(const 
 
 namespace {
 
-std::string Key(const Frame& f, const CameraInfo* cam, const ObjectParameters& p, ObjectModel model) {
-  std::ostringstream s;
-  s.precision(17);
-  s << static_cast<int>(f.kind) << ' ' << f.kelvin_per_count << ' ' << static_cast<int>(model);
-  if (cam) {
-    s << ' ' << cam->planck.R1 << ' ' << cam->planck.R2 << ' ' << cam->planck.B << ' ' << cam->planck.F << ' '
-      << cam->planck.O << ' ' << cam->atmosphere.alpha1 << ' ' << cam->atmosphere.alpha2 << ' '
-      << cam->atmosphere.beta1 << ' ' << cam->atmosphere.beta2 << ' ' << cam->atmosphere.X;
-    const ObjectParameters& c = cam->object;
-    for (double v : {c.emissivity, c.distance_m, c.reflected_K, c.atmosphere_K, c.window_K, c.window_transmission,
-                     c.window_reflectance, c.relative_humidity})
-      s << ' ' << v;
-  }
-  for (double v : {p.emissivity, p.distance_m, p.reflected_K, p.atmosphere_K, p.window_K, p.window_transmission,
-                   p.window_reflectance, p.relative_humidity})
-    s << ' ' << v;
-  return s.str();
-}
-
 [[noreturn]] void RefuseOverrides(const Frame& f) {
   throw UsageError(f.source + ": " + ToString(f.kind) +
                    " data holds temperatures the camera already computed, and the file states no camera settings "
@@ -73,8 +53,13 @@ const CountsToKelvinTable& TemperatureConverter::Table(const Frame& f) {
     throw InputError(f.source + ": temperature-linear frame without a kelvin-per-count resolution");
   if (f.kind != PixelKind::kRadiometric && overrides && !cam) RefuseOverrides(f);
   const ObjectParameters p = cam ? options_.overrides.ApplyTo(cam->object) : ObjectParameters{};
-  std::string key = Key(f, cam, p, options_.model);
-  if (key == key_ && !table_.empty()) return table_;
+  TableKey key{f.kind, f.kelvin_per_count, options_.model, cam != nullptr, {}, {}, {}, p};
+  if (cam) {
+    key.planck = cam->planck;
+    key.atmosphere = cam->atmosphere;
+    key.stated = cam->object;
+  }
+  if (key_ == key && !table_.empty()) return table_;
   if (f.kind == PixelKind::kRadiometric) {
     table_ = CountsToKelvinTable(ObjectTemperatureModel(cam->planck, cam->atmosphere, p, options_.model));
   } else if (!overrides) {
@@ -88,7 +73,7 @@ const CountsToKelvinTable& TemperatureConverter::Table(const Frame& f) {
     table_ = CountsToKelvinTable::FromFunction(
         [&](int c) { return c == 0 ? std::nan("") : wanted.Temperature_K(stated.Raw(c * k)); });
   }
-  key_ = std::move(key);
+  key_ = key;
   return table_;
 }
 

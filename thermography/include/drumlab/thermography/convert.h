@@ -49,9 +49,22 @@ class TemperatureConverter {
   const ConversionOptions& options() const { return options_; }
 
  private:
+  // Everything the cached table depends on; compared per frame (a few dozen doubles) to decide
+  // whether the table of the previous frame still applies.
+  struct TableKey {
+    PixelKind kind = PixelKind::kRadiometric;
+    double kelvin_per_count = 0.0;
+    ObjectModel model = ObjectModel::kFlir;
+    bool has_camera = false;
+    PlanckConstants planck;
+    AtmosphereConstants atmosphere;
+    ObjectParameters stated;
+    ObjectParameters wanted;
+    bool operator==(const TableKey&) const = default;
+  };
   const CountsToKelvinTable& Table(const Frame& frame);
   ConversionOptions options_;
-  std::string key_;
+  std::optional<TableKey> key_;
   CountsToKelvinTable table_;
 };
 

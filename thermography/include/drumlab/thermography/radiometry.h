@@ -32,6 +32,7 @@ struct PlanckConstants {
   double F = 1.0;
   double O = -7340.0;
   std::string Validate() const;  // empty when usable
+  bool operator==(const PlanckConstants&) const = default;
 };
 
 // GenICam streaming constants (R, B, F, J0 offset, J1 gain) mapped exactly onto the file form:
@@ -44,6 +45,7 @@ struct AtmosphereConstants {
   double beta1 = -0.002276;
   double beta2 = -0.00667;
   double X = 1.9;
+  bool operator==(const AtmosphereConstants&) const = default;
 };
 
 // What the camera (or the user) states about the scene. Temperatures in kelvin, humidity as a
@@ -58,6 +60,7 @@ struct ObjectParameters {
   double window_reflectance = 0.0;  // window reflects the camera-side surroundings (at reflected_K)
   double relative_humidity = 0.5;
   std::string Validate() const;
+  bool operator==(const ObjectParameters&) const = default;
 };
 
 enum class ObjectModel { kFlir, kThermimage };
