@@ -1,6 +1,6 @@
 // Import + conversion + ROI statistics of 640x480 frames per format on one core (the issue's
 // floor: 500 frames/s; 30 min of A700 recording at 30 Hz is 54 000 frames).
-//   thermography_bench [--frames N] [--csv-frames N] [--dir DIR] [--bed]
+//   thermography_bench [--frames N] [--csv-frames N] [--dir DIR] [--bed] [--format NAME]...
 // Files are written first (not timed), then read from the page cache; times are wall clock of
 // ImportRecording including Recording::Open (indexing, time stamps).
 #include <chrono>
@@ -18,14 +18,16 @@ int main(int argc, char** argv) {
   int frames = 200, csv_frames = 20;
   std::filesystem::path dir = std::filesystem::temp_directory_path() / "drumlab-thermography-bench";
   bool bed = false;
+  std::vector<SynthFormat> formats;  // all when none is named
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--frames" && i + 1 < argc) frames = std::stoi(argv[++i]);
     else if (a == "--csv-frames" && i + 1 < argc) csv_frames = std::stoi(argv[++i]);
     else if (a == "--dir" && i + 1 < argc) dir = argv[++i];
     else if (a == "--bed") bed = true;
+    else if (a == "--format" && i + 1 < argc) formats.push_back(ParseSynthFormat(argv[++i]));
     else {
-      std::fprintf(stderr, "usage: thermography_bench [--frames N] [--csv-frames N] [--dir DIR] [--bed]\n");
+      std::fprintf(stderr, "usage: thermography_bench [--frames N] [--csv-frames N] [--dir DIR] [--bed] [--format NAME]...\n");
       return 2;
     }
   }
@@ -38,7 +40,8 @@ int main(int argc, char** argv) {
   // frames_per_s: wall clock; cpu_frames_per_s: process CPU time (less sensitive to other jobs
   // on a shared machine; the import is single-threaded).
   std::printf("format,frames,frames_per_s,cpu_frames_per_s,all_threads_frames_per_s,mean_K_first,bytes_per_frame\n");
-  for (SynthFormat fmt : AllSynthFormats()) {
+  if (formats.empty()) formats = AllSynthFormats();
+  for (SynthFormat fmt : formats) {
     const int n = fmt == SynthFormat::kCsv ? csv_frames : frames;
     std::vector<double> times(static_cast<std::size_t>(n));
     for (int k = 0; k < n; ++k) times[static_cast<std::size_t>(k)] = k / 30.0;
