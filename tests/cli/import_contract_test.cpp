@@ -1,0 +1,167 @@
+// Issue #5's contract of `drumlab import`, through the executable: `--roi X,Y,W,H --out DIR`
+// writes DIR/roi.csv (frame,time_s,mean_K,std_K,median_K,pixels; one row per frame; X,Y the
+// 0-based column and row of the top-left pixel), and --emissivity, --reflected-K and
+// --window-transmission replace the file's object parameters. Expected values are computed here
+// pixel by pixel from the library's reader and converter, on a SEQ the synth writer renders.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "drumlab/thermography/convert.h"
+#include "drumlab/thermography/readers.h"
+#include "drumlab/thermography/synth.h"
+
+namespace drumlab::thermography {
+namespace {
+
+int RunDrumlab(const std::string& args, std::string* output) {
+  const std::string cmd = std::string(DRUMLAB_BINARY_DIR) + "/drumlab " + args + " 2>&1";
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (pipe == nullptr) return -1;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) *output += buffer;
+  const int status = ::pclose(pipe);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+struct Row {
+  double frame, time_s, mean_K, std_K, median_K, pixels;
+};
+
+// The roi.csv rows; fails the test on a wrong header.
+std::vector<Row> ReadRoiCsv(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "frame,time_s,mean_K,std_K,median_K,pixels") << path;
+  std::vector<Row> rows;
+  while (std::getline(in, line)) {
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream s(line);
+    Row r{};
+    s >> r.frame >> r.time_s >> r.mean_K >> r.std_K >> r.median_K >> r.pixels;
+    EXPECT_TRUE(s && s.eof()) << line;
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+class ImportContract : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::path(DRUMLAB_BINARY_DIR) / "test-tmp" / "cli" / ("import_" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    scene_.width = 160;
+    scene_.height = 120;
+    scene_.drum = {80.0, 60.0, 50.0};
+    scene_.ring_width_px = 4.0;
+    scene_.scene.window_transmission = 0.8;  // the mesh, colder than the bed
+    scene_.scene.window_K = 293.15;
+    files_ = RenderRecording(scene_, {0.0, 1.0, 2.0}, [](double t) { return 310.0 + 0.5 * t; }, SynthFormat::kSeq,
+                             dir_ / "in")
+                 .files;
+    ASSERT_EQ(files_.size(), 1u);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  // `drumlab import` with `extra` options; the rows of roi.csv.
+  std::vector<Row> Import(const std::string& name, const std::string& extra) {
+    std::string out;
+    const auto d = dir_ / name;
+    const int rc =
+        RunDrumlab("import " + files_[0].string() + " --roi " + kRoi + " --out " + d.string() + " " + extra, &out);
+    EXPECT_EQ(rc, 0) << out;
+    return ReadRoiCsv(d / "roi.csv");
+  }
+
+  // What the rows must be: the file's frames converted with `overrides`, statistics over pixel
+  // (column x, row y) for X <= x < X + W, Y <= y < Y + H.
+  std::vector<Row> Expected(const ObjectOverrides& overrides) const {
+    ConversionOptions c;
+    c.overrides = overrides;
+    TemperatureConverter conv(c);
+    const MultiFrameFile seq = MultiFrameFile::Open(files_[0]);
+    std::vector<Row> rows;
+    std::vector<float> kelvin;
+    for (std::size_t i = 0; i < seq.size(); ++i) {
+      const Frame f = seq.Read(i);
+      conv.Convert(f, &kelvin);
+      std::vector<double> v;
+      for (int y = kY; y < kY + kH; ++y)
+        for (int x = kX; x < kX + kW; ++x) v.push_back(kelvin[static_cast<std::size_t>(y) * f.width + x]);
+      double mean = 0, ss = 0;
+      for (double t : v) mean += t / v.size();
+      for (double t : v) ss += (t - mean) * (t - mean);
+      std::sort(v.begin(), v.end());
+      const double median = 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);  // even count
+      rows.push_back({double(i), double(i), mean, std::sqrt(ss / v.size()), median, double(v.size())});
+    }
+    return rows;
+  }
+
+  static void ExpectRowsEqual(const std::vector<Row>& got, const std::vector<Row>& want, const std::string& what) {
+    ASSERT_EQ(got.size(), want.size()) << what;
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      EXPECT_EQ(got[i].frame, want[i].frame) << what;
+      EXPECT_NEAR(got[i].time_s, want[i].time_s, 1e-3) << what;  // millisecond time stamps
+      EXPECT_NEAR(got[i].mean_K, want[i].mean_K, 2e-6) << what << " frame " << i;
+      EXPECT_NEAR(got[i].std_K, want[i].std_K, 2e-6) << what << " frame " << i;
+      EXPECT_NEAR(got[i].median_K, want[i].median_K, 2e-6) << what << " frame " << i;
+      EXPECT_EQ(got[i].pixels, want[i].pixels) << what;
+    }
+  }
+
+  // Inside the bed, and not symmetric in X/Y: swapped coordinates would read other pixels.
+  static constexpr int kX = 70, kY = 92, kW = 20, kH = 6;
+  const std::string kRoi = "70,92,20,6";
+  std::filesystem::path dir_;
+  SceneOptions scene_;
+  std::vector<std::filesystem::path> files_;
+};
+
+TEST_F(ImportContract, RoiCsvOneRowPerFrameColumnRowOrigin) {
+  const std::vector<Row> rows = Import("plain", "");
+  ExpectRowsEqual(rows, Expected({}), "file's parameters");
+  // The bed's imposed temperature (310 K + 0.5 K/s) comes back through the file's own parameters.
+  for (std::size_t i = 0; i < rows.size(); ++i) EXPECT_NEAR(rows[i].mean_K, 310.0 + 0.5 * i, 0.05) << i;
+}
+
+TEST_F(ImportContract, ObjectParameterOverridesReplaceTheFilesAndMoveTheExpectedWay) {
+  const std::vector<Row> base = Import("plain", "");
+  ASSERT_EQ(base.size(), 3u);
+  struct Case {
+    std::string option;
+    ObjectOverrides overrides;
+    double sign;  // expected sign of the change of every mean
+  };
+  std::vector<Case> cases(3);
+  // A more emissive object explains the same signal with a lower temperature (bed warmer than
+  // its surroundings); so does a warmer reflected background; a less transparent mesh, colder
+  // than the bed, hides more of it, so the bed must be warmer.
+  cases[0] = {"--emissivity 0.5", {}, -1};
+  cases[0].overrides.emissivity = 0.5;
+  cases[1] = {"--reflected-K 303.15", {}, -1};
+  cases[1].overrides.reflected_K = 303.15;
+  cases[2] = {"--window-transmission 0.7", {}, +1};
+  cases[2].overrides.window_transmission = 0.7;
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    const std::vector<Row> rows = Import("override_" + std::to_string(k), cases[k].option);
+    ExpectRowsEqual(rows, Expected(cases[k].overrides), cases[k].option);
+    for (std::size_t i = 0; i < rows.size() && i < base.size(); ++i)
+      EXPECT_GT(cases[k].sign * (rows[i].mean_K - base[i].mean_K), 0.1) << cases[k].option << " frame " << i;
+  }
+}
+
+}  // namespace
+}  // namespace drumlab::thermography
