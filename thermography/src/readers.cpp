@@ -300,8 +300,11 @@ inline Number ParsePlainDecimal(const char* p, char decimal) {
     fraction = d.end - point;
     digits += fraction;
   }
-  if (digits == 0 || digits > 19 || fraction > 22 || d.mantissa > (std::uint64_t{1} << 53)) return {nullptr, 0};
-  if (*d.end == 'e' || *d.end == 'E') return {nullptr, 0};
+  // 1..15 digits (one compare, the usual case) cannot reach 2^53; otherwise check the limits.
+  if (static_cast<std::uint64_t>(digits - 1) >= 15 &&
+      (digits == 0 || digits > 19 || fraction > 22 || d.mantissa > (std::uint64_t{1} << 53)))
+    return {nullptr, 0};
+  if ((*d.end | 0x20) == 'e') return {nullptr, 0};
   const double v = static_cast<double>(d.mantissa) / kPow10[fraction];
   return {d.end, negative ? -v : v};
 }
@@ -327,8 +330,12 @@ std::size_t ParseCsvRow(const char* line, const char* end, char sep, double offs
   const char decimal = sep == ',' ? '.' : ',';  // decimal commas only where ',' does not separate
   std::size_t n = 0;
   const char* p = line;
+  // Blanks and quotes around values: both sort at or below '"', digits and signs above it, so
+  // one compare skips the skipping loops for the usual unquoted value.
+  auto blank_or_quote = [](char c) { return c == ' ' || c == '"'; };
   for (;;) {
-    while (*p == ' ' || *p == '"') ++p;
+    if (static_cast<unsigned char>(*p) <= '"')
+      while (blank_or_quote(*p)) ++p;
     if (p == end) return n;  // trailing separator (or a line of quotes only)
     const char* const field = p;
     if (*p == sep) break;
@@ -340,7 +347,8 @@ std::size_t ParseCsvRow(const char* line, const char* end, char sep, double offs
       *bad = field;
       return n;
     }
-    while (*q == ' ' || *q == '"') ++q;
+    if (static_cast<unsigned char>(*q) <= '"')
+      while (blank_or_quote(*q)) ++q;
     if (q != end && *q != sep) {
       *bad = field;
       return n;
