@@ -61,18 +61,11 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
   if (spec.frames) {
     // What the camera would have recorded: every repeat rendered as frames in a real camera file
     // format (mesh window, reflections, NETD noise, 16-bit quantisation), read back by the job.
-    thermography::SceneOptions scene;
-    scene.width = spec.frame_width_px;
-    scene.height = spec.frame_width_px * 3 / 4;
-    scene.drum = thermography::DrumCircle{0.5 * scene.width, 0.5 * scene.height, 0.42 * scene.height};
-    scene.ring_width_px = std::max(2.0, 0.03 * scene.width);
-    scene.background_K = truth.thermal.initial_temperature_K;
-    scene.ring_K = truth.thermal.wall_temperature_K;
-    scene.seed = spec.seed;
     const thermography::SynthFormat format = thermography::ParseSynthFormat(spec.frames_format);
     for (const ExperimentCurve& c : curves) {
-      // Filling ratio 18/27/36 % for 400/600/800 particles (paper section 2.1).
-      scene.fill_fraction = std::clamp(0.36 * c.particles / 800.0, 0.05, 0.6);
+      const thermography::SceneOptions scene =
+          thermography::ConditionScene(spec.frame_width_px, c.particles, truth.thermal.initial_temperature_K,
+                                       truth.thermal.wall_temperature_K, spec.seed);
       thermography::WriteConditionRecordings(c, scene, format, out / "frames" / c.condition);
     }
   }

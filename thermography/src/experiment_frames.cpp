@@ -1,5 +1,7 @@
 #include "drumlab/thermography/experiment_frames.h"
 
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "drumlab/core/config.h"
@@ -44,6 +46,19 @@ struct Manifest {
 std::string RepeatFolder(int r) { return fmt::format("repeat_{}", r + 1); }
 
 }  // namespace
+
+SceneOptions ConditionScene(int width_px, int particles, double background_K, double ring_K, std::uint64_t seed) {
+  SceneOptions scene;
+  scene.width = width_px;
+  scene.height = width_px * 3 / 4;
+  scene.drum = DrumCircle{0.5 * scene.width, 0.5 * scene.height, 0.42 * scene.height};
+  scene.ring_width_px = std::max(2.0, 0.03 * scene.width);
+  scene.background_K = background_K;
+  scene.ring_K = ring_K;
+  scene.seed = seed;
+  scene.fill_fraction = std::clamp(0.36 * particles / 800.0, 0.05, 0.6);
+  return scene;
+}
 
 Roi WriteConditionRecordings(const ExperimentCurve& curve, const SceneOptions& scene, SynthFormat format,
                              const std::filesystem::path& folder) {

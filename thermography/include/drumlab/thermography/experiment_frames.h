@@ -18,6 +18,11 @@
 
 namespace drumlab::thermography {
 
+// The camera's view of one synthetic condition: a `width_px` x 3/4 frame with the drum centred,
+// the parametric bed filled to the paper's ratio for `particles` (18/27/36 % of the cross-section
+// at 400/600/800, section 2.1), back wall at `background_K`, ring at `ring_K`.
+SceneOptions ConditionScene(int width_px, int particles, double background_K, double ring_K, std::uint64_t seed);
+
 // Renders every repeat of `curve` (curve.repeats_K[r][k] is the rise at curve.time_s[k]; the bed
 // is at `scene.background_K` + rise, linear between readings) as one recording in `format`,
 // writes the manifest, and returns the ROI used (the suggested bed ROI of the scene).
