@@ -96,7 +96,8 @@ int PaethPredictor(int a, int b, int c) {
   return pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
 }
 
-// Row y gets filter type y % 5 (the encoder side of PNG spec section 9.2).
+// Rows get filter types 0 1 2 3 3 4 0 1 ... (two Average rows in a row take the reader's paired
+// path); the encoder side of PNG spec section 9.2.
 Bytes FilterRows(const std::vector<std::uint16_t>& c, int w, int h) {
   const std::size_t stride = 2u * w;
   Bytes raw(stride * h), out;
@@ -105,7 +106,8 @@ Bytes FilterRows(const std::vector<std::uint16_t>& c, int w, int h) {
     raw[2 * i + 1] = static_cast<std::uint8_t>(c[i]);
   }
   for (int y = 0; y < h; ++y) {
-    const std::uint8_t type = static_cast<std::uint8_t>(y % 5);
+    constexpr std::uint8_t kTypes[] = {0, 1, 2, 3, 3, 4};
+    const std::uint8_t type = kTypes[y % 6];
     out.push_back(type);
     for (std::size_t i = 0; i < stride; ++i) {
       const int x = raw[y * stride + i];
@@ -192,7 +194,7 @@ TEST(Png16, ErrorsNameFileOffsetAndWhatWasExpected) {
   }
   // Valid chunks, wrong content: an unknown filter type, a stream one row short.
   Bytes rows = FilterRows(c, w, h);
-  rows[5 * (2 * w + 1)] = 9;
+  rows[5 * (2 * w + 1)] = 9;  // after the Average pair of rows 3 and 4
   const std::string filter = message(WrapPng(w, h, rows));
   EXPECT_NE(filter.find("PNG row 5 has filter type 9, expected 0..4"), std::string::npos) << filter;
   const std::string shortm = message(WrapPng(w, h + 1, FilterRows(c, w, h)));

@@ -124,6 +124,22 @@ bool Unfilter(std::uint8_t type, std::uint8_t* row, const std::uint8_t* prior, s
   }
 }
 
+// The Average filter of two consecutive rows at once (`second` below `first`, whose unfiltered
+// bytes are its prior row), carrying the left pixels in registers as Unfilter does.
+void UnfilterAveragePair(std::uint8_t* first, std::uint8_t* second, const std::uint8_t* prior, std::size_t n) {
+  int hi0 = 0, lo0 = 0, hi1 = 0, lo1 = 0;
+  for (std::size_t i = 0; i < n; i += 2) {
+    hi0 = static_cast<std::uint8_t>(first[i] + ((hi0 + prior[i]) >> 1));
+    lo0 = static_cast<std::uint8_t>(first[i + 1] + ((lo0 + prior[i + 1]) >> 1));
+    hi1 = static_cast<std::uint8_t>(second[i] + ((hi1 + hi0) >> 1));
+    lo1 = static_cast<std::uint8_t>(second[i + 1] + ((lo1 + lo0) >> 1));
+    first[i] = static_cast<std::uint8_t>(hi0);
+    first[i + 1] = static_cast<std::uint8_t>(lo0);
+    second[i] = static_cast<std::uint8_t>(hi1);
+    second[i + 1] = static_cast<std::uint8_t>(lo1);
+  }
+}
+
 void DecodeWithOpenCv(const ByteView& v, const PngInfo& info, PngSampleOrder order, std::vector<std::uint16_t>* counts) {
   cv::Mat img;
   try {
@@ -186,16 +202,24 @@ PngInfo DecodePng16(const ByteView& v, std::uint64_t max_pixels, PngSampleOrder 
   counts->resize(w * h);
   const std::uint8_t* prior = zero_row.data();
   const int hi = order == PngSampleOrder::kBigEndian ? 0 : 1;
-  for (std::size_t y = 0; y < h; ++y) {
+  for (std::size_t y = 0; y < h;) {
     std::uint8_t* row = rows.data() + y * (stride + 1);
-    if (!Unfilter(row[0], row + 1, prior, stride))
+    std::uint8_t* next = row + stride + 1;
+    // Two Average rows in a row (libpng's usual choice for noisy thermal images) are reversed
+    // together: twice the independent dependency chains for the same loop.
+    const std::size_t done = y + 1 < h && row[0] == 3 && next[0] == 3 ? 2 : 1;
+    if (done == 2) UnfilterAveragePair(row + 1, next + 1, prior, stride);
+    else if (!Unfilter(row[0], row + 1, prior, stride))
       Fail(v.file(), first_idat, "PNG row " + std::to_string(y) + " has filter type " + std::to_string(row[0]) +
                                      ", expected 0..4 (None, Sub, Up, Average, Paeth)");
-    const std::uint8_t* px = row + 1;
-    std::uint16_t* out = counts->data() + y * w;
-    for (std::size_t x = 0; x < w; ++x)
-      out[x] = static_cast<std::uint16_t>(px[2 * x + hi] << 8 | px[2 * x + 1 - hi]);
-    prior = row + 1;
+    for (std::size_t k = 0; k < done; ++k) {
+      const std::uint8_t* px = row + 1 + k * (stride + 1);
+      std::uint16_t* out = counts->data() + (y + k) * w;
+      for (std::size_t x = 0; x < w; ++x)
+        out[x] = static_cast<std::uint16_t>(px[2 * x + hi] << 8 | px[2 * x + 1 - hi]);
+      prior = px;
+    }
+    y += done;
   }
   return info;
 }
