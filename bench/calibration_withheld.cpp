@@ -1,14 +1,23 @@
 // Withheld-effect benchmark (issue 7 item 4): synthetic experiments of the five paper
 // conditions (15/35/55 rpm at 600 particles, 400/600/800 particles at 35 rpm), five repeats each
 // with repeat-to-repeat spread, made with one effect (or two, or none) that the baseline model is
-// not told about, then diagnosed. Thermal model: the solver's lumped model (solver/thermal.h);
-// mechanics: paper-scale stand-in (tests/calibration/paper_mechanics.h), so the benchmark runs
-// in seconds. Score per case: right effect ranked first (verdict), its parameter within 2σ,
-// gap shrunk ≥ 80 %, no false alarm on the null and camera-gain cases.
+// not told about, rendered to FLIR CSQ camera files (160×120 px, mesh window, NETD noise, 16-bit
+// counts), read back by the thermography import, then diagnosed. Thermal model: the solver's
+// lumped model (solver/thermal.h); mechanics: paper-scale stand-in
+// (tests/calibration/paper_mechanics.h), so the benchmark runs in minutes.
 //
-//   calibration_withheld_bench [seeds] [markdown_out]
+// Score per case: right verdict (right effect ranked first; `none` for the null and camera-gain
+// cases), its parameters within their 2σ profile-likelihood interval, gap shrunk ≥ 80 % (the diagnosis' own `shrink_percent`).
+// The "true" shrink beside it uses the noise-free truth curves, which the diagnosis never sees.
+//
+//   calibration_withheld_bench [seeds] [markdown_out] [json_dir]
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -17,6 +26,8 @@
 #include "drumlab/calibration/diagnose.h"
 #include "drumlab/calibration/solver_model.h"
 #include "drumlab/calibration/synth.h"
+#include "drumlab/core/files.h"
+#include "drumlab/thermography/experiment_frames.h"
 #include "paper_mechanics.h"
 
 namespace {
@@ -30,11 +41,29 @@ struct Case {
   std::vector<std::pair<std::string, double>> truth;  // effect parameters set
 };
 
+// RMS of model − truth over every reading after t = 0 of every condition [K].
+double TrueGap(const DiagnosisProblem& problem, const solver::EffectsConfig& fx, double lambda,
+               const std::vector<std::vector<double>>& truth_K) {
+  double sq = 0.0;
+  int n = 0;
+  for (std::size_t c = 0; c < problem.data.size(); ++c) {
+    const ConditionData& d = problem.data[c];
+    const std::vector<double> model = problem.model->Evaluate(problem.theta, d.condition, fx).RiseAt(lambda);
+    for (std::size_t k = 0; k < model.size(); ++k) {
+      if (d.condition.time_s[k] <= 0.0) continue;
+      sq += (model[k] - truth_K[c][k]) * (model[k] - truth_K[c][k]);
+      ++n;
+    }
+  }
+  return std::sqrt(sq / std::max(1, n));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const int seeds = argc > 1 ? std::stoi(argv[1]) : 5;
   const std::string md_path = argc > 2 ? argv[2] : "";
+  const std::filesystem::path json_dir = argc > 3 ? argv[3] : "";
   const std::vector<Case> cases = {
       {"none", "none", {}},
       {"convection h=15", "convection", {{"convection.h_W_m2K", 15.0}}},
@@ -48,34 +77,69 @@ int main(int argc, char** argv) {
       {"camera_gain 1.1", "none", {{"camera_gain.factor", 1.1}}},
       {"convection h=10 + wall_heating C=800 G=0.3", "convection+wall_heating",
        {{"convection.h_W_m2K", 10.0}, {"wall_heating.heat_capacity_J_K", 800.0}, {"wall_heating.loss_W_K", 0.3}}},
+      {"convection h=10 + ambient_drift 1 K/h", "convection+ambient_drift",
+       {{"convection.h_W_m2K", 10.0}, {"ambient_drift.K_per_h", 1.0}}},
   };
   FunctionMechanicsSource source(testing::PaperMechanics, "paper-scale stand-in mechanics");
   SolverForwardModel model(solver::SimulationConfig{}, &source, "lumped");
-  std::ostringstream table;
+  const solver::ThermalConfig thermal;  // the scene's back wall and ring at the solver's defaults
+  // Per process: several copies may run at once on a shared machine.
+  const std::filesystem::path scratch =
+      std::filesystem::temp_directory_path() / ("drumlab_withheld_" + std::to_string(::getpid()));
+  if (!json_dir.empty()) std::filesystem::create_directories(json_dir);
+  const auto bench_start = std::chrono::steady_clock::now();
+  std::ostringstream table, summary;
   table << std::setprecision(3);
-  table << "| case | seed | verdict | right first | parameter (truth) | within 2σ | gap shrunk % | held-out shrunk % "
-           "| baseline RMSE K | after K | wall s |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+  summary << std::setprecision(3);
+  table << "| case | seed | verdict | right first | parameter (truth) | within 2σ | gap shrunk % | true gap shrunk % "
+           "| held-out shrunk % | baseline RMSE K | after K | wall s |\n"
+           "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  summary << "| withheld effect (truth) | right verdict | parameters within 2σ | gap shrunk ≥ 80 % | all three "
+             "| median shrink % | median true shrink % |\n|---|---|---|---|---|---|---|\n";
   int passed = 0, total = 0;
-  double max_wall = 0.0;
+  double max_wall = 0.0, max_import_error = 0.0, frames_s = 0.0;
   for (const Case& c : cases) {
-    int case_pass = 0;
+    int case_pass = 0, n_right = 0, n_within = 0, n_shrunk = 0;
+    std::vector<double> shrinks, true_shrinks;
     for (int seed = 1; seed <= seeds; ++seed) {
       solver::EffectsConfig fx;
       for (const auto& [k, v] : c.truth) SetEffectParameter(fx, k, v);
       SynthSpec spec;
       spec.seed = static_cast<std::uint64_t>(seed);
-      const auto curves = SynthesizeCurves(spec, model, {}, fx, 0.25, nullptr);
+      std::vector<std::vector<double>> truth_K;
+      const auto curves = SynthesizeCurves(spec, model, {}, fx, 0.25, &truth_K);
+      // Through the camera: every repeat rendered and imported back.
+      const auto frames_start = std::chrono::steady_clock::now();
       DiagnosisProblem problem;
-      for (const auto& cv : curves) problem.data.push_back(MakeConditionData(cv, TargetsSpec{}));
+      for (const ExperimentCurve& cv : curves) {
+        const std::filesystem::path folder = scratch / cv.condition;
+        const thermography::SceneOptions scene = thermography::ConditionScene(
+            160, cv.particles, thermal.initial_temperature_K, thermal.wall_temperature_K, spec.seed);
+        thermography::WriteConditionRecordings(cv, scene, thermography::SynthFormat::kCsq, folder);
+        const ExperimentCurve imported =
+            thermography::ImportConditionRecordings(folder, cv.condition, cv.rpm, cv.particles, 1);
+        for (std::size_t k = 0; k < cv.time_s.size(); ++k) {
+          max_import_error =
+              std::max(max_import_error, std::abs(imported.temperature_rise_K[k] - cv.temperature_rise_K[k]));
+        }
+        problem.data.push_back(MakeConditionData(imported, TargetsSpec{}));
+      }
+      std::filesystem::remove_all(scratch);
+      frames_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - frames_start).count();
       problem.model = &model;
       DiagnosisSummary s;
       Diagnose(DiagnosisOptions{}, problem, &s);
+      if (!json_dir.empty()) {
+        std::string file = c.name;
+        for (char& ch : file) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
+        WriteJsonAtomically(json_dir / (file + "_seed" + std::to_string(seed) + ".json"), s.ToJson());
+      }
       max_wall = std::max(max_wall, s.wall_s);
       const bool right = s.verdict == c.expected;
       bool within = true, shrunk = true;
       std::ostringstream param;
       param << std::setprecision(3);
-      double shrink = 0.0, hold = 0.0, after = s.baseline.rmse_K;
+      double shrink = 0.0, true_shrink = 0.0, hold = 0.0, after = s.baseline.rmse_K;
       if (c.expected != "none") {
         const CandidateResult* r = nullptr;
         for (const auto& x : s.ranking) {
@@ -86,30 +150,60 @@ int main(int argc, char** argv) {
           hold = r->holdout_shrink_percent;
           after = r->rmse_K;
           shrunk = shrink >= 80.0;
+          solver::EffectsConfig fitted;
+          for (const auto& p : r->params) SetEffectParameter(fitted, p.key, p.value);
+          const double before_gap = TrueGap(problem, {}, s.baseline.lambda, truth_K);
+          true_shrink = 100.0 * (1.0 - TrueGap(problem, fitted, r->lambda, truth_K) / before_gap);
           for (const auto& [k, v] : c.truth) {
             for (const auto& p : r->params) {
               if (p.key != k) continue;
-              const bool ok = std::abs(p.value - v) <= 2.0 * p.std;
+              // Within the 2σ profile-likelihood interval (the Jacobian σ is shown beside it).
+              const bool ok = v >= p.lower_2sigma && v <= p.upper_2sigma;
               within = within && ok;
-              param << p.key.substr(p.key.find('.') + 1) << " " << p.value << "±" << p.std << " (" << v << ") ";
+              param << p.key.substr(p.key.find('.') + 1) << " " << p.value << "±" << p.std << " [" << p.lower_2sigma
+                    << ", " << p.upper_2sigma << "] (" << v << ") ";
             }
           }
+        } else {
+          within = shrunk = false;
         }
+        shrinks.push_back(shrink);
+        true_shrinks.push_back(true_shrink);
       } else {
         param << "-";
       }
       const bool pass = right && within && shrunk;
       case_pass += pass;
+      n_right += right;
+      n_within += within;
+      n_shrunk += shrunk;
       passed += pass;
       ++total;
+      const bool none = c.expected == "none";
       table << "| " << c.name << " | " << seed << " | " << s.verdict << " | " << (right ? "yes" : "NO") << " | "
-            << param.str() << " | " << (c.expected == "none" ? "-" : (within ? "yes" : "NO")) << " | "
-            << (c.expected == "none" ? 0.0 : shrink) << " | " << (c.expected == "none" ? 0.0 : hold) << " | "
-            << s.baseline.rmse_K << " | " << after << " | " << s.wall_s << " |\n";
+            << param.str() << " | " << (none ? "-" : (within ? "yes" : "NO")) << " | " << (none ? 0.0 : shrink)
+            << " | " << (none ? 0.0 : true_shrink) << " | " << (none ? 0.0 : hold) << " | " << s.baseline.rmse_K
+            << " | " << after << " | " << s.wall_s << " |\n";
     }
-    std::cout << std::left << std::setw(46) << c.name << " passed " << case_pass << "/" << seeds << "\n";
+    auto median = [](std::vector<double> v) {
+      if (v.empty()) return std::string("-");
+      std::sort(v.begin(), v.end());
+      std::ostringstream o;
+      o << std::setprecision(3) << v[v.size() / 2];
+      return o.str();
+    };
+    const bool none = c.expected == "none";
+    summary << "| " << c.name << " | " << n_right << "/" << seeds << " | " << n_within << "/" << (none ? "-" : std::to_string(seeds))
+            << " | " << n_shrunk << "/" << (none ? "-" : std::to_string(seeds)) << " | " << case_pass << "/" << seeds
+            << " | " << median(shrinks) << " | " << median(true_shrinks) << " |\n";
+    std::cout << std::left << std::setw(46) << c.name << " passed " << case_pass << "/" << seeds << std::endl;
   }
-  std::cout << "\nscore " << passed << "/" << total << ", slowest diagnosis " << max_wall << " s\n\n" << table.str();
-  if (!md_path.empty()) std::ofstream(md_path) << table.str();
+  const double bench_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - bench_start).count();
+  std::ostringstream head;
+  head << std::setprecision(3) << "score " << passed << "/" << total << ", slowest diagnosis " << max_wall
+       << " s, frames rendered and imported in " << frames_s << " s (largest |imported - written| mean rise "
+       << max_import_error << " K), benchmark " << bench_s << " s\n";
+  std::cout << "\n" << head.str() << "\n" << summary.str() << "\n" << table.str();
+  if (!md_path.empty()) std::ofstream(md_path) << head.str() << "\n" << summary.str() << "\n" << table.str();
   return 0;
 }

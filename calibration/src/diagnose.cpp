@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <sstream>
 
@@ -23,8 +24,14 @@ namespace {
 // (calibration notes §7): h of a 6.35 mm sphere is never below the conduction limit Nu = 2,
 // h = 2 k_air / d = 8.1 W/m²K (lower bound 7 leaves margin; forced flow reaches ~50); emissivity
 // is at most 1, so linearised radiation is at most 4σT³ = 5.7 W/m²K — the two losses have the same
-// shape and are told apart by these ranges. Walls: PMMA plates 250-1700 J/K each plus the ring;
-// a controlled room drifts well under 3 K/h; a camera gain beyond ±20 % is an operator error.
+// shape and are told apart by these ranges. Walls: PMMA plates 250-1700 J/K each plus the ring,
+// of which at least the part under the bed takes part in 30 minutes (heat penetrates ~14 mm of
+// PMMA in that time), so the search keeps C_w in [100, 2·10⁴] J/K: below ~100 J/K the wall would
+// follow the bed within a minute, a basin that only mimics a smaller wall conductance. The wall's
+// loss to the room (natural convection from ~0.1 m² of plate, 0.5-1 W/K) is searched in
+// [10⁻³, 10] W/K. Both in log space: their effect on the bed scales with ratios (time constant
+// C_w/(G + G_wa), coupling G_wa/(G + G_wa)), not with differences. A controlled room drifts well
+// under 3 K/h; a camera gain beyond ±20 % is an operator error.
 struct ParamSpec {
   std::string key;
   double lower, upper, start;
@@ -33,12 +40,14 @@ struct ParamSpec {
 };
 
 std::vector<ParamSpec> SpecsOf(const std::string& effect) {
-  if (effect == "convection") return {{"convection.h_W_m2K", 0.0, 150.0, 10.0, false, 7.0, 100.0}};
+  if (effect == "convection") return {{"convection.h_W_m2K", 0.1, 150.0, 10.0, true, 7.0, 100.0}};
   if (effect == "wall_heating") {
-    return {{"wall_heating.heat_capacity_J_K", 20.0, 1e5, 1000.0, true, 100.0, 2e4},
-            {"wall_heating.loss_W_K", 0.005, 20.0, 0.5, true, 0.0, 10.0}};
+    return {{"wall_heating.heat_capacity_J_K", 100.0, 2e4, 1000.0, true, 100.0, 2e4},
+            {"wall_heating.loss_W_K", 1e-3, 10.0, 0.5, true, 0.0, 10.0}};
   }
-  if (effect == "radiation") return {{"radiation.emissivity", 0.0, 1.0, 0.4, false, 0.02, 0.999}};
+  // Linearised radiation is a conductance 4εσT³A; the search runs past ε = 1 so that a fit
+  // needing more than a black body says so (with its interval) instead of sticking to the bound.
+  if (effect == "radiation") return {{"radiation.emissivity", 0.0, 3.0, 0.4, false, 0.02, 1.0}};
   if (effect == "ambient_drift") return {{"ambient_drift.K_per_h", -6.0, 6.0, 0.0, false, -3.0, 3.0}};
   if (effect == "camera_gain") return {{"camera_gain.factor", 0.5, 2.0, 1.0, false, 0.8, 1.25}};
   throw UsageError("unknown candidate effect `" + effect + "`");
@@ -56,6 +65,11 @@ double FromUnit(const ParamSpec& s, double z) {
   z = std::clamp(z, 0.0, 1.0);
   if (s.log_scale) return s.lower * std::pow(s.upper / s.lower, z);
   return s.lower + z * (s.upper - s.lower);
+}
+
+// dv/dz of FromUnit: the Jacobian is taken in the search coordinate z, then mapped to v.
+double UnitScale(const ParamSpec& s, double v) {
+  return s.log_scale ? v * std::log(s.upper / s.lower) : s.upper - s.lower;
 }
 
 double ToUnit(const ParamSpec& s, double v) {
@@ -111,6 +125,50 @@ class Fitter {
     return {lambda, chi2};
   }
 
+  // Bounded local minimisation of f(z) over the unit cube from z (updated to the optimum), with
+  // coordinate `fixed` held (-1: none); BOBYQA in 2+ free dimensions, subplex in one. Returns the
+  // best value seen.
+  template <class F>
+  static double Polish(F& f, std::vector<double>& z, int fixed, int budget, double step) {
+    const int n = static_cast<int>(z.size());
+    std::vector<int> free;
+    for (int k = 0; k < n; ++k) {
+      if (k != fixed) free.push_back(k);
+    }
+    const int m = static_cast<int>(free.size());
+    double best = 1e300;
+    std::vector<double> best_z = z;
+    auto reduced = [&](const std::vector<double>& y) {
+      std::vector<double> full = z;
+      for (int k = 0; k < m; ++k) full[free[k]] = y[k];
+      const double v = f(full);
+      if (v < best) best = v, best_z = full;
+      return v;
+    };
+    std::vector<double> y(m);
+    for (int k = 0; k < m; ++k) y[k] = z[free[k]];
+    nlopt::opt opt(m >= 2 ? nlopt::LN_BOBYQA : nlopt::LN_SBPLX, m);
+    opt.set_lower_bounds(std::vector<double>(m, 0.0));
+    opt.set_upper_bounds(std::vector<double>(m, 1.0));
+    opt.set_maxeval(std::max(4, budget));
+    opt.set_xtol_abs(1e-6);
+    opt.set_ftol_abs(1e-7);
+    opt.set_initial_step(std::vector<double>(m, step));
+    auto fn = [](unsigned k, const double* yy, double*, void* data) {
+      auto* g = static_cast<decltype(reduced)*>(data);
+      return (*g)(std::vector<double>(yy, yy + k));
+    };
+    opt.set_min_objective(fn, &reduced);
+    double value = 0.0;
+    try {
+      opt.optimize(y, value);
+    } catch (const std::exception&) {
+      // roundoff-limited or forced stop: the best point seen is kept
+    }
+    z = best_z;
+    return best;
+  }
+
   // Grid over the unit cube, then a bounded local polish from the best grid point.
   Fit Run(const std::vector<ParamSpec>& specs, const std::vector<int>& use) const {
     Fit best;
@@ -137,7 +195,8 @@ class Fitter {
       best.evaluations = evaluations_.load() - before;
       return best;
     }
-    const int per_dim = n == 1 ? 9 : (n == 2 ? 5 : 3);
+    // Multi-start: the two-parameter wall (and the pairs with it) has a curved valley.
+    const int per_dim = n == 1 ? 9 : (n == 2 ? 7 : 4);
     std::vector<std::pair<double, std::vector<double>>> grid;
     std::vector<int> idx(n, 0);
     while (true) {
@@ -157,31 +216,71 @@ class Fitter {
     std::stable_sort(grid.begin(), grid.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     // Polish the best grid points (more than one: two-parameter effects such as the wall's
     // capacity and loss have curved valleys with more than one basin).
+    // Each polish gets the whole NLopt budget: 3 parameters need ~100-300 BOBYQA steps.
     const int polishes = n == 1 ? 1 : 3;
-    const int left = std::max(4, (max_evaluations_ - static_cast<int>(grid.size())) / polishes);
-    for (int k = 0; k < polishes && k < static_cast<int>(grid.size()); ++k) {
+    const int left = max_evaluations_;
+    // The best grid points, then a restart from the best point found (a fresh simplex or trust
+    // region gets out of a narrow valley that the first one crawled along).
+    for (int k = 0; k <= polishes && k < static_cast<int>(grid.size()); ++k) {
       std::vector<double> z = grid[k].second;
-      nlopt::opt opt(n >= 2 ? nlopt::LN_BOBYQA : nlopt::LN_SBPLX, n);
-      opt.set_lower_bounds(std::vector<double>(n, 0.0));
-      opt.set_upper_bounds(std::vector<double>(n, 1.0));
-      opt.set_maxeval(left);
-      opt.set_xtol_abs(1e-6);
-      opt.set_ftol_abs(1e-7);
-      opt.set_initial_step(std::vector<double>(n, 0.5 / per_dim));
-      auto fn = [](unsigned m, const double* zz, double*, void* data) {
-        auto* f = static_cast<decltype(objective)*>(data);
-        return (*f)(std::vector<double>(zz, zz + m));
-      };
-      opt.set_min_objective(fn, &objective);
-      double f = 0.0;
-      try {
-        opt.optimize(z, f);
-      } catch (const std::exception&) {
-        // roundoff-limited or forced stop: the best point seen is kept
+      if (k == polishes) {
+        for (int i = 0; i < n; ++i) z[i] = ToUnit(specs[i], best.values[i]);
       }
+      Polish(objective, z, -1, left, 0.5 / per_dim);
     }
     best.evaluations = evaluations_.load() - before;
     return best;
+  }
+
+  // Profile-likelihood interval of parameter `i` (calibration notes §6): the range of its search
+  // coordinate over which χ² minimised over the other parameters (and λ) stays within `delta` of
+  // the best fit `at`. Walked outwards from the fit in steps growing from 1/100 to 1/10 of the
+  // range, each inner fit started from the previous one's optimum; crossings interpolated in
+  // √Δχ² (linear in the distance for a quadratic profile). Unlike the Jacobian
+  // σ it holds at a search bound and along curved valleys. Returns {lower, upper} values.
+  std::pair<double, double> ProfileInterval(const std::vector<ParamSpec>& specs, const Fit& at, int i,
+                                            double delta) const {
+    const int n = static_cast<int>(specs.size());
+    std::vector<int> use(problem_.data.size());
+    std::iota(use.begin(), use.end(), 0);
+    std::vector<double> z_fit(n);
+    for (int k = 0; k < n; ++k) z_fit[k] = ToUnit(specs[k], at.values[k]);
+    // χ² at parameter i = zi, the others refitted from `free_z` (updated to their optimum).
+    auto profile = [&](double zi, std::vector<double>& free_z) {
+      auto chi2_at = [&](const std::vector<double>& z) {
+        std::vector<double> v(n);
+        for (int k = 0; k < n; ++k) v[k] = FromUnit(specs[k], k == i ? zi : z[k]);
+        try {
+          const double c = SharedLambdaChi2(Responses(specs, v, use), use).second;
+          return std::isfinite(c) ? c : 1e300;
+        } catch (const std::exception&) {
+          return 1e300;
+        }
+      };
+      if (n == 1) return chi2_at(free_z);
+      return Polish(chi2_at, free_z, i, max_evaluations_ / 3, 0.05);
+    };
+    const double threshold = at.chi2 + delta;
+    double bounds[2];
+    for (int side = 0; side < 2; ++side) {
+      const double dir = side == 0 ? -1.0 : 1.0;
+      std::vector<double> free_z = z_fit;
+      double z_prev = z_fit[i], c_prev = at.chi2, z_cross = dir < 0 ? 0.0 : 1.0, step = 0.01;
+      auto root = [&](double c) { return std::sqrt(std::max(0.0, c - at.chi2)); };
+      while (dir < 0 ? z_prev > 0.0 : z_prev < 1.0) {
+        const double z = std::clamp(z_prev + dir * step, 0.0, 1.0);
+        const double c = profile(z, free_z);
+        if (c > threshold) {
+          const double r0 = root(c_prev), r1 = root(c);
+          z_cross = z_prev + (z - z_prev) * (std::sqrt(delta) - r0) / std::max(1e-300, r1 - r0);
+          break;
+        }
+        z_prev = z, c_prev = c;
+        step = std::min(0.1, 1.5 * step);
+      }
+      bounds[side] = FromUnit(specs[i], z_cross);
+    }
+    return {bounds[0], bounds[1]};
   }
 
   int evaluations() const { return evaluations_.load(); }
@@ -260,7 +359,9 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
     for (double v : l) var += (v - mean) * (v - mean);
     out.lambda_cv = mean > 0.0 && l.size() > 1 ? std::sqrt(var / (l.size() - 1)) / mean : 0.0;
   }
-  // Uncertainty: Jacobian of the weighted residuals in (effect parameters, λ).
+  // Uncertainty: Jacobian of the whitened residuals in (search coordinates z, λ), so log-scaled
+  // parameters get a multiplicative σ (std_ln) and the linear σ follows by dv/dz. A direction
+  // the data do not constrain (singular JᵀJ) has an infinite σ, not the pseudo-inverse's zero.
   {
     auto residuals = [&](const std::vector<double>& values, double lambda) {
       const auto rr = fitter.Responses(specs, values, all);
@@ -277,56 +378,103 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
     const std::size_t m = r0.size(), q = specs.size() + 1;
     Eigen::MatrixXd jac(m, q);
     for (std::size_t i = 0; i < specs.size(); ++i) {
-      const double h = 1e-4 * (specs[i].upper - specs[i].lower) + 1e-6 * std::abs(fit.values[i]);
+      const double z0 = ToUnit(specs[i], fit.values[i]);
+      const double zp = std::min(1.0, z0 + 1e-4), zm = std::max(0.0, z0 - 1e-4);
       std::vector<double> vp = fit.values, vm = fit.values;
-      vp[i] = std::min(specs[i].upper, vp[i] + h);
-      vm[i] = std::max(specs[i].lower, vm[i] - h);
+      vp[i] = FromUnit(specs[i], zp);
+      vm[i] = FromUnit(specs[i], zm);
       const auto rp = residuals(vp, fit.lambda), rm = residuals(vm, fit.lambda);
-      for (std::size_t j = 0; j < m; ++j) jac(j, i) = (rp[j] - rm[j]) / (vp[i] - vm[i]);
+      for (std::size_t j = 0; j < m; ++j) jac(j, i) = (rp[j] - rm[j]) / (zp - zm);
     }
     std::size_t row = 0;
     for (std::size_t c = 0; c < nc; ++c) {
       const std::vector<double> wu = Whiten(problem.data[c], rs[c].unit_K);
       for (std::size_t i = 0; i < problem.data[c].rise_K.size(); ++i, ++row) jac(row, q - 1) = -wu[i];
     }
-    const Eigen::MatrixXd jtj = jac.transpose() * jac;
+    // A parameter pinned at a search bound (no wall loss at all, say) is held there: the data
+    // may be flat in it, which says nothing about the others. Its interval is the profile's.
+    std::vector<int> cols;
+    for (std::size_t i = 0; i < specs.size(); ++i) {
+      const double z = ToUnit(specs[i], fit.values[i]);
+      if (z > 1e-3 && z < 1.0 - 1e-3) cols.push_back(static_cast<int>(i));
+    }
+    cols.push_back(static_cast<int>(q - 1));
+    const int qr = static_cast<int>(cols.size());
+    Eigen::MatrixXd jr(m, qr);
+    for (int k = 0; k < qr; ++k) jr.col(k) = jac.col(cols[k]);
+    const Eigen::MatrixXd jtj = jr.transpose() * jr;
     Eigen::JacobiSVD<Eigen::MatrixXd> svd(jtj, Eigen::ComputeFullU | Eigen::ComputeFullV);
     const Eigen::VectorXd sv = svd.singularValues();
-    Eigen::VectorXd inv(q);
     bool singular = false;
-    for (std::size_t i = 0; i < q; ++i) {
-      const bool ok = sv(i) > 1e-10 * sv(0) && sv(i) > 0.0;
-      inv(i) = ok ? 1.0 / sv(i) : 0.0;
-      singular = singular || !ok;
+    for (int i = 0; i < qr; ++i) singular = singular || !(sv(i) > 1e-10 * sv(0) && sv(i) > 0.0);
+    Eigen::MatrixXd cov = Eigen::MatrixXd::Constant(q, q, std::numeric_limits<double>::infinity());
+    if (!singular) {
+      const Eigen::MatrixXd cr = svd.matrixV() * sv.cwiseInverse().asDiagonal() * svd.matrixU().transpose();
+      for (int a = 0; a < qr; ++a) {
+        for (int b = 0; b < qr; ++b) cov(cols[a], cols[b]) = cr(a, b);
+      }
     }
-    const Eigen::MatrixXd cov = svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose();
     const double dof = std::max(1.0, static_cast<double>(n_points) - static_cast<double>(q));
-    const double scale = std::sqrt(std::max(1.0, fit.chi2 / dof));
+    const double scale2 = std::max(1.0, fit.chi2 / dof);
     for (std::size_t i = 0; i < specs.size(); ++i) {
       FittedEffectParameter p;
       p.key = specs[i].key;
       p.value = fit.values[i];
-      p.std = std::sqrt(std::max(0.0, cov(i, i))) * scale;
+      const double sz = std::sqrt(std::max(0.0, cov(i, i) * scale2));
+      p.std = sz * UnitScale(specs[i], p.value);
+      if (specs[i].log_scale) p.std_ln = sz * std::log(specs[i].upper / specs[i].lower);
+      p.log_scale = specs[i].log_scale;
       p.lower = specs[i].lower;
       p.upper = specs[i].upper;
       out.params.push_back(p);
     }
-    out.lambda_std = std::sqrt(std::max(0.0, cov(q - 1, q - 1))) * scale;
+    out.lambda_std = std::sqrt(std::max(0.0, cov(q - 1, q - 1) * scale2));
+    // 2σ profile intervals: Δχ² = 4, scaled like σ when the fit leaves χ²/dof > 1.
+    for (std::size_t i = 0; i < specs.size(); ++i) {
+      const auto [lo, hi] = fitter.ProfileInterval(specs, fit, static_cast<int>(i), 4.0 * scale2);
+      out.params[i].lower_2sigma = lo;
+      out.params[i].upper_2sigma = hi;
+    }
     if (singular && !specs.empty()) {
       out.identifiable = false;
       out.flags.push_back("parameters not identifiable jointly with lambda (singular Jacobian)");
     }
+    // Strongly correlated effect parameters: the data fix a combination, not each one (the wall's
+    // capacity and loss trade along a valley in 30-minute curves).
+    for (std::size_t i = 0; !singular && i < specs.size(); ++i) {
+      for (std::size_t j = i + 1; j < specs.size(); ++j) {
+        const double r = cov(i, j) / std::sqrt(cov(i, i) * cov(j, j));
+        if (std::isfinite(r) && std::abs(r) > 0.95) {
+          std::ostringstream f;
+          f.precision(3);
+          f << specs[i].key << " and " << specs[j].key << " correlated (r = " << r
+            << "): the data determine a combination of them, each one only loosely";
+          out.flags.push_back(f.str());
+        }
+      }
+    }
   }
-  // Plausibility (calibration notes §7).
+  // Plausibility (calibration notes §7): implausible when the whole 2σ profile interval lies
+  // outside the physical range (a fit at h = 6.5 [5.8, 7.3] W/m²K does not contradict Nu ≥ 2; one
+  // at ε = 2.6 [2.2, 3.0] does contradict ε ≤ 1). A point estimate outside the range with an
+  // interval reaching into it is noted (`point_plausible`), and loses ties to one inside.
   for (std::size_t i = 0; i < specs.size(); ++i) {
     const ParamSpec& s = specs[i];
+    const FittedEffectParameter& p = out.params[i];
     const double v = fit.values[i];
     const double span = s.upper - s.lower;
-    if (v < s.plausible_lo || v > s.plausible_hi) {
+    if (p.upper_2sigma < s.plausible_lo || p.lower_2sigma > s.plausible_hi) {
       std::ostringstream f;
-      f << s.key << " = " << v << " outside the plausible range [" << s.plausible_lo << ", " << s.plausible_hi << "]";
+      f << s.key << " = " << v << " [" << p.lower_2sigma << ", " << p.upper_2sigma
+        << "] outside the plausible range [" << s.plausible_lo << ", " << s.plausible_hi << "]";
       out.flags.push_back(f.str());
       out.plausible = false;
+    } else if (v < s.plausible_lo || v > s.plausible_hi) {
+      std::ostringstream f;
+      f << s.key << " = " << v << " outside the plausible range [" << s.plausible_lo << ", " << s.plausible_hi
+        << "], but its 2σ interval [" << p.lower_2sigma << ", " << p.upper_2sigma << "] reaches into it";
+      out.flags.push_back(f.str());
+      out.point_plausible = false;
     } else if ((!s.log_scale && (v <= s.lower + 1e-4 * span || v >= s.upper - 1e-4 * span)) ||
                (s.log_scale && (v <= s.lower * 1.001 || v >= s.upper * 0.999))) {
       // Informational: the bound itself is plausible (e.g. no wall loss), but its σ is one-sided.
@@ -355,12 +503,14 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
       const ConditionData& d = problem.data[h];
       double s = 0.0;
       int pts = 0;
+      std::vector<double> res(d.rise_K.size());
       for (std::size_t i = 0; i < d.rise_K.size(); ++i) {
+        res[i] = d.rise_K[i] - rh[0].offset_K[i] - f.lambda * rh[0].unit_K[i];
         if (d.condition.time_s[i] <= 0.0) continue;
-        const double r = d.rise_K[i] - rh[0].offset_K[i] - f.lambda * rh[0].unit_K[i];
-        s += r * r;
+        s += res[i] * res[i];
         ++pts;
       }
+      for (double z : Whiten(d, res)) out.holdout_chi2 += z * z;
       sq_h += s;
       count_h += pts;
       out.holdout_rmse_per_condition.push_back(std::sqrt(s / std::max(1, pts)));
@@ -628,8 +778,7 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& problem, 
   }
   const double base_rmse = s.baseline.rmse_K, base_hold = s.baseline.holdout_rmse_K;
   double min_aicc = s.baseline.aicc;
-  // The gap is what the RMSE has beyond the noise of the mean curves (their measured σ): a
-  // perfect model still leaves that much.
+  // The RMSE a perfect model leaves (information; the shrink is taken on the whitened χ²).
   double noise2 = 0.0;
   int noise_n = 0;
   for (const auto& d : problem.data) {
@@ -638,12 +787,21 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& problem, 
     }
   }
   s.noise_rms_K = std::sqrt(noise2 / std::max(1, noise_n));
-  auto gap = [&](double rmse) { return std::sqrt(std::max(0.0, rmse * rmse - s.noise_rms_K * s.noise_rms_K)); };
+  // The gap is the misfit beyond the noise, in units of the measured σ: a right model with k
+  // fitted numbers leaves χ² ≈ n − k (its noise floor), so gap² = max(0, χ² − (n − k)) estimates
+  // the whitened squared distance of the model from the true curve. Held out, nothing is fitted
+  // to the predicted condition and the floor is n.
+  auto gap = [&](double chi2, double floor) { return std::sqrt(std::max(0.0, chi2 - floor)); };
+  auto shrink = [](double before, double after) { return before > 0.0 ? 100.0 * (1.0 - after / before) : 0.0; };
+  s.baseline.gap_sigma = gap(s.baseline.chi2, n_points - 1.0);
+  s.baseline.holdout_gap_sigma = gap(s.baseline.holdout_chi2, n_points);
   for (auto& r : results) {
     r.delta_aicc = r.aicc - s.baseline.aicc;
     r.rmse_shrink_percent = base_rmse > 0.0 ? 100.0 * (1.0 - r.rmse_K / base_rmse) : 0.0;
-    r.shrink_percent = gap(base_rmse) > 0.0 ? 100.0 * (1.0 - gap(r.rmse_K) / gap(base_rmse)) : 0.0;
-    r.holdout_shrink_percent = gap(base_hold) > 0.0 ? 100.0 * (1.0 - gap(r.holdout_rmse_K) / gap(base_hold)) : 0.0;
+    r.gap_sigma = gap(r.chi2, n_points - 1.0 - static_cast<double>(r.params.size()));
+    r.holdout_gap_sigma = gap(r.holdout_chi2, n_points);
+    r.shrink_percent = shrink(s.baseline.gap_sigma, r.gap_sigma);
+    r.holdout_shrink_percent = shrink(s.baseline.holdout_gap_sigma, r.holdout_gap_sigma);
     min_aicc = std::min(min_aicc, r.aicc);
   }
   // Akaike weights over the baseline and every candidate, relative to the best (no overflow).
@@ -665,44 +823,88 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& problem, 
   };
   const CandidateResult* single = nullptr;
   const CandidateResult* pair = nullptr;
+  auto is_pair = [](const CandidateResult& r) { return r.effect.find('+') != std::string::npos; };
   for (const auto& r : s.ranking) {
-    const bool is_pair = r.effect.find('+') != std::string::npos;
     if (!eligible(r)) continue;
-    if (!is_pair && !single) single = &r;
-    if (is_pair && !pair) pair = &r;
+    if (!is_pair(r) && !single) single = &r;
+    if (is_pair(r) && !pair) pair = &r;
   }
+  // Within 2 in AICc the data do not choose; a candidate whose point estimates are physical is
+  // then preferred to one that is physical only within its interval.
+  auto prefer_physical = [&](const CandidateResult* best) {
+    if (best == nullptr || best->point_plausible) return best;
+    for (const auto& r : s.ranking) {
+      if (eligible(r) && is_pair(r) == is_pair(*best) && r.point_plausible && r.aicc < best->aicc + 2.0) return &r;
+    }
+    return best;
+  };
+  single = prefer_physical(single);
+  pair = prefer_physical(pair);
   std::ostringstream reason;
   reason.precision(3);
-  if (p_base > 0.01) {
+  // The overall χ² test of the baseline is weak against a specific alternative: a candidate that
+  // clears min_delta_aicc is itself a likelihood-ratio test at the 0.1 % level or below.
+  if (p_base > 0.01 && !single && !pair) {
     s.verdict = "none";
     reason << "the baseline is consistent with the measured spread (chi2 = " << s.baseline.chi2 << " for " << n_points
-           << " points, p = " << p_base << "): no gap to explain";
+           << " points, p = " << p_base << ") and no candidate improves it by " << options.min_delta_aicc
+           << " in AICc: no gap to explain";
   } else if (!single && !pair) {
     s.verdict = "none";
     reason << "a gap exists (chi2 = " << s.baseline.chi2 << ", p = " << p_base
-           << ") but no candidate explains it: none is plausible, better by " << options.min_delta_aicc
+           << ") but no candidate explains it: none is plausible, identifiable, better by " << options.min_delta_aicc
            << " in AICc and shrinks the held-out gap by " << 100.0 * options.min_holdout_gain << " %";
     if (!s.ranking.empty()) reason << " (best of the bad ones: " << s.ranking[0].effect << ")";
-  } else if (pair && (!single || pair->aicc < single->aicc - options.min_delta_aicc)) {
-    s.verdict = pair->effect;
-    reason << pair->effect << ": delta AICc " << pair->delta_aicc << ", held-out RMSE " << pair->holdout_rmse_K
-           << " K vs " << base_hold << " K";
-    if (single) reason << "; better than " << single->effect << " alone by " << single->aicc - pair->aicc << " in AICc";
   } else {
-    s.verdict = single->effect;
-    reason << single->effect << ": delta AICc " << single->delta_aicc << ", held-out RMSE " << single->holdout_rmse_K
-           << " K vs " << base_hold << " K, gap shrunk " << single->shrink_percent << " %";
+    // A second effect is searched for when the first leaves a significant χ² excess of its own
+    // (it explains part of the gap only); it must then be better by AICc. Without such an excess
+    // a pair has to beat the single by min_delta_aicc, the same bar the single cleared.
+    const double p_single =
+        single ? Chi2PValue(single->chi2, std::max(1.0, n_points - 1.0 - static_cast<double>(single->params.size())))
+               : 0.0;
+    const bool excess_left = single && p_single <= 0.01;
+    const bool take_pair = pair && (!single || pair->aicc < single->aicc - options.min_delta_aicc ||
+                                    (excess_left && pair->aicc < single->aicc - 2.0));
+    if (take_pair) {
+      s.verdict = pair->effect;
+      reason << pair->effect << ": delta AICc " << pair->delta_aicc << ", held-out RMSE " << pair->holdout_rmse_K
+             << " K vs " << base_hold << " K, gap shrunk " << pair->shrink_percent << " %";
+      if (single) {
+        reason << "; better than " << single->effect << " alone by " << single->aicc - pair->aicc << " in AICc";
+        if (excess_left) reason << " (which leaves chi2 = " << single->chi2 << ", p = " << p_single << ")";
+      }
+    } else {
+      s.verdict = single->effect;
+      reason << single->effect << ": delta AICc " << single->delta_aicc << ", held-out RMSE " << single->holdout_rmse_K
+             << " K vs " << base_hold << " K, gap shrunk " << single->shrink_percent << " %";
+      if (excess_left) {
+        reason << "; it leaves a significant excess (chi2 = " << single->chi2 << ", p = " << p_single
+               << ") that no plausible pair explains";
+      }
+    }
   }
-  // A runner-up within 2 in AICc is as good an explanation: say so.
   if (s.verdict != "none") {
     const CandidateResult* chosen = nullptr;
     for (const auto& r : s.ranking) {
       if (r.effect == s.verdict) chosen = &r;
     }
+    bool second_named = false;
     for (const auto& r : s.ranking) {
-      if (chosen && &r != chosen && eligible(r) && std::abs(r.aicc - chosen->aicc) < 2.0 &&
-          r.effect.find(s.verdict) == std::string::npos) {
-        reason << "; " << r.effect << " explains the data about as well (|dAICc| < 2)";
+      if (!chosen || &r == chosen) continue;
+      const bool contains = r.effect.find(s.verdict) != std::string::npos;
+      const auto magnitude = std::find_if(r.flags.begin(), r.flags.end(), [](const std::string& f) {
+        return f.find("] outside the plausible range") != std::string::npos;
+      });
+      if (eligible(r) && std::abs(r.aicc - chosen->aicc) < 2.0 && !contains) {
+        // A runner-up within 2 in AICc is as good an explanation: the data cannot tell them apart.
+        reason << "; " << r.effect << " explains the data about as well (|dAICc| < 2): indistinguishable here";
+      } else if (contains && !second_named && r.plausible && r.identifiable && r.aicc < chosen->aicc + 2.0) {
+        second_named = true;
+        reason << "; " << r.effect << " fits about as well (dAICc " << r.aicc - chosen->aicc
+               << "): a second effect is neither required nor excluded";
+      } else if (!contains && !is_pair(r) && std::abs(r.chi2 - chosen->chi2) < 1.0 && magnitude != r.flags.end()) {
+        // Same curves (fixed-h convection and linearised radiation), told apart by magnitude only.
+        reason << "; " << r.effect << " gives the same curves but is ruled out by magnitude (" << *magnitude << ")";
       }
     }
   }
@@ -740,8 +942,15 @@ nlohmann::json CandidateJson(const CandidateResult& r, const std::vector<std::st
   j["shrink_percent"] = r.shrink_percent;
   j["rmse_shrink_percent"] = r.rmse_shrink_percent;
   j["holdout_shrink_percent"] = r.holdout_shrink_percent;
+  j["gap_sigma"] = r.gap_sigma;
+  j["holdout_chi2"] = r.holdout_chi2;
+  j["holdout_gap_sigma"] = r.holdout_gap_sigma;
   nlohmann::json params = nlohmann::json::object();
-  for (const auto& p : r.params) params[p.key] = {{"value", p.value}, {"std", p.std}};
+  for (const auto& p : r.params) {
+    params[p.key] = {{"value", p.value}, {"std", p.std}};
+    if (p.log_scale) params[p.key]["std_ln"] = p.std_ln;
+    params[p.key]["interval_2sigma"] = {p.lower_2sigma, p.upper_2sigma};
+  }
   j["params"] = params;
   j["lambda"] = r.lambda;
   j["lambda_std"] = r.lambda_std;
@@ -786,6 +995,9 @@ nlohmann::json DiagnosisSummary::ToJson() const {
   base["aicc"] = baseline.aicc;
   base["holdout_rmse_K"] = baseline.holdout_rmse_K;
   base["noise_rms_K"] = noise_rms_K;
+  base["gap_sigma"] = baseline.gap_sigma;
+  base["holdout_chi2"] = baseline.holdout_chi2;
+  base["holdout_gap_sigma"] = baseline.holdout_gap_sigma;
   nlohmann::json hold = nlohmann::json::object();
   for (std::size_t c = 0; c < conditions.size() && c < baseline.holdout_rmse_per_condition.size(); ++c) {
     hold[conditions[c]] = baseline.holdout_rmse_per_condition[c];

@@ -13,18 +13,20 @@
 namespace drumlab::calibration {
 namespace {
 
-struct Run {
-  DiagnosisSummary summary;
-};
-
-DiagnosisSummary DiagnoseTwin(const solver::EffectsConfig& truth, std::uint64_t seed = 1) {
+// Twin experiment: the five paper conditions made with `truth`, diagnosed with every effect off.
+// `noise_scale` scales the spread (gain, reading noise) and the σ floor: 1e-3 is nearly noise-free.
+DiagnosisSummary DiagnoseTwin(const solver::EffectsConfig& truth, std::uint64_t seed = 1, double noise_scale = 1.0) {
   FunctionMechanicsSource source(testing::PaperMechanics, "paper stand-in");
   SolverForwardModel model(solver::SimulationConfig{}, &source, "lumped");
   SynthSpec spec;
   spec.seed = seed;
+  spec.repeat_gain_spread *= noise_scale;
+  spec.noise_K *= noise_scale;
+  TargetsSpec targets;
+  targets.std_floor_K *= noise_scale;
   const auto curves = SynthesizeCurves(spec, model, {}, truth, 0.25, nullptr);
   DiagnosisProblem problem;
-  for (const auto& c : curves) problem.data.push_back(MakeConditionData(c, TargetsSpec{}));
+  for (const auto& c : curves) problem.data.push_back(MakeConditionData(c, targets));
   problem.model = &model;
   DiagnosisOptions options;
   DiagnosisSummary s;
@@ -100,6 +102,46 @@ TEST(CalibrationDiagnose, JsonHasTheContractKeys) {
   EXPECT_EQ(j["where"]["rpm15_n600"]["worst_window_s"].size(), 2u);
   EXPECT_EQ(s.verdict, "ambient_drift") << s.verdict_reason;
   EXPECT_FALSE(s.ToMarkdown().empty());
+}
+
+double Param(const CandidateResult& r, const std::string& key) {
+  for (const auto& p : r.params) {
+    if (p.key == key) return p.value;
+  }
+  throw std::runtime_error("no parameter " + key);
+}
+
+// The wall's capacity and loss trade along a valley; without noise the multi-start log-space
+// fit must still find the point that made the data, not a bound.
+TEST(CalibrationDiagnose, WallHeatingFitRecoversItsParametersWithoutNoise) {
+  solver::EffectsConfig truth;
+  truth.wall_heating.enabled = true;
+  truth.wall_heating.heat_capacity_J_K = 800.0;
+  truth.wall_heating.loss_W_K = 0.3;
+  const DiagnosisSummary s = DiagnoseTwin(truth, 1, 1e-3);
+  EXPECT_EQ(s.verdict, "wall_heating") << s.verdict_reason;
+  const CandidateResult& w = Find(s, "wall_heating");
+  EXPECT_NEAR(Param(w, "wall_heating.heat_capacity_J_K"), 800.0, 40.0);
+  EXPECT_NEAR(Param(w, "wall_heating.loss_W_K"), 0.3, 0.015);
+  EXPECT_NEAR(w.lambda, 0.25, 0.005);
+  EXPECT_TRUE(w.plausible);
+  EXPECT_GT(w.shrink_percent, 95.0);
+}
+
+// Two effects at once: convection alone leaves a significant excess, the pair removes it.
+TEST(CalibrationDiagnose, PairIsDiagnosedAsThePair) {
+  solver::EffectsConfig truth;
+  truth.convection.enabled = true;
+  truth.convection.h_W_m2K = 10.0;
+  truth.wall_heating.enabled = true;
+  truth.wall_heating.heat_capacity_J_K = 800.0;
+  truth.wall_heating.loss_W_K = 0.3;
+  const DiagnosisSummary s = DiagnoseTwin(truth, 1, 0.1);
+  EXPECT_EQ(s.verdict, "convection+wall_heating") << s.verdict_reason;
+  const CandidateResult& pair = Find(s, "convection+wall_heating");
+  EXPECT_NEAR(Param(pair, "convection.h_W_m2K"), 10.0, 1.0) << s.ToJson()["ranking"].dump(1);
+  EXPECT_LT(pair.aicc, Find(s, "convection").aicc - 10.0);
+  EXPECT_LT(pair.aicc, Find(s, "wall_heating").aicc - 10.0);
 }
 
 }  // namespace

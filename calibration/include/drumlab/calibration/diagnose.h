@@ -55,8 +55,13 @@ struct DiagnosisProblem {
 struct FittedEffectParameter {
   std::string key;  // e.g. "convection.h_W_m2K"
   double value = 0.0;
-  double std = 0.0;  // from the Jacobian of the weighted residuals (λ included)
-  double lower = 0.0, upper = 0.0;
+  double std = 0.0;  // from the Jacobian of the weighted residuals (λ included); ∞ when not identifiable
+  bool log_scale = false;  // fitted in ln(value): the interval is value·exp(±std_ln), std = value·std_ln
+  double std_ln = 0.0;
+  // Profile-likelihood 2σ interval (Δχ² = 4 with the other parameters and λ refitted): holds at a
+  // bound and along curved valleys where the Jacobian σ does not; a search bound when open.
+  double lower_2sigma = 0.0, upper_2sigma = 0.0;
+  double lower = 0.0, upper = 0.0;  // search range
 };
 
 struct CandidateResult {
@@ -75,11 +80,16 @@ struct CandidateResult {
   double akaike_weight = 0.0;
   double holdout_rmse_K = 0.0;  // leave one condition out
   std::vector<double> holdout_rmse_per_condition;
-  // Gap = sqrt(RMSE² - noise²), noise = RMS of the mean curves' σ; shrink = gap removed.
+  double holdout_chi2 = 0.0;  // whitened χ² of the held-out predictions
+  // Gap = √max(0, χ² − noise floor) in units of σ, floor n − k fitted (n held out); shrink = the
+  // share of the baseline's gap removed.
+  double gap_sigma = 0.0;
+  double holdout_gap_sigma = 0.0;
   double shrink_percent = 0.0;
   double rmse_shrink_percent = 0.0;     // plain RMSE reduction vs the baseline
   double holdout_shrink_percent = 0.0;  // held-out gap removed
-  bool plausible = true;
+  bool plausible = true;        // every parameter's 2σ interval reaches its physical range
+  bool point_plausible = true;  // ... and every point estimate lies inside it
   bool identifiable = true;  // false for camera_gain (absorbed by λ)
   std::vector<std::string> flags;
   int evaluations = 0;
