@@ -965,6 +965,7 @@ nlohmann::json CandidateJson(const CandidateResult& r, const std::vector<std::st
   }
   j["per_condition"] = per;
   j["plausible"] = r.plausible;
+  j["point_plausible"] = r.point_plausible;
   j["identifiable"] = r.identifiable;
   j["flags"] = r.flags;
   j["evaluations"] = r.evaluations;
