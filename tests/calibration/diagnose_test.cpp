@@ -61,6 +61,12 @@ TEST(CalibrationDiagnose, WithheldConvectionIsFoundAndTheGapShrinks) {
   ASSERT_EQ(c.params.size(), 1u);
   EXPECT_LT(std::abs(c.params[0].value - 15.0), 3.0 * c.params[0].std + 1e-9)
       << c.params[0].value << " ± " << c.params[0].std;
+  // The profile interval brackets the fit and the truth, and is not wider than the search range.
+  EXPECT_LT(c.params[0].lower_2sigma, c.params[0].value);
+  EXPECT_GT(c.params[0].upper_2sigma, c.params[0].value);
+  EXPECT_LT(c.params[0].lower_2sigma, 15.0);
+  EXPECT_GT(c.params[0].upper_2sigma, 15.0);
+  EXPECT_GT(c.params[0].lower_2sigma, c.params[0].lower);
   EXPECT_GT(c.shrink_percent, 80.0);
   EXPECT_LT(c.holdout_rmse_K, s.baseline.holdout_rmse_K);
   EXPECT_NEAR(c.lambda, 0.25, 3.0 * c.lambda_std + 0.01);
@@ -68,8 +74,12 @@ TEST(CalibrationDiagnose, WithheldConvectionIsFoundAndTheGapShrinks) {
   int curvature = 0;
   for (const auto& w : s.where) curvature += w.signature == "curvature_asymptote";
   EXPECT_GE(curvature, 3);
-  // Radiation cannot take the convection's magnitude (ε ≤ 1) and is flagged.
+  // Radiation gives the same curves but cannot take the convection's magnitude (ε ≤ 1): flagged,
+  // and the verdict says why it lost.
   EXPECT_FALSE(Find(s, "radiation").plausible);
+  EXPECT_NEAR(Find(s, "radiation").chi2, c.chi2, 1.0);
+  EXPECT_NE(s.verdict_reason.find("radiation gives the same curves but is ruled out by magnitude"), std::string::npos)
+      << s.verdict_reason;
 }
 
 TEST(CalibrationDiagnose, CameraGainIsReportedAsIndistinguishableNotDetected) {
