@@ -1,12 +1,20 @@
 // Benchmark (issue 6): calibrate μ_k, e and λ against two conditions of the paper's drum
 // (15 and 55 rpm, 800 particles) with the real DEM and replay thermal model. Twin experiment:
-// the "measured" curves and angles of repose are made by the same model at known coefficients
-// (plus repeat spread), so the answer is known. Reports evaluations and wall time.
+// the "measured" curves and flow observables (dynamic angle of repose and fraction of particles in
+// flight) are made by the same model at known coefficients (plus repeat spread and measurement
+// noise), so the answer is known. Reports evaluations, wall time and fitted values ± σ.
 //
-//   calibration_fit_bench [OUT_DIR] [window_s]
+//   calibration_fit_bench [OUT_DIR] [window_s] [spin_up_s]        the calibration
+//   calibration_fit_bench OUT_DIR window_s spin_up_s scan         flow observables ± window
+//       error on a 5-point design around the truth (which observable separates μ_k from e)
+// window_s (default 1.0) is recorded after spin_up_s (default 1.5) of rotation.
 #include <chrono>
+#include <cmath>
 #include <iostream>
 #include <random>
+#include <string>
+#include <thread>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -19,14 +27,18 @@ int main(int argc, char** argv) {
   using namespace drumlab;
   using namespace drumlab::calibration;
   const std::filesystem::path out = argc > 1 ? argv[1] : "calibration_fit_bench";
-  const double window_s = argc > 2 ? std::stod(argv[2]) : 0.3;
+  // Developed flow: the first 0.3 s of rotation are a transient (the bed is still being lifted at
+  // 15 rpm, still collapsing at 55 rpm; docs/calibration.md has the scan).
+  const double window_s = argc > 2 ? std::stod(argv[2]) : 1.0;
+  const double spin_up_s = argc > 3 ? std::stod(argv[3]) : 1.5;
+  const bool scan_only = argc > 4 && std::string(argv[4]) == "scan";
   const auto start = std::chrono::steady_clock::now();
 
   solver::SimulationConfig base;  // the paper's drum (solver defaults)
   base.run.threads = 1;           // one thread per drum run, two runs side by side
   base.run.settle_max_s = 0.5;
   base.thermal.mode = "replay";
-  base.thermal.window_start_s = window_s;
+  base.thermal.window_start_s = spin_up_s;
   base.thermal.window_length_s = window_s;
   base.thermal.sample_interval_s = 0.005;
   base.thermal.replay_step_s = 0.1;
@@ -35,10 +47,51 @@ int main(int argc, char** argv) {
 
   // Truth: μ_k = 0.5, e = 0.6 (the drum config's values), λ = 0.25.
   const double truth_mu = 0.5, truth_e = 0.6, truth_lambda = 0.25;
-  MechanicalParameters truth;
-  for (const char* pair : {"particle_particle", "particle_wall"}) {
-    truth.values[std::string("contact.") + pair + ".dynamic_friction"] = truth_mu;
-    truth.values[std::string("contact.") + pair + ".restitution"] = truth_e;
+  auto theta_of = [](double mu_k, double e) {
+    MechanicalParameters theta;
+    for (const char* pair : {"particle_particle", "particle_wall"}) {
+      theta.values[std::string("contact.") + pair + ".dynamic_friction"] = mu_k;
+      theta.values[std::string("contact.") + pair + ".restitution"] = e;
+    }
+    return theta;
+  };
+  const MechanicalParameters truth = theta_of(truth_mu, truth_e);
+  const std::vector<Condition> conditions = {{"rpm15_n800", 15.0, 800, {}}, {"rpm55_n800", 55.0, 800, {}}};
+
+  if (scan_only) {
+    // Which observable separates sliding friction from restitution: each at the truth and one
+    // step of 0.15 in μ_k and in e, both conditions, two drum runs side by side.
+    const std::vector<std::pair<double, double>> design = {
+        {truth_mu, truth_e}, {truth_mu + 0.15, truth_e}, {truth_mu - 0.15, truth_e}, {truth_mu, truth_e + 0.15},
+        {truth_mu, truth_e - 0.15}};
+    std::vector<std::pair<MechanicalParameters, Condition>> runs;
+    for (const auto& [mu, e] : design) {
+      for (const Condition& c : conditions) runs.emplace_back(theta_of(mu, e), c);
+    }
+    std::vector<std::shared_ptr<const StoredMechanics>> results(runs.size());
+    std::vector<std::thread> workers;
+    for (int w = 0; w < 2; ++w) {
+      workers.emplace_back([&, w] {
+        for (std::size_t k = w; k < runs.size(); k += 2) results[k] = model.Mechanics(runs[k].first, runs[k].second);
+      });
+    }
+    for (auto& t : workers) t.join();
+    nlohmann::json scan = nlohmann::json::array();
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      const auto& [mu, e] = design[k / conditions.size()];
+      std::cout << runs[k].second.name << " mu_k " << mu << " e " << e;
+      for (const auto& [name, value] : results[k]->observables) {
+        std::cout << "  " << name << " " << value << " ± " << results[k]->observable_std.at(name);
+      }
+      std::cout << "\n";
+      scan.push_back({{"condition", runs[k].second.name},
+                      {"dynamic_friction", mu},
+                      {"restitution", e},
+                      {"observables", results[k]->observables},
+                      {"observable_std", results[k]->observable_std}});
+    }
+    WriteJsonAtomically(out / "scan.json", scan);
+    return 0;
   }
   SynthSpec spec;
   spec.rpm = {15.0, 55.0};
@@ -48,11 +101,18 @@ int main(int argc, char** argv) {
   Problem problem;
   std::mt19937_64 rng(7);
   std::normal_distribution<double> normal(0.0, 1.0);
+  // Measurement errors of the observables: 0.5° for the angle, 0.005 for the fraction in flight
+  // (image analysis), each combined with the truth window's own sampling error — the "measured"
+  // value is one window's realisation, not the long-run mean a camera would average.
+  const std::vector<std::pair<std::string, double>> measured = {{"dynamic_angle_deg", 0.5},
+                                                                {"fraction_in_flight", 0.005}};
   for (const auto& c : curves) {
     ConditionData d = MakeConditionData(c, TargetsSpec{});
     const auto mech = model.Mechanics(truth, d.condition);
-    d.observables.push_back(
-        Observable{"dynamic_angle_deg", mech->observables.at("dynamic_angle_deg") + 0.5 * normal(rng), 0.5});
+    for (const auto& [name, error] : measured) {
+      d.observables.push_back(Observable{name, mech->observables.at(name) + error * normal(rng),
+                                         std::hypot(error, mech->observable_std.at(name))});
+    }
     problem.data.push_back(d);
   }
   const double truth_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -66,9 +126,9 @@ int main(int argc, char** argv) {
   problem.fingerprint = 20221121;
   Options options;
   options.algorithm = "BOBYQA";
-  options.screen_points = 6;
+  options.screen_points = 8;
   options.local_starts = 1;
-  options.max_evaluations = 20;
+  options.max_evaluations = 28;
   options.xtol_rel = 0.02;
   options.threads = 2;
   options.uncertainty_step = 0.05;
@@ -80,6 +140,7 @@ int main(int argc, char** argv) {
   nlohmann::json j = nlohmann::json::parse(ReadFile(out / "summary.json"));
   j["bench"] = {{"truth", {{"dynamic_friction", truth_mu}, {"restitution", truth_e}, {"lambda", truth_lambda}}},
                 {"window_s", window_s},
+                {"spin_up_s", spin_up_s},
                 {"truth_wall_s", truth_s},
                 {"total_wall_s", total_s},
                 {"threads", 2}};
@@ -89,7 +150,8 @@ int main(int argc, char** argv) {
             << " s, total " << total_s << " s\n";
   for (std::size_t i = 0; i < summary.uncertainty.names.size(); ++i) {
     std::cout << summary.uncertainty.names[i] << " = " << summary.uncertainty.value[i] << " ± "
-              << summary.uncertainty.std_scaled[i] << "\n";
+              << summary.uncertainty.std_scaled[i] << " (Jacobian " << summary.uncertainty.std_jacobian[i]
+              << ", profile " << summary.uncertainty.std_profile[i] << ")\n";
   }
   for (const auto& w : summary.warnings) std::cout << "warning: " << w << "\n";
   return 0;

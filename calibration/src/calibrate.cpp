@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -38,6 +39,7 @@ nlohmann::json ResponseToJson(const ConditionResponse& r) {
   j["unit_K"] = r.unit_K;
   if (std::isfinite(r.dissipated_power_W)) j["power_W"] = r.dissipated_power_W;
   if (!r.observables.empty()) j["observables"] = r.observables;
+  if (!r.observable_std.empty()) j["observable_std"] = r.observable_std;
   return j;
 }
 
@@ -48,6 +50,7 @@ ConditionResponse ResponseFromJson(const nlohmann::json& j, const Condition& c) 
   r.unit_K = j.at("unit_K").get<std::vector<double>>();
   if (j.contains("power_W")) r.dissipated_power_W = j["power_W"].get<double>();
   if (j.contains("observables")) r.observables = j["observables"].get<std::map<std::string, double>>();
+  if (j.contains("observable_std")) r.observable_std = j["observable_std"].get<std::map<std::string, double>>();
   return r;
 }
 
@@ -417,9 +420,10 @@ SearchResult RunNlopt(nlopt::algorithm algorithm, const std::string& local_name,
 }
 
 // Weighted residual vector r = (y - model)/σ (and the observables), and its Jacobian in
-// (θ, λ), from responses at θ and at θ ± h (calibration notes §5.2, §8 item 7).
+// (θ, λ), from responses at θ and at θ ± h (calibration notes §5.2, §8 item 7); then the profile
+// from every evaluation (ProfileFromEvaluations). The larger σ of the two is reported.
 void ComputeUncertainty(const Options& options, const Problem& problem, Evaluator& evaluator,
-                        const std::vector<double>& x, const std::vector<double>& lambda,
+                        const std::vector<double>& x, const std::vector<double>& lambda, double objective,
                         Summary* summary, int threads) {
   const std::size_t p = problem.parameters.size();
   const std::size_t nc = problem.data.size();
@@ -443,8 +447,7 @@ void ComputeUncertainty(const Options& options, const Problem& problem, Evaluato
       }
       for (double z : Whiten(d, res)) r.push_back(z);
       for (const Observable& o : d.observables) {
-        const double m = rs[c].observables.count(o.name) ? rs[c].observables.at(o.name) : 0.0;
-        r.push_back(std::sqrt(problem.observable_weight) * (o.value - m) / o.std);
+        r.push_back(std::sqrt(problem.observable_weight) * ObservableResidual(o, rs[c], d.condition.name));
       }
     }
     return r;
@@ -521,17 +524,48 @@ void ComputeUncertainty(const Options& options, const Problem& problem, Evaluato
     for (std::size_t c = 0; !shared && c < nc; ++c) u.value.push_back(lambda[c]);
   }
   u.correlation.assign(q, std::vector<double>(q, 0.0));
-  for (std::size_t i = 0; i < q; ++i) {
-    u.std.push_back(std::sqrt(std::max(0.0, cov(i, i))));
-    u.std_scaled.push_back(u.std.back() * scale);
-  }
+  for (std::size_t i = 0; i < q; ++i) u.std_jacobian.push_back(std::sqrt(std::max(0.0, cov(i, i))));
   for (std::size_t i = 0; i < q; ++i) {
     for (std::size_t j = 0; j < q; ++j) {
-      const double d = u.std[i] * u.std[j];
+      const double d = u.std_jacobian[i] * u.std_jacobian[j];
       u.correlation[i][j] = d > 0.0 ? cov(i, j) / d : (i == j ? 1.0 : 0.0);
     }
   }
-  u.valid = !rank_deficient;
+  // The profile from every evaluation so far (screen, searches, the Jacobian's points).
+  std::vector<EvaluationRecord> records;
+  for (const auto& e : evaluator.All()) records.push_back(e->record);
+  const ProfileEstimate profile = ProfileFromEvaluations(problem.parameters, records, x, objective);
+  u.profile_points = profile.points;
+  u.profile_flat = profile.flat;
+  u.std_profile = profile.std;
+  u.profile_correlation.assign(p, std::vector<double>(p, 0.0));
+  for (std::size_t i = 0; i < p; ++i) {
+    for (std::size_t j = 0; j < p; ++j) {
+      const double d = std::sqrt(profile.covariance[i][i] * profile.covariance[j][j]);
+      u.profile_correlation[i][j] = d > 0.0 ? profile.covariance[i][j] / d : (i == j ? 1.0 : 0.0);
+    }
+  }
+  // λ by the delta method: its error with θ fixed (the analytic λ column) plus the spread of the
+  // closed-form λ*(θ) over the profile's θ covariance (job-unit std, surface correlation).
+  for (std::size_t l = 0; l < nl; ++l) {
+    const double conditional = 1.0 / std::max(1e-300, jac.col(p + l).squaredNorm());
+    double spread = 0.0;
+    const std::size_t c = shared ? 0 : l;
+    if (c < profile.lambda_gradient.size()) {
+      const auto& g = profile.lambda_gradient[c];
+      for (std::size_t i = 0; i < p; ++i) {
+        for (std::size_t j = 0; j < p; ++j) {
+          spread += g[i] * g[j] * profile.std[i] * profile.std[j] * u.profile_correlation[i][j];
+        }
+      }
+    }
+    u.std_profile.push_back(std::sqrt(conditional + std::max(0.0, spread)));
+  }
+  for (std::size_t i = 0; i < q; ++i) {
+    u.std.push_back(std::max(u.std_jacobian[i], u.std_profile[i]));
+    u.std_scaled.push_back(u.std.back() * scale);
+  }
+  u.valid = !rank_deficient && !profile.flat;
   // Identifiability (calibration notes §2 item 2).
   if (rank_deficient) {
     Eigen::VectorXd v = svd.matrixV().col(q - 1);
@@ -543,20 +577,36 @@ void ComputeUncertainty(const Options& options, const Problem& problem, Evaluato
     summary->warnings.push_back("not identifiable: the data do not constrain the combination " + combo.str() +
                                 " (singular Jacobian)");
   }
+  if (profile.flat) {
+    std::ostringstream combo;
+    combo.precision(3);
+    for (std::size_t i = 0; i < p && i < profile.flat_direction.size(); ++i) {
+      if (std::abs(profile.flat_direction[i]) > 0.1) {
+        combo << (combo.tellp() > 0 ? " " : "") << std::showpos << profile.flat_direction[i] << "*" << names[i];
+      }
+    }
+    summary->warnings.push_back("not identifiable: the objective's profile is flat along " +
+                                (combo.tellp() > 0 ? combo.str() : std::string("every direction")) +
+                                " (range-normalised; response surface of " + std::to_string(profile.points) +
+                                " evaluations)");
+  }
   for (std::size_t i = 0; i < p; ++i) {
     const auto& par = problem.parameters[i];
-    if (u.std[i] > 0.5 * (par.upper - par.lower) || (rank_deficient && u.std[i] == 0.0)) {
+    if (u.std[i] > 0.5 * (par.upper - par.lower) || (rank_deficient && u.std_jacobian[i] == 0.0)) {
       summary->warnings.push_back("parameter " + par.name + " is not identifiable from the targets given (std " +
                                   std::to_string(u.std[i]) + " vs range " +
                                   std::to_string(par.upper - par.lower) + ")");
     }
   }
+  // Correlations: the response surface's for the mechanical parameters when it has one (the
+  // Jacobian's follows the local noise), the Jacobian's for λ.
   for (std::size_t i = 0; i < q; ++i) {
     for (std::size_t j = i + 1; j < q; ++j) {
-      if (std::abs(u.correlation[i][j]) > 0.95) {
+      const double r = (j < p && profile.points > 0) ? u.profile_correlation[i][j] : u.correlation[i][j];
+      if (std::abs(r) > 0.95) {
         std::ostringstream w;
         w.precision(3);
-        w << names[i] << " and " << names[j] << " are strongly correlated (r = " << u.correlation[i][j]
+        w << names[i] << " and " << names[j] << " are strongly correlated (r = " << r
           << "): the data determine a combination of them, not each";
         summary->warnings.push_back(w.str());
       }
@@ -564,7 +614,167 @@ void ComputeUncertainty(const Options& options, const Problem& problem, Evaluato
   }
 }
 
+// A quadratic response surface f ≈ c + gᵀv + Σ_{i≤j} q_ij v_i v_j in v = (x − best)/range,
+// fitted to `points`, and the profile covariance it implies (see ProfileEstimate).
+struct Surface {
+  bool fitted = false;  // the points span a quadratic
+  bool flat = false;
+  Eigen::MatrixXd cov_v;          // range-normalised
+  Eigen::VectorXd minimum_offset; // surface minimum − best, range-normalised (0 when not convex)
+  std::vector<double> flat_direction;
+};
+
+Surface FitSurface(const std::vector<FittedParameter>& parameters, const std::vector<const EvaluationRecord*>& points,
+                   const std::vector<double>& best_x) {
+  const std::size_t p = parameters.size(), m = points.size();
+  const std::size_t coefficients = 1 + p + p * (p + 1) / 2;
+  Surface out;
+  if (m < coefficients + 2) return out;
+  // Columns scaled by the points' spread w for the conditioning of the fit (a converged search
+  // clusters them tightly).
+  std::vector<double> range(p), spread(p, 0.0);
+  for (std::size_t i = 0; i < p; ++i) {
+    range[i] = parameters[i].upper - parameters[i].lower;
+    for (const EvaluationRecord* r : points) spread[i] = std::max(spread[i], std::abs(r->x[i] - best_x[i]) / range[i]);
+    if (!(spread[i] > 0.0)) return out;  // no evaluation off the best point along this parameter
+  }
+  Eigen::MatrixXd design(m, coefficients);
+  Eigen::VectorXd f(m), column_scale(coefficients);
+  std::vector<std::pair<std::size_t, std::size_t>> quadratic;  // q coefficients -> (i, j)
+  for (std::size_t k = 0; k < m; ++k) {
+    std::size_t col = 0;
+    column_scale(col) = 1.0;
+    design(k, col++) = 1.0;
+    for (std::size_t i = 0; i < p; ++i, ++col) {
+      column_scale(col) = spread[i];
+      design(k, col) = (points[k]->x[i] - best_x[i]) / range[i] / spread[i];
+    }
+    for (std::size_t i = 0; i < p; ++i) {
+      for (std::size_t j = i; j < p; ++j, ++col) {
+        column_scale(col) = spread[i] * spread[j];
+        design(k, col) = design(k, 1 + i) * design(k, 1 + j);
+        if (k == 0) quadratic.emplace_back(i, j);
+      }
+    }
+    f(k) = points[k]->objective;
+  }
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(design, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  svd.setThreshold(1e-8);
+  if (svd.rank() < static_cast<Eigen::Index>(coefficients)) return out;  // e.g. all points on one line
+  out.fitted = true;
+  const Eigen::VectorXd beta_scaled = svd.solve(f);
+  const Eigen::VectorXd beta = (beta_scaled.array() / column_scale.array()).matrix();
+  const double s2 = (f - design * beta_scaled).squaredNorm() / static_cast<double>(m - coefficients);
+  const Eigen::MatrixXd beta_cov = s2 * column_scale.cwiseInverse().asDiagonal() *
+                                   (design.transpose() * design).inverse() * column_scale.cwiseInverse().asDiagonal();
+  Eigen::VectorXd g(p);
+  Eigen::MatrixXd hessian(p, p);
+  for (std::size_t i = 0; i < p; ++i) g(i) = beta(1 + i);
+  for (std::size_t c = 0; c < quadratic.size(); ++c) {
+    const auto [i, j] = quadratic[c];
+    hessian(i, j) = hessian(j, i) = (i == j ? 2.0 : 1.0) * beta(1 + p + c);
+  }
+  const double box_variance = 1.0 / 12.0;  // a uniform spread over the whole range
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(hessian);
+  out.cov_v = Eigen::MatrixXd::Zero(p, p);
+  out.minimum_offset = Eigen::VectorXd::Zero(p);
+  bool convex = true;
+  for (std::size_t k = 0; k < p; ++k) {
+    const Eigen::VectorXd v = eig.eigenvectors().col(k);
+    // vᵀHv = Σ_{i≤j} a_ij q_ij with a_ii = 2 v_i², a_ij = 2 v_i v_j: its regression variance.
+    Eigen::VectorXd a = Eigen::VectorXd::Zero(coefficients);
+    for (std::size_t c = 0; c < quadratic.size(); ++c) {
+      a(1 + p + c) = 2.0 * v(quadratic[c].first) * v(quadratic[c].second);
+    }
+    const double curvature = eig.eigenvalues()(k) - std::sqrt(std::max(0.0, a.dot(beta_cov * a)));
+    convex = convex && eig.eigenvalues()(k) > 0.0;
+    double variance = curvature > 0.0 ? 2.0 / curvature : box_variance;
+    if (variance >= box_variance) {
+      variance = box_variance;
+      if (!out.flat) out.flat_direction.assign(v.data(), v.data() + p);
+      out.flat = true;
+    }
+    out.cov_v += variance * v * v.transpose();
+  }
+  // The best evaluation is the surface's minimum plus noise: that offset is uncertainty too.
+  if (convex) {
+    out.minimum_offset = -eig.eigenvectors() * eig.eigenvalues().cwiseInverse().asDiagonal() *
+                         eig.eigenvectors().transpose() * g;
+  }
+  return out;
+}
+
 }  // namespace
+
+ProfileEstimate ProfileFromEvaluations(const std::vector<FittedParameter>& parameters,
+                                       const std::vector<EvaluationRecord>& evaluations,
+                                       const std::vector<double>& best_x, double best_objective) {
+  const std::size_t p = parameters.size();
+  ProfileEstimate out;
+  out.std.assign(p, 0.0);
+  out.likelihood_ratio_half_width.assign(p, 0.0);
+  out.covariance.assign(p, std::vector<double>(p, 0.0));
+  if (p == 0 || best_x.size() != p) return out;
+  std::vector<const EvaluationRecord*> points;
+  for (const EvaluationRecord& r : evaluations) {
+    if (!r.ok || !std::isfinite(r.objective) || r.x.size() != p) continue;
+    bool seen = false;
+    for (const EvaluationRecord* q : points) seen = seen || q->x == r.x;
+    if (!seen) points.push_back(&r);
+  }
+  for (const EvaluationRecord* r : points) {
+    if (r->objective > best_objective + 1.0) continue;
+    for (std::size_t i = 0; i < p; ++i) {
+      out.likelihood_ratio_half_width[i] = std::max(out.likelihood_ratio_half_width[i], std::abs(r->x[i] - best_x[i]));
+    }
+  }
+  out.std = out.likelihood_ratio_half_width;
+  // The surface is fitted where a quadratic is asked to hold, within Δχ² = 25 of the best (5σ of
+  // one parameter); when the noise of the evaluations there hides a curvature, over a wider
+  // region (a quadratic that fits worse there has a larger residual, so it claims no more).
+  Surface surface;
+  std::vector<const EvaluationRecord*> near;
+  for (const double region : {25.0, 100.0, 400.0, std::numeric_limits<double>::infinity()}) {
+    std::vector<const EvaluationRecord*> in;
+    for (const EvaluationRecord* r : points) {
+      if (r->objective <= best_objective + region) in.push_back(r);
+    }
+    Surface trial = FitSurface(parameters, in, best_x);
+    if (!trial.fitted) continue;
+    surface = std::move(trial);
+    near = std::move(in);
+    if (!surface.flat) break;
+  }
+  if (!surface.fitted) return out;
+  out.points = static_cast<int>(near.size());
+  out.flat = surface.flat;
+  out.flat_direction = surface.flat_direction;
+  for (std::size_t i = 0; i < p; ++i) {
+    const double range = parameters[i].upper - parameters[i].lower;
+    // The offset is bounded by the box (the surface's minimum may lie outside it).
+    const double offset = std::clamp(surface.minimum_offset(i), (parameters[i].lower - best_x[i]) / range,
+                                     (parameters[i].upper - best_x[i]) / range);
+    for (std::size_t j = 0; j < p; ++j) {
+      out.covariance[i][j] = surface.cov_v(i, j) * range * (parameters[j].upper - parameters[j].lower);
+    }
+    out.std[i] = std::max(out.std[i], range * std::sqrt(surface.cov_v(i, i) + offset * offset));
+  }
+  // dλ/dx over the same points (linear least squares), for the delta method on λ.
+  const std::size_t m = near.size();
+  Eigen::MatrixXd linear(m, p + 1);
+  for (std::size_t k = 0; k < m; ++k) {
+    linear(k, 0) = 1.0;
+    for (std::size_t i = 0; i < p; ++i) linear(k, 1 + i) = near[k]->x[i] - best_x[i];
+  }
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(linear, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  for (std::size_t c = 0; c < near[0]->lambda.size(); ++c) {
+    Eigen::VectorXd y(m);
+    for (std::size_t k = 0; k < m; ++k) y(k) = c < near[k]->lambda.size() ? near[k]->lambda[c] : 0.0;
+    const Eigen::VectorXd b = svd.solve(y);
+    out.lambda_gradient.emplace_back(b.data() + 1, b.data() + 1 + p);
+  }
+  return out;
+}
 
 std::string Options::Validate(const Problem& problem) const {
   static const std::vector<std::string> algorithms = {"BOBYQA", "SBPLX", "COBYLA", "NELDERMEAD",
@@ -711,7 +921,8 @@ void Calibrate(const Options& options, const Problem& problem, Summary* summary)
     summary->objective = best->record.objective;
     summary->lambda = best->record.lambda;
     if (!evaluator.stopped() && options.uncertainty && n + 1 > 0) {
-      ComputeUncertainty(options, problem, evaluator, best->record.x, best->record.lambda, summary, options.threads);
+      ComputeUncertainty(options, problem, evaluator, best->record.x, best->record.lambda, best->record.objective,
+                         summary, options.threads);
     }
     // The best fit itself (model curves and residuals) for the report.
     std::vector<ConditionResponse> responses = best->responses;
@@ -783,11 +994,16 @@ nlohmann::json Summary::ToJson(const Problem& problem) const {
     for (std::size_t i = 0; i < uncertainty.names.size(); ++i) {
       u[uncertainty.names[i]] = {{"value", uncertainty.value[i]},
                                  {"std", uncertainty.std[i]},
-                                 {"std_scaled", uncertainty.std_scaled[i]}};
+                                 {"std_scaled", uncertainty.std_scaled[i]},
+                                 {"std_jacobian", uncertainty.std_jacobian[i]},
+                                 {"std_profile", uncertainty.std_profile[i]}};
     }
     j["uncertainty"] = u;
     j["uncertainty_valid"] = uncertainty.valid;
     j["correlation"] = {{"names", uncertainty.names}, {"matrix", uncertainty.correlation}};
+    j["profile"] = {{"points", uncertainty.profile_points},
+                    {"flat", uncertainty.profile_flat},
+                    {"correlation", uncertainty.profile_correlation}};
   }
   j["warnings"] = warnings;
   return j;
@@ -840,6 +1056,8 @@ void WriteResults(const std::filesystem::path& out_dir, const Problem& problem, 
       u.WriteDoubles("value", summary.uncertainty.value, {q});
       u.WriteDoubles("std", summary.uncertainty.std, {q});
       u.WriteDoubles("std_scaled", summary.uncertainty.std_scaled, {q});
+      u.WriteDoubles("std_jacobian", summary.uncertainty.std_jacobian, {q});
+      u.WriteDoubles("std_profile", summary.uncertainty.std_profile, {q});
       std::vector<double> corr;
       for (const auto& row : summary.uncertainty.correlation) corr.insert(corr.end(), row.begin(), row.end());
       u.WriteDoubles("correlation", corr, {q, q});

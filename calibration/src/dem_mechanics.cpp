@@ -3,8 +3,11 @@
 // is kept on disk so that every later thermal evaluation — any λ, any effect — replays it.
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <mutex>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -16,6 +19,32 @@
 #include "hash.h"
 
 namespace drumlab::calibration {
+
+namespace {
+
+// Mean of an observable's series over the window and its standard error. Samples are correlated
+// over an avalanche or a cataract, so the plain s/sqrt(n) is optimistic; blocking (Flyvbjerg &
+// Petersen, J. Chem. Phys. 91 (1989) 461): average pairs of consecutive samples repeatedly and take
+// the largest standard error of the block means over the levels that keep at least 4 blocks.
+std::pair<double, double> WindowMeanAndError(std::vector<double> x) {
+  if (x.empty()) return {0.0, 0.0};
+  double mean = 0.0;
+  for (double v : x) mean += v;
+  mean /= static_cast<double>(x.size());
+  double error = 0.0;
+  while (x.size() >= 4) {
+    double ss = 0.0;
+    for (double v : x) ss += (v - mean) * (v - mean);
+    const double n = static_cast<double>(x.size());
+    error = std::max(error, std::sqrt(ss / (n - 1.0) / n));
+    std::vector<double> half(x.size() / 2);
+    for (std::size_t k = 0; k < half.size(); ++k) half[k] = 0.5 * (x[2 * k] + x[2 * k + 1]);
+    x = std::move(half);
+  }
+  return {mean, error};
+}
+
+}  // namespace
 
 DemMechanicsSource::DemMechanicsSource(std::filesystem::path store_dir, int threads_per_run)
     : store_dir_(std::move(store_dir)), threads_per_run_(std::max(1, threads_per_run)) {}
@@ -95,6 +124,7 @@ StoredMechanics DemMechanicsSource::Get(const solver::SimulationConfig& config_i
     auto window = std::make_shared<solver::ThermalWindow>(solver::ReadThermalWindow(path));
     const nlohmann::json j = nlohmann::json::parse(ReadFile(meta));
     out.observables = j.at("observables").get<std::map<std::string, double>>();
+    out.observable_std = j.value("observable_std", std::map<std::string, double>{});
     out.lumped = solver::LumpedModelFromWindow(*window, config.thermal);
     out.window = std::move(window);
     return out;
@@ -109,12 +139,28 @@ StoredMechanics DemMechanicsSource::Get(const solver::SimulationConfig& config_i
   const double sample = config.thermal.sample_interval_s;
   const int per_block = std::max(1, static_cast<int>(std::lround(config.thermal.replay_step_s / sample)));
   solver::WindowRecorder recorder(sim.Geometry(), per_block, sample);
-  sim.SetFrameSink([&recorder](const solver::ContactFrame& f) { recorder.Add(f); }, sample);
+  // The flow observables are sampled with the contact frames, so they describe the same window
+  // as the thermal model, with their own sampling error (the measured value is compared with a
+  // random realisation: the error enters the objective's variance).
+  std::map<std::string, std::vector<double>> series;
+  sim.SetFrameSink(
+      [&recorder, &series, &sim](const solver::ContactFrame& f) {
+        recorder.Add(f);
+        const solver::FlowObservables o = sim.Observables();
+        series["dynamic_angle_deg"].push_back(o.dynamic_angle_of_repose_deg);
+        series["fraction_in_flight"].push_back(o.fraction_in_flight);
+        series["centre_of_mass_angle_deg"].push_back(o.centre_of_mass_angle_deg);
+        series["surface_curvature_deg"].push_back(o.surface_curvature_deg);
+      },
+      sample);
   sim.Advance(config.thermal.window_length_s);
   auto window = std::make_shared<solver::ThermalWindow>(recorder.Finish());
   const solver::MechanicsSummary summary = sim.Summary();
-  out.observables["dynamic_angle_deg"] = summary.dynamic_angle_of_repose_deg;
-  out.observables["fraction_in_flight"] = summary.fraction_in_flight;
+  for (const auto& [name, values] : series) {
+    const auto [mean, error] = WindowMeanAndError(values);
+    out.observables[name] = mean;
+    out.observable_std[name] = error;
+  }
   out.lumped = solver::LumpedModelFromWindow(*window, config.thermal);
   std::filesystem::create_directories(store_dir_);
   solver::WriteThermalWindow(path, *window);
@@ -122,6 +168,9 @@ StoredMechanics DemMechanicsSource::Get(const solver::SimulationConfig& config_i
   j["condition"] = condition.name;
   j["theta"] = theta.values;
   j["observables"] = out.observables;
+  j["observable_std"] = out.observable_std;
+  j["observable_series"] = series;
+  j["observable_sample_interval_s"] = sample;
   j["mechanics"] = solver::ToJson(summary);
   WriteJsonAtomically(meta, j);
   out.window = std::move(window);

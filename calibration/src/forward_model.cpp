@@ -29,6 +29,12 @@ std::string MechanicalParameters::ToString() const {
   return out.str();
 }
 
+const std::vector<std::string>& FlowObservableNames() {
+  static const std::vector<std::string> names = {"dynamic_angle_deg", "fraction_in_flight",
+                                                 "centre_of_mass_angle_deg", "surface_curvature_deg"};
+  return names;
+}
+
 std::vector<double> ConditionResponse::RiseAt(double lambda) const {
   std::vector<double> rise(unit_K.size());
   for (std::size_t k = 0; k < rise.size(); ++k) rise[k] = offset_K[k] + lambda * unit_K[k];

@@ -235,7 +235,16 @@ Job LoadJob(const config::Document& doc) {
       continue;
     }
     ConditionData data = MakeConditionData(curve, job.spec.targets, name);
+    const auto& known = FlowObservableNames();
     for (const auto& [oname, ospec] : spec.observables) {
+      if (std::find(known.begin(), known.end(), oname) == known.end()) {
+        std::string expected;
+        for (std::size_t k = 0; k < known.size(); ++k) {
+          expected += (k == 0 ? "" : (k + 1 == known.size() ? " or " : ", ")) + known[k];
+        }
+        add(key + ".observables." + oname, "unknown flow observable; expected " + expected);
+        continue;
+      }
       data.observables.push_back(Observable{oname, ospec.value, ospec.std});
     }
     job.data.push_back(std::move(data));

@@ -107,6 +107,7 @@ void MpiFarm::Serve(const Problem& problem) {
       out["unit_K"] = r.unit_K;
       out["power_W"] = std::isfinite(r.dissipated_power_W) ? r.dissipated_power_W : -1.0;
       out["observables"] = r.observables;
+      out["observable_std"] = r.observable_std;
     } catch (const std::exception& e) {
       out["ok"] = false;
       out["error"] = problem.data.at(c).condition.name + ": " + e.what();
@@ -150,6 +151,7 @@ std::vector<EvaluationRecord> MpiFarm::Run(const Problem& problem, const std::ve
       const double power = r.value("power_W", -1.0);
       if (power >= 0.0) cr.dissipated_power_W = power;
       cr.observables = r.at("observables").get<std::map<std::string, double>>();
+      cr.observable_std = r.value("observable_std", std::map<std::string, double>{});
     } else {
       errors[p] += (errors[p].empty() ? "" : "; ") + r.value("error", std::string("failed"));
     }

@@ -66,6 +66,16 @@ double OptimalLambda(const std::vector<const ConditionData*>& data,
   return std::clamp(num / den, lower, upper);
 }
 
+double ObservableResidual(const Observable& measured, const ConditionResponse& model, const std::string& condition) {
+  auto it = model.observables.find(measured.name);
+  if (it == model.observables.end()) {
+    throw RuntimeFailure("the forward model gives no observable `" + measured.name + "` for " + condition);
+  }
+  auto s = model.observable_std.find(measured.name);
+  const double model_std = s == model.observable_std.end() ? 0.0 : s->second;
+  return (measured.value - it->second) / std::hypot(measured.std, model_std);
+}
+
 ProjectedFit ProjectLambda(const std::vector<ConditionData>& data,
                            const std::vector<ConditionResponse>& responses,
                            const LambdaOptions& lambda, double observable_weight) {
@@ -100,11 +110,7 @@ ProjectedFit ProjectLambda(const std::vector<ConditionData>& data,
     fit.rmse_per_condition.push_back(model.empty() ? 0.0 : std::sqrt(sq / model.size()));
     fit.chi2_temperature += chi2;
     for (const Observable& o : d.observables) {
-      auto it = responses[c].observables.find(o.name);
-      if (it == responses[c].observables.end()) {
-        throw RuntimeFailure("the forward model gives no observable `" + o.name + "` for " + d.condition.name);
-      }
-      const double z = (o.value - it->second) / o.std;
+      const double z = ObservableResidual(o, responses[c], d.condition.name);
       fit.chi2_observables += z * z;
     }
     fit.model_K.push_back(std::move(model));

@@ -113,6 +113,7 @@ ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta
   ConditionResponse r;
   r.time_s = condition.time_s;
   r.observables = mech->observables;
+  r.observable_std = mech->observable_std;
   r.dissipated_power_W = mech->lumped.absorbed_power_W;
   solver::ThermalCurve curve;
   if (mode_ == "lumped" || !mech->window) {

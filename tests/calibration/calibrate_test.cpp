@@ -4,10 +4,13 @@
 #include <random>
 #include <set>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "drumlab/calibration/calibrate.h"
+#include "drumlab/calibration/solver_model.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
 #include "drumlab/h5/h5.h"
@@ -72,7 +75,8 @@ Options TwinOptions(const fs::path& log = {}) {
 }
 
 fs::path TestDir() {
-  const fs::path d = fs::path(DRUMLAB_BINARY_DIR) / "tests" / "calibration_calibrate" /
+  // Per process: ctest -j runs this file's tests in parallel processes.
+  const fs::path d = fs::path(DRUMLAB_BINARY_DIR) / "tests" / ("calibration_calibrate_" + std::to_string(getpid())) /
                      ::testing::UnitTest::GetInstance()->current_test_info()->name();
   fs::remove_all(d);
   fs::create_directories(d);
@@ -102,6 +106,190 @@ TEST(CalibrationCalibrate, TwinExperimentIsFittedBackWithinItsUncertainty) {
   EXPECT_LE(s.evaluations, 120);
   EXPECT_EQ(s.new_evaluations, s.evaluations);
   for (const auto& w : s.warnings) EXPECT_EQ(w.find("appear only as a product"), std::string::npos) << w;
+}
+
+// The DEM's flow observables are one window's realisation: the stand-in's values plus noise fixed
+// by (θ, condition) — every θ is a new realisation, as with a chaotic DEM — and the noise's std
+// reported as DemMechanicsSource reports its batch-means error. `valley`: the angle of repose
+// sees only the combination μ_k + e/2 and no fraction in flight is given, a nearly degenerate case.
+class NoisyWindowModel : public ForwardModel {
+ public:
+  NoisyWindowModel(double angle_std_deg, double flight_std, bool valley)
+      : angle_std_deg_(angle_std_deg), flight_std_(flight_std), valley_(valley) {}
+  ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& c,
+                             const solver::EffectsConfig& effects) override {
+    ConditionResponse r = standin_.Evaluate(theta, c, effects);
+    if (valley_) {
+      const double mu_k = testing::Coefficient(theta, "dynamic_friction", 0.5);
+      const double e = testing::Coefficient(theta, "restitution", 0.6);
+      r.observables["dynamic_angle_deg"] = 22.0 + 18.0 * (mu_k + 0.5 * e) + 0.05 * c.rpm;
+    }
+    std::mt19937_64 rng(theta.Hash() ^ static_cast<std::uint64_t>(c.rpm * 1000.0));
+    std::normal_distribution<double> normal(0.0, 1.0);
+    r.observables["dynamic_angle_deg"] += angle_std_deg_ * normal(rng);
+    r.observables["fraction_in_flight"] += flight_std_ * normal(rng);
+    r.observable_std = {{"dynamic_angle_deg", angle_std_deg_}, {"fraction_in_flight", flight_std_}};
+    return r;
+  }
+  std::string Describe() const override { return "analytic stand-in with window noise"; }
+
+ private:
+  testing::StandInModel standin_;
+  double angle_std_deg_, flight_std_;
+  bool valley_;
+};
+
+// Twin data from a model: the curves of the stand-in and the model's own (noisy) observables at
+// the truth, plus measurement noise; measured std = measurement ⊕ the truth window's own error.
+Twin MakeNoisyTwin(ForwardModel& model, bool flight, std::uint64_t seed) {
+  Twin twin = MakeTwin(false, seed);
+  std::mt19937_64 rng(seed + 1);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  MechanicalParameters truth;
+  truth.values["contact.particle_particle.dynamic_friction"] = twin.mu_k;
+  truth.values["contact.particle_particle.restitution"] = twin.e;
+  for (ConditionData& d : twin.data) {
+    const ConditionResponse r = model.Evaluate(truth, d.condition, {});
+    std::vector<std::pair<std::string, double>> measured = {{"dynamic_angle_deg", 0.3}};
+    if (flight) measured.emplace_back("fraction_in_flight", 0.004);
+    for (const auto& [name, error] : measured) {
+      d.observables.push_back(Observable{name, r.observables.at(name) + error * normal(rng),
+                                         std::hypot(error, r.observable_std.at(name))});
+    }
+  }
+  return twin;
+}
+
+TEST(CalibrationCalibrate, ObservableResidualAddsTheModelsOwnNoise) {
+  ConditionResponse r;
+  r.observables["dynamic_angle_deg"] = 30.0;
+  const Observable o{"dynamic_angle_deg", 33.0, 0.3};
+  EXPECT_DOUBLE_EQ(ObservableResidual(o, r, "c"), 10.0);
+  r.observable_std["dynamic_angle_deg"] = 0.4;
+  EXPECT_DOUBLE_EQ(ObservableResidual(o, r, "c"), 6.0);  // 3 / hypot(0.3, 0.4)
+  EXPECT_THROW(ObservableResidual(Observable{"fraction_in_flight", 0.1, 0.01}, r, "c"), RuntimeFailure);
+}
+
+// On an exactly quadratic χ² = ΔᵀC⁻¹Δ the profile is the covariance C itself.
+TEST(CalibrationCalibrate, ProfileOfAQuadraticObjectiveIsItsCovariance) {
+  const std::vector<FittedParameter> parameters = {FittedParameter{"dynamic_friction", {}, 0.2, 0.8, 0.5},
+                                                   FittedParameter{"restitution", {}, 0.3, 0.9, 0.6}};
+  const double s0 = 0.03, s1 = 0.05, r = 0.6, x0 = 0.45, x1 = 0.62;
+  std::vector<EvaluationRecord> records;
+  for (const auto& u : HaltonDesign(24, 2, 3)) {
+    EvaluationRecord e;
+    e.ok = true;
+    e.x = {x0 + 6.0 * s0 * (u[0] - 0.5), x1 + 6.0 * s1 * (u[1] - 0.5)};
+    const double a = (e.x[0] - x0) / s0, b = (e.x[1] - x1) / s1;
+    e.objective = 7.0 + (a * a - 2.0 * r * a * b + b * b) / (1.0 - r * r);
+    e.lambda = {0.25 + 0.1 * (e.x[0] - x0)};
+    e.sequence = static_cast<std::int64_t>(records.size());
+    records.push_back(e);
+  }
+  EvaluationRecord best;
+  best.ok = true;
+  best.x = {x0, x1};
+  best.objective = 7.0;
+  best.lambda = {0.25};
+  records.push_back(best);
+  int near = 0;  // the surface is fitted within Δχ² = 25 of the best
+  for (const auto& e : records) near += e.objective <= best.objective + 25.0 ? 1 : 0;
+  ASSERT_GE(near, 8);
+  const ProfileEstimate p = ProfileFromEvaluations(parameters, records, best.x, best.objective);
+  EXPECT_EQ(p.points, near);
+  EXPECT_FALSE(p.flat);
+  EXPECT_NEAR(p.std[0], s0, 1e-6);
+  EXPECT_NEAR(p.std[1], s1, 1e-6);
+  EXPECT_NEAR(p.covariance[0][1] / (p.std[0] * p.std[1]), r, 1e-6);
+  ASSERT_EQ(p.lambda_gradient.size(), 1u);
+  EXPECT_NEAR(p.lambda_gradient[0][0], 0.1, 1e-9);
+  EXPECT_NEAR(p.lambda_gradient[0][1], 0.0, 1e-9);
+}
+
+// A nearly degenerate, noisy valley: the Jacobian at the best point follows the noise and
+// reports a σ narrower than the evaluations themselves show; the reported σ must not be.
+TEST(CalibrationCalibrate, UncertaintyIsNotNarrowerThanTheSpreadOfTheEvaluationsInADegenerateValley) {
+  NoisyWindowModel model(0.3, 0.0, true);
+  const Twin twin = MakeNoisyTwin(model, false, 11);
+  const Problem problem = MakeTwinProblem(twin, &model);
+  Summary s;
+  Calibrate(TwinOptions(), problem, &s);
+  ASSERT_NE(s.status, "failed");
+  ASSERT_EQ(s.uncertainty.std.size(), 3u);
+  bool jacobian_optimistic = false;
+  for (std::size_t i = 0; i < 2; ++i) {
+    // Every evaluation within Δχ² = 1 of the best lies inside a 1σ profile interval.
+    double spread = 0.0;
+    for (const auto& h : s.history) {
+      if (h.ok && h.objective <= s.objective + 1.0) spread = std::max(spread, std::abs(h.x[i] - s.best_x[i]));
+    }
+    EXPECT_GE(s.uncertainty.std[i], spread) << s.uncertainty.names[i];
+    EXPECT_GE(s.uncertainty.std[i], s.uncertainty.std_jacobian[i]);
+    jacobian_optimistic = jacobian_optimistic || s.uncertainty.std_jacobian[i] < spread;
+  }
+  EXPECT_TRUE(jacobian_optimistic) << "the case must be one the local σ gets wrong, or this test tests nothing";
+  bool warned = false;
+  for (const auto& w : s.warnings) {
+    warned = warned || w.find("not identifiable") != std::string::npos ||
+             w.find("strongly correlated") != std::string::npos;
+  }
+  EXPECT_TRUE(warned);
+}
+
+// Noisy observables (the model's window error in the objective) and a second observable that
+// separates friction from restitution: the truth is recovered within the reported σ.
+TEST(CalibrationCalibrate, NoisyTwinWithTwoObservablesIsFittedBackWithinItsUncertainty) {
+  NoisyWindowModel model(0.3, 0.004, false);
+  const Twin twin = MakeNoisyTwin(model, true, 21);
+  const Problem problem = MakeTwinProblem(twin, &model);
+  Summary s;
+  Calibrate(TwinOptions(), problem, &s);
+  ASSERT_NE(s.status, "failed");
+  ASSERT_EQ(s.uncertainty.std.size(), 3u);
+  const double truth[] = {twin.mu_k, twin.e, twin.lambda};
+  for (int i = 0; i < 3; ++i) {
+    const double sd = s.uncertainty.std_scaled[i];
+    EXPECT_LT(sd, 0.15) << s.uncertainty.names[i];  // identified, not just wide
+    EXPECT_LT(std::abs(s.uncertainty.value[i] - truth[i]), 2.0 * sd)
+        << s.uncertainty.names[i] << " = " << s.uncertainty.value[i] << " ± " << sd << ", truth " << truth[i];
+  }
+}
+
+// A DEM window's flow observables come with their sampling error (blocking over the window's
+// samples, never below the naive s/√n), are stored with the window and read back unchanged.
+TEST(CalibrationDemMechanics, WindowObservablesCarryTheirSamplingError) {
+  const fs::path dir = TestDir();
+  solver::SimulationConfig base;
+  base.particles.count = 60;
+  base.run.threads = 1;
+  base.run.settle_max_s = 0.05;
+  base.thermal.window_start_s = 0.05;
+  base.thermal.window_length_s = 0.1;
+  base.thermal.sample_interval_s = 0.005;
+  base.thermal.replay_step_s = 0.05;
+  DemMechanicsSource source(dir / "store", 1, base);
+  const Condition condition{"rpm60_n60", 60.0, 60, {0.0, 60.0}};
+  const solver::SimulationConfig config = SolverForwardModel::ConfigFor(base, {}, condition);
+  const StoredMechanics first = source.Get(config, {}, condition);
+  for (const std::string& name : FlowObservableNames()) {
+    ASSERT_EQ(first.observables.count(name), 1u) << name;
+    ASSERT_EQ(first.observable_std.count(name), 1u) << name;
+  }
+  fs::path meta = source.StorePath(config);
+  meta.replace_extension(".json");
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(meta));
+  const auto series = j.at("observable_series").at("dynamic_angle_deg").get<std::vector<double>>();
+  ASSERT_EQ(series.size(), 20u);  // 0.1 s window sampled every 5 ms
+  double mean = 0.0, ss = 0.0;
+  for (double v : series) mean += v / series.size();
+  for (double v : series) ss += (v - mean) * (v - mean);
+  EXPECT_NEAR(first.observables.at("dynamic_angle_deg"), mean, 1e-9);
+  EXPECT_GT(ss, 0.0);  // a rotating bed's surface moves
+  EXPECT_GE(first.observable_std.at("dynamic_angle_deg"),
+            std::sqrt(ss / (series.size() - 1.0) / series.size()) - 1e-12);
+  const StoredMechanics again = source.Get(config, {}, condition);  // from the store
+  EXPECT_EQ(again.observables, first.observables);
+  EXPECT_EQ(again.observable_std, first.observable_std);
 }
 
 TEST(CalibrationCalibrate, TemperatureOnlyFitWarnsThatLambdaAndPowerAreAProduct) {

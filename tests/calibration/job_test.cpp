@@ -2,6 +2,8 @@
 #include <fstream>
 #include <random>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include "drumlab/calibration/job.h"
@@ -18,7 +20,8 @@ namespace fs = std::filesystem;
 class CalibrationJob : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::path(DRUMLAB_BINARY_DIR) / "tests" / "calibration_job" /
+    // Per process: ctest -j runs this file's tests in parallel processes.
+    dir_ = fs::path(DRUMLAB_BINARY_DIR) / "tests" / ("calibration_job_" + std::to_string(getpid())) /
            ::testing::UnitTest::GetInstance()->current_test_info()->name();
     fs::remove_all(dir_);
     fs::create_directories(dir_);
@@ -119,6 +122,28 @@ TEST_F(CalibrationJob, UnknownKeyIsRejectedWithFileLineAndKey) {
     EXPECT_EQ(problem.where.line, 25);
     EXPECT_NE(std::string(e.what()).find("job.toml:25"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("xtol_rell"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(CalibrationJob, FlowObservablesAreTheSolverModelsAndUnknownOnesAreRejected) {
+  std::string text = kGoodJob;
+  text += "[experiments.fast.observables.fraction_in_flight]\nvalue = 0.35\nstd = 0.01\n";
+  const Job job = LoadJob(Write(text));
+  ASSERT_EQ(job.data[0].observables.size(), 1u);  // "fast"
+  EXPECT_EQ(job.data[0].observables[0].name, "fraction_in_flight");
+  EXPECT_DOUBLE_EQ(job.data[0].observables[0].std, 0.01);
+
+  text = kGoodJob;
+  const std::string table = "observables.dynamic_angle_deg]";
+  text.replace(text.find(table), table.size(), "observables.angle_of_repose]");  // line 5
+  try {
+    LoadJob(Write(text));
+    FAIL() << "an unknown flow observable was accepted";
+  } catch (const config::ConfigError& e) {
+    ASSERT_FALSE(e.problems().empty());
+    EXPECT_EQ(e.problems()[0].key, "experiments.rpm15_n600.observables.angle_of_repose");
+    EXPECT_EQ(e.problems()[0].where.line, 5);
+    EXPECT_NE(std::string(e.what()).find("fraction_in_flight"), std::string::npos) << e.what();
   }
 }
 

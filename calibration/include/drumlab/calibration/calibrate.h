@@ -42,6 +42,11 @@ double OptimalLambda(const std::vector<const ConditionData*>& data,
                      const std::vector<const ConditionResponse*>& responses, double lower,
                      double upper);
 
+// Whitened residual of a measured flow observable, (measured − model) / √(σ_measured² + σ_model²):
+// σ_model is the model's own sampling error (ConditionResponse::observable_std; a DEM window's
+// mean is one random realisation). Throws RuntimeFailure when the model does not give it.
+double ObservableResidual(const Observable& measured, const ConditionResponse& model, const std::string& condition);
+
 // The objective at one θ with λ projected out.
 struct ProjectedFit {
   std::vector<double> lambda;              // per condition (equal entries when shared)
@@ -135,11 +140,41 @@ struct Options {
 struct ParameterUncertainty {
   std::vector<std::string> names;  // mechanical parameters, then lambda (or lambda_<condition>)
   std::vector<double> value;
-  std::vector<double> std;         // from the measured std: (JᵀJ)⁻¹
-  std::vector<double> std_scaled;  // times sqrt(max(1, χ²/dof))
-  std::vector<std::vector<double>> correlation;
+  std::vector<double> std;           // the larger of std_jacobian and std_profile
+  std::vector<double> std_scaled;    // std times sqrt(max(1, χ²/dof))
+  std::vector<double> std_jacobian;  // local: (JᵀJ)⁻¹ at the best point, from the measured std
+  std::vector<double> std_profile;   // ProfileFromEvaluations; λ by the delta method through it
+  std::vector<std::vector<double>> correlation;          // Jacobian, all names
+  std::vector<std::vector<double>> profile_correlation;  // response surface, mechanical parameters
+  int profile_points = 0;  // evaluations the response surface was fitted to (0: too few)
+  bool profile_flat = false;
   bool valid = false;
 };
+
+// An uncertainty of the mechanical parameters that does not assume the objective is linear at
+// the best point (along a noisy, nearly degenerate valley the Jacobian's is optimistic), from
+// the evaluations already logged — no extra model runs:
+//  - a quadratic response surface of the objective (a χ²) fitted to the evaluations within
+//    Δχ² ≤ 25 of the best (5σ of one parameter; 100, 400, all of them when the noise there hides
+//    the curvature); its Hessian H gives cov = 2 H⁻¹ (Δχ² = 1 at 1σ). Each
+//    principal curvature is lowered by its regression standard error (a curvature the noise of the
+//    evaluations cannot confirm is no curvature); a direction whose σ would exceed the box's own
+//    (range/√12) is flat: the targets do not constrain it;
+//  - the distance from the best point to the surface's minimum (where the noise put the best
+//    point), added in quadrature;
+//  - never less than the likelihood-ratio set: the farthest evaluation within Δχ² ≤ 1 of the best.
+struct ProfileEstimate {
+  std::vector<double> std;                      // per mechanical parameter, job units
+  std::vector<std::vector<double>> covariance;  // job units
+  std::vector<double> likelihood_ratio_half_width;
+  std::vector<std::vector<double>> lambda_gradient;  // dλ_c/dx_i over the surface's points
+  std::vector<double> flat_direction;                // unit vector in range-normalised coordinates
+  bool flat = false;
+  int points = 0;  // 0 = too few evaluations near the best for a surface (std: the likelihood-ratio set)
+};
+ProfileEstimate ProfileFromEvaluations(const std::vector<FittedParameter>& parameters,
+                                       const std::vector<EvaluationRecord>& evaluations,
+                                       const std::vector<double>& best_x, double best_objective);
 
 struct Summary {
   std::string status;  // "converged", "budget", "interrupted", "failed"

@@ -48,11 +48,22 @@ struct ConditionResponse {
   std::vector<double> unit_K;    // additional rise per unit λ
   double dissipated_power_W = std::numeric_limits<double>::quiet_NaN();  // into the bed at λ = 1
   std::map<std::string, double> observables;  // flow observables, e.g. "dynamic_angle_deg"
+  // The model's own stochastic error of each observable (a finite DEM window's mean fluctuates:
+  // batch-means standard error over the window); absent = exact (analytic models).
+  std::map<std::string, double> observable_std;
 
   std::vector<double> RiseAt(double lambda) const;
   // Empty string or the first inconsistency (sizes, non-finite values).
   std::string Validate(const Condition& condition) const;
 };
+
+// The flow observables a job may target (ExperimentSpec::observables), as the solver model gives
+// them: means over the recorded DEM window, each with its sampling error (observable_std).
+//   dynamic_angle_deg         free-surface slope in the central band [deg]
+//   fraction_in_flight        particles touching neither another particle nor the ring
+//   centre_of_mass_angle_deg  angle of the bed's centre of mass from the downward vertical [deg]
+//   surface_curvature_deg     upper minus lower half of the free surface's slope [deg]
+const std::vector<std::string>& FlowObservableNames();
 
 // Implementations must be safe to call from several threads at once, throw (any std::exception)
 // when a simulation fails — the calibration logs and penalises the point, it never stops — and

@@ -24,6 +24,7 @@ struct StoredMechanics {
   solver::LumpedModel lumped;
   std::shared_ptr<const solver::ThermalWindow> window;  // null when only the lumped model is stored
   std::map<std::string, double> observables;           // "dynamic_angle_deg", "fraction_in_flight", ...
+  std::map<std::string, double> observable_std;        // their standard error over the window (batch means)
 };
 
 // Where stored mechanics come from. Get is called at most once per (θ, condition) by
