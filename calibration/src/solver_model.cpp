@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
 
 namespace drumlab::calibration {
@@ -18,24 +19,12 @@ double* ContactField(solver::PairCoefficients& pair, const std::string& name) {
   return nullptr;
 }
 
-// Linear interpolation of a curve at `times` (clamped at the ends).
-std::vector<double> Interpolate(const std::vector<double>& t, const std::vector<double>& y,
-                                const std::vector<double>& times) {
-  std::vector<double> out(times.size(), 0.0);
-  if (t.empty()) return out;
-  for (std::size_t k = 0; k < times.size(); ++k) {
-    const double x = times[k];
-    auto it = std::lower_bound(t.begin(), t.end(), x);
-    if (it == t.begin()) {
-      out[k] = y.front();
-    } else if (it == t.end()) {
-      out[k] = y.back();
-    } else {
-      const std::size_t j = static_cast<std::size_t>(it - t.begin());
-      const double w = (x - t[j - 1]) / (t[j] - t[j - 1]);
-      out[k] = (1.0 - w) * y[j - 1] + w * y[j];
-    }
-  }
+// A curve at `times`, linear between its points and clamped at the ends.
+std::vector<double> AtTimes(const std::vector<double>& t, const std::vector<double>& y,
+                            const std::vector<double>& times) {
+  std::vector<double> out;
+  out.reserve(times.size());
+  for (double x : times) out.push_back(InterpolateLinear(t, y, x, OutsideRange::kClamp));
   return out;
 }
 
@@ -130,8 +119,8 @@ ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta
     }
     const double duration = condition.time_s.empty() ? 0.0 : condition.time_s.back();
     curve = solver::IntegrateReplay(*mech->window, *replay, base_.thermal, effects, duration);
-    r.offset_K = Interpolate(curve.time_s, curve.mean_rise_ambient_K, condition.time_s);
-    r.unit_K = Interpolate(curve.time_s, curve.mean_rise_source_K, condition.time_s);
+    r.offset_K = AtTimes(curve.time_s, curve.mean_rise_ambient_K, condition.time_s);
+    r.unit_K = AtTimes(curve.time_s, curve.mean_rise_source_K, condition.time_s);
   }
   // The camera sees gain x the true rise (effects.camera_gain); both linear parts scale.
   for (double& v : r.offset_K) v *= curve.camera_gain;
