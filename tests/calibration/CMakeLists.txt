@@ -15,4 +15,9 @@ if(DRUMLAB_WITH_MPI)
                    $<TARGET_FILE:calibration_mpi_farm_test>)
   set_tests_properties(CalibrationMpiFarm.TwoRanksMatchOneProcess PROPERTIES
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1" TIMEOUT 120)
+  if(DRUMLAB_SANITIZE)
+    # OpenMPI's plugins keep allocations until exit (LeakSanitizer reports them from libmpi,
+    # libopen-pal and unloaded MCA modules, none from drumlab); address and UB checks stay on.
+    set_property(TEST CalibrationMpiFarm.TwoRanksMatchOneProcess APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+  endif()
 endif()
