@@ -163,6 +163,42 @@ TEST(Import, SamplingRepeatsAndCurve) {
   EXPECT_THROW(SampleAtTimes(reps[0], {900.0}, 1.0), UsageError);
 }
 
+TEST(Import, SamplingDecodesOnlyTheSampledFrames) {
+  SceneOptions s = DrumScene();
+  const std::vector<double> times = {0, 100, 200, 300, 400, 500, 600};
+  const auto dir = testing::TempDir("sampled_only");
+  const auto files =
+      RenderRecording(s, times, [](double t) { return 300.0 + 0.01 * t; }, SynthFormat::kFlirJpeg, dir);
+  ASSERT_EQ(files.files.size(), times.size());
+  ImportOptions o;
+  o.rois = {SuggestedBedRoi(s, 20)};
+  const std::vector<double> readings = {0, 300, 600};
+  const auto expected = SampleAtTimes(ImportFiles(files.files, o), readings, 1.0);
+  const Recording rec = Recording::Open(files.files, o.sequence);
+  // A frame between the readings that cannot be decoded any more: a full import fails on it, the
+  // sampled one never reads it.
+  {
+    std::ofstream broken(files.files[1], std::ios::binary | std::ios::trunc);
+    broken << "not a camera file";
+  }
+  EXPECT_ANY_THROW(ImportRecording(rec, o));
+  const auto sampled = ImportAtTimes(rec, o, readings, 1.0);
+  ASSERT_EQ(sampled.size(), expected.size());
+  for (std::size_t k = 0; k < sampled.size(); ++k) {
+    EXPECT_EQ(sampled[k].frame, expected[k].frame);
+    EXPECT_EQ(sampled[k].time_s, readings[k]);
+    EXPECT_EQ(sampled[k].rois[0].mean_K, expected[k].rois[0].mean_K);
+    EXPECT_EQ(sampled[k].rois[0].median_K, expected[k].rois[0].median_K);
+  }
+  EXPECT_EQ(sampled[1].frame, 3u);
+  EXPECT_THROW(ImportAtTimes(rec, o, {900.0}, 1.0), UsageError);
+  ImportOptions bad = o;
+  bad.frames = {3, 2};
+  EXPECT_THROW(ImportRecording(rec, bad), UsageError);
+  bad.frames = {99};
+  EXPECT_THROW(ImportRecording(rec, bad), UsageError);
+}
+
 TEST(Import, ParallelImportEqualsSerial) {
   SceneOptions s = DrumScene();
   std::vector<double> times;

@@ -107,8 +107,7 @@ ExperimentCurve ImportConditionRecordings(const std::filesystem::path& folder, c
     const std::filesystem::path dir = folder / RepeatFolder(r);
     if (!std::filesystem::is_directory(dir))
       throw InputError(fmt::format("{}: missing repeat folder (the manifest says {} repeats)", dir.string(), m.repeats));
-    const std::vector<FrameResult> frames = ImportFiles({dir}, options);
-    repeats.push_back(SampleAtTimes(frames, times, m.tolerance_s));
+    repeats.push_back(ImportAtTimes(Recording::Open({dir}, options.sequence), options, times, m.tolerance_s));
   }
   return BuildCurve(repeats, condition.empty() ? m.condition : condition, rpm > 0 ? rpm : m.rpm,
                     particles > 0 ? particles : m.particles);

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <functional>
+#include <numeric>
 
 #include <omp.h>
 #include <fmt/format.h>
@@ -19,6 +21,8 @@ std::string ImportOptions::Validate() const {
   if (rois.empty()) return "at least one ROI is needed (--roi X,Y,W,H)";
   if (roi_within_bed && !drum) return "ROI within the bed needs the drum circle (--drum CX,CY,R)";
   if (drum && !(drum->radius_px > 0)) return "drum radius must be > 0 px";
+  if (std::adjacent_find(frames.begin(), frames.end(), std::greater_equal<>()) != frames.end())
+    return "frames to import must be ascending and unique";
   return {};
 }
 
@@ -98,33 +102,40 @@ FrameResult ProcessFrame(const Recording& rec, std::size_t i, const ImportOption
 std::vector<FrameResult> ImportRecording(const Recording& rec, const ImportOptions& options, ImportSummary* summary) {
   if (auto why = options.Validate(); !why.empty()) throw UsageError(why);
   const auto start = std::chrono::steady_clock::now();
-  std::vector<FrameResult> out(rec.size());
-  if (rec.size() == 0) return out;
+  std::vector<std::size_t> picked = options.frames;
+  if (picked.empty()) {
+    picked.resize(rec.size());
+    std::iota(picked.begin(), picked.end(), std::size_t{0});
+  } else if (picked.back() >= rec.size()) {
+    throw UsageError(fmt::format("frame {} requested, the recording has {} frames", picked.back(), rec.size()));
+  }
+  std::vector<FrameResult> out(picked.size());
+  if (picked.empty()) return out;
   ImportSummary sum;
   // The first frame fixes the size and the ROI pixels and gives the summary's metadata.
   Worker first(options.conversion);
-  rec.Read(0, &first.frame);
+  rec.Read(picked[0], &first.frame);
   const int w = first.frame.width, h = first.frame.height;
   std::vector<std::vector<std::int32_t>> roi_pixels;
   for (const Roi& r : options.rois) roi_pixels.push_back(RoiPixelIndices(r, w, h));
   sum.camera = first.frame.camera;
   sum.effective = first.conv.EffectiveParameters(first.frame);
   sum.pixel_kind = ToString(first.frame.kind);
-  out[0] = ProcessFrame(rec, 0, options, roi_pixels, w, h, first);
+  out[0] = ProcessFrame(rec, picked[0], options, roi_pixels, w, h, first);
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
   std::exception_ptr error;
-  std::size_t error_frame = rec.size();
+  std::size_t error_k = picked.size();
 #pragma omp parallel num_threads(threads)
   {
     Worker wk(options.conversion);
 #pragma omp for schedule(dynamic, 4)
-    for (std::size_t i = 1; i < rec.size(); ++i) {
+    for (std::size_t k = 1; k < picked.size(); ++k) {
       try {
-        out[i] = ProcessFrame(rec, i, options, roi_pixels, w, h, wk);
+        out[k] = ProcessFrame(rec, picked[k], options, roi_pixels, w, h, wk);
       } catch (...) {
 #pragma omp critical(drumlab_thermography_import_error)
-        if (i < error_frame) {  // report the earliest failing frame, as a serial run would
-          error_frame = i;
+        if (k < error_k) {  // report the earliest failing frame, as a serial run would
+          error_k = k;
           error = std::current_exception();
         }
       }
@@ -133,17 +144,17 @@ std::vector<FrameResult> ImportRecording(const Recording& rec, const ImportOptio
   if (error) std::rethrow_exception(error);
   const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (summary) {
-    sum.frames = rec.size();
+    sum.frames = picked.size();
     sum.time_source = rec.time_source();
     std::string last;
-    for (std::size_t i = 0; i < rec.size(); ++i) {
+    for (const std::size_t i : picked) {
       if (rec.file(i).string() == last) continue;
       last = rec.file(i).string();
       sum.files.push_back(last);
       sum.formats.push_back(ToString(rec.format(i)));
     }
     sum.elapsed_s = el;
-    sum.frames_per_s = el > 0 ? rec.size() / el : 0.0;
+    sum.frames_per_s = el > 0 ? picked.size() / el : 0.0;
     *summary = std::move(sum);
   }
   return out;
@@ -165,21 +176,45 @@ std::vector<double> EveryTimes(double every_s, double end_s) {
   return t;
 }
 
+std::vector<std::size_t> NearestFrames(const std::vector<double>& frame_times_s, const std::vector<double>& times_s,
+                                       double tolerance_s) {
+  std::vector<std::size_t> out;
+  out.reserve(times_s.size());
+  for (double t : times_s) {
+    std::size_t best = frame_times_s.size();
+    for (std::size_t i = 0; i < frame_times_s.size(); ++i)
+      if (best == frame_times_s.size() || std::abs(frame_times_s[i] - t) < std::abs(frame_times_s[best] - t)) best = i;
+    if (best == frame_times_s.size() || std::abs(frame_times_s[best] - t) > tolerance_s)
+      throw UsageError(fmt::format("no frame within {} s of the sampling time {} s (nearest at {} s)", tolerance_s, t,
+                                   best == frame_times_s.size() ? std::nan("") : frame_times_s[best]));
+    out.push_back(best);
+  }
+  return out;
+}
+
 std::vector<FrameResult> SampleAtTimes(const std::vector<FrameResult>& frames, const std::vector<double>& times,
                                        double tolerance_s) {
+  std::vector<double> frame_times;
+  frame_times.reserve(frames.size());
+  for (const FrameResult& f : frames) frame_times.push_back(f.time_s);
   std::vector<FrameResult> out;
-  for (double t : times) {
-    const FrameResult* best = nullptr;
-    for (const FrameResult& f : frames)
-      if (!best || std::abs(f.time_s - t) < std::abs(best->time_s - t)) best = &f;
-    if (!best || std::abs(best->time_s - t) > tolerance_s)
-      throw UsageError(fmt::format("no frame within {} s of the sampling time {} s (nearest at {} s)", tolerance_s, t,
-                                   best ? best->time_s : std::nan("")));
-    FrameResult r = *best;
-    r.time_s = t;
+  out.reserve(times.size());
+  const std::vector<std::size_t> nearest = NearestFrames(frame_times, times, tolerance_s);
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    FrameResult r = frames[nearest[k]];
+    r.time_s = times[k];
     out.push_back(std::move(r));
   }
   return out;
+}
+
+std::vector<FrameResult> ImportAtTimes(const Recording& recording, const ImportOptions& options,
+                                       const std::vector<double>& times_s, double tolerance_s) {
+  ImportOptions only = options;
+  only.frames = NearestFrames(recording.times_s(), times_s, tolerance_s);
+  std::sort(only.frames.begin(), only.frames.end());
+  only.frames.erase(std::unique(only.frames.begin(), only.frames.end()), only.frames.end());
+  return SampleAtTimes(ImportRecording(recording, only), times_s, tolerance_s);
 }
 
 ExperimentCurve BuildCurve(const std::vector<std::vector<FrameResult>>& reps, const std::string& condition, double rpm,

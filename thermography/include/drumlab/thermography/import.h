@@ -25,6 +25,9 @@ struct ImportOptions {
   BedOptions bed;
   bool roi_within_bed = false;  // ROI statistics over ROI AND bed mask (needs `drum`)
   int threads = 1;  // frames decoded in parallel (OpenMP); 0 = all cores. Results do not depend on it.
+  // Indices of the frames to import, ascending; empty = every frame. Sampling a long recording at a
+  // few times (the paper: one reading every 5 minutes of a 30 Hz recording) decodes only those.
+  std::vector<std::size_t> frames;
   std::string Validate() const;  // empty when usable
 };
 
@@ -59,11 +62,18 @@ std::vector<FrameResult> ImportFiles(const std::vector<std::filesystem::path>& i
 
 // 0, every_s, 2 every_s, ... up to end_s (inclusive, with a 1e-9 relative slack).
 std::vector<double> EveryTimes(double every_s, double end_s);
-// For each requested time the nearest frame, if within `tolerance_s` (UsageError otherwise: the
-// recording does not cover that time). The result's time_s is the requested time; `frame` tells
-// which frame was used.
+// For each requested time the index of the nearest of `frame_times_s`, if within `tolerance_s`
+// (UsageError otherwise: the recording does not cover that time).
+std::vector<std::size_t> NearestFrames(const std::vector<double>& frame_times_s, const std::vector<double>& times_s,
+                                       double tolerance_s);
+// The imported frames nearest to each requested time (NearestFrames). The result's time_s is the
+// requested time; `frame` tells which frame was used.
 std::vector<FrameResult> SampleAtTimes(const std::vector<FrameResult>& frames, const std::vector<double>& times_s,
                                        double tolerance_s);
+// Imports only the frames SampleAtTimes picks, and samples them: the same result as importing every
+// frame and sampling, at the cost of len(times_s) frames.
+std::vector<FrameResult> ImportAtTimes(const Recording& recording, const ImportOptions& options,
+                                       const std::vector<double>& times_s, double tolerance_s);
 
 // Repeats of one condition (each sampled at the same times) -> temperature rise over each
 // repeat's first sample, mean, std with `ddof` (1: sample std) and n (ExperimentCurve).
