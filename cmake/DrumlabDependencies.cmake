@@ -21,38 +21,28 @@ drumlab_require(spdlog libspdlog-dev CONFIG)
 drumlab_require(nlohmann_json nlohmann-json3-dev 3.10 CONFIG)
 drumlab_require(Threads libc6-dev)
 
-# CharLS ships no CMake package on Debian 12: pkg-config finds it.
-find_package(PkgConfig QUIET)
-if(PkgConfig_FOUND)
-  pkg_check_modules(CHARLS QUIET IMPORTED_TARGET charls)
-endif()
-if(NOT CHARLS_FOUND)
-  find_path(CHARLS_INCLUDE_DIR charls/charls.h)
-  find_library(CHARLS_LIBRARY charls)
-  if(NOT CHARLS_INCLUDE_DIR OR NOT CHARLS_LIBRARY)
-    message(FATAL_ERROR "drumlab: dependency 'CharLS' not found. Install the Debian package "
-                        "'libcharls-dev' (or run scripts/install-deps).")
+# Libraries that ship no CMake package on Debian 12: pkg-config finds them, else a plain header and
+# library search; either way the result is the imported target PkgConfig::<VAR>.
+function(drumlab_require_library var name module header library debian)
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(${var} QUIET IMPORTED_TARGET GLOBAL ${module})
   endif()
-  add_library(PkgConfig::CHARLS UNKNOWN IMPORTED)
-  set_target_properties(PkgConfig::CHARLS PROPERTIES IMPORTED_LOCATION ${CHARLS_LIBRARY}
-                                                     INTERFACE_INCLUDE_DIRECTORIES ${CHARLS_INCLUDE_DIR})
-endif()
+  if(NOT ${var}_FOUND)
+    find_path(${var}_INCLUDE_DIR ${header})
+    find_library(${var}_LIBRARY ${library})
+    if(NOT ${var}_INCLUDE_DIR OR NOT ${var}_LIBRARY)
+      message(FATAL_ERROR "drumlab: dependency '${name}' not found. Install the Debian package "
+                          "'${debian}' (or run scripts/install-deps).")
+    endif()
+    add_library(PkgConfig::${var} UNKNOWN IMPORTED GLOBAL)
+    set_target_properties(PkgConfig::${var} PROPERTIES IMPORTED_LOCATION ${${var}_LIBRARY}
+                                                       INTERFACE_INCLUDE_DIRECTORIES ${${var}_INCLUDE_DIR})
+  endif()
+endfunction()
 
-# libdeflate (PNG inflate in the thermography readers) ships no CMake package on Debian 12 either.
-if(PkgConfig_FOUND)
-  pkg_check_modules(LIBDEFLATE QUIET IMPORTED_TARGET libdeflate)
-endif()
-if(NOT LIBDEFLATE_FOUND)
-  find_path(LIBDEFLATE_INCLUDE_DIR libdeflate.h)
-  find_library(LIBDEFLATE_LIBRARY deflate)
-  if(NOT LIBDEFLATE_INCLUDE_DIR OR NOT LIBDEFLATE_LIBRARY)
-    message(FATAL_ERROR "drumlab: dependency 'libdeflate' not found. Install the Debian package "
-                        "'libdeflate-dev' (or run scripts/install-deps).")
-  endif()
-  add_library(PkgConfig::LIBDEFLATE UNKNOWN IMPORTED)
-  set_target_properties(PkgConfig::LIBDEFLATE PROPERTIES IMPORTED_LOCATION ${LIBDEFLATE_LIBRARY}
-                                                         INTERFACE_INCLUDE_DIRECTORIES ${LIBDEFLATE_INCLUDE_DIR})
-endif()
+drumlab_require_library(CHARLS CharLS charls charls/charls.h charls libcharls-dev)  # CSQ frames (JPEG-LS)
+drumlab_require_library(LIBDEFLATE libdeflate libdeflate libdeflate.h deflate libdeflate-dev)  # PNG inflate
 
 find_program(GNUPLOT_EXECUTABLE gnuplot)
 if(NOT GNUPLOT_EXECUTABLE)
