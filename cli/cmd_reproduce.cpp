@@ -8,6 +8,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <utility>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -41,11 +42,14 @@ std::vector<std::string> MechanicsOverrides(const solver::SimulationConfig& drum
   const solver::SimulationConfig fitted = calibration::SolverForwardModel::ConfigFor(drum, theta, any);
   std::vector<std::string> sets;
   for (const auto& [key, value] : theta.values) sets.push_back(fmt::format("{}={}", key, value));
-  if (fitted.contact.particle_particle.static_friction != drum.contact.particle_particle.static_friction)
-    sets.push_back(fmt::format("contact.particle_particle.static_friction={}",
-                               fitted.contact.particle_particle.static_friction));
-  if (fitted.contact.particle_wall.static_friction != drum.contact.particle_wall.static_friction)
-    sets.push_back(fmt::format("contact.particle_wall.static_friction={}", fitted.contact.particle_wall.static_friction));
+  using Pair = solver::PairCoefficients solver::ContactConfig::*;
+  const std::pair<const char*, Pair> pairs[] = {{"particle_particle", &solver::ContactConfig::particle_particle},
+                                                {"particle_wall", &solver::ContactConfig::particle_wall}};
+  for (const auto& [name, pair] : pairs) {
+    const double raised = (fitted.contact.*pair).static_friction;
+    if (raised != (drum.contact.*pair).static_friction)
+      sets.push_back(fmt::format("contact.{}.static_friction={}", name, raised));
+  }
   return sets;
 }
 
