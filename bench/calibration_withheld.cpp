@@ -10,7 +10,11 @@
 // cases), its parameters within their 2σ profile-likelihood interval, gap shrunk ≥ 80 % (the diagnosis' own `shrink_percent`).
 // The "true" shrink beside it uses the noise-free truth curves, which the diagnosis never sees.
 //
-//   calibration_withheld_bench [seeds] [markdown_out] [json_dir]
+//   calibration_withheld_bench [seeds] [markdown_out] [json_dir|-] [reading_interval_s]
+//
+// reading_interval_s: 300 is the paper's protocol (the ROI mean every five minutes, 7 readings);
+// the camera records continuously, so 60 (31 readings) is what the same recordings give when read
+// every minute.
 #include <unistd.h>
 
 #include <algorithm>
@@ -27,6 +31,7 @@
 #include "drumlab/calibration/solver_model.h"
 #include "drumlab/calibration/synth.h"
 #include "drumlab/core/files.h"
+#include "drumlab/solver/thermal.h"
 #include "drumlab/thermography/experiment_frames.h"
 #include "paper_mechanics.h"
 
@@ -63,10 +68,16 @@ double TrueGap(const DiagnosisProblem& problem, const solver::EffectsConfig& fx,
 int main(int argc, char** argv) {
   const int seeds = argc > 1 ? std::stoi(argv[1]) : 5;
   const std::string md_path = argc > 2 ? argv[2] : "";
-  const std::filesystem::path json_dir = argc > 3 ? argv[3] : "";
+  const std::filesystem::path json_dir = argc > 3 && std::string(argv[3]) != "-" ? argv[3] : "";
+  const double interval_s = argc > 4 ? std::stod(argv[4]) : 300.0;
+  // Convection in both forms: fixed h (natural convection, 12-14 W/m²K for ΔT = 1-5 K), and
+  // Ranz-Marshall on the particles' speed (h = 19-29 W/m²K from 15 to 55 rpm in the stand-in) on
+  // a share f of the surface (calibration notes §7.1).
   const std::vector<Case> cases = {
       {"none", "none", {}},
       {"convection h=15", "convection", {{"convection.h_W_m2K", 15.0}}},
+      {"convection RM f=0.5", "convection", {{"convection.exposed_fraction", 0.5}}},
+      {"convection RM f=0.2", "convection", {{"convection.exposed_fraction", 0.2}}},
       {"wall_heating C=800 G=0.3", "wall_heating",
        {{"wall_heating.heat_capacity_J_K", 800.0}, {"wall_heating.loss_W_K", 0.3}}},
       {"wall_heating C=400 G=0.1", "wall_heating",
@@ -75,11 +86,14 @@ int main(int argc, char** argv) {
       {"radiation eps=0.9", "radiation", {{"radiation.emissivity", 0.9}}},
       {"ambient_drift 1 K/h", "ambient_drift", {{"ambient_drift.K_per_h", 1.0}}},
       {"camera_gain 1.1", "none", {{"camera_gain.factor", 1.1}}},
-      {"convection h=10 + wall_heating C=800 G=0.3", "convection+wall_heating",
-       {{"convection.h_W_m2K", 10.0}, {"wall_heating.heat_capacity_J_K", 800.0}, {"wall_heating.loss_W_K", 0.3}}},
-      {"convection h=10 + ambient_drift 1 K/h", "convection+ambient_drift",
-       {{"convection.h_W_m2K", 10.0}, {"ambient_drift.K_per_h", 1.0}}},
+      {"convection RM f=0.2 + wall_heating C=800 G=0.3", "convection+wall_heating",
+       {{"convection.exposed_fraction", 0.2}, {"wall_heating.heat_capacity_J_K", 800.0}, {"wall_heating.loss_W_K", 0.3}}},
+      {"convection RM f=0.2 + wall_heating C=400 G=0.1", "convection+wall_heating",
+       {{"convection.exposed_fraction", 0.2}, {"wall_heating.heat_capacity_J_K", 400.0}, {"wall_heating.loss_W_K", 0.1}}},
+      {"convection RM f=0.2 + ambient_drift 1 K/h", "convection+ambient_drift",
+       {{"convection.exposed_fraction", 0.2}, {"ambient_drift.K_per_h", 1.0}}},
   };
+
   FunctionMechanicsSource source(testing::PaperMechanics, "paper-scale stand-in mechanics");
   SolverForwardModel model(solver::SimulationConfig{}, &source, "lumped");
   const solver::ThermalConfig thermal;  // the scene's back wall and ring at the solver's defaults
@@ -106,6 +120,7 @@ int main(int argc, char** argv) {
       for (const auto& [k, v] : c.truth) SetEffectParameter(fx, k, v);
       SynthSpec spec;
       spec.seed = static_cast<std::uint64_t>(seed);
+      spec.times_s = solver::OutputTimes(1800.0, interval_s);
       std::vector<std::vector<double>> truth_K;
       const auto curves = SynthesizeCurves(spec, model, {}, fx, 0.25, &truth_K);
       // Through the camera: every repeat rendered and imported back.
@@ -155,13 +170,20 @@ int main(int argc, char** argv) {
           const double before_gap = TrueGap(problem, {}, s.baseline.lambda, truth_K);
           true_shrink = 100.0 * (1.0 - TrueGap(problem, fitted, r->lambda, truth_K) / before_gap);
           for (const auto& [k, v] : c.truth) {
+            // A parameter of the other form (h for a Ranz-Marshall truth) is not a recovered value.
+            bool found = false;
             for (const auto& p : r->params) {
               if (p.key != k) continue;
+              found = true;
               // Within the 2σ profile-likelihood interval (the Jacobian σ is shown beside it).
               const bool ok = v >= p.lower_2sigma && v <= p.upper_2sigma;
               within = within && ok;
               param << p.key.substr(p.key.find('.') + 1) << " " << p.value << "±" << p.std << " [" << p.lower_2sigma
                     << ", " << p.upper_2sigma << "] (" << v << ") ";
+            }
+            if (!found) {
+              within = false;
+              param << k.substr(k.find('.') + 1) << " not fitted: " << r->convection_model << " form (" << v << ") ";
             }
           }
         } else {

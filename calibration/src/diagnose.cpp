@@ -39,8 +39,16 @@ struct ParamSpec {
   double plausible_lo, plausible_hi;
 };
 
-std::vector<ParamSpec> SpecsOf(const std::string& effect) {
-  if (effect == "convection") return {{"convection.h_W_m2K", 0.1, 150.0, 10.0, true, 7.0, 100.0}};
+// Convection has two forms (see ConvectionForms): fixed h, or Ranz-Marshall (h from each
+// particle's speed, Nu = 2 + 0.6 Re^½ Pr^⅓), whose free number is the exposed share of the
+// surface; that share is searched past 1 for the same reason as the emissivity.
+std::vector<ParamSpec> SpecsOf(const std::string& effect, const std::string& convection_model) {
+  if (effect == "convection") {
+    if (convection_model == "ranz_marshall") {
+      return {{"convection.exposed_fraction", 1e-3, 3.0, 0.3, true, 0.02, 1.0}};
+    }
+    return {{"convection.h_W_m2K", 0.1, 150.0, 10.0, true, 7.0, 100.0}};
+  }
   if (effect == "wall_heating") {
     return {{"wall_heating.heat_capacity_J_K", 100.0, 2e4, 1000.0, true, 100.0, 2e4},
             {"wall_heating.loss_W_K", 1e-3, 10.0, 0.5, true, 0.0, 10.0}};
@@ -297,6 +305,38 @@ std::vector<int> AllConditions(std::size_t n) {
   return v;
 }
 
+// Number of smooth time shapes per condition on which the gap is measured (SmoothChi2).
+constexpr int kGapShapes = 3;
+
+int GapShapes(const ConditionData& d) {
+  const int informative = static_cast<int>(
+      std::count_if(d.condition.time_s.begin(), d.condition.time_s.end(), [](double t) { return t > 0.0; }));
+  return std::min(kGapShapes, informative);
+}
+
+// The smooth part of a condition's whitened residual: its squared projection on the whitened
+// shapes τ, τ², τ³ (τ = t / t_end; the rise is zero at t = 0). A sim-to-real difference is a
+// smooth function of time; reading noise is not. Measuring the gap in this 3-dimensional space
+// instead of all n readings keeps the noise floor's own scatter at √(2·3) per condition instead
+// of √(2n), so the gap estimate does not drown in the noise of χ² when readings are many.
+double SmoothChi2(const ConditionData& d, const std::vector<double>& residual) {
+  const int p = GapShapes(d);
+  const std::size_t n = residual.size();
+  if (p == 0) return 0.0;
+  const double t_end = std::max(1e-9, d.condition.time_s.back());
+  Eigen::MatrixXd w(n, p);
+  for (int j = 0; j < p; ++j) {
+    std::vector<double> shape(n);
+    for (std::size_t i = 0; i < n; ++i) shape[i] = std::pow(d.condition.time_s[i] / t_end, j + 1);
+    const std::vector<double> ws = Whiten(d, shape);
+    for (std::size_t i = 0; i < n; ++i) w(i, j) = ws[i];
+  }
+  const std::vector<double> wr = Whiten(d, residual);
+  const Eigen::VectorXd z = Eigen::Map<const Eigen::VectorXd>(wr.data(), static_cast<Eigen::Index>(n));
+  const Eigen::VectorXd coef = w.colPivHouseholderQr().solve(z);
+  return (w * coef).squaredNorm();
+}
+
 // Points that carry information (t > 0: the rise is zero at the start by definition).
 int InformativePoints(const std::vector<ConditionData>& data) {
   int n = 0;
@@ -317,13 +357,41 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
                          int n_points) {
   CandidateResult out;
   out.effect = effect.empty() ? "baseline" : effect;
-  std::vector<ParamSpec> specs;
-  for (const std::string& part : effect.empty() ? std::vector<std::string>{} : Split(effect)) {
-    for (const ParamSpec& s : SpecsOf(part)) specs.push_back(s);
-  }
+  const std::vector<std::string> parts = effect.empty() ? std::vector<std::string>{} : Split(effect);
+  const bool convective = std::find(parts.begin(), parts.end(), "convection") != parts.end();
   const std::size_t nc = problem.data.size();
   const std::vector<int> all = AllConditions(nc);
-  const Fitter::Fit fit = fitter.Run(specs, all);
+  // Convection is fitted in both of its forms and the better one is kept: a loss that does not
+  // depend on the drum speed (fixed h) and one that grows with the particles' speed (Ranz-Marshall).
+  // Both have one parameter, so AICc compares them fairly; the chosen form is reported.
+  std::vector<ParamSpec> specs;
+  Fitter::Fit fit;
+  int evaluations = 0;
+  double other_form_chi2 = std::numeric_limits<double>::infinity();
+  for (const char* form : convective ? std::vector<const char*>{"fixed", "ranz_marshall"} : std::vector<const char*>{""}) {
+    std::vector<ParamSpec> trial;
+    for (const std::string& part : parts) {
+      for (const ParamSpec& s : SpecsOf(part, form)) trial.push_back(s);
+    }
+    Fitter::Fit f = fitter.Run(trial, all);
+    evaluations += f.evaluations;
+    if (specs.empty() || f.chi2 < fit.chi2) {
+      if (!specs.empty()) other_form_chi2 = fit.chi2;
+      fit = std::move(f);
+      specs = std::move(trial);
+      out.convection_model = form;
+    } else {
+      other_form_chi2 = f.chi2;
+    }
+  }
+  fit.evaluations = evaluations;
+  if (convective && other_form_chi2 - fit.chi2 < 2.0) {
+    std::ostringstream f;
+    f.precision(3);
+    f << "convection form not determined: the " << (out.convection_model == "fixed" ? "ranz_marshall" : "fixed")
+      << " form fits about as well (chi2 " << other_form_chi2 << " vs " << fit.chi2 << ")";
+    out.flags.push_back(f.str());
+  }
   out.evaluations = fit.evaluations;
   out.lambda = fit.lambda;
   out.chi2 = fit.chi2;
@@ -343,6 +411,7 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
       if (d.condition.time_s[i] > 0.0) s += r * r, ++count;
     }
     for (double z : Whiten(d, res)) chi2 += z * z;
+    out.smooth_chi2 += SmoothChi2(d, res);
     sq += s;
     out.chi2_per_condition.push_back(chi2);
     const int pts = std::max(1, static_cast<int>(std::count_if(d.condition.time_s.begin(), d.condition.time_s.end(),
@@ -511,6 +580,7 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
         ++pts;
       }
       for (double z : Whiten(d, res)) out.holdout_chi2 += z * z;
+      out.holdout_smooth_chi2 += SmoothChi2(d, res);
       sq_h += s;
       count_h += pts;
       out.holdout_rmse_per_condition.push_back(std::sqrt(s / std::max(1, pts)));
@@ -686,6 +756,10 @@ void SetEffectParameter(solver::EffectsConfig& fx, const std::string& key, doubl
     fx.convection.enabled = true;
     fx.convection.model = "fixed";
     fx.convection.h_W_m2K = value;
+  } else if (key == "convection.exposed_fraction") {
+    fx.convection.enabled = true;
+    fx.convection.model = "ranz_marshall";
+    fx.convection.exposed_fraction = value;
   } else if (key == "wall_heating.heat_capacity_J_K") {
     fx.wall_heating.enabled = true;
     fx.wall_heating.heat_capacity_J_K = value;
@@ -787,19 +861,22 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& problem, 
     }
   }
   s.noise_rms_K = std::sqrt(noise2 / std::max(1, noise_n));
-  // The gap is the misfit beyond the noise, in units of the measured σ: a right model with k
-  // fitted numbers leaves χ² ≈ n − k (its noise floor), so gap² = max(0, χ² − (n − k)) estimates
-  // the whitened squared distance of the model from the true curve. Held out, nothing is fitted
-  // to the predicted condition and the floor is n.
+  // The gap is the smooth misfit beyond the noise, in units of the measured σ (SmoothChi2): in
+  // the m = 3 shapes per condition, noise alone leaves m, and a right model with k fitted numbers
+  // (smooth shapes themselves) leaves m − k, so gap² = max(0, smooth χ² − (m − k)) estimates the
+  // whitened squared distance of the model from the true curve. Held out, nothing is fitted to
+  // the predicted condition and the floor is m.
+  int shapes = 0;
+  for (const auto& d : problem.data) shapes += GapShapes(d);
   auto gap = [&](double chi2, double floor) { return std::sqrt(std::max(0.0, chi2 - floor)); };
   auto shrink = [](double before, double after) { return before > 0.0 ? 100.0 * (1.0 - after / before) : 0.0; };
-  s.baseline.gap_sigma = gap(s.baseline.chi2, n_points - 1.0);
-  s.baseline.holdout_gap_sigma = gap(s.baseline.holdout_chi2, n_points);
+  s.baseline.gap_sigma = gap(s.baseline.smooth_chi2, shapes - 1.0);
+  s.baseline.holdout_gap_sigma = gap(s.baseline.holdout_smooth_chi2, shapes);
   for (auto& r : results) {
     r.delta_aicc = r.aicc - s.baseline.aicc;
     r.rmse_shrink_percent = base_rmse > 0.0 ? 100.0 * (1.0 - r.rmse_K / base_rmse) : 0.0;
-    r.gap_sigma = gap(r.chi2, n_points - 1.0 - static_cast<double>(r.params.size()));
-    r.holdout_gap_sigma = gap(r.holdout_chi2, n_points);
+    r.gap_sigma = gap(r.smooth_chi2, shapes - 1.0 - static_cast<double>(r.params.size()));
+    r.holdout_gap_sigma = gap(r.holdout_smooth_chi2, shapes);
     r.shrink_percent = shrink(s.baseline.gap_sigma, r.gap_sigma);
     r.holdout_shrink_percent = shrink(s.baseline.holdout_gap_sigma, r.holdout_gap_sigma);
     min_aicc = std::min(min_aicc, r.aicc);
@@ -914,9 +991,11 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& problem, 
       "cannot detect it (the fitted lambda absorbs it: lambda_fit = gain x lambda); check the emissivity setting or "
       "compare with a thermocouple");
   s.notes.push_back(
-      "convection (fixed h) and radiation (linearised) are both losses proportional to T - T_ambient over the "
-      "exposed surface: with the same exposed area their curves differ only through the magnitude, and the ranking "
-      "between them rests on the plausible ranges of h and emissivity");
+      "convection is fitted with a fixed h and with the Ranz-Marshall h of each particle's speed, and the better "
+      "form is kept (convection_model). Fixed-h convection and linearised radiation are both losses proportional to "
+      "T - T_ambient over the exposed surface: their curves differ only through the magnitude, and the ranking "
+      "between them rests on the plausible ranges of h and emissivity. The Ranz-Marshall loss grows with the drum "
+      "speed, so the rpm series separates it from radiation");
   {
     std::ostringstream n;
     n.precision(3);
@@ -943,6 +1022,8 @@ nlohmann::json CandidateJson(const CandidateResult& r, const std::vector<std::st
   j["rmse_shrink_percent"] = r.rmse_shrink_percent;
   j["holdout_shrink_percent"] = r.holdout_shrink_percent;
   j["gap_sigma"] = r.gap_sigma;
+  j["smooth_chi2"] = r.smooth_chi2;
+  j["holdout_smooth_chi2"] = r.holdout_smooth_chi2;
   j["holdout_chi2"] = r.holdout_chi2;
   j["holdout_gap_sigma"] = r.holdout_gap_sigma;
   nlohmann::json params = nlohmann::json::object();
@@ -969,6 +1050,7 @@ nlohmann::json CandidateJson(const CandidateResult& r, const std::vector<std::st
   j["identifiable"] = r.identifiable;
   j["flags"] = r.flags;
   j["evaluations"] = r.evaluations;
+  if (!r.convection_model.empty()) j["convection_model"] = r.convection_model;
   return j;
 }
 
@@ -999,6 +1081,8 @@ nlohmann::json DiagnosisSummary::ToJson() const {
   base["gap_sigma"] = baseline.gap_sigma;
   base["holdout_chi2"] = baseline.holdout_chi2;
   base["holdout_gap_sigma"] = baseline.holdout_gap_sigma;
+  base["smooth_chi2"] = baseline.smooth_chi2;
+  base["holdout_smooth_chi2"] = baseline.holdout_smooth_chi2;
   nlohmann::json hold = nlohmann::json::object();
   for (std::size_t c = 0; c < conditions.size() && c < baseline.holdout_rmse_per_condition.size(); ++c) {
     hold[conditions[c]] = baseline.holdout_rmse_per_condition[c];

@@ -22,27 +22,44 @@ LambdaMode ParseLambdaMode(const std::string& mode) {
 
 std::vector<double> Whiten(const ConditionData& d, const std::vector<double>& r) {
   const std::size_t n = r.size();
-  const bool white = d.white_sigma_K.size() == n && d.gain_variance > 0.0;
+  const bool structured =
+      d.white_sigma_K.size() == n && (d.gain_variance > 0.0 || d.offset_variance > 0.0);
   std::vector<double> z(n);
-  if (!white) {
+  if (!structured) {
     for (std::size_t k = 0; k < n; ++k) z[k] = r[k] / d.sigma_K[k];
     return z;
   }
-  // Σ = D + s² v vᵀ: Σ⁻¹ = D^-½ (I - β q qᵀ) D^-½ with q̃ = D^-½ v, q = q̃/|q̃|,
-  // β = s²|q̃|²/(1 + s²|q̃|²); W = (I - γ q qᵀ) D^-½ with (1 - γ)² = 1 - β.
-  std::vector<double> q(n);
-  double qq = 0.0, qz = 0.0;
+  // With D = diag(white_sigma²) and A = D^-½ [√g y, √o u], D^-½ Σ D^-½ = I + A Aᵀ. Its
+  // eigenvectors outside span(A) have eigenvalue 1; inside, p_i = A e_i/√λ_i with AᵀA = E Λ Eᵀ
+  // (2×2), eigenvalue 1 + λ_i. The symmetric W = (I + Σ_i ((1 + λ_i)^-½ − 1) p_i p_iᵀ) D^-½
+  // then has WᵀW = Σ⁻¹, at O(n) per call.
+  std::vector<double> a0(n), a1(n);
+  const double sg = std::sqrt(d.gain_variance), so = std::sqrt(d.offset_variance);
   for (std::size_t k = 0; k < n; ++k) {
     z[k] = r[k] / d.white_sigma_K[k];
-    q[k] = d.rise_K[k] / d.white_sigma_K[k];
-    qq += q[k] * q[k];
+    a0[k] = sg * d.rise_K[k] / d.white_sigma_K[k];
+    a1[k] = (d.condition.time_s[k] > 0.0 ? so : 0.0) / d.white_sigma_K[k];
   }
-  if (!(qq > 0.0)) return z;
-  const double beta = d.gain_variance * qq / (1.0 + d.gain_variance * qq);
-  const double gamma = 1.0 - std::sqrt(1.0 - beta);
-  for (std::size_t k = 0; k < n; ++k) qz += q[k] * z[k];
-  for (std::size_t k = 0; k < n; ++k) z[k] -= gamma * q[k] * qz / qq;
-  return z;
+  double g00 = 0.0, g01 = 0.0, g11 = 0.0;
+  for (std::size_t k = 0; k < n; ++k) g00 += a0[k] * a0[k], g01 += a0[k] * a1[k], g11 += a1[k] * a1[k];
+  // Eigen-decomposition of the symmetric 2×2 Gram matrix.
+  const double mean = 0.5 * (g00 + g11), diff = 0.5 * (g00 - g11);
+  const double radius = std::hypot(diff, g01);
+  const double lambdas[2] = {mean + radius, mean - radius};
+  // Eigenvector of the larger eigenvalue at angle phi; the other is orthogonal to it.
+  const double phi = 0.5 * std::atan2(2.0 * g01, g00 - g11);
+  const double e[2][2] = {{std::cos(phi), std::sin(phi)}, {-std::sin(phi), std::cos(phi)}};
+  const double scale = std::max(g00, g11);
+  std::vector<double> zp = z;
+  for (int i = 0; i < 2; ++i) {
+    if (!(lambdas[i] > 1e-12 * scale) || !(lambdas[i] > 0.0)) continue;
+    const double norm = std::sqrt(lambdas[i]);
+    double pz = 0.0;
+    for (std::size_t k = 0; k < n; ++k) pz += (e[i][0] * a0[k] + e[i][1] * a1[k]) / norm * z[k];
+    const double f = (1.0 / std::sqrt(1.0 + lambdas[i]) - 1.0) * pz;
+    for (std::size_t k = 0; k < n; ++k) zp[k] += f * (e[i][0] * a0[k] + e[i][1] * a1[k]) / norm;
+  }
+  return zp;
 }
 
 double OptimalLambda(const std::vector<const ConditionData*>& data,

@@ -154,5 +154,26 @@ TEST(CalibrationDiagnose, PairIsDiagnosedAsThePair) {
   EXPECT_LT(pair.aicc, Find(s, "wall_heating").aicc - 10.0);
 }
 
+// Ranz-Marshall convection grows with the particles' speed, so unlike fixed-h convection its
+// curves are not radiation's: the rpm series tells them apart, and the fitted form is reported.
+TEST(CalibrationDiagnose, SpeedDependentConvectionIsFoundInItsFormAndToldFromRadiation) {
+  solver::EffectsConfig truth;
+  SetEffectParameter(truth, "convection.exposed_fraction", 0.3);
+  ASSERT_EQ(truth.convection.model, "ranz_marshall");
+  const DiagnosisSummary s = DiagnoseTwin(truth, 2, 0.5);
+  EXPECT_EQ(s.verdict, "convection") << s.verdict_reason;
+  const CandidateResult& c = Find(s, "convection");
+  EXPECT_EQ(c.convection_model, "ranz_marshall");
+  ASSERT_EQ(c.params.size(), 1u);
+  EXPECT_EQ(c.params[0].key, "convection.exposed_fraction");
+  EXPECT_LT(c.params[0].lower_2sigma, 0.3);
+  EXPECT_GT(c.params[0].upper_2sigma, 0.3);
+  EXPECT_GT(c.shrink_percent, 80.0);
+  // Radiation cannot follow the speed dependence: a clearly worse fit, not "the same curves".
+  EXPECT_GT(Find(s, "radiation").chi2, c.chi2 + 10.0);
+  EXPECT_EQ(s.verdict_reason.find("radiation gives the same curves"), std::string::npos) << s.verdict_reason;
+  EXPECT_EQ(s.ToJson()["ranking"][0]["convection_model"], "ranz_marshall");
+}
+
 }  // namespace
 }  // namespace drumlab::calibration

@@ -1,6 +1,7 @@
 #include <cmath>
 #include <random>
 
+#include <Eigen/Dense>
 #include <gtest/gtest.h>
 
 #include "drumlab/calibration/calibrate.h"
@@ -108,6 +109,56 @@ TEST(CalibrationLambda, HaltonDesignIsSeededAndSpaceFilling) {
     }
     EXPECT_NEAR(low, 32, 2) << "dimension " << d;  // a low-discrepancy design halves evenly
   }
+}
+
+// The whitening's χ² equals rᵀ Σ⁻¹ r with Σ built densely from its three parts.
+TEST(CalibrationWhiten, EqualsTheDenseInverseOfTheCovariance) {
+  ConditionData d;
+  d.condition.time_s = {0, 60, 300, 600, 900, 1200, 1500, 1800};
+  d.rise_K = {0.0, 0.1, 0.4, 0.7, 0.9, 1.1, 1.2, 1.3};
+  d.white_sigma_K = {0.02, 0.03, 0.025, 0.03, 0.035, 0.03, 0.04, 0.03};
+  d.sigma_K = d.white_sigma_K;
+  const std::vector<double> r = {0.0, 0.02, -0.05, 0.03, 0.01, -0.02, 0.04, -0.01};
+  const int n = static_cast<int>(r.size());
+  for (auto [gain, offset] : {std::pair{4e-4, 0.0}, std::pair{0.0, 3e-4}, std::pair{4e-4, 3e-4}, std::pair{1e-2, 1e-5}}) {
+    d.gain_variance = gain;
+    d.offset_variance = offset;
+    Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(n, n);
+    Eigen::VectorXd u(n), y(n), rv(n);
+    for (int k = 0; k < n; ++k) {
+      cov(k, k) = d.white_sigma_K[k] * d.white_sigma_K[k];
+      u(k) = d.condition.time_s[k] > 0.0 ? 1.0 : 0.0;
+      y(k) = d.rise_K[k];
+      rv(k) = r[k];
+    }
+    cov += gain * y * y.transpose() + offset * u * u.transpose();
+    const double dense = rv.dot(cov.ldlt().solve(rv));
+    double chi2 = 0.0;
+    for (double z : Whiten(d, r)) chi2 += z * z;
+    EXPECT_NEAR(chi2, dense, 1e-9 * dense) << "gain " << gain << " offset " << offset;
+  }
+}
+
+// A rise is the difference to its repeat's first reading: the constant part of the measured
+// variance is split into that reading's noise (common to the whole curve) and each reading's own.
+TEST(CalibrationWhiten, ReferencedRiseSplitsTheConstantVarianceIntoOffsetAndWhite) {
+  ExperimentCurve c;
+  c.condition = "rpm35_n600";
+  c.repeats = 5;
+  c.time_s = {0, 300, 600, 900};
+  c.temperature_rise_K = {0.0, 0.3, 0.5, 0.6};
+  c.std_K = {0.0, 0.05, 0.05, 0.05};  // no gain part: the variance is constant
+  TargetsSpec t;
+  const ConditionData d = MakeConditionData(c, t);
+  EXPECT_NEAR(d.gain_variance, 0.0, 1e-12);
+  EXPECT_NEAR(d.offset_variance, 0.5 * 0.05 * 0.05 / 5.0, 1e-9);
+  EXPECT_NEAR(d.white_sigma_K[1], std::sqrt(0.5 * 0.05 * 0.05 / 5.0 + t.std_floor_K * t.std_floor_K), 1e-9);
+  // A curve without its reference reading has no known common offset.
+  ExperimentCurve late = c;
+  late.time_s = {300, 600, 900};
+  late.temperature_rise_K = {0.3, 0.5, 0.6};
+  late.std_K = {0.05, 0.05, 0.05};
+  EXPECT_EQ(MakeConditionData(late, t).offset_variance, 0.0);
 }
 
 }  // namespace

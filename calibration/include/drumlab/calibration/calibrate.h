@@ -31,8 +31,9 @@ struct LambdaOptions {
   double upper = 1.0;
 };
 
-// Whitened residual W r with WᵀW = Σ⁻¹, Σ = diag(white_sigma²) + gain_variance · y yᵀ (y the
-// measured rise; Sherman–Morrison). With no gain part this is r/σ. χ² = |W r|².
+// Whitened residual W r with WᵀW = Σ⁻¹, Σ = diag(white_sigma²) + gain_variance · y yᵀ +
+// offset_variance · u uᵀ (y the measured rise, u = 1 after t = 0; ConditionData). With neither
+// correlated part this is r/σ. χ² = |W r|².
 std::vector<double> Whiten(const ConditionData& data, const std::vector<double>& r);
 
 // Generalised least-squares λ for y ≈ offset + λ·unit (covariance of Whiten), clamped to [lower, upper]

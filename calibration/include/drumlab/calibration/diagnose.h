@@ -25,7 +25,8 @@
 namespace drumlab::calibration {
 
 // The candidate effects and their fitted parameters (keys under effects.<name>).
-//   convection     h_W_m2K                         (fixed h on the exposed surface)
+//   convection     h_W_m2K                         (fixed h on the exposed surface), or
+//                  exposed_fraction                (Ranz-Marshall h from each particle's speed)
 //   wall_heating   heat_capacity_J_K, loss_W_K     (walls as a lumped capacity)
 //   radiation      emissivity                      (linearised exchange with the surroundings)
 //   ambient_drift  K_per_h                         (room warming)
@@ -66,6 +67,10 @@ struct FittedEffectParameter {
 
 struct CandidateResult {
   std::string effect;  // "convection" or "convection+wall_heating"
+  // The form convection was fitted in, the better of "fixed" (h, key convection.h_W_m2K) and
+  // "ranz_marshall" (h from each particle's speed, key convection.exposed_fraction); empty when
+  // the candidate has no convection.
+  std::string convection_model;
   std::vector<FittedEffectParameter> params;
   double lambda = 0.0;     // shared λ refitted with the effect
   double lambda_std = 0.0;
@@ -81,7 +86,11 @@ struct CandidateResult {
   double holdout_rmse_K = 0.0;  // leave one condition out
   std::vector<double> holdout_rmse_per_condition;
   double holdout_chi2 = 0.0;  // whitened χ² of the held-out predictions
-  // Gap = √max(0, χ² − noise floor) in units of σ, floor n − k fitted (n held out); shrink = the
+  // The part of χ² in the smooth time shapes τ, τ², τ³ of each condition (m = 3 per condition):
+  // where a systematic gap lies, with a noise floor that scatters by √(2m) instead of √(2n).
+  double smooth_chi2 = 0.0;
+  double holdout_smooth_chi2 = 0.0;
+  // Gap = √max(0, smooth χ² − floor) in units of σ, floor m − k fitted (m held out); shrink = the
   // share of the baseline's gap removed.
   double gap_sigma = 0.0;
   double holdout_gap_sigma = 0.0;
@@ -139,7 +148,8 @@ struct DiagnosisSummary {
 void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& problem,
               DiagnosisSummary* summary);
 
-// Sets effects.<key> ("convection.h_W_m2K", ...) and enables the effect.
+// Sets effects.<key> ("convection.h_W_m2K", ...) and enables the effect; a convection key also
+// sets the form it belongs to (h_W_m2K: fixed, exposed_fraction: ranz_marshall).
 void SetEffectParameter(solver::EffectsConfig& effects, const std::string& key, double value);
 
 }  // namespace drumlab::calibration

@@ -213,12 +213,18 @@ struct ConditionData {
   Condition condition;
   std::vector<double> rise_K;   // measured mean rise at condition.time_s
   std::vector<double> sigma_K;  // its uncertainty (std/sqrt(n) ⊕ floor), the diagonal
-  // Repeat-to-repeat spread is mostly a per-repeat factor on the whole curve (contact, ROI,
-  // packing), so the errors of the mean curve are correlated in time. The measured std is split
-  // as std² = s_g² rise² + s_w² (least squares over the readings); the mean curve's covariance is
-  // then diag(white_sigma_K²) + gain_variance · rise riseᵀ (gain_variance = s_g²/n).
+  // The errors of the mean curve are correlated in time, in two ways. Repeat-to-repeat spread is
+  // mostly a per-repeat factor on the whole curve (contact, ROI, packing). And a rise is the
+  // difference to the first reading of its repeat, so that reading's noise is common to every
+  // later reading. The measured std is split as std² = s_g² rise² + s_c² (least squares over the
+  // readings); when the curve starts with its reference reading (t = 0, rise 0, std 0), the
+  // constant part is half the reference's noise and half each reading's own (the same camera
+  // reads both): s_o² = s_w² = s_c²/2. The mean curve's covariance is then
+  // diag(white_sigma_K²) + gain_variance · rise riseᵀ + offset_variance · u uᵀ, u = 1 after t = 0
+  // (gain_variance = s_g²/n, offset_variance = s_o²/n).
   std::vector<double> white_sigma_K;
   double gain_variance = 0.0;
+  double offset_variance = 0.0;
   std::vector<Observable> observables;
   ExperimentCurve curve;        // as read
 };
