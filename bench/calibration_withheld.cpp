@@ -7,7 +7,8 @@
 // (tests/calibration/paper_mechanics.h), so the benchmark runs in minutes.
 //
 // Score per case: right verdict (right effect ranked first; `none` for the null and camera-gain
-// cases), its parameters within their 2σ profile-likelihood interval, gap shrunk ≥ 80 % (the diagnosis' own `shrink_percent`).
+// cases), its parameters within their 2σ profile-likelihood interval, gap shrunk ≥ 80 % (the
+// diagnosis' own `shrink_percent`).
 // The "true" shrink beside it uses the noise-free truth curves, which the diagnosis never sees.
 //
 //   calibration_withheld_bench [seeds] [markdown_out] [json_dir|-] [reading_interval_s]
@@ -87,9 +88,13 @@ int main(int argc, char** argv) {
       {"ambient_drift 1 K/h", "ambient_drift", {{"ambient_drift.K_per_h", 1.0}}},
       {"camera_gain 1.1", "none", {{"camera_gain.factor", 1.1}}},
       {"convection RM f=0.2 + wall_heating C=800 G=0.3", "convection+wall_heating",
-       {{"convection.exposed_fraction", 0.2}, {"wall_heating.heat_capacity_J_K", 800.0}, {"wall_heating.loss_W_K", 0.3}}},
+       {{"convection.exposed_fraction", 0.2},
+        {"wall_heating.heat_capacity_J_K", 800.0},
+        {"wall_heating.loss_W_K", 0.3}}},
       {"convection RM f=0.2 + wall_heating C=400 G=0.1", "convection+wall_heating",
-       {{"convection.exposed_fraction", 0.2}, {"wall_heating.heat_capacity_J_K", 400.0}, {"wall_heating.loss_W_K", 0.1}}},
+       {{"convection.exposed_fraction", 0.2},
+        {"wall_heating.heat_capacity_J_K", 400.0},
+        {"wall_heating.loss_W_K", 0.1}}},
       {"convection RM f=0.2 + ambient_drift 1 K/h", "convection+ambient_drift",
        {{"convection.exposed_fraction", 0.2}, {"ambient_drift.K_per_h", 1.0}}},
   };

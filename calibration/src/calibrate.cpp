@@ -33,6 +33,19 @@ namespace {
 
 constexpr const char* kLogVersion = "drumlab-calibration-log-1";
 
+// Correlation matrix of an n×n covariance given as cov(i, j); 1 on the diagonal of a zero variance.
+template <class Covariance>
+std::vector<std::vector<double>> CorrelationOf(std::size_t n, const Covariance& cov) {
+  std::vector<std::vector<double>> r(n, std::vector<double>(n, 0.0));
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      const double d = std::sqrt(std::max(0.0, cov(i, i)) * std::max(0.0, cov(j, j)));
+      r[i][j] = d > 0.0 ? cov(i, j) / d : (i == j ? 1.0 : 0.0);
+    }
+  }
+  return r;
+}
+
 nlohmann::json ResponseToJson(const ConditionResponse& r) {
   nlohmann::json j;
   j["offset_K"] = r.offset_K;
@@ -523,14 +536,8 @@ void ComputeUncertainty(const Options& options, const Problem& problem, Evaluato
     if (shared) u.value.push_back(lambda[0]);
     for (std::size_t c = 0; !shared && c < nc; ++c) u.value.push_back(lambda[c]);
   }
-  u.correlation.assign(q, std::vector<double>(q, 0.0));
   for (std::size_t i = 0; i < q; ++i) u.std_jacobian.push_back(std::sqrt(std::max(0.0, cov(i, i))));
-  for (std::size_t i = 0; i < q; ++i) {
-    for (std::size_t j = 0; j < q; ++j) {
-      const double d = u.std_jacobian[i] * u.std_jacobian[j];
-      u.correlation[i][j] = d > 0.0 ? cov(i, j) / d : (i == j ? 1.0 : 0.0);
-    }
-  }
+  u.correlation = CorrelationOf(q, [&](std::size_t i, std::size_t j) { return cov(i, j); });
   // The profile from every evaluation so far (screen, searches, the Jacobian's points).
   std::vector<EvaluationRecord> records;
   for (const auto& e : evaluator.All()) records.push_back(e->record);
@@ -538,13 +545,8 @@ void ComputeUncertainty(const Options& options, const Problem& problem, Evaluato
   u.profile_points = profile.points;
   u.profile_flat = profile.flat;
   u.std_profile = profile.std;
-  u.profile_correlation.assign(p, std::vector<double>(p, 0.0));
-  for (std::size_t i = 0; i < p; ++i) {
-    for (std::size_t j = 0; j < p; ++j) {
-      const double d = std::sqrt(profile.covariance[i][i] * profile.covariance[j][j]);
-      u.profile_correlation[i][j] = d > 0.0 ? profile.covariance[i][j] / d : (i == j ? 1.0 : 0.0);
-    }
-  }
+  u.profile_correlation =
+      CorrelationOf(p, [&](std::size_t i, std::size_t j) { return profile.covariance[i][j]; });
   // λ by the delta method: its error with θ fixed (the analytic λ column) plus the spread of the
   // closed-form λ*(θ) over the profile's θ covariance (job-unit std, surface correlation).
   for (std::size_t l = 0; l < nl; ++l) {

@@ -17,6 +17,7 @@
 #include "drumlab/core/files.h"
 #include "drumlab/solver/dem.h"
 #include "hash.h"
+#include "internal.h"
 
 namespace drumlab::calibration {
 
@@ -44,6 +45,14 @@ std::pair<double, double> WindowMeanAndError(std::vector<double> x) {
   return {mean, error};
 }
 
+// The config with its thermal and effects sections at their defaults: what the stored mechanics
+// depend on (the hash of a packing or a window).
+solver::SimulationConfig MechanicsOnly(solver::SimulationConfig c) {
+  c.thermal = solver::ThermalConfig{};
+  c.effects = solver::EffectsConfig{};
+  return c;
+}
+
 }  // namespace
 
 DemMechanicsSource::DemMechanicsSource(std::filesystem::path store_dir, int threads_per_run)
@@ -57,11 +66,9 @@ DemMechanicsSource::DemMechanicsSource(std::filesystem::path store_dir, int thre
       packing_(std::move(packing)) {}
 
 std::filesystem::path DemMechanicsSource::SettledPacking(const solver::SimulationConfig& config) {
-  solver::SimulationConfig c = packing_;
+  solver::SimulationConfig c = MechanicsOnly(packing_);
   c.particles.count = config.particles.count;
   c.drum.rpm = 0.0;  // the drum is still while the bed settles
-  c.thermal = solver::ThermalConfig{};
-  c.effects = solver::EffectsConfig{};
   c.run.threads = threads_per_run_;
   c.run.time_step_s = config.run.time_step_s;
   Fnv1a h;
@@ -90,9 +97,7 @@ std::filesystem::path DemMechanicsSource::StorePath(const solver::SimulationConf
   // Everything that changes the mechanics or the window: the effective config without the
   // thermal and effects sections, which the stored window does not depend on (except the
   // window timing, hashed explicitly).
-  solver::SimulationConfig c = config;
-  c.thermal = solver::ThermalConfig{};
-  c.effects = solver::EffectsConfig{};
+  solver::SimulationConfig c = MechanicsOnly(config);
   c.run.threads = 1;
   Fnv1a h;
   h.Add(solver::ToToml(c));
@@ -147,10 +152,7 @@ StoredMechanics DemMechanicsSource::Get(const solver::SimulationConfig& config_i
       [&recorder, &series, &sim](const solver::ContactFrame& f) {
         recorder.Add(f);
         const solver::FlowObservables o = sim.Observables();
-        series["dynamic_angle_deg"].push_back(o.dynamic_angle_of_repose_deg);
-        series["fraction_in_flight"].push_back(o.fraction_in_flight);
-        series["centre_of_mass_angle_deg"].push_back(o.centre_of_mass_angle_deg);
-        series["surface_curvature_deg"].push_back(o.surface_curvature_deg);
+        for (const FlowObservableField& field : FlowObservableFields()) series[field.name].push_back(o.*field.member);
       },
       sample);
   sim.Advance(config.thermal.window_length_s);

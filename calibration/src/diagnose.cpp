@@ -368,7 +368,9 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
   Fitter::Fit fit;
   int evaluations = 0;
   double other_form_chi2 = std::numeric_limits<double>::infinity();
-  for (const char* form : convective ? std::vector<const char*>{"fixed", "ranz_marshall"} : std::vector<const char*>{""}) {
+  const std::vector<std::string> forms =
+      convective ? std::vector<std::string>{"fixed", "ranz_marshall"} : std::vector<std::string>{""};
+  for (const std::string& form : forms) {
     std::vector<ParamSpec> trial;
     for (const std::string& part : parts) {
       for (const ParamSpec& s : SpecsOf(part, form)) trial.push_back(s);

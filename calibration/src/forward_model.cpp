@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "hash.h"
+#include "internal.h"
 
 namespace drumlab::calibration {
 
@@ -29,9 +30,21 @@ std::string MechanicalParameters::ToString() const {
   return out.str();
 }
 
+const std::vector<FlowObservableField>& FlowObservableFields() {
+  static const std::vector<FlowObservableField> fields = {
+      {"dynamic_angle_deg", &solver::FlowObservables::dynamic_angle_of_repose_deg},
+      {"fraction_in_flight", &solver::FlowObservables::fraction_in_flight},
+      {"centre_of_mass_angle_deg", &solver::FlowObservables::centre_of_mass_angle_deg},
+      {"surface_curvature_deg", &solver::FlowObservables::surface_curvature_deg}};
+  return fields;
+}
+
 const std::vector<std::string>& FlowObservableNames() {
-  static const std::vector<std::string> names = {"dynamic_angle_deg", "fraction_in_flight",
-                                                 "centre_of_mass_angle_deg", "surface_curvature_deg"};
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n;
+    for (const FlowObservableField& f : FlowObservableFields()) n.emplace_back(f.name);
+    return n;
+  }();
   return names;
 }
 

@@ -50,6 +50,16 @@ TEST(CalibrationDiagnose, NullCaseGivesNoVerdict) {
   EXPECT_EQ(s.ranking.size(), 5u + 6u);  // five alone, six pairs without the camera gain
 }
 
+// The gap is measured in 3 smooth time shapes per condition: on data the baseline model made,
+// their χ² must average its noise floor (15 shapes − λ = 14). Counting the reference reading's
+// common offset as white noise read about 26 here.
+TEST(CalibrationDiagnose, SmoothChi2OfARightModelAveragesItsNoiseFloor) {
+  double sum = 0.0;
+  const int seeds = 6;
+  for (int seed = 1; seed <= seeds; ++seed) sum += DiagnoseTwin({}, seed).baseline.smooth_chi2;
+  EXPECT_NEAR(sum / seeds, 14.0, 6.0);  // 3σ of a mean of six χ²(14)
+}
+
 TEST(CalibrationDiagnose, WithheldConvectionIsFoundAndTheGapShrinks) {
   solver::EffectsConfig truth;
   truth.convection.enabled = true;

@@ -120,7 +120,8 @@ TEST(CalibrationWhiten, EqualsTheDenseInverseOfTheCovariance) {
   d.sigma_K = d.white_sigma_K;
   const std::vector<double> r = {0.0, 0.02, -0.05, 0.03, 0.01, -0.02, 0.04, -0.01};
   const int n = static_cast<int>(r.size());
-  for (auto [gain, offset] : {std::pair{4e-4, 0.0}, std::pair{0.0, 3e-4}, std::pair{4e-4, 3e-4}, std::pair{1e-2, 1e-5}}) {
+  const std::pair<double, double> parts[] = {{4e-4, 0.0}, {0.0, 3e-4}, {4e-4, 3e-4}, {1e-2, 1e-5}};
+  for (auto [gain, offset] : parts) {
     d.gain_variance = gain;
     d.offset_variance = offset;
     Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(n, n);
