@@ -268,9 +268,10 @@ namespace {
 constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
                              1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
-// Appends the digits at p to `mantissa` (stops at the line's terminator). Byte by byte on purpose: the branch predictor learns an
-// export's fixed digit counts, so the scan runs ahead without waiting for each load (a word-wise
-// scan makes every field's end depend on a load and was slower).
+// Appends the digits at p to `mantissa` (stops at the line's terminator). Byte by byte on
+// purpose: the branch predictor learns an export's fixed digit counts, so the scan runs ahead
+// without waiting for each load (a word-wise scan makes every field's end depend on a load and
+// was slower).
 struct Digits {
   const char* end;
   std::uint64_t mantissa;
