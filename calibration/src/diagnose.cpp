@@ -39,7 +39,7 @@ struct ParamSpec {
   double plausible_lo, plausible_hi;
 };
 
-// Convection has two forms (see ConvectionForms): fixed h, or Ranz-Marshall (h from each
+// Convection has two forms (Evaluate fits both): fixed h, or Ranz-Marshall (h from each
 // particle's speed, Nu = 2 + 0.6 Re^½ Pr^⅓), whose free number is the exposed share of the
 // surface; that share is searched past 1 for the same reason as the emissivity.
 std::vector<ParamSpec> SpecsOf(const std::string& effect, const std::string& convection_model) {
