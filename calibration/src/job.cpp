@@ -112,13 +112,13 @@ ConditionData MakeConditionData(const ExperimentCurve& curve, const TargetsSpec&
   }
   const double n = targets.standard_error ? std::max(1, curve.repeats) : 1;
   data.gain_variance = gain2 / n;
-  // A curve that starts at its reference reading (rise and std zero at t = 0): the constant part
-  // of the variance is half common offset, half per reading (ConditionData).
+  // A curve that starts at its reference reading (rise and std zero at t = 0): part of the
+  // constant variance is that reading's noise, common to the whole curve (ConditionData).
   const bool referenced = !curve.time_s.empty() && curve.time_s[0] <= 0.0 && !curve.std_K.empty() &&
                           curve.std_K[0] == 0.0 && curve.temperature_rise_K[0] == 0.0;
   if (referenced) {
-    data.offset_variance = 0.5 * white2 / n;
-    white2 *= 0.5;
+    data.offset_variance = targets.reference_noise_share * white2 / n;
+    white2 *= 1.0 - targets.reference_noise_share;
   }
   for (std::size_t k = 0; k < curve.time_s.size(); ++k) {
     data.white_sigma_K.push_back(std::sqrt(white2 / n + floor * floor));

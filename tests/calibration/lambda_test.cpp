@@ -154,6 +154,12 @@ TEST(CalibrationWhiten, ReferencedRiseSplitsTheConstantVarianceIntoOffsetAndWhit
   EXPECT_NEAR(d.gain_variance, 0.0, 1e-12);
   EXPECT_NEAR(d.offset_variance, 0.5 * 0.05 * 0.05 / 5.0, 1e-9);
   EXPECT_NEAR(d.white_sigma_K[1], std::sqrt(0.5 * 0.05 * 0.05 / 5.0 + t.std_floor_K * t.std_floor_K), 1e-9);
+  // A reference known exactly (averaged over many frames, say) leaves only white noise.
+  TargetsSpec exact = t;
+  exact.reference_noise_share = 0.0;
+  EXPECT_EQ(MakeConditionData(c, exact).offset_variance, 0.0);
+  const double all_white = std::sqrt(0.05 * 0.05 / 5.0 + t.std_floor_K * t.std_floor_K);
+  EXPECT_NEAR(MakeConditionData(c, exact).white_sigma_K[1], all_white, 1e-9);
   // A curve without its reference reading has no known common offset.
   ExperimentCurve late = c;
   late.time_s = {300, 600, 900};

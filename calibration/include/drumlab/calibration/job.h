@@ -105,11 +105,18 @@ struct LambdaSpec {
 struct TargetsSpec {
   double std_floor_K = 0.02;    // added in quadrature: camera / digitising floor
   bool standard_error = true;   // weight the mean curve by std/sqrt(repeats)
+  // Share of the time-constant variance that is the reference reading's noise, common to every
+  // reading of a repeat (ConditionData): 0.5 when the rise is taken against one reading like any
+  // other (the import does this), less when the reference is an average of many frames.
+  double reference_noise_share = 0.5;
   double observable_weight = 1.0;
   template <class V>
   void Visit(V& v) {
     v.Field("std_floor_K", std_floor_K, "uncertainty floor added in quadrature [K]", config::Positive());
     v.Field("standard_error", standard_error, "use std/sqrt(repeats) for the mean curve");
+    v.Field("reference_noise_share", reference_noise_share,
+            "share of the constant variance common to a repeat's readings (its reference reading)",
+            config::InRange(0.0, 1.0));
     v.Field("observable_weight", observable_weight, "weight of the flow observables",
             config::NonNegative());
   }
@@ -218,8 +225,9 @@ struct ConditionData {
   // difference to the first reading of its repeat, so that reading's noise is common to every
   // later reading. The measured std is split as std² = s_g² rise² + s_c² (least squares over the
   // readings); when the curve starts with its reference reading (t = 0, rise 0, std 0), the
-  // constant part is half the reference's noise and half each reading's own (the same camera
-  // reads both): s_o² = s_w² = s_c²/2. The mean curve's covariance is then
+  // constant part is the reference's noise and each reading's own: s_o² = share · s_c²,
+  // s_w² = (1 − share) · s_c² (targets.reference_noise_share, 0.5: the same camera reads both).
+  // The mean curve's covariance is then
   // diag(white_sigma_K²) + gain_variance · rise riseᵀ + offset_variance · u uᵀ, u = 1 after t = 0
   // (gain_variance = s_g²/n, offset_variance = s_o²/n).
   std::vector<double> white_sigma_K;
