@@ -192,29 +192,47 @@ std::vector<std::size_t> NearestFrames(const std::vector<double>& frame_times_s,
   return out;
 }
 
-std::vector<FrameResult> SampleAtTimes(const std::vector<FrameResult>& frames, const std::vector<double>& times,
-                                       double tolerance_s) {
-  std::vector<double> frame_times;
-  frame_times.reserve(frames.size());
-  for (const FrameResult& f : frames) frame_times.push_back(f.time_s);
+namespace {
+
+// frames[at[k]], relabelled with the requested time times[k] (its `frame` still says which).
+std::vector<FrameResult> PickAtTimes(const std::vector<FrameResult>& frames, const std::vector<std::size_t>& at,
+                                     const std::vector<double>& times) {
   std::vector<FrameResult> out;
   out.reserve(times.size());
-  const std::vector<std::size_t> nearest = NearestFrames(frame_times, times, tolerance_s);
   for (std::size_t k = 0; k < times.size(); ++k) {
-    FrameResult r = frames[nearest[k]];
+    FrameResult r = frames[at[k]];
     r.time_s = times[k];
     out.push_back(std::move(r));
   }
   return out;
 }
 
+}  // namespace
+
+std::vector<FrameResult> SampleAtTimes(const std::vector<FrameResult>& frames, const std::vector<double>& times,
+                                       double tolerance_s) {
+  std::vector<double> frame_times;
+  frame_times.reserve(frames.size());
+  for (const FrameResult& f : frames) frame_times.push_back(f.time_s);
+  return PickAtTimes(frames, NearestFrames(frame_times, times, tolerance_s), times);
+}
+
 std::vector<FrameResult> ImportAtTimes(const Recording& recording, const ImportOptions& options,
                                        const std::vector<double>& times_s, double tolerance_s) {
+  const std::vector<std::size_t> nearest = NearestFrames(recording.times_s(), times_s, tolerance_s);
   ImportOptions only = options;
-  only.frames = NearestFrames(recording.times_s(), times_s, tolerance_s);
+  only.frames = nearest;
   std::sort(only.frames.begin(), only.frames.end());
   only.frames.erase(std::unique(only.frames.begin(), only.frames.end()), only.frames.end());
-  return SampleAtTimes(ImportRecording(recording, only), times_s, tolerance_s);
+  const std::vector<FrameResult> imported = ImportRecording(recording, only);
+  // Where each reading's frame sits among the imported ones (the nearest search is not repeated).
+  std::vector<std::size_t> at;
+  at.reserve(nearest.size());
+  for (std::size_t i : nearest) {
+    at.push_back(static_cast<std::size_t>(std::lower_bound(only.frames.begin(), only.frames.end(), i) -
+                                          only.frames.begin()));
+  }
+  return PickAtTimes(imported, at, times_s);
 }
 
 ExperimentCurve BuildCurve(const std::vector<std::vector<FrameResult>>& reps, const std::string& condition, double rpm,
