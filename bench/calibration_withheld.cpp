@@ -11,11 +11,14 @@
 // diagnosis' own `shrink_percent`).
 // The "true" shrink beside it uses the noise-free truth curves, which the diagnosis never sees.
 //
-//   calibration_withheld_bench [seeds] [markdown_out] [json_dir|-] [reading_interval_s]
+//   calibration_withheld_bench [seeds] [markdown_out] [json_dir|-] [reading_interval_s] [lambda]
 //
 // reading_interval_s: 300 is the paper's protocol (the ROI mean every five minutes, 7 readings);
 // the camera records continuously, so 60 (31 readings) is what the same recordings give when read
-// every minute.
+// every minute. lambda: the true heat-conversion coefficient. The default 0.5 gives the null case
+// rises of 1.0-3.9 K in 30 minutes, still below the paper's measured "up to 5 °C"; 0.25 (the
+// paper's fitted range, on its DEM's dissipation) gives half of that, and half the signal over the
+// same reading noise.
 #include <unistd.h>
 
 #include <algorithm>
@@ -71,6 +74,8 @@ int main(int argc, char** argv) {
   const std::string md_path = argc > 2 ? argv[2] : "";
   const std::filesystem::path json_dir = argc > 3 && std::string(argv[3]) != "-" ? argv[3] : "";
   const double interval_s = argc > 4 ? std::stod(argv[4]) : 300.0;
+  const double true_lambda = argc > 5 ? std::stod(argv[5]) : 0.5;
+  const double duration_s = 1800.0;  // the paper's 30-minute runs
   // Convection in both forms: fixed h (natural convection, 12-14 W/m²K for ΔT = 1-5 K), and
   // Ranz-Marshall on the particles' speed (h = 19-29 W/m²K from 15 to 55 rpm in the stand-in) on
   // a share f of the surface (calibration notes §7.1).
@@ -117,6 +122,7 @@ int main(int argc, char** argv) {
              "| median shrink % | median true shrink % |\n|---|---|---|---|---|---|---|\n";
   int passed = 0, total = 0;
   double max_wall = 0.0, max_import_error = 0.0, frames_s = 0.0;
+  double min_rise = 1e300, max_rise = 0.0;  // of the null case's truth at the last reading [K]
   for (const Case& c : cases) {
     int case_pass = 0, n_right = 0, n_within = 0, n_shrunk = 0;
     std::vector<double> shrinks, true_shrinks;
@@ -125,9 +131,15 @@ int main(int argc, char** argv) {
       for (const auto& [k, v] : c.truth) SetEffectParameter(fx, k, v);
       SynthSpec spec;
       spec.seed = static_cast<std::uint64_t>(seed);
-      spec.times_s = solver::OutputTimes(1800.0, interval_s);
+      spec.times_s = solver::OutputTimes(duration_s, interval_s);
       std::vector<std::vector<double>> truth_K;
-      const auto curves = SynthesizeCurves(spec, model, {}, fx, 0.25, &truth_K);
+      const auto curves = SynthesizeCurves(spec, model, {}, fx, true_lambda, &truth_K);
+      if (c.truth.empty()) {
+        for (const auto& t : truth_K) {
+          min_rise = std::min(min_rise, t.back());
+          max_rise = std::max(max_rise, t.back());
+        }
+      }
       // Through the camera: every repeat rendered and imported back.
       const auto frames_start = std::chrono::steady_clock::now();
       DiagnosisProblem problem;
@@ -215,8 +227,9 @@ int main(int argc, char** argv) {
     auto median = [](std::vector<double> v) {
       if (v.empty()) return std::string("-");
       std::sort(v.begin(), v.end());
+      const std::size_t h = v.size() / 2;
       std::ostringstream o;
-      o << std::setprecision(3) << v[v.size() / 2];
+      o << std::setprecision(3) << (v.size() % 2 == 1 ? v[h] : 0.5 * (v[h - 1] + v[h]));
       return o.str();
     };
     const bool none = c.expected == "none";
@@ -227,7 +240,9 @@ int main(int argc, char** argv) {
   }
   const double bench_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - bench_start).count();
   std::ostringstream head;
-  head << std::setprecision(3) << "score " << passed << "/" << total << ", slowest diagnosis " << max_wall
+  head << std::setprecision(3) << "score " << passed << "/" << total << " (lambda " << true_lambda
+       << ", readings every " << interval_s << " s, rise of the null case after " << static_cast<int>(duration_s) << " s: " << min_rise
+       << "-" << max_rise << " K), slowest diagnosis " << max_wall
        << " s, frames rendered and imported in " << frames_s << " s (largest |imported - written| mean rise "
        << max_import_error << " K), benchmark " << bench_s << " s\n";
   std::cout << "\n" << head.str() << "\n" << summary.str() << "\n" << table.str();
