@@ -539,7 +539,11 @@ struct DemEngine::Impl {
       }
     }
     const Vec3 trial = ft - (kt * dt) * vt;
-    const double trial2 = Norm2(trial);
+    // Spring plus dashpot: Coulomb bounds the whole tangential force (Kratos rescales both
+    // parts). Checking the spring alone let the dashpot exceed mu F_n many times over at the
+    // first touch of a fast-slipping contact, where the spring is still small.
+    const Vec3 damped = trial - ct * vt;
+    const double damped2 = Norm2(damped);
     double mu, mu_slide;
     if (friction_decay_ <= 0.0) {
       // Stick/slip: mu_s breaks a sticking contact, mu_k holds while it slides.
@@ -551,16 +555,17 @@ struct DemEngine::Impl {
       mu_slide = mu;
     }
     const double limit = mu * fn;
-    if (trial2 > limit * limit) {
-      // Sliding: the spring is held at the sliding limit (mu_k F_n for stick/slip).
+    if (damped2 > limit * limit) {
+      // Sliding: the whole tangential force is the Coulomb force (mu_k F_n for stick/slip) along
+      // the spring-plus-dashpot trial, and the spring is held there.
       const double flim = mu_slide * fn;
-      const double mag = std::sqrt(trial2);
-      ft = (mag > 0.0 ? flim / mag : 0.0) * trial;
+      const double mag = std::sqrt(damped2);
+      ft = (mag > 0.0 ? flim / mag : 0.0) * damped;
       o.ft = ft;
       h.sliding = 1;
     } else {
       ft = trial;
-      o.ft = trial - ct * vt;  // the tangential dashpot acts while sticking
+      o.ft = damped;  // the tangential dashpot acts while sticking
       o.d_vis += ct * Norm2(vt) * dt;
       h.sliding = 0;
     }

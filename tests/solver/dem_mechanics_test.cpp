@@ -1,5 +1,6 @@
 // Contact-law verification: Chung & Ooi (2011) benchmark tests 1-4 against the values in
-// shared/reference/dem-notes.md section 10.2, plus sliding and rolling-resistance energy checks.
+// shared/reference/dem-notes.md section 10.2, tests 6 and 7 (spinning spheres) against the
+// rigid-body impulse balance, plus sliding and rolling-resistance energy checks.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -200,6 +201,121 @@ TEST(ChungOoi, Test4ObliqueGrossSliding) {
   const Oblique a20 = ObliqueImpact(20.0);
   const double sliding_line = 1.0 - 0.092 * 1.98 / std::tan(20.0 * std::numbers::pi / 180.0);
   EXPECT_GT(a20.tangential_restitution, sliding_line + 0.05);
+}
+
+// Tests 6 and 7 (v_n = 0.2 m/s, R = 0.1 m, mu = 0.4, e = 0.5, aluminium alloy): spinning spheres.
+// Rigid-body impulse balance with Coulomb friction over the whole contact (gross sliding, when
+// the initial slip exceeds the change friction can make, 3.5 mu (1 + e) v_n per sphere): the
+// tangential impulse is mu J_n, so each centre gains mu (1 + e) v_n* sideways and the spin drops
+// by 2.5 mu (1 + e) v_n* / R (v_n* = the normal speed relative to the contact's centre of mass).
+// Below that the contact sticks: only angular momentum conservation and |J_t| <= mu J_n hold.
+constexpr double kSpinR = 0.1, kSpinVn = 0.2, kSpinMu = 0.4, kSpinE = 0.5;
+
+Material AluminiumAlloy() { return Mat(70e9, 0.33, 2700); }
+
+double SphereMass(double r) { return 2700.0 * 4.0 / 3.0 * std::numbers::pi * r * r * r; }
+
+// Test 6: a sphere spinning at omega about z (plane normal +y, no linear tangential velocity):
+// its contact point slips at omega R along +x.
+ImpactResult SpinningOnPlane(double omega) {
+  Material wall = AluminiumAlloy();
+  wall.youngs_modulus_Pa *= 1000.0;
+  DemEngine e(Options({AluminiumAlloy(), wall}, 3e-7, kSpinE, kSpinMu));
+  e.AddWall(Plane(1));
+  e.AddParticle({0, kSpinR + 1e-6, 0}, kSpinR, 0, {0, -kSpinVn, 0}, {0, 0, omega});
+  return RunImpact(e, 20000);
+}
+
+// Coulomb bounds the whole tangential force, dashpot included (Kratos rescales both parts): at
+// the first touch of a sphere spinning at 20 rad/s (slip 2 m/s) the Mindlin spring is still below
+// mu F_n, but a tangential dashpot on 2 m/s alone would push 9 times harder. Step by step the
+// tangential impulse may not exceed mu times the normal one.
+TEST(ContactLaw, CoulombBoundsTheDampedTangentialForce) {
+  Material wall = AluminiumAlloy();
+  wall.youngs_modulus_Pa *= 1000.0;
+  DemEngine e(Options({AluminiumAlloy(), wall}, 3e-7, kSpinE, kSpinMu));
+  e.AddWall(Plane(1));
+  e.AddParticle({0, kSpinR + 1e-6, 0}, kSpinR, 0, {0, -kSpinVn, 0}, {0, 0, 20.0});
+  double worst = 0.0;
+  int steps_in_contact = 0;
+  for (int k = 0; k < 20000 && !(steps_in_contact > 0 && e.Contacts().empty()); ++k) {
+    const Vec3 before = e.state().v[0];
+    e.Step(1);
+    const Vec3 dv = e.state().v[0] - before;
+    if (e.Contacts().empty()) continue;
+    ++steps_in_contact;
+    worst = std::max(worst, std::abs(dv.x) / (kSpinMu * std::abs(dv.y)));
+  }
+  EXPECT_GT(steps_in_contact, 1000);
+  EXPECT_LE(worst, 1.0 + 1e-9);
+}
+
+TEST(ChungOoi, Test6SpinningSphereOnPlane) {
+  const double jt = kSpinMu * (1.0 + kSpinE) * kSpinVn;  // tangential impulse per unit mass in gross sliding
+  for (double omega : {10.0, 20.0}) {  // slip 1 and 2 m/s against the 0.42 m/s friction can take out
+    const ImpactResult r = SpinningOnPlane(omega);
+    std::printf("test 6: omega %.0f: v_t' %+.2f %%, omega' %+.2f %%\n", omega, 100 * (r.v_out.x / -jt - 1),
+                100 * (r.w_out.z / (omega - 2.5 * jt / kSpinR) - 1));
+    EXPECT_NEAR(r.v_out.x / -jt, 1.0, 0.02) << "omega " << omega;
+    EXPECT_NEAR(r.w_out.z / (omega - 2.5 * jt / kSpinR), 1.0, 0.01) << "omega " << omega;
+  }
+  // Sticking (slip 0.2 m/s): angular momentum about the contact point, I omega - m R v_t, is
+  // conserved whatever the tangential law does, and friction takes out less than in sliding.
+  const double omega = 2.0, m = SphereMass(kSpinR), inertia = 0.4 * m * kSpinR * kSpinR;
+  const ImpactResult r = SpinningOnPlane(omega);
+  const double l_out = inertia * r.w_out.z - m * kSpinR * r.v_out.x;
+  EXPECT_NEAR(l_out / (inertia * omega), 1.0, 2e-3);
+  EXPECT_LT(-r.v_out.x, 0.9 * jt);
+  EXPECT_GT(-r.v_out.x, 0.0);
+}
+
+// Test 7: two identical spheres meeting head on along x at +-v_n, both spinning at omega about z,
+// so their surfaces slide past each other at 2 omega R. By symmetry the sideways velocities are
+// opposite and the spins equal; total angular momentum is conserved.
+struct SpinPair {
+  Vec3 v1, v2, w1, w2;
+  double angular_momentum_in, angular_momentum_out;
+};
+SpinPair SpinningPair(double omega) {
+  DemEngine e(Options({AluminiumAlloy()}, 3e-7, kSpinE, kSpinMu));
+  e.AddParticle({-kSpinR - 1e-6, 0, 0}, kSpinR, 0, {kSpinVn, 0, 0}, {0, 0, omega});
+  e.AddParticle({kSpinR + 1e-6, 0, 0}, kSpinR, 0, {-kSpinVn, 0, 0}, {0, 0, omega});
+  const double m = SphereMass(kSpinR), inertia = 0.4 * m * kSpinR * kSpinR;
+  auto angular_momentum = [&] {
+    const auto& s = e.state();
+    double l = 0.0;
+    for (int i = 0; i < 2; ++i) l += inertia * s.w[i].z + m * (s.x[i].x * s.v[i].y - s.x[i].y * s.v[i].x);
+    return l;
+  };
+  SpinPair p;
+  p.angular_momentum_in = angular_momentum();
+  RunImpact(e, 20000);
+  p.angular_momentum_out = angular_momentum();
+  p.v1 = e.state().v[0];
+  p.v2 = e.state().v[1];
+  p.w1 = e.state().w[0];
+  p.w2 = e.state().w[1];
+  return p;
+}
+
+TEST(ChungOoi, Test7TwoSpinningSpheres) {
+  // Gross sliding needs 2 omega R > 7 mu (1 + e) v_n = 0.84 m/s; the centres' normal speed relative
+  // to the pair's centre of mass is v_n itself.
+  const double jt = kSpinMu * (1.0 + kSpinE) * kSpinVn;
+  for (double omega : {10.0, 20.0}) {
+    const SpinPair p = SpinningPair(omega);
+    std::printf("test 7: omega %.0f: v_t' %+.2f %%, omega' %+.2f %%\n", omega, 100 * (p.v1.y / -jt - 1),
+                100 * (p.w1.z / (omega - 2.5 * jt / kSpinR) - 1));
+    EXPECT_NEAR(p.v1.y / -jt, 1.0, 0.02) << "omega " << omega;
+    EXPECT_NEAR(p.w1.z / (omega - 2.5 * jt / kSpinR), 1.0, 0.01) << "omega " << omega;
+    EXPECT_NEAR(p.v1.y + p.v2.y, 0.0, 1e-9);
+    EXPECT_NEAR(p.w1.z - p.w2.z, 0.0, 1e-9);
+    EXPECT_NEAR(-p.v1.x / (kSpinE * kSpinVn), 1.0, 0.02);  // the normal rebound is untouched by the spin
+  }
+  const SpinPair p = SpinningPair(2.0);  // slip 0.4 m/s: the contact sticks
+  EXPECT_NEAR(p.angular_momentum_out / p.angular_momentum_in, 1.0, 1e-6);
+  EXPECT_LT(-p.v1.y, 0.9 * jt);
+  EXPECT_GT(-p.v1.y, 0.0);
 }
 
 // A sphere launched sliding on a plane under gravity: it slides until v = R omega, ending at
