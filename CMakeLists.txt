@@ -20,14 +20,8 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(DrumlabDependencies)
 include(DrumlabFunctions)
 
-# Version and source root are baked into the binaries so every result records them.
-execute_process(COMMAND git describe --always --dirty --tags
-                WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-                OUTPUT_VARIABLE DRUMLAB_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET)
-if(NOT DRUMLAB_GIT_DESCRIBE)
-  set(DRUMLAB_GIT_DESCRIBE "unknown")
-endif()
+# The version is baked into the binaries so every result records it; the git commit is taken at
+# every build (cmake/GitDescribe.cmake, target drumlab_git_describe in core/).
 
 if(DRUMLAB_BUILD_TESTS)
   enable_testing()

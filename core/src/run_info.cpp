@@ -7,8 +7,12 @@
 
 namespace drumlab {
 
+namespace detail {
+extern const char* const kGitDescribe;  // git_describe.cpp, written at build time
+}  // namespace detail
+
 std::string Version() { return DRUMLAB_VERSION; }
-std::string GitDescribe() { return DRUMLAB_GIT_DESCRIBE; }
+std::string GitDescribe() { return detail::kGitDescribe; }
 
 std::string UtcTimestamp() {
   const std::time_t now = std::time(nullptr);
