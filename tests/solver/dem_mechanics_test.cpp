@@ -215,14 +215,19 @@ Material AluminiumAlloy() { return Mat(70e9, 0.33, 2700); }
 
 double SphereMass(double r) { return 2700.0 * 4.0 / 3.0 * std::numbers::pi * r * r * r; }
 
-// Test 6: a sphere spinning at omega about z (plane normal +y, no linear tangential velocity):
-// its contact point slips at omega R along +x.
-ImpactResult SpinningOnPlane(double omega) {
+// Test 6: a sphere spinning at omega about z (plane normal +y, no linear tangential velocity),
+// about to touch the plane: its contact point slips at omega R along +x.
+DemEngine SpinningAbovePlane(double omega) {
   Material wall = AluminiumAlloy();
   wall.youngs_modulus_Pa *= 1000.0;
   DemEngine e(Options({AluminiumAlloy(), wall}, 3e-7, kSpinE, kSpinMu));
   e.AddWall(Plane(1));
   e.AddParticle({0, kSpinR + 1e-6, 0}, kSpinR, 0, {0, -kSpinVn, 0}, {0, 0, omega});
+  return e;
+}
+
+ImpactResult SpinningOnPlane(double omega) {
+  DemEngine e = SpinningAbovePlane(omega);
   return RunImpact(e, 20000);
 }
 
@@ -231,11 +236,7 @@ ImpactResult SpinningOnPlane(double omega) {
 // mu F_n, but a tangential dashpot on 2 m/s alone would push 9 times harder. Step by step the
 // tangential impulse may not exceed mu times the normal one.
 TEST(ContactLaw, CoulombBoundsTheDampedTangentialForce) {
-  Material wall = AluminiumAlloy();
-  wall.youngs_modulus_Pa *= 1000.0;
-  DemEngine e(Options({AluminiumAlloy(), wall}, 3e-7, kSpinE, kSpinMu));
-  e.AddWall(Plane(1));
-  e.AddParticle({0, kSpinR + 1e-6, 0}, kSpinR, 0, {0, -kSpinVn, 0}, {0, 0, 20.0});
+  DemEngine e = SpinningAbovePlane(20.0);
   double worst = 0.0;
   int steps_in_contact = 0;
   for (int k = 0; k < 20000 && !(steps_in_contact > 0 && e.Contacts().empty()); ++k) {
