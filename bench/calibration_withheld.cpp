@@ -241,8 +241,8 @@ int main(int argc, char** argv) {
   const double bench_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - bench_start).count();
   std::ostringstream head;
   head << std::setprecision(3) << "score " << passed << "/" << total << " (lambda " << true_lambda
-       << ", readings every " << interval_s << " s, rise of the null case after " << static_cast<int>(duration_s) << " s: " << min_rise
-       << "-" << max_rise << " K), slowest diagnosis " << max_wall
+       << ", readings every " << interval_s << " s, rise of the null case after " << static_cast<int>(duration_s)
+       << " s: " << min_rise << "-" << max_rise << " K), slowest diagnosis " << max_wall
        << " s, frames rendered and imported in " << frames_s << " s (largest |imported - written| mean rise "
        << max_import_error << " K), benchmark " << bench_s << " s\n";
   std::cout << "\n" << head.str() << "\n" << summary.str() << "\n" << table.str();

@@ -213,8 +213,6 @@ constexpr double kSpinR = 0.1, kSpinVn = 0.2, kSpinMu = 0.4, kSpinE = 0.5;
 
 Material AluminiumAlloy() { return Mat(70e9, 0.33, 2700); }
 
-double SphereMass(double r) { return 2700.0 * 4.0 / 3.0 * std::numbers::pi * r * r * r; }
-
 // Test 6: a sphere spinning at omega about z (plane normal +y, no linear tangential velocity),
 // about to touch the plane: its contact point slips at omega R along +x.
 DemEngine SpinningAbovePlane(double omega) {
@@ -239,11 +237,14 @@ TEST(ContactLaw, CoulombBoundsTheDampedTangentialForce) {
   DemEngine e = SpinningAbovePlane(20.0);
   double worst = 0.0;
   int steps_in_contact = 0;
-  for (int k = 0; k < 20000 && !(steps_in_contact > 0 && e.Contacts().empty()); ++k) {
+  for (int k = 0; k < 20000; ++k) {
     const Vec3 before = e.state().v[0];
     e.Step(1);
     const Vec3 dv = e.state().v[0] - before;
-    if (e.Contacts().empty()) continue;
+    if (e.Contacts().empty()) {
+      if (steps_in_contact > 0) break;  // rebounded
+      continue;
+    }
     ++steps_in_contact;
     worst = std::max(worst, std::abs(dv.x) / (kSpinMu * std::abs(dv.y)));
   }
@@ -262,8 +263,10 @@ TEST(ChungOoi, Test6SpinningSphereOnPlane) {
   }
   // Sticking (slip 0.2 m/s): angular momentum about the contact point, I omega - m R v_t, is
   // conserved whatever the tangential law does, and friction takes out less than in sliding.
-  const double omega = 2.0, m = SphereMass(kSpinR), inertia = 0.4 * m * kSpinR * kSpinR;
-  const ImpactResult r = SpinningOnPlane(omega);
+  const double omega = 2.0;
+  DemEngine e = SpinningAbovePlane(omega);
+  const double m = e.state().mass[0], inertia = e.state().inertia[0];
+  const ImpactResult r = RunImpact(e, 20000);
   const double l_out = inertia * r.w_out.z - m * kSpinR * r.v_out.x;
   EXPECT_NEAR(l_out / (inertia * omega), 1.0, 2e-3);
   EXPECT_LT(-r.v_out.x, 0.9 * jt);
@@ -281,7 +284,7 @@ SpinPair SpinningPair(double omega) {
   DemEngine e(Options({AluminiumAlloy()}, 3e-7, kSpinE, kSpinMu));
   e.AddParticle({-kSpinR - 1e-6, 0, 0}, kSpinR, 0, {kSpinVn, 0, 0}, {0, 0, omega});
   e.AddParticle({kSpinR + 1e-6, 0, 0}, kSpinR, 0, {-kSpinVn, 0, 0}, {0, 0, omega});
-  const double m = SphereMass(kSpinR), inertia = 0.4 * m * kSpinR * kSpinR;
+  const double m = e.state().mass[0], inertia = e.state().inertia[0];
   auto angular_momentum = [&] {
     const auto& s = e.state();
     double l = 0.0;
