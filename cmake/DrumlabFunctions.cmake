@@ -27,10 +27,15 @@ function(drumlab_set_warnings target)
   endif()
 endfunction()
 
-# drumlab_add_test(NAME SOURCES ... LIBS ...): one GoogleTest executable registered with ctest.
-# DRUMLAB_SHARED_DIR points tests at ../shared (real camera files); tests skip when it is absent.
+# drumlab_add_test(NAME SOURCES ... LIBS ... [LABELS ...]): one GoogleTest executable registered
+# with ctest, its tests carrying LABELS (ctest -L). DRUMLAB_SHARED_DIR points tests at ../shared
+# (real camera files); tests skip when it is absent.
 function(drumlab_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  set(properties ENVIRONMENT "OMP_NUM_THREADS=2")
+  if(ARG_LABELS)
+    list(APPEND properties LABELS "${ARG_LABELS}")
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
@@ -41,5 +46,5 @@ function(drumlab_add_test name)
   drumlab_set_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_PREFIX "${name}."
                        WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/tests
-                       PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+                       PROPERTIES ${properties})
 endfunction()

@@ -17,27 +17,45 @@
 
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
+#include "drumlab/core/text.h"
 
 namespace fs = std::filesystem;
 
 namespace drumlab::reports::internal {
 
+namespace {
+
+std::string GnuplotText(const std::string& text) {
+  std::string out = ValidUtf8(text);
+  for (char& c : out)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = ' ';
+  return out;
+}
+
+}  // namespace
+
 std::string GnuplotQuote(const std::string& text) {
   std::string out = "'";
-  for (char c : text) {
+  for (char c : GnuplotText(text)) {
     if (c == '\'') out += "''";
-    else if (c == '\n') out += ' ';
     else out += c;
   }
   return out + "'";
 }
 
+std::string GnuplotComment(const std::string& text) {
+  std::string line = "# " + GnuplotText(text);
+  // gnuplot continues a line ending in a backslash, comments included.
+  if (line.back() == '\\') line += ' ';
+  return line + "\n";
+}
+
 std::string GnuplotScript(const FigureSpec& spec, bool png) {
   std::string s;
-  s += fmt::format("# drumlab report figure: {}\n", spec.title);
-  s += fmt::format("# Data: {}.dat. {}\n", spec.id, spec.columns);
-  s += fmt::format("# Re-render from this folder: gnuplot {}.gp (writes {}.svg{})\n", spec.id, spec.id,
-                   png ? fmt::format(" and {}.png", spec.id) : std::string());
+  s += GnuplotComment("drumlab report figure: " + spec.title);
+  s += GnuplotComment(fmt::format("Data: {}.dat. {}", spec.id, spec.columns));
+  s += GnuplotComment(fmt::format("Re-render from this folder: gnuplot {}.gp (writes {}.svg{})", spec.id, spec.id,
+                                  png ? fmt::format(" and {}.png", spec.id) : std::string()));
   s += "set encoding utf8\n";
   s += fmt::format("datafile = '{}.dat'\n", spec.id);
   s += fmt::format("do for [format in \"{}\"] {{\n", png ? "svg png" : "svg");
@@ -70,7 +88,7 @@ FigureRecord WriteFigureFiles(const fs::path& dir, const FigureSpec& spec, bool 
   r.script = spec.id + ".gp";
   r.svg = spec.id + ".svg";
   if (png) r.png = spec.id + ".png";
-  const std::string header = fmt::format("# drumlab report figure: {}\n# {}\n", spec.title, spec.columns);
+  const std::string header = GnuplotComment("drumlab report figure: " + spec.title) + GnuplotComment(spec.columns);
   WriteFileAtomically(dir / r.data, header + spec.data);
   WriteFileAtomically(dir / r.script, GnuplotScript(spec, png));
   return r;

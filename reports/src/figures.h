@@ -22,8 +22,14 @@ struct FigureSpec {
   int height_px = 560;
 };
 
-// A single-quoted gnuplot string literal.
+// The two ways a string from data or a file name (a condition is a folder name) may enter a
+// gnuplot script or data file; nothing else from data goes in. Both make the text valid UTF-8
+// and turn every control character into a space, so a newline in a name never starts a new
+// command line.
+// A single-quoted gnuplot string literal (no backquote or macro expansion happens inside one).
 std::string GnuplotQuote(const std::string& text);
+// A whole comment line "# text\n".
+std::string GnuplotComment(const std::string& text);
 
 // The .gp script of a figure: it renders <id>.svg (and <id>.png) when run from its folder.
 std::string GnuplotScript(const FigureSpec& spec, bool png);

@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "drumlab/core/text.h"
 #include "drumlab/reports/metrics.h"
 
 namespace drumlab::reports::internal {
@@ -135,7 +136,9 @@ std::string Pluralise(std::size_t n, const char* word) { return fmt::format("{} 
 std::string Escape(const std::string& text) {
   std::string out;
   out.reserve(text.size());
-  for (char c : text) {
+  // The page is XHTML: a single invalid UTF-8 byte (a folder name may hold any) would make a
+  // browser refuse the whole page.
+  for (char c : ValidUtf8(text)) {
     switch (c) {
       case '&': out += "&amp;"; break;
       case '<': out += "&lt;"; break;
@@ -247,7 +250,7 @@ Section MeasuredSection(const JobResults& job) {
   for (std::size_t k = 0; k < job.measured.size(); ++k) {
     const ExperimentCurve& c = job.measured[k];
     all.push_back(k);
-    f.data += fmt::format("# block {}: {}\n", k, c.condition);
+    f.data += GnuplotComment(fmt::format("block {}: {}", k, c.condition));
     for (std::size_t i = 0; i < c.time_s.size(); ++i)
       f.data += fmt::format("{} {} {}\n", Dat(c.time_s[i]), Dat(c.temperature_rise_K[i]), Dat(c.std_K[i]));
     f.data += "\n\n";
@@ -340,11 +343,11 @@ Section ComparisonSection(const JobResults& job) {
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const Pair& p = pairs[k];
     const ExperimentCurve& m = *p.measured;
-    f.data += fmt::format("# block {}: {} measured and residuals\n", 2 * k, m.condition);
+    f.data += GnuplotComment(fmt::format("block {}: {} measured and residuals", 2 * k, m.condition));
     for (std::size_t i = 0; i < m.time_s.size(); ++i)
       f.data += fmt::format("{} {} {} {} {}\n", Dat(m.time_s[i]), Dat(m.temperature_rise_K[i]), Dat(m.std_K[i]),
                             Dat(p.metrics.simulated_K[i]), Dat(p.metrics.residual_K[i]));
-    f.data += fmt::format("\n\n# block {}: {} simulated\n", 2 * k + 1, m.condition);
+    f.data += "\n\n" + GnuplotComment(fmt::format("block {}: {} simulated", 2 * k + 1, m.condition));
     for (std::size_t i = 0; i < p.sim->time_s.size(); ++i)
       f.data += fmt::format("{} {}\n", Dat(p.sim->time_s[i]), Dat(p.sim->mean_rise_K[i]));
     f.data += "\n\n";
@@ -939,7 +942,7 @@ Section DiagnosisSection(const JobResults& job) {
     for (std::size_t k = 0; k < curves.size(); ++k) {
       const DiagnosisCurve& c = curves[k];
       objects += shade(c.condition, k);
-      f.data += fmt::format("# block {}: {}\n", k, c.condition);
+      f.data += GnuplotComment(fmt::format("block {}: {}", k, c.condition));
       for (std::size_t i = 0; i < c.time_s.size(); ++i)
         f.data += fmt::format("{} {} {} {} {}\n", Dat(c.time_s[i]), Dat(c.measured_K[i]), Dat(c.std_K[i]),
                               Dat(c.before_K[i]), Dat(c.after_K[i]));
@@ -975,7 +978,7 @@ Section DiagnosisSection(const JobResults& job) {
       for (std::size_t k = 0; k < measured.size(); ++k) {
         const ExperimentCurve& c = *measured[k];
         objects += shade(c.condition, k);
-        f.data += fmt::format("# block {}: {}\n", k, c.condition);
+        f.data += GnuplotComment(fmt::format("block {}: {}", k, c.condition));
         for (std::size_t i = 0; i < c.time_s.size(); ++i)
           f.data += fmt::format("{} {} {}\n", Dat(c.time_s[i]), Dat(c.temperature_rise_K[i]), Dat(c.std_K[i]));
         f.data += "\n\n";

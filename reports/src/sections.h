@@ -20,7 +20,9 @@ struct Section {
   std::vector<FigureSpec> figures;
 };
 
-std::string Escape(const std::string& text);  // XML text and attribute escaping
+// XHTML text and attribute escaping (valid UTF-8, no markup, no control characters): every string
+// from data or file names reaching the page goes through it.
+std::string Escape(const std::string& text);
 std::string FigurePlaceholder(const std::string& id);
 // File-name-safe form of a condition name.
 std::string SafeName(const std::string& name);

@@ -1,0 +1,10 @@
+# Hostile input, faults and concurrent use (issue 15): every test here is labelled `robustness`
+# (ctest -L robustness). Each file holds the cases of one module.
+find_package(pugixml QUIET)
+if(pugixml_FOUND)
+  drumlab_add_test(robustness_reports_test SOURCES reports_test.cpp
+                   LIBS drumlab::reports drumlab::h5 drumlab::core fmt::fmt pugixml::pugixml
+                   LABELS robustness)
+  target_include_directories(robustness_reports_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/reports)
+endif()
+drumlab_add_test(robustness_core_test SOURCES core_test.cpp LIBS drumlab::core LABELS robustness)
