@@ -8,3 +8,5 @@ if(pugixml_FOUND)
   target_include_directories(robustness_reports_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/reports)
 endif()
 drumlab_add_test(robustness_core_test SOURCES core_test.cpp LIBS drumlab::core LABELS robustness)
+drumlab_add_test(robustness_thermography_test SOURCES thermography_test.cpp
+                 LIBS drumlab::thermography drumlab::core LABELS robustness)
