@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <sstream>
@@ -94,8 +93,10 @@ void ExperimentCurve::AggregateRepeats(int ddof_used) {
 }
 
 std::vector<ExperimentCurve> ReadCurvesCsv(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{}: cannot open curve file", path.string()));
+  // The paper's five conditions at 1 s over 30 min are 0.5 MB; the bound only stops a wrong path
+  // (a recording, a device) from filling the memory.
+  constexpr std::uint64_t kMaxCurvesFileBytes = std::uint64_t{256} << 20;
+  std::istringstream in(ReadFile(path, kMaxCurvesFileBytes, "curves file"));
   std::vector<ExperimentCurve> curves;
   std::map<std::string, std::size_t> index;
   std::string line;

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
+#include <sstream>
 #include <cstdlib>
 #include <string_view>
 #include <system_error>
@@ -176,8 +176,7 @@ void LoadSimulationResults(const fs::path& results_h5, SimulationResult* r) {
 }
 
 std::vector<Evaluation> ReadEvaluationLog(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{}: cannot open evaluation log", path.string()));
+  std::istringstream in(ReadFile(path, kMaxReadFileBytes, "evaluation log"));
   std::vector<Evaluation> out;
   std::string line;
   int line_no = 0;

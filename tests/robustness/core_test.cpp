@@ -1,9 +1,17 @@
 // Core helpers that every reader and writer relies on for hostile input.
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "drumlab/core/curves.h"
+#include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
 #include "drumlab/core/text.h"
+#include "fifo.h"
 
 namespace drumlab {
 namespace {
@@ -19,6 +27,68 @@ TEST(RobustnessText, ValidUtf8KeepsValidTextAndReplacesEveryIllFormedByte) {
   EXPECT_EQ(ValidUtf8("\xF4\x90\x80\x80"), fffd + fffd + fffd + fffd);      // above U+10FFFF
   EXPECT_EQ(ValidUtf8("ok\xE2\x88"), "ok" + fffd + fffd);                   // truncated at the end
   EXPECT_EQ(ValidUtf8(std::string("a\0b", 3)), std::string("a\0b", 3));    // NUL is valid UTF-8
+}
+
+namespace fs = std::filesystem;
+
+fs::path TestDir(const std::string& name) {
+  const fs::path dir =
+      fs::path(DRUMLAB_BINARY_DIR) / "tests" / "robustness_tmp" / ("core-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string CurvesError(const fs::path& path) {
+  try {
+    (void)ReadCurvesCsv(path);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(read without an error)";
+}
+
+TEST(RobustnessFiles, AFifoAsCurvesFileIsRefusedWithoutBlocking) {
+  const fs::path dir = TestDir("fifo");
+  testing::MakeFifo(dir / "curves.csv");
+  const testing::FifoRead r = testing::ReadFifo(dir / "curves.csv", [&] { (void)ReadCurvesCsv(dir / "curves.csv"); });
+  EXPECT_FALSE(r.blocked) << "reading a FIFO waited for a writer";
+  EXPECT_EQ(r.error, (dir / "curves.csv").string() + ": not a regular file (a FIFO)");
+  fs::remove_all(dir);
+}
+
+TEST(RobustnessFiles, ADirectoryAsCurvesFileIsNamedAsSuch) {
+  const fs::path dir = TestDir("directory");
+  EXPECT_EQ(CurvesError(dir), dir.string() + ": not a regular file (a directory)");
+  fs::remove_all(dir);
+}
+
+TEST(RobustnessFiles, DevZeroAsCurvesFileIsRefusedBeforeReading) {
+  EXPECT_EQ(CurvesError("/dev/zero"), "/dev/zero: not a regular file (a character device)");
+}
+
+TEST(RobustnessFiles, ACurvesFileOverTheBoundIsRefusedBeforeReading) {
+  const fs::path dir = TestDir("large");
+  // Sparse: 300 MiB of size, no disk used.
+  { std::ofstream(dir / "curves.csv") << "condition,rpm,particles,time_s,temperature_rise_K,std_K,repeats\n"; }
+  fs::resize_file(dir / "curves.csv", std::uint64_t{300} << 20);
+  EXPECT_EQ(CurvesError(dir / "curves.csv"),
+            (dir / "curves.csv").string() +
+                ": 314572800 bytes, more than the 268435456 bytes (256 MiB) a curves file may have");
+  fs::remove_all(dir);
+}
+
+TEST(RobustnessFiles, ReadFileReadsRegularFilesOnlyAndWithinItsBound) {
+  const fs::path dir = TestDir("readfile");
+  WriteFileAtomically(dir / "a.txt", "0123456789");
+  EXPECT_EQ(ReadFile(dir / "a.txt"), "0123456789");
+  EXPECT_THROW((void)ReadFile(dir / "a.txt", 9), InputError);
+  EXPECT_THROW((void)ReadFile("/dev/zero"), InputError);
+  testing::MakeFifo(dir / "fifo");
+  const testing::FifoRead r = testing::ReadFifo(dir / "fifo", [&] { (void)ReadFile(dir / "fifo"); });
+  EXPECT_FALSE(r.blocked);
+  EXPECT_EQ(r.error, (dir / "fifo").string() + ": not a regular file (a FIFO)");
+  fs::remove_all(dir);
 }
 
 }  // namespace

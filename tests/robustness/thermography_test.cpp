@@ -1,6 +1,9 @@
 // Camera files and exports built to attack the readers: every bound is checked on the values the
 // decoder will use, before it allocates, and every refusal names the file and where.
+#include <unistd.h>
+
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -8,6 +11,7 @@
 
 #include "drumlab/core/errors.h"
 #include "drumlab/thermography/readers.h"
+#include "fifo.h"
 
 namespace drumlab::thermography {
 namespace {
@@ -104,6 +108,38 @@ TEST(RobustnessTiff, WhatTheDecoderAllocatesIsBoundedBeforeItRuns) {
   EXPECT_NE(DecodeError(Tiff({{257, 4, 1, 8}}, 0)).find("no TIFF tag 256 (ImageWidth)"), std::string::npos);
   // Several samples per pixel multiply the buffer; only single-channel 16-bit images are read.
   EXPECT_NE(DecodeError(Tiff16x8(0, {}, 4)).find("expected a single-channel 16-bit"), std::string::npos);
+}
+
+namespace fs = std::filesystem;
+
+fs::path TestDir(const std::string& name) {
+  const fs::path dir = fs::path(DRUMLAB_BINARY_DIR) / "tests" / "robustness_tmp" /
+                       ("thermography-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+TEST(RobustnessCameraFiles, AFifoIsRefusedWithoutBlockingWhateverItsName) {
+  const fs::path dir = TestDir("fifo");
+  for (const char* name : {"frame.jpg", "recording.seq", "export.csv"}) {
+    SCOPED_TRACE(name);
+    testing::MakeFifo(dir / name);
+    const testing::FifoRead r =
+        testing::ReadFifo(dir / name, [&] { (void)Recording::Open({dir / name}, SequenceOptions{}); });
+    EXPECT_FALSE(r.blocked) << "reading a FIFO waited for a writer";
+    EXPECT_EQ(r.error, (dir / name).string() + ": not a regular file (a FIFO)");
+  }
+  fs::remove_all(dir);
+}
+
+TEST(RobustnessCameraFiles, ADeviceIsRefusedBeforeReading) {
+  try {
+    (void)Recording::Open({"/dev/zero"}, SequenceOptions{});
+    ADD_FAILURE() << "/dev/zero opened as a recording";
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "/dev/zero: not a regular file (a character device)");
+  }
 }
 
 }  // namespace

@@ -1,14 +1,10 @@
 #include "drumlab/thermography/readers.h"
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstring>
-#include <fstream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <regex>
@@ -19,6 +15,7 @@
 
 #include "bytes.h"
 #include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
 #include "fff.h"
 #include "metadata.h"
 #include "png16.h"
@@ -30,25 +27,14 @@ using detail::Fail;
 
 namespace {
 
+// A single-frame file is at most an 8192x8192 CSV matrix of a few characters per value; the bound
+// stops a wrong path (a whole recording, an image dump) from filling the memory.
+constexpr std::uint64_t kMaxSingleFrameFileBytes = std::uint64_t{1} << 30;
+
 void ReadWholeFile(const std::filesystem::path& path, std::vector<std::uint8_t>* out) {
-  const int fd = ::open(path.c_str(), O_RDONLY);
-  if (fd < 0) throw InputError(path.string() + ": cannot open: " + std::strerror(errno));
-  struct stat st {};
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd);
-    throw InputError(path.string() + ": not a regular file");
-  }
-  out->resize(static_cast<std::size_t>(st.st_size));
-  std::size_t done = 0;
-  while (done < out->size()) {
-    const ssize_t r = ::read(fd, out->data() + done, out->size() - done);
-    if (r <= 0) {
-      ::close(fd);
-      throw InputError(path.string() + ": read failed at offset " + std::to_string(done));
-    }
-    done += static_cast<std::size_t>(r);
-  }
-  ::close(fd);
+  const InputFile file(path, kMaxSingleFrameFileBytes, "single-frame camera file");
+  out->resize(static_cast<std::size_t>(file.size()));
+  file.Read(0, out->size(), out->data());
 }
 
 // Per-thread buffers reused from frame to frame: a whole single-frame file, and the FFF stream
@@ -95,11 +81,11 @@ const char* ToString(FileFormat f) {
 }
 
 FileFormat DetectFormat(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string() + ": cannot open");
+  // Multi-frame recordings may be of any size: they are read frame by frame.
+  const InputFile file(path, std::numeric_limits<std::uint64_t>::max(), "camera file");
   std::uint8_t head[64] = {};
-  in.read(reinterpret_cast<char*>(head), sizeof head);
-  const std::size_t n = static_cast<std::size_t>(in.gcount());
+  const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(file.size(), sizeof head));
+  file.Read(0, n, head);
   std::span<const std::uint8_t> b(head, n);
   if (HasMagic(b, {'F', 'F', 'F', 0})) {
     return (n >= 8 && std::memcmp(head + 4, "RTP", 3) == 0) ? FileFormat::kCsq : FileFormat::kSeq;
@@ -488,26 +474,15 @@ Frame ReadCsvMatrix(const std::filesystem::path& path, const ReadOptions& option
 // ---------------------------------------------------------------- SEQ / CSQ
 
 struct MultiFrameFile::Source {
-  int fd = -1;                    // file source
-  std::vector<std::uint8_t> mem;  // or an in-memory buffer
+  std::unique_ptr<InputFile> file;  // file source
+  std::vector<std::uint8_t> mem;    // or an in-memory buffer
   std::uint64_t size = 0;
   std::string name;
-  ~Source() {
-    if (fd >= 0) ::close(fd);
-  }
   void Read(std::uint64_t off, std::size_t n, std::uint8_t* dst) const {
     if (off > size || n > size - off)
       Fail(name, off, "truncated: expected " + std::to_string(n) + " bytes, file has " + std::to_string(size));
-    if (fd < 0) {
-      std::memcpy(dst, mem.data() + off, n);
-      return;
-    }
-    std::size_t done = 0;
-    while (done < n) {
-      const ssize_t r = ::pread(fd, dst + done, n - done, static_cast<off_t>(off + done));
-      if (r <= 0) Fail(name, off + done, "read failed");
-      done += static_cast<std::size_t>(r);
-    }
+    if (file) file->Read(off, n, dst);
+    else std::memcpy(dst, mem.data() + off, n);
   }
 };
 
@@ -520,11 +495,8 @@ MultiFrameFile MultiFrameFile::Open(const std::filesystem::path& path) {
   f.name_ = path.string();
   f.source_ = std::make_unique<Source>();
   f.source_->name = f.name_;
-  f.source_->fd = ::open(path.c_str(), O_RDONLY);
-  if (f.source_->fd < 0) throw InputError(f.name_ + ": cannot open: " + std::strerror(errno));
-  struct stat st {};
-  if (::fstat(f.source_->fd, &st) != 0 || !S_ISREG(st.st_mode)) throw InputError(f.name_ + ": not a regular file");
-  f.source_->size = static_cast<std::uint64_t>(st.st_size);
+  f.source_->file = std::make_unique<InputFile>(path, std::numeric_limits<std::uint64_t>::max(), "recording");
+  f.source_->size = f.source_->file->size();
   f.Index();
   return f;
 }

@@ -3,6 +3,7 @@
 #ifndef DRUMLAB_CORE_FILES_H_
 #define DRUMLAB_CORE_FILES_H_
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -19,8 +20,35 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view con
 // Same for JSON (pretty-printed, 2-space indent, trailing newline).
 void WriteJsonAtomically(const std::filesystem::path& path, const nlohmann::json& json);
 
-// Reads a whole file; throws InputError naming the path when it cannot be read.
-std::string ReadFile(const std::filesystem::path& path);
+// A regular file open for reading, closed on destruction. Anything else is refused before a byte
+// is read, with an InputError "PATH: not a regular file (a FIFO)": a FIFO would block, a device
+// such as /dev/zero never ends, a directory has no bytes. So is a file larger than `max_bytes`,
+// naming the size, the bound and `kind` ("curves file").
+class InputFile {
+ public:
+  InputFile(const std::filesystem::path& path, std::uint64_t max_bytes, std::string_view kind = "input file");
+  ~InputFile();
+  InputFile(const InputFile&) = delete;
+  InputFile& operator=(const InputFile&) = delete;
+
+  std::uint64_t size() const { return size_; }
+  // Reads bytes [offset, offset + n) into dst; throws InputError naming the path and the offset.
+  void Read(std::uint64_t offset, std::size_t n, void* dst) const;
+
+ private:
+  std::filesystem::path path_;
+  int fd_ = -1;
+  std::uint64_t size_ = 0;
+};
+
+// What ReadFile reads at most unless told otherwise: far above any result, config or log drumlab
+// writes, far below what would exhaust a node's memory.
+inline constexpr std::uint64_t kMaxReadFileBytes = std::uint64_t{1} << 30;
+
+// Reads a whole regular file of at most `max_bytes`; throws InputError naming the path when it
+// cannot be read, is not a regular file or is larger.
+std::string ReadFile(const std::filesystem::path& path, std::uint64_t max_bytes = kMaxReadFileBytes,
+                     std::string_view kind = "input file");
 
 // Appends one line per record and flushes it, so a killed process loses at most the record being
 // written. Opening never truncates.
