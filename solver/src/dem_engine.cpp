@@ -1184,6 +1184,32 @@ std::vector<ContactSample> DemEngine::Contacts() const {
   return out;
 }
 
+std::vector<Vec3> DemEngine::ElasticWallForces() const {
+  const Impl& m = *impl_;
+  const auto& s = m.s;
+  const int nw = static_cast<int>(m.walls.size());
+  std::vector<Vec3> force(static_cast<std::size_t>(nw));
+  if (nw == 0 || s.wall_key.size() < s.x.size() * kWallSlots) return force;
+  Impl::WallFrame wf;
+  m.PrepareWalls(s.wall_angle_rad, wf);
+  WallScratch scratch;
+  for (std::size_t i = 0; i < s.x.size(); ++i) {
+    const int nh = m.FindWallHits(i, wf, scratch.hits, kWallSlots, scratch.mesh);
+    for (int k = 0; k < nh; ++k) {
+      const WallHit& hit = scratch.hits[k];
+      const ContactHistory* h = nullptr;
+      for (int slot = 0; slot < kWallSlots && h == nullptr; ++slot)
+        if (s.wall_key[i * kWallSlots + slot] == hit.key) h = &s.wall_history[i * kWallSlots + slot];
+      const double fel = 4.0 / 3.0 * m.pw_const[s.material[i] * nw + hit.wall].e_star * std::sqrt(s.radius[i]) *
+                         hit.overlap * std::sqrt(hit.overlap);
+      Vec3 f = -fel * hit.normal;  // hit.normal points from the particle towards the wall
+      if (h != nullptr && h->overlap_m > 0.0) f += h->tangential_force_N;
+      force[static_cast<std::size_t>(hit.wall)] += f;
+    }
+  }
+  return force;
+}
+
 std::vector<int> DemEngine::ContactCounts(const std::vector<int>& ignore_walls) const {
   const auto& s = impl_->s;
   std::vector<int> count(s.x.size(), 0);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <unordered_map>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -55,18 +56,32 @@ double MinDiameter(const ParticlesConfig& p) {
 
 struct FillSite {
   Vec3 x;
+  double diameter_m = 0.0;
 };
 
+// Diameter of the next particle from the configured distribution.
+double DrawDiameter(const ParticlesConfig& p, Rng& rng) {
+  double d = p.diameter_m;
+  if (p.size_distribution == "uniform") {
+    d += p.diameter_spread_m * (2.0 * rng.Uniform() - 1.0);
+  } else if (p.size_distribution == "normal") {
+    const double z = std::clamp(rng.Normal(), -3.0, 3.0);
+    d = std::max(MinDiameter(p), d + p.diameter_spread_m * z);
+  }
+  return d;
+}
+
 // Hexagonal lattice sites inside the drum (spacing 1.02 d_max in the cross-section, layers spread
-// over the depth), lowest first.
-std::vector<FillSite> LatticeSites(const SimulationConfig& c) {
+// over the depth), lowest first. In a drum two grains deep this gives two flat planes touching the
+// end walls with zero overlap: fill = "lattice" only.
+std::vector<Vec3> LatticePositions(const SimulationConfig& c) {
   const double d = MaxDiameter(c.particles);
   const double r = 0.5 * d;
   const double a = 1.02 * d;
   const double ring = 0.5 * c.drum.inner_diameter_m;
   const double inner = ring - r - 0.01 * d;
   const int layers = std::max(0, static_cast<int>(std::floor((c.drum.depth_m - d) / d + 1.0 + 1e-9)));
-  std::vector<FillSite> sites;
+  std::vector<Vec3> sites;
   if (layers == 0 || inner <= 0) return sites;
   const double dz = layers > 1 ? (c.drum.depth_m - d) / (layers - 1) : 0.0;
   const double row = a * std::sqrt(3.0) / 2.0;
@@ -74,20 +89,111 @@ std::vector<FillSite> LatticeSites(const SimulationConfig& c) {
     const double z = layers > 1 ? r + l * dz : 0.5 * c.drum.depth_m;
     const double shift = (l % 2) * 0.5 * a;
     int k = 0;
-    for (double y = -inner; y <= inner; y += row, ++k) {
+    for (double y = -inner; y <= inner && sites.size() < static_cast<std::size_t>(c.particles.count); y += row, ++k) {
       const double half = std::sqrt(std::max(0.0, inner * inner - y * y));
       const double x0 = (k % 2) * 0.5 * a + shift;
       const double start = x0 - std::ceil((half + x0) / a) * a;
       for (double x = start; x <= half; x += a) {
-        if (x * x + y * y <= inner * inner) sites.push_back({{x, y, z}});
+        if (x * x + y * y <= inner * inner) sites.push_back({x, y, z});
       }
     }
   }
-  std::stable_sort(sites.begin(), sites.end(), [](const FillSite& p, const FillSite& q) {
-    if (p.x.y != q.x.y) return p.x.y < q.x.y;
-    if (std::abs(p.x.x) != std::abs(q.x.x)) return std::abs(p.x.x) < std::abs(q.x.x);
-    return p.x.z < q.x.z;
+  std::stable_sort(sites.begin(), sites.end(), [](const Vec3& p, const Vec3& q) {
+    if (p.y != q.y) return p.y < q.y;
+    if (std::abs(p.x) != std::abs(q.x)) return std::abs(p.x) < std::abs(q.x);
+    return p.z < q.z;
   });
+  return sites;
+}
+
+// Random sequential insertion (the procedure of LIGGGHTS insert/pack): each particle at a uniform
+// random point of the drum volume that keeps it clear of the walls and of every particle placed
+// before it, up to particles.fill_attempts tries. Neighbours are found in a hashed cell grid, so
+// memory is O(count) whatever the drum size.
+std::vector<FillSite> RandomSites(const SimulationConfig& c, Rng& rng) {
+  const ParticlesConfig& p = c.particles;
+  const double d_max = MaxDiameter(p);
+  const double gap = 0.005 * d_max;  // clear of the walls: no initial wall overlap
+  const double ring = 0.5 * c.drum.inner_diameter_m;
+  const double cell = d_max;
+  auto cell_of = [&](double v) { return static_cast<std::int64_t>(std::floor(v / cell)); };
+  auto key_of = [](std::int64_t ix, std::int64_t iy, std::int64_t iz) {
+    return (ix & 0x1fffff) | ((iy & 0x1fffff) << 21) | ((iz & 0x1fffff) << 42);
+  };
+  std::unordered_map<std::int64_t, std::vector<int>> grid;
+  std::vector<FillSite> sites;
+  sites.reserve(static_cast<std::size_t>(p.count));
+  for (int k = 0; k < p.count; ++k) {
+    const double d = DrawDiameter(p, rng);
+    const double r = 0.5 * d;
+    const double radial = ring - r - gap;
+    const double z_lo = r + gap, z_hi = c.drum.depth_m - r - gap;
+    if (radial <= 0.0 || z_hi < z_lo) throw UsageError(fmt::format("particles.diameter_m: a particle of {} m does not fit in the drum", d));
+    bool placed = false;
+    for (int attempt = 0; attempt < p.fill_attempts && !placed; ++attempt) {
+      // Uniform in the disc: radius from sqrt(u).
+      const double rho = radial * std::sqrt(rng.Uniform());
+      const double phi = 2.0 * std::numbers::pi * rng.Uniform();
+      const Vec3 x{rho * std::cos(phi), rho * std::sin(phi), z_lo + (z_hi - z_lo) * rng.Uniform()};
+      const std::int64_t cx = cell_of(x.x), cy = cell_of(x.y), cz = cell_of(x.z);
+      bool clear = true;
+      for (std::int64_t a = cx - 1; a <= cx + 1 && clear; ++a)
+        for (std::int64_t b = cy - 1; b <= cy + 1 && clear; ++b)
+          for (std::int64_t e = cz - 1; e <= cz + 1 && clear; ++e) {
+            auto it = grid.find(key_of(a, b, e));
+            if (it == grid.end()) continue;
+            for (int j : it->second) {
+              const double contact = r + 0.5 * sites[static_cast<std::size_t>(j)].diameter_m;
+              if (Norm2(x - sites[static_cast<std::size_t>(j)].x) < contact * contact) {
+                clear = false;
+                break;
+              }
+            }
+          }
+      if (!clear) continue;
+      grid[key_of(cx, cy, cz)].push_back(k);
+      sites.push_back({x, d});
+      placed = true;
+    }
+    if (!placed) {
+      const double vol = std::numbers::pi * ring * ring * c.drum.depth_m;
+      double solid = 0.0;
+      for (const FillSite& s : sites) solid += std::numbers::pi / 6.0 * std::pow(s.diameter_m, 3);
+      throw UsageError(fmt::format(
+          "particles.count = {} overfills the drum: random insertion placed {} particles ({:.1f} % of the drum volume "
+          "{:.4g} m3 as solid) and found no free place for the next one in particles.fill_attempts = {} tries; "
+          "lower particles.count or raise particles.fill_attempts",
+          p.count, k, 100.0 * solid / vol, vol, p.fill_attempts));
+    }
+  }
+  return sites;
+}
+
+// The filling of a config: positions and diameters of every particle, deterministic for the seed.
+std::vector<FillSite> FillSites(const SimulationConfig& c) {
+  Rng rng{c.particles.seed};
+  if (c.particles.fill == "random") return RandomSites(c, rng);
+  const std::vector<Vec3> lattice = LatticePositions(c);
+  if (lattice.size() < static_cast<std::size_t>(c.particles.count)) {
+    const double ring = 0.5 * c.drum.inner_diameter_m;
+    const double vol = std::numbers::pi * ring * ring * c.drum.depth_m;
+    const double solid = c.particles.count * std::numbers::pi / 6.0 * std::pow(c.particles.diameter_m, 3);
+    throw UsageError(fmt::format(
+        "particles.count = {} overfills the drum: {} particles of diameter {:.4g} m are {:.1f} % of the drum volume "
+        "({:.4g} m3) as solid, but the filling lattice holds at most {} (spacing 1.02 d); try particles.fill = "
+        "\"random\"",
+        c.particles.count, c.particles.count, c.particles.diameter_m, 100.0 * solid / vol, vol, lattice.size()));
+  }
+  const double d_max = MaxDiameter(c.particles);
+  std::vector<FillSite> sites;
+  sites.reserve(static_cast<std::size_t>(c.particles.count));
+  for (int k = 0; k < c.particles.count; ++k) {
+    FillSite s{lattice[static_cast<std::size_t>(k)], DrawDiameter(c.particles, rng)};
+    // In-plane jitter below the lattice gap (0.02 d).
+    s.x.x += 0.009 * d_max * (2.0 * rng.Uniform() - 1.0);
+    s.x.y += 0.009 * d_max * (2.0 * rng.Uniform() - 1.0);
+    sites.push_back(s);
+  }
   return sites;
 }
 
@@ -153,6 +259,7 @@ nlohmann::json ToJson(const MechanicsSummary& s) {
   j["max_overlap_ratio"] = s.max_overlap_ratio;
   j["max_wall_overlap_ratio"] = s.max_wall_overlap_ratio;
   j["neighbour_rebuilds"] = s.neighbour_rebuilds;
+  if (s.have_settled_packing) j["settled_packing"] = ToJson(s.settled_packing);
   j["timing_s"] = {{"neighbour", s.timing.neighbour_s},
                    {"forces", s.timing.forces_s},
                    {"pair_forces", s.timing.pair_forces_s},
@@ -202,7 +309,10 @@ struct DemSimulation::Impl {
   std::vector<std::string> wall_names;
   std::vector<int> wall_materials;
   TimeStepLimits limits;
+  std::vector<FillSite> fill_sites;  // drawn at construction, placed by Fill()
   double settle_time_s = 0.0;
+  bool have_settled_packing = false;
+  PackingStatistics settled_packing;
   bool rotating = false;
   // frames
   FrameSink sink;
@@ -256,20 +366,8 @@ struct DemSimulation::Impl {
           dt, cfg.run.max_critical_fraction, limits.critical_s(), limits.rayleigh_s, limits.hertz_s,
           limits.reference_speed_m_s, allowed, 100.0 * dt / limits.critical_s()));
     }
-    // Filling capacity.
-    const std::size_t capacity = LatticeSites(cfg).size();
-    if (static_cast<std::size_t>(cfg.particles.count) > capacity) {
-      const double vol = std::numbers::pi * ring_radius * ring_radius * cfg.drum.depth_m;
-      const double solid = cfg.particles.count * std::numbers::pi / 6.0 * std::pow(cfg.particles.diameter_m, 3);
-      throw UsageError(fmt::format(
-          "particles.count = {} overfills the drum: {} particles of diameter {:.4g} m are {:.1f} % of the drum "
-          "volume ({:.4g} m3, D = {:.4g} m, depth = {:.4g} m) as solid, but the filling lattice holds at most {} "
-          "(spacing 1.02 d, {} layer(s) over the depth)",
-          cfg.particles.count, cfg.particles.count, cfg.particles.diameter_m, 100.0 * solid / vol, vol,
-          cfg.drum.inner_diameter_m, cfg.drum.depth_m, capacity,
-          static_cast<int>(std::floor((cfg.drum.depth_m - MaxDiameter(cfg.particles)) / MaxDiameter(cfg.particles) +
-                                      1.0 + 1e-9))));
-    }
+    // The filling is drawn here, so an overfilled drum is refused before any step is run.
+    fill_sites = FillSites(cfg);
 
     EngineOptions o;
     o.time_step_s = dt;
@@ -379,26 +477,9 @@ struct DemSimulation::Impl {
   }
 
   void Fill() {
-    auto sites = LatticeSites(cfg);
-    Rng rng{cfg.particles.seed};
-    const double d_max = MaxDiameter(cfg.particles);
     const int pm = material_index.at(cfg.particles.material);
-    for (int k = 0; k < cfg.particles.count; ++k) {
-      double d = cfg.particles.diameter_m;
-      if (cfg.particles.size_distribution == "uniform") {
-        d += cfg.particles.diameter_spread_m * (2.0 * rng.Uniform() - 1.0);
-      } else if (cfg.particles.size_distribution == "normal") {
-        double z = rng.Normal();
-        z = std::clamp(z, -3.0, 3.0);
-        d = std::max(MinDiameter(cfg.particles), d + cfg.particles.diameter_spread_m * z);
-      }
-      Vec3 x = sites[static_cast<std::size_t>(k)].x;
-      // In-plane jitter below the lattice gap (0.02 d), small random velocities: a gentle pour.
-      x.x += 0.009 * d_max * (2.0 * rng.Uniform() - 1.0);
-      x.y += 0.009 * d_max * (2.0 * rng.Uniform() - 1.0);
-      const Vec3 v{0.05 * (2.0 * rng.Uniform() - 1.0), 0.05 * (2.0 * rng.Uniform() - 1.0), 0.0};
-      engine->AddParticle(x, 0.5 * d, pm, v);
-    }
+    for (const FillSite& site : fill_sites) engine->AddParticle(site.x, 0.5 * site.diameter_m, pm);
+    fill_sites = {};
   }
 
   void LogHeader() {
@@ -407,6 +488,44 @@ struct DemSimulation::Impl {
     log_header_done = true;
   }
 };
+
+PackingStatistics DemSimulation::Packing() const {
+  const Impl& m = *impl_;
+  const auto& s = m.engine->state();
+  PackingStatistics out;
+  double solid = 0.0, weight = 0.0;
+  const Vec3 g = m.engine->options().gravity_m_s2;
+  const double g_norm = Norm(g);
+  for (std::size_t i = 0; i < s.x.size(); ++i) {
+    const double r = s.radius[i];
+    solid += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+    weight += s.mass[i] * g_norm;
+    const double tol = 2e-3 * r;
+    const bool on_plane = std::abs(s.x[i].z - r) <= tol || std::abs(s.x[i].z - (m.cfg.drum.depth_m - r)) <= tol;
+    if (!on_plane) out.off_plane_share += 1.0;
+  }
+  if (!s.x.empty()) out.off_plane_share /= static_cast<double>(s.x.size());
+  out.solid_fraction_of_drum = solid / (std::numbers::pi * m.ring_radius * m.ring_radius * m.cfg.drum.depth_m);
+  const std::vector<Vec3> forces = m.engine->ElasticWallForces();
+  const Vec3 up = g_norm > 0.0 ? (-1.0 / g_norm) * g : Vec3{0.0, 1.0, 0.0};
+  for (std::size_t w = 0; w < forces.size(); ++w) {
+    WallLoad load{m.wall_names[w], forces[w], weight > 0.0 ? Dot(forces[w], up) / weight : 0.0};
+    if (std::find(m.support_ignored_walls.begin(), m.support_ignored_walls.end(), static_cast<int>(w)) !=
+        m.support_ignored_walls.end())
+      out.end_wall_weight_share += load.weight_share;
+    out.walls.push_back(std::move(load));
+  }
+  return out;
+}
+
+nlohmann::json ToJson(const PackingStatistics& p) {
+  nlohmann::json walls = nlohmann::json::object();
+  for (const WallLoad& w : p.walls) walls[w.wall] = w.weight_share;
+  return {{"solid_fraction_of_drum", p.solid_fraction_of_drum},
+          {"off_plane_share", p.off_plane_share},
+          {"end_wall_weight_share", p.end_wall_weight_share},
+          {"wall_weight_share", walls}};
+}
 
 DemSimulation::DemSimulation(const SimulationConfig& config) : impl_(std::make_unique<Impl>(config)) {}
 DemSimulation::DemSimulation(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -445,6 +564,12 @@ void DemSimulation::FillAndSettle() {
   progress.Finish(fmt::format("KE {:.3e} J", ke));
   m.settle_time_s = static_cast<double>(steps) * m.dt;
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  m.settled_packing = Packing();
+  m.have_settled_packing = true;
+  spdlog::info("packing: {:.1f} % of the drum volume solid, {:.1f} % of the particles off the two wall planes, end "
+               "walls carry {:.1f} % of the bed's weight",
+               100.0 * m.settled_packing.solid_fraction_of_drum, 100.0 * m.settled_packing.off_plane_share,
+               100.0 * m.settled_packing.end_wall_weight_share);
   if (at_rest) {
     spdlog::info("settled {} particles in {:.3f} s of drum time ({:.1f} s wall), KE {:.3e} J",
                  m.engine->particle_count(), m.settle_time_s, wall, ke);
@@ -673,6 +798,8 @@ MechanicsSummary DemSimulation::Summary() const {
   out.max_overlap_ratio = s.max_overlap_ratio;
   out.max_wall_overlap_ratio = s.max_wall_overlap_ratio;
   out.neighbour_rebuilds = s.rebuilds;
+  out.have_settled_packing = m.have_settled_packing;
+  out.settled_packing = m.settled_packing;
   out.mean_contacts_per_particle =
       m.contacts_samples > 0 && !s.x.empty()
           ? 2.0 * m.contacts_sum / static_cast<double>(m.contacts_samples) / static_cast<double>(s.x.size())

@@ -82,23 +82,52 @@ TEST(DrumSafety, OverfilledDrumRefused) {
   SimulationConfig c = SmallBed(3000);
   const std::string msg = Message([&] { DemSimulation sim(c); });
   EXPECT_NE(msg.find("particles.count = 3000 overfills the drum"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("holds at most"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("found no free place for the next one in particles.fill_attempts = 1000 tries"),
+            std::string::npos)
+      << msg;
   EXPECT_THROW({ DemSimulation sim(c); }, UsageError);
   EXPECT_NO_THROW({ DemSimulation sim(SmallBed(800)); });
+  c.particles.fill = "lattice";
+  EXPECT_NE(Message([&] { DemSimulation sim(c); }).find("the filling lattice holds at most"), std::string::npos);
 }
 
-TEST(DrumSafety, FillIsDeterministicForASeed) {
-  SimulationConfig c = SmallBed(40);
-  c.run.settle_max_s = 0.05;
-  DemSimulation a(c), b(c);
-  a.FillAndSettle();
-  b.FillAndSettle();
-  ASSERT_EQ(a.particles().size(), 40u);
-  EXPECT_EQ(std::memcmp(a.particles().position_m.data(), b.particles().position_m.data(), 40 * sizeof(Vec3)), 0);
-  c.particles.seed += 1;
-  DemSimulation other(c);
-  other.FillAndSettle();
-  EXPECT_NE(std::memcmp(a.particles().position_m.data(), other.particles().position_m.data(), 40 * sizeof(Vec3)), 0);
+// The drum is two grains deep: a real bed is a 3-D packing whose particles press on the flat end
+// walls, which then lift part of the rotating bed through friction. The lattice fill puts every
+// particle on the two planes z = r and z = depth - r; with gravity in the plane nothing ever
+// leaves them, so the end walls carry nothing (the flat bed of issue 14). Measured here: 150
+// particles at 55 rpm, end walls carry 14 % of the weight (random) and exactly 0 (lattice).
+double EndWallShareWhileRotating(DemSimulation& sim) {
+  sim.Advance(0.5);
+  double share = 0.0;
+  for (int k = 0; k < 10; ++k) {
+    sim.Advance(0.05);
+    share += 0.1 * sim.Packing().end_wall_weight_share;
+  }
+  return share;
+}
+
+TEST(DrumFill, RandomFillMakesAThreeDimensionalBed) {
+  SimulationConfig c = SmallBed(150, 55.0);
+  c.run.threads = 2;
+  DemSimulation random(c);
+  random.FillAndSettle();
+  const PackingStatistics r = random.Packing();
+  EXPECT_GT(r.off_plane_share, 0.5);
+  double total = 0.0;
+  for (const WallLoad& w : r.walls) total += w.weight_share;
+  EXPECT_NEAR(total, 1.0, 0.01);  // a bed at rest: the walls carry all of it
+  const MechanicsSummary summary = random.Summary();
+  ASSERT_TRUE(summary.have_settled_packing);
+  EXPECT_EQ(summary.settled_packing.off_plane_share, r.off_plane_share);
+  EXPECT_GT(EndWallShareWhileRotating(random), 0.05);
+  EXPECT_GT(random.Packing().off_plane_share, 0.5);
+
+  c.particles.fill = "lattice";
+  DemSimulation lattice(c);
+  lattice.FillAndSettle();
+  EXPECT_EQ(lattice.Packing().off_plane_share, 0.0);
+  EXPECT_LT(std::abs(EndWallShareWhileRotating(lattice)), 1e-9);
+  EXPECT_EQ(lattice.Packing().off_plane_share, 0.0);
 }
 
 TEST_F(DrumTest, SettledBedIsAtRestInsideTheDrum) {

@@ -370,6 +370,31 @@ TEST(ContactLaw, RollingResistanceDeceleration) {
   EXPECT_NEAR(roll / lost, 1.0, 0.02);
 }
 
+// A sphere held by friction against a vertical wall (gravity pushes it into the wall and pulls
+// it along; friction 0.5 holds a pull of 0.31 times the push, rolling resistance 0.5 keeps it
+// from rolling down): at rest the wall's elastic force on it, normal plus tangential spring,
+// balances its weight exactly.
+TEST(ContactLaw, ElasticWallForceBalancesAStickingSphere) {
+  const Material steel = Mat(40e6, 0.24, 7750);
+  EngineOptions o = Options({steel, steel}, 1e-5, 0.6, 0.5);
+  o.gravity_m_s2 = {-9.81, -3.0, 0};
+  o.rolling = "constant_torque";
+  o.particle_wall.rolling_friction = 0.5;
+  DemEngine e(o);
+  WallSpec wall = Plane(1);
+  wall.normal = {1, 0, 0};
+  e.AddWall(wall);
+  const double r = 0.003175;
+  e.AddParticle({r, 0, 0}, r, 0);
+  e.Step(30000);
+  ASSERT_LT(Norm(e.state().v[0]), 1e-3);
+  const Vec3 f = e.ElasticWallForces().at(0);
+  const double m = e.state().mass[0];
+  EXPECT_NEAR(f.x / (9.81 * m), 1.0, 1e-4);
+  EXPECT_NEAR(f.y / (3.0 * m), 1.0, 1e-3);  // carried by the tangential spring alone
+  EXPECT_NEAR(f.z, 0.0, 1e-12);
+}
+
 TEST(ContactLaw, ThorntonGammaTable) {
   // dem-notes.md section 3.1 (computed from the Thornton 2013 coefficients).
   EXPECT_NEAR(ThorntonGamma(0.2), 0.6668, 2e-4);

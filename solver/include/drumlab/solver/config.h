@@ -82,6 +82,16 @@ struct ParticlesConfig {
   double diameter_spread_m = 0.0;  // half width (uniform) or standard deviation (normal)
   std::string material = "steel";
   std::uint64_t seed = 20221121;   // filling is deterministic for a seed
+  // "random": random sequential insertion in the whole drum volume, no overlaps (LIGGGHTS
+  // insert/pack), particles at rest, then a pour under gravity. "lattice": two flat hexagonal
+  // layers against the end walls (z conserved in an analytic drum, end walls unloaded: a 2-D bed,
+  // kept only to compare with runs pinned to planes).
+  std::string fill = "random";
+  int fill_attempts = 1000;        // random fill: tries per particle before it is refused
+  // Packing ensemble: K beds filled with seeds seed, seed + 1, ..., seed + K - 1. In a drum two
+  // grains deep the flow depends on the packing, so a condition's result is the ensemble mean
+  // with the spread over packings as model uncertainty.
+  int packings = 1;
 
   template <class V>
   void Visit(V& v) {
@@ -92,7 +102,10 @@ struct ParticlesConfig {
     v.Field("diameter_spread_m", diameter_spread_m, "half width or std of the diameter [m]",
             config::NonNegative());
     v.Field("material", material, "name of an entry of [materials]");
-    v.Field("seed", seed, "random seed of the filling");
+    v.Field("seed", seed, "random seed of the filling (packing k of an ensemble uses seed + k)");
+    v.Field("fill", fill, "how the drum is filled", config::OneOf({"random", "lattice"}));
+    v.Field("fill_attempts", fill_attempts, "random fill: insertion tries per particle", config::InRange(1, 1e6));
+    v.Field("packings", packings, "packings (seeds) per condition: the ensemble size", config::InRange(1, 64));
   }
 };
 

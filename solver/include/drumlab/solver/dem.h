@@ -79,6 +79,21 @@ struct TimingBreakdown {
   double total_s = 0.0;
 };
 
+// What one wall carries of the bed now (elastic contact forces; exact at rest).
+struct WallLoad {
+  std::string wall;         // "ring", "back_wall", "front_wall" or the STL solid's name
+  Vec3 force_N;             // force of the wall on the particles
+  double weight_share = 0;  // force_N along -g over the bed's weight: the shares of a bed at rest sum to 1
+};
+
+// Packing of a settled bed: how far it is from the flat two-layer bed of a lattice fill.
+struct PackingStatistics {
+  double solid_fraction_of_drum = 0.0;  // particle volume / drum volume
+  double off_plane_share = 0.0;         // particles farther than 1e-3 d from both planes z = r and z = depth - r
+  double end_wall_weight_share = 0.0;   // share of the bed's weight carried by the flat end walls
+  std::vector<WallLoad> walls;
+};
+
 // What summary.json needs (issue 3 item 9).
 struct MechanicsSummary {
   int particles = 0;
@@ -104,6 +119,9 @@ struct MechanicsSummary {
   double max_overlap_ratio = 0.0;       // largest particle-particle overlap / radius seen
   double max_wall_overlap_ratio = 0.0;  // largest particle-wall overlap / radius seen
   std::int64_t neighbour_rebuilds = 0;
+  // The bed at rest before rotation (FillAndSettle in this process; absent after a restart).
+  bool have_settled_packing = false;
+  PackingStatistics settled_packing;
   TimingBreakdown timing;
 };
 nlohmann::json ToJson(const MechanicsSummary& summary);
@@ -118,6 +136,8 @@ struct TimeStepLimits {
 };
 TimeStepLimits ComputeTimeStepLimits(const SimulationConfig& config);
 
+nlohmann::json ToJson(const PackingStatistics& packing);
+
 class DemSimulation {
  public:
   using FrameSink = std::function<void(const ContactFrame&)>;
@@ -130,7 +150,7 @@ class DemSimulation {
   DemSimulation(DemSimulation&&) noexcept;
   DemSimulation& operator=(DemSimulation&&) noexcept;
 
-  // Deterministic pour (particles placed on jittered lattice sites at the bottom of the drum,
+  // Deterministic fill (particles.fill: random insertion in the drum volume, or the lattice,
   // seeded by particles.seed) and settling with the drum still, until the kinetic energy falls
   // below run.settle_kinetic_energy_J or run.settle_max_s passes. Resets drum time to 0.
   void FillAndSettle();
@@ -161,6 +181,7 @@ class DemSimulation {
   ParticleView particles() const;
   EnergyLedger energy() const;
   FlowObservables Observables() const;
+  PackingStatistics Packing() const;
   MechanicsSummary Summary() const;
   double drum_time_s() const;
   double drum_angle_rad() const;

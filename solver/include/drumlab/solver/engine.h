@@ -161,6 +161,10 @@ class DemEngine {
   // Moves the clock: time and step restart at 0 (wall angle kept).
   void ResetClock();
 
+  // Force each wall exerts on the particles now, elastic part only (Hertz normal force at the
+  // current overlap plus the stored Mindlin tangential spring): exact for a bed at rest, where the
+  // dashpots carry nothing. Indexed like walls().
+  std::vector<Vec3> ElasticWallForces() const;
   // Contacts present now (i, j or -1 - wall, overlap, elastic normal force).
   std::vector<ContactSample> Contacts() const;
   // Number of particle and ring/plane/mesh contacts of each particle, excluding walls listed in
