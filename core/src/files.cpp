@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "drumlab/core/errors.h"
+#include "drumlab/core/text.h"
 
 namespace drumlab {
 
@@ -39,7 +40,7 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view con
 }
 
 void WriteJsonAtomically(const std::filesystem::path& path, const nlohmann::json& json) {
-  WriteFileAtomically(path, json.dump(2) + "\n");
+  WriteFileAtomically(path, DumpJson(json, 2) + "\n");
 }
 
 namespace {

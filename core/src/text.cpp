@@ -49,4 +49,8 @@ std::string ValidUtf8(std::string_view text) {
   return out;
 }
 
+std::string DumpJson(const nlohmann::json& json, int indent) {
+  return json.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 }  // namespace drumlab

@@ -117,5 +117,25 @@ TEST(RobustnessReports, StoredStringsReachScriptsOnlyQuotedAndThePageOnlyEscaped
   }
 }
 
+TEST(RobustnessReports, AFolderNameThatIsNotUtf8StillGivesAValidPageAndSummary) {
+  const fs::path dir = TestDir("utf8");
+  const fs::path job = dir / "job";
+  testing::WriteFixtureJob(job, {.measured = false, .simulations = true, .calibration = false, .diagnosis = false});
+  fs::rename(job / "simulations" / "rpm15_n800", job / "simulations" / "rpm15_\xFF\xFE");
+  ReportOptions options;
+  options.job_dir = job;
+  options.png = false;
+  options.gnuplot = "/nonexistent/gnuplot";  // the page and summary are what is checked
+  ReportSummary summary;
+  WriteReport(options, &summary);
+  pugi::xml_document doc;
+  const pugi::xml_parse_result parsed = doc.load_file((job / "report" / "index.html").c_str());
+  EXPECT_TRUE(parsed) << parsed.description();
+  EXPECT_NE(ReadFile(job / "report" / "index.html").find("rpm15_\xEF\xBF\xBD\xEF\xBF\xBD"), std::string::npos);
+  const auto j = nlohmann::json::parse(ReadFile(job / "report" / "summary.json"));
+  EXPECT_EQ(j["figures"][0]["title"].get<std::string>().rfind("rpm15_\xEF\xBF\xBD\xEF\xBF\xBD:", 0), 0u);
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace drumlab::reports

@@ -10,7 +10,11 @@
 #include <gtest/gtest.h>
 
 #include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
+#include "drumlab/thermography/import.h"
 #include "drumlab/thermography/readers.h"
+#include "drumlab/thermography/synth.h"
+#include "drumlab/thermography/writers.h"
 #include "fifo.h"
 
 namespace drumlab::thermography {
@@ -140,6 +144,39 @@ TEST(RobustnessCameraFiles, ADeviceIsRefusedBeforeReading) {
   } catch (const InputError& e) {
     EXPECT_STREQ(e.what(), "/dev/zero: not a regular file (a character device)");
   }
+}
+
+TEST(RobustnessCameraFiles, NonUtf8CameraStringsReachTheJsonOutputsReplaced) {
+  const fs::path dir = TestDir("utf8");
+  SceneOptions scene;
+  scene.width = 48;
+  scene.height = 36;
+  scene.drum = {24, 18, 14};
+  scene.ring_width_px = 2;
+  Frame f = RenderFrame(scene, 0.0, 305.0, 0).frame;
+  ASSERT_TRUE(f.camera);
+  f.camera->camera_model = "T1030sc\xFF";   // Latin-1 or garbage in a 32-byte field
+  f.camera->lens_model = "FOL\xC0\xAF";     // an overlong '/'
+  WriteFlirJpeg(dir / "frame.jpg", f);
+  ImportOptions options;
+  Roi roi;
+  roi.x = roi.y = 10;
+  roi.width = roi.height = 8;
+  options.rois = {roi};
+  ImportSummary summary;
+  const std::vector<FrameResult> frames = ImportFiles({dir / "frame.jpg"}, options, &summary);
+  // What `drumlab import` writes: summary.json, roi.h5 (the summary as an attribute).
+  WriteJsonAtomically(dir / "summary.json", summary.ToJson(options));
+  WriteImportHdf5(dir / "roi.h5", frames, options, summary);
+  const auto j = nlohmann::json::parse(ReadFile(dir / "summary.json"));
+  EXPECT_EQ(j["camera"]["camera_model"], "T1030sc\xEF\xBF\xBD");
+  EXPECT_EQ(j["camera"]["lens_model"], "FOL\xEF\xBF\xBD\xEF\xBF\xBD");
+  // The camera block also goes into the metadata of temperature-linear images.
+  WriteTLinearTiff(dir / "frame.tiff", ToTemperatureLinear(f, 0.01));
+  const std::string tiff = ReadFile(dir / "frame.tiff");
+  const std::vector<std::uint8_t> bytes(tiff.begin(), tiff.end());
+  EXPECT_EQ(DecodeTLinearImage(bytes, "frame.tiff").camera->camera_model, "T1030sc\xEF\xBF\xBD");
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
+#include "drumlab/core/text.h"
 #include "drumlab/h5/h5.h"
 #include "metadata.h"
 
@@ -318,7 +319,7 @@ void WriteImportHdf5(const std::filesystem::path& path, const std::vector<FrameR
       b.WriteDoubles("fill_fraction", fill, {n});
       b.WriteInts("found", found, {n});
     }
-    file.SetAttribute("summary", summary.ToJson(options).dump());
+    file.SetAttribute("summary", DumpJson(summary.ToJson(options)));
   });
 }
 

@@ -1,6 +1,7 @@
 #include "metadata.h"
 
 #include "drumlab/core/errors.h"
+#include "drumlab/core/text.h"
 
 namespace drumlab::thermography::detail {
 
@@ -67,7 +68,7 @@ std::string EncodeTLinearMetadata(const Frame& f) {
   json j{{"format", kTLinearMetadataKey}, {"version", 1}, {"kelvin_per_count", f.kelvin_per_count}};
   if (f.unix_time_s) j["unix_time_s"] = *f.unix_time_s;
   if (f.camera) j["camera"] = ToJson(*f.camera);
-  return j.dump();
+  return DumpJson(j);
 }
 
 void DecodeTLinearMetadata(const std::string& text, const std::string& name, Frame* f) {
