@@ -567,9 +567,10 @@ void DemSimulation::FillAndSettle() {
   m.settled_packing = Packing();
   m.have_settled_packing = true;
   spdlog::info("packing: {:.1f} % of the drum volume solid, {:.1f} % of the particles off the two wall planes, end "
-               "walls carry {:.1f} % of the bed's weight",
+               "walls carry {:.1f} % of the bed's weight{}",
                100.0 * m.settled_packing.solid_fraction_of_drum, 100.0 * m.settled_packing.off_plane_share,
-               100.0 * m.settled_packing.end_wall_weight_share);
+               100.0 * m.settled_packing.end_wall_weight_share,
+               at_rest ? "" : " (the bed is not at rest: the shares are no static balance)");
   if (at_rest) {
     spdlog::info("settled {} particles in {:.3f} s of drum time ({:.1f} s wall), KE {:.3e} J",
                  m.engine->particle_count(), m.settle_time_s, wall, ke);

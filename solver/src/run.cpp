@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <optional>
+#include <vector>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -14,6 +15,7 @@
 #include "drumlab/core/files.h"
 #include "drumlab/core/run_info.h"
 #include "drumlab/h5/h5.h"
+#include "ensemble.h"
 #include "thermal_io.h"
 
 namespace drumlab::solver {
@@ -149,6 +151,32 @@ nlohmann::json RunSummary::ToJson() const {
       t["lumped"] = LumpedJson(lumped);
     }
   }
+  if (packings.size() > 1) {
+    nlohmann::json e;
+    e["packings"] = packings.size();
+    std::vector<std::uint64_t> seeds;
+    std::vector<std::string> regimes;
+    for (const PackingResult& p : packings) {
+      seeds.push_back(p.seed);
+      regimes.push_back(p.regime);
+    }
+    e["seeds"] = seeds;
+    e["regime"] = regimes;
+    e["folders"] = nlohmann::json::array();
+    for (std::size_t k = 0; k < packings.size(); ++k) e["folders"].push_back(fmt::format("packing_{}", k));
+    auto spread = [&](const char* name, double PackingResult::*m) {
+      std::vector<double> v;
+      for (const PackingResult& p : packings) v.push_back(p.*m);
+      const internal::MeanStd ms = internal::MeanAndStd(v);
+      e[name] = {{"mean", ms.mean}, {"std", ms.std}, {"values", v}};
+    };
+    spread("centre_of_mass_angle_deg", &PackingResult::centre_of_mass_angle_deg);
+    spread("dynamic_angle_of_repose_deg", &PackingResult::dynamic_angle_of_repose_deg);
+    spread("end_wall_weight_share", &PackingResult::end_wall_weight_share);
+    spread("generated_power_W", &PackingResult::generated_power_W);
+    spread("mean_temperature_rise_K", &PackingResult::mean_temperature_rise_K);
+    j["ensemble"] = e;
+  }
   t["mechanics_wall_s"] = mechanics_wall_s;
   t["thermal_wall_s"] = thermal_wall_s;
   j["thermal"] = t;
@@ -172,10 +200,199 @@ std::string RunSummary::BriefReport() const {
   return s;
 }
 
+namespace {
+
+PackingResult ResultOf(const RunSummary& s, std::uint64_t seed) {
+  PackingResult p;
+  p.seed = seed;
+  p.regime = s.mechanics.regime;
+  p.centre_of_mass_angle_deg = s.mechanics.centre_of_mass_angle_deg;
+  p.dynamic_angle_of_repose_deg = s.mechanics.dynamic_angle_of_repose_deg;
+  p.end_wall_weight_share = s.mechanics.settled_packing.end_wall_weight_share;
+  const HeatTally& h = s.window_heat.covered_s > 0.0 ? s.window_heat : s.heat;
+  p.generated_power_W = h.covered_s > 0.0 ? h.Total_J() / h.covered_s : 0.0;
+  p.mean_temperature_rise_K = s.mean_temperature_rise_K;
+  if (s.thermal_enabled && !s.curve.time_s.empty()) p.measured_rise_K = s.curve.MeasuredRise(s.lambda);
+  return p;
+}
+
+void SetFinalTemperatures(RunSummary& out, double lambda) {
+  const std::size_t last = out.curve.time_s.size() - 1;
+  out.mean_temperature_rise_K = out.curve.MeanRise(last, lambda);
+  out.measured_rise_K = out.curve.camera_gain * out.mean_temperature_rise_K;
+  out.temperature_std_K = out.curve.StdK(last, lambda);
+  const std::vector<double> final_t = out.curve.FinalTemperatures_K(lambda);
+  if (!final_t.empty()) {
+    out.temperature_min_K = *std::min_element(final_t.begin(), final_t.end());
+    out.temperature_max_K = *std::max_element(final_t.begin(), final_t.end());
+  } else {
+    out.temperature_min_K = out.temperature_max_K = out.curve.initial_temperature_K + out.mean_temperature_rise_K;
+  }
+}
+
+// results.h5, curve.csv and summary.json of a run (or of an ensemble: `window` null, the curve's
+// std_K the spread over packings).
+void WriteResults(const RunOptions& options, const RunSummary& out, const ThermalGeometry& geometry,
+                  const ThermalWindow* window) {
+  const SimulationConfig& cfg = options.config;
+  const ThermalConfig& th = cfg.thermal;
+  const bool ensemble = out.packings.size() > 1;
+  h5::WriteAtomically(options.out_dir / "results.h5", [&](h5::File& file) {
+    h5::Group root = file.CreateGroup("thermal");
+    root.SetAttribute("mode", out.thermal_mode);
+    root.SetAttribute("lambda", th.lambda);
+    root.SetAttribute("contact_radius", th.contact_radius);
+    root.SetAttribute("radius_correction", th.radius_correction);
+    root.SetAttribute("partition", th.partition);
+    if (th.enabled && !out.curve.time_s.empty()) {
+      h5::Group curve = root.CreateGroup("curve");
+      WriteThermalCurve(curve, out.curve, th.lambda);
+    }
+    h5::Group heat = root.CreateGroup("heat");
+    WriteHeatTally(heat, out.heat, th.lambda);
+    if (out.window_heat.covered_s > 0.0) {
+      h5::Group wheat = root.CreateGroup("window_heat");
+      WriteHeatTally(wheat, out.window_heat, th.lambda);
+      h5::Group lumped = root.CreateGroup("lumped");
+      WriteLumped(lumped, out.lumped);
+    }
+    if (window != nullptr && options.store_window) {
+      h5::Group w = root.CreateGroup("window");
+      WriteThermalWindow(w, *window);
+    }
+    if (ensemble) {
+      h5::Group e = root.CreateGroup("ensemble");
+      e.SetAttribute("packings", static_cast<double>(out.packings.size()));
+      e.SetAttribute("note", "curve, heat, window_heat and lumped are ensemble means; final holds the first packing's "
+                             "particles; each packing's full results are in packing_<k>/results.h5");
+      std::vector<double> seeds, power;
+      for (const PackingResult& p : out.packings) {
+        seeds.push_back(static_cast<double>(p.seed));
+        power.push_back(p.generated_power_W);
+      }
+      e.WriteDoubles("seed", seeds, {seeds.size()});
+      e.WriteDoubles("generated_power_W", power, {power.size()}, "W");
+      if (!out.packings[0].measured_rise_K.empty()) {
+        const std::size_t n = out.packings[0].measured_rise_K.size();
+        std::vector<double> rises;
+        for (const PackingResult& p : out.packings) rises.insert(rises.end(), p.measured_rise_K.begin(), p.measured_rise_K.end());
+        e.WriteDoubles("measured_rise_K", rises, {out.packings.size(), n}, "K");
+      }
+    }
+    // The paper's Fig. 4: final particle temperatures over their positions.
+    h5::Group fin = root.CreateGroup("final");
+    const std::size_t n = geometry.radius_m.size();
+    fin.WriteDoubles("radius_m", geometry.radius_m, {n}, "m");
+    if (out.final_position_m.size() == n && n > 0) {
+      std::vector<double> pos(3 * n);
+      for (std::size_t i = 0; i < n; ++i) {
+        pos[3 * i] = out.final_position_m[i].x;
+        pos[3 * i + 1] = out.final_position_m[i].y;
+        pos[3 * i + 2] = out.final_position_m[i].z;
+      }
+      fin.WriteDoubles("position_m", pos, {n, 3}, "m");
+      fin.SetAttribute("position_time_s", out.final_position_time_s);
+    }
+    if (!out.curve.final_rise_source_K.empty()) {
+      fin.WriteDoubles("temperature_K", out.curve.FinalTemperatures_K(th.lambda), {n}, "K");
+    }
+  });
+  if (th.enabled && !out.curve.time_s.empty()) {
+    ExperimentCurve c;
+    const int particles = static_cast<int>(geometry.radius_m.size());
+    c.condition = ConditionName(cfg.drum.rpm, particles);
+    c.rpm = cfg.drum.rpm;
+    c.particles = particles;
+    c.time_s = out.curve.time_s;
+    c.temperature_rise_K = out.curve.MeasuredRise(th.lambda);
+    c.std_K.assign(c.time_s.size(), 0.0);  // one simulated run: no spread over repeats
+    c.repeats = 1;
+    if (ensemble) {  // the spread over packings, each packing a repeat of the simulation
+      c.repeats = static_cast<int>(out.packings.size());
+      for (std::size_t k = 0; k < c.time_s.size(); ++k) {
+        std::vector<double> v;
+        for (const PackingResult& p : out.packings) v.push_back(k < p.measured_rise_K.size() ? p.measured_rise_K[k] : 0.0);
+        c.std_K[k] = internal::MeanAndStd(v).std;
+      }
+    }
+    WriteCurvesCsv(options.out_dir / "curve.csv", {c});
+  }
+  nlohmann::json j = out.ToJson();
+  j["config"] = ToToml(cfg);
+  j["config_file"] = "config.toml";
+  j["version"] = Version();
+  j["run_info"] = RunMetadata();
+  WriteJsonAtomically(options.out_dir / "summary.json", j);
+}
+
+void RunEnsemble(const RunOptions& options, RunSummary* summary) {
+  const auto t_begin = Clock::now();
+  const SimulationConfig& cfg = options.config;
+  const int k_max = cfg.particles.packings;
+  if (!cfg.run.restart_from.empty()) {
+    throw UsageError(fmt::format("run.restart_from holds one packing; it needs particles.packings = 1, got {}", k_max));
+  }
+  const bool write = !options.out_dir.empty();
+  if (write) {
+    std::filesystem::create_directories(options.out_dir);
+    WriteFileAtomically(options.out_dir / "config.toml", ToToml(cfg));
+  }
+  std::vector<RunSummary> runs(static_cast<std::size_t>(k_max));
+  ThermalGeometry geometry;
+  for (int k = 0; k < k_max; ++k) {
+    RunOptions o = options;
+    o.config.particles.seed = cfg.particles.seed + static_cast<std::uint64_t>(k);
+    o.config.particles.packings = 1;
+    if (write) o.out_dir = options.out_dir / fmt::format("packing_{}", k);
+    spdlog::info("packing {} of {} (particles.seed = {})", k + 1, k_max, o.config.particles.seed);
+    Run(o, &runs[static_cast<std::size_t>(k)]);
+    if (k == 0) geometry = runs[0].geometry;
+  }
+  std::vector<const ThermalCurve*> curves;
+  std::vector<const HeatTally*> heats, windows;
+  std::vector<const LumpedModel*> lumped;
+  std::vector<const MechanicsSummary*> mech;
+  for (const RunSummary& r : runs) {
+    curves.push_back(&r.curve);
+    heats.push_back(&r.heat);
+    windows.push_back(&r.window_heat);
+    lumped.push_back(&r.lumped);
+    mech.push_back(&r.mechanics);
+  }
+  RunSummary& out = *summary;
+  out = runs[0];
+  out.out_dir = options.out_dir;
+  out.mechanics = internal::MeanMechanics(mech);
+  out.heat = internal::MeanTally(heats);
+  if (runs[0].window_heat.covered_s > 0.0) {
+    out.window_heat = internal::MeanTally(windows);
+    out.lumped = internal::MeanLumped(lumped);
+  }
+  out.packings.clear();
+  out.mechanics_wall_s = out.thermal_wall_s = 0.0;
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    out.packings.push_back(runs[k].packings.at(0));
+    out.mechanics_wall_s += runs[k].mechanics_wall_s;
+    out.thermal_wall_s += runs[k].thermal_wall_s;
+  }
+  if (out.thermal_enabled && !runs[0].curve.time_s.empty()) {
+    out.curve = internal::MeanCurve(curves);
+    SetFinalTemperatures(out, cfg.thermal.lambda);
+  }
+  out.total_wall_s = Seconds(t_begin, Clock::now());
+  if (write) WriteResults(options, out, geometry, nullptr);
+}
+
+}  // namespace
+
 void Run(const RunOptions& options, RunSummary* summary) {
   if (summary == nullptr) throw UsageError("solver::Run: summary must not be null");
   std::string why;
   if (!options.IsValid(&why)) throw UsageError(why);
+  if (options.config.particles.packings > 1 && options.window_from.empty()) {
+    RunEnsemble(options, summary);
+    return;
+  }
   const auto t_begin = Clock::now();
   const SimulationConfig& cfg = options.config;
   const ThermalConfig& th = cfg.thermal;
@@ -192,13 +409,12 @@ void Run(const RunOptions& options, RunSummary* summary) {
   }
 
   std::optional<DemSimulation> sim;
-  ThermalGeometry geometry;
+  ThermalGeometry& geometry = out.geometry;
   ThermalWindow window;
   bool have_window = false;
   const bool windowed = th.enabled && (th.mode == "replay" || th.mode == "lumped");
   std::optional<DirectThermal> direct;
   double direct_thermal_s = 0.0;  // thermal work inside the frame sink (direct mode)
-
   if (!options.window_from.empty()) {
     window = ReadThermalWindow(options.window_from);
     geometry = window.geometry;
@@ -256,6 +472,9 @@ void Run(const RunOptions& options, RunSummary* summary) {
     out.mechanics_wall_s = Seconds(t_mech, Clock::now());
     out.ran_mechanics = true;
     out.mechanics = sim->Summary();
+    const ParticleView p = sim->particles();
+    out.final_position_m.assign(p.position_m.begin(), p.position_m.end());
+    out.final_position_time_s = sim->drum_time_s();
   }
 
   const auto t_thermal = Clock::now();
@@ -277,82 +496,10 @@ void Run(const RunOptions& options, RunSummary* summary) {
   }
   out.thermal_wall_s = Seconds(t_thermal, Clock::now()) + direct_thermal_s;
 
-  if (th.enabled && !out.curve.time_s.empty()) {
-    const std::size_t last = out.curve.time_s.size() - 1;
-    out.mean_temperature_rise_K = out.curve.MeanRise(last, th.lambda);
-    out.measured_rise_K = out.curve.camera_gain * out.mean_temperature_rise_K;
-    out.temperature_std_K = out.curve.StdK(last, th.lambda);
-    const std::vector<double> final_t = out.curve.FinalTemperatures_K(th.lambda);
-    if (!final_t.empty()) {
-      out.temperature_min_K = *std::min_element(final_t.begin(), final_t.end());
-      out.temperature_max_K = *std::max_element(final_t.begin(), final_t.end());
-    } else {
-      out.temperature_min_K = out.temperature_max_K = th.initial_temperature_K + out.mean_temperature_rise_K;
-    }
-  }
+  if (th.enabled && !out.curve.time_s.empty()) SetFinalTemperatures(out, th.lambda);
   out.total_wall_s = Seconds(t_begin, Clock::now());
-
-  if (!write) return;
-  h5::WriteAtomically(options.out_dir / "results.h5", [&](h5::File& file) {
-    h5::Group root = file.CreateGroup("thermal");
-    root.SetAttribute("mode", out.thermal_mode);
-    root.SetAttribute("lambda", th.lambda);
-    root.SetAttribute("contact_radius", th.contact_radius);
-    root.SetAttribute("radius_correction", th.radius_correction);
-    root.SetAttribute("partition", th.partition);
-    if (th.enabled && !out.curve.time_s.empty()) {
-      h5::Group curve = root.CreateGroup("curve");
-      WriteThermalCurve(curve, out.curve, th.lambda);
-    }
-    h5::Group heat = root.CreateGroup("heat");
-    WriteHeatTally(heat, out.heat, th.lambda);
-    if (have_window) {
-      h5::Group wheat = root.CreateGroup("window_heat");
-      WriteHeatTally(wheat, out.window_heat, th.lambda);
-      h5::Group lumped = root.CreateGroup("lumped");
-      WriteLumped(lumped, out.lumped);
-      if (options.store_window) {
-        h5::Group w = root.CreateGroup("window");
-        WriteThermalWindow(w, window);
-      }
-    }
-    // The paper's Fig. 4: final particle temperatures over their positions.
-    h5::Group fin = root.CreateGroup("final");
-    const std::size_t n = geometry.radius_m.size();
-    fin.WriteDoubles("radius_m", geometry.radius_m, {n}, "m");
-    if (sim) {
-      const ParticleView p = sim->particles();
-      std::vector<double> pos(3 * n);
-      for (std::size_t i = 0; i < n; ++i) {
-        pos[3 * i] = p.position_m[i].x;
-        pos[3 * i + 1] = p.position_m[i].y;
-        pos[3 * i + 2] = p.position_m[i].z;
-      }
-      fin.WriteDoubles("position_m", pos, {n, 3}, "m");
-      fin.SetAttribute("position_time_s", sim->drum_time_s());
-    }
-    if (!out.curve.final_rise_source_K.empty()) {
-      fin.WriteDoubles("temperature_K", out.curve.FinalTemperatures_K(th.lambda), {n}, "K");
-    }
-  });
-  if (th.enabled && !out.curve.time_s.empty()) {
-    ExperimentCurve c;
-    const int particles = static_cast<int>(geometry.radius_m.size());
-    c.condition = ConditionName(cfg.drum.rpm, particles);
-    c.rpm = cfg.drum.rpm;
-    c.particles = particles;
-    c.time_s = out.curve.time_s;
-    c.temperature_rise_K = out.curve.MeasuredRise(th.lambda);
-    c.std_K.assign(c.time_s.size(), 0.0);  // one simulated run: no spread over repeats
-    c.repeats = 1;
-    WriteCurvesCsv(options.out_dir / "curve.csv", {c});
-  }
-  nlohmann::json j = out.ToJson();
-  j["config"] = ToToml(cfg);
-  j["config_file"] = "config.toml";
-  j["version"] = Version();
-  j["run_info"] = RunMetadata();
-  WriteJsonAtomically(options.out_dir / "summary.json", j);
+  out.packings = {ResultOf(out, cfg.particles.seed)};
+  if (write) WriteResults(options, out, geometry, have_window ? &window : nullptr);
 }
 
 }  // namespace drumlab::solver

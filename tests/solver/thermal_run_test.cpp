@@ -138,5 +138,51 @@ TEST(ThermalRun, InvalidOptionsAreRefusedWithAReason) {
   EXPECT_THROW(solver::Run(o, &s), UsageError);
 }
 
+// particles.packings = K: K runs with seeds seed..seed+K-1, each a complete run in packing_<k>;
+// the top level is their mean, with the spread over packings in curve.csv, and packing k is the
+// single run of seed + k, bit for bit.
+TEST(ThermalRun, PackingEnsembleIsTheMeanOfItsSingleRuns) {
+  Progress::SetQuiet(true);
+  RunOptions o;
+  o.config = Tiny("replay");
+  o.config.particles.packings = 3;
+  o.out_dir = OutDir("ensemble");
+  RunSummary s;
+  solver::Run(o, &s);
+  ASSERT_EQ(s.packings.size(), 3u);
+  double mean = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_TRUE(std::filesystem::exists(o.out_dir / ("packing_" + std::to_string(k)) / "summary.json"));
+    EXPECT_EQ(s.packings[k].seed, o.config.particles.seed + k);
+    mean += s.packings[k].mean_temperature_rise_K / 3.0;
+  }
+  EXPECT_NEAR(s.mean_temperature_rise_K, mean, 1e-12 * mean);
+  EXPECT_NE(s.packings[0].mean_temperature_rise_K, s.packings[1].mean_temperature_rise_K);
+
+  RunOptions single;
+  single.config = Tiny("replay");
+  single.config.particles.seed += 1;
+  RunSummary one;
+  solver::Run(single, &one);
+  EXPECT_EQ(one.mean_temperature_rise_K, s.packings[1].mean_temperature_rise_K);
+
+  const auto curves = ReadCurvesCsv(o.out_dir / "curve.csv");
+  ASSERT_EQ(curves.size(), 1u);
+  EXPECT_EQ(curves[0].repeats, 3);
+  const std::size_t last = curves[0].time_s.size() - 1;
+  double ss = 0.0;
+  for (const PackingResult& p : s.packings) {
+    const double d = p.measured_rise_K.back() - curves[0].temperature_rise_K[last];
+    ss += d * d;
+  }
+  EXPECT_NEAR(curves[0].std_K[last], std::sqrt(ss / 2.0), 1e-6 * curves[0].std_K[last] + 1e-9);
+  const nlohmann::json j = ReadJson(o.out_dir / "summary.json");
+  EXPECT_EQ(j["ensemble"]["packings"], 3);
+  EXPECT_EQ(j["ensemble"]["mean_temperature_rise_K"]["values"].size(), 3u);
+
+  o.config.run.restart_from = "settled.h5";
+  EXPECT_THROW(solver::Run(o, &s), UsageError);
+}
+
 }  // namespace
 }  // namespace drumlab::solver

@@ -39,6 +39,18 @@ struct RunOptions {
   bool IsValid(std::string* why) const;
 };
 
+// One packing of an ensemble (particles.packings): the numbers that differ between packings.
+struct PackingResult {
+  std::uint64_t seed = 0;
+  std::string regime;
+  double centre_of_mass_angle_deg = 0.0;
+  double dynamic_angle_of_repose_deg = 0.0;
+  double end_wall_weight_share = 0.0;   // of the settled bed
+  double generated_power_W = 0.0;       // heat generated at lambda = 1 over the window (or the run)
+  double mean_temperature_rise_K = 0.0; // at the end, at lambda
+  std::vector<double> measured_rise_K;  // the curve, at the curve's times
+};
+
 struct RunSummary {
   bool ran_mechanics = false;
   MechanicsSummary mechanics;
@@ -57,6 +69,13 @@ struct RunSummary {
   double thermal_wall_s = 0.0;
   double total_wall_s = 0.0;
   std::filesystem::path out_dir;
+  ThermalGeometry geometry;  // the particles' static data (the first packing's)
+  // Particle positions at the end of the mechanics (the first packing of an ensemble).
+  std::vector<Vec3> final_position_m;
+  double final_position_time_s = 0.0;
+  // Every packing (one entry for a single run). With particles.packings = K > 1 the fields above
+  // are ensemble means (curve, heat, mechanics), the per-particle fields the first packing's.
+  std::vector<PackingResult> packings;
 
   // summary.json content: the mechanics keys (issue 3) plus the thermal ones.
   nlohmann::json ToJson() const;
@@ -64,7 +83,10 @@ struct RunSummary {
 };
 
 // Runs everything; throws UsageError on invalid options, RuntimeFailure on a failed run (result
-// files already written are kept).
+// files already written are kept). With particles.packings = K > 1 the K packings (seeds seed,
+// seed + 1, ...) run one after the other, each with every thread, each into out_dir/packing_<k>
+// as a complete single run; out_dir then holds the ensemble: mean curve with the spread over
+// packings as curve.csv's std_K, summary.json with the mean and spread of each packing number.
 void Run(const RunOptions& options, RunSummary* summary);
 
 // heat_generated_J in the shape of dissipated_J: {mechanism: {partner: J}, "total": J}, at lambda.
