@@ -53,6 +53,10 @@ nlohmann::json ResponseToJson(const ConditionResponse& r) {
   if (std::isfinite(r.dissipated_power_W)) j["power_W"] = r.dissipated_power_W;
   if (!r.observables.empty()) j["observables"] = r.observables;
   if (!r.observable_std.empty()) j["observable_std"] = r.observable_std;
+  if (r.packings > 1) {
+    j["packings"] = r.packings;
+    j["model_gain_variance"] = r.model_gain_variance;
+  }
   return j;
 }
 
@@ -64,6 +68,8 @@ ConditionResponse ResponseFromJson(const nlohmann::json& j, const Condition& c) 
   if (j.contains("power_W")) r.dissipated_power_W = j["power_W"].get<double>();
   if (j.contains("observables")) r.observables = j["observables"].get<std::map<std::string, double>>();
   if (j.contains("observable_std")) r.observable_std = j["observable_std"].get<std::map<std::string, double>>();
+  if (j.contains("packings")) r.packings = j["packings"].get<int>();
+  if (j.contains("model_gain_variance")) r.model_gain_variance = j["model_gain_variance"].get<double>();
   return r;
 }
 
@@ -832,21 +838,33 @@ Options OptionsFromJob(const Job& job, const std::filesystem::path& out_dir) {
   return o;
 }
 
-void Calibrate(const Options& options, const Problem& problem, Summary* summary) {
+void Calibrate(const Options& options, const Problem& job_problem, Summary* summary) {
   if (summary == nullptr) throw UsageError("Calibrate: summary is null");
-  if (const std::string why = options.Validate(problem); !why.empty()) throw UsageError("calibration: " + why);
+  if (const std::string why = options.Validate(job_problem); !why.empty()) throw UsageError("calibration: " + why);
   const auto start = std::chrono::steady_clock::now();
   *summary = Summary{};
-  summary->model = problem.model->Describe();
-  for (const auto& p : problem.parameters) summary->names.push_back(p.name);
+  summary->model = job_problem.model->Describe();
+  for (const auto& p : job_problem.parameters) summary->names.push_back(p.name);
+  std::vector<double> x0;
+  for (const auto& p : job_problem.parameters) x0.push_back(p.start);
+  // The packing spread of the model's ensemble, taken at the start point and held for every θ: a
+  // covariance that moved with θ would reward parameters whose packings scatter more.
+  Problem problem = job_problem;
+  if (job_problem.model->Packings() > 1) {
+    const Entry at_start = EvaluateEntry(job_problem, x0, options.threads, options.failure_penalty);
+    if (at_start.record.ok) {
+      HoldModelVariance(problem.data, at_start.responses);
+    } else {
+      summary->warnings.push_back("the start point failed (" + at_start.record.error +
+                                  "); the model's packing spread is not in the covariance");
+    }
+  }
   Evaluator evaluator(options, problem, summary);
   const std::size_t n = problem.parameters.size();
   const int jacobian_reserve = options.uncertainty ? static_cast<int>(2 * n + 1) : 0;
 
   // 1. Screen: the start point plus a seeded Halton design, evaluated in parallel.
   std::vector<std::vector<double>> points;
-  std::vector<double> x0;
-  for (const auto& p : problem.parameters) x0.push_back(p.start);
   points.push_back(x0);
   if (n > 0) {
     for (const auto& u : HaltonDesign(std::max(0, options.screen_points - 1), static_cast<int>(n), options.seed)) {

@@ -68,6 +68,8 @@ DemMechanicsSource::DemMechanicsSource(std::filesystem::path store_dir, int thre
 std::filesystem::path DemMechanicsSource::SettledPacking(const solver::SimulationConfig& config) {
   solver::SimulationConfig c = MechanicsOnly(packing_);
   c.particles.count = config.particles.count;
+  c.particles.seed = config.particles.seed;  // the packing of an ensemble
+  c.particles.packings = 1;
   c.drum.rpm = 0.0;  // the drum is still while the bed settles
   c.run.threads = threads_per_run_;
   c.run.time_step_s = config.run.time_step_s;
@@ -99,6 +101,7 @@ std::filesystem::path DemMechanicsSource::StorePath(const solver::SimulationConf
   // window timing, hashed explicitly).
   solver::SimulationConfig c = MechanicsOnly(config);
   c.run.threads = 1;
+  c.particles.packings = 1;  // one window is one packing (its seed is hashed)
   Fnv1a h;
   h.Add(solver::ToToml(c));
   h.Add(config.thermal.window_start_s);
@@ -110,6 +113,8 @@ std::filesystem::path DemMechanicsSource::StorePath(const solver::SimulationConf
     p.thermal = solver::ThermalConfig{};
     p.effects = solver::EffectsConfig{};
     p.run.threads = 1;
+    p.particles.seed = config.particles.seed;  // the settled bed is the asked packing's
+    p.particles.packings = 1;
     h.Add(solver::ToToml(p));
   }
   std::ostringstream name;

@@ -15,6 +15,7 @@
 #include <nlopt.hpp>
 
 #include "drumlab/core/errors.h"
+#include "internal.h"
 
 namespace drumlab::calibration {
 
@@ -802,11 +803,20 @@ DiagnosisOptions DiagnosisOptionsFromJob(const Job& job) {
   return o;
 }
 
-void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& problem, DiagnosisSummary* summary) {
+void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& calibrated, DiagnosisSummary* summary) {
   if (summary == nullptr) throw UsageError("Diagnose: summary is null");
   if (const std::string why = options.Validate(); !why.empty()) throw UsageError("diagnosis: " + why);
-  if (problem.model == nullptr || problem.data.empty()) throw UsageError("diagnosis: no model or no data");
+  if (calibrated.model == nullptr || calibrated.data.empty()) throw UsageError("diagnosis: no model or no data");
   const auto start = std::chrono::steady_clock::now();
+  // The model's packing spread at the calibrated mechanics, held for every candidate fit (one
+  // covariance for all of them, so their χ² and AICc compare).
+  DiagnosisProblem problem = calibrated;
+  if (problem.model->Packings() > 1) {
+    std::vector<ConditionResponse> at_theta;
+    for (const ConditionData& d : problem.data)
+      at_theta.push_back(problem.model->Evaluate(problem.theta, d.condition, problem.baseline));
+    HoldModelVariance(problem.data, at_theta);
+  }
   *summary = DiagnosisSummary{};
   DiagnosisSummary& s = *summary;
   for (const auto& d : problem.data) s.conditions.push_back(d.condition.name);

@@ -22,11 +22,14 @@ LambdaMode ParseLambdaMode(const std::string& mode) {
 
 std::vector<double> Whiten(const ConditionData& d, const std::vector<double>& r) {
   const std::size_t n = r.size();
-  const bool structured =
-      d.white_sigma_K.size() == n && (d.gain_variance > 0.0 || d.offset_variance > 0.0);
+  const double gain_variance = d.gain_variance + d.model_gain_variance;
+  const bool structured = d.white_sigma_K.size() == n && (gain_variance > 0.0 || d.offset_variance > 0.0);
   std::vector<double> z(n);
   if (!structured) {
-    for (std::size_t k = 0; k < n; ++k) z[k] = r[k] / d.sigma_K[k];
+    // No structured split of the measured spread: the model's scale term goes on the diagonal.
+    for (std::size_t k = 0; k < n; ++k) {
+      z[k] = r[k] / std::sqrt(d.sigma_K[k] * d.sigma_K[k] + gain_variance * d.rise_K[k] * d.rise_K[k]);
+    }
     return z;
   }
   // With D = diag(white_sigma²) and A = D^-½ [√g y, √o u], D^-½ Σ D^-½ = I + A Aᵀ. Its
@@ -34,7 +37,7 @@ std::vector<double> Whiten(const ConditionData& d, const std::vector<double>& r)
   // (2×2), eigenvalue 1 + λ_i. The symmetric W = (I + Σ_i ((1 + λ_i)^-½ − 1) p_i p_iᵀ) D^-½
   // then has WᵀW = Σ⁻¹, at O(n) per call.
   std::vector<double> a0(n), a1(n);
-  const double sg = std::sqrt(d.gain_variance), so = std::sqrt(d.offset_variance);
+  const double sg = std::sqrt(gain_variance), so = std::sqrt(d.offset_variance);
   for (std::size_t k = 0; k < n; ++k) {
     z[k] = r[k] / d.white_sigma_K[k];
     a0[k] = sg * d.rise_K[k] / d.white_sigma_K[k];
@@ -135,6 +138,11 @@ ProjectedFit ProjectLambda(const std::vector<ConditionData>& data,
   }
   fit.objective = fit.chi2_temperature + observable_weight * fit.chi2_observables;
   return fit;
+}
+
+void HoldModelVariance(std::vector<ConditionData>& data, const std::vector<ConditionResponse>& responses) {
+  if (responses.size() != data.size()) return;
+  for (std::size_t c = 0; c < data.size(); ++c) data[c].model_gain_variance = responses[c].model_gain_variance;
 }
 
 MechanicalParameters Problem::Theta(const std::vector<double>& x) const {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <sstream>
 
 #include "drumlab/core/curves.h"
@@ -67,9 +68,9 @@ solver::SimulationConfig SolverForwardModel::ConfigFor(const solver::SimulationC
 }
 
 std::shared_ptr<const StoredMechanics> SolverForwardModel::Mechanics(const MechanicalParameters& theta,
-                                                                     const Condition& condition) {
+                                                                     const Condition& condition, int packing) {
   std::ostringstream key;
-  key << theta.Hash() << '/' << condition.rpm << '/' << condition.particles;
+  key << theta.Hash() << '/' << condition.rpm << '/' << condition.particles << '/' << packing;
   std::promise<std::shared_ptr<const StoredMechanics>> promise;
   std::shared_future<std::shared_ptr<const StoredMechanics>> future;
   bool owner = false;
@@ -87,7 +88,10 @@ std::shared_ptr<const StoredMechanics> SolverForwardModel::Mechanics(const Mecha
   if (owner) {
     // One drum run per key even when several threads ask at once; the others wait on it.
     try {
-      auto m = std::make_shared<StoredMechanics>(source_->Get(ConfigFor(base_, theta, condition), theta, condition));
+      solver::SimulationConfig config = ConfigFor(base_, theta, condition);
+      config.particles.seed += static_cast<std::uint64_t>(packing);
+      config.particles.packings = 1;
+      auto m = std::make_shared<StoredMechanics>(source_->Get(config, theta, condition));
       promise.set_value(std::move(m));
     } catch (...) {
       promise.set_exception(std::current_exception());
@@ -96,35 +100,83 @@ std::shared_ptr<const StoredMechanics> SolverForwardModel::Mechanics(const Mecha
   return future.get();
 }
 
-ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta, const Condition& condition,
-                                               const solver::EffectsConfig& effects) {
-  const auto mech = Mechanics(theta, condition);
+ConditionResponse SolverForwardModel::EvaluatePacking(const StoredMechanics& mech, const Condition& condition,
+                                                      const solver::EffectsConfig& effects) {
   ConditionResponse r;
   r.time_s = condition.time_s;
-  r.observables = mech->observables;
-  r.observable_std = mech->observable_std;
-  r.dissipated_power_W = mech->lumped.absorbed_power_W;
+  r.observables = mech.observables;
+  r.observable_std = mech.observable_std;
+  r.dissipated_power_W = mech.lumped.absorbed_power_W;
   solver::ThermalCurve curve;
-  if (mode_ == "lumped" || !mech->window) {
-    curve = solver::LumpedCurve(mech->lumped, base_.thermal, effects, condition.time_s);
+  if (mode_ == "lumped" || !mech.window) {
+    curve = solver::LumpedCurve(mech.lumped, base_.thermal, effects, condition.time_s);
     r.offset_K = curve.mean_rise_ambient_K;
     r.unit_K = curve.mean_rise_source_K;
   } else {
     std::shared_ptr<const solver::ReplayModel> replay;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      auto& slot = replay_[mech->window.get()];
-      if (!slot) slot = std::make_shared<solver::ReplayModel>(solver::BuildReplayModel(*mech->window, base_.thermal));
+      auto& slot = replay_[mech.window.get()];
+      if (!slot) slot = std::make_shared<solver::ReplayModel>(solver::BuildReplayModel(*mech.window, base_.thermal));
       replay = slot;
     }
     const double duration = condition.time_s.empty() ? 0.0 : condition.time_s.back();
-    curve = solver::IntegrateReplay(*mech->window, *replay, base_.thermal, effects, duration);
+    curve = solver::IntegrateReplay(*mech.window, *replay, base_.thermal, effects, duration);
     r.offset_K = AtTimes(curve.time_s, curve.mean_rise_ambient_K, condition.time_s);
     r.unit_K = AtTimes(curve.time_s, curve.mean_rise_source_K, condition.time_s);
   }
   // The camera sees gain x the true rise (effects.camera_gain); both linear parts scale.
   for (double& v : r.offset_K) v *= curve.camera_gain;
   for (double& v : r.unit_K) v *= curve.camera_gain;
+  return r;
+}
+
+ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta, const Condition& condition,
+                                               const solver::EffectsConfig& effects) {
+  const int k_max = std::max(1, base_.particles.packings);
+  ConditionResponse r = EvaluatePacking(*Mechanics(theta, condition, 0), condition, effects);
+  if (k_max == 1) return r;
+  // The ensemble mean of the K packings (linear parts, power, observables) and its spread.
+  const double inv = 1.0 / k_max;
+  std::vector<double> final_unit = {r.unit_K.empty() ? 0.0 : r.unit_K.back()};
+  std::map<std::string, std::vector<double>> obs, obs_err;
+  auto add_observables = [&](const ConditionResponse& x) {
+    for (const auto& [name, v] : x.observables) obs[name].push_back(v);
+    for (const auto& [name, v] : x.observable_std) obs_err[name].push_back(v);
+  };
+  add_observables(r);
+  for (double& v : r.offset_K) v *= inv;
+  for (double& v : r.unit_K) v *= inv;
+  r.dissipated_power_W *= inv;
+  for (int k = 1; k < k_max; ++k) {
+    const ConditionResponse x = EvaluatePacking(*Mechanics(theta, condition, k), condition, effects);
+    for (std::size_t i = 0; i < r.offset_K.size(); ++i) {
+      r.offset_K[i] += inv * x.offset_K[i];
+      r.unit_K[i] += inv * x.unit_K[i];
+    }
+    r.dissipated_power_W += inv * x.dissipated_power_W;
+    final_unit.push_back(x.unit_K.empty() ? 0.0 : x.unit_K.back());
+    add_observables(x);
+  }
+  auto mean_std = [](const std::vector<double>& v) {
+    double m = 0.0, ss = 0.0;
+    for (double x : v) m += x;
+    m /= static_cast<double>(v.size());
+    for (double x : v) ss += (x - m) * (x - m);
+    return std::pair<double, double>{m, v.size() > 1 ? std::sqrt(ss / static_cast<double>(v.size() - 1)) : 0.0};
+  };
+  r.packings = k_max;
+  const auto [u_mean, u_std] = mean_std(final_unit);
+  r.model_gain_variance = u_mean > 0.0 ? u_std * u_std / (k_max * u_mean * u_mean) : 0.0;
+  // An observable's error: the spread of the packings' means (which holds each window's own
+  // sampling error too) over sqrt(K), never below the windows' combined sampling error.
+  for (const auto& [name, v] : obs) {
+    const auto [m, s] = mean_std(v);
+    r.observables[name] = m;
+    double err2 = 0.0;
+    for (double e : obs_err[name]) err2 += e * e;
+    r.observable_std[name] = std::max(s / std::sqrt(static_cast<double>(k_max)), std::sqrt(err2) / k_max);
+  }
   return r;
 }
 

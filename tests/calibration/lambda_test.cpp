@@ -1,10 +1,13 @@
+#include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <random>
 
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
 #include "drumlab/calibration/calibrate.h"
+#include "drumlab/calibration/solver_model.h"
 #include "standin.h"
 
 namespace drumlab::calibration {
@@ -138,6 +141,67 @@ TEST(CalibrationWhiten, EqualsTheDenseInverseOfTheCovariance) {
     for (double z : Whiten(d, r)) chi2 += z * z;
     EXPECT_NEAR(chi2, dense, 1e-9 * dense) << "gain " << gain << " offset " << offset;
   }
+}
+
+// The model's packing spread adds to the measured gain term (same shape), structured or not.
+TEST(CalibrationWhiten, ModelGainVarianceAddsToTheMeasuredGainTerm) {
+  ConditionData d;
+  d.condition.time_s = {0, 300, 900, 1800};
+  d.rise_K = {0.0, 0.5, 1.1, 1.5};
+  d.white_sigma_K = {0.02, 0.03, 0.025, 0.03};
+  d.sigma_K = d.white_sigma_K;
+  const std::vector<double> r = {0.0, 0.03, -0.04, 0.05};
+  d.gain_variance = 4e-4;
+  d.model_gain_variance = 6e-4;
+  ConditionData same = d;
+  same.gain_variance = 1e-3;
+  same.model_gain_variance = 0.0;
+  EXPECT_EQ(Whiten(d, r), Whiten(same, r));
+  d.white_sigma_K.clear();  // no structured split: the model term joins the diagonal
+  const std::vector<double> z = Whiten(d, r);
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    EXPECT_NEAR(z[k], r[k] / std::sqrt(d.sigma_K[k] * d.sigma_K[k] + 1e-3 * d.rise_K[k] * d.rise_K[k]), 1e-15);
+  }
+}
+
+// particles.packings = K: the solver model averages K packings (seeds seed..seed+K-1, each its
+// own stored mechanics) and reports the relative variance of that mean as model_gain_variance.
+TEST(CalibrationEnsemble, SolverModelAveragesItsPackingsAndReportsTheirSpread) {
+  solver::SimulationConfig base;
+  base.particles.packings = 3;
+  const std::uint64_t seed0 = base.particles.seed;
+  std::vector<std::uint64_t> asked;
+  std::mutex m;
+  FunctionMechanicsSource source(
+      [&](const solver::SimulationConfig& config, const MechanicalParameters&, const Condition&) {
+        {
+          std::lock_guard<std::mutex> lock(m);
+          asked.push_back(config.particles.seed);
+        }
+        EXPECT_EQ(config.particles.packings, 1);
+        StoredMechanics s;
+        s.lumped.heat_capacity_J_K = 380.0;
+        s.lumped.absorbed_power_W = 2.0 + 0.2 * static_cast<double>(config.particles.seed - seed0);
+        s.observables["dynamic_angle_deg"] = 30.0 + static_cast<double>(config.particles.seed - seed0);
+        s.observable_std["dynamic_angle_deg"] = 0.1;
+        return s;
+      },
+      "three packings");
+  SolverForwardModel model(base, &source, "lumped");
+  EXPECT_EQ(model.Packings(), 3);
+  const Condition c{"rpm55_n800", 55.0, 800, {0, 600, 1200, 1800}};
+  const ConditionResponse r = model.Evaluate({}, c, {});
+  ASSERT_EQ(asked.size(), 3u);
+  for (std::uint64_t k = 0; k < 3; ++k) EXPECT_NE(std::find(asked.begin(), asked.end(), seed0 + k), asked.end());
+  EXPECT_EQ(r.packings, 3);
+  EXPECT_NEAR(r.dissipated_power_W, 2.2, 1e-12);
+  // Without losses the unit rise is P t / C: relative spread 0.2 / 2.2, variance of the mean / 3.
+  const double rel = 0.2 / 2.2;
+  EXPECT_NEAR(r.model_gain_variance, rel * rel / 3.0, 1e-6 * rel * rel);
+  EXPECT_NEAR(r.observables.at("dynamic_angle_deg"), 31.0, 1e-12);
+  EXPECT_NEAR(r.observable_std.at("dynamic_angle_deg"), 1.0 / std::sqrt(3.0), 1e-12);
+  model.Evaluate({}, c, {});
+  EXPECT_EQ(asked.size(), 3u);  // cached per packing
 }
 
 // A rise is the difference to its repeat's first reading: the constant part of the measured

@@ -51,6 +51,13 @@ struct ConditionResponse {
   // The model's own stochastic error of each observable (a finite DEM window's mean fluctuates:
   // batch-means standard error over the window); absent = exact (analytic models).
   std::map<std::string, double> observable_std;
+  // Packing ensemble (particles.packings = K): the responses above are the means over K packings,
+  // and this is the relative variance of that mean's λ-response, s²/(K ū²) with s the spread of
+  // the final unit rise ū over the packings (0 for one packing). The spread is a scale
+  // uncertainty of the whole model curve: calibration and diagnosis carry it in the covariance
+  // as a model gain term (ConditionData::model_gain_variance), not as noise to be fitted.
+  int packings = 1;
+  double model_gain_variance = 0.0;
 
   std::vector<double> RiseAt(double lambda) const;
   // Empty string or the first inconsistency (sizes, non-finite values).
@@ -75,6 +82,9 @@ class ForwardModel {
   virtual ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& condition,
                                      const solver::EffectsConfig& effects) = 0;
   virtual std::string Describe() const = 0;
+  // Packings averaged per evaluation (ConditionResponse::packings); > 1 makes the calibration and
+  // the diagnosis take the model's packing spread into their covariance.
+  virtual int Packings() const { return 1; }
 };
 
 }  // namespace drumlab::calibration

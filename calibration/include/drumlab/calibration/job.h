@@ -233,6 +233,10 @@ struct ConditionData {
   std::vector<double> white_sigma_K;
   double gain_variance = 0.0;
   double offset_variance = 0.0;
+  // The model's own scale uncertainty from its packing ensemble (ConditionResponse::
+  // model_gain_variance), held fixed for a job: it adds model_gain_variance · rise riseᵀ to the
+  // covariance (the measured rise stands for the model curve, which it matches at the fit).
+  double model_gain_variance = 0.0;
   std::vector<Observable> observables;
   ExperimentCurve curve;        // as read
 };

@@ -4,6 +4,7 @@
 #ifndef DRUMLAB_CALIBRATION_SOLVER_MODEL_H_
 #define DRUMLAB_CALIBRATION_SOLVER_MODEL_H_
 
+#include <algorithm>
 #include <filesystem>
 #include <functional>
 #include <future>
@@ -61,7 +62,8 @@ class FunctionMechanicsSource : public MechanicsSource {
 //
 // Every θ of a condition starts from the same packing (calibration notes §5.2: common random
 // numbers): the bed is filled and settled once with the `packing` config's coefficients (the
-// job's drum config), saved as settled_<key>.h5, and each θ continues from that restart.
+// job's drum config) and the asked config's seed, saved as settled_<key>.h5, and each θ
+// continues from that restart. Each packing of an ensemble is its own Get (its own seed).
 class DemMechanicsSource : public MechanicsSource {
  public:
   DemMechanicsSource(std::filesystem::path store_dir, int threads_per_run);
@@ -91,16 +93,23 @@ class SolverForwardModel : public ForwardModel {
   ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& condition,
                              const solver::EffectsConfig& effects) override;
   std::string Describe() const override;
+  int Packings() const override { return std::max(1, base_.particles.packings); }
 
   // The drum config of one evaluation: the base with drum.rpm, particles.count and θ applied.
   // Throws UsageError for a key that is not a contact coefficient.
   static solver::SimulationConfig ConfigFor(const solver::SimulationConfig& base, const MechanicalParameters& theta,
                                             const Condition& condition);
-  // The stored mechanics of (θ, condition), computed once and cached.
-  std::shared_ptr<const StoredMechanics> Mechanics(const MechanicalParameters& theta, const Condition& condition);
+  // The stored mechanics of (θ, condition) on packing `packing` (particles.seed + packing),
+  // computed once and cached. Evaluate averages the base config's particles.packings packings.
+  std::shared_ptr<const StoredMechanics> Mechanics(const MechanicalParameters& theta, const Condition& condition,
+                                                   int packing = 0);
   const solver::SimulationConfig& base() const { return base_; }
 
  private:
+  // One packing's λ-free response (no ensemble statistics).
+  ConditionResponse EvaluatePacking(const StoredMechanics& mech, const Condition& condition,
+                                    const solver::EffectsConfig& effects);
+
   solver::SimulationConfig base_;
   MechanicsSource* source_;
   std::string mode_;
