@@ -26,10 +26,12 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view con
     if (f == nullptr) throw RuntimeFailure(fmt::format("cannot write {}: {}", tmp.string(), std::strerror(errno)));
     const bool ok = std::fwrite(content.data(), 1, content.size(), f) == content.size() && std::fflush(f) == 0 &&
                     ::fsync(::fileno(f)) == 0;
-    const bool closed = std::fclose(f) == 0;
-    if (!ok || !closed) {
+    // errno of the first failure: fclose and remove may overwrite it.
+    int error = ok ? 0 : errno;
+    if (std::fclose(f) != 0 && ok) error = errno;
+    if (!ok || error != 0) {
       std::filesystem::remove(tmp, ec);
-      throw RuntimeFailure(fmt::format("cannot write {}: {}", path.string(), std::strerror(errno)));
+      throw RuntimeFailure(fmt::format("cannot write {}: {}", path.string(), std::strerror(error)));
     }
   }
   std::filesystem::rename(tmp, path, ec);

@@ -2,7 +2,6 @@
 
 #include <hdf5.h>
 #include <hdf5_hl.h>
-#include <unistd.h>
 
 #include <cstring>
 #include <numeric>
@@ -10,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
 
 namespace drumlab::h5 {
 
@@ -18,8 +18,14 @@ namespace {
 static_assert(sizeof(hid_t) == sizeof(std::int64_t), "hid_t must be 64-bit (HDF5 >= 1.10)");
 
 // HDF5 prints an error stack to stderr by default; we report errors ourselves.
+// No exit handler: when a close fails (disk full), HDF5 1.10.8 frees the file but keeps its id, and
+// the handler's second close of that id crashes the process (SIGSEGV in H5F__close_cb). Every
+// handle here is closed by its owner, so the handler would have nothing to do.
 struct SilenceHdf5 {
-  SilenceHdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+  SilenceHdf5() {
+    H5dont_atexit();
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
 };
 const SilenceHdf5 g_silence;
 
@@ -362,6 +368,24 @@ File File::Create(const std::filesystem::path& path) {
   return File(std::move(f), path.string());
 }
 
+File File::CreateInMemory(const std::filesystem::path& name) {
+  Handle fcpl(H5Pcreate(H5P_FILE_CREATE));
+  H5Pset_obj_track_times(fcpl.id(), 0);
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS));
+  H5Pset_fapl_core(fapl.id(), std::size_t{1} << 20, 0);
+  Handle f(H5Fcreate(name.c_str(), H5F_ACC_TRUNC, fcpl.id(), fapl.id()));
+  if (!f.valid()) Fail(name.string(), "cannot create file in memory");
+  return File(std::move(f), name.string());
+}
+
+std::string File::Image() {
+  Flush();
+  const ssize_t size = H5Fget_file_image(id(), nullptr, 0);
+  std::string image(static_cast<std::size_t>(std::max<ssize_t>(size, 0)), '\0');
+  if (size < 0 || H5Fget_file_image(id(), image.data(), image.size()) != size) Fail(file_, "cannot take the file image");
+  return image;
+}
+
 File File::OpenReadOnly(const std::filesystem::path& path) {
   if (!std::filesystem::exists(path)) throw InputError(fmt::format("{}: no such file", path.string()));
   if (H5Fis_hdf5(path.c_str()) <= 0) throw InputError(fmt::format("{}: not an HDF5 file", path.string()));
@@ -382,22 +406,15 @@ void File::Flush() {
 }
 
 void WriteAtomically(const std::filesystem::path& path, const std::function<void(File&)>& write) {
-  std::error_code ec;
-  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path(), ec);
-  const std::filesystem::path tmp = path.string() + fmt::format(".{}.tmp", ::getpid());
-  try {
-    File file = File::Create(tmp);
+  // Built in memory, so HDF5 itself never writes to disk: a full disk or an I/O error surfaces in
+  // WriteFileAtomically (temporary removed, errno named) and never as a failed H5Fclose.
+  std::string image;
+  {
+    File file = File::CreateInMemory(path);
     write(file);
-    file.Flush();
-  } catch (...) {
-    std::filesystem::remove(tmp, ec);
-    throw;
+    image = file.Image();
   }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw RuntimeFailure(fmt::format("cannot move {} into place: {}", path.string(), ec.message()));
-  }
+  WriteFileAtomically(path, image);
 }
 
 }  // namespace drumlab::h5

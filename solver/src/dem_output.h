@@ -29,7 +29,15 @@ class SnapshotWriter {
 
  private:
   void WriteXdmf() const;
+  // Removes the .h5 and .xdmf unless disarmed, so a write that failed (disk full) leaves no partial
+  // file. Declared before file_, so it runs after the file is closed.
+  struct RemoveUnlessDone {
+    std::filesystem::path h5_path;
+    bool armed = true;
+    ~RemoveUnlessDone();
+  };
   std::filesystem::path path_;
+  RemoveUnlessDone remove_;
   h5::File file_;
   std::size_t n_;
   struct Series {

@@ -32,16 +32,27 @@ std::vector<std::int64_t> ToInts(const std::vector<T>& v) {
 }  // namespace
 
 SnapshotWriter::SnapshotWriter(const std::filesystem::path& h5_path, const EngineState& state)
-    : path_(h5_path), file_(h5::File::Create(h5_path)), n_(state.x.size()) {
+    : path_(h5_path), remove_{h5_path}, file_(h5::File::Create(h5_path)), n_(state.x.size()) {
   h5::Group h5md = file_.CreateGroup("h5md");
   h5md.SetAttribute("version", "1.1");
   h5md.SetAttribute("creator", "drumlab");
   h5::Group all = file_.CreateGroup("particles/all");
   all.WriteDoubles("radius", state.radius, {n_}, "m");
   all.WriteInts("material", ToInts(state.material), {n_});
+  file_.Flush();
+  remove_.armed = false;
+}
+
+SnapshotWriter::RemoveUnlessDone::~RemoveUnlessDone() {
+  if (!armed) return;
+  std::error_code ec;
+  std::filesystem::remove(h5_path, ec);
+  std::filesystem::path xdmf = h5_path;
+  std::filesystem::remove(xdmf.replace_extension(".xdmf"), ec);
 }
 
 void SnapshotWriter::Write(std::int64_t step, double time_s, const std::vector<Field>& fields) {
+  remove_.armed = true;  // until this snapshot is on disk
   if (series_.empty()) {
     h5::Group all = file_.OpenGroup("particles/all");
     for (const auto& f : fields) {
@@ -75,6 +86,7 @@ void SnapshotWriter::Write(std::int64_t step, double time_s, const std::vector<F
   file_.Flush();
   times_.push_back(time_s);
   WriteXdmf();
+  remove_.armed = false;
 }
 
 void SnapshotWriter::WriteXdmf() const {

@@ -10,3 +10,6 @@ endif()
 drumlab_add_test(robustness_core_test SOURCES core_test.cpp LIBS drumlab::core LABELS robustness)
 drumlab_add_test(robustness_thermography_test SOURCES thermography_test.cpp
                  LIBS drumlab::thermography drumlab::core LABELS robustness)
+drumlab_add_test(robustness_disk_full_test SOURCES disk_full_test.cpp LIBS drumlab::thermography drumlab::h5 drumlab::core
+                 LABELS robustness)
+add_dependencies(robustness_disk_full_test drumlab)

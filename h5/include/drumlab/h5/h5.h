@@ -101,6 +101,9 @@ class Group {
 class File : public Group {
  public:
   static File Create(const std::filesystem::path& path);  // truncates
+  // A file held in memory only (`name` names it in messages); Image() returns its bytes.
+  static File CreateInMemory(const std::filesystem::path& name);
+  std::string Image();
   static File OpenReadOnly(const std::filesystem::path& path);
   static File OpenReadWrite(const std::filesystem::path& path);
   void Flush();
@@ -110,7 +113,8 @@ class File : public Group {
 };
 
 // Writes a complete file through a temporary name and a rename, so a reader (or a crash) never
-// sees a half-written result.
+// sees a half-written result; on failure (disk full) the temporary is removed and the error names
+// the file.
 void WriteAtomically(const std::filesystem::path& path, const std::function<void(File&)>& write);
 
 }  // namespace drumlab::h5
