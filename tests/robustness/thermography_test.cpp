@@ -179,5 +179,33 @@ TEST(RobustnessCameraFiles, NonUtf8CameraStringsReachTheJsonOutputsReplaced) {
   fs::remove_all(dir);
 }
 
+std::string CsvError(const std::string& text, bool celsius = true) {
+  ReadOptions options;
+  options.csv_celsius = celsius;
+  try {
+    (void)ParseCsvMatrix(text, "m.csv", options);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(read without an error)";
+}
+
+// Every CSV value is a temperature after the unit conversion: above 0 K, below 1e4 K, finite
+// (1e308 used to overflow the float and vanish from the ROI, -300 °C became -26.85 K).
+TEST(RobustnessCsv, ValuesThatAreNoTemperatureAreRefusedNamingLineAndColumn) {
+  EXPECT_EQ(CsvError("20,21\n22,1e308\n"), "m.csv:2:4: value '1e308' °C is not a temperature above 0 K and below 10000 K");
+  EXPECT_EQ(CsvError("20,21\n-300,22\n"), "m.csv:2:1: value '-300' °C is not a temperature above 0 K and below 10000 K");
+  EXPECT_EQ(CsvError("20,inf\n"), "m.csv:1:4: value 'inf' °C is not a temperature above 0 K and below 10000 K");
+  EXPECT_EQ(CsvError("20;nan\n"), "m.csv:1:4: value 'nan' °C is not a temperature above 0 K and below 10000 K");
+  EXPECT_EQ(CsvError("300,0\n", false), "m.csv:1:5: value '0' K is not a temperature above 0 K and below 10000 K");
+  EXPECT_EQ(CsvError("300,-0.0\n", false), "m.csv:1:5: value '-0.0' K is not a temperature above 0 K and below 10000 K");
+  EXPECT_EQ(CsvError("300,12000\n", false),
+            "m.csv:1:5: value '12000' K is not a temperature above 0 K and below 10000 K");
+  // A first matrix row that is out of range is refused, not skipped as if it were a header line.
+  EXPECT_EQ(CsvError("Frame;1\n-280;20\n20;20\n"),
+            "m.csv:2:1: value '-280' °C is not a temperature above 0 K and below 10000 K");
+  EXPECT_EQ(CsvError("-273.14,9726\n"), "(read without an error)");  // just inside both bounds
+}
+
 }  // namespace
 }  // namespace drumlab::thermography

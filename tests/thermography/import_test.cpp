@@ -315,18 +315,21 @@ TEST(Import, CsvVariants) {
 
 // The hand-written number scanner must give the very doubles std::from_chars gives, in every
 // spelling an export may use; forms it does not handle itself (exponents, 20+ digits) go to
-// from_chars, quotes and blanks around a value are tolerated.
+// from_chars, quotes and blanks around a value are tolerated. Read as kelvin, so the values are
+// compared as parsed; all are temperatures (above 0 K), as the reader accepts no others.
 TEST(Import, CsvValuesEqualFromChars) {
   std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> t(-40.0, 1500.0);
+  std::uniform_real_distribution<double> t(1.0, 1500.0);
   std::vector<std::string> fields;
   char buf[64];
   for (int i = 0; i < 20000; ++i) {
     std::snprintf(buf, sizeof buf, "%.*f", i % 7, t(rng));
     fields.push_back(buf);
   }
-  for (const char* f : {"0", "-0.0", "+12.5", ".5", "7.", "123456789012345678", "1234567890123456789012",
-                        "0.1234567890123456789", "9007199254740993", "1e3", "-2.5E-2", "12345678901234567.5"})
+  // Mantissas above 2^53 (9007199254740993 = 2^53 + 1), 22 digits, exponents: the from_chars path.
+  for (const char* f : {"+12.5", ".5", "7.", "123.456789012345678", "1234.567890123456789012",
+                        "0.1234567890123456789", "900.7199254740993", "1e3", "2.5E-2", "1234.56789012345675",
+                        "9999.999999999999", "1500.0000000000000000001"})
     fields.push_back(f);
   for (const char* sep : {",", ";", "\t"}) {
     const bool comma = std::string(sep) != ",";
@@ -350,6 +353,9 @@ TEST(Import, CsvValuesEqualFromChars) {
       ASSERT_EQ(m.temperature_K[i], static_cast<float>(want)) << f << " sep " << sep;
     }
   }
+  // Signed zeros in degrees Celsius.
+  const Frame zeros = ParseCsvMatrix("0,-0.0,+0\n", "zeros.csv");
+  for (float k : zeros.temperature_K) EXPECT_EQ(k, static_cast<float>(273.15));
   // A last line without a line break, and its errors.
   EXPECT_EQ(ParseCsvMatrix("1,2\n3,4.5", "end.csv").temperature_K[3], static_cast<float>(4.5 + 273.15));
   try {

@@ -341,8 +341,8 @@ inline Number ParsePlainDecimal(const char* p, char decimal) {
   return {d.end, negative ? -v : v};
 }
 
-// Rare forms (exponents, long mantissas, inf/nan): std::from_chars on the field as written,
-// finite values only.
+// Rare forms (exponents, long mantissas, inf/nan): std::from_chars on the field as written; the
+// caller's range check refuses inf and nan.
 Number ParseWithFromChars(const char* p, const char* end, char sep, char decimal) {
   const char* f_end = static_cast<const char*>(std::memchr(p, sep, static_cast<std::size_t>(end - p)));
   if (!f_end) f_end = end;
@@ -351,14 +351,20 @@ Number ParseWithFromChars(const char* p, const char* end, char sep, char decimal
   std::replace(token.begin(), token.end(), decimal, '.');
   double value = 0;
   const auto [ptr, ec] = std::from_chars(token.data(), token.data() + token.size(), value);
-  if (ec != std::errc() || ptr != token.data() + token.size() || !std::isfinite(value)) return {nullptr, 0};
+  if (ec != std::errc() || ptr != token.data() + token.size()) return {nullptr, 0};
   return {f_end, value};
 }
 
+// Temperatures a camera export can hold: above absolute zero and below what any radiometer
+// reads; anything else is a unit mistake or a corrupt value, and 1e308 would overflow the float.
+constexpr double kMaxCsvKelvin = 1e4;
+
 // One line's values into dst (room for (end - line) / 2 + 1 of them). Returns how many, or the
-// start of the first field that is not a number in *bad. *end must be readable and '\n' or '\r':
-// no scan here checks for the end, every one stops at that byte.
-std::size_t ParseCsvRow(const char* line, const char* end, char sep, double offset, float* dst, const char** bad) {
+// start of the first field that is not a number in *bad; *unphysical says when that field is a
+// number outside (0, kMaxCsvKelvin) K. *end must be readable and '\n' or '\r': no scan here
+// checks for the end, every one stops at that byte.
+std::size_t ParseCsvRow(const char* line, const char* end, char sep, double offset, float* dst, const char** bad,
+                        bool* unphysical) {
   const char decimal = sep == ',' ? '.' : ',';  // decimal commas only where ',' does not separate
   std::size_t n = 0;
   const char* p = line;
@@ -385,7 +391,13 @@ std::size_t ParseCsvRow(const char* line, const char* end, char sep, double offs
       *bad = field;
       return n;
     }
-    dst[n++] = static_cast<float>(v.value + offset);
+    const double kelvin = v.value + offset;
+    if (!(kelvin > 0.0 && kelvin < kMaxCsvKelvin)) {
+      *bad = field;
+      *unphysical = true;
+      return n;
+    }
+    dst[n++] = static_cast<float>(kelvin);
     if (q == end) return n;
     p = q + 1;
   }
@@ -424,14 +436,22 @@ void ParseCsvMatrix(std::string_view text, const std::string& name, const ReadOp
     const char sep = l.find(';') != std::string_view::npos ? ';' : l.find('\t') != std::string_view::npos ? '\t' : ',';
     if (out.size() < count + l.size() / 2 + 1) out.resize(count + l.size() / 2 + 1);  // >= 2 characters a value but the last
     const char* bad = nullptr;
+    bool unphysical = false;
     std::size_t n = 0;
     if (end < text_end) {
-      n = ParseCsvRow(line, end, sep, offset, out.data() + count, &bad);
+      n = ParseCsvRow(line, end, sep, offset, out.data() + count, &bad, &unphysical);
     } else {  // the last line has no terminator in the buffer: parse a terminated copy
       thread_local std::string last;
       last.assign(l).push_back('\n');
-      n = ParseCsvRow(last.data(), last.data() + l.size(), sep, offset, out.data() + count, &bad);
+      n = ParseCsvRow(last.data(), last.data() + l.size(), sep, offset, out.data() + count, &bad, &unphysical);
       if (bad) bad = line + (bad - last.data());
+    }
+    if (unphysical) {  // also before the first row: skipping it as a header would shift the image
+      const char* bad_end = bad;
+      while (bad_end < end && *bad_end != sep) ++bad_end;
+      throw InputError(where(line_no, line, bad) + ": value '" + std::string(bad, bad_end) + "' " +
+                       (options.csv_celsius ? "°C" : "K") + " is not a temperature above 0 K and below " +
+                       fmt::format("{:g}", kMaxCsvKelvin) + " K");
     }
     if (bad) {
       if (cols == 0) {  // export header line before the matrix
