@@ -11,6 +11,7 @@
 #include "drumlab/calibration/mpi_farm.h"
 #include "drumlab/calibration/solver_model.h"
 #include "drumlab/core/errors.h"
+#include "drumlab/core/folder_lock.h"
 
 namespace drumlab::cli {
 
@@ -47,6 +48,7 @@ int RunCalibrate(const CalibrateArgs& args) {
     spdlog::info("MPI: rank 0 drives the job, {} worker ranks run the evaluations", farm->size() - 1);
     options.runner = farm.get();
   }
+  const FolderLock lock(out);  // by the rank that writes only
   Summary summary;
   Calibrate(options, problem, &summary);
   if (farm) farm->StopWorkers();

@@ -10,6 +10,7 @@
 #include "drumlab/calibration/solver_model.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
+#include "drumlab/core/folder_lock.h"
 #include "drumlab/core/run_info.h"
 
 namespace drumlab::cli {
@@ -61,6 +62,7 @@ int RunDiagnose(const DiagnoseArgs& args) {
   const Job job = LoadJob(args.job, args.overrides);
   const std::filesystem::path store = args.store_dir.empty() ? job.path.parent_path() / "mechanics" : std::filesystem::path(args.store_dir);
   JobModel jm = MakeJobModel(job.drum_config, args.drum_overrides, store, args.mode, 1);
+  const FolderLock lock(args.out_dir);
   // Mechanics: the calibrated best point, else the job's start values (the drum config's own
   // coefficients when the job fits none).
   std::vector<double> x = job.Start();

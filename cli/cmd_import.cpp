@@ -10,6 +10,7 @@
 #include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
+#include "drumlab/core/folder_lock.h"
 #include "drumlab/core/run_info.h"
 #include "drumlab/thermography/import.h"
 
@@ -81,6 +82,7 @@ int RunImport(const ImportArgs& a) {
   if (auto why = o.Validate(); !why.empty()) throw UsageError(why);
   if (a.out_dir.empty()) throw UsageError("--out DIR is required");
   const std::filesystem::path out(a.out_dir);
+  const FolderLock lock(out);
 
   // One recording of all inputs, or one recording per input (repeats of one condition).
   std::vector<std::vector<std::filesystem::path>> recordings;

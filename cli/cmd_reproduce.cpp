@@ -21,6 +21,7 @@
 #include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
+#include "drumlab/core/folder_lock.h"
 #include "drumlab/core/run_info.h"
 #include "drumlab/h5/experiments.h"
 #include "drumlab/solver/config.h"
@@ -64,6 +65,8 @@ int RunReproduce(const ReproduceArgs& args) {
                                  "mechanics/ (regenerate the embedded one with scripts/make-embedded-data)",
                                  data.string()));
   }
+  // Its steps write into subfolders, each under its own lock.
+  const FolderLock lock(out);
   nlohmann::json steps = nlohmann::json::array();
   auto step = [&](const std::string& name, const std::vector<std::string>& argv) {
     const auto t0 = Clock::now();

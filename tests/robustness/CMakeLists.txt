@@ -7,9 +7,12 @@ if(pugixml_FOUND)
                    LABELS robustness)
   target_include_directories(robustness_reports_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/reports)
 endif()
-drumlab_add_test(robustness_core_test SOURCES core_test.cpp LIBS drumlab::core LABELS robustness)
+drumlab_add_test(robustness_core_test SOURCES core_test.cpp LIBS drumlab::core fmt::fmt LABELS robustness)
 drumlab_add_test(robustness_thermography_test SOURCES thermography_test.cpp
                  LIBS drumlab::thermography drumlab::core LABELS robustness)
 drumlab_add_test(robustness_disk_full_test SOURCES disk_full_test.cpp LIBS drumlab::thermography drumlab::h5 drumlab::core
                  LABELS robustness)
 add_dependencies(robustness_disk_full_test drumlab)
+drumlab_add_test(robustness_cli_test SOURCES cli_test.cpp LIBS drumlab::thermography drumlab::core fmt::fmt
+                 LABELS robustness)
+add_dependencies(robustness_cli_test drumlab)

@@ -1,15 +1,19 @@
 // Core helpers that every reader and writer relies on for hostile input.
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <string>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
+#include "drumlab/core/folder_lock.h"
 #include "drumlab/core/text.h"
 #include "fifo.h"
 
@@ -88,6 +92,50 @@ TEST(RobustnessFiles, ReadFileReadsRegularFilesOnlyAndWithinItsBound) {
   const testing::FifoRead r = testing::ReadFifo(dir / "fifo", [&] { (void)ReadFile(dir / "fifo"); });
   EXPECT_FALSE(r.blocked);
   EXPECT_EQ(r.error, (dir / "fifo").string() + ": not a regular file (a FIFO)");
+  fs::remove_all(dir);
+}
+
+std::string LockError(const fs::path& dir) {
+  try {
+    const FolderLock lock(dir);
+  } catch (const UsageError& e) {
+    return e.what();
+  }
+  return "(locked without an error)";
+}
+
+// Two writers on one --out (issue 15 item 3): the second is refused naming the holder, and a holder
+// killed with SIGKILL (no destructor, no cleanup) does not block the next run.
+TEST(RobustnessFolderLock, ASecondWriterIsRefusedNamingTheHolderPidAndAKilledHolderDoesNotBlock) {
+  const fs::path dir = TestDir("lock");
+  int ready[2];
+  ASSERT_EQ(::pipe(ready), 0);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    try {
+      const FolderLock lock(dir);
+      (void)!::write(ready[1], "x", 1);
+      ::pause();
+    } catch (...) {
+    }
+    ::_exit(3);
+  }
+  char c = 0;
+  ASSERT_EQ(::read(ready[0], &c, 1), 1);
+  EXPECT_EQ(LockError(dir), fmt::format("{} is in use by another drumlab process (PID {}, lock {}); wait for it to "
+                                        "end or choose another --out",
+                                        dir.string(), child, (dir / ".drumlab.lock").string()));
+  ::kill(child, SIGKILL);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  ::close(ready[0]);
+  ::close(ready[1]);
+  EXPECT_EQ(LockError(dir), "(locked without an error)");
+  {
+    const FolderLock lock(dir);
+    EXPECT_EQ(ReadFile(dir / ".drumlab.lock"), fmt::format("{}\n", ::getpid()));
+  }
   fs::remove_all(dir);
 }
 

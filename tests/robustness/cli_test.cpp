@@ -1,0 +1,89 @@
+// Through the executable: one writer per output folder, and every number of a command line checked
+// before the first output is written.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include "drumlab/core/folder_lock.h"
+#include "recording.h"
+
+namespace drumlab {
+namespace {
+
+namespace fs = std::filesystem;
+
+int RunDrumlab(const std::string& args, std::string* output) {
+  // Bounded, so a regression that lets a command run its whole job still ends the test.
+  const std::string cmd = "timeout 120 " + std::string(DRUMLAB_BINARY_DIR) + "/drumlab -q " + args + " 2>&1";
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (pipe == nullptr) return -1;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) *output += buffer;
+  const int status = ::pclose(pipe);
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+fs::path TestDir(const std::string& name) {
+  const fs::path dir = fs::path(DRUMLAB_BINARY_DIR) / "tests" / "robustness_tmp" / fmt::format("cli-{}-{}", name, ::getpid());
+  fs::remove_all(dir);
+  return dir;
+}
+
+const std::string kSource = DRUMLAB_SOURCE_DIR;
+// A job of one condition on measured curves, so that it loads in a moment.
+fs::path MakeJob(const fs::path& dir) {
+  fs::create_directories(dir);
+  std::ofstream(dir / "curves.csv") << "condition,rpm,particles,time_s,temperature_rise_K,std_K,repeats\n"
+                                       "rpm15_n600,15,600,0,0,0.1,3\nrpm15_n600,15,600,1800,2,0.1,3\n";
+  std::ofstream(dir / "job.toml") << "name = \"locked\"\ndrum_config = \"" << kSource << "/data/paper/drum.toml\"\n"
+                                  << "[experiments.rpm15_n600]\ncurves = \"curves.csv\"\nrpm = 15\nparticles = 600\n"
+                                  << "[lambda]\nmode = \"fixed\"\nvalue = 0.3\n";
+  return dir / "job.toml";
+}
+
+// This process holds the folder's lock, as a running writer would: each writer command is refused
+// with exit 2, naming the folder and this PID, and writes nothing.
+TEST(RobustnessFolderLock, EveryWriterCommandIsRefusedWhileAnotherHoldsItsFolder) {
+  const fs::path dir = TestDir("locked");
+  const FolderLock held(dir);
+  const std::string refused = fmt::format("{} is in use by another drumlab process (PID {}, lock {})", dir.string(),
+                                          ::getpid(), (dir / ".drumlab.lock").string());
+  const std::string out = " --out " + dir.string();
+  const fs::path recording = testing::MakeCsvRecording(TestDir("locked-frames"));
+  const fs::path job = MakeJob(TestDir("locked-job"));
+  for (const std::string& command :
+       {"simulate " + kSource + "/data/paper/drum.toml" + out, "import " + recording.string() + " --roi 2,2,20,20" + out,
+        "calibrate " + job.string() + out, "diagnose " + job.string() + out,
+        "reproduce --data " + job.parent_path().string() + out}) {
+    std::string output;
+    EXPECT_EQ(RunDrumlab(command, &output), 2) << command << "\n" << output;
+    EXPECT_NE(output.find(refused), std::string::npos) << command << "\n" << output;
+  }
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1) << "only the lock file";
+  fs::remove_all(dir);
+  fs::remove_all(recording);
+  fs::remove_all(job.parent_path());
+}
+
+TEST(RobustnessFolderLock, ReportKeepsItsLockBesideTheFolderItReplaces) {
+  const fs::path dir = TestDir("report");
+  const FolderLock held(dir / "report", dir / ".report.lock");
+  std::string output;
+  EXPECT_EQ(RunDrumlab("report " + dir.string(), &output), 2) << output;
+  EXPECT_NE(output.find(fmt::format("{} is in use by another drumlab process (PID {}, lock {})",
+                                    (dir / "report").string(), ::getpid(), (dir / ".report.lock").string())),
+            std::string::npos)
+      << output;
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace drumlab
