@@ -143,7 +143,9 @@ Job LoadJob(const config::Document& doc) {
   const std::filesystem::path base = doc.base_dir();
   std::vector<config::Problem> problems;
   auto add = [&](const std::string& key, std::string message) {
-    problems.push_back(config::Problem{doc.LocationOf(key), key, std::move(message)});
+    config::Location where = doc.LocationOf(key);
+    if (where.source.empty()) where.source = doc.source();  // a missing key: name the file
+    problems.push_back(config::Problem{where, key, std::move(message)});
   };
 
   // Parameters: the four contact coefficients, each on one or both pairs.

@@ -330,11 +330,19 @@ std::string Relative(const std::string& full, const std::string& prefix) {
     return false;                                                                           \
   }
 
+// No option means anything at nan or inf (TOML spells both); a key without a range check would
+// otherwise carry them into a run.
 bool Reader::Get(const std::string& key, double& out) {
   const toml::node* node = Lookup(*doc_, key);
   if (node == nullptr) return false;
   DRUMLAB_EXPECT(node->is_number(), "a number");
-  out = node->is_integer() ? static_cast<double>(node->as_integer()->get()) : node->as_floating_point()->get();
+  const double value =
+      node->is_integer() ? static_cast<double>(node->as_integer()->get()) : node->as_floating_point()->get();
+  if (!std::isfinite(value)) {
+    problems_.Add(Relative(key, prefix_), fmt::format("expected a finite number, got {}", value));
+    return false;
+  }
+  out = value;
   return true;
 }
 
@@ -376,10 +384,26 @@ bool Reader::Get(const std::string& key, bool& out) {
   return true;
 }
 
+namespace {
+// Far above any path or name (PATH_MAX is 4096); the bound keeps a runaway value out of every
+// message that would echo it.
+constexpr std::size_t kMaxStringBytes = 4096;
+std::string StringTooLong(const std::string& s) {
+  std::size_t cut = 60;
+  while (cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;  // whole UTF-8 characters
+  return fmt::format("is {} bytes long, more than the {} a string may have (\"{}...\")", s.size(), kMaxStringBytes,
+                     s.substr(0, cut));
+}
+}  // namespace
+
 bool Reader::Get(const std::string& key, std::string& out) {
   const toml::node* node = Lookup(*doc_, key);
   if (node == nullptr) return false;
   DRUMLAB_EXPECT(node->is_string(), "a string");
+  if (node->as_string()->get().size() > kMaxStringBytes) {
+    problems_.Add(Relative(key, prefix_), StringTooLong(node->as_string()->get()));
+    return false;
+  }
   out = node->as_string()->get();
   return true;
 }
@@ -396,6 +420,10 @@ bool Reader::Get(const std::string& key, std::vector<double>& out) {
     }
     values.push_back(item.is_integer() ? static_cast<double>(item.as_integer()->get())
                                        : item.as_floating_point()->get());
+    if (!std::isfinite(values.back())) {
+      problems_.Add(Relative(key, prefix_), fmt::format("expected finite numbers, found {}", values.back()));
+      return false;
+    }
   }
   out = std::move(values);
   return true;
@@ -409,6 +437,10 @@ bool Reader::Get(const std::string& key, std::vector<std::string>& out) {
   for (const toml::node& item : *node->as_array()) {
     if (!item.is_string()) {
       problems_.Add(Relative(key, prefix_), fmt::format("expected an array of strings, found {}", TypeName(item)));
+      return false;
+    }
+    if (item.as_string()->get().size() > kMaxStringBytes) {
+      problems_.Add(Relative(key, prefix_), StringTooLong(item.as_string()->get()));
       return false;
     }
     values.push_back(item.as_string()->get());

@@ -108,7 +108,13 @@ std::vector<ExperimentCurve> ReadCurvesCsv(const std::filesystem::path& path) {
     line = Trim(line);
     if (line.empty()) continue;
     if (line[0] == '#') {
-      if (const auto pos = line.find("ddof="); pos != std::string::npos) ddof = std::atoi(line.c_str() + pos + 5);
+      if (const auto pos = line.find("ddof="); pos != std::string::npos) {
+        // The std's meaning depends on it: 0 (population) or 1 (sample), nothing else.
+        const std::string value = line.substr(pos + 5, line.find_first_of(" \t,;", pos + 5) - (pos + 5));
+        if (value != "0" && value != "1")
+          throw InputError(fmt::format("{}:{}: ddof must be 0 or 1, got `{}`", path.string(), line_no, value));
+        ddof = value[0] - '0';
+      }
       continue;
     }
     if (!header_seen) {

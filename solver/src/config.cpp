@@ -61,6 +61,35 @@ void SimulationConfig::Check(config::Problems& p) const {
                                          "holds at most about 55 %", particles.count, 100.0 * solid / drum_volume));
   if (thermal.sample_interval_s > thermal.window_length_s)
     p.Add("thermal.sample_interval_s", "must not exceed thermal.window_length_s");
+
+  // Bounds that keep a run finite in time and memory. They sit far above the paper's case (1800 s,
+  // a 4 s window after 4 s, a drum 39 particle diameters across); a study that needs more changes
+  // the constant here.
+  constexpr double kMaxDurationS = 1e6;       // 11.6 days of drum time
+  constexpr double kMaxDemSeconds = 600.0;    // DEM time before and in the recorded window
+  constexpr double kMaxDrumToParticle = 1000.0;  // memory of the fill and the grids grows with its square
+  constexpr double kMaxDriftKPerH = 100.0;    // a room that warms faster is no experiment
+  if (run.duration_s > kMaxDurationS)
+    p.Add("run.duration_s", fmt::format("{} s is more than the {:g} s (11.6 days) a run may last (the bound is "
+                                        "kMaxDurationS in solver/src/config.cpp)",
+                                        run.duration_s, kMaxDurationS));
+  if (thermal.window_start_s > kMaxDemSeconds)
+    p.Add("thermal.window_start_s", fmt::format("{} s of DEM before the window is more than the {:g} s allowed (the "
+                                                "bound is kMaxDemSeconds in solver/src/config.cpp)",
+                                                thermal.window_start_s, kMaxDemSeconds));
+  if (thermal.window_length_s > kMaxDemSeconds)
+    p.Add("thermal.window_length_s", fmt::format("a {} s window of DEM is more than the {:g} s allowed; replay and "
+                                                 "lumped modes repeat a short window (the bound is kMaxDemSeconds in "
+                                                 "solver/src/config.cpp)",
+                                                 thermal.window_length_s, kMaxDemSeconds));
+  if (drum.inner_diameter_m > kMaxDrumToParticle * particles.diameter_m)
+    p.Add("drum.inner_diameter_m",
+          fmt::format("a drum of {} m is {:.0f} particle diameters across, more than the {:g} allowed (the bound is "
+                      "kMaxDrumToParticle in solver/src/config.cpp)",
+                      drum.inner_diameter_m, drum.inner_diameter_m / particles.diameter_m, kMaxDrumToParticle));
+  if (std::abs(effects.ambient_drift.K_per_h) > kMaxDriftKPerH)
+    p.Add("effects.ambient_drift.K_per_h", fmt::format("must be within [-{0:g}, {0:g}] K/h, got {1}", kMaxDriftKPerH,
+                                                       effects.ambient_drift.K_per_h));
   if (thermal.sample_interval_s < run.time_step_s)
     p.Add("thermal.sample_interval_s", fmt::format("must be at least one time step ({} s)", run.time_step_s));
 }

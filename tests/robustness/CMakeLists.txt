@@ -16,3 +16,5 @@ add_dependencies(robustness_disk_full_test drumlab)
 drumlab_add_test(robustness_cli_test SOURCES cli_test.cpp LIBS drumlab::thermography drumlab::core fmt::fmt
                  LABELS robustness)
 add_dependencies(robustness_cli_test drumlab)
+drumlab_add_test(robustness_config_test SOURCES config_test.cpp
+                 LIBS drumlab::calibration drumlab::solver drumlab::core fmt::fmt LABELS robustness)

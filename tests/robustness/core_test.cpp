@@ -95,6 +95,14 @@ TEST(RobustnessFiles, ReadFileReadsRegularFilesOnlyAndWithinItsBound) {
   fs::remove_all(dir);
 }
 
+// `# std ddof=banana` was read as ddof 0 by atoi.
+TEST(RobustnessFiles, ACurvesFileWithADdofOtherThanZeroOrOneIsRefused) {
+  const fs::path dir = TestDir("ddof");
+  { std::ofstream(dir / "curves.csv") << "# std ddof=banana\ncondition,rpm,particles,time_s,temperature_rise_K,std_K,repeats\n"; }
+  EXPECT_EQ(CurvesError(dir / "curves.csv"), (dir / "curves.csv").string() + ":1: ddof must be 0 or 1, got `banana`");
+  fs::remove_all(dir);
+}
+
 std::string LockError(const fs::path& dir) {
   try {
     const FolderLock lock(dir);

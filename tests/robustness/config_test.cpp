@@ -1,0 +1,101 @@
+// Numbers and strings of a configuration are checked before a run starts: finite, in a physical
+// range, bounded in run time and memory, and never echoed at full length.
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include "drumlab/calibration/job.h"
+#include "drumlab/core/config.h"
+#include "drumlab/core/errors.h"
+#include "drumlab/solver/config.h"
+
+namespace drumlab {
+namespace {
+
+// The single problem of loading `text` as a simulation config ("(loaded)" when there is none).
+std::string ConfigProblem(const std::string& text) {
+  try {
+    (void)solver::LoadSimulationConfig(config::Document::FromString(text, "drum.toml"));
+  } catch (const config::ConfigError& e) {
+    if (e.problems().size() != 1) return e.what();
+    return e.problems()[0].ToString();
+  }
+  return "(loaded)";
+}
+
+TEST(RobustnessConfig, TheShippedConfigsAreWithinEveryBound) {
+  for (const char* path : {"/data/paper/drum.toml", "/data/embedded/drum.toml"}) {
+    EXPECT_NO_THROW((void)solver::LoadSimulationConfig(config::Document::FromFile(std::string(DRUMLAB_SOURCE_DIR) + path)))
+        << path;
+  }
+  EXPECT_EQ(ConfigProblem(""), "(loaded)");
+}
+
+// K_per_h had no check at all: nan ran and then failed writing, 1e308 gave a rise of 1e301 K.
+TEST(RobustnessConfig, AmbientDriftIsFiniteAndPhysical) {
+  EXPECT_EQ(ConfigProblem("[effects.ambient_drift]\nK_per_h = nan\n"),
+            "drum.toml:2:11: key `effects.ambient_drift.K_per_h`: expected a finite number, got nan");
+  EXPECT_EQ(ConfigProblem("[effects.ambient_drift]\nK_per_h = 1e308\n"),
+            "drum.toml:2:11: key `effects.ambient_drift.K_per_h`: must be within [-100, 100] K/h, got 1e+308");
+  EXPECT_EQ(ConfigProblem("[effects.ambient_drift]\nK_per_h = -inf\n"),
+            "drum.toml:2:11: key `effects.ambient_drift.K_per_h`: expected a finite number, got -inf");
+  EXPECT_EQ(ConfigProblem("[effects.ambient_drift]\nK_per_h = -2.5\n"), "(loaded)");
+}
+
+TEST(RobustnessConfig, RunLengthAndRecordedWindowAreBounded) {
+  EXPECT_EQ(ConfigProblem("[run]\nduration_s = 1e12\n"),
+            "drum.toml:2:14: key `run.duration_s`: 1000000000000 s is more than the 1e+06 s (11.6 days) a run may "
+            "last (the bound is kMaxDurationS in solver/src/config.cpp)");
+  EXPECT_EQ(ConfigProblem("[thermal]\nwindow_length_s = 1e6\n"),
+            "drum.toml:2:19: key `thermal.window_length_s`: a 1000000 s window of DEM is more than the 600 s allowed; "
+            "replay and lumped modes repeat a short window (the bound is kMaxDemSeconds in solver/src/config.cpp)");
+  EXPECT_EQ(ConfigProblem("[thermal]\nwindow_start_s = 1e6\n"),
+            "drum.toml:2:18: key `thermal.window_start_s`: 1000000 s of DEM before the window is more than the 600 s "
+            "allowed (the bound is kMaxDemSeconds in solver/src/config.cpp)");
+}
+
+// `--set drum.inner_diameter_m=1000` allocated 3.2 GB before std::bad_alloc.
+TEST(RobustnessConfig, TheDrumSizeIsBoundedRelativeToTheParticles) {
+  config::Document doc = config::Document::FromString("", "drum.toml");
+  doc.Override("drum.inner_diameter_m=1000");
+  try {
+    (void)solver::LoadSimulationConfig(doc);
+    FAIL() << "loaded";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("key `drum.inner_diameter_m`: a drum of 1000 m is 157480 particle diameters "
+                                         "across, more than the 1000 allowed"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// A 10 MB run.restart_from gave a 10 MB error message.
+TEST(RobustnessConfig, ARunawayStringIsRefusedAndEchoedOnlyInPart) {
+  const std::string huge(10 << 20, 'a');
+  const std::string problem = ConfigProblem("[run]\nrestart_from = \"" + huge + "\"\n");
+  EXPECT_EQ(problem, "drum.toml:2:16: key `run.restart_from`: is 10485760 bytes long, more than the 4096 a string may "
+                     "have (\"" + std::string(60, 'a') + "...\")");
+}
+
+TEST(RobustnessConfig, AnEmptyJobFileIsNamedInItsErrors) {
+  const std::filesystem::path path =
+      std::filesystem::path(DRUMLAB_BINARY_DIR) / "tests" / fmt::format("robustness_empty_job_{}.toml", ::getpid());
+  { std::ofstream(path) << ""; }
+  try {
+    (void)calibration::LoadJob(path, {});
+    FAIL() << "loaded";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string() + ": key `experiments`: a job needs at least one"),
+              std::string::npos)
+        << e.what();
+  }
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace drumlab
