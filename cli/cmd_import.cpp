@@ -1,9 +1,11 @@
 // drumlab import: FLIR recordings -> kelvin -> ROI statistics per frame, optional sampling every
 // N seconds, repeats -> curves CSV.
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <optional>
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include "commands.h"
@@ -80,6 +82,14 @@ int RunImport(const ImportArgs& a) {
   o.roi_within_bed = a.roi_in_bed;
   o.threads = a.threads;
   if (auto why = o.Validate(); !why.empty()) throw UsageError(why);
+  // Every number is checked before the first output is written.
+  if (a.every_s && !(*a.every_s > 0 && std::isfinite(*a.every_s)))
+    throw UsageError(fmt::format("--every-s must be a finite number of seconds > 0, got {}", *a.every_s));
+  if (a.sample_tolerance_s && !(*a.sample_tolerance_s >= 0 && std::isfinite(*a.sample_tolerance_s)))
+    throw UsageError(fmt::format("--sample-tolerance-s must be a finite number of seconds >= 0, got {}",
+                                 *a.sample_tolerance_s));
+  if (!(a.rpm >= 0 && std::isfinite(a.rpm))) throw UsageError(fmt::format("--rpm must be >= 0, got {}", a.rpm));
+  if (a.particles < 0) throw UsageError(fmt::format("--particles must be >= 0, got {}", a.particles));
   if (a.out_dir.empty()) throw UsageError("--out DIR is required");
   const std::filesystem::path out(a.out_dir);
   const FolderLock lock(out);
@@ -107,6 +117,12 @@ int RunImport(const ImportArgs& a) {
     const std::vector<th::FrameResult> frames = th::ImportFiles(recordings[r], o, &s);
     spdlog::info("import: {} frames from {} file(s) in {:.2f} s ({:.0f} frames/s)", s.frames, s.files.size(),
                  s.elapsed_s, s.frames_per_s);
+    // Sampled before writing: a sampling error leaves no output of this recording behind.
+    std::vector<th::FrameResult> picked = frames;
+    if (a.every_s) {
+      const double tol = a.sample_tolerance_s ? *a.sample_tolerance_s : std::max(0.5 * MedianSpacing(frames), 1e-6);
+      picked = th::SampleAtTimes(frames, th::EveryTimes(*a.every_s, frames.back().time_s), tol);
+    }
     th::WriteRoiCsv(dir / "roi.csv", frames, 0);
     outputs.push_back((dir / "roi.csv").string());
     for (std::size_t k = 1; k < o.rois.size(); ++k) {
@@ -119,10 +135,7 @@ int RunImport(const ImportArgs& a) {
     }
     th::WriteImportHdf5(dir / "roi.h5", frames, o, s);
     outputs.push_back((dir / "roi.h5").string());
-    std::vector<th::FrameResult> picked = frames;
     if (a.every_s) {
-      const double tol = a.sample_tolerance_s ? *a.sample_tolerance_s : std::max(0.5 * MedianSpacing(frames), 1e-6);
-      picked = th::SampleAtTimes(frames, th::EveryTimes(*a.every_s, frames.back().time_s), tol);
       th::WriteRoiCsv(dir / "samples.csv", picked, 0);
       outputs.push_back((dir / "samples.csv").string());
     }

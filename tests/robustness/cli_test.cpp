@@ -85,5 +85,37 @@ TEST(RobustnessFolderLock, ReportKeepsItsLockBesideTheFolderItReplaces) {
   fs::remove_all(dir);
 }
 
+// `--every-s -1` used to fail after roi.csv and roi.h5 were written, `--every-s 1e-9` to allocate
+// 2.1 GB of sampling times before bad_alloc.
+TEST(RobustnessImport, ABadSamplingIntervalIsRefusedBeforeAnyOutput) {
+  const fs::path dir = TestDir("every");
+  const fs::path recording = testing::MakeCsvRecording(TestDir("every-frames"));
+  std::string output;
+  const std::string import = "import " + recording.string() + " --roi 2,2,20,20 --out " + dir.string();
+  EXPECT_EQ(RunDrumlab(import + " --every-s -1", &output), 2) << output;
+  EXPECT_NE(output.find("usage error: --every-s must be a finite number of seconds > 0, got -1"), std::string::npos)
+      << output;
+  EXPECT_FALSE(fs::exists(dir));
+  output.clear();
+  EXPECT_EQ(RunDrumlab(import + " --every-s nan", &output), 2) << output;
+  EXPECT_FALSE(fs::exists(dir));
+  output.clear();
+  EXPECT_EQ(RunDrumlab(import + " --every-s 1e-9", &output), 2) << output;
+  EXPECT_NE(output.find("usage error: sampling every 1e-09 s up to 1800 s gives 1.8e+12 sampling times, more than "
+                        "the 1000000 allowed; sample at a longer interval"),
+            std::string::npos)
+      << output;
+  EXPECT_FALSE(fs::exists(dir / "roi.csv"));
+  EXPECT_FALSE(fs::exists(dir / "roi.h5"));
+  output.clear();
+  EXPECT_EQ(RunDrumlab(import + " --sample-tolerance-s -1 --every-s 300", &output), 2) << output;
+  EXPECT_FALSE(fs::exists(dir / "roi.csv"));
+  output.clear();
+  EXPECT_EQ(RunDrumlab(import + " --every-s 300", &output), 0) << output;  // the recording itself is fine
+  EXPECT_TRUE(fs::exists(dir / "samples.csv"));
+  fs::remove_all(dir);
+  fs::remove_all(recording);
+}
+
 }  // namespace
 }  // namespace drumlab

@@ -24,6 +24,15 @@ std::string ImportOptions::Validate() const {
   if (drum && !(drum->radius_px > 0)) return "drum radius must be > 0 px";
   if (std::adjacent_find(frames.begin(), frames.end(), std::greater_equal<>()) != frames.end())
     return "frames to import must be ascending and unique";
+  if (!(sequence.frame_rate_hz >= 0 && std::isfinite(sequence.frame_rate_hz)))
+    return fmt::format("frame rate must be a finite number of Hz >= 0, got {}", sequence.frame_rate_hz);
+  if (!(sequence.file_name_time_unit_s > 0 && std::isfinite(sequence.file_name_time_unit_s)))
+    return fmt::format("file-name time unit must be a finite number of seconds > 0, got {}",
+                       sequence.file_name_time_unit_s);
+  if (!(sequence.read.tlinear_kelvin_per_count > 0 && sequence.read.tlinear_kelvin_per_count < 10))
+    return fmt::format("TLinear resolution must be in (0, 10) K per count, got {}",
+                       sequence.read.tlinear_kelvin_per_count);
+  if (threads < 0) return fmt::format("threads must be >= 0 (0 = all cores), got {}", threads);
   return {};
 }
 
@@ -167,7 +176,16 @@ std::vector<FrameResult> ImportFiles(const std::vector<std::filesystem::path>& i
 }
 
 std::vector<double> EveryTimes(double every_s, double end_s) {
-  if (!(every_s > 0)) throw UsageError("sampling interval must be > 0 s");
+  if (!(every_s > 0 && std::isfinite(every_s)))
+    throw UsageError(fmt::format("sampling interval must be a finite number of seconds > 0, got {}", every_s));
+  if (!(end_s >= 0 && std::isfinite(end_s)))
+    throw UsageError(fmt::format("sampling end must be a finite number of seconds >= 0, got {}", end_s));
+  // Counted before anything is allocated: a tiny interval would otherwise fill the memory.
+  const double count = std::floor(end_s / every_s) + 1;
+  if (count > static_cast<double>(kMaxSamplingTimes))
+    throw UsageError(fmt::format("sampling every {} s up to {} s gives {:.3g} sampling times, more than the {} "
+                                 "allowed; sample at a longer interval",
+                                 every_s, end_s, count, kMaxSamplingTimes));
   std::vector<double> t;
   for (int k = 0;; ++k) {
     const double v = k * every_s;

@@ -60,7 +60,9 @@ std::vector<FrameResult> ImportRecording(const Recording& recording, const Impor
 std::vector<FrameResult> ImportFiles(const std::vector<std::filesystem::path>& inputs, const ImportOptions& options,
                                      ImportSummary* summary = nullptr);
 
-// 0, every_s, 2 every_s, ... up to end_s (inclusive, with a 1e-9 relative slack).
+// 0, every_s, 2 every_s, ... up to end_s (inclusive, with a 1e-9 relative slack). UsageError for an
+// interval that is not finite and > 0, or for more than kMaxSamplingTimes times (checked first).
+inline constexpr std::size_t kMaxSamplingTimes = 1'000'000;
 std::vector<double> EveryTimes(double every_s, double end_s);
 // For each requested time the index of the nearest of `frame_times_s`, if within `tolerance_s`
 // (UsageError otherwise: the recording does not cover that time).
