@@ -145,10 +145,22 @@ nlohmann::json RunSummary::ToJson() const {
     for (int m = 0; m < kMechanisms; ++m) t["mechanism_share"][kMechanismNames[m]] = ms[m];
     for (int p = 0; p < kPartners; ++p) t["partner_share"][kPartnerNames[p]] = ps[p];
     if (window_heat.covered_s > 0.0) {
+      const double power = window_heat.Total_J() / window_heat.covered_s;
       t["window"] = {{"length_s", window_heat.covered_s},
-                     {"generated_power_W", window_heat.Total_J() / window_heat.covered_s},
+                     {"generated_power_W", power},
                      {"heat_generated_J", HeatJson(window_heat, lambda)}};
       t["lumped"] = LumpedJson(lumped);
+      // Energy conservation bounds the rise: all the dissipated power (walls' share included)
+      // kept by the particles, no loss at all, over the whole curve.
+      const double duration = curve.time_s.empty() ? 0.0 : curve.time_s.back();
+      if (lumped.heat_capacity_J_K > 0.0) {
+        const double bound = power * duration / lumped.heat_capacity_J_K;
+        t["energy_bound_K"] = {{"duration_s", duration},
+                               {"dissipated_power_W", power},
+                               {"heat_capacity_J_K", lumped.heat_capacity_J_K},
+                               {"lambda_1", bound},
+                               {"at_lambda", lambda * bound}};
+      }
     }
   }
   if (packings.size() > 1) {

@@ -179,6 +179,10 @@ TEST(ThermalRun, PackingEnsembleIsTheMeanOfItsSingleRuns) {
   const nlohmann::json j = ReadJson(o.out_dir / "summary.json");
   EXPECT_EQ(j["ensemble"]["packings"], 3);
   EXPECT_EQ(j["ensemble"]["mean_temperature_rise_K"]["values"].size(), 3u);
+  // No loss at all bounds the rise from above.
+  const double bound = j["thermal"]["energy_bound_K"]["at_lambda"].get<double>();
+  EXPECT_GT(bound, s.mean_temperature_rise_K);
+  EXPECT_LT(bound, 1.5 * s.mean_temperature_rise_K);  // the walls keep their share of the heat
 
   o.config.run.restart_from = "settled.h5";
   EXPECT_THROW(solver::Run(o, &s), UsageError);
