@@ -20,11 +20,13 @@
 #include <nlopt.hpp>
 #include <spdlog/spdlog.h>
 
+#include "drumlab/core/config.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
 #include "drumlab/core/progress.h"
 #include "drumlab/core/run_info.h"
 #include "drumlab/h5/h5.h"
+#include "hash.h"
 #include "internal.h"
 
 namespace drumlab::calibration {
@@ -230,9 +232,18 @@ class Evaluator {
         if (j.value("type", std::string()) == "header") {
           header = true;
           if (j.value("fingerprint", std::uint64_t{0}) != problem_.fingerprint) {
-            throw UsageError(path.string() +
-                             ": this evaluation log belongs to another job (its data, parameters or "
-                             "targets differ); use another --out directory");
+            std::string differs;
+            if (j.contains("fingerprint_parts") && j["fingerprint_parts"].is_object()) {
+              for (const auto& [name, value] : problem_.fingerprint_parts) {
+                const auto it = j["fingerprint_parts"].find(name);
+                if (it == j["fingerprint_parts"].end() || !it->is_number_unsigned() ||
+                    it->get<std::uint64_t>() != value)
+                  differs += (differs.empty() ? "" : "; ") + name;
+              }
+            }
+            if (differs.empty()) differs = "its data, parameters, targets, drum config, mode or effects";
+            throw UsageError(path.string() + ": this evaluation log belongs to another job (differs: " + differs +
+                             "); its evaluations are not reused: use another --out directory");
           }
           continue;
         }
@@ -277,6 +288,7 @@ class Evaluator {
     h["type"] = "header";
     h["version"] = kLogVersion;
     h["fingerprint"] = problem_.fingerprint;
+    h["fingerprint_parts"] = problem_.fingerprint_parts;
     std::vector<std::string> names;
     for (const auto& p : problem_.parameters) names.push_back(p.name);
     h["parameters"] = names;
@@ -815,7 +827,25 @@ Problem MakeProblem(const Job& job, ForwardModel* model, const solver::EffectsCo
   p.observable_weight = job.spec.targets.observable_weight;
   p.effects = effects;
   p.model = model;
-  p.fingerprint = job.fingerprint;
+  // The evaluation log is reused only by the same job on the same model: its data, parameters and
+  // targets (the job's own fingerprint), the model's identity (drum config after --drum-set, mode,
+  // store) and the model's effects.
+  auto hash_of = [](const std::string& s) {
+    Fnv1a h;
+    h.Add(s);
+    return h.value();
+  };
+  solver::EffectsConfig fx = effects;
+  p.fingerprint_parts = {{"job data, parameters and targets", job.fingerprint},
+                         {"model (drum config after overrides, thermal mode, mechanics store)",
+                          hash_of(model != nullptr ? model->Identity() : std::string())},
+                         {"model effects", hash_of(config::ToToml(fx, "effects"))}};
+  Fnv1a all;
+  for (const auto& [name, value] : p.fingerprint_parts) {
+    all.Add(name);
+    all.Add(static_cast<std::int64_t>(value));
+  }
+  p.fingerprint = all.value();
   return p;
 }
 

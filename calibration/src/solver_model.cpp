@@ -180,6 +180,12 @@ ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta
   return r;
 }
 
+std::string SolverForwardModel::Identity() const {
+  solver::SimulationConfig c = base_;
+  c.run.threads = 1;  // threads do not change a result's identity
+  return "mode = " + mode_ + "\nsource = " + source_->Describe() + "\n" + solver::ToToml(c);
+}
+
 std::string SolverForwardModel::Describe() const {
   return "solver " + mode_ + " thermal model on stored mechanics (" + source_->Describe() + ")";
 }

@@ -384,6 +384,56 @@ TEST(CalibrationCalibrate, LogOfAnotherJobIsRefused) {
   EXPECT_THROW(Calibrate(o, problem, &s), UsageError);
 }
 
+// A log is reused only by the same job on the same model: another drum config (a --drum-set
+// override), mode or effects is refused naming what differs, never silently reused.
+struct OtherModel : testing::StandInModel {
+  std::string Identity() const override { return "another drum config"; }
+};
+
+TEST(CalibrationCalibrate, LogOfTheSameJobOnAnotherModelIsRefusedNamingWhatDiffers) {
+  const fs::path dir = TestDir();
+  const Twin twin = MakeTwin(true);
+  testing::StandInModel model;
+  OtherModel other;
+  const Problem direct = MakeTwinProblem(twin, &model);
+  Job job;
+  job.data = direct.data;
+  job.parameters = direct.parameters;
+  job.spec.lambda.mode = "shared";
+  job.fingerprint = 42;
+  const Problem a = MakeProblem(job, &model, {});
+  const Problem b = MakeProblem(job, &other, {});
+  solver::EffectsConfig convection;
+  convection.convection.enabled = true;
+  const Problem c = MakeProblem(job, &model, convection);
+  EXPECT_NE(a.fingerprint, b.fingerprint);
+  EXPECT_NE(a.fingerprint, c.fingerprint);
+  EXPECT_EQ(a.fingerprint, MakeProblem(job, &model, {}).fingerprint);
+  Options o = TwinOptions(dir / "job.jsonl");
+  o.max_evaluations = 3;
+  o.uncertainty = false;
+  Summary s;
+  Calibrate(o, a, &s);
+  for (const auto& [p, what] : {std::pair{&b, "model (drum config after overrides"}, std::pair{&c, "model effects"}}) {
+    try {
+      Calibrate(o, *p, &s);
+      ADD_FAILURE() << "a log of another model was reused";
+    } catch (const UsageError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  }
+  // The solver model's identity holds the effective drum config, overrides included.
+  solver::SimulationConfig base;
+  FunctionMechanicsSource none([](const solver::SimulationConfig&, const MechanicalParameters&,
+                                  const Condition&) -> StoredMechanics { throw RuntimeFailure("unused"); },
+                               "none");
+  solver::SimulationConfig with_convection = base;
+  with_convection.effects.convection.enabled = true;
+  EXPECT_NE(SolverForwardModel(base, &none, "replay").Identity(),
+            SolverForwardModel(with_convection, &none, "replay").Identity());
+  EXPECT_NE(SolverForwardModel(base, &none, "replay").Identity(), SolverForwardModel(base, &none, "lumped").Identity());
+}
+
 TEST(CalibrationCalibrate, FailingSimulationsAreLoggedAndPenalisedNotFatal) {
   const fs::path dir = TestDir();
   const Twin twin = MakeTwin(true);

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -90,7 +91,9 @@ struct Problem {
   double observable_weight = 1.0;
   solver::EffectsConfig effects;  // the model's effects (the baseline: all off)
   ForwardModel* model = nullptr;
-  std::uint64_t fingerprint = 0;  // identifies the job in the log header
+  std::uint64_t fingerprint = 0;  // identifies the job in the log header: a hash of the parts below
+  // What the fingerprint covers, part by part (named in the error when a log does not match).
+  std::map<std::string, std::uint64_t> fingerprint_parts;
 
   MechanicalParameters Theta(const std::vector<double>& x) const;
   std::vector<std::string> ConditionNames() const;

@@ -82,6 +82,10 @@ class ForwardModel {
   virtual ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& condition,
                                      const solver::EffectsConfig& effects) = 0;
   virtual std::string Describe() const = 0;
+  // Everything that changes an evaluation's result (for the solver model: the effective drum
+  // config after every override, the thermal mode and where the mechanics are stored); a resumed
+  // evaluation log must have been written with the same identity.
+  virtual std::string Identity() const { return Describe(); }
   // Packings averaged per evaluation (ConditionResponse::packings); > 1 makes the calibration and
   // the diagnosis take the model's packing spread into their covariance.
   virtual int Packings() const { return 1; }

@@ -93,6 +93,7 @@ class SolverForwardModel : public ForwardModel {
   ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& condition,
                              const solver::EffectsConfig& effects) override;
   std::string Describe() const override;
+  std::string Identity() const override;
   int Packings() const override { return std::max(1, base_.particles.packings); }
 
   // The drum config of one evaluation: the base with drum.rpm, particles.count and θ applied.
