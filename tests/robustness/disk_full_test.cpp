@@ -45,7 +45,7 @@ fs::path MountDir(const std::string& name) {
 const std::string kSmallRun = std::string(DRUMLAB_SOURCE_DIR) +
                               "/data/embedded/drum.toml --set particles.count=30 --set run.settle_max_s=0.1 "
                               "--set thermal.window_start_s=0.1 --set thermal.window_length_s=0.1 "
-                              "--set run.duration_s=10";
+                              "--set run.duration_s=10 --set particles.packings=1";
 
 TEST(RobustnessDiskFull, ImportExitsOneNamingRoiH5AndLeavesNoTemporary) {
   testing::SmallTmpfs disk(MountDir("import"), 256 << 10);
