@@ -13,23 +13,14 @@
 
 #include "drumlab/core/folder_lock.h"
 #include "recording.h"
+#include "run_drumlab.h"
 
 namespace drumlab {
 namespace {
 
 namespace fs = std::filesystem;
 
-int RunDrumlab(const std::string& args, std::string* output) {
-  // Bounded, so a regression that lets a command run its whole job still ends the test.
-  const std::string cmd = "timeout 120 " + std::string(DRUMLAB_BINARY_DIR) + "/drumlab -q " + args + " 2>&1";
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return -1;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) *output += buffer;
-  const int status = ::pclose(pipe);
-  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using testing::RunDrumlab;
 
 fs::path TestDir(const std::string& name) {
   const fs::path dir = fs::path(DRUMLAB_BINARY_DIR) / "tests" / "robustness_tmp" / fmt::format("cli-{}-{}", name, ::getpid());

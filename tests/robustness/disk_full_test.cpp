@@ -16,6 +16,7 @@
 #include "drumlab/core/errors.h"
 #include "drumlab/h5/h5.h"
 #include "recording.h"
+#include "run_drumlab.h"
 #include "tmpfs.h"
 
 namespace drumlab {
@@ -23,17 +24,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Exit status of the drumlab executable; 128 + N when killed by signal N (as a shell reports it).
-int RunDrumlab(const std::string& args, std::string* output) {
-  const std::string cmd = std::string(DRUMLAB_BINARY_DIR) + "/drumlab -q " + args + " 2>&1";
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return -1;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) *output += buffer;
-  const int status = ::pclose(pipe);
-  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using testing::RunDrumlab;
 
 fs::path MountDir(const std::string& name) {
   return fs::path(DRUMLAB_BINARY_DIR) / "tests" / "robustness_tmp" / ("diskfull-" + name + "-" + std::to_string(::getpid()));
