@@ -350,7 +350,6 @@ void RunEnsemble(const RunOptions& options, RunSummary* summary) {
     WriteFileAtomically(options.out_dir / "config.toml", ToToml(cfg));
   }
   std::vector<RunSummary> runs(static_cast<std::size_t>(k_max));
-  ThermalGeometry geometry;
   for (int k = 0; k < k_max; ++k) {
     RunOptions o = options;
     o.config.particles.seed = cfg.particles.seed + static_cast<std::uint64_t>(k);
@@ -358,7 +357,6 @@ void RunEnsemble(const RunOptions& options, RunSummary* summary) {
     if (write) o.out_dir = options.out_dir / fmt::format("packing_{}", k);
     spdlog::info("packing {} of {} (particles.seed = {})", k + 1, k_max, o.config.particles.seed);
     Run(o, &runs[static_cast<std::size_t>(k)]);
-    if (k == 0) geometry = runs[0].geometry;
   }
   std::vector<const ThermalCurve*> curves;
   std::vector<const HeatTally*> heats, windows;
@@ -392,7 +390,7 @@ void RunEnsemble(const RunOptions& options, RunSummary* summary) {
     SetFinalTemperatures(out, cfg.thermal.lambda);
   }
   out.total_wall_s = Seconds(t_begin, Clock::now());
-  if (write) WriteResults(options, out, geometry, nullptr);
+  if (write) WriteResults(options, out, out.geometry, nullptr);
 }
 
 }  // namespace
