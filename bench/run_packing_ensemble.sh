@@ -34,7 +34,7 @@ timed() {  # out_dir, then simulate arguments; prints the wall seconds
   t0=$(date +%s.%N)
   "$drumlab" simulate "$config" --out "$out" "$@" > "$out.log" 2>&1 ||
     { echo "drumlab failed, see the tail:" >&2; tail -5 "$out.log" >&2; exit 1; }
-  "$py" -c "import time; print(f'{time.time() - $t0:.1f}')"
+  "$py" -c 'import sys, time; print(f"{time.time() - float(sys.argv[1]):.1f}")' "$t0"
 }
 
 if [[ "${SKIP_COST:-0}" != 1 ]]; then
@@ -42,7 +42,7 @@ if [[ "${SKIP_COST:-0}" != 1 ]]; then
   common=(--set drum.rpm=55 --set thermal.enabled=false --set run.duration_s=4 --set run.threads="$threads")
   one=$(timed "$work/one" "${common[@]}" --set particles.packings=1)
   four=$(timed "$work/four" "${common[@]}" --set particles.packings=4)
-  "$py" -c "print(f'one drum {$one} s, ensemble of 4 {$four} s, ratio {$four / $one:.3f} (floor: at most 4.2)')"
+  "$py" -c 'import sys; one, four = map(float, sys.argv[1:]); print(f"one drum {one} s, ensemble of 4 {four} s, ratio {four / one:.3f} (floor: at most 4.2)")' "$one" "$four"
 fi
 
 if [[ "${SKIP_SPREAD:-0}" != 1 ]]; then

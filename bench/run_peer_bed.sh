@@ -40,14 +40,16 @@ work="$(mktemp -d /tmp/drumlab-peer-bed.XXXXXX)"
 trap 'rm -rf "$work"' EXIT
 "$build/solver_drum_bench" --write-stl "$work/stl" > /dev/null
 
-steps() { "$py" -c "print(int(round($1 / 1e-5)))"; }
+# Numbers from the environment reach Python as arguments, never as code.
+steps() { "$py" -c 'import sys; print(int(round(float(sys.argv[1]) / 1e-5)))' "$1"; }
+since() { "$py" -c 'import sys, time; print(f"{time.time() - float(sys.argv[1]):.1f}")' "$1"; }
 results="$work/results.txt"
 : > "$results"
 for rpm in $rpms; do
   # drumlab: the paper's config with the matched contact law, no thermal model, snapshots every
   # 0.01 s so the centre of mass is taken from positions exactly as for LIGGGHTS.
   out="$work/drumlab_$rpm"
-  sets=(drum.rpm="$rpm" thermal.enabled=false run.threads="$threads" run.duration_s="$("$py" -c "print($spin_s + $measure_s)")"
+  sets=(drum.rpm="$rpm" thermal.enabled=false run.threads="$threads" run.duration_s="$("$py" -c 'import sys; print(float(sys.argv[1]) + float(sys.argv[2]))' "$spin_s" "$measure_s")"
         contact.damping=tsuji contact.rolling_lever_arm=effective_radius contact.wall_rotation_in_rolling=false
         contact.particle_particle.static_friction=0.5 contact.particle_particle.dynamic_friction=0.5
         contact.particle_wall.static_friction=0.5 contact.particle_wall.dynamic_friction=0.5
@@ -59,7 +61,7 @@ for rpm in $rpms; do
   start=$(date +%s.%N)
   "$build/drumlab" simulate "$root/data/paper/drum.toml" --out "$out" "${args[@]}" > "$out.log" 2>&1 ||
     { echo "drumlab failed, see the tail:" >&2; tail -5 "$out.log" >&2; exit 1; }
-  echo "drumlab_wall_s $rpm $("$py" -c "import time; print(f'{time.time() - $start:.1f}')")" >> "$results"
+  echo "drumlab_wall_s $rpm $(since "$start")" >> "$results"
   "$py" - "$out" "$rpm" "$spin_s" "$measure_s" >> "$results" <<'PY'
 import csv, math, sys
 import h5py, numpy as np
@@ -94,7 +96,7 @@ PY
         -var settle_steps "$(steps "$settle_s")" -var warm_steps "$(steps "$spin_s")" \
         -var run_steps "$(steps "$measure_s")" -var rpm "$rpm" -var dump_every 1000 -var dump_file "$lig/bed.dump" \
         -log "$lig/log" > "$lig/out" 2>&1) || { echo "LIGGGHTS failed, see the tail:" >&2; tail -5 "$lig/out" >&2; exit 1; }
-    echo "liggghts_wall_s $rpm $("$py" -c "import time; print(f'{time.time() - $start:.1f}')")" >> "$results"
+    echo "liggghts_wall_s $rpm $(since "$start")" >> "$results"
     "$py" - "$lig/bed.dump" "$rpm" >> "$results" <<'PY'
 import math, sys
 import numpy as np
