@@ -108,54 +108,67 @@ int RunImport(const ImportArgs& a) {
   summary["run"] = RunMetadata();
   summary["command"] = "import";
   summary["condition"] = condition;
+  // Every recording is imported and sampled, and the curve built, before the first file is
+  // written: a bad repeat leaves no output of the earlier ones behind.
+  struct Imported {
+    std::filesystem::path dir;
+    th::ImportSummary summary;
+    std::vector<th::FrameResult> frames, picked;
+  };
+  std::vector<Imported> imported;
+  for (std::size_t r = 0; r < recordings.size(); ++r) {
+    Imported& m = imported.emplace_back();
+    m.dir = a.repeats ? out / ("repeat_" + std::to_string(r)) : out;
+    m.frames = th::ImportFiles(recordings[r], o, &m.summary);
+    spdlog::info("import: {} frames from {} file(s) in {:.2f} s ({:.0f} frames/s)", m.summary.frames,
+                 m.summary.files.size(), m.summary.elapsed_s, m.summary.frames_per_s);
+    m.picked = m.frames;
+    if (a.every_s) {
+      const double tol = a.sample_tolerance_s ? *a.sample_tolerance_s : std::max(0.5 * MedianSpacing(m.frames), 1e-6);
+      m.picked = th::SampleAtTimes(m.frames, th::EveryTimes(*a.every_s, m.frames.back().time_s), tol);
+    }
+  }
+  std::optional<ExperimentCurve> curve;
+  if (!a.curves_csv.empty() || a.repeats) {
+    // Repeats may differ in length: keep the common sampling times.
+    std::size_t n = imported.front().picked.size();
+    for (const Imported& m : imported) n = std::min(n, m.picked.size());
+    std::vector<std::vector<th::FrameResult>> sampled;
+    for (const Imported& m : imported) sampled.emplace_back(m.picked.begin(), m.picked.begin() + n);
+    curve = th::BuildCurve(sampled, condition, a.rpm, a.particles, 0, 1);
+  }
+
   nlohmann::json outputs = nlohmann::json::array();
   nlohmann::json recs = nlohmann::json::array();
-  std::vector<std::vector<th::FrameResult>> sampled;
-  for (std::size_t r = 0; r < recordings.size(); ++r) {
-    const std::filesystem::path dir = a.repeats ? out / ("repeat_" + std::to_string(r)) : out;
-    th::ImportSummary s;
-    const std::vector<th::FrameResult> frames = th::ImportFiles(recordings[r], o, &s);
-    spdlog::info("import: {} frames from {} file(s) in {:.2f} s ({:.0f} frames/s)", s.frames, s.files.size(),
-                 s.elapsed_s, s.frames_per_s);
-    // Sampled before writing: a sampling error leaves no output of this recording behind.
-    std::vector<th::FrameResult> picked = frames;
-    if (a.every_s) {
-      const double tol = a.sample_tolerance_s ? *a.sample_tolerance_s : std::max(0.5 * MedianSpacing(frames), 1e-6);
-      picked = th::SampleAtTimes(frames, th::EveryTimes(*a.every_s, frames.back().time_s), tol);
-    }
-    th::WriteRoiCsv(dir / "roi.csv", frames, 0);
+  for (const Imported& m : imported) {
+    const std::filesystem::path& dir = m.dir;
+    th::WriteRoiCsv(dir / "roi.csv", m.frames, 0);
     outputs.push_back((dir / "roi.csv").string());
     for (std::size_t k = 1; k < o.rois.size(); ++k) {
-      th::WriteRoiCsv(dir / ("roi_" + std::to_string(k) + ".csv"), frames, k);
+      th::WriteRoiCsv(dir / ("roi_" + std::to_string(k) + ".csv"), m.frames, k);
       outputs.push_back((dir / ("roi_" + std::to_string(k) + ".csv")).string());
     }
     if (o.drum) {
-      th::WriteBedCsv(dir / "bed.csv", frames);
+      th::WriteBedCsv(dir / "bed.csv", m.frames);
       outputs.push_back((dir / "bed.csv").string());
     }
-    th::WriteImportHdf5(dir / "roi.h5", frames, o, s);
+    th::WriteImportHdf5(dir / "roi.h5", m.frames, o, m.summary);
     outputs.push_back((dir / "roi.h5").string());
     if (a.every_s) {
-      th::WriteRoiCsv(dir / "samples.csv", picked, 0);
+      th::WriteRoiCsv(dir / "samples.csv", m.picked, 0);
       outputs.push_back((dir / "samples.csv").string());
     }
-    sampled.push_back(std::move(picked));
-    nlohmann::json js = s.ToJson(o);
+    nlohmann::json js = m.summary.ToJson(o);
     js["output_dir"] = dir.string();
     recs.push_back(js);
   }
   summary["recordings"] = recs;
-  if (!a.curves_csv.empty() || a.repeats) {
-    // Repeats may differ in length: keep the common sampling times.
-    std::size_t n = sampled.front().size();
-    for (const auto& s : sampled) n = std::min(n, s.size());
-    for (auto& s : sampled) s.resize(n);
-    const ExperimentCurve curve = th::BuildCurve(sampled, condition, a.rpm, a.particles, 0, 1);
+  if (curve) {
     const std::filesystem::path path = a.curves_csv.empty() ? out / "curves.csv" : std::filesystem::path(a.curves_csv);
-    WriteCurvesCsv(path, {curve});
+    WriteCurvesCsv(path, {*curve});
     outputs.push_back(path.string());
-    summary["curve"] = {{"path", path.string()}, {"repeats", curve.repeats}, {"ddof", curve.ddof},
-                        {"times", curve.time_s.size()}};
+    summary["curve"] = {{"path", path.string()}, {"repeats", curve->repeats}, {"ddof", curve->ddof},
+                        {"times", curve->time_s.size()}};
   }
   summary["outputs"] = outputs;
   WriteJsonAtomically(out / "summary.json", summary);

@@ -16,6 +16,7 @@
 #include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
+#include "drumlab/core/folder_lock.h"
 #include "drumlab/core/run_info.h"
 #include "drumlab/solver/config.h"
 #include "drumlab/thermography/experiment_frames.h"
@@ -45,6 +46,7 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
     loader.Ignore(s);
   }
   loader.Finish();
+  const FolderLock lock(out);
 
   const std::filesystem::path store = args.store_dir.empty() ? out / "mechanics" : std::filesystem::path(args.store_dir);
   const std::string mode = !args.mode.empty() ? args.mode

@@ -1,5 +1,6 @@
 // drumlab synth frames: render synthetic FLIR recordings of the drum (forward model in
 // thermography/synth.h) in every supported format, so the readers can be exercised end to end.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -11,6 +12,7 @@
 #include "commands.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
+#include "drumlab/core/folder_lock.h"
 #include "drumlab/core/run_info.h"
 #include "drumlab/thermography/synth.h"
 
@@ -108,7 +110,14 @@ int RunSynthFrames(const SynthFramesArgs& a) {
 
   std::vector<double> times = a.times;
   if (times.empty()) {
-    if (!(a.every_s > 0) || !(a.duration_s >= 0)) throw UsageError("--every-s must be > 0 and --duration-s >= 0");
+    if (!(a.every_s > 0) || !(a.duration_s >= 0) || !std::isfinite(a.duration_s))
+      throw UsageError("--every-s must be > 0 and --duration-s a finite number >= 0");
+    // Counted before anything is allocated: each frame is a whole camera image in every format.
+    constexpr double kMaxFrames = 100000;
+    if (a.duration_s / a.every_s + 1 > kMaxFrames)
+      throw UsageError(fmt::format("--every-s {} over --duration-s {} gives {:.3g} frames, more than the {:g} a "
+                                   "synthetic recording may have; render at a longer interval",
+                                   a.every_s, a.duration_s, a.duration_s / a.every_s + 1, kMaxFrames));
     for (int k = 0; k * a.every_s <= a.duration_s * (1 + 1e-12); ++k) times.push_back(k * a.every_s);
   }
   std::function<double(double)> bed = [&](double t) { return a.bed_start_K + a.bed_rate_K_per_s * t; };
@@ -134,6 +143,7 @@ int RunSynthFrames(const SynthFramesArgs& a) {
     formats.push_back(th::ParseSynthFormat(f));
   }
   const std::filesystem::path out(a.out_dir);
+  const FolderLock lock(out);
   nlohmann::json files = nlohmann::json::object();
   for (th::SynthFormat f : formats) {
     const auto rec = th::RenderRecording(s, times, bed, f, out / th::ToString(f));

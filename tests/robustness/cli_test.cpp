@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include <fmt/format.h>
@@ -53,7 +54,8 @@ TEST(RobustnessFolderLock, EveryWriterCommandIsRefusedWhileAnotherHoldsItsFolder
   for (const std::string& command :
        {"simulate " + kSource + "/data/paper/drum.toml" + out, "import " + recording.string() + " --roi 2,2,20,20" + out,
         "calibrate " + job.string() + out, "diagnose " + job.string() + out,
-        "reproduce --data " + job.parent_path().string() + out}) {
+        "reproduce --data " + job.parent_path().string() + out, "synth frames --format csv --every-s 900" + out,
+        "synth experiment " + kSource + "/data/embedded/truth.toml" + out}) {
     std::string output;
     EXPECT_EQ(RunDrumlab(command, &output), 2) << command << "\n" << output;
     EXPECT_NE(output.find(refused), std::string::npos) << command << "\n" << output;
@@ -106,6 +108,73 @@ TEST(RobustnessImport, ABadSamplingIntervalIsRefusedBeforeAnyOutput) {
   EXPECT_TRUE(fs::exists(dir / "samples.csv"));
   fs::remove_all(dir);
   fs::remove_all(recording);
+}
+
+// A repeat that cannot be read used to fail after the earlier repeats' roi.csv and roi.h5 were
+// written: now every repeat is imported before the first file is written.
+TEST(RobustnessImport, ABadRepeatLeavesNoOutputOfTheEarlierOnes) {
+  const fs::path dir = TestDir("repeats");
+  const fs::path good = testing::MakeCsvRecording(TestDir("repeats-good"));
+  const fs::path bad = TestDir("repeats-bad");
+  fs::create_directories(bad);
+  std::ofstream(bad / "shot_0000.csv") << "1,2\n3\n";  // ragged matrix
+  std::string output;
+  EXPECT_EQ(RunDrumlab(fmt::format("import {} {} --repeats --roi 0,0,1,1 --out {}", good.string(), bad.string(),
+                                   dir.string()),
+                       &output),
+            1)
+      << output;
+  EXPECT_NE(output.find((bad / "shot_0000.csv").string()), std::string::npos) << output;
+  EXPECT_FALSE(fs::exists(dir / "repeat_0")) << "no output of the good repeat";
+  EXPECT_FALSE(fs::exists(dir / "summary.json"));
+  fs::remove_all(dir);
+  fs::remove_all(good);
+  fs::remove_all(bad);
+}
+
+// Camera settings come from the file: a NaN emissivity in a SEQ file is the file's fault (exit 1,
+// file named, nothing written), and the user can replace it with --emissivity.
+TEST(RobustnessImport, NanCameraSettingsInAFileAreNamedAndCanBeOverridden) {
+  const fs::path dir = TestDir("nan-camera");
+  const fs::path frames = TestDir("nan-camera-frames");
+  std::string output;
+  ASSERT_EQ(RunDrumlab(fmt::format("synth frames --format seq --every-s 600 --duration-s 600 --stated-emissivity "
+                                   "0.625 --width 64 --height 48 --drum 32,24,20 --out {}",
+                                   frames.string()),
+                       &output),
+            0)
+      << output;
+  // Replace every float32 0.625 (exact in binary) with a NaN: the stated emissivity.
+  const fs::path seq = frames / "seq" / "recording.seq";
+  std::string bytes;
+  {
+    std::ifstream in(seq, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const std::string emissivity("\x00\x00\x20\x3f", 4), nan("\x00\x00\xc0\x7f", 4);
+  int patched = 0;
+  for (std::size_t i = bytes.find(emissivity); i != std::string::npos; i = bytes.find(emissivity, i + 4), ++patched)
+    bytes.replace(i, 4, nan);
+  ASSERT_GE(patched, 1);
+  const fs::path hostile = frames / "nan.seq";
+  std::ofstream(hostile, std::ios::binary) << bytes;
+  output.clear();
+  const std::string import = fmt::format("import {} --roi 20,15,8,8 --out {}", hostile.string(), dir.string());
+  EXPECT_EQ(RunDrumlab(import, &output), 1) << output;
+  EXPECT_NE(output.find(hostile.string() + "#0: the camera settings stated in the file (after overrides): emissivity "
+                                           "must be in (0, 1], got nan; state the value with its option"),
+            std::string::npos)
+      << output;
+  EXPECT_FALSE(fs::exists(dir / "roi.csv"));
+  output.clear();
+  EXPECT_EQ(RunDrumlab(import + " --emissivity 0.625", &output), 0) << output;
+  EXPECT_TRUE(fs::exists(dir / "summary.json"));
+  output.clear();
+  EXPECT_EQ(RunDrumlab(import + " --emissivity nan", &output), 2) << output;
+  EXPECT_NE(output.find("usage error: object parameters: emissivity must be in (0, 1], got nan"), std::string::npos)
+      << output;
+  fs::remove_all(dir);
+  fs::remove_all(frames);
 }
 
 }  // namespace

@@ -24,6 +24,11 @@ ObjectParameters ObjectOverrides::ApplyTo(ObjectParameters p) const {
   return p;
 }
 
+std::string ObjectOverrides::Validate() const {
+  // The defaults are valid, so any reason names an overridden value.
+  return ApplyTo(ObjectParameters{}).Validate();
+}
+
 TemperatureConverter::TemperatureConverter(ConversionOptions options) : options_(std::move(options)) {}
 
 std::optional<ObjectParameters> TemperatureConverter::EffectiveParameters(const Frame& f) const {
@@ -33,6 +38,15 @@ std::optional<ObjectParameters> TemperatureConverter::EffectiveParameters(const 
 }
 
 namespace {
+
+// Camera settings read from a file are data: a bad value is the file's fault (exit 1, file named),
+// not the user's, and the user can replace it with its option.
+void CheckFileParameters(const Frame& f, const ObjectParameters& p, const char* what) {
+  if (auto why = p.Validate(); !why.empty())
+    throw InputError(f.source + ": " + what + ": " + why +
+                     "; state the value with its option (--emissivity, --reflected-K, --atmosphere-K, --window-K, "
+                     "--window-transmission, --window-reflectance, --distance-m, --humidity)");
+}
 
 [[noreturn]] void RefuseOverrides(const Frame& f) {
   throw UsageError(f.source + ": " + ToString(f.kind) +
@@ -53,6 +67,12 @@ const CountsToKelvinTable& TemperatureConverter::Table(const Frame& f) {
     throw InputError(f.source + ": temperature-linear frame without a kelvin-per-count resolution");
   if (f.kind != PixelKind::kRadiometric && overrides && !cam) RefuseOverrides(f);
   const ObjectParameters p = cam ? options_.overrides.ApplyTo(cam->object) : ObjectParameters{};
+  if (cam) {
+    if (auto why = cam->planck.Validate(); !why.empty())
+      throw InputError(f.source + ": the Planck constants stated in the file: " + why);
+    if (auto why = cam->atmosphere.Validate(); !why.empty()) throw InputError(f.source + ": " + why);
+    CheckFileParameters(f, p, "the camera settings stated in the file (after overrides)");
+  }
   TableKey key{f.kind, f.kelvin_per_count, options_.model, cam != nullptr, {}, {}, {}, p};
   if (cam) {
     key.planck = cam->planck;
@@ -67,6 +87,7 @@ const CountsToKelvinTable& TemperatureConverter::Table(const Frame& f) {
     table_ = CountsToKelvinTable::FromFunction([k](int c) { return c * k; });
   } else {
     // Undo the camera's stated correction, then apply the new parameters (same model form).
+    CheckFileParameters(f, cam->object, "the camera settings the file's temperatures were computed with");
     const ObjectTemperatureModel stated(cam->planck, cam->atmosphere, cam->object, options_.model);
     const ObjectTemperatureModel wanted(cam->planck, cam->atmosphere, p, options_.model);
     const double k = f.kelvin_per_count;

@@ -32,6 +32,7 @@ std::string ImportOptions::Validate() const {
   if (!(sequence.read.tlinear_kelvin_per_count > 0 && sequence.read.tlinear_kelvin_per_count < 10))
     return fmt::format("TLinear resolution must be in (0, 10) K per count, got {}",
                        sequence.read.tlinear_kelvin_per_count);
+  if (auto why = conversion.overrides.Validate(); !why.empty()) return "object parameters: " + why;
   if (threads < 0) return fmt::format("threads must be >= 0 (0 = all cores), got {}", threads);
   return {};
 }

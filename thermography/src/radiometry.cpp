@@ -4,6 +4,8 @@
 #include <limits>
 #include <sstream>
 
+#include <fmt/format.h>
+
 #include "drumlab/core/errors.h"
 
 namespace drumlab::thermography {
@@ -29,6 +31,12 @@ PlanckConstants FromGenICam(double R, double B, double F, double J0, double J1) 
   p.F = F;
   p.O = -J0;
   return p;
+}
+
+std::string AtmosphereConstants::Validate() const {
+  for (double v : {alpha1, alpha2, beta1, beta2, X})
+    if (!std::isfinite(v)) return fmt::format("atmospheric transmission constants must be finite, got {}", v);
+  return {};
 }
 
 std::string ObjectParameters::Validate() const {

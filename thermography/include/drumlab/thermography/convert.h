@@ -22,6 +22,7 @@ struct ObjectOverrides {
   std::optional<double> distance_m;
   std::optional<double> relative_humidity;  // fraction
   bool any() const;
+  std::string Validate() const;  // empty when every given value is usable
   ObjectParameters ApplyTo(ObjectParameters p) const;
 };
 

@@ -45,6 +45,7 @@ struct AtmosphereConstants {
   double beta1 = -0.002276;
   double beta2 = -0.00667;
   double X = 1.9;
+  std::string Validate() const;  // empty when every constant is finite
   bool operator==(const AtmosphereConstants&) const = default;
 };
 
