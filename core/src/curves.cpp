@@ -118,6 +118,8 @@ std::vector<ExperimentCurve> ReadCurvesCsv(const std::filesystem::path& path) {
       continue;
     }
     if (!header_seen) {
+      // Spreadsheets save CSV with a UTF-8 byte-order mark before the header.
+      if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
       if (line != kHeader)
         throw InputError(fmt::format("{}:{}: expected the header `{}`, got `{}`", path.string(), line_no, kHeader, line));
       header_seen = true;

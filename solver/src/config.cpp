@@ -90,6 +90,45 @@ void SimulationConfig::Check(config::Problems& p) const {
   if (std::abs(effects.ambient_drift.K_per_h) > kMaxDriftKPerH)
     p.Add("effects.ambient_drift.K_per_h", fmt::format("must be within [-{0:g}, {0:g}] K/h, got {1}", kMaxDriftKPerH,
                                                        effects.ambient_drift.K_per_h));
+  // What the run will do, counted before it starts, so that a tiny step or interval is refused
+  // instead of running (or writing rows) for ever. Counted only on lengths within the bounds
+  // above, so that a too-long run is reported once, by its own key.
+  const bool lengths_bounded = run.duration_s <= kMaxDurationS && thermal.window_start_s <= kMaxDemSeconds &&
+                               thermal.window_length_s <= kMaxDemSeconds;
+  constexpr double kMaxParticleSteps = 1e12;  // about a day at drumlab's 1e7 particle-steps per second
+  constexpr double kMaxThermalSteps = 1e9;
+  constexpr double kMaxRows = 1e7;            // rows of a stored curve or table
+  constexpr double kMaxSnapshots = 1e5;
+  const double dem_s = run.settle_max_s + (thermal.mode == "direct" ? run.duration_s
+                                                                    : thermal.window_start_s + thermal.window_length_s);
+  const double particle_steps = particles.count * dem_s / run.time_step_s;
+  if (lengths_bounded && particle_steps > kMaxParticleSteps)
+    p.Add("run.time_step_s",
+          fmt::format("{} particles over {:g} s of DEM (settling, then {}) at a step of {} s are {:.3g} particle-steps, "
+                      "more than the {:g} (about a day of wall time) a run may take (the bound is kMaxParticleSteps "
+                      "in solver/src/config.cpp)",
+                      particles.count, dem_s, thermal.mode == "direct" ? "the whole run" : "the recorded window",
+                      run.time_step_s, particle_steps, kMaxParticleSteps));
+  if (lengths_bounded && thermal.mode != "direct" && run.duration_s / thermal.replay_step_s > kMaxThermalSteps)
+    p.Add("thermal.replay_step_s", fmt::format("{} s at a thermal step of {} s are {:.3g} steps, more than the {:g} "
+                                               "allowed (kMaxThermalSteps in solver/src/config.cpp)",
+                                               run.duration_s, thermal.replay_step_s,
+                                               run.duration_s / thermal.replay_step_s, kMaxThermalSteps));
+  if (lengths_bounded && run.duration_s / thermal.output_interval_s > kMaxRows)
+    p.Add("thermal.output_interval_s", fmt::format("{} s every {} s are {:.3g} rows of the temperature curve, more "
+                                                   "than the {:g} allowed (kMaxRows in solver/src/config.cpp)",
+                                                   run.duration_s, thermal.output_interval_s,
+                                                   run.duration_s / thermal.output_interval_s, kMaxRows));
+  if (lengths_bounded && output.timeseries_interval_s > 0 && dem_s / output.timeseries_interval_s > kMaxRows)
+    p.Add("output.timeseries_interval_s",
+          fmt::format("{:g} s of DEM every {} s are {:.3g} rows of the time series, more than the {:g} allowed "
+                      "(kMaxRows in solver/src/config.cpp)",
+                      dem_s, output.timeseries_interval_s, dem_s / output.timeseries_interval_s, kMaxRows));
+  if (lengths_bounded && output.snapshot_interval_s > 0 && dem_s / output.snapshot_interval_s > kMaxSnapshots)
+    p.Add("output.snapshot_interval_s",
+          fmt::format("{:g} s of DEM every {} s are {:.3g} particle snapshots, more than the {:g} allowed "
+                      "(kMaxSnapshots in solver/src/config.cpp)",
+                      dem_s, output.snapshot_interval_s, dem_s / output.snapshot_interval_s, kMaxSnapshots));
   if (thermal.sample_interval_s < run.time_step_s)
     p.Add("thermal.sample_interval_s", fmt::format("must be at least one time step ({} s)", run.time_step_s));
 }

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -57,6 +58,27 @@ TEST(RobustnessConfig, RunLengthAndRecordedWindowAreBounded) {
   EXPECT_EQ(ConfigProblem("[thermal]\nwindow_start_s = 1e6\n"),
             "drum.toml:2:18: key `thermal.window_start_s`: 1000000 s of DEM before the window is more than the 600 s "
             "allowed (the bound is kMaxDemSeconds in solver/src/config.cpp)");
+}
+
+// `thermal.output_interval_s = 1e-308` wrote curve rows for ever (hostile campaign): every step and
+// row count is bounded before the run starts, and the message names the key and the bound.
+TEST(RobustnessConfig, StepsAndRowsAreCountedBeforeTheRunStarts) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"[run]\ntime_step_s = 1e-300\n", "run.time_step_s"},
+      {"[thermal]\nreplay_step_s = 1e-300\n", "thermal.replay_step_s"},
+      {"[thermal]\noutput_interval_s = 1e-308\n", "thermal.output_interval_s"},
+      {"[output]\ntimeseries_interval_s = 1e-300\n", "output.timeseries_interval_s"},
+      {"[output]\nsnapshot_interval_s = 1e-300\n", "output.snapshot_interval_s"}};
+  for (const auto& [toml, key] : cases) {
+    const std::string problem = ConfigProblem(toml);
+    EXPECT_NE(problem.find(fmt::format("key `{}`", key)), std::string::npos) << problem;
+    EXPECT_NE(problem.find("solver/src/config.cpp"), std::string::npos) << problem;
+  }
+  EXPECT_NE(ConfigProblem("[run]\ntime_step_s = 1e-300\n")
+                .find("800 particles over 11 s of DEM (settling, then the recorded window) at a step of 1e-300 s are "
+                      "8.8e+303 particle-steps, more than the 1e+12"),
+            std::string::npos)
+      << ConfigProblem("[run]\ntime_step_s = 1e-300\n");
 }
 
 // `--set drum.inner_diameter_m=1000` allocated 3.2 GB before std::bad_alloc.

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -100,6 +101,21 @@ TEST(RobustnessFiles, ACurvesFileWithADdofOtherThanZeroOrOneIsRefused) {
   const fs::path dir = TestDir("ddof");
   { std::ofstream(dir / "curves.csv") << "# std ddof=banana\ncondition,rpm,particles,time_s,temperature_rise_K,std_K,repeats\n"; }
   EXPECT_EQ(CurvesError(dir / "curves.csv"), (dir / "curves.csv").string() + ":1: ddof must be 0 or 1, got `banana`");
+  fs::remove_all(dir);
+}
+
+// A curves file saved by a spreadsheet starts with a UTF-8 byte-order mark; it was refused with a
+// header that looked identical to the expected one (hostile campaign).
+TEST(RobustnessFiles, ACurvesFileWithAByteOrderMarkIsRead) {
+  const fs::path dir = TestDir("bom");
+  {
+    std::ofstream(dir / "curves.csv") << "\xEF\xBB\xBF" << "condition,rpm,particles,time_s,temperature_rise_K,std_K,repeats\n"
+                                         "rpm15_n600,15,600,0,0,0.1,3\nrpm15_n600,15,600,1800,2,0.1,3\n";
+  }
+  const std::vector<ExperimentCurve> curves = ReadCurvesCsv(dir / "curves.csv");
+  ASSERT_EQ(curves.size(), 1u);
+  EXPECT_EQ(curves[0].condition, "rpm15_n600");
+  EXPECT_EQ(curves[0].temperature_rise_K.back(), 2.0);
   fs::remove_all(dir);
 }
 

@@ -1,0 +1,353 @@
+#!/usr/bin/env python3
+"""A hostile user's campaign against the drumlab executable (issue 15's report).
+
+Every case runs `drumlab` in its own process with a wall-clock bound and an address-space bound,
+and is classified by what came back:
+
+  refused        exit 1 or 2 with an error that names the input (file, key or option)
+  accepted       exit 0 with every number in the outputs finite and physical
+  crash          killed by a signal (SIGSEGV, SIGABRT, ...)
+  hang           still running at the wall-clock bound
+  memory         hit the address-space bound, or bad_alloc, or peak RSS over the memory bound
+  silent wrong   exit 0 although the input is invalid by construction (a NaN, an infinity, a
+                 string where a number belongs), or exit 0 with a non-finite or unphysical number
+                 in the outputs
+  unnamed        refused, but the message names neither the file nor the key nor the option
+
+Inputs are made by drumlab itself (synth frames, a small drum config); nothing from outside the
+repository is needed. Usage:
+
+  bench/hostile/campaign.py BUILD/drumlab WORKDIR [--seed N] [--quick]
+
+Prints one line per class, a table of counts, and writes WORKDIR/cases.jsonl (one line per case:
+class, command, exit status, peak RSS, wall seconds, first error line). Exit status 1 when any
+case is a crash, hang, memory, silent wrong or unnamed.
+"""
+import argparse
+import json
+import math
+import os
+import random
+import resource
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import tomllib
+
+WALL_S = 60              # a case still running then is a hang (valid tiny runs take ~2 s)
+ADDRESS_SPACE = 16 << 30  # RLIMIT_AS of each case
+RSS_BOUND = 2 << 30      # peak resident memory a case of these sizes may use
+
+BAD = "bad"       # invalid by construction: exit 0 is a silent wrong result
+ANY = "any"       # may be valid: accepted or refused, but never crash/hang/memory/unphysical output
+
+# A drum that runs in about a second: 40 particles, 0.1 s settle + 0.1 s window, 10 s of replay.
+TINY = ["particles.count=40", "drum.inner_diameter_m=0.08", "thermal.window_start_s=0.1",
+        "thermal.window_length_s=0.1", "run.duration_s=10", "run.threads=1"]
+
+
+def limit():
+    resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE, ADDRESS_SPACE))
+    os.setsid()
+
+
+def run(exe, args, cwd):
+    """(status, peak_rss_bytes, wall_s, output); status is -N for signal N, None for a hang."""
+    start = time.monotonic()
+    with tempfile.TemporaryFile() as log:
+        p = subprocess.Popen([exe, "-q"] + args, cwd=cwd, stdout=log, stderr=subprocess.STDOUT, preexec_fn=limit)
+        status, rss = None, 0
+        while True:
+            pid, st, usage = os.wait4(p.pid, os.WNOHANG)
+            if pid == p.pid:  # wait4 gives this child's own peak RSS
+                status = -os.WTERMSIG(st) if os.WIFSIGNALED(st) else os.WEXITSTATUS(st)
+                rss = usage.ru_maxrss * 1024
+                p.returncode = status
+                break
+            if time.monotonic() - start > WALL_S:
+                os.killpg(p.pid, signal.SIGKILL)
+                _, _, usage = os.wait4(p.pid, 0)
+                p.returncode = -9
+                rss = usage.ru_maxrss * 1024
+                break
+            time.sleep(0.01)
+        log.seek(0)
+        out = log.read()
+    return status, rss, time.monotonic() - start, out.decode("utf-8", "replace")
+
+
+def finite_numbers(obj):
+    if isinstance(obj, float):
+        yield obj
+    elif isinstance(obj, dict):
+        for v in obj.values():
+            yield from finite_numbers(v)
+    elif isinstance(obj, list):
+        for v in obj:
+            yield from finite_numbers(v)
+
+
+def outputs_sane(out_dir):
+    """'' when every number drumlab wrote is finite and every temperature physical, else why."""
+    for root, _, files in os.walk(out_dir):
+        for f in files:
+            path = os.path.join(root, f)
+            if f.endswith(".json"):
+                try:
+                    with open(path, encoding="utf-8") as fh:
+                        doc = json.load(fh, parse_constant=lambda c: float(c))
+                except ValueError as e:
+                    return f"{path}: not JSON ({e})"
+                for x in finite_numbers(doc):
+                    if not math.isfinite(x):
+                        return f"{path}: non-finite number {x}"
+            elif f.endswith(".csv"):
+                with open(path, encoding="utf-8", errors="replace") as fh:
+                    header = None
+                    for line in fh:
+                        if line.startswith("#"):
+                            continue
+                        cells = line.strip().split(",")
+                        if header is None:
+                            header = cells
+                            continue
+                        for name, cell in zip(header, cells):
+                            try:
+                                x = float(cell)
+                            except ValueError:
+                                continue
+                            if not math.isfinite(x):
+                                return f"{path}: non-finite {name} = {cell}"
+                            if name.endswith("_K") and "rise" not in name and "std" not in name and not 0 < x < 1e4:
+                                return f"{path}: {name} = {cell} is no temperature"
+    return ""
+
+
+class Campaign:
+    def __init__(self, exe, work):
+        self.exe = os.path.abspath(exe)
+        self.work = os.path.abspath(work)
+        self.results = []
+        self.counter = 0
+
+    def case(self, family, expect, args, names, out_dir):
+        """Runs one case. `names`: strings of which one must appear in a refusal's message."""
+        self.counter += 1
+        shutil.rmtree(out_dir, ignore_errors=True)
+        canary = os.path.join(self.work, "PWNED")
+        status, rss, wall, output = run(self.exe, args, self.work)
+        first = next((l for l in output.splitlines() if "error" in l), output.strip().splitlines()[-1:] or [""])
+        first = first if isinstance(first, str) else (first[0] if first else "")
+        if os.path.exists(canary):
+            cls = "silent wrong"
+            first = "a command from the input ran (PWNED exists)"
+            os.remove(canary)
+        elif status is None:
+            cls = "hang"
+        elif status < 0:
+            cls = "crash"
+        elif "bad_alloc" in output or "out of memory" in output.lower() or rss > RSS_BOUND:
+            cls = "memory"
+        elif status == 0:
+            why = outputs_sane(out_dir) if os.path.isdir(out_dir) else ""
+            if expect == BAD:
+                cls, first = "silent wrong", "accepted an invalid input"
+            elif why:
+                cls, first = "silent wrong", why
+            else:
+                cls = "accepted"
+        elif status in (1, 2):
+            cls = "refused" if any(n in output for n in names) else "unnamed"
+        else:
+            cls = "crash"  # exit codes other than 0, 1, 2 are not part of the contract
+        rec = {"family": family, "class": cls, "status": status, "rss_MB": round(rss / 2**20),
+               "wall_s": round(wall, 2), "args": args, "message": first[:300]}
+        self.results.append(rec)
+        return rec
+
+    # --- families ---------------------------------------------------------------------------
+    def config_values(self, quick):
+        cfg_dir = os.path.join(self.work, "config")
+        drum = os.path.join(os.path.dirname(__file__), "..", "..", "data", "paper", "drum.toml")
+        drum = os.path.abspath(drum)
+        base = os.path.join(cfg_dir, "base")
+        status, _, _, out = run(self.exe, ["simulate", drum, "--out", base] + sum((["--set", s] for s in TINY), []),
+                                self.work)
+        if status != 0:
+            raise SystemExit(f"the tiny base run failed: {out}")
+        with open(os.path.join(base, "config.toml"), "rb") as fh:
+            cfg = tomllib.load(fh)
+        leaves = []
+
+        def walk(prefix, node):
+            for k, v in node.items():
+                key = f"{prefix}.{k}" if prefix else k
+                if isinstance(v, dict):
+                    walk(key, v)
+                else:
+                    leaves.append((key, v))
+        walk("", cfg)
+        numbers = [(k, v) for k, v in leaves if isinstance(v, (int, float)) and not isinstance(v, bool)]
+        strings = [(k, v) for k, v in leaves if isinstance(v, str)]
+        bad_numbers = ["nan", "inf", "-inf", "'banana'", "true"]
+        edge_numbers = ["-1", "0", "1e308", "-1e308", "1e-308", "9223372036854775807"]
+        if quick:
+            numbers = numbers[::4]
+        out = os.path.join(cfg_dir, "case")
+        for key, _ in numbers:
+            for v in bad_numbers + edge_numbers:
+                args = ["simulate", drum, "--out", out] + sum((["--set", s] for s in TINY), [])
+                args += ["--set", f"{key}={v}"]
+                self.case("config number", BAD if v in bad_numbers else ANY, args, [key], out)
+        hostile_strings = ["''", "'$(touch PWNED)'", "'`touch PWNED`'", "'a\\nsystem(\"touch PWNED\")'",
+                           "'../../../../etc/passwd'", "'" + "x" * 5000 + "'"]
+        for key, _ in strings:
+            for v in hostile_strings:
+                args = ["simulate", drum, "--out", out] + sum((["--set", s] for s in TINY), [])
+                args += ["--set", f"{key}={v}"]
+                self.case("config string", ANY, args, [key], out)
+        # Keys that do not exist, or are malformed overrides.
+        for s in ["drum.rpmm=15", "drum=1", "=1", "drum.rpm", "drum.rpm==1", "[drum]", "a." * 2000 + "b=1"]:
+            args = ["simulate", drum, "--out", out, "--set", s]
+            self.case("config override", BAD, args, [s[:40], "--set"], out)
+
+    def camera_files(self, quick, rng):
+        frames = os.path.join(self.work, "frames")
+        status, _, _, out = run(self.exe, ["synth", "frames", "--format", "all", "--every-s", "300",
+                                           "--duration-s", "600", "--width", "64", "--height", "48",
+                                           "--drum", "32,24,20", "--out", frames], self.work)
+        if status != 0:
+            raise SystemExit(f"synth frames failed: {out}")
+        files = []
+        for root, _, names in os.walk(frames):
+            for n in sorted(names):
+                if n not in ("summary.json", "truth.csv", ".drumlab.lock"):
+                    files.append(os.path.join(root, n))
+        files.sort()
+        mutants = os.path.join(self.work, "mutants")
+        os.makedirs(mutants, exist_ok=True)
+        out = os.path.join(self.work, "import")
+        per_file = 12 if quick else 40
+        for path in files:
+            data = open(path, "rb").read()
+            ext = os.path.splitext(path)[1]
+            variants = []
+            for k in range(per_file // 4):  # truncations
+                variants.append(("truncated", data[: rng.randrange(0, len(data))]))
+            for k in range(per_file // 2):  # bit flips
+                b = bytearray(data)
+                for _ in range(rng.choice([1, 2, 4, 16, 64])):
+                    i = rng.randrange(len(b))
+                    b[i] ^= 1 << rng.randrange(8)
+                variants.append(("bit-flipped", bytes(b)))
+            for k in range(per_file - len(variants)):  # a run of 0x00 or 0xFF (lengths, sizes, counts)
+                b = bytearray(data)
+                i = rng.randrange(len(b))
+                n = rng.choice([2, 4, 8, 64])
+                b[i:i + n] = bytes([rng.choice([0, 0xFF])]) * min(n, len(b) - i)
+                variants.append(("overwritten", bytes(b)))
+            for k, (kind, blob) in enumerate(variants):
+                m = os.path.join(mutants, f"{os.path.basename(os.path.dirname(path))}-{k}{ext}")
+                with open(m, "wb") as fh:
+                    fh.write(blob)
+                args = ["import", m, "--roi", "24,18,16,12", "--out", out]
+                if ext == ".csv":
+                    args.append("--csv-kelvin") if "kelvin" in path else None
+                self.case(f"camera file ({kind})", ANY, args, [m], out)
+                os.remove(m)
+
+    def curves_files(self, rng):
+        d = os.path.join(self.work, "curves")
+        os.makedirs(d, exist_ok=True)
+        drum = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", "data", "paper", "drum.toml"))
+        good = ("condition,rpm,particles,time_s,temperature_rise_K,std_K,repeats\n"
+                "rpm15_n40,15,40,0,0,0.1,3\nrpm15_n40,15,40,900,1,0.1,3\nrpm15_n40,15,40,1800,2,0.1,3\n")
+        job = (f'name = "hostile"\ndrum_config = "{drum}"\n[experiments.rpm15_n40]\ncurves = "curves.csv"\n'
+               'rpm = 15\nparticles = 40\n[lambda]\nmode = "fixed"\nvalue = 0.3\n')
+        lines = good.splitlines()
+        cells = ["nan", "inf", "-1", "1e308", "", "x", "1,2", "\x00", "\xff", '"', "1e-400", "0x10"]
+        variants = []
+        for row in range(1, len(lines)):
+            for col in range(7):
+                for c in cells:
+                    parts = lines[row].split(",")
+                    parts[col] = c
+                    v = lines[:]
+                    v[row] = ",".join(parts)
+                    variants.append(("cell", "\n".join(v) + "\n"))
+        variants += [("header", good.replace("temperature_rise_K", "rise")), ("empty", ""),
+                     ("no rows", lines[0] + "\n"), ("duplicate time", good + lines[2] + "\n"),
+                     ("descending", "\n".join([lines[0], lines[3], lines[2], lines[1]]) + "\n"),
+                     ("ddof", "# std ddof=banana\n" + good), ("crlf", good.replace("\n", "\r\n")),
+                     ("bom", "\ufeff" + good)]
+        out = os.path.join(self.work, "calibrate")
+        for kind, text in variants:
+            with open(os.path.join(d, "curves.csv"), "w", encoding="utf-8", errors="surrogateescape") as fh:
+                fh.write(text)
+            with open(os.path.join(d, "job.toml"), "w") as fh:
+                fh.write(job)
+            shutil.rmtree(os.path.join(d, "mechanics"), ignore_errors=True)
+            # Loading the job and the curves is all that is exercised: the store is empty, so a
+            # valid job ends in the mechanics step with exit 1 naming the store.
+            self.case(f"curves file ({kind})", ANY,
+                      ["calibrate", os.path.join(d, "job.toml"), "--out", out, "--set", "algorithm.max_evaluations=1",
+                       "--drum-set", "particles.count=40", "--drum-set", "drum.inner_diameter_m=0.08",
+                       "--drum-set", "thermal.window_start_s=0.1", "--drum-set", "thermal.window_length_s=0.1"],
+                      ["curves.csv", "job.toml"], out)
+
+    def report_folders(self):
+        base = os.path.join(self.work, "report-src")
+        names = ['rpm35_n800\nsystem("touch PWNED") #', "rpm35_n800$(touch PWNED)", "rpm35_n800`touch PWNED`",
+                 "<script>alert(1)</script>", "rpm35_n800\"; touch PWNED; \"", "rpm\xff\xfe_n800", "-rf",
+                 "rpm35_n800' + system('touch PWNED') + '"]
+        for n in names:
+            job = os.path.join(base, "job")
+            shutil.rmtree(job, ignore_errors=True)
+            sims = os.path.join(job, "simulations")
+            os.makedirs(sims)
+            # A simulation folder with a hostile name and a summary that is not a drumlab one.
+            try:
+                os.makedirs(os.path.join(sims, n.encode("utf-8", "surrogateescape").decode("utf-8", "surrogateescape")))
+            except (OSError, UnicodeError):
+                continue
+            self.case("report folder name", ANY, ["report", job], [job], os.path.join(job, "report"))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("drumlab")
+    ap.add_argument("work")
+    ap.add_argument("--seed", type=int, default=15)
+    ap.add_argument("--quick", action="store_true")
+    a = ap.parse_args()
+    shutil.rmtree(a.work, ignore_errors=True)
+    os.makedirs(a.work)
+    c = Campaign(a.drumlab, a.work)
+    rng = random.Random(a.seed)
+    t0 = time.monotonic()
+    c.camera_files(a.quick, rng)
+    c.curves_files(rng)
+    c.report_folders()
+    c.config_values(a.quick)
+    with open(os.path.join(a.work, "cases.jsonl"), "w") as fh:
+        for r in c.results:
+            fh.write(json.dumps(r) + "\n")
+    classes = ["refused", "accepted", "crash", "hang", "memory", "silent wrong", "unnamed"]
+    families = sorted({r["family"] for r in c.results})
+    print(f"{'family':28s} {'cases':>6s} " + " ".join(f"{k:>12s}" for k in classes))
+    for f in families + ["all"]:
+        rs = [r for r in c.results if f in ("all", r["family"])]
+        print(f"{f:28s} {len(rs):6d} " + " ".join(f"{sum(r['class'] == k for r in rs):12d}" for k in classes))
+    worst = max((r["rss_MB"] for r in c.results), default=0)
+    print(f"peak RSS of the children: {worst} MB; wall {time.monotonic() - t0:.0f} s; seed {a.seed}")
+    bad = [r for r in c.results if r["class"] in ("crash", "hang", "memory", "silent wrong", "unnamed")]
+    for r in bad[:40]:
+        print(f"  {r['class']}: {' '.join(r['args'])[:200]!r} -> {r['status']}: {r['message']!r}")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
