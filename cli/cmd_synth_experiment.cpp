@@ -81,6 +81,7 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
   t["lambda"] = truth.thermal.lambda;
   solver::EffectsConfig effects = truth.effects;
   t["effects_toml"] = config::ToToml(effects, "effects");
+  t["outside_toml"] = config::ToToml(spec.outside, "synth.outside");  // perturbations no candidate produces
   t["thermal_mode"] = mode;
   t["mechanics_store"] = store.string();
   nlohmann::json conditions = nlohmann::json::object();

@@ -53,6 +53,8 @@ nlohmann::json ResponseToJson(const ConditionResponse& r) {
   j["offset_K"] = r.offset_K;
   j["unit_K"] = r.unit_K;
   if (std::isfinite(r.dissipated_power_W)) j["power_W"] = r.dissipated_power_W;
+  if (std::isfinite(r.drive_power_W)) j["drive_power_W"] = r.drive_power_W;
+  if (std::isfinite(r.heat_capacity_J_K)) j["heat_capacity_J_K"] = r.heat_capacity_J_K;
   if (!r.observables.empty()) j["observables"] = r.observables;
   if (!r.observable_std.empty()) j["observable_std"] = r.observable_std;
   if (r.packings > 1) {
@@ -68,6 +70,8 @@ ConditionResponse ResponseFromJson(const nlohmann::json& j, const Condition& c) 
   r.offset_K = j.at("offset_K").get<std::vector<double>>();
   r.unit_K = j.at("unit_K").get<std::vector<double>>();
   if (j.contains("power_W")) r.dissipated_power_W = j["power_W"].get<double>();
+  if (j.contains("drive_power_W")) r.drive_power_W = j["drive_power_W"].get<double>();
+  if (j.contains("heat_capacity_J_K")) r.heat_capacity_J_K = j["heat_capacity_J_K"].get<double>();
   if (j.contains("observables")) r.observables = j["observables"].get<std::map<std::string, double>>();
   if (j.contains("observable_std")) r.observable_std = j["observable_std"].get<std::map<std::string, double>>();
   if (j.contains("packings")) r.packings = j["packings"].get<int>();

@@ -3,6 +3,7 @@
 // is kept on disk so that every later thermal evaluation — any λ, any effect — replays it.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -27,6 +28,17 @@ namespace {
 // over an avalanche or a cataract, so the plain s/sqrt(n) is optimistic; blocking (Flyvbjerg &
 // Petersen, J. Chem. Phys. 91 (1989) 461): average pairs of consecutive samples repeatedly and take
 // the largest standard error of the block means over the levels that keep at least 4 blocks.
+// The drive's work per second on the bed over the window. A store written before drumlab recorded
+// it has only the whole run's work since the drum started: its mean includes lifting the bed at
+// the start, so it overstates the steady drive power a little (the energy bound stays a bound).
+double StoredDrivePower(const nlohmann::json& meta) {
+  if (meta.contains("drive_power_W")) return meta["drive_power_W"].get<double>();
+  const nlohmann::json* m = meta.contains("mechanics") ? &meta["mechanics"] : nullptr;
+  if (m && m->contains("energy") && m->contains("simulated_time_s") && (*m)["simulated_time_s"].get<double>() > 0.0)
+    return (*m)["energy"].value("input_work_J", 0.0) / (*m)["simulated_time_s"].get<double>();
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 std::pair<double, double> WindowMeanAndError(std::vector<double> x) {
   if (x.empty()) return {0.0, 0.0};
   double mean = 0.0;
@@ -136,6 +148,7 @@ StoredMechanics DemMechanicsSource::Get(const solver::SimulationConfig& config_i
     out.observables = j.at("observables").get<std::map<std::string, double>>();
     out.observable_std = j.value("observable_std", std::map<std::string, double>{});
     out.lumped = solver::LumpedModelFromWindow(*window, config.thermal);
+    out.drive_power_W = StoredDrivePower(j);
     out.window = std::move(window);
     return out;
   }
@@ -160,6 +173,7 @@ StoredMechanics DemMechanicsSource::Get(const solver::SimulationConfig& config_i
         for (const FlowObservableField& field : FlowObservableFields()) series[field.name].push_back(o.*field.member);
       },
       sample);
+  const double work_before_J = sim.Summary().energy.input_work_J;
   sim.Advance(config.thermal.window_length_s);
   auto window = std::make_shared<solver::ThermalWindow>(recorder.Finish());
   const solver::MechanicsSummary summary = sim.Summary();
@@ -169,6 +183,7 @@ StoredMechanics DemMechanicsSource::Get(const solver::SimulationConfig& config_i
     out.observable_std[name] = error;
   }
   out.lumped = solver::LumpedModelFromWindow(*window, config.thermal);
+  out.drive_power_W = (summary.energy.input_work_J - work_before_J) / config.thermal.window_length_s;
   std::filesystem::create_directories(store_dir_);
   solver::WriteThermalWindow(path, *window);
   nlohmann::json j;
@@ -179,6 +194,7 @@ StoredMechanics DemMechanicsSource::Get(const solver::SimulationConfig& config_i
   j["observable_series"] = series;
   j["observable_sample_interval_s"] = sample;
   j["mechanics"] = solver::ToJson(summary);
+  j["drive_power_W"] = out.drive_power_W;
   WriteJsonAtomically(meta, j);
   out.window = std::move(window);
   return out;

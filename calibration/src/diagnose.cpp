@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <set>
 #include <sstream>
 
 #include <Eigen/Dense>
@@ -353,6 +354,8 @@ double Aicc(double chi2, int k, int n) {
   return chi2 + 2.0 * k + 2.0 * k * (k + 1) / denom;
 }
 
+std::pair<double, double> ConditionLambda(const ConditionData& d, const ConditionResponse& r);
+
 // Full evaluation of one candidate (or the baseline when `effect` is empty).
 CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, const std::string& effect,
                          int n_points) {
@@ -393,7 +396,7 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
     f.precision(3);
     f << "convection form not determined: the " << (out.convection_model == "fixed" ? "ranz_marshall" : "fixed")
       << " form fits about as well (chi2 " << other_form_chi2 << " vs " << fit.chi2 << ")";
-    out.flags.push_back(f.str());
+    out.flags.push_back({FlagKind::kFormNotDetermined, f.str()});
   }
   out.evaluations = fit.evaluations;
   out.lambda = fit.lambda;
@@ -424,6 +427,17 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
         OptimalLambda({&problem.data[c]}, {&rs[c]}, problem.lambda_lower, problem.lambda_upper));
   }
   out.rmse_K = std::sqrt(sq / std::max(1, count));
+  // Do the conditions agree on λ once the effect is in? With one λ per condition (the effect's
+  // parameters held) a right model gains only noise: χ²(shared) − χ²(per condition) ~ χ²(nc − 1).
+  for (std::size_t c = 0; c < nc; ++c) {
+    const ConditionData& d = problem.data[c];
+    const double lambda_c = ConditionLambda(d, rs[c]).first;
+    std::vector<double> res(d.rise_K.size());
+    for (std::size_t i = 0; i < res.size(); ++i) res[i] = d.rise_K[i] - rs[c].offset_K[i] - lambda_c * rs[c].unit_K[i];
+    for (double z : Whiten(d, res)) out.chi2_lambda_per_condition += z * z;
+  }
+  out.lambda_homogeneity_p =
+      nc > 1 ? Chi2PValue(std::max(0.0, out.chi2 - out.chi2_lambda_per_condition), static_cast<double>(nc - 1)) : 1.0;
   {
     const auto& l = out.lambda_per_condition;
     const double mean = std::accumulate(l.begin(), l.end(), 0.0) / l.size();
@@ -509,7 +523,7 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
     }
     if (singular && !specs.empty()) {
       out.identifiable = false;
-      out.flags.push_back("parameters not identifiable jointly with lambda (singular Jacobian)");
+      out.flags.push_back({FlagKind::kNotIdentifiable, "parameters not identifiable jointly with lambda (singular Jacobian)"});
     }
     // Strongly correlated effect parameters: the data fix a combination, not each one (the wall's
     // capacity and loss trade along a valley in 30-minute curves).
@@ -521,7 +535,7 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
           f.precision(3);
           f << specs[i].key << " and " << specs[j].key << " correlated (r = " << r
             << "): the data determine a combination of them, each one only loosely";
-          out.flags.push_back(f.str());
+          out.flags.push_back({FlagKind::kCorrelated, f.str()});
         }
       }
     }
@@ -539,27 +553,28 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
       std::ostringstream f;
       f << s.key << " = " << v << " [" << p.lower_2sigma << ", " << p.upper_2sigma
         << "] outside the plausible range [" << s.plausible_lo << ", " << s.plausible_hi << "]";
-      out.flags.push_back(f.str());
+      out.flags.push_back({FlagKind::kOutsidePlausibleRange, f.str()});
       out.plausible = false;
     } else if (v < s.plausible_lo || v > s.plausible_hi) {
       std::ostringstream f;
       f << s.key << " = " << v << " outside the plausible range [" << s.plausible_lo << ", " << s.plausible_hi
         << "], but its 2σ interval [" << p.lower_2sigma << ", " << p.upper_2sigma << "] reaches into it";
-      out.flags.push_back(f.str());
+      out.flags.push_back({FlagKind::kPointOutsidePlausibleRange, f.str()});
       out.point_plausible = false;
     } else if ((!s.log_scale && (v <= s.lower + 1e-4 * span || v >= s.upper - 1e-4 * span)) ||
                (s.log_scale && (v <= s.lower * 1.001 || v >= s.upper * 0.999))) {
       // Informational: the bound itself is plausible (e.g. no wall loss), but its σ is one-sided.
-      out.flags.push_back(s.key + " at the bound of its search range (its std is not meaningful)");
+      out.flags.push_back({FlagKind::kAtSearchBound, s.key + " at the bound of its search range (its std is not meaningful)"});
     }
   }
   if (fit.lambda <= problem.lambda_lower + 1e-9 || fit.lambda >= problem.lambda_upper - 1e-9) {
-    out.flags.push_back("lambda at its bound");
+    out.flags.push_back({FlagKind::kLambdaAtBound, "lambda at its bound"});
     out.plausible = false;
   }
   if (effect.find("camera_gain") != std::string::npos) {
     out.identifiable = false;
-    out.flags.push_back("camera gain multiplies the rise exactly like lambda: indistinguishable in temperature data");
+    out.flags.push_back({FlagKind::kAbsorbedByLambda,
+                         "camera gain multiplies the rise exactly like lambda: indistinguishable in temperature data"});
   }
   // Leave one condition out: fit on the others, predict the one left out.
   if (nc >= 2) {
@@ -746,7 +761,148 @@ std::vector<SparseTerm> SparseRegression(const std::vector<ConditionData>& data,
   return out;
 }
 
+
+// Upper-tail quantile of the χ² distribution for a normal quantile z (Wilson–Hilferty).
+double Chi2Quantile(double dof, double z) {
+  const double a = 2.0 / (9.0 * dof);
+  return dof * std::pow(std::max(0.0, 1.0 - a + z * std::sqrt(a)), 3);
+}
+
+// GLS λ of one condition without bounds, and its σ (1/|W u| for the whitened unit response u).
+std::pair<double, double> ConditionLambda(const ConditionData& d, const ConditionResponse& r) {
+  const double lambda = OptimalLambda({&d}, {&r}, -std::numeric_limits<double>::max(),
+                                      std::numeric_limits<double>::max());
+  double uu = 0.0;
+  for (double z : Whiten(d, r.unit_K)) uu += z * z;
+  return {lambda, uu > 0.0 ? 1.0 / std::sqrt(uu) : std::numeric_limits<double>::infinity()};
+}
+
+// The energy bound of every condition (empty when the model does not give drive power, dissipated
+// power and heat capacity, e.g. a stand-in model). A condition exceeds it only beyond 2σ of its
+// reading: λ_required − 2σ > 1, or the stored heat less 2σ more than the drive's work.
+std::vector<EnergyBound> EnergyBounds(const std::vector<ConditionData>& data,
+                                      const std::vector<ConditionResponse>& rs) {
+  std::vector<EnergyBound> out;
+  for (std::size_t c = 0; c < data.size(); ++c) {
+    const ConditionData& d = data[c];
+    const ConditionResponse& r = rs[c];
+    const double t = d.condition.time_s.empty() ? 0.0 : d.condition.time_s.back();
+    const bool known = std::isfinite(r.drive_power_W) && r.drive_power_W > 0.0 &&
+                       std::isfinite(r.dissipated_power_W) && r.dissipated_power_W > 0.0 &&
+                       std::isfinite(r.heat_capacity_J_K) && r.heat_capacity_J_K > 0.0 && t > 0.0;
+    if (!known) return {};
+    EnergyBound b;
+    b.condition = d.condition.name;
+    b.drive_power_W = r.drive_power_W;
+    b.dissipated_power_W = r.dissipated_power_W;
+    b.heat_capacity_J_K = r.heat_capacity_J_K;
+    b.stored_heat_J = r.heat_capacity_J_K * d.rise_K.back();
+    b.lambda_lossless = b.stored_heat_J / (r.dissipated_power_W * t);
+    const auto [lambda, lambda_std] = ConditionLambda(d, r);
+    b.lambda_required = lambda;
+    b.drive_fraction = b.stored_heat_J / (r.drive_power_W * t);
+    const double heat_low = r.heat_capacity_J_K * (d.rise_K.back() - 2.0 * d.sigma_K.back());
+    b.exceeded = lambda - 2.0 * lambda_std > 1.0 || heat_low > r.drive_power_W * t;
+    out.push_back(b);
+  }
+  return out;
+}
+
+// How the baseline's residual looks (for a gap no candidate explains): where, when, and whether one
+// λ per condition removes it (a scale error across conditions) or not (a shape error).
+ResidualSignature Signature(const std::vector<ConditionData>& data, const std::vector<ConditionResponse>& rs,
+                            const std::vector<ConditionWhere>& where, double chi2_shared, int n_points) {
+  ResidualSignature sig;
+  sig.chi2_shared_lambda = chi2_shared;
+  for (std::size_t c = 0; c < data.size(); ++c) {
+    const ConditionData& d = data[c];
+    const double lambda = ConditionLambda(d, rs[c]).first;
+    sig.lambda_per_condition.push_back(lambda);
+    std::vector<double> res(d.rise_K.size());
+    for (std::size_t i = 0; i < res.size(); ++i) res[i] = d.rise_K[i] - rs[c].offset_K[i] - lambda * rs[c].unit_K[i];
+    for (double z : Whiten(d, res)) sig.chi2_lambda_per_condition += z * z;
+  }
+  const auto& l = sig.lambda_per_condition;
+  const double mean = std::accumulate(l.begin(), l.end(), 0.0) / static_cast<double>(l.size());
+  double var = 0.0;
+  for (double v : l) var += (v - mean) * (v - mean);
+  sig.lambda_cv = mean > 0.0 && l.size() > 1 ? std::sqrt(var / static_cast<double>(l.size() - 1)) / mean : 0.0;
+  std::set<std::string> timings;
+  for (const ConditionWhere& w : where) {
+    if (w.chi2_p_value >= 0.01) continue;
+    sig.conditions.push_back(w.condition);
+    timings.insert(w.signature == "early_slope" ? "early" : w.signature == "late_drift" ? "late" : "curvature");
+  }
+  sig.timing = timings.empty() ? "none" : timings.size() == 1 ? *timings.begin() : "mixed";
+  const double nc = static_cast<double>(data.size());
+  const double excess_shared = chi2_shared - std::max(1.0, n_points - 1.0);
+  const double dof_per = std::max(1.0, n_points - nc);
+  const double excess_per = sig.chi2_lambda_per_condition - dof_per;
+  if (Chi2PValue(sig.chi2_lambda_per_condition, dof_per) > 0.01) {
+    sig.kind = "scale";
+  } else if (excess_per < 0.5 * excess_shared) {
+    sig.kind = "mixed";
+  } else {
+    sig.kind = "shape";
+  }
+  std::ostringstream t;
+  t.precision(3);
+  if (sig.conditions.empty()) {
+    t << "no condition alone misfits significantly, the misfit is spread over all";
+  } else {
+    t << "the misfit lies in ";
+    for (std::size_t i = 0; i < sig.conditions.size(); ++i) t << (i ? ", " : "") << sig.conditions[i];
+    t << " (" << (sig.timing == "early"       ? "early: the initial slope"
+                  : sig.timing == "late"      ? "late: a drift that grows with time"
+                  : sig.timing == "curvature" ? "a curvature or asymptote"
+                                              : "different shapes in different conditions")
+      << ")";
+  }
+  t << "; one lambda per condition leaves chi2 = " << sig.chi2_lambda_per_condition << " for " << dof_per
+    << " degrees of freedom (one shared lambda: " << chi2_shared << "), ";
+  if (sig.kind == "scale") {
+    t << "so it is a scale error across conditions (the shapes are right, the conditions disagree on lambda";
+  } else if (sig.kind == "mixed") {
+    t << "so it is partly a scale error across conditions, partly a shape error within them (lambda";
+  } else {
+    t << "so it is a shape error within the conditions, not a scale error (lambda";
+  }
+  t << " per condition: ";
+  for (std::size_t c = 0; c < data.size(); ++c) t << (c ? ", " : "") << data[c].condition.name << " " << l[c];
+  t << "; CV " << 100.0 * sig.lambda_cv << " %)";
+  sig.text = t.str();
+  return sig;
+}
+
 }  // namespace
+
+const char* ToString(FlagKind kind) {
+  switch (kind) {
+    case FlagKind::kFormNotDetermined: return "form_not_determined";
+    case FlagKind::kNotIdentifiable: return "not_identifiable";
+    case FlagKind::kCorrelated: return "correlated";
+    case FlagKind::kOutsidePlausibleRange: return "outside_plausible_range";
+    case FlagKind::kPointOutsidePlausibleRange: return "point_outside_plausible_range";
+    case FlagKind::kAtSearchBound: return "at_search_bound";
+    case FlagKind::kLambdaAtBound: return "lambda_at_bound";
+    case FlagKind::kAbsorbedByLambda: return "absorbed_by_lambda";
+  }
+  return "unknown";
+}
+
+const char* ToString(VerdictKind kind) {
+  switch (kind) {
+    case VerdictKind::kEffect: return "effect";
+    case VerdictKind::kNoGap: return "no_gap";
+    case VerdictKind::kUnexplained: return "unexplained";
+    case VerdictKind::kEnergy: return "energy_bound";
+  }
+  return "unknown";
+}
+
+bool CandidateResult::Has(FlagKind kind) const {
+  return std::any_of(flags.begin(), flags.end(), [kind](const CandidateFlag& f) { return f.kind == kind; });
+}
 
 const std::vector<std::string>& CandidateEffects() {
   static const std::vector<std::string> c = {"convection", "wall_heating", "radiation", "camera_gain",
@@ -799,6 +955,7 @@ DiagnosisOptions DiagnosisOptionsFromJob(const Job& job) {
   o.max_evaluations_per_fit = job.spec.diagnosis.max_evaluations_per_fit;
   o.min_delta_aicc = job.spec.diagnosis.min_delta_aicc;
   o.min_holdout_gain = job.spec.diagnosis.min_holdout_gain;
+  o.min_gap_shrink = job.spec.diagnosis.min_gap_shrink;
   o.threads = job.spec.algorithm.threads;
   return o;
 }
@@ -828,8 +985,9 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& calibrate
   s.baseline = Evaluate(problem, fitter, "", n_points);
   s.baseline_lambda_per_condition = s.baseline.lambda_per_condition;
   s.baseline_lambda_cv = s.baseline.lambda_cv;
+  const std::vector<ConditionResponse> base_rs = fitter.Responses({}, {}, AllConditions(problem.data.size()));
   {
-    const auto rs = fitter.Responses({}, {}, AllConditions(problem.data.size()));
+    const auto& rs = base_rs;
     std::vector<std::vector<double>> model;
     for (std::size_t c = 0; c < problem.data.size(); ++c) {
       model.push_back(rs[c].RiseAt(s.baseline.lambda));
@@ -931,19 +1089,48 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& calibrate
   pair = prefer_physical(pair);
   std::ostringstream reason;
   reason.precision(3);
-  // The overall χ² test of the baseline is weak against a specific alternative: a candidate that
-  // clears min_delta_aicc is itself a likelihood-ratio test at the 0.1 % level or below.
-  if (p_base > 0.01 && !single && !pair) {
+  s.energy = EnergyBounds(problem.data, base_rs);
+  s.signature = Signature(problem.data, base_rs, s.where, s.baseline.chi2, n_points);
+  // The smallest smooth gap these data would detect: the smooth χ² beyond its noise floor at p = 0.01.
+  s.detectable_gap_sigma = std::sqrt(std::max(0.0, Chi2Quantile(shapes, 2.326) - (shapes - 1.0)));
+  s.detectable_gap_K = s.detectable_gap_sigma * s.noise_rms_K;
+  std::vector<const EnergyBound*> over;
+  for (const EnergyBound& b : s.energy)
+    if (b.exceeded) over.push_back(&b);
+  auto unexplained = [&](const char* lead) {
     s.verdict = "none";
-    reason << "the baseline is consistent with the measured spread (chi2 = " << s.baseline.chi2 << " for " << n_points
-           << " points, p = " << p_base << ") and no candidate improves it by " << options.min_delta_aicc
-           << " in AICc: no gap to explain";
+    s.verdict_kind = VerdictKind::kUnexplained;
+    reason << "unexplained: " << lead << "; " << s.signature.text;
+  };
+  if (!over.empty()) {
+    // No thermal effect can add heat the drive did not deliver: a loss only asks for more.
+    s.verdict = "none";
+    s.verdict_kind = VerdictKind::kEnergy;
+    reason << "energy bound: the measured heating needs more heat than the drum delivers in ";
+    for (std::size_t i = 0; i < over.size(); ++i) {
+      const EnergyBound& b = *over[i];
+      reason << (i ? "; " : "") << b.condition << " (lambda " << b.lambda_required << " of the bed's dissipation, "
+             << 100.0 * b.drive_fraction << " % of the drive's work stored as heat even with no loss)";
+    }
+    reason << ": the gap is in the mechanics (too little dissipation: friction, restitution, speed, fill) or in the "
+              "measurement (emissivity, reflected temperature, camera gain), not in the thermal model";
+  } else if (p_base > 0.01 && !single && !pair) {
+    // The overall χ² test of the baseline is weak against a specific alternative: a candidate that
+    // clears min_delta_aicc is itself a likelihood-ratio test at the 0.1 % level or below.
+    s.verdict = "none";
+    s.verdict_kind = VerdictKind::kNoGap;
+    reason << "no gap to explain: the baseline is consistent with the measured spread (chi2 = " << s.baseline.chi2
+           << " for " << n_points << " points, p = " << p_base << ") and no candidate improves it by "
+           << options.min_delta_aicc << " in AICc; an effect smaller than a smooth deviation of "
+           << s.detectable_gap_sigma << " sigma of the mean curves (about " << s.detectable_gap_K
+           << " K) is too small to see in these data";
   } else if (!single && !pair) {
-    s.verdict = "none";
-    reason << "a gap exists (chi2 = " << s.baseline.chi2 << ", p = " << p_base
-           << ") but no candidate explains it: none is plausible, identifiable, better by " << options.min_delta_aicc
-           << " in AICc and shrinks the held-out gap by " << 100.0 * options.min_holdout_gain << " %";
-    if (!s.ranking.empty()) reason << " (best of the bad ones: " << s.ranking[0].effect << ")";
+    std::ostringstream lead;
+    lead.precision(3);
+    lead << "a gap exists (chi2 = " << s.baseline.chi2 << " for " << n_points << " points, p = " << p_base
+         << ") and no candidate explains it: none is plausible, identifiable, better by " << options.min_delta_aicc
+         << " in AICc and shrinks the held-out gap by " << 100.0 * options.min_holdout_gain << " %";
+    unexplained(lead.str().c_str());
   } else {
     // A second effect is searched for when the first leaves a significant χ² excess of its own
     // (it explains part of the gap only); it must then be better by AICc. Without such an excess
@@ -971,8 +1158,39 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& calibrate
                << ") that no plausible pair explains";
       }
     }
+    // The chosen model must itself fit: one that the data still reject (p < 0.001) removes part of
+    // the gap only, and naming it would attribute the rest of the gap to it.
+    const CandidateResult& chosen = take_pair ? *pair : *single;
+    const double p_chosen =
+        Chi2PValue(chosen.chi2, std::max(1.0, n_points - 1.0 - static_cast<double>(chosen.params.size())));
+    std::ostringstream why;
+    why.precision(3);
+    if (p_chosen < 1e-3) {
+      why << "leaves a misfit the data reject (chi2 = " << chosen.chi2 << ", p = " << p_chosen << ")";
+    } else if (chosen.shrink_percent < 100.0 * options.min_gap_shrink) {
+      why << "removes only " << chosen.shrink_percent << " % of the gap (a cause removes at least "
+          << 100.0 * options.min_gap_shrink << " %)";
+    } else if (chosen.Has(FlagKind::kAtSearchBound)) {
+      why << "needs a parameter at the bound of its search range to do so (it bends to mimic another shape)";
+    } else if (chosen.lambda_homogeneity_p < 1e-3) {
+      why << "still leaves the conditions disagreeing on lambda (one lambda per condition improves chi2 by "
+          << chosen.chi2 - chosen.chi2_lambda_per_condition << " for " << s.conditions.size() - 1
+          << " more parameters, p = " << chosen.lambda_homogeneity_p << ")";
+    }
+    if (!why.str().empty()) {
+      // The best of the candidates explains part of the gap at most: it is named as partial, never
+      // as the verdict, and the residual's signature says what the rest looks like.
+      s.partial = chosen.effect;
+      s.partial_shrink_percent = chosen.shrink_percent;
+      const std::string lead = "the best candidate, " + chosen.effect + ", " + why.str() +
+                               ", so the gap (or its rest) has a cause outside the candidates";
+      reason.str("");
+      unexplained(lead.c_str());
+    } else {
+      s.verdict_kind = VerdictKind::kEffect;
+    }
   }
-  if (s.verdict != "none") {
+  if (s.verdict_kind == VerdictKind::kEffect) {
     const CandidateResult* chosen = nullptr;
     for (const auto& r : s.ranking) {
       if (r.effect == s.verdict) chosen = &r;
@@ -981,8 +1199,8 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& calibrate
     for (const auto& r : s.ranking) {
       if (!chosen || &r == chosen) continue;
       const bool contains = r.effect.find(s.verdict) != std::string::npos;
-      const auto magnitude = std::find_if(r.flags.begin(), r.flags.end(), [](const std::string& f) {
-        return f.find("] outside the plausible range") != std::string::npos;
+      const auto magnitude = std::find_if(r.flags.begin(), r.flags.end(), [](const CandidateFlag& f) {
+        return f.kind == FlagKind::kOutsidePlausibleRange;
       });
       if (eligible(r) && std::abs(r.aicc - chosen->aicc) < 2.0 && !contains) {
         // A runner-up within 2 in AICc is as good an explanation: the data cannot tell them apart.
@@ -993,7 +1211,8 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& calibrate
                << "): a second effect is neither required nor excluded";
       } else if (!contains && !is_pair(r) && std::abs(r.chi2 - chosen->chi2) < 1.0 && magnitude != r.flags.end()) {
         // Same curves (fixed-h convection and linearised radiation), told apart by magnitude only.
-        reason << "; " << r.effect << " gives the same curves but is ruled out by magnitude (" << *magnitude << ")";
+        reason << "; " << r.effect << " gives the same curves but is ruled out by magnitude (" << magnitude->text
+               << ")";
       }
     }
   }
@@ -1038,6 +1257,8 @@ nlohmann::json CandidateJson(const CandidateResult& r, const std::vector<std::st
   j["holdout_smooth_chi2"] = r.holdout_smooth_chi2;
   j["holdout_chi2"] = r.holdout_chi2;
   j["holdout_gap_sigma"] = r.holdout_gap_sigma;
+  j["chi2_lambda_per_condition"] = r.chi2_lambda_per_condition;
+  j["lambda_homogeneity_p"] = r.lambda_homogeneity_p;
   nlohmann::json params = nlohmann::json::object();
   for (const auto& p : r.params) {
     params[p.key] = {{"value", p.value}, {"std", p.std}};
@@ -1060,7 +1281,10 @@ nlohmann::json CandidateJson(const CandidateResult& r, const std::vector<std::st
   j["plausible"] = r.plausible;
   j["point_plausible"] = r.point_plausible;
   j["identifiable"] = r.identifiable;
-  j["flags"] = r.flags;
+  nlohmann::json flags = nlohmann::json::array(), kinds = nlohmann::json::array();
+  for (const CandidateFlag& f : r.flags) flags.push_back(f.text), kinds.push_back(ToString(f.kind));
+  j["flags"] = flags;
+  j["flag_kinds"] = kinds;
   j["evaluations"] = r.evaluations;
   if (!r.convection_model.empty()) j["convection_model"] = r.convection_model;
   return j;
@@ -1117,7 +1341,32 @@ nlohmann::json DiagnosisSummary::ToJson() const {
   for (const auto& r : ranking) ranking_j.push_back(CandidateJson(r, conditions));
   j["ranking"] = ranking_j;
   j["verdict"] = verdict;
+  j["verdict_kind"] = ToString(verdict_kind);
   j["verdict_reason"] = verdict_reason;
+  if (!partial.empty()) j["partial"] = {{"effect", partial}, {"shrink_percent", partial_shrink_percent}};
+  j["signature"] = {{"conditions", signature.conditions},
+                    {"timing", signature.timing},
+                    {"kind", signature.kind},
+                    {"chi2_shared_lambda", signature.chi2_shared_lambda},
+                    {"chi2_lambda_per_condition", signature.chi2_lambda_per_condition},
+                    {"lambda_per_condition", signature.lambda_per_condition},
+                    {"lambda_cv", signature.lambda_cv},
+                    {"text", signature.text}};
+  nlohmann::json energy_j = nlohmann::json::array();
+  for (const EnergyBound& b : energy) {
+    energy_j.push_back({{"condition", b.condition},
+                        {"drive_power_W", b.drive_power_W},
+                        {"dissipated_power_W", b.dissipated_power_W},
+                        {"heat_capacity_J_K", b.heat_capacity_J_K},
+                        {"stored_heat_J", b.stored_heat_J},
+                        {"lambda_lossless", b.lambda_lossless},
+                        {"lambda_required", b.lambda_required},
+                        {"drive_fraction", b.drive_fraction},
+                        {"exceeded", b.exceeded}});
+  }
+  j["energy_bound"] = energy_j;
+  j["detectable_gap_sigma"] = detectable_gap_sigma;
+  j["detectable_gap_K"] = detectable_gap_K;
   nlohmann::json sparse_j = nlohmann::json::array();
   for (const auto& t : sparse) {
     sparse_j.push_back({{"term", t.term}, {"effect", t.effect}, {"coefficient", t.coefficient}, {"std", t.std},
@@ -1134,7 +1383,18 @@ std::string DiagnosisSummary::ToMarkdown() const {
   std::ostringstream o;
   o.precision(3);
   o << "## Sim-to-real gap diagnosis\n\n";
-  o << "**Verdict: " << verdict << "** — " << verdict_reason << "\n\n";
+  o << "**Verdict: " << verdict << "** (" << ToString(verdict_kind) << ") — " << verdict_reason << "\n\n";
+  if (!energy.empty()) {
+    o << "Energy bound (heat stored at the last reading against the drum's dissipation and drive work):\n\n"
+         "| condition | drive power [W] | dissipated at lambda = 1 [W] | stored heat [J] | lambda without loss | "
+         "lambda required | share of the drive's work | exceeded |\n|---|---|---|---|---|---|---|---|\n";
+    for (const EnergyBound& b : energy) {
+      o << "| " << b.condition << " | " << b.drive_power_W << " | " << b.dissipated_power_W << " | " << b.stored_heat_J
+        << " | " << b.lambda_lossless << " | " << b.lambda_required << " | " << 100.0 * b.drive_fraction << " % | "
+        << (b.exceeded ? "yes" : "no") << " |\n";
+    }
+    o << "\n";
+  }
   o << "Baseline (shared lambda " << baseline.lambda << "): RMSE " << baseline.rmse_K << " K, chi2 " << baseline.chi2
     << " over " << points << " points, held-out RMSE " << baseline.holdout_rmse_K << " K, lambda CV "
     << 100.0 * baseline_lambda_cv << " %.\n\n";
@@ -1152,7 +1412,7 @@ std::string DiagnosisSummary::ToMarkdown() const {
       << " | " << r.shrink_percent << " | ";
     for (const auto& p : r.params) o << p.key << " = " << p.value << " ± " << p.std << "; ";
     o << " | ";
-    for (const auto& f : r.flags) o << f << "; ";
+    for (const auto& f : r.flags) o << f.text << "; ";
     o << " |\n";
   }
   o << "\nSparse regression (second opinion): " << sparse_verdict << "\n\n";

@@ -106,6 +106,8 @@ void MpiFarm::Serve(const Problem& problem) {
       out["offset_K"] = r.offset_K;
       out["unit_K"] = r.unit_K;
       out["power_W"] = std::isfinite(r.dissipated_power_W) ? r.dissipated_power_W : -1.0;
+      out["drive_power_W"] = std::isfinite(r.drive_power_W) ? r.drive_power_W : -1.0;
+      out["heat_capacity_J_K"] = std::isfinite(r.heat_capacity_J_K) ? r.heat_capacity_J_K : -1.0;
       out["observables"] = r.observables;
       out["observable_std"] = r.observable_std;
     } catch (const std::exception& e) {
@@ -150,6 +152,8 @@ std::vector<EvaluationRecord> MpiFarm::Run(const Problem& problem, const std::ve
       cr.unit_K = r.at("unit_K").get<std::vector<double>>();
       const double power = r.value("power_W", -1.0);
       if (power >= 0.0) cr.dissipated_power_W = power;
+      if (const double w = r.value("drive_power_W", -1.0); w >= 0.0) cr.drive_power_W = w;
+      if (const double w = r.value("heat_capacity_J_K", -1.0); w >= 0.0) cr.heat_capacity_J_K = w;
       cr.observables = r.at("observables").get<std::map<std::string, double>>();
       cr.observable_std = r.value("observable_std", std::map<std::string, double>{});
     } else {

@@ -107,6 +107,8 @@ ConditionResponse SolverForwardModel::EvaluatePacking(const StoredMechanics& mec
   r.observables = mech.observables;
   r.observable_std = mech.observable_std;
   r.dissipated_power_W = mech.lumped.absorbed_power_W;
+  r.drive_power_W = mech.drive_power_W;
+  r.heat_capacity_J_K = mech.lumped.heat_capacity_J_K;
   solver::ThermalCurve curve;
   if (mode_ == "lumped" || !mech.window) {
     curve = solver::LumpedCurve(mech.lumped, base_.thermal, effects, condition.time_s);
@@ -148,6 +150,8 @@ ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta
   for (double& v : r.offset_K) v *= inv;
   for (double& v : r.unit_K) v *= inv;
   r.dissipated_power_W *= inv;
+  r.drive_power_W *= inv;
+  r.heat_capacity_J_K *= inv;
   for (int k = 1; k < k_max; ++k) {
     const ConditionResponse x = EvaluatePacking(*Mechanics(theta, condition, k), condition, effects);
     for (std::size_t i = 0; i < r.offset_K.size(); ++i) {
@@ -155,6 +159,8 @@ ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta
       r.unit_K[i] += inv * x.unit_K[i];
     }
     r.dissipated_power_W += inv * x.dissipated_power_W;
+    r.drive_power_W += inv * x.drive_power_W;
+    r.heat_capacity_J_K += inv * x.heat_capacity_J_K;
     final_unit.push_back(x.unit_K.empty() ? 0.0 : x.unit_K.back());
     add_observables(x);
   }

@@ -26,6 +26,27 @@ std::vector<Condition> SynthSpec::Conditions() const {
   return out;
 }
 
+namespace {
+
+// The noise-free measured rise with the out-of-list perturbations applied (SynthSpec::outside).
+std::vector<double> OutsideTruth(const OutsidePerturbations& o, const Condition& c, const ConditionResponse& r,
+                                 double lambda) {
+  double lambda_c = lambda * std::pow(c.rpm / o.lambda_reference_rpm, o.lambda_rpm_exponent);
+  if (o.heater_W != 0.0) {
+    if (!(r.dissipated_power_W > 0.0))
+      throw UsageError("synth.outside.heater_W needs a model that gives the bed's dissipated power");
+    lambda_c += o.heater_W / r.dissipated_power_W;  // the same source, through the same losses
+  }
+  std::vector<double> truth = r.RiseAt(lambda_c);
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    truth[i] *= 1.0 + o.camera_nonlinearity_per_K * truth[i];
+    if (i > 0 && c.time_s[i] >= o.camera_step_at_s) truth[i] += o.camera_step_K;
+  }
+  return truth;
+}
+
+}  // namespace
+
 std::vector<ExperimentCurve> SynthesizeCurves(const SynthSpec& spec, ForwardModel& model,
                                               const MechanicalParameters& theta,
                                               const solver::EffectsConfig& effects, double lambda,
@@ -37,7 +58,7 @@ std::vector<ExperimentCurve> SynthesizeCurves(const SynthSpec& spec, ForwardMode
   for (const Condition& c : spec.Conditions()) {
     const ConditionResponse r = model.Evaluate(theta, c, effects);
     if (const std::string why = r.Validate(c); !why.empty()) throw RuntimeFailure("synthetic experiment: " + why);
-    const std::vector<double> truth = r.RiseAt(lambda);
+    const std::vector<double> truth = OutsideTruth(spec.outside, c, r, lambda);
     if (truth_K) truth_K->push_back(truth);
     ExperimentCurve curve;
     curve.condition = c.name;

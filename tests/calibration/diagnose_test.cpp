@@ -15,16 +15,18 @@ namespace {
 
 // Twin experiment: the five paper conditions made with `truth`, diagnosed with every effect off.
 // `noise_scale` scales the spread (gain, reading noise) and the σ floor: 1e-3 is nearly noise-free.
-DiagnosisSummary DiagnoseTwin(const solver::EffectsConfig& truth, std::uint64_t seed = 1, double noise_scale = 1.0) {
+DiagnosisSummary DiagnoseTwin(const solver::EffectsConfig& truth, std::uint64_t seed = 1, double noise_scale = 1.0,
+                              const OutsidePerturbations& outside = {}, double lambda = 0.25) {
   FunctionMechanicsSource source(testing::PaperMechanics, "paper stand-in");
   SolverForwardModel model(solver::SimulationConfig{}, &source, "lumped");
   SynthSpec spec;
   spec.seed = seed;
   spec.repeat_gain_spread *= noise_scale;
   spec.noise_K *= noise_scale;
+  spec.outside = outside;
   TargetsSpec targets;
   targets.std_floor_K *= noise_scale;
-  const auto curves = SynthesizeCurves(spec, model, {}, truth, 0.25, nullptr);
+  const auto curves = SynthesizeCurves(spec, model, {}, truth, lambda, nullptr);
   DiagnosisProblem problem;
   for (const auto& c : curves) problem.data.push_back(MakeConditionData(c, targets));
   problem.model = &model;
@@ -44,6 +46,18 @@ const CandidateResult& Find(const DiagnosisSummary& s, const std::string& effect
 TEST(CalibrationDiagnose, NullCaseGivesNoVerdict) {
   const DiagnosisSummary s = DiagnoseTwin({});
   EXPECT_EQ(s.verdict, "none") << s.verdict_reason;
+  EXPECT_EQ(s.verdict_kind, VerdictKind::kNoGap) << s.verdict_reason;
+  EXPECT_NE(s.verdict_reason.find("too small to see"), std::string::npos) << s.verdict_reason;
+  EXPECT_GT(s.detectable_gap_K, 0.0);
+  ASSERT_EQ(s.energy.size(), 5u);
+  for (const EnergyBound& b : s.energy) {
+    EXPECT_FALSE(b.exceeded) << b.condition;
+    EXPECT_NEAR(b.lambda_required, 0.25, 0.05) << b.condition;
+    // No loss at all needs less λ than the model with its wall losses, and the drive's work is
+    // 1.25 x the bed's dissipation in the stand-in.
+    EXPECT_LT(b.lambda_lossless, b.lambda_required) << b.condition;
+    EXPECT_NEAR(b.drive_fraction, b.lambda_lossless / 1.25, 1e-9) << b.condition;
+  }
   EXPECT_NEAR(s.baseline.lambda, 0.25, 0.02);
   for (const auto& w : s.where) EXPECT_EQ(w.signature, "consistent") << w.condition;
   EXPECT_LT(s.baseline_lambda_cv, 0.08);
@@ -183,6 +197,49 @@ TEST(CalibrationDiagnose, SpeedDependentConvectionIsFoundInItsFormAndToldFromRad
   EXPECT_GT(Find(s, "radiation").chi2, c.chi2 + 10.0);
   EXPECT_EQ(s.verdict_reason.find("radiation gives the same curves"), std::string::npos) << s.verdict_reason;
   EXPECT_EQ(s.ToJson()["ranking"][0]["convection_model"], "ranz_marshall");
+}
+
+// Out of the candidate list (issue 17 item 4): a camera that reads the rise with a rise-dependent
+// gain bends the curves upwards, which no loss does. The gap is real and no candidate is named.
+TEST(CalibrationDiagnose, AGapNoCandidateMakesIsUnexplainedNotAttributed) {
+  OutsidePerturbations outside;
+  outside.camera_nonlinearity_per_K = 0.15;
+  const DiagnosisSummary s = DiagnoseTwin({}, 1, 1.0, outside);
+  EXPECT_EQ(s.verdict, "none") << s.verdict_reason;
+  EXPECT_EQ(s.verdict_kind, VerdictKind::kUnexplained) << s.verdict_reason;
+  EXPECT_EQ(s.verdict_reason.rfind("unexplained: ", 0), 0u) << s.verdict_reason;
+  EXPECT_NE(s.verdict_reason.find(s.signature.text), std::string::npos);
+  EXPECT_FALSE(s.signature.conditions.empty());
+}
+
+// λ that falls with the drum speed (the paper's 0.30 at 15 rpm, 0.19 at 55 rpm): the shapes are
+// right and the conditions disagree on λ, a scale error no loss produces.
+TEST(CalibrationDiagnose, ASpeedDependentLambdaIsUnexplainedWithAScaleSignature) {
+  OutsidePerturbations outside;
+  outside.lambda_rpm_exponent = -0.35;
+  const DiagnosisSummary s = DiagnoseTwin({}, 1, 1.0, outside);
+  EXPECT_EQ(s.verdict, "none") << s.verdict_reason;
+  EXPECT_NE(s.verdict_kind, VerdictKind::kEffect) << s.verdict_reason;
+  EXPECT_EQ(s.signature.kind, "scale") << s.signature.text;
+  // λ alone per condition follows the truth: 0.25 (rpm/35)^-0.35.
+  for (std::size_t c = 0; c < s.conditions.size(); ++c) {
+    const double rpm = s.conditions[c].starts_with("rpm15") ? 15.0 : s.conditions[c].starts_with("rpm55") ? 55.0 : 35.0;
+    EXPECT_NEAR(s.signature.lambda_per_condition[c], 0.25 * std::pow(rpm / 35.0, -0.35), 0.03) << s.conditions[c];
+  }
+}
+
+// Measured heating that needs more heat than the bed's dissipation (λ = 1.6): no thermal effect
+// can explain it; the diagnosis names the mechanics or the measurement.
+TEST(CalibrationDiagnose, HeatingBeyondTheDissipationIsAnEnergyGapNotAThermalOne) {
+  const DiagnosisSummary s = DiagnoseTwin({}, 1, 1.0, {}, 1.6);
+  EXPECT_EQ(s.verdict, "none") << s.verdict_reason;
+  EXPECT_EQ(s.verdict_kind, VerdictKind::kEnergy) << s.verdict_reason;
+  ASSERT_EQ(s.energy.size(), 5u);
+  for (const EnergyBound& b : s.energy) {
+    EXPECT_TRUE(b.exceeded) << b.condition;
+    EXPECT_NEAR(b.lambda_required, 1.6, 0.2) << b.condition;
+  }
+  EXPECT_NE(s.verdict_reason.find("not in the thermal model"), std::string::npos) << s.verdict_reason;
 }
 
 }  // namespace

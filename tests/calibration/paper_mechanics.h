@@ -22,6 +22,7 @@ inline StoredMechanics PaperMechanics(const solver::SimulationConfig&, const Mec
   StoredMechanics m;
   m.lumped.heat_capacity_J_K = s.heat_capacity_J_K;
   m.lumped.absorbed_power_W = s.power_W;
+  m.drive_power_W = 1.25 * s.power_W;  // the walls take part of the drive's work (energy bound)
   m.lumped.wall_share_power_W = 0.05 * s.power_W;
   m.lumped.wall_conductance_W_K = s.wall_conductance_W_K;
   m.lumped.surface_area_m2 = s.area_m2;

@@ -39,6 +39,10 @@ struct DiagnosisOptions {
   int max_evaluations_per_fit = 300;
   double min_delta_aicc = 10.0;
   double min_holdout_gain = 0.3;
+  // A candidate is the verdict only when it explains the gap: it removes at least this share of
+  // it, its fit is not rejected, no parameter sits at a search bound and the conditions then
+  // agree on λ; otherwise the gap is "unexplained" and the candidate is named as partial.
+  double min_gap_shrink = 0.7;
   int threads = 2;
   std::string Validate() const;
 };
@@ -65,6 +69,24 @@ struct FittedEffectParameter {
   double lower = 0.0, upper = 0.0;  // search range
 };
 
+// What a candidate's fit says about it, as a kind the verdict rules test and a text for people.
+enum class FlagKind {
+  kFormNotDetermined,          // convection: the other form fits about as well
+  kNotIdentifiable,            // singular Jacobian jointly with λ
+  kCorrelated,                 // two parameters determined only as a combination
+  kOutsidePlausibleRange,      // the whole 2σ interval lies outside the physical range
+  kPointOutsidePlausibleRange, // the estimate does, its interval reaches into the range
+  kAtSearchBound,              // a parameter at the bound of its search range
+  kLambdaAtBound,
+  kAbsorbedByLambda,           // camera gain: multiplies the rise exactly as λ does
+};
+const char* ToString(FlagKind kind);
+
+struct CandidateFlag {
+  FlagKind kind;
+  std::string text;
+};
+
 struct CandidateResult {
   std::string effect;  // "convection" or "convection+wall_heating"
   // The form convection was fitted in, the better of "fixed" (h, key convection.h_W_m2K) and
@@ -76,6 +98,11 @@ struct CandidateResult {
   double lambda_std = 0.0;
   std::vector<double> lambda_per_condition;  // per-condition λ with the effect's parameters
   double lambda_cv = 0.0;                    // their coefficient of variation
+  // χ² with one λ per condition and the effect's parameters held, and the p-value of the gain
+  // over one shared λ (χ² with conditions − 1 degrees of freedom): small = the conditions still
+  // disagree on λ, a dependency across conditions the effect does not produce.
+  double chi2_lambda_per_condition = 0.0;
+  double lambda_homogeneity_p = 1.0;
   double chi2 = 0.0;
   std::vector<double> chi2_per_condition;
   std::vector<double> rmse_per_condition;
@@ -100,8 +127,9 @@ struct CandidateResult {
   bool plausible = true;        // every parameter's 2σ interval reaches its physical range
   bool point_plausible = true;  // ... and every point estimate lies inside it
   bool identifiable = true;  // false for camera_gain (absorbed by λ)
-  std::vector<std::string> flags;
+  std::vector<CandidateFlag> flags;
   int evaluations = 0;
+  bool Has(FlagKind kind) const;
 };
 
 struct ConditionWhere {
@@ -123,6 +151,44 @@ struct SparseTerm {
   bool active = false;
 };
 
+// Why the verdict is what it is; the report and the benchmarks read this, not the reason's text.
+enum class VerdictKind {
+  kEffect,       // a candidate (or a pair) explains the gap
+  kNoGap,        // the baseline is within the measured spread: nothing to explain, or too small to see
+  kUnexplained,  // a gap exists and no candidate explains it (the residual's signature says how it looks)
+  kEnergy,       // the measured heating needs more heat than the drive delivers: mechanics or measurement
+};
+const char* ToString(VerdictKind kind);
+
+// The energy bound of one condition: how much of the bed's dissipation (λ) and of the drive's work
+// the measured curve requires. The stored heat C·ΔT at the last reading is a lower bound of the
+// heat generated (every loss only adds to it).
+struct EnergyBound {
+  std::string condition;
+  double drive_power_W = 0.0;       // work the drive does on the bed per second (stored mechanics)
+  double dissipated_power_W = 0.0;  // dissipated into the bed at λ = 1
+  double heat_capacity_J_K = 0.0;
+  double stored_heat_J = 0.0;       // C · measured rise at the last reading
+  double lambda_lossless = 0.0;     // stored heat / (P_dissipated · t): the least λ with no loss at all
+  double lambda_required = 0.0;     // λ of this condition alone in the baseline (its losses included), unbounded
+  double drive_fraction = 0.0;      // stored heat / (P_drive · t)
+  bool exceeded = false;            // λ_required > 1 or drive_fraction > 1
+};
+
+// How the baseline's residual looks, for a gap no candidate explains.
+struct ResidualSignature {
+  std::vector<std::string> conditions;  // conditions whose misfit is significant (p < 0.01)
+  std::string timing;                   // "early", "late", "curvature", "mixed" or "none"
+  // "scale": one λ per condition removes the misfit (the conditions disagree on λ, the shapes are
+  // right); "shape": it does not; "mixed": it removes more than half of the excess only.
+  std::string kind;
+  double chi2_shared_lambda = 0.0;      // whitened, one λ for all conditions
+  double chi2_lambda_per_condition = 0.0;
+  std::vector<double> lambda_per_condition;  // unbounded, one per condition
+  double lambda_cv = 0.0;
+  std::string text;                     // one sentence for the reason and the report
+};
+
 struct DiagnosisSummary {
   std::vector<std::string> conditions;
   CandidateResult baseline;  // the model as calibrated, shared λ
@@ -131,7 +197,17 @@ struct DiagnosisSummary {
   std::vector<ConditionWhere> where;
   std::vector<CandidateResult> ranking;  // sorted by AICc
   std::string verdict;                   // effect, "a+b", or "none"
+  VerdictKind verdict_kind = VerdictKind::kNoGap;
   std::string verdict_reason;
+  // The candidate that removes the most of an unexplained gap (kUnexplained only; never the
+  // verdict: it leaves a significant misfit), and how much of the gap it removes.
+  std::string partial;
+  double partial_shrink_percent = 0.0;
+  ResidualSignature signature;
+  std::vector<EnergyBound> energy;  // empty when the model does not give drive power and heat capacity
+  // The smallest smooth gap these data would detect (p = 0.01), in σ of the mean curves and in K.
+  double detectable_gap_sigma = 0.0;
+  double detectable_gap_K = 0.0;
   std::vector<SparseTerm> sparse;
   std::string sparse_verdict;
   std::vector<std::string> notes;

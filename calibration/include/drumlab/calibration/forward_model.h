@@ -47,6 +47,10 @@ struct ConditionResponse {
   std::vector<double> offset_K;  // rise at λ = 0 (after any camera gain)
   std::vector<double> unit_K;    // additional rise per unit λ
   double dissipated_power_W = std::numeric_limits<double>::quiet_NaN();  // into the bed at λ = 1
+  // For the energy bound of the diagnosis: the work the drive does on the bed per second (window
+  // mean of wall torque × drum speed) and the bed's heat capacity Σ m c_p; NaN when unknown.
+  double drive_power_W = std::numeric_limits<double>::quiet_NaN();
+  double heat_capacity_J_K = std::numeric_limits<double>::quiet_NaN();
   std::map<std::string, double> observables;  // flow observables, e.g. "dynamic_angle_deg"
   // The model's own stochastic error of each observable (a finite DEM window's mean fluctuates:
   // batch-means standard error over the window); absent = exact (analytic models).

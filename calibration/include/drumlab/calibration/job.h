@@ -20,7 +20,7 @@
 //   [algorithm] name, local, screen_points, local_starts, max_evaluations, xtol_rel, ftol_rel,
 //               initial_step, seed, threads, screen ("halton")
 //   [uncertainty] enabled, relative_step
-//   [diagnosis] candidates, pairs, max_evaluations_per_fit, min_delta_aicc, min_holdout_gain
+//   [diagnosis] candidates, pairs, max_evaluations_per_fit, min_delta_aicc, min_holdout_gain, min_gap_shrink
 //
 // Unknown keys are errors with file:line:column (core/config.h).
 #ifndef DRUMLAB_CALIBRATION_JOB_H_
@@ -171,6 +171,7 @@ struct DiagnosisSpec {
   int max_evaluations_per_fit = 300;
   double min_delta_aicc = 10.0;    // a verdict needs AICc at least this much below the baseline
   double min_holdout_gain = 0.3;   // ... and the held-out gap shrunk by at least this fraction
+  double min_gap_shrink = 0.7;     // ... and explain the gap: remove at least this share of it
   template <class V>
   void Visit(V& v) {
     v.Field("candidates", candidates, "candidate effects");
@@ -180,6 +181,8 @@ struct DiagnosisSpec {
     v.Field("min_delta_aicc", min_delta_aicc, "AICc gain a verdict needs", config::NonNegative());
     v.Field("min_holdout_gain", min_holdout_gain, "share of the held-out gap a verdict must remove",
             config::InRange(0.0, 1.0));
+    v.Field("min_gap_shrink", min_gap_shrink,
+            "share of the gap a verdict must remove; below it the gap is unexplained", config::InRange(0.0, 1.0));
   }
   void Check(config::Problems& p) const;
 };

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <functional>
 #include <future>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -26,6 +27,8 @@ struct StoredMechanics {
   std::shared_ptr<const solver::ThermalWindow> window;  // null when only the lumped model is stored
   std::map<std::string, double> observables;           // "dynamic_angle_deg", "fraction_in_flight", ...
   std::map<std::string, double> observable_std;        // their standard error over the window (batch means)
+  // Work the drive does on the bed per second over the window [W]; NaN when the store predates it.
+  double drive_power_W = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Where stored mechanics come from. Get is called at most once per (θ, condition) by

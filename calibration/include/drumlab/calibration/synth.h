@@ -17,6 +17,42 @@
 
 namespace drumlab::calibration {
 
+// Perturbations of the truth that none of the diagnosis' candidates produces (issue 17 item 4):
+// what a real sim-to-real gap may be when it is no unmodelled heat loss. Each is off at 0.
+struct OutsidePerturbations {
+  // The camera reads rise·(1 + κ·rise): a rise-dependent gain, as an emissivity or reflected-
+  // temperature correction that is wrong by an amount growing with the scene's contrast. It bends
+  // the curve upwards, which no loss does.
+  double camera_nonlinearity_per_K = 0.0;
+  // A jump of every later reading (a non-uniformity correction or refocus of the camera mid-run).
+  double camera_step_K = 0.0;
+  double camera_step_at_s = 900.0;
+  // A constant heat source into the bed, the same in every condition (motor heat conducted in
+  // through the shaft): per condition it acts as λ + P_heater/P_dissipated, so the conditions
+  // disagree on λ in proportion to 1/P, which no loss produces.
+  double heater_W = 0.0;
+  // λ depends on the drum speed, λ·(rpm/reference)^β (the paper fitted 0.30 at 15 rpm and 0.19 at
+  // 55 rpm: β ≈ −0.35): a dependency across conditions the thermal candidates cannot mimic.
+  double lambda_rpm_exponent = 0.0;
+  double lambda_reference_rpm = 35.0;
+  bool any() const {
+    return camera_nonlinearity_per_K != 0.0 || camera_step_K != 0.0 || heater_W != 0.0 || lambda_rpm_exponent != 0.0;
+  }
+  template <class V>
+  void Visit(V& v) {
+    v.Field("camera_nonlinearity_per_K", camera_nonlinearity_per_K, "camera reads rise (1 + k rise) [1/K]",
+            config::InRange(-0.5, 0.5));
+    v.Field("camera_step_K", camera_step_K, "jump of the readings from camera_step_at_s on [K]",
+            config::InRange(-10.0, 10.0));
+    v.Field("camera_step_at_s", camera_step_at_s, "time of the jump [s]", config::Positive());
+    v.Field("heater_W", heater_W, "constant heat source into the bed in every condition [W]",
+            config::InRange(0.0, 100.0));
+    v.Field("lambda_rpm_exponent", lambda_rpm_exponent, "lambda scales as (rpm / reference)^exponent",
+            config::InRange(-3.0, 3.0));
+    v.Field("lambda_reference_rpm", lambda_reference_rpm, "reference speed of lambda [rev/min]", config::Positive());
+  }
+};
+
 // The [synth] section of a truth file.
 struct SynthSpec {
   std::vector<double> rpm = {15.0, 35.0, 55.0, 35.0, 35.0};
@@ -29,6 +65,7 @@ struct SynthSpec {
   bool frames = false;               // render camera frames (thermography) and read them back
   std::string frames_format = "csq"; // flir-jpeg, flir-jpeg-png, seq, csq, tiff, png, csv
   int frame_width_px = 160;          // small frames keep the embedded dataset small
+  OutsidePerturbations outside;      // [synth.outside]
   template <class V>
   void Visit(V& v) {
     v.Field("rpm", rpm, "drum speed of each condition [rev/min]", config::Positive());
@@ -42,13 +79,14 @@ struct SynthSpec {
     v.Field("frames_format", frames_format, "file format of the rendered recordings",
             config::OneOf({"flir-jpeg", "flir-jpeg-png", "seq", "csq", "tiff", "png", "csv"}));
     v.Field("frame_width_px", frame_width_px, "width of the rendered frames (4:3) [px]", config::InRange(64, 1024));
+    v.Section("outside", outside);
   }
   void Check(config::Problems& p) const;
   std::vector<Condition> Conditions() const;
 };
 
-// Mean curves and raw repeats of every condition at λ, with `effects` on, for mechanics θ.
-// The truth (noise-free measured rise) is returned in `truth_K`.
+// Mean curves and raw repeats of every condition at λ, with `effects` on and spec.outside applied,
+// for mechanics θ. The truth (noise-free measured rise) is returned in `truth_K`.
 std::vector<ExperimentCurve> SynthesizeCurves(const SynthSpec& spec, ForwardModel& model,
                                               const MechanicalParameters& theta,
                                               const solver::EffectsConfig& effects, double lambda,
