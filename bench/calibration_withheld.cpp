@@ -357,7 +357,10 @@ int main(int argc, char** argv) {
   std::ostringstream head;
   head << std::setprecision(3) << "Mechanics: " << mechanics_text << "; lambda " << a.lambda << ", readings every "
        << a.interval_s << " s, " << a.seeds << " seeds; rise of the null case after " << static_cast<int>(duration_s)
-       << " s: " << min_rise << "-" << max_rise << " K; slowest diagnosis " << max_wall
+       << " s: ";
+  if (max_rise > 0.0) head << min_rise << "-" << max_rise << " K";
+  else head << "not run";
+  head << "; slowest diagnosis " << max_wall
        << " s; frames rendered and imported in " << frames_s << " s (largest |imported - written| mean rise "
        << max_import_error << " K); benchmark " << bench_s << " s\n\n";
   std::cout << "\n" << head.str() << report.str();
