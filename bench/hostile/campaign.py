@@ -37,7 +37,7 @@ import tempfile
 import time
 import tomllib
 
-WALL_S = 60              # a case still running then is a hang (valid tiny runs take ~2 s)
+WALL_S = 120             # a case still running then is a hang (valid tiny runs take ~2 s idle, ~40 s on a loaded box)
 ADDRESS_SPACE = 16 << 30  # RLIMIT_AS of each case
 RSS_BOUND = 2 << 30      # peak resident memory a case of these sizes may use
 
@@ -201,14 +201,16 @@ class Campaign:
             for v in bad_numbers + edge_numbers:
                 args = ["simulate", drum, "--out", out] + sum((["--set", s] for s in TINY), [])
                 args += ["--set", f"{key}={v}"]
-                self.case("config number", BAD if v in bad_numbers else ANY, args, [key], out)
+                # A refusal names the key, or the key it contradicts (`key \`...\``).
+                self.case("config number", BAD if v in bad_numbers else ANY, args, [key, "key `"], out)
         hostile_strings = ["''", "'$(touch PWNED)'", "'`touch PWNED`'", "'a\\nsystem(\"touch PWNED\")'",
                            "'../../../../etc/passwd'", "'" + "x" * 5000 + "'"]
         for key, _ in strings:
             for v in hostile_strings:
                 args = ["simulate", drum, "--out", out] + sum((["--set", s] for s in TINY), [])
                 args += ["--set", f"{key}={v}"]
-                self.case("config string", ANY, args, [key], out)
+                # ... or the file a path names, as the message quotes it.
+                self.case("config string", ANY, args, [key, "key `", v.strip("'")[:40]], out)
         # Keys that do not exist, or are malformed overrides.
         for s in ["drum.rpmm=15", "drum=1", "=1", "drum.rpm", "drum.rpm==1", "[drum]", "a." * 2000 + "b=1"]:
             args = ["simulate", drum, "--out", out, "--set", s]

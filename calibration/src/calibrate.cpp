@@ -467,6 +467,7 @@ void ComputeUncertainty(const Options& options, const Problem& problem, Evaluato
   const bool shared = problem.lambda.mode == LambdaMode::kShared;
   const bool fixed = problem.lambda.mode == LambdaMode::kFixed;
   const std::size_t nl = fixed ? 0 : (shared ? 1 : nc);
+  if (p + nl == 0) return;  // nothing fitted (fixed λ, no parameter): no uncertainty to give
   if (!fixed) {
     if (shared) names.push_back("lambda");
     for (std::size_t c = 0; !shared && c < nc; ++c) names.push_back("lambda_" + problem.data[c].condition.name);

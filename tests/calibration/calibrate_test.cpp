@@ -457,6 +457,24 @@ TEST(CalibrationCalibrate, FailingSimulationsAreLoggedAndPenalisedNotFatal) {
   EXPECT_EQ(failed_logged, s.failed_evaluations);
 }
 
+// A job that fits nothing (fixed λ, no parameter) crashed in the uncertainty step's SVD of a
+// 0-column Jacobian (hostile campaign, bench/hostile/campaign.py); it now ends with its objective.
+TEST(CalibrationCalibrate, AJobThatFitsNothingEndsWithItsObjectiveInsteadOfCrashing) {
+  const Twin twin = MakeTwin(false);
+  testing::StandInModel model;
+  Problem problem = MakeTwinProblem(twin, &model);
+  problem.parameters.clear();
+  problem.lambda.mode = LambdaMode::kFixed;
+  problem.lambda.fixed_value = 0.3;
+  Summary s;
+  Options o = TwinOptions();
+  o.max_evaluations = 1;
+  Calibrate(o, problem, &s);
+  EXPECT_NE(s.status, "failed");
+  EXPECT_TRUE(std::isfinite(s.objective));
+  EXPECT_EQ(s.evaluations, 1);
+}
+
 TEST(CalibrationCalibrate, EveryAlgorithmRunsAndStaysInBudget) {
   const Twin twin = MakeTwin(true);
   for (const std::string algo : {"BOBYQA", "SBPLX", "COBYLA", "NELDERMEAD", "DIRECT-L", "CRS2", "MLSL"}) {

@@ -81,6 +81,25 @@ TEST(RobustnessConfig, StepsAndRowsAreCountedBeforeTheRunStarts) {
       << ConfigProblem("[run]\ntime_step_s = 1e-300\n");
 }
 
+// Found by the hostile campaign: values a solid cannot have blew the DEM up during settling or gave
+// non-finite heat only when the curve was written; an interval of 1e308 s overflowed its count of
+// time steps to a snapshot at every step (ran for ever). Each is refused by its key, up front.
+TEST(RobustnessConfig, MaterialContactAndIntervalValuesAreWithinPhysicalRanges) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"[materials.steel]\npoisson_ratio = -1.0\n", "materials.steel.poisson_ratio"},
+      {"[materials.steel]\ndensity_kg_m3 = 1e308\n", "materials.steel.density_kg_m3"},
+      {"[materials.steel]\nyoungs_modulus_Pa = 1e-308\n", "materials.steel.youngs_modulus_Pa"},
+      {"[materials.steel]\nconductivity_W_mK = 1e308\n", "materials.steel.conductivity_W_mK"},
+      {"[materials.steel]\nheat_capacity_J_kgK = 1e-308\n", "materials.steel.heat_capacity_J_kgK"},
+      {"[contact.particle_particle]\nrolling_friction = 1e308\n", "contact.particle_particle.rolling_friction"},
+      {"[output]\nsnapshot_interval_s = 1e308\n", "output.snapshot_interval_s"},
+      {"[run]\nsettle_max_s = 1e308\n", "run.settle_max_s"}};
+  for (const auto& [toml, key] : cases) {
+    const std::string problem = ConfigProblem(toml);
+    EXPECT_NE(problem.find(fmt::format("key `{}`", key)), std::string::npos) << toml << problem;
+  }
+}
+
 // `--set drum.inner_diameter_m=1000` allocated 3.2 GB before std::bad_alloc.
 TEST(RobustnessConfig, TheDrumSizeIsBoundedRelativeToTheParticles) {
   config::Document doc = config::Document::FromString("", "drum.toml");

@@ -128,7 +128,11 @@ std::vector<FrameResult> ImportRecording(const Recording& rec, const ImportOptio
   rec.Read(picked[0], &first.frame);
   const int w = first.frame.width, h = first.frame.height;
   std::vector<std::vector<std::int32_t>> roi_pixels;
-  for (const Roi& r : options.rois) roi_pixels.push_back(RoiPixelIndices(r, w, h));
+  try {
+    for (const Roi& r : options.rois) roi_pixels.push_back(RoiPixelIndices(r, w, h));
+  } catch (const UsageError& e) {
+    throw UsageError(first.frame.source + ": " + e.what());  // which file has the frame the ROI leaves
+  }
   sum.camera = first.frame.camera;
   sum.effective = first.conv.EffectiveParameters(first.frame);
   sum.pixel_kind = ToString(first.frame.kind);

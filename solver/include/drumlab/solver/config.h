@@ -13,6 +13,10 @@
 
 namespace drumlab::solver {
 
+// The longest interval or step a config may give [s]: its count in time steps must stay an integer
+// (1e6 s is also the longest run, kMaxDurationS in config.cpp).
+inline constexpr double kMaxInterval = 1e6;
+
 struct Material {
   double density_kg_m3 = 7750.0;
   double youngs_modulus_Pa = 40e6;         // value used in the simulation (softened)
@@ -23,16 +27,19 @@ struct Material {
 
   template <class V>
   void Visit(V& v) {
-    v.Field("density_kg_m3", density_kg_m3, "density [kg/m3]", config::Positive());
+    // Physical ranges, wide enough for any solid (aerogel to osmium, rubber to diamond): values
+    // outside them only blow the integration up or give non-finite heat, long after the start.
+    v.Field("density_kg_m3", density_kg_m3, "density [kg/m3]", config::InRange(1.0, 1e5));
     v.Field("youngs_modulus_Pa", youngs_modulus_Pa, "Young's modulus in the simulation [Pa]",
-            config::Positive());
+            config::InRange(1e3, 1e13));
     v.Field("youngs_modulus_real_Pa", youngs_modulus_real_Pa, "physical Young's modulus [Pa]",
-            config::Positive());
-    v.Field("poisson_ratio", poisson_ratio, "Poisson's ratio [-]", config::InRange(-1.0, 0.5));
+            config::InRange(1e3, 1e13));
+    // ν = −1 makes the contact modulus E/(1 − ν²) infinite.
+    v.Field("poisson_ratio", poisson_ratio, "Poisson's ratio [-]", config::InRange(-0.99, 0.5));
     v.Field("conductivity_W_mK", conductivity_W_mK, "thermal conductivity [W/(m K)]",
-            config::Positive());
+            config::InRange(1e-4, 1e4));
     v.Field("heat_capacity_J_kgK", heat_capacity_J_kgK, "specific heat capacity [J/(kg K)]",
-            config::Positive());
+            config::InRange(1.0, 1e5));
   }
 };
 
@@ -118,9 +125,10 @@ struct PairCoefficients {
 
   template <class V>
   void Visit(V& v) {
-    v.Field("static_friction", static_friction, "Coulomb coefficient to break sticking", config::NonNegative());
-    v.Field("dynamic_friction", dynamic_friction, "Coulomb coefficient while sliding", config::NonNegative());
-    v.Field("rolling_friction", rolling_friction, "rolling resistance coefficient", config::NonNegative());
+    v.Field("static_friction", static_friction, "Coulomb coefficient to break sticking", config::InRange(0.0, 10.0));
+    v.Field("dynamic_friction", dynamic_friction, "Coulomb coefficient while sliding", config::InRange(0.0, 10.0));
+    // A rolling torque of μ_r·R·F: beyond μ_r = 1 the lever arm exceeds the radius.
+    v.Field("rolling_friction", rolling_friction, "rolling resistance coefficient", config::InRange(0.0, 1.0));
     v.Field("restitution", restitution, "normal coefficient of restitution", config::InRange(0.0, 1.0));
   }
   void Check(config::Problems& p) const;
@@ -172,11 +180,11 @@ struct RunConfig {
   template <class V>
   void Visit(V& v) {
     v.Field("duration_s", duration_s, "drum time to simulate after settling [s]", config::NonNegative());
-    v.Field("time_step_s", time_step_s, "mechanical time step [s]", config::Positive());
+    v.Field("time_step_s", time_step_s, "mechanical time step [s]", config::InRange(1e-12, 1.0));
     v.Field("threads", threads, "OpenMP threads", config::InRange(1, 1024));
     v.Field("max_critical_fraction", max_critical_fraction,
             "largest allowed dt as a fraction of the Rayleigh/Hertz critical step", config::InRange(1e-6, 1.0));
-    v.Field("settle_max_s", settle_max_s, "longest settling time [s]", config::Positive());
+    v.Field("settle_max_s", settle_max_s, "longest settling time [s]", config::InRange(1e-3, 600.0));
     v.Field("settle_kinetic_energy_J", settle_kinetic_energy_J, "kinetic energy at rest [J]",
             config::Positive());
     v.Field("neighbour_skin_m", neighbour_skin_m, "Verlet skin of the neighbour list [m]", config::Positive());
@@ -222,16 +230,18 @@ struct ThermalConfig {
             config::OneOf({"zhou", "same_force", "none"}));
     v.Field("partition", partition, "share of generated heat per partner",
             config::OneOf({"equal", "conductivity"}));
+    // Intervals and steps are at most kMaxInterval: their counts in time steps must stay integers.
     v.Field("direct_step_s", direct_step_s, "thermal step in direct mode, 0 = automatic [s]",
-            config::NonNegative());
+            config::InRange(0.0, kMaxInterval));
     v.Field("window_start_s", window_start_s, "start of the recorded window after settling [s]",
             config::NonNegative());
     v.Field("window_length_s", window_length_s, "length of the recorded window [s]", config::Positive());
     v.Field("sample_interval_s", sample_interval_s, "interval of recorded contact samples [s]",
-            config::Positive());
-    v.Field("replay_step_s", replay_step_s, "thermal step of replay/lumped integration [s]", config::Positive());
+            config::InRange(1e-12, kMaxInterval));
+    v.Field("replay_step_s", replay_step_s, "thermal step of replay/lumped integration [s]",
+            config::InRange(1e-12, kMaxInterval));
     v.Field("output_interval_s", output_interval_s, "interval of the stored temperature curve [s]",
-            config::Positive());
+            config::InRange(1e-12, kMaxInterval));
     v.Field("adiabatic_walls", adiabatic_walls, "no particle-wall conduction (energy-balance checks)");
     v.Field("replay_shuffle", replay_shuffle,
             "replay: relabel identical particles at random at each cycle of the window (mixing)");
@@ -334,9 +344,9 @@ struct OutputConfig {
   template <class V>
   void Visit(V& v) {
     v.Field("snapshot_interval_s", snapshot_interval_s, "interval of particle snapshots, 0 = final only [s]",
-            config::NonNegative());
+            config::InRange(0.0, kMaxInterval));
     v.Field("timeseries_interval_s", timeseries_interval_s, "interval of the time-series table [s]",
-            config::Positive());
+            config::InRange(1e-12, kMaxInterval));
   }
 };
 
