@@ -1,9 +1,13 @@
 // drumlab: one executable, one subcommand per job.
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <string_view>
+#include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
@@ -40,6 +44,86 @@ void AddAllSubcommands(CLI::App& app, Action& action) {
   AddReport(app, action);
   AddReproduce(app, action);
   AddThermography(app, action);
+}
+
+// Levenshtein distance, for "did you mean" suggestions.
+std::size_t EditDistance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// The name closest to `word`, or "" when none is close (more than a third of it differs).
+std::string Closest(std::string_view word, const std::vector<std::string>& names) {
+  std::string best;
+  std::size_t best_d = std::max<std::size_t>(2, word.size() / 3) + 1;
+  for (const std::string& n : names) {
+    const std::size_t d = EditDistance(word, n);
+    if (d < best_d || (d == best_d && n.size() < best.size())) best_d = d, best = n;
+  }
+  return best;
+}
+
+std::string DidYouMean(const std::string& closest) {
+  return closest.empty() ? std::string() : fmt::format("; did you mean `{}`?", closest);
+}
+
+// A mistyped subcommand or option, named with the closest known one; empty when the command line
+// has none (the parse error is then CLI11's own).
+std::string Misspelling(CLI::App& app, int argc, char** argv) {
+  std::vector<std::string> subcommands;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+    subcommands.push_back(sub->get_name());
+  // The first word that is not an option is the subcommand.
+  int first = 1;
+  while (first < argc && argv[first][0] == '-') ++first;
+  if (first >= argc) return {};
+  const std::string word = argv[first];
+  if (std::find(subcommands.begin(), subcommands.end(), word) == subcommands.end())
+    return fmt::format("unknown subcommand `{}`{} (subcommands: {})", word, DidYouMean(Closest(word, subcommands)),
+                       fmt::join(subcommands, ", "));
+  // Options: those of the chain of subcommands given, and the root's.
+  CLI::App* sub = app.get_subcommand(word);
+  std::vector<std::string> known;
+  std::string chain = word;
+  auto add_options = [&known](const CLI::App* a) {
+    for (const CLI::Option* o : a->get_options())
+      for (const std::string& l : o->get_lnames()) known.push_back("--" + l);
+  };
+  add_options(&app);
+  for (int i = 1; i < first; ++i) {
+    const std::string name = std::string(argv[i]).substr(0, std::string(argv[i]).find('='));
+    if (name.rfind("--", 0) == 0 && std::find(known.begin(), known.end(), name) == known.end())
+      return fmt::format("unknown option `{}` for `drumlab`{}", name, DidYouMean(Closest(name, known)));
+  }
+  add_options(sub);
+  for (int i = first + 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg.rfind("--", 0) != 0) {
+      // A nested subcommand (synth frames, thermography ...): its options count too.
+      for (CLI::App* nested : sub->get_subcommands([](const CLI::App*) { return true; })) {
+        if (nested->get_name() == arg) {
+          sub = nested;
+          chain += " " + arg;
+          add_options(sub);
+        }
+      }
+      continue;
+    }
+    const std::string name = arg.substr(0, arg.find('='));
+    if (std::find(known.begin(), known.end(), name) == known.end())
+      return fmt::format("unknown option `{}` for `drumlab {}`{}", name, chain, DidYouMean(Closest(name, known)));
+  }
+  return {};
 }
 
 }  // namespace
@@ -88,8 +172,13 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
+    // CLI11 uses 100+ for parse errors; our contract says 2.
+    if (const std::string typo = cli::Misspelling(app, argc, argv); !typo.empty()) {
+      std::cerr << "usage error: " << typo << "\nRun with --help for more information.\n";
+      return 2;
+    }
     app.exit(e);
-    return 2;  // CLI11 uses 100+ for parse errors; our contract says 2
+    return 2;
   }
 
   spdlog::set_pattern("[%H:%M:%S.%e] [%l] %v");

@@ -50,6 +50,26 @@ TEST(Cli, UsageErrorsExitTwo) {
   EXPECT_EQ(RunDrumlab("simulate " + kPaper + " --set thermal.mode=fast").exit_code, 2);
 }
 
+// A mistyped subcommand said only "A subcommand is required", a mistyped option listed the
+// arguments reversed; both now name the word and the closest known one.
+TEST(Cli, MistypedSubcommandsAndOptionsGetASuggestion) {
+  Result r = RunDrumlab("simulat " + kPaper);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("unknown subcommand `simulat`; did you mean `simulate`?"), std::string::npos) << r.output;
+  r = RunDrumlab("simulate " + kPaper + " --ot /tmp/x");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("unknown option `--ot` for `drumlab simulate`; did you mean `--out`?"), std::string::npos)
+      << r.output;
+  r = RunDrumlab("synth frames --formt seq --out /tmp/x");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("unknown option `--formt` for `drumlab synth frames`; did you mean `--format`?"),
+            std::string::npos)
+      << r.output;
+  r = RunDrumlab("frobnicate");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("unknown subcommand `frobnicate` (subcommands: simulate"), std::string::npos) << r.output;
+}
+
 TEST(Cli, RuntimeFailureExitsOne) {
   // A corrupt camera file is a runtime failure (the input is bad, the usage is fine).
   const std::string path = std::string(DRUMLAB_BINARY_DIR) + "/tests/cli_corrupt_" + std::to_string(::getpid()) + ".seq";
