@@ -147,7 +147,7 @@ int main(int argc, char** argv) {
         const std::filesystem::path folder = scratch / cv.condition;
         const thermography::SceneOptions scene = thermography::ConditionScene(
             160, cv.particles, thermal.initial_temperature_K, thermal.wall_temperature_K, spec.seed);
-        thermography::WriteConditionRecordings(cv, scene, thermography::SynthFormat::kCsq, folder);
+        thermography::WriteConditionRecordings(cv, scene, thermography::SynthFormat("csq"), folder);
         const ExperimentCurve imported =
             thermography::ImportConditionRecordings(folder, cv.condition, cv.rpm, cv.particles, 1);
         for (std::size_t k = 0; k < cv.time_s.size(); ++k) {

@@ -42,7 +42,7 @@ int main(int argc, char** argv) {
   std::printf("format,frames,frames_per_s,cpu_frames_per_s,all_threads_frames_per_s,mean_K_first,bytes_per_frame\n");
   if (formats.empty()) formats = AllSynthFormats();
   for (SynthFormat fmt : formats) {
-    const int n = fmt == SynthFormat::kCsv ? csv_frames : frames;
+    const int n = fmt == SynthFormat("csv") ? csv_frames : frames;
     std::vector<double> times(static_cast<std::size_t>(n));
     for (int k = 0; k < n; ++k) times[static_cast<std::size_t>(k)] = k / 30.0;
     const auto d = dir / ToString(fmt);

@@ -139,7 +139,7 @@ int main(int argc, char** argv) {
   std::vector<double> times(static_cast<std::size_t>(frames));
   for (int k = 0; k < frames; ++k) times[static_cast<std::size_t>(k)] = k / 30.0;
   std::filesystem::remove_all(dir);
-  const RecordingFiles files = RenderRecording(s, times, [](double t) { return 300.0 + 0.01 * t; }, SynthFormat::kCsq, dir);
+  const RecordingFiles files = RenderRecording(s, times, [](double t) { return 300.0 + 0.01 * t; }, SynthFormat("csq"), dir);
   Measure("synthetic 640x480", files.files.at(0), repeat);
   std::filesystem::remove_all(dir);
   return 0;

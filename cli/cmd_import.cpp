@@ -14,6 +14,7 @@
 #include "drumlab/core/files.h"
 #include "drumlab/core/folder_lock.h"
 #include "drumlab/core/run_info.h"
+#include "drumlab/thermography/formats.h"
 #include "drumlab/thermography/import.h"
 
 namespace drumlab::cli {
@@ -167,7 +168,7 @@ int RunImport(const ImportArgs& a) {
 void AddImport(CLI::App& root, Action& action) {
   auto* app = root.add_subcommand("import", "import FLIR recordings and extract ROI temperature curves");
   auto a = std::make_shared<ImportArgs>();
-  app->add_option("inputs", a->inputs, "FLIR JPEG, SEQ, CSQ, TLinear TIFF/PNG or CSV files, or folders")
+  app->add_option("inputs", a->inputs, drumlab::thermography::SupportedFormatsHelp() + " files, or folders")
       ->required()
       ->check(CLI::ExistingPath);
   app->add_option("--roi", a->rois, "ROI X,Y,W,H (column, row of the top-left pixel, 0-based) or poly:x,y;x,y;...")

@@ -12,6 +12,7 @@
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
 #include "drumlab/core/run_info.h"
+#include "drumlab/thermography/formats.h"
 #include "drumlab/thermography/synth.h"
 
 namespace drumlab::cli {
@@ -180,7 +181,8 @@ void AddSynthFrames(CLI::App& synth, Action& action) {
   auto* app = synth.add_subcommand("frames", "render synthetic FLIR frames of the drum in every supported format");
   auto a = std::make_shared<SynthFramesArgs>();
   app->add_option("--out", a->out_dir, "output directory (one folder per format, truth.csv, summary.json)")->required();
-  app->add_option("--format", a->formats, "flir-jpeg, flir-jpeg-png, seq, csq, tiff, png, csv or all (repeatable)");
+  app->add_option("--format", a->formats,
+                  fmt::format("{} or all (repeatable)", fmt::join(drumlab::thermography::SynthFormatNames(), ", ")));
   app->add_option("--times", a->times, "frame times [s] (comma separated)")->delimiter(',');
   app->add_option("--every-s", a->every_s, "frame interval [s] when --times is not given");
   app->add_option("--duration-s", a->duration_s, "recording length [s] when --times is not given");

@@ -68,7 +68,7 @@ class ImportContract : public ::testing::Test {
     scene_.ring_width_px = 4.0;
     scene_.scene.window_transmission = 0.8;  // the mesh, colder than the bed
     scene_.scene.window_K = 293.15;
-    files_ = RenderRecording(scene_, {0.0, 1.0, 2.0}, [](double t) { return 310.0 + 0.5 * t; }, SynthFormat::kSeq,
+    files_ = RenderRecording(scene_, {0.0, 1.0, 2.0}, [](double t) { return 310.0 + 0.5 * t; }, SynthFormat("seq"),
                              dir_ / "in")
                  .files;
     ASSERT_EQ(files_.size(), 1u);

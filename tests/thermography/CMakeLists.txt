@@ -11,3 +11,7 @@ target_link_libraries(ThermographyTest_png16 PRIVATE opencv_core opencv_imgcodec
 if(DRUMLAB_BUILD_FUZZ)
   add_subdirectory(fuzz)
 endif()
+# The format table test compares the table with the CMake list of format files and fuzz targets.
+include(${PROJECT_SOURCE_DIR}/thermography/formats.cmake)
+string(REPLACE ";" "," drumlab_formats_csv "${DRUMLAB_THERMOGRAPHY_FORMATS}")
+target_compile_definitions(ThermographyTest_formats PRIVATE DRUMLAB_THERMOGRAPHY_FORMATS="${drumlab_formats_csv}")

@@ -94,7 +94,7 @@ TEST(Exiftool, RealFilesMetadataMatches) {
   for (const char* name : {"IR_2412.jpg", "SampleSEQ.seq", "SampleCSQ.csq"}) {
     if (!testing::HaveSample(name)) GTEST_SKIP() << name << " not present";
     const auto path = testing::Sample(name);
-    const Frame f = DetectFormat(path) == FileFormat::kFlirJpeg ? ReadFlirJpeg(path) : MultiFrameFile::Open(path).Read(0);
+    const Frame f = DetectFormat(path) == "flir_jpeg" ? ReadFlirJpeg(path) : MultiFrameFile::Open(path).Read(0);
     ExpectSame(f, Exiftool(path), name);
   }
 }
@@ -120,7 +120,7 @@ TEST(Exiftool, OurWritersAreReadByExiftool) {
   WriteCsq(dir / "d.csq", one);
   for (const char* name : {"a.jpg", "b.jpg", "c.seq", "d.csq"}) {
     const auto path = dir / name;
-    const Frame back = DetectFormat(path) == FileFormat::kFlirJpeg ? ReadFlirJpeg(path) : MultiFrameFile::Open(path).Read(0);
+    const Frame back = DetectFormat(path) == "flir_jpeg" ? ReadFlirJpeg(path) : MultiFrameFile::Open(path).Read(0);
     EXPECT_EQ(back.counts, f.counts) << name;
     const nlohmann::json e = Exiftool(path);
     ExpectSame(back, e, name);

@@ -35,7 +35,7 @@ SceneOptions SmallScene() {
 // Rendered camera files read back by the import pipeline give the curves they were made from.
 TEST(ExperimentFrames, RoundTripThroughEveryMultiFrameFormat) {
   const ExperimentCurve truth = ThreeRepeats();
-  for (SynthFormat format : {SynthFormat::kSeq, SynthFormat::kCsq, SynthFormat::kFlirJpeg}) {
+  for (SynthFormat format : {SynthFormat("seq"), SynthFormat("csq"), SynthFormat("flir-jpeg")}) {
     const auto dir = std::filesystem::temp_directory_path() /
                      ("drumlab_expframes_" + std::to_string(::getpid()) + "_" + ToString(format));
     WriteConditionRecordings(truth, SmallScene(), format, dir);
@@ -58,7 +58,7 @@ TEST(ExperimentFrames, MissingPiecesAreNamed) {
   const auto dir = std::filesystem::temp_directory_path() / ("drumlab_expframes_bad_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   EXPECT_THROW(ImportConditionRecordings(dir, "c", 15, 600), InputError);
-  WriteConditionRecordings(ThreeRepeats(), SmallScene(), SynthFormat::kSeq, dir);
+  WriteConditionRecordings(ThreeRepeats(), SmallScene(), SynthFormat("seq"), dir);
   std::filesystem::remove_all(dir / "repeat_2");
   try {
     ImportConditionRecordings(dir, "c", 15, 600);

@@ -122,7 +122,7 @@ TEST(Import, SamplingRepeatsAndCurve) {
   for (int r = 0; r < 3; ++r) {
     s.seed = 11 + r;
     const auto dir = testing::TempDir("repeat_" + std::to_string(r));
-    const auto files = RenderRecording(s, times, [&](double t) { return 300.0 + slopes[r] * t; }, SynthFormat::kSeq, dir);
+    const auto files = RenderRecording(s, times, [&](double t) { return 300.0 + slopes[r] * t; }, SynthFormat("seq"), dir);
     ImportOptions o;
     o.rois = {roi};
     o.drum = s.drum;
@@ -168,7 +168,7 @@ TEST(Import, SamplingDecodesOnlyTheSampledFrames) {
   const std::vector<double> times = {0, 100, 200, 300, 400, 500, 600};
   const auto dir = testing::TempDir("sampled_only");
   const auto files =
-      RenderRecording(s, times, [](double t) { return 300.0 + 0.01 * t; }, SynthFormat::kFlirJpeg, dir);
+      RenderRecording(s, times, [](double t) { return 300.0 + 0.01 * t; }, SynthFormat("flir-jpeg"), dir);
   ASSERT_EQ(files.files.size(), times.size());
   ImportOptions o;
   o.rois = {SuggestedBedRoi(s, 20)};
@@ -204,7 +204,7 @@ TEST(Import, ParallelImportEqualsSerial) {
   std::vector<double> times;
   for (int k = 0; k < 12; ++k) times.push_back(k * 10.0);
   const auto dir = testing::TempDir("parallel");
-  const auto files = RenderRecording(s, times, [](double t) { return 300.0 + 0.01 * t; }, SynthFormat::kCsq, dir);
+  const auto files = RenderRecording(s, times, [](double t) { return 300.0 + 0.01 * t; }, SynthFormat("csq"), dir);
   ImportOptions o;
   o.rois = {SuggestedBedRoi(s, 20), Roi::Parse("poly:100,150;200,150;150,200")};
   o.drum = s.drum;

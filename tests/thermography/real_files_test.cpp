@@ -17,7 +17,7 @@ constexpr double C = kCelsiusOffsetK;
 
 TEST(RealFiles, Ir2412MetadataAndRaw) {
   DRUMLAB_REQUIRE_SAMPLE("IR_2412.jpg");
-  EXPECT_EQ(DetectFormat(Sample("IR_2412.jpg")), FileFormat::kFlirJpeg);
+  EXPECT_EQ(DetectFormat(Sample("IR_2412.jpg")), "flir_jpeg");
   const Frame f = ReadFlirJpeg(Sample("IR_2412.jpg"));
   ASSERT_EQ(f.width, 640);
   ASSERT_EQ(f.height, 480);
@@ -81,7 +81,7 @@ TEST(RealFiles, Ir2412TemperaturesMatchThermimageReference) {
 TEST(RealFiles, SeqTwoFramesMatchReference) {
   DRUMLAB_REQUIRE_SAMPLE("SampleSEQ.seq");
   DRUMLAB_REQUIRE_SAMPLE("SampleSEQ_W640_H480_F2_I3.97.raw");
-  EXPECT_EQ(DetectFormat(Sample("SampleSEQ.seq")), FileFormat::kSeq);
+  EXPECT_EQ(DetectFormat(Sample("SampleSEQ.seq")), "seq");
   const MultiFrameFile seq = MultiFrameFile::Open(Sample("SampleSEQ.seq"));
   ASSERT_EQ(seq.size(), 2u);
   EXPECT_EQ(seq.offsets()[0], 0u);
@@ -118,9 +118,9 @@ TEST(RealFiles, SeqTwoFramesMatchReference) {
 
 TEST(RealFiles, CsqEightJpegLsFrames) {
   DRUMLAB_REQUIRE_SAMPLE("SampleCSQ.csq");
-  EXPECT_EQ(DetectFormat(Sample("SampleCSQ.csq")), FileFormat::kCsq);
+  EXPECT_EQ(DetectFormat(Sample("SampleCSQ.csq")), "csq");
   const MultiFrameFile csq = MultiFrameFile::Open(Sample("SampleCSQ.csq"));
-  EXPECT_EQ(csq.format(), FileFormat::kCsq);
+  EXPECT_EQ(csq.format(), "csq");
   const std::vector<std::uint64_t> offsets = {0, 213196, 431824, 534748, 639448, 766084, 893328, 1029868};
   EXPECT_EQ(csq.offsets(), offsets);
   double prev_t = 0;

@@ -161,7 +161,7 @@ std::vector<FrameResult> ImportRecording(const Recording& rec, const ImportOptio
       if (rec.file(i).string() == last) continue;
       last = rec.file(i).string();
       sum.files.push_back(last);
-      sum.formats.push_back(ToString(rec.format(i)));
+      sum.formats.emplace_back(rec.format(i));
     }
     sum.elapsed_s = el;
     sum.frames_per_s = el > 0 ? picked.size() / el : 0.0;

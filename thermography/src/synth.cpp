@@ -9,7 +9,9 @@
 
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
+#include "drumlab/thermography/formats.h"
 #include "fff.h"
+#include "formats/format_table.h"
 
 namespace drumlab::thermography {
 
@@ -190,7 +192,6 @@ RenderedFrame Render(const SceneOptions& s, const SceneCache& c, double t, doubl
   return out;
 }
 
-std::string FrameName(std::size_t i, double t, const char* ext) { return fmt::format("frame_{:06d}_t{:.3f}s.{}", i, t, ext); }
 
 }  // namespace
 
@@ -238,133 +239,64 @@ Frame ToTemperatureLinear(const Frame& f, double kpc) {
   return t;
 }
 
-const char* ToString(SynthFormat f) {
-  switch (f) {
-    case SynthFormat::kFlirJpeg: return "flir-jpeg";
-    case SynthFormat::kFlirJpegPng: return "flir-jpeg-png";
-    case SynthFormat::kSeq: return "seq";
-    case SynthFormat::kCsq: return "csq";
-    case SynthFormat::kTLinearTiff: return "tiff";
-    case SynthFormat::kTLinearPng: return "png";
-    case SynthFormat::kCsv: return "csv";
-  }
-  return "?";
+SynthFormat::SynthFormat(std::string_view name) : name_(name) {
+  for (const auto& f : detail::FormatTable())
+    for (const auto& w : f.synth)
+      if (w.name == name) return;
+  throw UsageError(fmt::format("unknown synthetic format '{}' (expected {})", name, fmt::join(SynthFormatNames(), ", ")));
 }
+
+const char* ToString(const SynthFormat& f) { return f.name().c_str(); }
 
 std::vector<SynthFormat> AllSynthFormats() {
-  return {SynthFormat::kFlirJpeg, SynthFormat::kFlirJpegPng, SynthFormat::kSeq, SynthFormat::kCsq,
-          SynthFormat::kTLinearTiff, SynthFormat::kTLinearPng, SynthFormat::kCsv};
+  std::vector<SynthFormat> all;
+  for (const std::string& n : SynthFormatNames()) all.emplace_back(n);
+  return all;
 }
 
-SynthFormat ParseSynthFormat(const std::string& name) {
-  for (SynthFormat f : AllSynthFormats())
-    if (name == ToString(f)) return f;
-  throw UsageError("unknown synthetic format '" + name + "' (expected flir-jpeg, flir-jpeg-png, seq, csq, tiff, png or csv)");
-}
+SynthFormat ParseSynthFormat(const std::string& name) { return SynthFormat(name); }
 
 namespace {
 
-// Streams multi-frame files to a temporary name, renamed at the end (atomic result).
-class StreamWriter {
- public:
-  explicit StreamWriter(std::filesystem::path path) : path_(std::move(path)), tmp_(path_.string() + ".tmp") {
-    out_.open(tmp_, std::ios::binary | std::ios::trunc);
-    if (!out_) throw RuntimeFailure(tmp_.string() + ": cannot create");
-  }
-  void Append(const std::string& s) {
-    out_.write(s.data(), static_cast<std::streamsize>(s.size()));
-    if (!out_) throw RuntimeFailure(tmp_.string() + ": write failed");
-  }
-  void Commit() {
-    out_.close();
-    std::filesystem::rename(tmp_, path_);
-  }
-
- private:
-  std::filesystem::path path_, tmp_;
-  std::ofstream out_;
-};
-
-void WriteOne(const SceneOptions& s, const Frame& f, std::size_t i, SynthFormat format, const std::filesystem::path& dir,
-              RecordingFiles* files, StreamWriter* stream) {
-  switch (format) {
-    case SynthFormat::kFlirJpeg:
-    case SynthFormat::kFlirJpegPng: {
-      auto p = dir / FrameName(i, f.time_s, "jpg");
-      WriteFlirJpeg(p, f, format == SynthFormat::kFlirJpeg ? RawEncoding::kLittleEndian : RawEncoding::kPng);
-      files->files.push_back(p);
-      break;
-    }
-    case SynthFormat::kSeq: stream->Append(detail::EncodeFffFrame(f, "drumlab", 100, false, RawEncoding::kLittleEndian)); break;
-    case SynthFormat::kCsq: {
-      std::string fr = detail::EncodeFffFrame(f, "RTP", 101, false, RawEncoding::kJpegLs);
-      fr.resize((fr.size() + 7) / 8 * 8, '\0');
-      stream->Append(fr);
-      break;
-    }
-    case SynthFormat::kTLinearTiff:
-    case SynthFormat::kTLinearPng: {
-      const Frame t = ToTemperatureLinear(f, s.tlinear_kelvin_per_count);
-      auto p = dir / FrameName(i, f.time_s, format == SynthFormat::kTLinearTiff ? "tiff" : "png");
-      if (format == SynthFormat::kTLinearTiff) WriteTLinearTiff(p, t);
-      else WriteTLinearPng(p, t);
-      files->files.push_back(p);
-      break;
-    }
-    case SynthFormat::kCsv: {
-      const ObjectTemperatureModel m(f.camera->planck, f.camera->atmosphere, f.camera->object, ObjectModel::kFlir);
-      const CountsToKelvinTable table(m);
-      std::vector<float> k(f.pixels());
-      table.Apply(f.counts, k);
-      auto p = dir / FrameName(i, f.time_s, "csv");
-      WriteCsvMatrix(p, f.width, f.height, k, s.csv);
-      files->files.push_back(p);
-      break;
-    }
-  }
+std::unique_ptr<detail::SynthSink> OpenSink(const SceneOptions& scene, const SynthFormat& format,
+                                            const std::filesystem::path& dir) {
+  for (const auto& f : detail::FormatTable())
+    for (const auto& w : f.synth)
+      if (w.name == format.name()) return w.open(scene, dir);
+  throw UsageError("unknown synthetic format '" + format.name() + "'");  // SynthFormat checked it
 }
 
 }  // namespace
 
 RecordingFiles RenderRecording(const SceneOptions& scene, const std::vector<double>& times,
-                               const std::function<double(double)>& bed_K, SynthFormat format,
+                               const std::function<double(double)>& bed_K, const SynthFormat& format,
                                const std::filesystem::path& dir) {
   if (auto why = scene.Validate(); !why.empty()) throw UsageError("synthetic scene: " + why);
   std::filesystem::create_directories(dir);
   const SceneCache cache = BuildCache(scene);
   RecordingFiles files;
   files.format = format;
-  std::unique_ptr<StreamWriter> stream;
-  if (format == SynthFormat::kSeq || format == SynthFormat::kCsq) {
-    const auto p = dir / (format == SynthFormat::kSeq ? "recording.seq" : "recording.csq");
-    stream = std::make_unique<StreamWriter>(p);
-    files.files.push_back(p);
-  }
+  const auto sink = OpenSink(scene, format, dir);
   for (std::size_t i = 0; i < times.size(); ++i) {
     const RenderedFrame r = Render(scene, cache, times[i], bed_K(times[i]), i);
-    WriteOne(scene, r.frame, i, format, dir, &files, stream.get());
+    sink->Add(r.frame, i);
   }
-  if (stream) stream->Commit();
+  sink->Finish(&files);
   return files;
 }
 
-RecordingFiles WriteRecording(const SceneOptions& scene, std::span<const Frame> frames, SynthFormat format,
+RecordingFiles WriteRecording(const SceneOptions& scene, std::span<const Frame> frames, const SynthFormat& format,
                               const std::filesystem::path& dir) {
   std::filesystem::create_directories(dir);
   RecordingFiles files;
   files.format = format;
-  std::unique_ptr<StreamWriter> stream;
-  if (format == SynthFormat::kSeq || format == SynthFormat::kCsq) {
-    const auto p = dir / (format == SynthFormat::kSeq ? "recording.seq" : "recording.csq");
-    stream = std::make_unique<StreamWriter>(p);
-    files.files.push_back(p);
-  }
+  const auto sink = OpenSink(scene, format, dir);
   for (std::size_t i = 0; i < frames.size(); ++i) {
     if (frames[i].kind != PixelKind::kRadiometric || !frames[i].camera)
       throw UsageError("WriteRecording: frames must be radiometric with camera info");
-    WriteOne(scene, frames[i], i, format, dir, &files, stream.get());
+    sink->Add(frames[i], i);
   }
-  if (stream) stream->Commit();
+  sink->Finish(&files);
   return files;
 }
 

@@ -4,6 +4,7 @@
 
 #include "drumlab/thermography/synth.h"
 #include "drumlab/thermography/writers.h"
+#include "formats/format_table.h"
 
 int main(int argc, char** argv) {
   using namespace drumlab::thermography;
@@ -12,8 +13,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::filesystem::path dir = argv[1];
-  for (const char* t : {"flir_jpeg", "seq", "csq", "tlinear_tiff", "tlinear_png", "csv"})
-    std::filesystem::create_directories(dir / t);
+  for (const auto& format : detail::FormatTable()) std::filesystem::create_directories(dir / format.fuzz_target);
   SceneOptions s;
   s.width = 24;
   s.height = 16;

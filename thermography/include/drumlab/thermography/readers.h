@@ -1,6 +1,8 @@
 // Readers: FLIR radiometric JPEG, SEQ, CSQ, temperature-linear 16-bit TIFF/PNG, CSV matrix
-// exports, and a folder or list of such files as one recording. Every reader throws InputError
-// naming the file, the byte offset (or line) and what was expected on a truncated or corrupt file.
+// exports, and a folder or list of such files as one recording (the
+// formats: drumlab/thermography/formats.h and the format table, src/formats/). Every reader throws
+// InputError naming the file, the byte offset (or line) and what was expected on a truncated or
+// corrupt file.
 #ifndef DRUMLAB_THERMOGRAPHY_READERS_H_
 #define DRUMLAB_THERMOGRAPHY_READERS_H_
 
@@ -12,14 +14,14 @@
 #include <string_view>
 #include <vector>
 
+#include "drumlab/thermography/formats.h"
 #include "drumlab/thermography/frame.h"
 
 namespace drumlab::thermography {
 
-enum class FileFormat { kFlirJpeg, kSeq, kCsq, kTiff, kPng, kCsv };
-const char* ToString(FileFormat format);
-// From the first bytes (FFF/RTP, JPEG, TIFF, PNG magic); CSV by a text check. InputError if unknown.
-FileFormat DetectFormat(const std::filesystem::path& path);
+namespace detail {
+class FrameSource;
+}
 
 struct ReadOptions {
   // TIFF/PNG without drumlab metadata: kelvin per count (A700 TemperatureLinear10mK = 0.01,
@@ -57,7 +59,7 @@ class MultiFrameFile {
   ~MultiFrameFile();
 
   std::size_t size() const { return offsets_.size(); }
-  FileFormat format() const { return format_; }
+  std::string_view format() const { return format_; }  // "seq" or "csq", from the first frame
   const std::vector<std::uint64_t>& offsets() const { return offsets_; }
   // Reads frame i into `frame` (buffers reused). `pixels` = false: metadata only. Thread-safe
   // (positional reads, per-thread buffers).
@@ -74,7 +76,7 @@ class MultiFrameFile {
   void Index();
   std::unique_ptr<Source> source_;
   std::string name_;
-  FileFormat format_ = FileFormat::kSeq;
+  const char* format_ = "seq";
   std::vector<std::uint64_t> offsets_;
   std::vector<std::uint64_t> extents_;
   bool ends_with_eoi_ = false;
@@ -87,7 +89,8 @@ enum class TimeSource {
   kFileName,   // the last number in each file name, times file_name_time_unit_s
   kFrameRate,  // frame index / frame_rate_hz
 };
-TimeSource ParseTimeSource(const std::string& name);  // "auto" | "metadata" | "filename" | "framerate"
+// "auto" | "metadata" | "filename" | "framerate"
+TimeSource ParseTimeSource(const std::string& name);
 
 struct SequenceOptions {
   TimeSource time_source = TimeSource::kAuto;
@@ -96,15 +99,15 @@ struct SequenceOptions {
   ReadOptions read;
 };
 
-// One recording: any mix of the supported files in order (a folder expands to its supported files
-// sorted by name). Frames are read on demand; times are known after Open.
+// One recording: any mix of the supported files in order (a folder expands to its files with a
+// known extension, sorted by name). Frames are read on demand; times are known after Open.
 class Recording {
  public:
   static Recording Open(const std::vector<std::filesystem::path>& inputs, const SequenceOptions& options = {});
   std::size_t size() const { return items_.size(); }
   double time_s(std::size_t i) const { return times_.at(i); }
   const std::vector<double>& times_s() const { return times_; }
-  FileFormat format(std::size_t i) const;
+  std::string_view format(std::size_t i) const;  // DetectFormat's name of frame i's file
   const std::filesystem::path& file(std::size_t i) const;
   TimeSource time_source() const { return time_source_; }
   // Reads frame i (time_s filled in). Thread-safe.
@@ -116,8 +119,8 @@ class Recording {
     std::size_t frame = 0; // frame inside a multi-frame file
   };
   std::vector<std::filesystem::path> files_;
-  std::vector<FileFormat> formats_;
-  std::vector<std::shared_ptr<MultiFrameFile>> multi_;  // per file, null for single-frame files
+  std::vector<std::string_view> formats_;                         // per file, the format table's name
+  std::vector<std::shared_ptr<const detail::FrameSource>> sources_;  // per file
   std::vector<Item> items_;
   std::vector<double> times_;
   SequenceOptions options_;

@@ -16,6 +16,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "drumlab/thermography/frame.h"
@@ -96,24 +97,37 @@ RenderedFrame RenderFrame(const SceneOptions& scene, double time_s, double bed_t
 // TemperatureLinear mode: the camera's stated parameters applied, FLIR form).
 Frame ToTemperatureLinear(const Frame& radiometric, double kelvin_per_count);
 
-enum class SynthFormat { kFlirJpeg, kFlirJpegPng, kSeq, kCsq, kTLinearTiff, kTLinearPng, kCsv };
-const char* ToString(SynthFormat f);
-SynthFormat ParseSynthFormat(const std::string& name);  // flir-jpeg, flir-jpeg-png, seq, csq, tiff, png, csv
+// A synthetic output format: the name of one of the format table's synthetic writers
+// ("flir-jpeg", "flir-jpeg-png", "seq", "csq", "tiff", "png", "csv";
+// SynthFormatNames() in formats.h). Constructing one from an unknown name is a UsageError.
+class SynthFormat {
+ public:
+  SynthFormat(std::string_view name);  // NOLINT(google-explicit-constructor): SynthFormat("seq")
+  SynthFormat(const char* name) : SynthFormat(std::string_view(name)) {}  // NOLINT
+  const std::string& name() const { return name_; }
+  bool operator==(const SynthFormat& other) const = default;
+
+ private:
+  std::string name_;
+};
+const char* ToString(const SynthFormat& f);
+SynthFormat ParseSynthFormat(const std::string& name);  // UsageError listing the known names
 std::vector<SynthFormat> AllSynthFormats();
 
 struct RecordingFiles {
   std::vector<std::filesystem::path> files;  // in frame order; one file for SEQ/CSQ
-  SynthFormat format = SynthFormat::kSeq;
+  SynthFormat format = "seq";
 };
 
 // Renders a recording of one experimental condition: a frame at each time with the bed at
 // bed_temperature_K(t) (parametric bed), written to `dir` in `format`. Single-frame formats are
-// named frame_<index>_t<seconds>s.<ext> (times also in the metadata where the format has it).
+// named frame_<index>_t<seconds>s.<ext> (times also in the metadata where the format has it);
+// multi-frame ones recording.<ext>.
 RecordingFiles RenderRecording(const SceneOptions& scene, const std::vector<double>& frame_times_s,
-                               const std::function<double(double)>& bed_temperature_K, SynthFormat format,
+                               const std::function<double(double)>& bed_temperature_K, const SynthFormat& format,
                                const std::filesystem::path& dir);
 // Writes already rendered frames (e.g. from a DEM snapshot sequence).
-RecordingFiles WriteRecording(const SceneOptions& scene, std::span<const Frame> frames, SynthFormat format,
+RecordingFiles WriteRecording(const SceneOptions& scene, std::span<const Frame> frames, const SynthFormat& format,
                               const std::filesystem::path& dir);
 
 // The bed ROI a lead job can use: the largest axis-aligned rectangle of `size_px` centred on the

@@ -1,0 +1,77 @@
+#include "synth_files.h"
+
+#include <fmt/format.h>
+
+#include "drumlab/core/errors.h"
+
+namespace drumlab::thermography::detail {
+
+std::string FrameName(std::size_t i, double t, const char* ext) { return fmt::format("frame_{:06d}_t{:.3f}s.{}", i, t, ext); }
+
+StreamWriter::StreamWriter(std::filesystem::path path) : path_(std::move(path)), tmp_(path_.string() + ".tmp") {
+  out_.open(tmp_, std::ios::binary | std::ios::trunc);
+  if (!out_) throw RuntimeFailure(tmp_.string() + ": cannot create");
+}
+
+void StreamWriter::Append(const std::string& s) {
+  out_.write(s.data(), static_cast<std::streamsize>(s.size()));
+  if (!out_) throw RuntimeFailure(tmp_.string() + ": write failed");
+}
+
+void StreamWriter::Commit() { Commit(path_); }
+
+void StreamWriter::Commit(const std::filesystem::path& final_path) {
+  out_.close();
+  if (!out_) throw RuntimeFailure(tmp_.string() + ": write failed");
+  std::filesystem::rename(tmp_, final_path);
+}
+
+namespace {
+
+class PerFrame final : public SynthSink {
+ public:
+  PerFrame(std::filesystem::path dir, const char* ext, std::function<void(const std::filesystem::path&, const Frame&)> write)
+      : dir_(std::move(dir)), ext_(ext), write_(std::move(write)) {}
+  void Add(const Frame& f, std::size_t index) override {
+    auto p = dir_ / FrameName(index, f.time_s, ext_);
+    write_(p, f);
+    files_.push_back(p);
+  }
+  void Finish(RecordingFiles* files) override { files->files = files_; }
+
+ private:
+  std::filesystem::path dir_;
+  const char* ext_;
+  std::function<void(const std::filesystem::path&, const Frame&)> write_;
+  std::vector<std::filesystem::path> files_;
+};
+
+class Stream final : public SynthSink {
+ public:
+  Stream(const std::filesystem::path& path, std::function<std::string(const Frame&)> encode)
+      : path_(path), writer_(path), encode_(std::move(encode)) {}
+  void Add(const Frame& f, std::size_t) override { writer_.Append(encode_(f)); }
+  void Finish(RecordingFiles* files) override {
+    writer_.Commit();
+    files->files = {path_};
+  }
+
+ private:
+  std::filesystem::path path_;
+  StreamWriter writer_;
+  std::function<std::string(const Frame&)> encode_;
+};
+
+}  // namespace
+
+std::unique_ptr<SynthSink> PerFrameSink(const std::filesystem::path& dir, const char* ext,
+                                        std::function<void(const std::filesystem::path&, const Frame&)> write) {
+  return std::make_unique<PerFrame>(dir, ext, std::move(write));
+}
+
+std::unique_ptr<SynthSink> StreamSink(const std::filesystem::path& dir, const char* name,
+                                      std::function<std::string(const Frame&)> encode) {
+  return std::make_unique<Stream>(dir / name, std::move(encode));
+}
+
+}  // namespace drumlab::thermography::detail
