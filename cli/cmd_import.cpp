@@ -183,7 +183,7 @@ void AddImport(CLI::App& root, Action& action) {
   app->add_option("--distance-m", a->distance_m, "override the object distance [m]");
   app->add_option("--humidity", a->humidity, "override the relative humidity (fraction, or percent if > 1)");
   app->add_option("--model", a->model, "object-temperature equation: flir (default) or thermimage");
-  app->add_option("--time-source", a->time_source, "auto, metadata, filename or framerate");
+  app->add_option("--time-source", a->time_source, "auto, metadata, filename, framerate or interval");
   app->add_option("--frame-rate", a->frame_rate_hz, "frame rate [Hz] for --time-source framerate");
   app->add_option("--file-name-time-unit", a->file_name_time_unit_s, "seconds per unit of the number in file names");
   app->add_option("--tlinear-resolution", a->tlinear_resolution_K,

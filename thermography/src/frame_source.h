@@ -4,6 +4,7 @@
 #define DRUMLAB_THERMOGRAPHY_SRC_FRAME_SOURCE_H_
 
 #include <cstddef>
+#include <optional>
 
 #include "drumlab/thermography/frame.h"
 
@@ -18,6 +19,8 @@ class FrameSource {
   virtual void Read(std::size_t i, Frame* frame, bool pixels = true) const = 0;
   // One file per frame: only then can a frame's time come from its file name.
   virtual bool single_frame() const = 0;
+  // Seconds between frames where the file states it (Thermimage raw exports' _I<interval>).
+  virtual std::optional<double> frame_interval_s() const { return std::nullopt; }
 };
 
 }  // namespace drumlab::thermography::detail

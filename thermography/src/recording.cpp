@@ -16,7 +16,8 @@ TimeSource ParseTimeSource(const std::string& s) {
   if (s == "metadata") return TimeSource::kMetadata;
   if (s == "filename") return TimeSource::kFileName;
   if (s == "framerate") return TimeSource::kFrameRate;
-  throw UsageError("unknown time source '" + s + "' (expected auto, metadata, filename or framerate)");
+  if (s == "interval") return TimeSource::kFileInterval;
+  throw UsageError("unknown time source '" + s + "' (expected auto, metadata, filename, framerate or interval)");
 }
 
 namespace {
@@ -79,14 +80,22 @@ Recording Recording::Open(const std::vector<std::filesystem::path>& inputs, cons
       if (!r.sources_[r.items_[i].file]->single_frame() || !NumberInName(r.files_[r.items_[i].file])) return false;
     return true;
   };
+  // Every frame but the first follows one of a file that states its frame interval (a lone
+  // one-frame export needs none).
+  auto intervals_ok = [&] {
+    for (std::size_t i = 1; i < n; ++i)
+      if (!r.sources_[r.items_[i - 1].file]->frame_interval_s()) return false;
+    return true;
+  };
   TimeSource src = options.time_source;
   if (src == TimeSource::kAuto) {
     if (all_stamped()) src = TimeSource::kMetadata;
     else if (names_ok()) src = TimeSource::kFileName;
     else if (options.frame_rate_hz > 0) src = TimeSource::kFrameRate;
+    else if (intervals_ok()) src = TimeSource::kFileInterval;
     else
       throw UsageError("cannot determine frame times: some frames carry no time stamp, some file names no number, "
-                       "and no frame rate was given (--frame-rate)");
+                       "some files state no frame interval, and no frame rate was given (--frame-rate)");
   }
   r.time_source_ = src;
   r.times_.resize(n);
@@ -110,6 +119,17 @@ Recording Recording::Open(const std::vector<std::filesystem::path>& inputs, cons
         if (!(options.frame_rate_hz > 0)) throw UsageError("time source 'framerate' needs --frame-rate > 0");
         r.times_[i] = static_cast<double>(i) / options.frame_rate_hz;
         break;
+      case TimeSource::kFileInterval: {
+        if (i == 0) {
+          r.times_[i] = 0.0;
+          break;
+        }
+        const auto& previous = r.files_[r.items_[i - 1].file];
+        const auto dt = r.sources_[r.items_[i - 1].file]->frame_interval_s();
+        if (!dt) throw UsageError(previous.string() + ": time source 'interval' needs files that state a frame interval");
+        r.times_[i] = r.times_[i - 1] + *dt;
+        break;
+      }
       case TimeSource::kAuto: break;
     }
   }

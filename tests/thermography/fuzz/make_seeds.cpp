@@ -1,6 +1,9 @@
 // Writes small seed files for the fuzz targets: make_seeds DIR -> DIR/<target>/seed_*.
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <string>
 
 #include "drumlab/thermography/synth.h"
 #include "drumlab/thermography/writers.h"
@@ -35,5 +38,14 @@ int main(int argc, char** argv) {
   semi.separator = ';';
   semi.decimal_comma = true;
   WriteCsvMatrix(dir / "csv" / "seed_semicolon.csv", f0.width, f0.height, k, semi);
+  // Thermimage raw: the fuzz input is the file name on the first line, then the payload.
+  std::string raw = "seed_W4_H3_F2_I0.5.raw\n";
+  for (int i = 0; i < 4 * 3 * 2; ++i) {
+    const float celsius = 20.0f + 0.25f * static_cast<float>(i);
+    char b[4];
+    std::memcpy(b, &celsius, 4);  // little-endian hosts, as the format
+    raw.append(b, 4);
+  }
+  std::ofstream(dir / "thermimage_raw" / "seed.bin", std::ios::binary) << raw;
   return 0;
 }

@@ -18,13 +18,15 @@ FormatSpec SeqFormat();
 FormatSpec CsqFormat();
 FormatSpec TLinearTiffFormat();
 FormatSpec TLinearPngFormat();
+FormatSpec ThermimageRawFormat();
 FormatSpec CsvFormat();
 
 const std::vector<FormatSpec>& FormatTable() {
-  // Detection order: the magic-byte formats (disjoint), then CSV's text check. Also the order of
-  // help texts and AllSynthFormats().
+  // Detection order: the magic-byte formats (disjoint), then the raw export's extension, then
+  // CSV's text check. Also the order of help texts and AllSynthFormats().
   static const std::vector<FormatSpec> table = {
-      FlirJpegFormat(), SeqFormat(), CsqFormat(), TLinearTiffFormat(), TLinearPngFormat(), CsvFormat(),
+      FlirJpegFormat(),    SeqFormat(),           CsqFormat(), TLinearTiffFormat(), TLinearPngFormat(),
+      ThermimageRawFormat(), CsvFormat(),
   };
   return table;
 }

@@ -9,7 +9,7 @@
 
 namespace drumlab::thermography {
 
-// The format of a file ("flir_jpeg", "seq", "csq", "tiff", "png", "csv"), from
+// The format of a file ("flir_jpeg", "seq", "csq", "tiff", "png", "thermimage_raw", "csv"), from
 // its first bytes or, for headerless exports, its name. InputError naming the file, its first
 // bytes and extension when no format recognises it.
 std::string DetectFormat(const std::filesystem::path& path);

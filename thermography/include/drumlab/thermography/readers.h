@@ -1,5 +1,5 @@
 // Readers: FLIR radiometric JPEG, SEQ, CSQ, temperature-linear 16-bit TIFF/PNG, CSV matrix
-// exports, and a folder or list of such files as one recording (the
+// exports, Thermimage raw exports, and a folder or list of such files as one recording (the
 // formats: drumlab/thermography/formats.h and the format table, src/formats/). Every reader throws
 // InputError naming the file, the byte offset (or line) and what was expected on a truncated or
 // corrupt file.
@@ -84,12 +84,14 @@ class MultiFrameFile {
 
 // How frame times are found for a recording.
 enum class TimeSource {
-  kAuto,       // metadata if every frame has a time stamp, else file names, else the frame rate
+  kAuto,       // metadata if every frame has a time stamp, else file names, else the frame rate,
+               // else the files' stated frame interval
   kMetadata,   // camera time stamps, relative to the first frame
   kFileName,   // the last number in each file name, times file_name_time_unit_s
   kFrameRate,  // frame index / frame_rate_hz
+  kFileInterval,  // the frame interval each file states (Thermimage raw exports: _I<seconds>)
 };
-// "auto" | "metadata" | "filename" | "framerate"
+// "auto" | "metadata" | "filename" | "framerate" | "interval"
 TimeSource ParseTimeSource(const std::string& name);
 
 struct SequenceOptions {

@@ -98,7 +98,7 @@ RenderedFrame RenderFrame(const SceneOptions& scene, double time_s, double bed_t
 Frame ToTemperatureLinear(const Frame& radiometric, double kelvin_per_count);
 
 // A synthetic output format: the name of one of the format table's synthetic writers
-// ("flir-jpeg", "flir-jpeg-png", "seq", "csq", "tiff", "png", "csv";
+// ("flir-jpeg", "flir-jpeg-png", "seq", "csq", "tiff", "png", "csv", "thermimage-raw";
 // SynthFormatNames() in formats.h). Constructing one from an unknown name is a UsageError.
 class SynthFormat {
  public:
@@ -122,7 +122,7 @@ struct RecordingFiles {
 // Renders a recording of one experimental condition: a frame at each time with the bed at
 // bed_temperature_K(t) (parametric bed), written to `dir` in `format`. Single-frame formats are
 // named frame_<index>_t<seconds>s.<ext> (times also in the metadata where the format has it);
-// multi-frame ones recording.<ext>.
+// multi-frame ones recording.<ext> (Thermimage raw: recording_W<w>_H<h>_F<n>_I<interval>.raw).
 RecordingFiles RenderRecording(const SceneOptions& scene, const std::vector<double>& frame_times_s,
                                const std::function<double(double)>& bed_temperature_K, const SynthFormat& format,
                                const std::filesystem::path& dir);
