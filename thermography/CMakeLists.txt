@@ -1,7 +1,6 @@
 include(${CMAKE_CURRENT_SOURCE_DIR}/formats.cmake)
 set(DRUMLAB_THERMOGRAPHY_SOURCES
   src/convert.cpp
-  src/csv_numbers.cpp
   src/experiment_frames.cpp
   src/fff.cpp
   src/import.cpp
