@@ -14,6 +14,7 @@
 #include "drumlab/core/files.h"
 #include "drumlab/core/folder_lock.h"
 #include "drumlab/core/run_info.h"
+#include "drumlab/thermography/formats.h"
 #include "drumlab/thermography/import.h"
 
 namespace drumlab::cli {
@@ -180,7 +181,7 @@ int RunImport(const ImportArgs& a) {
 void AddImport(CLI::App& root, Action& action) {
   auto* app = root.add_subcommand("import", "import FLIR recordings and extract ROI temperature curves");
   auto a = std::make_shared<ImportArgs>();
-  app->add_option("inputs", a->inputs, "FLIR JPEG, SEQ, CSQ, TLinear TIFF/PNG or CSV files, or folders")
+  app->add_option("inputs", a->inputs, drumlab::thermography::SupportedFormatsHelp() + " files, or folders")
       ->required()
       ->check(CLI::ExistingPath);
   app->add_option("--roi", a->rois, "ROI X,Y,W,H (column, row of the top-left pixel, 0-based) or poly:x,y;x,y;...")
@@ -195,7 +196,7 @@ void AddImport(CLI::App& root, Action& action) {
   app->add_option("--distance-m", a->distance_m, "override the object distance [m]");
   app->add_option("--humidity", a->humidity, "override the relative humidity (fraction, or percent if > 1)");
   app->add_option("--model", a->model, "object-temperature equation: flir (default) or thermimage");
-  app->add_option("--time-source", a->time_source, "auto, metadata, filename or framerate");
+  app->add_option("--time-source", a->time_source, "auto, metadata, filename, framerate or interval");
   app->add_option("--frame-rate", a->frame_rate_hz, "frame rate [Hz] for --time-source framerate");
   app->add_option("--file-name-time-unit", a->file_name_time_unit_s, "seconds per unit of the number in file names");
   app->add_option("--tlinear-resolution", a->tlinear_resolution_K,

@@ -63,7 +63,7 @@ struct SynthSpec {
   double noise_K = 0.05;             // per-reading camera noise
   std::uint64_t seed = 1;
   bool frames = false;               // render camera frames (thermography) and read them back
-  std::string frames_format = "csq"; // flir-jpeg, flir-jpeg-png, seq, csq, tiff, png, csv
+  std::string frames_format = "csq"; // a name of thermography::SynthFormatNames()
   int frame_width_px = 160;          // small frames keep the embedded dataset small
   OutsidePerturbations outside;      // [synth.outside]
   template <class V>
@@ -76,8 +76,9 @@ struct SynthSpec {
     v.Field("noise_K", noise_K, "per-reading noise [K]", config::NonNegative());
     v.Field("seed", seed, "random seed of the spread and noise");
     v.Field("frames", frames, "render frames through the thermography module and import them");
-    v.Field("frames_format", frames_format, "file format of the rendered recordings",
-            config::OneOf({"flir-jpeg", "flir-jpeg-png", "seq", "csq", "tiff", "png", "csv"}));
+    // Checked against the thermography format table (SynthFormatNames) by the command that
+    // renders the frames, before it writes anything: calibration does not link thermography.
+    v.Field("frames_format", frames_format, "file format of the rendered recordings");
     v.Field("frame_width_px", frame_width_px, "width of the rendered frames (4:3) [px]", config::InRange(64, 1024));
     v.Section("outside", outside);
   }
