@@ -2,6 +2,7 @@
 #ifndef DRUMLAB_CALIBRATION_SRC_INTERNAL_H_
 #define DRUMLAB_CALIBRATION_SRC_INTERNAL_H_
 
+#include <cstdint>
 #include <utility>
 #include <vector>
 
@@ -25,6 +26,34 @@ struct FlowObservableField {
   double solver::FlowObservables::*member;
 };
 const std::vector<FlowObservableField>& FlowObservableFields();
+
+// An uncertainty of the mechanical parameters that does not assume the objective is linear at
+// the best point (along a noisy, nearly degenerate valley the Jacobian's is optimistic), from
+// the evaluations already logged — no extra model runs:
+//  - a quadratic response surface of the objective (a χ²) fitted to the evaluations within
+//    Δχ² ≤ 25 of the best (5σ of one parameter; 100, 400, all of them when the noise there hides
+//    the curvature); its Hessian H gives cov = 2 H⁻¹ (Δχ² = 1 at 1σ). Each
+//    principal curvature is lowered by its regression standard error (a curvature the noise of the
+//    evaluations cannot confirm is no curvature); a direction whose σ would exceed the box's own
+//    (range/√12) is flat: the targets do not constrain it;
+//  - the distance from the best point to the surface's minimum (where the noise put the best
+//    point), added in quadrature;
+//  - never less than the likelihood-ratio set: the farthest evaluation within Δχ² ≤ 1 of the best.
+struct ProfileEstimate {
+  std::vector<double> std;                      // per mechanical parameter, job units
+  std::vector<std::vector<double>> covariance;  // job units
+  std::vector<double> likelihood_ratio_half_width;
+  std::vector<std::vector<double>> lambda_gradient;  // dλ_c/dx_i over the surface's points
+  std::vector<double> flat_direction;                // unit vector in range-normalised coordinates
+  bool flat = false;
+  int points = 0;  // 0 = too few evaluations near the best for a surface (std: the likelihood-ratio set)
+};
+ProfileEstimate ProfileFromEvaluations(const std::vector<FittedParameter>& parameters,
+                                       const std::vector<EvaluationRecord>& evaluations,
+                                       const std::vector<double>& best_x, double best_objective);
+
+// Halton points in [0,1)^dims with a seeded Cranley–Patterson rotation.
+std::vector<std::vector<double>> HaltonDesign(int points, int dims, std::uint64_t seed);
 
 }  // namespace drumlab::calibration
 

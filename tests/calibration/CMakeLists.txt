@@ -2,6 +2,9 @@ drumlab_add_test(calibration_job_test SOURCES job_test.cpp LIBS drumlab::calibra
 drumlab_add_test(calibration_lambda_test SOURCES lambda_test.cpp LIBS drumlab::calibration drumlab::core Eigen3::Eigen)
 drumlab_add_test(calibration_calibrate_test SOURCES calibrate_test.cpp
                  LIBS drumlab::calibration drumlab::core drumlab::h5 nlohmann_json::nlohmann_json)
+# Internals (the Halton design, the response-surface uncertainty) are tested through calibration/src.
+target_include_directories(calibration_lambda_test PRIVATE ${PROJECT_SOURCE_DIR}/calibration/src)
+target_include_directories(calibration_calibrate_test PRIVATE ${PROJECT_SOURCE_DIR}/calibration/src)
 drumlab_add_test(calibration_diagnose_test SOURCES diagnose_test.cpp
                  LIBS drumlab::calibration drumlab::solver drumlab::core nlohmann_json::nlohmann_json)
 if(DRUMLAB_WITH_MPI)

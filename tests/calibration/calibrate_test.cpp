@@ -15,6 +15,7 @@
 #include "drumlab/core/files.h"
 #include "drumlab/h5/h5.h"
 #include "standin.h"
+#include "internal.h"  // HaltonDesign, ProfileFromEvaluations (calibration/src)
 
 namespace drumlab::calibration {
 namespace {

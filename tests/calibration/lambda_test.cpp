@@ -9,6 +9,7 @@
 #include "drumlab/calibration/calibrate.h"
 #include "drumlab/calibration/solver_model.h"
 #include "standin.h"
+#include "internal.h"  // HaltonDesign, ProfileFromEvaluations (calibration/src)
 
 namespace drumlab::calibration {
 namespace {

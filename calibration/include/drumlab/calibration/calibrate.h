@@ -19,51 +19,9 @@
 
 #include "drumlab/calibration/forward_model.h"
 #include "drumlab/calibration/job.h"
+#include "drumlab/calibration/statistics.h"
 
 namespace drumlab::calibration {
-
-enum class LambdaMode { kShared, kPerCondition, kFixed };
-LambdaMode ParseLambdaMode(const std::string& mode);
-
-struct LambdaOptions {
-  LambdaMode mode = LambdaMode::kShared;
-  double fixed_value = 0.25;
-  double lower = 0.0;
-  double upper = 1.0;
-};
-
-// Whitened residual W r with WᵀW = Σ⁻¹, Σ = diag(white_sigma²) + gain_variance · y yᵀ +
-// offset_variance · u uᵀ (y the measured rise, u = 1 after t = 0; ConditionData). With neither
-// correlated part this is r/σ. χ² = |W r|².
-std::vector<double> Whiten(const ConditionData& data, const std::vector<double>& r);
-
-// Generalised least-squares λ for y ≈ offset + λ·unit (covariance of Whiten), clamped to [lower, upper]
-// (the objective is a parabola in λ, so clamping gives the constrained optimum exactly).
-// All conditions passed are pooled into one λ (call once per condition for per-condition λ).
-double OptimalLambda(const std::vector<const ConditionData*>& data,
-                     const std::vector<const ConditionResponse*>& responses, double lower,
-                     double upper);
-
-// Whitened residual of a measured flow observable, (measured − model) / √(σ_measured² + σ_model²):
-// σ_model is the model's own sampling error (ConditionResponse::observable_std; a DEM window's
-// mean is one random realisation). Throws RuntimeFailure when the model does not give it.
-double ObservableResidual(const Observable& measured, const ConditionResponse& model, const std::string& condition);
-
-// The objective at one θ with λ projected out.
-struct ProjectedFit {
-  std::vector<double> lambda;              // per condition (equal entries when shared)
-  std::vector<double> chi2_per_condition;  // temperature points only
-  std::vector<double> rmse_per_condition;  // [K]
-  std::vector<std::vector<double>> model_K;
-  std::vector<std::vector<double>> residual_K;  // measured - model
-  double chi2_temperature = 0.0;
-  double chi2_observables = 0.0;
-  double objective = 0.0;  // chi2_temperature + observable_weight * chi2_observables
-  int points = 0;          // temperature points
-};
-ProjectedFit ProjectLambda(const std::vector<ConditionData>& data,
-                           const std::vector<ConditionResponse>& responses,
-                           const LambdaOptions& lambda, double observable_weight = 1.0);
 
 // One evaluation of the objective, as logged (one JSON line) and cached.
 struct EvaluationRecord {
@@ -155,31 +113,6 @@ struct ParameterUncertainty {
   bool valid = false;
 };
 
-// An uncertainty of the mechanical parameters that does not assume the objective is linear at
-// the best point (along a noisy, nearly degenerate valley the Jacobian's is optimistic), from
-// the evaluations already logged — no extra model runs:
-//  - a quadratic response surface of the objective (a χ²) fitted to the evaluations within
-//    Δχ² ≤ 25 of the best (5σ of one parameter; 100, 400, all of them when the noise there hides
-//    the curvature); its Hessian H gives cov = 2 H⁻¹ (Δχ² = 1 at 1σ). Each
-//    principal curvature is lowered by its regression standard error (a curvature the noise of the
-//    evaluations cannot confirm is no curvature); a direction whose σ would exceed the box's own
-//    (range/√12) is flat: the targets do not constrain it;
-//  - the distance from the best point to the surface's minimum (where the noise put the best
-//    point), added in quadrature;
-//  - never less than the likelihood-ratio set: the farthest evaluation within Δχ² ≤ 1 of the best.
-struct ProfileEstimate {
-  std::vector<double> std;                      // per mechanical parameter, job units
-  std::vector<std::vector<double>> covariance;  // job units
-  std::vector<double> likelihood_ratio_half_width;
-  std::vector<std::vector<double>> lambda_gradient;  // dλ_c/dx_i over the surface's points
-  std::vector<double> flat_direction;                // unit vector in range-normalised coordinates
-  bool flat = false;
-  int points = 0;  // 0 = too few evaluations near the best for a surface (std: the likelihood-ratio set)
-};
-ProfileEstimate ProfileFromEvaluations(const std::vector<FittedParameter>& parameters,
-                                       const std::vector<EvaluationRecord>& evaluations,
-                                       const std::vector<double>& best_x, double best_objective);
-
 struct Summary {
   std::string status;  // "converged", "budget", "interrupted", "failed"
   std::vector<std::string> names;
@@ -210,9 +143,6 @@ void Calibrate(const Options& options, const Problem& problem, Summary* summary)
 // OUT/summary.json (best, objective, evaluations, lambda, uncertainty, warnings) and
 // OUT/calibration.h5 (best point, history, correlations).
 void WriteResults(const std::filesystem::path& out_dir, const Problem& problem, const Summary& summary);
-
-// Halton points in [0,1)^dims with a seeded Cranley–Patterson rotation.
-std::vector<std::vector<double>> HaltonDesign(int points, int dims, std::uint64_t seed);
 
 }  // namespace drumlab::calibration
 
