@@ -1,5 +1,7 @@
-file(GLOB DRUMLAB_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_executable(drumlab ${DRUMLAB_CLI_SOURCES})
+add_executable(drumlab
+  main.cpp
+  cmd_calibrate.cpp cmd_config.cpp cmd_diagnose.cpp cmd_import.cpp cmd_report.cpp cmd_reproduce.cpp
+  cmd_simulate.cpp cmd_synth.cpp cmd_synth_experiment.cpp cmd_synth_frames.cpp cmd_thermography.cpp)
 target_link_libraries(drumlab PRIVATE drumlab::core drumlab::h5 CLI11::CLI11 spdlog::spdlog fmt::fmt)
 foreach(module solver thermography calibration reports)
   if(TARGET drumlab::${module})

@@ -49,6 +49,7 @@ int RunCalibrate(const CalibrateArgs& args) {
     options.runner = farm.get();
   }
   const FolderLock lock(out);  // by the rank that writes only
+  const FolderLog log(out);
   Summary summary;
   Calibrate(options, problem, &summary);
   if (farm) farm->StopWorkers();

@@ -63,6 +63,7 @@ int RunDiagnose(const DiagnoseArgs& args) {
   const std::filesystem::path store = args.store_dir.empty() ? job.path.parent_path() / "mechanics" : std::filesystem::path(args.store_dir);
   JobModel jm = MakeJobModel(job.drum_config, args.drum_overrides, store, args.mode, 1);
   const FolderLock lock(args.out_dir);
+  const FolderLog log(args.out_dir);
   // Mechanics: the calibrated best point, else the job's start values (the drum config's own
   // coefficients when the job fits none).
   std::vector<double> x = job.Start();

@@ -40,6 +40,7 @@ struct ImportArgs {
   std::string drum;
   bool roi_in_bed = false;
   bool repeats = false;
+  std::string unit = "K";
   std::string condition;
   double rpm = 0.0;
   int particles = 0;
@@ -91,9 +92,11 @@ int RunImport(const ImportArgs& a) {
                                  *a.sample_tolerance_s));
   if (!(a.rpm >= 0 && std::isfinite(a.rpm))) throw UsageError(fmt::format("--rpm must be >= 0, got {}", a.rpm));
   if (a.particles < 0) throw UsageError(fmt::format("--particles must be >= 0, got {}", a.particles));
+  const th::CsvTemperatureUnit unit = th::ParseCsvTemperatureUnit(a.unit);
   if (a.out_dir.empty()) throw UsageError("--out DIR is required");
   const std::filesystem::path out(a.out_dir);
   const FolderLock lock(out);
+  const FolderLog log(out);
 
   // One recording of all inputs, or one recording per input (repeats of one condition).
   std::vector<std::vector<std::filesystem::path>> recordings;
@@ -143,10 +146,10 @@ int RunImport(const ImportArgs& a) {
   nlohmann::json recs = nlohmann::json::array();
   for (const Imported& m : imported) {
     const std::filesystem::path& dir = m.dir;
-    th::WriteRoiCsv(dir / "roi.csv", m.frames, 0);
+    th::WriteRoiCsv(dir / "roi.csv", m.frames, 0, unit);
     outputs.push_back((dir / "roi.csv").string());
     for (std::size_t k = 1; k < o.rois.size(); ++k) {
-      th::WriteRoiCsv(dir / ("roi_" + std::to_string(k) + ".csv"), m.frames, k);
+      th::WriteRoiCsv(dir / ("roi_" + std::to_string(k) + ".csv"), m.frames, k, unit);
       outputs.push_back((dir / ("roi_" + std::to_string(k) + ".csv")).string());
     }
     if (o.drum) {
@@ -156,7 +159,7 @@ int RunImport(const ImportArgs& a) {
     th::WriteImportHdf5(dir / "roi.h5", m.frames, o, m.summary);
     outputs.push_back((dir / "roi.h5").string());
     if (a.every_s) {
-      th::WriteRoiCsv(dir / "samples.csv", m.picked, 0);
+      th::WriteRoiCsv(dir / "samples.csv", m.picked, 0, unit);
       outputs.push_back((dir / "samples.csv").string());
     }
     nlohmann::json js = m.summary.ToJson(o);
@@ -172,6 +175,7 @@ int RunImport(const ImportArgs& a) {
                         {"times", curve->time_s.size()}};
   }
   summary["outputs"] = outputs;
+  summary["csv_temperature_unit"] = a.unit;
   WriteJsonAtomically(out / "summary.json", summary);
   return 0;
 }
@@ -207,6 +211,9 @@ void AddImport(CLI::App& root, Action& action) {
   app->add_option("--drum", a->drum, "drum circle CX,CY,R [px]: bed mask, free surface and angle of repose (bed.csv)");
   app->add_flag("--roi-in-bed", a->roi_in_bed, "ROI statistics only over bed pixels");
   app->add_flag("--repeats", a->repeats, "each INPUT is one repeat recording of the same condition");
+  app->add_option("--unit", a->unit, "temperatures in roi.csv and samples.csv: K (kelvin) or C (degrees Celsius)")
+      ->check(CLI::IsMember({"K", "C"}))
+      ->capture_default_str();
   app->add_option("--condition", a->condition, "condition name for the curves CSV");
   app->add_option("--rpm", a->rpm, "drum speed for the curves CSV");
   app->add_option("--particles", a->particles, "particle count for the curves CSV");

@@ -67,6 +67,7 @@ int RunReproduce(const ReproduceArgs& args) {
   }
   // Its steps write into subfolders, each under its own lock.
   const FolderLock lock(out);
+  const FolderLog log(out);
   nlohmann::json steps = nlohmann::json::array();
   auto step = [&](const std::string& name, const std::vector<std::string>& argv) {
     const auto t0 = Clock::now();

@@ -28,6 +28,7 @@ int RunSimulate(const SimulateArgs& args) {
   if (args.config.out_dir.empty()) throw UsageError("simulate: --out DIR is required");
   options.out_dir = args.config.out_dir;
   const FolderLock lock(options.out_dir);
+  const FolderLog log(options.out_dir);
   options.window_from = args.window_from;
   options.store_window = !args.no_window;
   solver::RunSummary summary;

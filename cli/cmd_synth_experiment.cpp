@@ -48,6 +48,7 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
   loader.Finish();
   if (spec.frames) (void)thermography::SynthFormat(spec.frames_format);  // a known format, before any output
   const FolderLock lock(out);
+  const FolderLog log(out);
 
   const std::filesystem::path store = args.store_dir.empty() ? out / "mechanics" : std::filesystem::path(args.store_dir);
   const std::string mode = !args.mode.empty() ? args.mode

@@ -145,6 +145,7 @@ int RunSynthFrames(const SynthFramesArgs& a) {
   }
   const std::filesystem::path out(a.out_dir);
   const FolderLock lock(out);
+  const FolderLog log(out);
   nlohmann::json files = nlohmann::json::object();
   for (th::SynthFormat f : formats) {
     const auto rec = th::RenderRecording(s, times, bed, f, out / th::ToString(f));

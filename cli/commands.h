@@ -4,7 +4,9 @@
 #ifndef DRUMLAB_CLI_COMMANDS_H_
 #define DRUMLAB_CLI_COMMANDS_H_
 
+#include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -24,6 +26,7 @@ void AddDiagnose(CLI::App& root, Action& action);
 void AddReport(CLI::App& root, Action& action);
 void AddReproduce(CLI::App& root, Action& action);
 void AddThermography(CLI::App& root, Action& action);  // ISO 18434-1 helpers
+void AddConfig(CLI::App& root, Action& action);        // the configuration reference
 
 // Options every config-driven subcommand shares: the config file and --set overrides.
 struct ConfigArgs {
@@ -32,6 +35,22 @@ struct ConfigArgs {
   std::string out_dir;
 };
 void AddConfigOptions(CLI::App& app, ConfigArgs& args, bool config_required = true);
+
+// The command's log in its output folder: while it lives, every log line (the thermo table, the
+// timing breakdown, warnings) also goes to FOLDER/drumlab.log, appended, with the date. A command
+// that ends with an error gets the error message there too (LogFailure, called by main()).
+class FolderLog {
+ public:
+  explicit FolderLog(const std::filesystem::path& folder);
+  ~FolderLog();
+  FolderLog(const FolderLog&) = delete;
+  FolderLog& operator=(const FolderLog&) = delete;
+
+ private:
+  std::shared_ptr<void> sink_;
+  int exceptions_ = 0;
+};
+void LogFailure(const std::string& message);
 
 // Runs one subcommand in process, e.g. {"calibrate", "job.toml", "--out", "dir"}; returns its exit
 // code, throws what it throws (main maps exceptions to exit codes).

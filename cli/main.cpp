@@ -10,6 +10,7 @@
 #include <fmt/ranges.h>
 
 #include <CLI/CLI.hpp>
+#include <spdlog/sinks/basic_file_sink.h>
 #include <spdlog/spdlog.h>
 
 #include "commands.h"
@@ -44,22 +45,7 @@ void AddAllSubcommands(CLI::App& app, Action& action) {
   AddReport(app, action);
   AddReproduce(app, action);
   AddThermography(app, action);
-}
-
-// Levenshtein distance, for "did you mean" suggestions.
-std::size_t EditDistance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
+  AddConfig(app, action);
 }
 
 // The name closest to `word`, or "" when none is close (more than a third of it differs).
@@ -67,7 +53,7 @@ std::string Closest(std::string_view word, const std::vector<std::string>& names
   std::string best;
   std::size_t best_d = std::max<std::size_t>(2, word.size() / 3) + 1;
   for (const std::string& n : names) {
-    const std::size_t d = EditDistance(word, n);
+    const std::size_t d = config::EditDistance(word, n);
     if (d < best_d || (d == best_d && n.size() < best.size())) best_d = d, best = n;
   }
   return best;
@@ -128,6 +114,38 @@ std::string Misspelling(CLI::App& app, int argc, char** argv) {
 
 }  // namespace
 
+namespace {
+// Sinks of folder logs whose command is ending with an error: main() writes the error into them.
+std::vector<std::shared_ptr<spdlog::sinks::sink>>& FailedSinks() {
+  static std::vector<std::shared_ptr<spdlog::sinks::sink>> sinks;
+  return sinks;
+}
+}  // namespace
+
+FolderLog::FolderLog(const std::filesystem::path& folder) : exceptions_(std::uncaught_exceptions()) {
+  auto sink = std::make_shared<spdlog::sinks::basic_file_sink_mt>((folder / "drumlab.log").string(), false);
+  sink->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%l] %v");
+  sink->set_level(spdlog::level::info);  // the file keeps the info lines also under --quiet
+  spdlog::default_logger()->sinks().push_back(sink);
+  sink_ = sink;
+  spdlog::info("drumlab {} ({}) in {}", Version(), GitDescribe(), folder.string());
+}
+
+FolderLog::~FolderLog() {
+  auto sink = std::static_pointer_cast<spdlog::sinks::sink>(sink_);
+  auto& sinks = spdlog::default_logger()->sinks();
+  sinks.erase(std::remove(sinks.begin(), sinks.end(), sink), sinks.end());
+  if (std::uncaught_exceptions() > exceptions_) FailedSinks().push_back(sink);
+}
+
+void LogFailure(const std::string& message) {
+  for (const auto& sink : FailedSinks()) {
+    sink->log(spdlog::details::log_msg(spdlog::source_loc{}, "", spdlog::level::err, message));
+    sink->flush();
+  }
+  FailedSinks().clear();
+}
+
 int RunSubcommand(const std::vector<std::string>& args) {
   CLI::App app{"drumlab"};
   app.require_subcommand(1);
@@ -182,19 +200,25 @@ int main(int argc, char** argv) {
   }
 
   spdlog::set_pattern("[%H:%M:%S.%e] [%l] %v");
-  spdlog::set_level(verbose > 0 ? spdlog::level::debug : (quiet ? spdlog::level::warn : spdlog::level::info));
+  // The console shows what -q/-v ask for; the logger passes info lines on for the folder logs.
+  const auto console = verbose > 0 ? spdlog::level::debug : (quiet ? spdlog::level::warn : spdlog::level::info);
+  for (const auto& sink : spdlog::default_logger()->sinks()) sink->set_level(console);
+  spdlog::set_level(std::min(console, spdlog::level::info));
   Progress::SetQuiet(quiet);
   if (!action) return 2;
   try {
     return action();
   } catch (const config::ConfigError& e) {
     std::cerr << e.what() << '\n';
+    cli::LogFailure(e.what());
     return 2;
   } catch (const UsageError& e) {
     std::cerr << "usage error: " << e.what() << '\n';
+    cli::LogFailure(std::string("usage error: ") + e.what());
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << '\n';
+    cli::LogFailure(std::string("error: ") + e.what());
     return 1;
   }
 }

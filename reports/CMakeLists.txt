@@ -1,4 +1,3 @@
-file(GLOB DRUMLAB_REPORTS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-drumlab_add_library(reports SOURCES ${DRUMLAB_REPORTS_SOURCES}
+drumlab_add_library(reports SOURCES src/figures.cpp src/metrics.cpp src/report.cpp src/results.cpp src/sections.cpp
   PUBLIC_LIBS drumlab::core
   PRIVATE_LIBS drumlab::h5 fmt::fmt)

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <toml++/toml.h>
 
 #include "drumlab/core/errors.h"
@@ -305,6 +306,19 @@ std::size_t EditDistance(std::string_view a, std::string_view b) {
 }
 
 namespace internal {
+
+std::string Documenter::Format(double v) { return fmt::format("{}", v); }
+std::string Documenter::Format(int v) { return std::to_string(v); }
+std::string Documenter::Format(std::int64_t v) { return std::to_string(v); }
+std::string Documenter::Format(std::uint64_t v) { return std::to_string(v); }
+std::string Documenter::Format(bool v) { return v ? "true" : "false"; }
+std::string Documenter::Format(const std::string& v) { return "\"" + v + "\""; }
+std::string Documenter::Format(const std::vector<double>& v) { return fmt::format("[{}]", fmt::join(v, ", ")); }
+std::string Documenter::Format(const std::vector<std::string>& v) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", \"" : "\"") + v[i] + "\"";
+  return out + "]";
+}
 
 std::string JoinKey(std::string_view prefix, std::string_view key) {
   if (prefix.empty()) return std::string(key);

@@ -6,6 +6,8 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 namespace {
@@ -68,6 +70,18 @@ TEST(Cli, MistypedSubcommandsAndOptionsGetASuggestion) {
   r = RunDrumlab("frobnicate");
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("unknown subcommand `frobnicate` (subcommands: simulate"), std::string::npos) << r.output;
+}
+
+// docs/configuration.md is `drumlab config`'s output: regenerate it when a key changes.
+TEST(Cli, TheConfigurationReferenceInTheDocsMatchesTheStructs) {
+  const Result r = RunDrumlab("config");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(std::string(DRUMLAB_SOURCE_DIR) + "/docs/configuration.md");
+  const std::string docs((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(docs, r.output) << "run: build/drumlab config > docs/configuration.md";
+  for (const char* key : {"`drum.rpm`", "`thermal.lambda`", "`materials.steel.density_kg_m3`",
+                          "`diagnosis.min_gap_shrink`", "`synth.outside.heater_W`"})
+    EXPECT_NE(r.output.find(key), std::string::npos) << key;
 }
 
 TEST(Cli, RuntimeFailureExitsOne) {

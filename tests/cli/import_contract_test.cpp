@@ -1,5 +1,5 @@
 // Issue #5's contract of `drumlab import`, through the executable: `--roi X,Y,W,H --out DIR`
-// writes DIR/roi.csv (frame,time_s,mean_K,std_K,median_K,pixels; one row per frame; X,Y the
+// writes DIR/roi.csv (frame,time_s,mean_K,std_K,median_K,pixels,min_K,max_K; one row per frame; X,Y the
 // 0-based column and row of the top-left pixel), and --emissivity, --reflected-K and
 // --window-transmission replace the file's object parameters. Expected values are computed here
 // pixel by pixel from the library's reader and converter, on a SEQ the synth writer renders.
@@ -35,7 +35,7 @@ int RunDrumlab(const std::string& args, std::string* output) {
 }
 
 struct Row {
-  double frame, time_s, mean_K, std_K, median_K, pixels;
+  double frame, time_s, mean_K, std_K, median_K, pixels, min_K, max_K;
 };
 
 // The roi.csv rows; fails the test on a wrong header.
@@ -43,13 +43,13 @@ std::vector<Row> ReadRoiCsv(const std::filesystem::path& path) {
   std::ifstream in(path);
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "frame,time_s,mean_K,std_K,median_K,pixels") << path;
+  EXPECT_EQ(line, "frame,time_s,mean_K,std_K,median_K,pixels,min_K,max_K") << path;
   std::vector<Row> rows;
   while (std::getline(in, line)) {
     std::replace(line.begin(), line.end(), ',', ' ');
     std::istringstream s(line);
     Row r{};
-    s >> r.frame >> r.time_s >> r.mean_K >> r.std_K >> r.median_K >> r.pixels;
+    s >> r.frame >> r.time_s >> r.mean_K >> r.std_K >> r.median_K >> r.pixels >> r.min_K >> r.max_K;
     EXPECT_TRUE(s && s.eof()) << line;
     rows.push_back(r);
   }
@@ -105,7 +105,8 @@ class ImportContract : public ::testing::Test {
       for (double t : v) ss += (t - mean) * (t - mean);
       std::sort(v.begin(), v.end());
       const double median = 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);  // even count
-      rows.push_back({double(i), double(i), mean, std::sqrt(ss / v.size()), median, double(v.size())});
+      rows.push_back(
+          {double(i), double(i), mean, std::sqrt(ss / v.size()), median, double(v.size()), v.front(), v.back()});
     }
     return rows;
   }
@@ -119,6 +120,8 @@ class ImportContract : public ::testing::Test {
       EXPECT_NEAR(got[i].std_K, want[i].std_K, 2e-6) << what << " frame " << i;
       EXPECT_NEAR(got[i].median_K, want[i].median_K, 2e-6) << what << " frame " << i;
       EXPECT_EQ(got[i].pixels, want[i].pixels) << what;
+      EXPECT_NEAR(got[i].min_K, want[i].min_K, 2e-6) << what << " frame " << i;
+      EXPECT_NEAR(got[i].max_K, want[i].max_K, 2e-6) << what << " frame " << i;
     }
   }
 
@@ -135,6 +138,36 @@ TEST_F(ImportContract, RoiCsvOneRowPerFrameColumnRowOrigin) {
   ExpectRowsEqual(rows, Expected({}), "file's parameters");
   // The bed's imposed temperature (310 K + 0.5 K/s) comes back through the file's own parameters.
   for (std::size_t i = 0; i < rows.size(); ++i) EXPECT_NEAR(rows[i].mean_K, 310.0 + 0.5 * i, 0.05) << i;
+}
+
+// FLIR tools show °C: `--unit C` writes the same statistics in degrees Celsius (a std is the same).
+TEST_F(ImportContract, UnitCelsiusWritesTheSameStatisticsInDegreesCelsius) {
+  const std::vector<Row> kelvin = Import("kelvin", "");
+  std::string out;
+  const auto d = dir_ / "celsius";
+  ASSERT_EQ(RunDrumlab("import " + files_[0].string() + " --roi " + kRoi + " --out " + d.string() + " --unit C", &out),
+            0)
+      << out;
+  std::ifstream in(d / "roi.csv");
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header, "frame,time_s,mean_C,std_C,median_C,pixels,min_C,max_C");
+  for (const Row& k : kelvin) {
+    std::string line;
+    ASSERT_TRUE(std::getline(in, line));
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream s(line);
+    Row c{};
+    s >> c.frame >> c.time_s >> c.mean_K >> c.std_K >> c.median_K >> c.pixels >> c.min_K >> c.max_K;
+    EXPECT_NEAR(c.mean_K, k.mean_K - 273.15, 2e-6);
+    EXPECT_NEAR(c.std_K, k.std_K, 2e-6);
+    EXPECT_NEAR(c.min_K, k.min_K - 273.15, 2e-6);
+    EXPECT_NEAR(c.max_K, k.max_K - 273.15, 2e-6);
+    EXPECT_LE(c.min_K, c.mean_K);
+    EXPECT_GE(c.max_K, c.mean_K);
+  }
+  EXPECT_EQ(RunDrumlab("import " + files_[0].string() + " --roi " + kRoi + " --out " + d.string() + " --unit F", &out),
+            2);
 }
 
 TEST_F(ImportContract, ObjectParameterOverridesReplaceTheFilesAndMoveTheExpectedWay) {

@@ -14,6 +14,7 @@
 #include "drumlab/core/files.h"
 #include "drumlab/core/text.h"
 #include "drumlab/h5/h5.h"
+#include "drumlab/thermography/radiometry.h"
 #include "metadata.h"
 
 namespace drumlab::thermography {
@@ -282,11 +283,22 @@ ExperimentCurve BuildCurve(const std::vector<std::vector<FrameResult>>& reps, co
   return c;
 }
 
-void WriteRoiCsv(const std::filesystem::path& path, const std::vector<FrameResult>& frames, std::size_t roi) {
-  std::string s = "frame,time_s,mean_K,std_K,median_K,pixels\n";
+CsvTemperatureUnit ParseCsvTemperatureUnit(const std::string& text) {
+  if (text == "K") return CsvTemperatureUnit::kKelvin;
+  if (text == "C") return CsvTemperatureUnit::kCelsius;
+  throw UsageError("temperature unit must be K or C, got `" + text + "`");
+}
+
+void WriteRoiCsv(const std::filesystem::path& path, const std::vector<FrameResult>& frames, std::size_t roi,
+                 CsvTemperatureUnit unit) {
+  const bool celsius = unit == CsvTemperatureUnit::kCelsius;
+  const double offset = celsius ? kCelsiusOffsetK : 0.0;
+  std::string s = celsius ? "frame,time_s,mean_C,std_C,median_C,pixels,min_C,max_C\n"
+                          : "frame,time_s,mean_K,std_K,median_K,pixels,min_K,max_K\n";
   for (const FrameResult& f : frames) {
     const RoiStats& r = f.rois.at(roi);
-    s += fmt::format("{},{:.6f},{:.6f},{:.6f},{:.6f},{}\n", f.frame, f.time_s, r.mean_K, r.std_K, r.median_K, r.pixels);
+    s += fmt::format("{},{:.6f},{:.6f},{:.6f},{:.6f},{},{:.6f},{:.6f}\n", f.frame, f.time_s, r.mean_K - offset, r.std_K,
+                     r.median_K - offset, r.pixels, r.min_K - offset, r.max_K - offset);
   }
   WriteFileAtomically(path, s);
 }
@@ -315,18 +327,22 @@ void WriteImportHdf5(const std::filesystem::path& path, const std::vector<FrameR
     for (std::size_t k = 0; k < options.rois.size(); ++k) {
       h5::Group r = file.CreateGroup("roi_" + std::to_string(k));
       r.SetAttribute("roi", options.rois[k].ToString());
-      std::vector<double> mean(n), sd(n), med(n);
+      std::vector<double> mean(n), sd(n), med(n), lo(n), hi(n);
       std::vector<std::int64_t> px(n);
       for (std::size_t i = 0; i < n; ++i) {
         mean[i] = frames[i].rois[k].mean_K;
         sd[i] = frames[i].rois[k].std_K;
         med[i] = frames[i].rois[k].median_K;
+        lo[i] = frames[i].rois[k].min_K;
+        hi[i] = frames[i].rois[k].max_K;
         px[i] = frames[i].rois[k].pixels;
       }
       r.WriteDoubles("mean_K", mean, {n}, "K");
       r.WriteDoubles("std_K", sd, {n}, "K");
       r.SetMemberAttribute("std_K", "ddof", 0.0);
       r.WriteDoubles("median_K", med, {n}, "K");
+      r.WriteDoubles("min_K", lo, {n}, "K");
+      r.WriteDoubles("max_K", hi, {n}, "K");
       r.WriteInts("pixels", px, {n});
     }
     if (options.drum) {

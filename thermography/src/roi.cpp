@@ -125,9 +125,12 @@ RoiStats Finish(std::vector<float>& vals) {
   RoiStats s;
   s.pixels = static_cast<std::int64_t>(vals.size());
   if (vals.empty()) {
-    s.mean_K = s.std_K = s.median_K = std::nan("");
+    s.mean_K = s.std_K = s.median_K = s.min_K = s.max_K = std::nan("");
     return s;
   }
+  const auto [lo, hi] = std::minmax_element(vals.begin(), vals.end());
+  s.min_K = *lo;
+  s.max_K = *hi;
   double sum = 0;
   for (float v : vals) sum += v;
   s.mean_K = sum / vals.size();

@@ -157,6 +157,17 @@ class Loader {
 template <class T>
 std::string ToToml(T& options, std::string_view prefix = "");
 
+// One key of a configuration for its reference page: the full key, its default as TOML, its doc.
+struct ReferenceRow {
+  std::string key;
+  std::string default_value;
+  std::string doc;
+};
+// Every key of `options` under `prefix`, in the order the struct visits them (the defaults are
+// `options`' current values).
+template <class T>
+std::vector<ReferenceRow> Reference(T& options, std::string_view prefix = "");
+
 // Edit distance, used for "did you mean" suggestions.
 std::size_t EditDistance(std::string_view a, std::string_view b);
 

@@ -131,9 +131,61 @@ class Writer {
   std::shared_ptr<void> table_;  // toml::table
 };
 
+// Lists every field with its default and its doc string (config::Reference). A map's entries are
+// listed under `<key>.<name>` for the entries the defaults hold, else under `<key>.<name>` with
+// the entry type's defaults.
+class Documenter {
+ public:
+  explicit Documenter(std::string prefix, std::vector<ReferenceRow>* rows) : prefix_(std::move(prefix)), rows_(rows) {}
+
+  template <class T, class... Checks>
+  void Field(std::string_view key, T& value, std::string_view doc, Checks&&...) {
+    rows_->push_back({JoinKey(prefix_, key), Format(value), std::string(doc)});
+  }
+  template <class S>
+  void Section(std::string_view key, S& section) {
+    Documenter sub(JoinKey(prefix_, key), rows_);
+    section.Visit(sub);
+  }
+  template <class S>
+  void Map(std::string_view key, std::map<std::string, S>& entries) {
+    if (entries.empty()) {
+      S item;
+      Documenter sub(JoinKey(prefix_, key) + ".<name>", rows_);
+      item.Visit(sub);
+      return;
+    }
+    for (auto& [name, item] : entries) {
+      Documenter sub(JoinKey(JoinKey(prefix_, key), name), rows_);
+      item.Visit(sub);
+    }
+  }
+
+ private:
+  static std::string Format(double v);
+  static std::string Format(int v);
+  static std::string Format(std::int64_t v);
+  static std::string Format(std::uint64_t v);
+  static std::string Format(bool v);
+  static std::string Format(const std::string& v);
+  static std::string Format(const std::vector<double>& v);
+  static std::string Format(const std::vector<std::string>& v);
+
+  std::string prefix_;
+  std::vector<ReferenceRow>* rows_;
+};
+
 }  // namespace drumlab::config::internal
 
 namespace drumlab::config {
+
+template <class T>
+std::vector<ReferenceRow> Reference(T& options, std::string_view prefix) {
+  std::vector<ReferenceRow> rows;
+  internal::Documenter documenter{std::string(prefix), &rows};
+  options.Visit(documenter);
+  return rows;
+}
 
 template <class T>
 void Read(const Document& doc, T& options, std::string_view prefix) {

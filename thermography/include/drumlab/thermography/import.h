@@ -82,11 +82,18 @@ std::vector<FrameResult> ImportAtTimes(const Recording& recording, const ImportO
 ExperimentCurve BuildCurve(const std::vector<std::vector<FrameResult>>& sampled_repeats, const std::string& condition,
                            double rpm, int particles, std::size_t roi_index = 0, int ddof = 1);
 
-// roi.csv: `frame,time_s,mean_K,std_K,median_K,pixels` for ROI `roi_index`.
-void WriteRoiCsv(const std::filesystem::path& path, const std::vector<FrameResult>& frames, std::size_t roi_index = 0);
+// The unit of the temperatures in roi.csv: kelvin (drumlab's own), or degrees Celsius as FLIR
+// tools show them. A std is the same in both.
+enum class CsvTemperatureUnit { kKelvin, kCelsius };
+CsvTemperatureUnit ParseCsvTemperatureUnit(const std::string& text);  // "K" or "C"; UsageError otherwise
+
+// roi.csv: `frame,time_s,mean_K,std_K,median_K,pixels,min_K,max_K` for ROI `roi_index` (`_C`
+// columns in °C with kCelsius).
+void WriteRoiCsv(const std::filesystem::path& path, const std::vector<FrameResult>& frames, std::size_t roi_index = 0,
+                 CsvTemperatureUnit unit = CsvTemperatureUnit::kKelvin);
 // bed.csv: `frame,time_s,found,angle_deg,fill_fraction,pixels`.
 void WriteBedCsv(const std::filesystem::path& path, const std::vector<FrameResult>& frames);
-// roi.h5: /frames/{frame,time_s}, /roi_<k>/{mean_K,std_K,median_K,pixels} (+ attributes), /bed/...
+// roi.h5: /frames/{frame,time_s}, /roi_<k>/{mean_K,std_K,median_K,min_K,max_K,pixels} (+ attributes), /bed/...
 void WriteImportHdf5(const std::filesystem::path& path, const std::vector<FrameResult>& frames,
                      const ImportOptions& options, const ImportSummary& summary);
 

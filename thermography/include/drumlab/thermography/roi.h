@@ -33,6 +33,8 @@ struct RoiStats {
   double mean_K = 0.0;
   double std_K = 0.0;     // population std over the ROI's pixels (ddof = 0)
   double median_K = 0.0;  // mean of the two middle values for an even count
+  double min_K = 0.0;     // coldest and hottest finite pixel
+  double max_K = 0.0;
   std::int64_t pixels = 0;  // finite pixels used (NaN = no valid temperature, excluded)
 };
 // `scratch` avoids an allocation per frame for the median.
