@@ -3,8 +3,11 @@
 //
 //   solver_drum_bench [--particles N] [--rpm R] [--time S] [--threads T] [--settled FILE]
 //                     [--geometry analytic|stl] [--summary] [--set key=value]... [--out DIR]
+//                     [--dump FILE]
 //   solver_drum_bench --write-stl DIR   writes the drum as ring.stl, back.stl, front.stl
 // --settled FILE stores the settled bed on the first run and reuses it afterwards.
+// --dump FILE writes the final positions, velocities, angular velocities, absorbed heat and the
+// energy ledger as hex floats, one particle a line: two builds are bit-identical when the files are.
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -31,6 +34,7 @@ int main(int argc, char** argv) {
   std::string out_dir;
   std::vector<std::string> sets;
   std::string write_stl;
+  std::string dump;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     auto next = [&]() -> std::string {
@@ -51,6 +55,7 @@ int main(int argc, char** argv) {
     else if (a == "--out") out_dir = next();
     else if (a == "--set") sets.push_back(next());
     else if (a == "--write-stl") write_stl = next();
+    else if (a == "--dump") dump = next();
     else if (a == "--max-overlap") c.run.max_overlap_ratio = c.run.max_wall_overlap_ratio = std::stod(next());
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
@@ -109,6 +114,33 @@ int main(int argc, char** argv) {
     std::printf("timing_s neighbour=%.3f forces=%.3f (pairs %.3f, walls+kick %.3f) integrate=%.3f output=%.3f\n",
                 after.timing.neighbour_s, after.timing.forces_s, after.timing.pair_forces_s,
                 after.timing.forces_s - after.timing.pair_forces_s, after.timing.integrate_s, after.timing.output_s);
+    // The same phases over the timed window only (the line above counts from the first step).
+    const TimingBreakdown& a = after.timing;
+    const TimingBreakdown& b = before.timing;
+    std::printf("timing_timed_s neighbour=%.3f pairs=%.3f walls+kick=%.3f kick+drift=%.3f total=%.3f\n",
+                a.neighbour_s - b.neighbour_s, a.pair_forces_s - b.pair_forces_s,
+                (a.forces_s - a.pair_forces_s) - (b.forces_s - b.pair_forces_s), a.integrate_s - b.integrate_s,
+                a.total_s - b.total_s);
+    if (!dump.empty()) {
+      std::FILE* f = std::fopen(dump.c_str(), "w");
+      if (f == nullptr) {
+        std::fprintf(stderr, "error: cannot write %s\n", dump.c_str());
+        return 1;
+      }
+      const ParticleView p = sim.particles();
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const Vec3 x = p.position_m[i], v = p.velocity_m_s[i], w = p.angular_velocity_rad_s[i];
+        std::fprintf(f, "%zu %a %a %a %a %a %a %a %a %a %a\n", i, x.x, x.y, x.z, v.x, v.y, v.z, w.x, w.y, w.z,
+                     p.dissipated_J[i]);
+      }
+      const EnergyLedger e = sim.energy();
+      std::fprintf(f, "ledger %a %a %a %a %a", e.input_work_J, e.kinetic_J, e.potential_J, e.elastic_J,
+                   e.initial_mechanical_J);
+      for (double d : e.dissipated_J) std::fprintf(f, " %a", d);
+      std::fprintf(f, "\nsteps %lld rebuilds %lld\n", static_cast<long long>(after.steps),
+                   static_cast<long long>(after.neighbour_rebuilds));
+      std::fclose(f);
+    }
     if (summary) std::printf("%s\n", ToJson(after).dump(2).c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
