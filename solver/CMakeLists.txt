@@ -1,4 +1,23 @@
-file(GLOB DRUMLAB_SOLVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+# The solver: DEM engine, the drum simulation, the contact models and the thermal models.
+set(DRUMLAB_SOLVER_SOURCES
+  src/config.cpp
+  src/contact/damping_thornton.cpp
+  src/contact/damping_tsuji.cpp
+  src/contact/normal_hertz.cpp
+  src/contact/registry.cpp
+  src/dem_engine.cpp
+  src/dem_simulation.cpp
+  src/ensemble.cpp
+  src/observables.cpp
+  src/run.cpp
+  src/snapshot_output.cpp
+  src/stl.cpp
+  src/thermal_conduction.cpp
+  src/thermal_io.cpp
+  src/thermal_lumped.cpp
+  src/thermal_network.cpp
+  src/thermal_window.cpp
+)
 drumlab_add_library(solver SOURCES ${DRUMLAB_SOLVER_SOURCES}
   PUBLIC_LIBS drumlab::core
   PRIVATE_LIBS drumlab::h5 OpenMP::OpenMP_CXX fmt::fmt spdlog::spdlog)

@@ -1,4 +1,6 @@
-// DEM engine: neighbour search, contact kernels (paper eqs. 4-5), integration, bookkeeping.
+// DEM engine: neighbour search, the step's phases (integration, particle-particle and wall
+// contacts through the contact model chosen by name, checks) and the energy bookkeeping. The
+// contact law itself lives in solver/src/contact/, one file per sub-model.
 #include "drumlab/solver/engine.h"
 
 #include <omp.h>
@@ -16,13 +18,14 @@
 #include <fmt/format.h>
 
 #include "drumlab/core/errors.h"
+#include "contact/registry.h"
 #include "drumlab/solver/contact_law.h"
 #include "dem_internal.h"
 
 namespace drumlab::solver {
 
 using internal::ClosestOnTriangle;
-using internal::ContactConst;
+using contact::ContactConst;
 using internal::TriangleRegion;
 
 namespace {
@@ -40,7 +43,7 @@ struct alignas(64) ThreadScalars {
   int max_ratio_particle_wall = -1;
   double max_disp2 = 0.0;
   int fail_particle = -1;
-  int fail_cause = 0;  // 1 NaN, 2 outside, 3 overlap
+  BlowUpCause fail_cause = BlowUpCause::kNotFinite;  // of fail_particle
 };
 
 struct ThreadForces {
@@ -120,10 +123,16 @@ struct DemEngine::Impl {
   std::vector<ContactConst> pp_const;  // [mi * nm + mj]
   std::vector<ContactConst> pw_const;  // [mi * nw + wall]
   int nm = 0;
-  bool tsuji = false;
-  bool rolling = true;
-  bool lever_min = true;
-  double friction_decay_ = 0.0;  // s/m; 0 = stick/slip friction
+  // The contact model resolved from the option names, and the step phases instantiated for it.
+  contact::ResolvedContactModel model;
+  struct StepThread;
+  using Phase = void (Impl::*)(StepThread&);
+  Phase pair_forces = nullptr;
+  Phase walls_kick_checks = nullptr;
+  double (*elastic_force)(double e_star, double r_eff, double delta) = nullptr;
+  double (*elastic_energy)(double e_star, double r_eff, double delta) = nullptr;
+  // 1/m, 1/I, dt/(2m), dt/(2I) per particle, refreshed at each Step call.
+  std::vector<double> inv_mass, inv_inertia, half_dt_inv_mass, half_dt_inv_inertia;
   double max_radius = 0.0;
   bool has_mesh = false;
   // mesh triangle grid in the wall frame
@@ -150,10 +159,7 @@ struct DemEngine::Impl {
 
   explicit Impl(EngineOptions o) : opt(std::move(o)) {
     if (opt.threads < 1) opt.threads = 1;
-    tsuji = opt.damping == "tsuji";
-    rolling = opt.rolling != "none";
-    lever_min = opt.rolling_lever_arm != "effective_radius";
-    friction_decay_ = opt.friction == "velocity_decay" ? opt.friction_decay_s_m : 0.0;
+    ResolveContactModel();
     nm = static_cast<int>(opt.materials.size());
     if (nm == 0) throw UsageError("DemEngine: no materials given");
     for (auto& h : s.heat_J) h.clear();
@@ -164,10 +170,11 @@ struct DemEngine::Impl {
     ContactConst c;
     c.e_star = EffectiveYoung(a.youngs_modulus_Pa, a.poisson_ratio, b.youngs_modulus_Pa, b.poisson_ratio);
     c.g_star = EffectiveShear(a.youngs_modulus_Pa, a.poisson_ratio, b.youngs_modulus_Pa, b.poisson_ratio);
-    c.damp = tsuji ? TsujiEta(pc.restitution) : ThorntonGamma(pc.restitution);
+    c.damp = contact::DampingCoefficient(model, pc.restitution);
     c.mu_s = std::max(pc.static_friction, pc.dynamic_friction);
     c.mu_d = pc.dynamic_friction;
-    c.mu_r = rolling ? pc.rolling_friction : 0.0;
+    c.mu_r = pc.rolling_friction;
+    c.friction_decay_s_m = opt.friction_decay_s_m;
     c.ct_ratio = std::sqrt(4.0 * c.g_star / c.e_star);
     if (opt.partition == "conductivity") {
       c.share_i = a.conductivity_W_mK / (a.conductivity_W_mK + b.conductivity_W_mK);
@@ -488,102 +495,524 @@ struct DemEngine::Impl {
     return count;
   }
 
-  // Normal + tangential force of one contact (Hertz + Thornton/Tsuji damping + Mindlin with
-  // history + Coulomb). `vrel` is the velocity of i relative to the partner at the contact point,
-  // `n` points from i towards the partner. Returns the force on i.
-  struct KernelOut {
-    Vec3 force;     // on i
-    Vec3 ft;        // tangential part (for torques)
-    double fn = 0;  // total normal force (>= 0)
-    double d_vis = 0;
-    double d_slide = 0;
-  };
-
-  inline void Kernel(const ContactConst& c, double sqrt_r_eff, double m_eff, double delta, Vec3 n, Vec3 vrel,
-                     ContactHistory& h, KernelOut& o) const {
-    const double dt = opt.time_step_s;
-    const double sqrt_d = std::sqrt(delta);
-    const double sqrt_rd = sqrt_r_eff * sqrt_d;
-    const double kn = 2.0 * c.e_star * sqrt_rd;     // tangent normal stiffness
-    const double fel = (2.0 / 3.0) * kn * delta;    // Hertz (4/3) E* sqrt(R*) delta^1.5
-    const double kt = 8.0 * c.g_star * sqrt_rd;     // Mindlin tangential stiffness
-    double cn, ct;
-    if (!tsuji) {
-      // Thornton 2013: c = 2 gamma sqrt(m* K), same gamma tangentially (Kratos, Yade).
-      cn = 2.0 * c.damp * std::sqrt(m_eff * kn);
-    } else {
-      cn = c.damp * std::sqrt(m_eff * (4.0 / 3.0) * c.e_star * sqrt_r_eff * sqrt_d);
-    }
-    ct = cn * c.ct_ratio;  // sqrt(K_t / K_n) = sqrt(4 G* / E*)
-    const double ddot = Dot(vrel, n);  // approach rate
-    double fvis = cn * ddot;
-    double fn = fel + fvis;
-    if (fn < 0.0 && !tsuji) {  // no attraction (the Thornton fit assumes F_n >= 0)
-      fvis = -fel;
-      fn = 0.0;
-    }
-    o.d_vis = fvis * ddot * dt;
-    const Vec3 vt = vrel - ddot * n;
-    Vec3 ft{};
-    if (h.overlap_m > 0.0) {
-      ft = h.tangential_force_N;
-      // Unloading: scale with the stiffness, K_t ~ sqrt(delta) (Kratos minoring factor).
-      if (delta < h.overlap_m) ft *= std::sqrt(delta / h.overlap_m);
-      // Rotate into the current tangent plane keeping the magnitude.
-      const double along = Dot(ft, n);
-      if (along != 0.0) {
-        const double before = Norm2(ft);
-        ft -= along * n;
-        const double after = Norm2(ft);
-        if (after > 0.0) ft *= std::sqrt(before / after);
-      }
-    }
-    const Vec3 trial = ft - (kt * dt) * vt;
-    // Spring plus dashpot: Coulomb bounds the whole tangential force (Kratos rescales both
-    // parts). Checking the spring alone let the dashpot exceed mu F_n many times over at the
-    // first touch of a fast-slipping contact, where the spring is still small.
-    const Vec3 damped = trial - ct * vt;
-    const double damped2 = Norm2(damped);
-    double mu, mu_slide;
-    if (friction_decay_ <= 0.0) {
-      // Stick/slip: mu_s breaks a sticking contact, mu_k holds while it slides.
-      mu = h.sliding ? c.mu_d : c.mu_s;
-      mu_slide = c.mu_d;
-    } else {
-      // Kratos-style: mu = mu_k + (mu_s - mu_k) exp(-decay |v_t|), no stick/slip memory.
-      mu = c.mu_d + (c.mu_s - c.mu_d) * std::exp(-friction_decay_ * std::sqrt(Norm2(vt)));
-      mu_slide = mu;
-    }
-    const double limit = mu * fn;
-    if (damped2 > limit * limit) {
-      // Sliding: the whole tangential force is the Coulomb force (mu_k F_n for stick/slip) along
-      // the spring-plus-dashpot trial, and the spring is held there.
-      const double flim = mu_slide * fn;
-      const double mag = std::sqrt(damped2);
-      ft = (mag > 0.0 ? flim / mag : 0.0) * damped;
-      o.ft = ft;
-      h.sliding = 1;
-    } else {
-      ft = trial;
-      o.ft = damped;  // the tangential dashpot acts while sticking
-      o.d_vis += ct * Norm2(vt) * dt;
-      h.sliding = 0;
-    }
-    // Friction dissipation = work of the elastic tangential force on the relative motion minus the
-    // change of the energy stored in the spring. While sliding this is mu_k F_n v_t dt (eq. 8)
-    // plus the spring energy released when a sticking contact breaks (mu_s -> mu_k); while
-    // sticking it is the Mindlin micro-slip loss of the incremental spring (stiffness change and
-    // unloading scaling), zero for a spring of constant stiffness.
-    const double stored_old = h.overlap_m > 0.0 ? h.tangential_energy_J : 0.0;
-    const double stored_new = Norm2(ft) / (2.0 * kt);
-    o.d_slide = std::max(0.0, -Dot(ft, vt) * dt - (stored_new - stored_old));
-    h.tangential_energy_J = stored_new;
-    h.tangential_force_N = ft;
-    h.overlap_m = delta;
-    o.fn = fn;
-    o.force = o.ft - fn * n;
+  // Energy stored in a contact's springs (normal model plus the Mindlin spring).
+  double SpringEnergy(const ContactConst& c, double r_eff, const ContactHistory& h) const {
+    if (h.overlap_m <= 0.0) return 0.0;
+    return elastic_energy(c.e_star, r_eff, h.overlap_m) + h.tangential_energy_J;
   }
 
+  // ---- contact model --------------------------------------------------------------------------
+  // Resolves the option names through the registry and instantiates the contact phases for the
+  // chosen combination; an unknown name is a UsageError naming the key and the known names.
+  void ResolveContactModel() {
+    contact::ContactModelChoice names;
+    names.normal = opt.normal;
+    names.damping = opt.damping;
+    names.friction = opt.friction;
+    names.rolling = opt.rolling;
+    names.rolling_lever_arm = opt.rolling_lever_arm;
+    std::string reason;
+    if (!contact::ResolveContactModel(names, &model, &reason)) throw UsageError("DemEngine: " + reason);
+    contact::WithContactModel(model, [&]<class Model>() {
+      pair_forces = &Impl::PairForces<Model>;
+      walls_kick_checks = &Impl::WallsKickChecks<Model>;
+      elastic_force = &Model::Normal::ElasticForce;
+      elastic_energy = &Model::Normal::ElasticEnergy;
+    });
+  }
+
+  // ---- the step's phases ----------------------------------------------------------------------
+  // What one thread of Step carries from phase to phase.
+  struct StepThread {
+    int tid = 0;
+    ThreadForces* buf = nullptr;
+    WallFrame* wf = nullptr;
+    WallScratch* scratch = nullptr;
+    ThreadScalars* sc = nullptr;  // this step's scalars
+    YieldingBarrier* barrier = nullptr;
+    double lap_start = 0.0;
+    // The master thread's phase clock: Lap adds the time since the last lap to `*phase`.
+    void StartLap() {
+      if (tid == 0) lap_start = omp_get_wtime();
+    }
+    void Lap(double* phase) {
+      if (tid != 0) return;
+      const double now = omp_get_wtime();
+      *phase += now - lap_start;
+      lap_start = now;
+    }
+  };
+  // Constants of one Step call.
+  struct StepConstants {
+    double dt = 0.0, half = 0.0;
+    Vec3 g;
+    double omega = 0.0;
+    Vec3 wall_spin;  // the walls' spin as the rolling resistance sees it
+    int nw = 0;
+    bool contain = false;
+    double half_skin2 = 0.0;
+    int threads = 1;
+  } cst;
+  // Progress of one Step call (steps booked, the failing step).
+  struct StepRun {
+    std::int64_t steps = 0;
+    std::int64_t first_step = 0;
+    std::int64_t completed = 0;  // steps whose bookkeeping is done
+    std::int64_t failed_step = -1;
+    bool failure = false;
+    double start_wall = 0.0;
+    double neighbour_before = 0.0;
+  } run;
+
+  // Lists, buffers, constants and the first checkpoint before the step loop.
+  void PrepareStep(std::int64_t steps) {
+    EnsureBuffers();
+    if (!neighbours_valid) {
+      max_radius = 0.0;
+      for (double r : s.radius) max_radius = std::max(max_radius, r);
+      BuildMeshGrid();
+      BuildNeighbours(s.wall_angle_rad);
+    }
+    PrepareUniform();
+    const std::size_t np = n();
+    const double half = 0.5 * opt.time_step_s;
+    inv_mass.resize(np);
+    inv_inertia.resize(np);
+    half_dt_inv_mass.resize(np);
+    half_dt_inv_inertia.resize(np);
+    for (std::size_t i = 0; i < np; ++i) {
+      inv_mass[i] = 1.0 / s.mass[i];
+      inv_inertia[i] = 1.0 / s.inertia[i];
+      half_dt_inv_mass[i] = half / s.mass[i];
+      half_dt_inv_inertia[i] = half / s.inertia[i];
+    }
+    if (!checkpoint_valid) {
+      checkpoint = s;
+      checkpoint_valid = true;
+    }
+    cst.dt = opt.time_step_s;
+    cst.half = half;
+    cst.g = opt.gravity_m_s2;
+    cst.omega = s.wall_omega_rad_s;
+    cst.wall_spin = {0.0, 0.0, opt.wall_rotation_in_rolling ? s.wall_omega_rad_s : 0.0};
+    cst.nw = static_cast<int>(walls.size());
+    cst.contain = opt.contain_radius_m > 0;
+    cst.half_skin2 = 0.25 * opt.skin_m * opt.skin_m;
+    cst.threads = opt.threads;
+    run = {};
+    run.steps = steps;
+    run.first_step = s.step;
+    run.start_wall = omp_get_wtime();
+    run.neighbour_before = timings.neighbour_s;
+    frames.resize(cst.threads);
+    scratch.resize(cst.threads);
+    for (auto& q : scalars) q = {};
+  }
+
+  StepThread ThreadContext(int tid, YieldingBarrier* barrier) {
+    StepThread th;
+    th.tid = tid;
+    th.buf = &buffers[tid];
+    th.wf = &frames[tid];
+    th.scratch = &scratch[tid];
+    th.barrier = barrier;
+    return th;
+  }
+
+  // The scalars of step k on thread tid (two sets, by parity: a step's are read during the next).
+  ThreadScalars& Scalars(std::int64_t k, int tid) {
+    return scalars[static_cast<std::size_t>(k & 1) * cst.threads + tid];
+  }
+
+  // Adds the per-thread scalars of step k to the state; master only.
+  void BookStep(std::int64_t k, double angle) {
+    for (int t = 0; t < cst.threads; ++t) {
+      const ThreadScalars& q = Scalars(k, t);
+      for (int idx = 0; idx < kMechanisms * kPartners; ++idx) s.dissipated_total_J[idx] += q.dissipated[idx];
+      for (int mech = 0; mech < kMechanisms; ++mech) s.wall_share_J[mech] += q.wall_share[mech];
+      s.input_work_J += q.input_work;
+      s.max_overlap_ratio = std::max(s.max_overlap_ratio, q.max_ratio);
+      s.max_wall_overlap_ratio = std::max(s.max_wall_overlap_ratio, q.max_ratio_wall);
+    }
+    ++s.step;
+    s.time_s = static_cast<double>(s.step) * cst.dt;
+    s.wall_angle_rad = angle;
+    run.completed = k + 1;
+  }
+
+  // True when step k failed a check; the same answer on every thread.
+  bool StepFailed(std::int64_t k) {
+    for (int t = 0; t < cst.threads; ++t) {
+      const ThreadScalars& q = Scalars(k, t);
+      if (q.fail_particle >= 0 || q.max_ratio > opt.max_overlap_ratio || q.max_ratio_wall > opt.max_wall_overlap_ratio)
+        return true;
+    }
+    return false;
+  }
+
+  // Every checkpoint_every_steps: all threads stop, the master books step k - 1 and copies the
+  // state when it passed the checks.
+  void CheckpointIfDue(StepThread& th, std::int64_t k, double prev_angle) {
+    const std::int64_t every = opt.checkpoint_every_steps;
+    if (k == 0 || every <= 0 || (run.first_step + k) % every != 0) return;
+    th.barrier->Wait();
+    if (th.tid == 0 && !StepFailed(k - 1)) {
+      BookStep(k - 1, prev_angle);
+      checkpoint = s;
+    }
+    th.barrier->Wait();
+  }
+
+  // Phase A: first half kick and drift (velocity Verlet), and the end-of-step velocity estimate
+  // the damping and friction see; same chunks as phase C.
+  template <bool kMesh>
+  void KickDrift(StepThread& th) {
+    const double dt = cst.dt, half = cst.half;
+    const WallFrame& wf = *th.wf;
+    const std::size_t np = n();
+    double max_disp2 = 0.0;
+#pragma omp for schedule(static) nowait
+    for (std::size_t i = 0; i < np; ++i) {
+      const Vec3 a = inv_mass[i] * s.f[i];
+      const Vec3 al = inv_inertia[i] * s.t[i];
+      s.v[i] += half * a;
+      s.w[i] += half * al;
+      s.x[i] += dt * s.v[i];
+      vp[i] = s.v[i] + half * a;  // estimate of the end-of-step velocity
+      wp[i] = s.w[i] + half * al;
+      max_disp2 = std::max(max_disp2, Norm2(s.x[i] - s.x_ref[i]));
+      if constexpr (kMesh) max_disp2 = std::max(max_disp2, Norm2(RotateZ(s.x[i], wf.cos_a, -wf.sin_a) - s.x_ref_wall[i]));
+    }
+    th.sc->max_disp2 = max_disp2;
+  }
+  void HalfKickAndDrift(StepThread& th, double angle) {
+    PrepareWalls(angle, *th.wf);
+    if (has_mesh) {
+      KickDrift<true>(th);
+    } else {
+      KickDrift<false>(th);
+    }
+  }
+
+  // Rebuilds the neighbour lists when some particle moved more than half the skin since the last
+  // build (every thread sees the same displacements, so all take the same branch).
+  void UpdateNeighboursIfMoved(StepThread& th, std::int64_t k, double angle) {
+    double worst = 0.0;
+    for (int t = 0; t < cst.threads; ++t) worst = std::max(worst, Scalars(k, t).max_disp2);
+    if (worst <= cst.half_skin2) return;
+    if (th.tid == 0) {
+      const double ta = omp_get_wtime();
+      BuildNeighbours(angle);
+      timings.neighbour_s += omp_get_wtime() - ta;
+    }
+    th.barrier->Wait();
+  }
+
+  // Phase B: particle-particle contacts into this thread's buffer.
+  template <class Model>
+  void PairForces(StepThread& th) {
+    ThreadForces& buf = *th.buf;
+    ThreadScalars& sc = *th.sc;
+    const double dt = cst.dt;
+    const std::size_t npairs = s.pair_i.size();
+    constexpr int kSlide = HeatIndex(Mechanism::kSliding, Partner::kParticleParticle);
+    constexpr int kRoll = HeatIndex(Mechanism::kRolling, Partner::kParticleParticle);
+    constexpr int kVis = HeatIndex(Mechanism::kViscous, Partner::kParticleParticle);
+#pragma omp for schedule(static) nowait
+    for (std::size_t p = 0; p < npairs; ++p) {
+      ContactHistory& h = s.pair_history[p];
+      const std::int32_t i = s.pair_i[p], j = s.pair_j[p];
+      const Vec3 d = s.x[j] - s.x[i];
+      const double dist2 = Norm2(d);
+      const double rsum = s.radius[i] + s.radius[j];
+      if (dist2 >= rsum * rsum) {
+        if (h.overlap_m > 0.0) {
+          // The contact opened: the energy left in the tangential spring is lost (friction).
+          const double q = h.tangential_energy_J;
+          const double si = pp_const[s.material[i] * nm + s.material[j]].share_i;
+          sc.dissipated[kSlide] += q;
+          buf.heat[0][i] += si * q;
+          buf.heat[0][j] += (1.0 - si) * q;
+          h = {};
+        }
+        continue;
+      }
+      const double dist = std::sqrt(dist2);
+      const Vec3 nrm = (1.0 / dist) * d;
+      const double delta = rsum - dist;
+      const double ri = s.radius[i], rj = s.radius[j];
+      const double ratio = delta / std::min(ri, rj);
+      if (ratio > sc.max_ratio) {
+        sc.max_ratio = ratio;
+        sc.max_ratio_particle = i;
+      }
+      const double ai = ri - 0.5 * delta, aj = rj - 0.5 * delta;
+      const Vec3 vrel = vp[i] - vp[j] + Cross(ai * wp[i] + aj * wp[j], nrm);
+      double r_eff, m_eff, sqrt_r_eff;
+      if (uniform) {
+        r_eff = uniform_r_eff;
+        m_eff = uniform_m_eff;
+        sqrt_r_eff = uniform_sqrt_r_eff;
+      } else {
+        r_eff = ri * rj / rsum;
+        m_eff = s.mass[i] * s.mass[j] / (s.mass[i] + s.mass[j]);
+        sqrt_r_eff = std::sqrt(r_eff);
+      }
+      const ContactConst& c = pp_const[s.material[i] * nm + s.material[j]];
+      const contact::ContactForce o = Model::Force(c, sqrt_r_eff, m_eff, delta, nrm, vrel, dt, h);
+      buf.f[i] += o.force;
+      buf.f[j] -= o.force;
+      const Vec3 tq = Cross(nrm, o.ft);
+      buf.t[i] += ai * tq;
+      buf.t[j] += aj * tq;
+      // Rolling: the torque that stops the relative rotation in a step has the reduced inertia.
+      contact::RollingResult roll;
+      if (Model::Roll(c, Model::Lever::Pair(ri, rj, r_eff), o, wp[i] - wp[j], dt,
+                      [&](double sp) { return sp / (dt * (inv_inertia[i] + inv_inertia[j])); }, &roll)) {
+        buf.t[i] -= roll.torque;
+        buf.t[j] += roll.torque;
+      }
+      const double d_roll = roll.d_roll;
+      sc.dissipated[kSlide] += o.d_slide;
+      sc.dissipated[kRoll] += d_roll;
+      sc.dissipated[kVis] += o.d_vis;
+      const double si = c.share_i, sj = 1.0 - c.share_i;
+      buf.heat[0][i] += si * o.d_slide;
+      buf.heat[0][j] += sj * o.d_slide;
+      buf.heat[1][i] += si * d_roll;
+      buf.heat[1][j] += sj * d_roll;
+      buf.heat[2][i] += si * o.d_vis;
+      buf.heat[2][j] += sj * o.d_vis;
+    }
+  }
+
+  // Phase C, per particle: the pair forces of every thread's buffer, the wall contacts, the
+  // second half kick and the checks (no barrier after: phase A of the next step touches only this
+  // thread's particles).
+  template <class Model>
+  void WallsKickChecks(StepThread& th) {
+    const std::size_t np = n();
+#pragma omp for schedule(static) nowait
+    for (std::size_t i = 0; i < np; ++i) {
+      Vec3 f = s.mass[i] * cst.g;
+      Vec3 t{};
+      GatherPairForces(i, f, t);
+      if (cst.nw > 0) WallContacts<Model>(th, i, f, t);
+      SecondHalfKick(i, f, t);
+      CheckParticle(*th.sc, i);
+    }
+  }
+
+  // Sums particle i's pair forces, torques and heat over the thread buffers and clears them.
+  void GatherPairForces(std::size_t i, Vec3& f, Vec3& t) {
+    for (int b = 0; b < cst.threads; ++b) {
+      ThreadForces& tb = buffers[b];
+      f += tb.f[i];
+      t += tb.t[i];
+      tb.f[i] = {};
+      tb.t[i] = {};
+      for (int mech = 0; mech < kMechanisms; ++mech) {
+        const double q = tb.heat[mech][i];
+        if (q != 0.0) {
+          s.heat_J[HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleParticle)][i] += q;
+          s.dissipated_J[i] += q;
+          tb.heat[mech][i] = 0.0;
+        }
+      }
+    }
+  }
+
+  // Wall contacts of particle i with history slots (keys contiguous from slot 0).
+  template <class Model>
+  void WallContacts(StepThread& th, std::size_t i, Vec3& f, Vec3& t) {
+    ThreadScalars& sc = *th.sc;
+    WallScratch& ws = *th.scratch;
+    const double dt = cst.dt;
+    const int nw = cst.nw;
+    const double omega = cst.omega;
+    WallHit* hits = ws.hits;
+    const int nh = FindWallHits(i, *th.wf, hits, kWallSlots, ws.mesh);
+    std::int64_t* keys = &s.wall_key[i * kWallSlots];
+    ContactHistory* hist = &s.wall_history[i * kWallSlots];
+    int old_count = 0;
+    while (old_count < kWallSlots && keys[old_count] >= 0) ++old_count;
+    ContactHistory* new_hist = ws.new_hist;
+    for (int k2 = 0; k2 < nh; ++k2) new_hist[k2] = ContactHistory{};
+    bool matched[kWallSlots] = {};
+    bool found[kWallSlots] = {};
+    for (int k2 = 0; k2 < nh; ++k2) {
+      for (int slot = 0; slot < old_count; ++slot)
+        if (keys[slot] == hits[k2].key) {
+          new_hist[k2] = hist[slot];
+          matched[slot] = found[k2] = true;
+          break;
+        }
+    }
+    // A contact that moved onto a neighbouring triangle of the same mesh keeps its history
+    // (tangential spring and stick/slip state), or a sliding particle would regain static
+    // friction at every facet.
+    for (int k2 = 0; k2 < nh; ++k2) {
+      if (found[k2]) continue;
+      for (int slot = 0; slot < old_count; ++slot)
+        if (!matched[slot] && (keys[slot] >> kKeyShift) == hits[k2].wall) {
+          new_hist[k2] = hist[slot];
+          matched[slot] = found[k2] = true;
+          break;
+        }
+    }
+    const double ri = s.radius[i];
+    const double sqrt_ri = std::sqrt(ri);
+    for (int k2 = 0; k2 < nh; ++k2) {
+      const WallHit& hit = hits[k2];
+      const double ratio = hit.overlap / ri;
+      if (ratio > sc.max_ratio_wall) {
+        sc.max_ratio_wall = ratio;
+        sc.max_ratio_particle_wall = static_cast<int>(i);
+      }
+      const double arm = ri - hit.overlap;
+      const Vec3 vw{-omega * hit.point.y, omega * hit.point.x, 0.0};  // wall surface velocity
+      const Vec3 vrel = vp[i] + arm * Cross(wp[i], hit.normal) - vw;
+      const ContactConst& c = pw_const[s.material[i] * nw + hit.wall];
+      // A wall is a partner of infinite radius and mass: R* = R_i, m* = m_i.
+      const contact::ContactForce o = Model::Force(c, sqrt_ri, s.mass[i], hit.overlap, hit.normal, vrel, dt,
+                                                   new_hist[k2]);
+      f += o.force;
+      t += arm * Cross(hit.normal, o.ft);
+      sc.input_work += Dot(o.force, vw) * dt;
+      // Rolling against the wall's spin; the wall's inertia is infinite.
+      contact::RollingResult roll;
+      if (Model::Roll(c, Model::Lever::Wall(ri), o, wp[i] - cst.wall_spin, dt,
+                      [&](double sp) { return sp * s.inertia[i] / dt; }, &roll)) {
+        t -= roll.torque;
+        // A spinning wall does work through the rolling torque too: the particle gains
+        // M.omega_i = -D + M.omega_wall, so M.omega_wall is input work.
+        sc.input_work -= Dot(roll.torque, cst.wall_spin) * dt;
+      }
+      const double sp_share = c.share_i, sw = 1.0 - c.share_i;
+      const double dd[3] = {o.d_slide, roll.d_roll, o.d_vis};
+      for (int mech = 0; mech < kMechanisms; ++mech) {
+        const int idx = HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleWall);
+        sc.dissipated[idx] += dd[mech];
+        s.heat_J[idx][i] += sp_share * dd[mech];
+        s.dissipated_J[i] += sp_share * dd[mech];
+        sc.wall_share[mech] += sw * dd[mech];
+      }
+    }
+    // Slots of contacts that opened: their tangential spring energy is lost (friction).
+    for (int slot = 0; slot < old_count; ++slot) {
+      if (matched[slot] || hist[slot].overlap_m <= 0.0) continue;
+      const double q = hist[slot].tangential_energy_J;
+      const int wall = static_cast<int>(keys[slot] >> kKeyShift);
+      const double share = pw_const[s.material[i] * nw + wall].share_i;
+      const int idx = HeatIndex(Mechanism::kSliding, Partner::kParticleWall);
+      sc.dissipated[idx] += q;
+      s.heat_J[idx][i] += share * q;
+      s.dissipated_J[i] += share * q;
+      sc.wall_share[0] += (1.0 - share) * q;
+    }
+    for (int slot = 0; slot < nh; ++slot) {
+      keys[slot] = hits[slot].key;
+      hist[slot] = new_hist[slot];
+    }
+    for (int slot = nh; slot < old_count; ++slot) {
+      keys[slot] = -1;
+      hist[slot] = {};
+    }
+  }
+
+  void SecondHalfKick(std::size_t i, Vec3 f, Vec3 t) {
+    s.f[i] = f;
+    s.t[i] = t;
+    s.v[i] += half_dt_inv_mass[i] * f;
+    s.w[i] += half_dt_inv_inertia[i] * t;
+  }
+
+  // NaN and containment checks of particle i (overlaps are checked where they are computed).
+  void CheckParticle(ThreadScalars& sc, std::size_t i) const {
+    if (sc.fail_particle >= 0) return;
+    const Vec3 x = s.x[i];
+    const double ri = s.radius[i];
+    if (!std::isfinite(x.x + x.y + x.z + s.v[i].x + s.v[i].y + s.v[i].z + s.w[i].x + s.w[i].y + s.w[i].z)) {
+      sc.fail_particle = static_cast<int>(i);
+      sc.fail_cause = BlowUpCause::kNotFinite;
+    } else if (cst.contain) {
+      const double rr = opt.contain_radius_m + ri;
+      if (x.x * x.x + x.y * x.y > rr * rr || x.z < opt.contain_z_min_m - ri || x.z > opt.contain_z_max_m + ri) {
+        sc.fail_particle = static_cast<int>(i);
+        sc.fail_cause = BlowUpCause::kLeftDrum;
+      }
+    }
+  }
+
+  // After the loop: the last step (or the failing one) is checked and booked; master only.
+  void BookLastStep(double angle, double prev_angle) {
+    const std::int64_t steps = run.steps;
+    const std::int64_t last = run.failed_step >= 0 ? run.failed_step : steps - 1;
+    if (run.failed_step < 0 && StepFailed(last)) run.failed_step = last;
+    if (run.completed <= last)
+      BookStep(last, run.failed_step >= 0 && run.failed_step < steps - 1 ? prev_angle : angle);
+    run.failure = run.failed_step >= 0;
+  }
+
+  void FinishTimings() {
+    timings.total_s += omp_get_wtime() - run.start_wall;
+    // The master's phase-A window contains the rebuilds done in it.
+    timings.integrate_s -= timings.neighbour_s - run.neighbour_before;
+  }
+
+  // Throws the BlowUpError of the failed step: the particle, the cause and the numbers.
+  [[noreturn]] void ThrowBlowUp() const {
+    const int par = static_cast<int>(run.failed_step & 1);
+    const int nt = cst.threads;
+    int p = -1;
+    BlowUpCause cause = BlowUpCause::kNotFinite;
+    double ratio = 0.0, limit = 0.0;
+    bool wall = false;
+    for (int t = 0; t < nt && p < 0; ++t) {
+      const ThreadScalars& q = scalars[par * nt + t];
+      if (q.fail_particle >= 0) {
+        p = q.fail_particle;
+        cause = q.fail_cause;
+      }
+    }
+    for (int t = 0; t < nt && p < 0; ++t) {
+      const ThreadScalars& q = scalars[par * nt + t];
+      if (q.max_ratio > opt.max_overlap_ratio) {
+        p = q.max_ratio_particle;
+        cause = BlowUpCause::kOverlap;
+        ratio = q.max_ratio;
+        limit = opt.max_overlap_ratio;
+      } else if (q.max_ratio_wall > opt.max_wall_overlap_ratio) {
+        p = q.max_ratio_particle_wall;
+        cause = BlowUpCause::kOverlap;
+        ratio = q.max_ratio_wall;
+        limit = opt.max_wall_overlap_ratio;
+        wall = true;
+      }
+    }
+    std::string what;
+    const Vec3 x = s.x[p];
+    switch (cause) {
+      case BlowUpCause::kNotFinite:
+        what = "position, velocity or angular velocity is not finite";
+        break;
+      case BlowUpCause::kLeftDrum:
+        what = fmt::format("left the drum: at ({:.6g}, {:.6g}, {:.6g}) m, radius from the axis {:.6g} m, drum "
+                           "radius {:.6g} m, z range [{:.6g}, {:.6g}] m",
+                           x.x, x.y, x.z, std::hypot(x.x, x.y), opt.contain_radius_m, opt.contain_z_min_m,
+                           opt.contain_z_max_m);
+        break;
+      case BlowUpCause::kOverlap:
+        what = fmt::format("has a {} overlap of {:.3g} % of its radius, above the limit {:.3g} % (time step too "
+                           "large or stiffness too low)",
+                           wall ? "particle-wall" : "particle-particle", 100.0 * ratio, 100.0 * limit);
+        break;
+    }
+    throw BlowUpError(fmt::format("DEM blow-up at step {} (t = {:.9g} s): particle {} {}; the last good state is "
+                                  "from step {}",
+                                  s.step, s.time_s, p, what, checkpoint.step),
+                      s.step, p, cause);
+  }
 };
 
 // ------------------------------------------------------------------------------------------------
@@ -664,430 +1093,52 @@ void DemEngine::SetState(EngineState state) {
   impl_->checkpoint_valid = true;
 }
 
+// One step is: checkpoint (when due), half kick and drift, neighbour update, particle-particle
+// contacts, then per particle the wall contacts, the second half kick and the checks. The heat of
+// every contact goes to the per-particle ledgers inside the contact phases (the thermal hook).
+// Threads keep step by step in lockstep with two barriers; the checks and the bookkeeping of a step
+// are read during the next, so a failing step is found one step late and the state is the failing
+// one.
 void DemEngine::Step(std::int64_t steps) {
   Impl& m = *impl_;
-  auto& s = m.s;
-  const std::size_t np = m.n();
-  if (steps <= 0 || np == 0) return;
-  m.EnsureBuffers();
-  if (!m.neighbours_valid) {
-    m.max_radius = 0.0;
-    for (double r : s.radius) m.max_radius = std::max(m.max_radius, r);
-    m.BuildMeshGrid();
-    m.BuildNeighbours(s.wall_angle_rad);
-  }
-  m.PrepareUniform();
-  if (!m.checkpoint_valid) {
-    m.checkpoint = s;
-    m.checkpoint_valid = true;
-  }
-  const int nt = m.opt.threads;
-  const double dt = m.opt.time_step_s;
-  const double half = 0.5 * dt;
-  const Vec3 g = m.opt.gravity_m_s2;
-  const double half_skin2 = 0.25 * m.opt.skin_m * m.opt.skin_m;
-  const bool contain = m.opt.contain_radius_m > 0;
-  const bool wall_spin_in_rolling = m.opt.wall_rotation_in_rolling;
-  const int nw = static_cast<int>(m.walls.size());
-  const double omega = s.wall_omega_rad_s;
-  const Vec3 wall_spin{0.0, 0.0, wall_spin_in_rolling ? omega : 0.0};
-  const std::int64_t first_step = s.step;
-  const std::int64_t every = m.opt.checkpoint_every_steps;
-  std::int64_t completed = 0;     // steps whose bookkeeping is done
-  double completed_angle = s.wall_angle_rad;
-  const double start_wall = omp_get_wtime();
-  const double neighbour_before = m.timings.neighbour_s;
-  m.frames.resize(nt);
-  m.scratch.resize(nt);
-  for (auto& q : m.scalars) q = {};
+  if (steps <= 0 || m.n() == 0) return;
+  m.PrepareStep(steps);
+  YieldingBarrier barrier(m.cst.threads);
 
-  // Adds the per-thread scalars of step `k` (parity k & 1) to the state; master only.
-  auto bookkeep = [&](std::int64_t k, double angle) {
-    const int par = static_cast<int>(k & 1);
-    for (int t = 0; t < nt; ++t) {
-      const ThreadScalars& q = m.scalars[par * nt + t];
-      for (int idx = 0; idx < kMechanisms * kPartners; ++idx) s.dissipated_total_J[idx] += q.dissipated[idx];
-      for (int mech = 0; mech < kMechanisms; ++mech) s.wall_share_J[mech] += q.wall_share[mech];
-      s.input_work_J += q.input_work;
-      s.max_overlap_ratio = std::max(s.max_overlap_ratio, q.max_ratio);
-      s.max_wall_overlap_ratio = std::max(s.max_wall_overlap_ratio, q.max_ratio_wall);
-    }
-    ++s.step;
-    s.time_s = static_cast<double>(s.step) * dt;
-    s.wall_angle_rad = angle;
-    completed = k + 1;
-    completed_angle = angle;
-  };
-  // True when step k (parity k & 1) failed a check; same answer on every thread.
-  auto failed = [&](std::int64_t k) {
-    const int par = static_cast<int>(k & 1);
-    for (int t = 0; t < nt; ++t) {
-      const ThreadScalars& q = m.scalars[par * nt + t];
-      if (q.fail_particle >= 0 || q.max_ratio > m.opt.max_overlap_ratio ||
-          q.max_ratio_wall > m.opt.max_wall_overlap_ratio)
-        return true;
-    }
-    return false;
-  };
-  bool failure = false;
-  std::int64_t failed_step = -1;
-  YieldingBarrier barrier(nt);
-
-#pragma omp parallel num_threads(nt)
+#pragma omp parallel num_threads(m.cst.threads)
   {
-    const int tid = omp_get_thread_num();
-    ThreadForces& buf = m.buffers[tid];
-    Impl::WallFrame& wf = m.frames[tid];
-    WallScratch& scratch = m.scratch[tid];
-    double angle = s.wall_angle_rad;
+    Impl::StepThread th = m.ThreadContext(omp_get_thread_num(), &barrier);
+    double angle = m.s.wall_angle_rad;
     double prev_angle = angle;
-    double t0 = 0.0, t1 = 0.0;
     for (std::int64_t k = 0; k < steps; ++k) {
-      const int par = static_cast<int>(k & 1);
-      ThreadScalars& sc = m.scalars[par * nt + tid];
-      sc = {};  // read by everybody during step k + 1 only; see the notes in Step's comment
-      // A checkpoint needs the state at the end of step k - 1: all threads stop here.
-      if (k > 0 && every > 0 && (first_step + k) % every == 0) {
-        barrier.Wait();
-        if (tid == 0 && !failed(k - 1)) {
-          bookkeep(k - 1, prev_angle);
-          m.checkpoint = s;
-        }
-        barrier.Wait();
-      }
-      // ---- phase A: first half kick and drift (velocity Verlet), same chunks as phase C ----
-      if (tid == 0) t0 = omp_get_wtime();
+      th.sc = &m.Scalars(k, th.tid);
+      *th.sc = {};
+      m.CheckpointIfDue(th, k, prev_angle);
+      th.StartLap();
       prev_angle = angle;
-      angle += omega * dt;
-      m.PrepareWalls(angle, wf);
-      double max_disp2 = 0.0;
-#pragma omp for schedule(static) nowait
-      for (std::size_t i = 0; i < np; ++i) {
-        const double im = 1.0 / s.mass[i];
-        const double ii = 1.0 / s.inertia[i];
-        const Vec3 a = im * s.f[i];
-        const Vec3 al = ii * s.t[i];
-        s.v[i] += half * a;
-        s.w[i] += half * al;
-        s.x[i] += dt * s.v[i];
-        m.vp[i] = s.v[i] + half * a;  // estimate of the end-of-step velocity
-        m.wp[i] = s.w[i] + half * al;
-        max_disp2 = std::max(max_disp2, Norm2(s.x[i] - s.x_ref[i]));
-        if (m.has_mesh) max_disp2 = std::max(max_disp2, Norm2(RotateZ(s.x[i], wf.cos_a, -wf.sin_a) - s.x_ref_wall[i]));
-      }
-      sc.max_disp2 = max_disp2;
+      angle += m.cst.omega * m.cst.dt;
+      m.HalfKickAndDrift(th, angle);
       barrier.Wait();
       // Everybody sees the previous step's checks and the displacements: same decisions.
-      if (k > 0 && failed(k - 1)) {
-        if (tid == 0) failed_step = k - 1;
+      if (k > 0 && m.StepFailed(k - 1)) {
+        if (th.tid == 0) m.run.failed_step = k - 1;
         break;
       }
-      if (tid == 0 && k > 0 && completed < k) bookkeep(k - 1, prev_angle);
-      double worst = 0.0;
-      for (int t = 0; t < nt; ++t) worst = std::max(worst, m.scalars[par * nt + t].max_disp2);
-      if (worst > half_skin2) {  // the same decision on every thread
-        if (tid == 0) {
-          const double ta = omp_get_wtime();
-          m.BuildNeighbours(angle);
-          m.timings.neighbour_s += omp_get_wtime() - ta;
-        }
-        barrier.Wait();
-      }
-      if (tid == 0) {
-        t1 = omp_get_wtime();
-        m.timings.integrate_s += t1 - t0;
-        t0 = t1;
-      }
-      // ---- phase B: particle-particle contacts into this thread's buffer ----
-      const std::size_t npairs = s.pair_i.size();
-#pragma omp for schedule(static) nowait
-      for (std::size_t p = 0; p < npairs; ++p) {
-        ContactHistory& h = s.pair_history[p];
-        const std::int32_t i = s.pair_i[p], j = s.pair_j[p];
-        const Vec3 d = s.x[j] - s.x[i];
-        const double dist2 = Norm2(d);
-        const double rsum = s.radius[i] + s.radius[j];
-        if (dist2 >= rsum * rsum) {
-          if (h.overlap_m > 0.0) {
-            // The contact opened: the energy left in the tangential spring is lost (friction).
-            const double q = h.tangential_energy_J;
-            const double si = m.pp_const[s.material[i] * m.nm + s.material[j]].share_i;
-            sc.dissipated[HeatIndex(Mechanism::kSliding, Partner::kParticleParticle)] += q;
-            buf.heat[0][i] += si * q;
-            buf.heat[0][j] += (1.0 - si) * q;
-            h = {};
-          }
-          continue;
-        }
-        const double dist = std::sqrt(dist2);
-        const Vec3 nrm = (1.0 / dist) * d;
-        const double delta = rsum - dist;
-        const double ri = s.radius[i], rj = s.radius[j];
-        const double ratio = delta / std::min(ri, rj);
-        if (ratio > sc.max_ratio) {
-          sc.max_ratio = ratio;
-          sc.max_ratio_particle = i;
-        }
-        const double ai = ri - 0.5 * delta, aj = rj - 0.5 * delta;
-        const Vec3 vrel = m.vp[i] - m.vp[j] + Cross(ai * m.wp[i] + aj * m.wp[j], nrm);
-        double r_eff, m_eff, sqrt_r_eff;
-        if (m.uniform) {
-          r_eff = m.uniform_r_eff;
-          m_eff = m.uniform_m_eff;
-          sqrt_r_eff = m.uniform_sqrt_r_eff;
-        } else {
-          r_eff = ri * rj / rsum;
-          m_eff = s.mass[i] * s.mass[j] / (s.mass[i] + s.mass[j]);
-          sqrt_r_eff = std::sqrt(r_eff);
-        }
-        const ContactConst& c = m.pp_const[s.material[i] * m.nm + s.material[j]];
-        Impl::KernelOut o;
-        m.Kernel(c, sqrt_r_eff, m_eff, delta, nrm, vrel, h, o);
-        buf.f[i] += o.force;
-        buf.f[j] -= o.force;
-        const Vec3 tq = Cross(nrm, o.ft);
-        buf.t[i] += ai * tq;
-        buf.t[j] += aj * tq;
-        double d_roll = 0.0;
-        if (c.mu_r > 0.0 && o.fn > 0.0) {
-          const Vec3 wrel = m.wp[i] - m.wp[j];
-          const double s2 = Norm2(wrel);
-          if (s2 > 0.0) {
-            const double sp = std::sqrt(s2);
-            const double lever = m.lever_min ? std::min(ri, rj) : r_eff;
-            double mr = c.mu_r * lever * o.fn;  // Ai et al. 2011 model A
-            // Cap: the torque may stop but not reverse the relative rotation within a step.
-            const double cap = sp / (dt * (1.0 / s.inertia[i] + 1.0 / s.inertia[j]));
-            if (mr > cap) mr = cap;
-            const Vec3 tr = (mr / sp) * wrel;
-            buf.t[i] -= tr;
-            buf.t[j] += tr;
-            d_roll = mr * sp * dt;
-          }
-        }
-        sc.dissipated[HeatIndex(Mechanism::kSliding, Partner::kParticleParticle)] += o.d_slide;
-        sc.dissipated[HeatIndex(Mechanism::kRolling, Partner::kParticleParticle)] += d_roll;
-        sc.dissipated[HeatIndex(Mechanism::kViscous, Partner::kParticleParticle)] += o.d_vis;
-        const double si = c.share_i, sj = 1.0 - c.share_i;
-        buf.heat[0][i] += si * o.d_slide;
-        buf.heat[0][j] += sj * o.d_slide;
-        buf.heat[1][i] += si * d_roll;
-        buf.heat[1][j] += sj * d_roll;
-        buf.heat[2][i] += si * o.d_vis;
-        buf.heat[2][j] += sj * o.d_vis;
-      }
+      if (th.tid == 0 && k > 0 && m.run.completed < k) m.BookStep(k - 1, prev_angle);
+      m.UpdateNeighboursIfMoved(th, k, angle);
+      th.Lap(&m.timings.integrate_s);
+      (m.*m.pair_forces)(th);
       barrier.Wait();
-      if (tid == 0) {
-        t1 = omp_get_wtime();
-        m.timings.pair_s += t1 - t0;
-        t0 = t1;
-      }
-      // ---- phase C: reduce, walls, second half kick, checks (no barrier after: phase A of
-      // the next step touches only this thread's particles) ----
-#pragma omp for schedule(static) nowait
-      for (std::size_t i = 0; i < np; ++i) {
-        Vec3 f = s.mass[i] * g;
-        Vec3 t{};
-        for (int b = 0; b < nt; ++b) {
-          ThreadForces& tb = m.buffers[b];
-          f += tb.f[i];
-          t += tb.t[i];
-          tb.f[i] = {};
-          tb.t[i] = {};
-          for (int mech = 0; mech < kMechanisms; ++mech) {
-            const double q = tb.heat[mech][i];
-            if (q != 0.0) {
-              s.heat_J[HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleParticle)][i] += q;
-              s.dissipated_J[i] += q;
-              tb.heat[mech][i] = 0.0;
-            }
-          }
-        }
-        // Wall contacts with history slots (keys contiguous from slot 0).
-        WallHit* hits = scratch.hits;
-        const int nh = nw > 0 ? m.FindWallHits(i, wf, hits, kWallSlots, scratch.mesh) : 0;
-        std::int64_t* keys = &s.wall_key[i * kWallSlots];
-        ContactHistory* hist = &s.wall_history[i * kWallSlots];
-        int old_count = 0;
-        while (old_count < kWallSlots && keys[old_count] >= 0) ++old_count;
-        ContactHistory* new_hist = scratch.new_hist;
-        for (int k2 = 0; k2 < nh; ++k2) new_hist[k2] = ContactHistory{};
-        bool matched[kWallSlots] = {};
-        bool found[kWallSlots] = {};
-        for (int k2 = 0; k2 < nh; ++k2) {
-          for (int slot = 0; slot < old_count; ++slot)
-            if (keys[slot] == hits[k2].key) {
-              new_hist[k2] = hist[slot];
-              matched[slot] = found[k2] = true;
-              break;
-            }
-        }
-        // A contact that moved onto a neighbouring triangle of the same mesh keeps its history
-        // (tangential spring and stick/slip state), or a sliding particle would regain static
-        // friction at every facet.
-        for (int k2 = 0; k2 < nh; ++k2) {
-          if (found[k2]) continue;
-          for (int slot = 0; slot < old_count; ++slot)
-            if (!matched[slot] && (keys[slot] >> kKeyShift) == hits[k2].wall) {
-              new_hist[k2] = hist[slot];
-              matched[slot] = found[k2] = true;
-              break;
-            }
-        }
-        const double ri = s.radius[i];
-        const double sqrt_ri = std::sqrt(ri);
-        for (int k2 = 0; k2 < nh; ++k2) {
-          const WallHit& hit = hits[k2];
-          const double ratio = hit.overlap / ri;
-          if (ratio > sc.max_ratio_wall) {
-            sc.max_ratio_wall = ratio;
-            sc.max_ratio_particle_wall = static_cast<int>(i);
-          }
-          const double arm = ri - hit.overlap;
-          const Vec3 vw{-omega * hit.point.y, omega * hit.point.x, 0.0};  // wall surface velocity
-          const Vec3 vrel = m.vp[i] + arm * Cross(m.wp[i], hit.normal) - vw;
-          const ContactConst& c = m.pw_const[s.material[i] * nw + hit.wall];
-          Impl::KernelOut o;
-          m.Kernel(c, sqrt_ri, s.mass[i], hit.overlap, hit.normal, vrel, new_hist[k2], o);
-          f += o.force;
-          t += arm * Cross(hit.normal, o.ft);
-          sc.input_work += Dot(o.force, vw) * dt;
-          double d_roll = 0.0;
-          if (c.mu_r > 0.0 && o.fn > 0.0) {
-            const Vec3 wrel = m.wp[i] - wall_spin;
-            const double s2 = Norm2(wrel);
-            if (s2 > 0.0) {
-              const double sp = std::sqrt(s2);
-              double mr = c.mu_r * ri * o.fn;
-              const double cap = sp * s.inertia[i] / dt;
-              if (mr > cap) mr = cap;
-              t -= (mr / sp) * wrel;
-              d_roll = mr * sp * dt;
-              // A spinning wall does work through the rolling torque too: the particle gains
-              // M.omega_i = -D + M.omega_wall, so M.omega_wall is input work.
-              sc.input_work -= Dot((mr / sp) * wrel, wall_spin) * dt;
-            }
-          }
-          const double sp_share = c.share_i, sw = 1.0 - c.share_i;
-          const double dd[3] = {o.d_slide, d_roll, o.d_vis};
-          for (int mech = 0; mech < kMechanisms; ++mech) {
-            const int idx = HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleWall);
-            sc.dissipated[idx] += dd[mech];
-            s.heat_J[idx][i] += sp_share * dd[mech];
-            s.dissipated_J[i] += sp_share * dd[mech];
-            sc.wall_share[mech] += sw * dd[mech];
-          }
-        }
-        // Slots of contacts that opened: their tangential spring energy is lost (friction).
-        for (int slot = 0; slot < old_count; ++slot) {
-          if (matched[slot] || hist[slot].overlap_m <= 0.0) continue;
-          const double q = hist[slot].tangential_energy_J;
-          const int wall = static_cast<int>(keys[slot] >> kKeyShift);
-          const double share = m.pw_const[s.material[i] * nw + wall].share_i;
-          const int idx = HeatIndex(Mechanism::kSliding, Partner::kParticleWall);
-          sc.dissipated[idx] += q;
-          s.heat_J[idx][i] += share * q;
-          s.dissipated_J[i] += share * q;
-          sc.wall_share[0] += (1.0 - share) * q;
-        }
-        for (int slot = 0; slot < nh; ++slot) {
-          keys[slot] = hits[slot].key;
-          hist[slot] = new_hist[slot];
-        }
-        for (int slot = nh; slot < old_count; ++slot) {
-          keys[slot] = -1;
-          hist[slot] = {};
-        }
-        s.f[i] = f;
-        s.t[i] = t;
-        s.v[i] += (half / s.mass[i]) * f;
-        s.w[i] += (half / s.inertia[i]) * t;
-        const Vec3 x = s.x[i];
-        if (!std::isfinite(x.x + x.y + x.z + s.v[i].x + s.v[i].y + s.v[i].z + s.w[i].x + s.w[i].y + s.w[i].z)) {
-          if (sc.fail_particle < 0) {
-            sc.fail_particle = static_cast<int>(i);
-            sc.fail_cause = 1;
-          }
-        } else if (contain) {
-          const double rr = m.opt.contain_radius_m + ri;
-          if (x.x * x.x + x.y * x.y > rr * rr || x.z < m.opt.contain_z_min_m - ri ||
-              x.z > m.opt.contain_z_max_m + ri) {
-            if (sc.fail_particle < 0) {
-              sc.fail_particle = static_cast<int>(i);
-              sc.fail_cause = 2;
-            }
-          }
-        }
-      }
-      if (tid == 0) {
-        t1 = omp_get_wtime();
-        m.timings.particle_s += t1 - t0;
-      }
+      th.Lap(&m.timings.pair_s);
+      (m.*m.walls_kick_checks)(th);
+      th.Lap(&m.timings.particle_s);
     }
 #pragma omp barrier
 #pragma omp single
-    {
-      // The last step (or the failing one) is checked and booked here.
-      const std::int64_t last = failed_step >= 0 ? failed_step : steps - 1;
-      if (failed_step < 0 && failed(last)) failed_step = last;
-      if (completed <= last) bookkeep(last, failed_step >= 0 && failed_step < steps - 1 ? prev_angle : angle);
-      failure = failed_step >= 0;
-    }
+    m.BookLastStep(angle, prev_angle);
   }
-  (void)completed_angle;
-  m.timings.total_s += omp_get_wtime() - start_wall;
-  // The master's phase-A window contains the rebuilds done in the single section.
-  m.timings.integrate_s -= m.timings.neighbour_s - neighbour_before;
-  if (failure) {
-    const int par = static_cast<int>(failed_step & 1);
-    int p = -1, cause = 0;
-    double ratio = 0.0, limit = 0.0;
-    bool wall = false;
-    for (int t = 0; t < nt && p < 0; ++t) {
-      const ThreadScalars& q = m.scalars[par * nt + t];
-      if (q.fail_particle >= 0) {
-        p = q.fail_particle;
-        cause = q.fail_cause;
-      }
-    }
-    for (int t = 0; t < nt && p < 0; ++t) {
-      const ThreadScalars& q = m.scalars[par * nt + t];
-      if (q.max_ratio > m.opt.max_overlap_ratio) {
-        p = q.max_ratio_particle;
-        cause = 3;
-        ratio = q.max_ratio;
-        limit = m.opt.max_overlap_ratio;
-      } else if (q.max_ratio_wall > m.opt.max_wall_overlap_ratio) {
-        p = q.max_ratio_particle_wall;
-        cause = 3;
-        ratio = q.max_ratio_wall;
-        limit = m.opt.max_wall_overlap_ratio;
-        wall = true;
-      }
-    }
-    std::string what;
-    std::string cause_name;
-    const Vec3 x = s.x[p];
-    if (cause == 1) {
-      cause_name = "nan";
-      what = "position, velocity or angular velocity is not finite";
-    } else if (cause == 2) {
-      cause_name = "left_drum";
-      what = fmt::format("left the drum: at ({:.6g}, {:.6g}, {:.6g}) m, radius from the axis {:.6g} m, drum "
-                         "radius {:.6g} m, z range [{:.6g}, {:.6g}] m",
-                         x.x, x.y, x.z, std::hypot(x.x, x.y), m.opt.contain_radius_m, m.opt.contain_z_min_m,
-                         m.opt.contain_z_max_m);
-    } else {
-      cause_name = "overlap";
-      what = fmt::format("has a {} overlap of {:.3g} % of its radius, above the limit {:.3g} % (time step too "
-                         "large or stiffness too low)",
-                         wall ? "particle-wall" : "particle-particle", 100.0 * ratio, 100.0 * limit);
-    }
-    throw BlowUpError(fmt::format("DEM blow-up at step {} (t = {:.9g} s): particle {} {}; the last good state is "
-                                  "from step {}",
-                                  s.step, s.time_s, p, what, m.checkpoint.step),
-                      s.step, p, cause_name);
-  }
+  m.FinishTimings();
+  if (m.run.failure) m.ThrowBlowUp();
 }
 
 // ---- energies, contacts, frames --------------------------------------------------------------
@@ -1106,31 +1157,22 @@ double DemEngine::PotentialEnergy() const {
   return e;
 }
 
-namespace {
-double SpringEnergy(const ContactConst& c, double r_eff, const ContactHistory& h) {
-  if (h.overlap_m <= 0.0) return 0.0;
-  const double sqrt_rd = std::sqrt(r_eff * h.overlap_m);
-  const double normal = (8.0 / 15.0) * c.e_star * sqrt_rd * h.overlap_m * h.overlap_m;  // (2/5) F delta
-  return normal + h.tangential_energy_J;
-}
-}  // namespace
-
 double DemEngine::ElasticEnergy() const {
   const Impl& m = *impl_;
   const auto& s = m.s;
   double e = 0.0;
   for (std::size_t p = 0; p < s.pair_i.size(); ++p) {
     const int i = s.pair_i[p], j = s.pair_j[p];
-    e += SpringEnergy(m.pp_const[s.material[i] * m.nm + s.material[j]],
-                      s.radius[i] * s.radius[j] / (s.radius[i] + s.radius[j]), s.pair_history[p]);
+    e += m.SpringEnergy(m.pp_const[s.material[i] * m.nm + s.material[j]],
+                        s.radius[i] * s.radius[j] / (s.radius[i] + s.radius[j]), s.pair_history[p]);
   }
   const int nw = static_cast<int>(m.walls.size());
   for (std::size_t i = 0; i < s.x.size() && nw > 0; ++i)
     for (int k = 0; k < kWallSlots; ++k) {
       const std::int64_t key = s.wall_key[i * kWallSlots + k];
       if (key < 0) continue;
-      e += SpringEnergy(m.pw_const[s.material[i] * nw + static_cast<int>(key >> kKeyShift)], s.radius[i],
-                        s.wall_history[i * kWallSlots + k]);
+      e += m.SpringEnergy(m.pw_const[s.material[i] * nw + static_cast<int>(key >> kKeyShift)], s.radius[i],
+                          s.wall_history[i * kWallSlots + k]);
     }
   return e;
 }
@@ -1166,8 +1208,7 @@ std::vector<ContactSample> DemEngine::Contacts() const {
     if (h.overlap_m <= 0.0) continue;
     const int i = s.pair_i[p], j = s.pair_j[p];
     const double r_eff = s.radius[i] * s.radius[j] / (s.radius[i] + s.radius[j]);
-    const double fel = 4.0 / 3.0 * m.pp_const[s.material[i] * m.nm + s.material[j]].e_star * std::sqrt(r_eff) *
-                       h.overlap_m * std::sqrt(h.overlap_m);
+    const double fel = m.elastic_force(m.pp_const[s.material[i] * m.nm + s.material[j]].e_star, r_eff, h.overlap_m);
     out.push_back({i, j, static_cast<float>(h.overlap_m), static_cast<float>(fel)});
   }
   const int nw = static_cast<int>(m.walls.size());
@@ -1177,8 +1218,7 @@ std::vector<ContactSample> DemEngine::Contacts() const {
       const auto& h = s.wall_history[i * kWallSlots + k];
       if (key < 0 || h.overlap_m <= 0.0) continue;
       const int w = static_cast<int>(key >> kKeyShift);
-      const double fel = 4.0 / 3.0 * m.pw_const[s.material[i] * nw + w].e_star * std::sqrt(s.radius[i]) *
-                         h.overlap_m * std::sqrt(h.overlap_m);
+      const double fel = m.elastic_force(m.pw_const[s.material[i] * nw + w].e_star, s.radius[i], h.overlap_m);
       out.push_back({static_cast<std::int32_t>(i), -1 - w, static_cast<float>(h.overlap_m), static_cast<float>(fel)});
     }
   return out;
@@ -1200,8 +1240,7 @@ std::vector<Vec3> DemEngine::ElasticWallForces() const {
       const ContactHistory* h = nullptr;
       for (int slot = 0; slot < kWallSlots && h == nullptr; ++slot)
         if (s.wall_key[i * kWallSlots + slot] == hit.key) h = &s.wall_history[i * kWallSlots + slot];
-      const double fel = 4.0 / 3.0 * m.pw_const[s.material[i] * nw + hit.wall].e_star * std::sqrt(s.radius[i]) *
-                         hit.overlap * std::sqrt(hit.overlap);
+      const double fel = m.elastic_force(m.pw_const[s.material[i] * nw + hit.wall].e_star, s.radius[i], hit.overlap);
       Vec3 f = -fel * hit.normal;  // hit.normal points from the particle towards the wall
       if (h != nullptr && h->overlap_m > 0.0) f += h->tangential_force_N;
       force[static_cast<std::size_t>(hit.wall)] += f;

@@ -6,16 +6,6 @@
 
 namespace drumlab::solver::internal {
 
-// Constants of one kind of contact (material pair, or particle material and wall).
-struct ContactConst {
-  double e_star = 0.0;  // effective Young's modulus
-  double g_star = 0.0;  // effective shear modulus
-  double damp = 0.0;    // Thornton gamma(e) or Tsuji eta(e)
-  double mu_s = 0.0, mu_d = 0.0, mu_r = 0.0;
-  double share_i = 0.5;
-  double ct_ratio = 0.0;  // c_t / c_n = sqrt(K_t / K_n) = sqrt(4 G* / E*)  // heat share of the first partner (particle i, or the particle at a wall)
-};
-
 enum class TriangleRegion { kFace, kEdge, kVertex };
 
 // Closest point of triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5), with the

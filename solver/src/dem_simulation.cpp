@@ -16,7 +16,7 @@
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
 #include "drumlab/core/progress.h"
-#include "drumlab/solver/contact_law.h"
+#include "contact/registry.h"
 #include "drumlab/solver/dem.h"
 #include "drumlab/solver/engine.h"
 #include "drumlab/solver/observables.h"
@@ -269,30 +269,35 @@ nlohmann::json ToJson(const MechanicsSummary& s) {
   return j;
 }
 
+// The normal contact model supplies the critical steps; the run supplies the smallest particle,
+// the wall materials and the reference impact speed.
 TimeStepLimits ComputeTimeStepLimits(const SimulationConfig& c) {
-  TimeStepLimits lim;
-  const Material& p = c.ParticleMaterial();
-  const double r_min = 0.5 * MinDiameter(c.particles);
-  lim.rayleigh_s = RayleighTimeStep(r_min, p.density_kg_m3, p.youngs_modulus_Pa, p.poisson_ratio);
+  contact::ContactModelChoice names;
+  names.normal = c.contact.normal;
+  names.damping = c.contact.damping;
+  names.friction = c.contact.friction;
+  names.rolling = c.contact.rolling;
+  names.rolling_lever_arm = c.contact.rolling_lever_arm;
+  contact::ResolvedContactModel model;
+  std::string reason;
+  if (!contact::ResolveContactModel(names, &model, &reason)) throw UsageError(reason);
+  contact::TimeStepInput in;
+  in.particle = c.ParticleMaterial();
+  in.radius_m = 0.5 * MinDiameter(c.particles);
   // Reference impact speed: twice the rim speed or a fall across the drum, whichever is larger.
   const double ring = 0.5 * c.drum.inner_diameter_m;
-  lim.reference_speed_m_s = std::max(2.0 * std::abs(Omega(c)) * ring, std::sqrt(2.0 * kGravity * 2.0 * ring));
-  const double m = p.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r_min * r_min * r_min;
-  double hertz = HertzImpactOf(EffectiveYoung(p.youngs_modulus_Pa, p.poisson_ratio, p.youngs_modulus_Pa,
-                                              p.poisson_ratio),
-                               0.5 * r_min, 0.5 * m, lim.reference_speed_m_s)
-                     .stable_step_s;
-  for (const std::string* wall : {&c.drum.ring.material, &c.drum.back_wall.material, &c.drum.front_wall.material}) {
-    auto it = c.materials.find(*wall);
-    if (it == c.materials.end()) continue;
-    const Material& w = it->second;
-    hertz = std::min(hertz, HertzImpactOf(EffectiveYoung(p.youngs_modulus_Pa, p.poisson_ratio, w.youngs_modulus_Pa,
-                                                         w.poisson_ratio),
-                                          r_min, m, lim.reference_speed_m_s)
-                                .stable_step_s);
+  in.reference_speed_m_s = std::max(2.0 * std::abs(Omega(c)) * ring, std::sqrt(2.0 * kGravity * 2.0 * ring));
+  std::vector<const std::string*> walls;
+  if (c.drum.geometry == "stl") {
+    for (const std::string& w : c.drum.stl_materials) walls.push_back(&w);
+  } else {
+    walls = {&c.drum.ring.material, &c.drum.back_wall.material, &c.drum.front_wall.material};
   }
-  lim.hertz_s = hertz;
-  return lim;
+  for (const std::string* wall : walls) {
+    auto it = c.materials.find(*wall);
+    if (it != c.materials.end()) in.wall_materials.push_back(it->second);
+  }
+  return contact::NormalTimeStepLimits(model, in);
 }
 
 // ---- the simulation ---------------------------------------------------------------------------
@@ -374,6 +379,7 @@ struct DemSimulation::Impl {
     const double tilt = cfg.drum.axis_tilt_deg * std::numbers::pi / 180.0;
     o.gravity_m_s2 = {0.0, -kGravity * std::cos(tilt), -kGravity * std::sin(tilt)};
     o.threads = cfg.run.threads;
+    o.normal = cfg.contact.normal;
     o.damping = cfg.contact.damping;
     o.rolling = cfg.contact.rolling;
     o.wall_rotation_in_rolling = cfg.contact.wall_rotation_in_rolling;

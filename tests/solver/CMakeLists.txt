@@ -2,7 +2,7 @@
 drumlab_add_test(solver_thermal_network_test SOURCES thermal_network_test.cpp LIBS drumlab::solver drumlab::core)
 drumlab_add_test(solver_thermal_window_test SOURCES thermal_window_test.cpp LIBS drumlab::solver drumlab::core drumlab::h5)
 # Mechanics tests (DEM engine, contact law, walls, drum): one executable per file.
-foreach(name contact_law_test dem_mechanics_test dem_drum_test)
+foreach(name contact_law_test contact_model_test dem_mechanics_test dem_drum_test)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
     drumlab_add_test(solver_${name} SOURCES ${name}.cpp LIBS drumlab::solver drumlab::core drumlab::h5)
   endif()

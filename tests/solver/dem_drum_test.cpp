@@ -243,7 +243,7 @@ TEST_F(DrumTest, BlowUpStopsWithStepParticleCauseAndSavesLastGoodState) {
     sim.Advance(0.5);
   } catch (const BlowUpError& e) {
     msg = e.what();
-    EXPECT_EQ(e.cause(), "overlap");
+    EXPECT_EQ(e.cause(), BlowUpCause::kOverlap);
     EXPECT_GE(e.particle(), 0);
     EXPECT_GT(e.step(), 0);
   }

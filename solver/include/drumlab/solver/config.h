@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "drumlab/core/config.h"
+#include "drumlab/solver/contact_models.h"
 
 namespace drumlab::solver {
 
@@ -126,7 +127,9 @@ struct PairCoefficients {
   void Check(config::Problems& p) const;
 };
 
+// The contact law: one sub-model of each kind by registry name (docs/contact-models.md).
 struct ContactConfig {
+  std::string normal = "hertz";      // normal elastic model; also sets the critical time step
   std::string damping = "thornton";  // Thornton et al. 2013 gamma(e), or "tsuji"
   std::string rolling = "constant_torque";  // Ai et al. 2011 model A
   bool wall_rotation_in_rolling = true;  // false reproduces Kratos, which ignores the wall's spin
@@ -140,13 +143,17 @@ struct ContactConfig {
 
   template <class V>
   void Visit(V& v) {
-    v.Field("damping", damping, "normal/tangential damping model", config::OneOf({"thornton", "tsuji"}));
-    v.Field("rolling", rolling, "rolling resistance model", config::OneOf({"constant_torque", "none"}));
+    v.Field("normal", normal, "normal elastic model", config::OneOf(ContactModelNames(ContactModelKind::kNormal)));
+    v.Field("damping", damping, "normal/tangential damping model",
+            config::OneOf(ContactModelNames(ContactModelKind::kDamping)));
+    v.Field("rolling", rolling, "rolling resistance model",
+            config::OneOf(ContactModelNames(ContactModelKind::kRolling)));
     v.Field("wall_rotation_in_rolling", wall_rotation_in_rolling,
             "use the wall's angular velocity in the relative rolling velocity");
     v.Field("rolling_lever_arm", rolling_lever_arm, "lever arm of the rolling torque",
-            config::OneOf({"min_radius", "effective_radius"}));
-    v.Field("friction", friction, "Coulomb friction law", config::OneOf({"stick_slip", "velocity_decay"}));
+            config::OneOf(ContactModelNames(ContactModelKind::kRollingLeverArm)));
+    v.Field("friction", friction, "Coulomb friction law",
+            config::OneOf(ContactModelNames(ContactModelKind::kFriction)));
     v.Field("friction_decay_s_m", friction_decay_s_m, "decay of static to dynamic friction with slip speed [s/m]",
             config::NonNegative());
     v.Section("particle_particle", particle_particle);

@@ -1,5 +1,6 @@
 // Closed-form pieces of the contact law (Hertz-Mindlin, Thornton 2013 damping, Tsuji option)
-// and the critical time steps. The per-contact kernels live in solver/src/dem_engine.cpp.
+// and the critical time steps. The contact sub-models that use them live in solver/src/contact/
+// (one file each, docs/contact-models.md); the models a config may name are in contact_models.h.
 #ifndef DRUMLAB_SOLVER_CONTACT_LAW_H_
 #define DRUMLAB_SOLVER_CONTACT_LAW_H_
 

@@ -27,12 +27,15 @@ struct EngineOptions {
   double time_step_s = 1e-5;
   Vec3 gravity_m_s2{0.0, -9.81, 0.0};
   int threads = 1;
+  // Contact sub-models by registry name (drumlab/solver/contact_models.h); resolved once by the
+  // constructor, which throws UsageError on an unknown name.
+  std::string normal = "hertz";             // Hertz
   std::string damping = "thornton";        // Thornton 2013 gamma(e), or "tsuji"
   std::string rolling = "constant_torque";  // Ai 2011 model A, or "none"
   bool wall_rotation_in_rolling = true;     // false: the wall's spin is ignored (Kratos)
   std::string rolling_lever_arm = "min_radius";  // min(R_i, R_j) (Kratos), or "effective_radius"
   std::string friction = "stick_slip";      // or "velocity_decay" (Kratos FRICTION_DECAY law)
-  double friction_decay_s_m = 500.0;        // decay of mu_s -> mu_k with the slip speed [s/m]
+  double friction_decay_s_m = 500.0;        // velocity_decay: decay of mu_s -> mu_k with the slip speed [s/m]
   std::string partition = "equal";          // heat share 0.5, or "conductivity" k_i/(k_i + k_j)
   double skin_m = 0.0008;
   double max_overlap_ratio = 0.05;          // blow-up: particle-particle overlap above this fraction of R
@@ -60,19 +63,38 @@ struct WallSpec {
   TriangleMesh mesh;      // mesh: triangles in the wall frame
 };
 
+// Why a step failed its checks.
+enum class BlowUpCause {
+  kNotFinite,  // a position, velocity or angular velocity is NaN or infinite
+  kLeftDrum,   // a particle is outside the containment volume
+  kOverlap,    // an overlap above max_overlap_ratio or max_wall_overlap_ratio of the radius
+};
+// "nan", "left_drum", "overlap" (for logs and files).
+inline const char* BlowUpCauseName(BlowUpCause cause) {
+  switch (cause) {
+    case BlowUpCause::kNotFinite:
+      return "nan";
+    case BlowUpCause::kLeftDrum:
+      return "left_drum";
+    case BlowUpCause::kOverlap:
+      break;
+  }
+  return "overlap";
+}
+
 // A blow-up: the message names the step, the particle and the cause.
 class BlowUpError : public RuntimeFailure {
  public:
-  BlowUpError(const std::string& message, std::int64_t step, int particle, std::string cause)
-      : RuntimeFailure(message), step_(step), particle_(particle), cause_(std::move(cause)) {}
+  BlowUpError(const std::string& message, std::int64_t step, int particle, BlowUpCause cause)
+      : RuntimeFailure(message), step_(step), particle_(particle), cause_(cause) {}
   std::int64_t step() const { return step_; }
   int particle() const { return particle_; }
-  const std::string& cause() const { return cause_; }
+  BlowUpCause cause() const { return cause_; }
 
  private:
   std::int64_t step_;
   int particle_;
-  std::string cause_;
+  BlowUpCause cause_;
 };
 
 // Per-contact history: Mindlin tangential elastic force (in the current tangent plane), the

@@ -1,8 +1,11 @@
-#include "drumlab/solver/contact_law.h"
+#include "contact/normal_hertz.h"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+
+#include "drumlab/solver/contact_law.h"
+#include "drumlab/solver/dem.h"
 
 namespace drumlab::solver {
 
@@ -14,28 +17,6 @@ double EffectiveShear(double e1, double nu1, double e2, double nu2) {
   const double g1 = e1 / (2.0 * (1.0 + nu1));
   const double g2 = e2 / (2.0 * (1.0 + nu2));
   return 1.0 / ((2.0 - nu1) / g1 + (2.0 - nu2) / g2);
-}
-
-double ThorntonGamma(double restitution) {
-  // Coefficients h_1..h_10 of Thornton et al. 2013 (as in Kratos GammaForHertzThornton and Yade).
-  static constexpr double kH[10] = {-6.918798, -16.41105, 146.8049, -796.4559, 2928.711,
-                                    -7206.864, 11494.29,  -11342.18, 6276.757, -1489.915};
-  if (restitution > 0.999) return 0.0;
-  const double e = std::max(restitution, 0.001);
-  double alpha = 0.0;
-  double power = e;
-  for (double h : kH) {
-    alpha += h * power;
-    power *= e;
-  }
-  const double one_plus_e = 1.0 + e;
-  return std::sqrt(1.0 / (1.0 - one_plus_e * one_plus_e * std::exp(alpha)) - 1.0);
-}
-
-double TsujiEta(double restitution) {
-  if (restitution >= 1.0) return 0.0;
-  const double ln_e = std::log(std::max(restitution, 1e-6));
-  return -2.2664 * ln_e / std::sqrt(ln_e * ln_e + 10.1354);
 }
 
 double RayleighTimeStep(double radius_m, double density_kg_m3, double youngs_Pa, double poisson) {
@@ -58,4 +39,29 @@ HertzImpact HertzImpactOf(double effective_young_Pa, double effective_radius_m, 
   return out;
 }
 
+namespace contact {
+
+TimeStepLimits HertzNormal::Limits(const TimeStepInput& in) {
+  const Material& p = in.particle;
+  const double r = in.radius_m;
+  TimeStepLimits lim;
+  lim.reference_speed_m_s = in.reference_speed_m_s;
+  lim.rayleigh_s = RayleighTimeStep(r, p.density_kg_m3, p.youngs_modulus_Pa, p.poisson_ratio);
+  const double m = p.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  // Two equal particles: R* = R / 2, m* = m / 2; a particle at a wall: R* = R, m* = m.
+  double hertz = HertzImpactOf(EffectiveYoung(p.youngs_modulus_Pa, p.poisson_ratio, p.youngs_modulus_Pa,
+                                              p.poisson_ratio),
+                               0.5 * r, 0.5 * m, in.reference_speed_m_s)
+                     .stable_step_s;
+  for (const Material& w : in.wall_materials) {
+    hertz = std::min(hertz, HertzImpactOf(EffectiveYoung(p.youngs_modulus_Pa, p.poisson_ratio, w.youngs_modulus_Pa,
+                                                         w.poisson_ratio),
+                                          r, m, in.reference_speed_m_s)
+                                .stable_step_s);
+  }
+  lim.hertz_s = hertz;
+  return lim;
+}
+
+}  // namespace contact
 }  // namespace drumlab::solver
