@@ -4,7 +4,7 @@
 # the check that a refactoring or an optimisation left the results unchanged.
 #
 #   bench/compare_drum_states.sh OLD_BENCH NEW_BENCH [TIME_S]     (default 0.1 s per case)
-# Cases: fill + settle + rotation from scratch (2 threads), then from one settled bed: the
+# Cases: fill + settle + rotation from scratch (2 threads; one size and a spread of sizes), then from one settled bed: the
 # default contact law on 2 and 1 threads, every other sub-model choice, no rolling resistance,
 # and the STL drum. Prints one line per case and exits 1 when any differs.
 set -euo pipefail
@@ -16,6 +16,7 @@ trap 'rm -rf "$work"' EXIT
 "$old" --threads 2 --time 0.01 --warmup 0 --settled "$work/settled.h5" > /dev/null
 cases=(
   "scratch|--threads 2 --particles 300 --time $time_s --warmup 0"
+  "polydisperse_scratch|--threads 2 --particles 300 --time $time_s --warmup 0 --set particles.size_distribution=\"uniform\" --set particles.diameter_spread_m=0.0005"
   "default_2t|--threads 2 --settled $work/settled.h5 --time $time_s --warmup 0"
   "default_1t|--threads 1 --settled $work/settled.h5 --time $time_s --warmup 0"
   "variants_2t|--threads 2 --settled $work/settled.h5 --time $time_s --warmup 0 --set contact.damping=\"tsuji\" --set contact.friction=\"velocity_decay\" --set contact.rolling_lever_arm=\"effective_radius\" --set contact.wall_rotation_in_rolling=false"

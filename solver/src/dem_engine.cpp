@@ -46,9 +46,15 @@ struct alignas(64) ThreadScalars {
   BlowUpCause fail_cause = BlowUpCause::kNotFinite;  // of fail_particle
 };
 
+// What one thread's particle-particle contacts add to a particle in a step: force, torque and
+// heat per mechanism, side by side so a contact touches one cache line per partner.
+struct PairAccumulator {
+  Vec3 f, t;
+  std::array<double, kMechanisms> heat{};
+};
+
 struct ThreadForces {
-  std::vector<Vec3> f, t;
-  std::array<std::vector<double>, kMechanisms> heat;  // particle-particle heat per mechanism
+  std::vector<PairAccumulator> acc;  // per particle
 };
 
 struct WallHit {
@@ -127,7 +133,8 @@ struct DemEngine::Impl {
   contact::ResolvedContactModel model;
   struct StepThread;
   using Phase = void (Impl::*)(StepThread&);
-  Phase pair_forces = nullptr;
+  Phase pair_forces[2] = {nullptr, nullptr};  // [uniform]: one radius and material, or any
+  Phase pair_phase = nullptr;                  // the one of this Step call
   Phase walls_kick_checks = nullptr;
   double (*elastic_force)(double e_star, double r_eff, double delta) = nullptr;
   double (*elastic_energy)(double e_star, double r_eff, double delta) = nullptr;
@@ -203,13 +210,9 @@ struct DemEngine::Impl {
   void EnsureBuffers() {
     const std::size_t np = n();
     const int nt = opt.threads;
-    if (static_cast<int>(buffers.size()) != nt || (nt > 0 && buffers[0].f.size() != np)) {
+    if (static_cast<int>(buffers.size()) != nt || (nt > 0 && buffers[0].acc.size() != np)) {
       buffers.assign(nt, {});
-      for (auto& b : buffers) {
-        b.f.assign(np, {});
-        b.t.assign(np, {});
-        for (auto& h : b.heat) h.assign(np, 0.0);
-      }
+      for (auto& b : buffers) b.acc.assign(np, {});
     }
     scalars.assign(2 * static_cast<std::size_t>(nt), {});
     vp.resize(np);
@@ -514,7 +517,8 @@ struct DemEngine::Impl {
     std::string reason;
     if (!contact::ResolveContactModel(names, &model, &reason)) throw UsageError("DemEngine: " + reason);
     contact::WithContactModel(model, [&]<class Model>() {
-      pair_forces = &Impl::PairForces<Model>;
+      pair_forces[0] = &Impl::PairForces<Model, false>;
+      pair_forces[1] = &Impl::PairForces<Model, true>;
       walls_kick_checks = &Impl::WallsKickChecks<Model>;
       elastic_force = &Model::Normal::ElasticForce;
       elastic_energy = &Model::Normal::ElasticEnergy;
@@ -574,6 +578,7 @@ struct DemEngine::Impl {
       BuildNeighbours(s.wall_angle_rad);
     }
     PrepareUniform();
+    pair_phase = pair_forces[uniform ? 1 : 0];
     const std::size_t np = n();
     const double half = 0.5 * opt.time_step_s;
     inv_mass.resize(np);
@@ -681,7 +686,8 @@ struct DemEngine::Impl {
       vp[i] = s.v[i] + half * a;  // estimate of the end-of-step velocity
       wp[i] = s.w[i] + half * al;
       max_disp2 = std::max(max_disp2, Norm2(s.x[i] - s.x_ref[i]));
-      if constexpr (kMesh) max_disp2 = std::max(max_disp2, Norm2(RotateZ(s.x[i], wf.cos_a, -wf.sin_a) - s.x_ref_wall[i]));
+      if constexpr (kMesh)
+        max_disp2 = std::max(max_disp2, Norm2(RotateZ(s.x[i], wf.cos_a, -wf.sin_a) - s.x_ref_wall[i]));
     }
     th.sc->max_disp2 = max_disp2;
   }
@@ -709,7 +715,7 @@ struct DemEngine::Impl {
   }
 
   // Phase B: particle-particle contacts into this thread's buffer.
-  template <class Model>
+  template <class Model, bool kUniform>
   void PairForces(StepThread& th) {
     ThreadForces& buf = *th.buf;
     ThreadScalars& sc = *th.sc;
@@ -718,6 +724,12 @@ struct DemEngine::Impl {
     constexpr int kSlide = HeatIndex(Mechanism::kSliding, Partner::kParticleParticle);
     constexpr int kRoll = HeatIndex(Mechanism::kRolling, Partner::kParticleParticle);
     constexpr int kVis = HeatIndex(Mechanism::kViscous, Partner::kParticleParticle);
+    [[maybe_unused]] const ContactConst* uniform_const =
+        kUniform ? &pp_const[s.material[0] * nm + s.material[0]] : nullptr;
+    auto pair_const = [&](std::int32_t i, std::int32_t j) -> const ContactConst& {
+      if constexpr (kUniform) return *uniform_const;
+      return pp_const[s.material[i] * nm + s.material[j]];
+    };
 #pragma omp for schedule(static) nowait
     for (std::size_t p = 0; p < npairs; ++p) {
       ContactHistory& h = s.pair_history[p];
@@ -729,10 +741,10 @@ struct DemEngine::Impl {
         if (h.overlap_m > 0.0) {
           // The contact opened: the energy left in the tangential spring is lost (friction).
           const double q = h.tangential_energy_J;
-          const double si = pp_const[s.material[i] * nm + s.material[j]].share_i;
+          const double si = pair_const(i, j).share_i;
           sc.dissipated[kSlide] += q;
-          buf.heat[0][i] += si * q;
-          buf.heat[0][j] += (1.0 - si) * q;
+          buf.acc[i].heat[0] += si * q;
+          buf.acc[j].heat[0] += (1.0 - si) * q;
           h = {};
         }
         continue;
@@ -749,7 +761,7 @@ struct DemEngine::Impl {
       const double ai = ri - 0.5 * delta, aj = rj - 0.5 * delta;
       const Vec3 vrel = vp[i] - vp[j] + Cross(ai * wp[i] + aj * wp[j], nrm);
       double r_eff, m_eff, sqrt_r_eff;
-      if (uniform) {
+      if constexpr (kUniform) {
         r_eff = uniform_r_eff;
         m_eff = uniform_m_eff;
         sqrt_r_eff = uniform_sqrt_r_eff;
@@ -758,31 +770,33 @@ struct DemEngine::Impl {
         m_eff = s.mass[i] * s.mass[j] / (s.mass[i] + s.mass[j]);
         sqrt_r_eff = std::sqrt(r_eff);
       }
-      const ContactConst& c = pp_const[s.material[i] * nm + s.material[j]];
+      const ContactConst& c = pair_const(i, j);
       const contact::ContactForce o = Model::Force(c, sqrt_r_eff, m_eff, delta, nrm, vrel, dt, h);
-      buf.f[i] += o.force;
-      buf.f[j] -= o.force;
+      PairAccumulator& acc_i = buf.acc[i];
+      PairAccumulator& acc_j = buf.acc[j];
+      acc_i.f += o.force;
+      acc_j.f -= o.force;
       const Vec3 tq = Cross(nrm, o.ft);
-      buf.t[i] += ai * tq;
-      buf.t[j] += aj * tq;
+      acc_i.t += ai * tq;
+      acc_j.t += aj * tq;
       // Rolling: the torque that stops the relative rotation in a step has the reduced inertia.
       contact::RollingResult roll;
       if (Model::Roll(c, Model::Lever::Pair(ri, rj, r_eff), o, wp[i] - wp[j], dt,
                       [&](double sp) { return sp / (dt * (inv_inertia[i] + inv_inertia[j])); }, &roll)) {
-        buf.t[i] -= roll.torque;
-        buf.t[j] += roll.torque;
+        acc_i.t -= roll.torque;
+        acc_j.t += roll.torque;
       }
       const double d_roll = roll.d_roll;
       sc.dissipated[kSlide] += o.d_slide;
       sc.dissipated[kRoll] += d_roll;
       sc.dissipated[kVis] += o.d_vis;
       const double si = c.share_i, sj = 1.0 - c.share_i;
-      buf.heat[0][i] += si * o.d_slide;
-      buf.heat[0][j] += sj * o.d_slide;
-      buf.heat[1][i] += si * d_roll;
-      buf.heat[1][j] += sj * d_roll;
-      buf.heat[2][i] += si * o.d_vis;
-      buf.heat[2][j] += sj * o.d_vis;
+      acc_i.heat[0] += si * o.d_slide;
+      acc_j.heat[0] += sj * o.d_slide;
+      acc_i.heat[1] += si * d_roll;
+      acc_j.heat[1] += sj * d_roll;
+      acc_i.heat[2] += si * o.d_vis;
+      acc_j.heat[2] += sj * o.d_vis;
     }
   }
 
@@ -806,17 +820,17 @@ struct DemEngine::Impl {
   // Sums particle i's pair forces, torques and heat over the thread buffers and clears them.
   void GatherPairForces(std::size_t i, Vec3& f, Vec3& t) {
     for (int b = 0; b < cst.threads; ++b) {
-      ThreadForces& tb = buffers[b];
-      f += tb.f[i];
-      t += tb.t[i];
-      tb.f[i] = {};
-      tb.t[i] = {};
+      PairAccumulator& a = buffers[b].acc[i];
+      f += a.f;
+      t += a.t;
+      a.f = {};
+      a.t = {};
       for (int mech = 0; mech < kMechanisms; ++mech) {
-        const double q = tb.heat[mech][i];
+        const double q = a.heat[mech];
         if (q != 0.0) {
           s.heat_J[HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleParticle)][i] += q;
           s.dissipated_J[i] += q;
-          tb.heat[mech][i] = 0.0;
+          a.heat[mech] = 0.0;
         }
       }
     }
@@ -1127,7 +1141,7 @@ void DemEngine::Step(std::int64_t steps) {
       if (th.tid == 0 && k > 0 && m.run.completed < k) m.BookStep(k - 1, prev_angle);
       m.UpdateNeighboursIfMoved(th, k, angle);
       th.Lap(&m.timings.integrate_s);
-      (m.*m.pair_forces)(th);
+      (m.*m.pair_phase)(th);
       barrier.Wait();
       th.Lap(&m.timings.pair_s);
       (m.*m.walls_kick_checks)(th);
