@@ -140,8 +140,12 @@ FolderLog::~FolderLog() {
 
 void LogFailure(const std::string& message) {
   for (const auto& sink : FailedSinks()) {
-    sink->log(spdlog::details::log_msg(spdlog::source_loc{}, "", spdlog::level::err, message));
-    sink->flush();
+    try {
+      sink->log(spdlog::details::log_msg(spdlog::source_loc{}, "", spdlog::level::err, message));
+      sink->flush();
+    } catch (const std::exception&) {
+      // The folder's disk may be what failed: the message is on stderr already.
+    }
   }
   FailedSinks().clear();
 }
@@ -200,6 +204,12 @@ int main(int argc, char** argv) {
   }
 
   spdlog::set_pattern("[%H:%M:%S.%e] [%l] %v");
+  // A folder log that cannot be written (a full disk) is said once; the command goes on.
+  spdlog::set_error_handler([](const std::string& message) {
+    static bool said = false;
+    if (!said) std::cerr << "warning: the log file cannot be written: " << message << '\n';
+    said = true;
+  });
   // The console shows what -q/-v ask for; the logger passes info lines on for the folder logs.
   const auto console = verbose > 0 ? spdlog::level::debug : (quiet ? spdlog::level::warn : spdlog::level::info);
   for (const auto& sink : spdlog::default_logger()->sinks()) sink->set_level(console);

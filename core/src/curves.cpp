@@ -128,21 +128,29 @@ std::vector<ExperimentCurve> ReadCurvesCsv(const std::filesystem::path& path) {
     const std::vector<std::string> f = SplitCsv(line);
     if (f.size() != 7)
       throw InputError(fmt::format("{}:{}: expected 7 comma-separated fields, got {}", path.string(), line_no, f.size()));
-    auto number = [&](int column) {
+    // Each column within what a drum measurement can be: 1e308 s of time ran a thermal
+    // integration for ever, a 1e308 K rise failed every evaluation without a word.
+    auto number = [&](int column, double lo, double hi) {
       char* end = nullptr;
       const double v = std::strtod(f[column].c_str(), &end);
       if (f[column].empty() || end != f[column].c_str() + f[column].size() || !std::isfinite(v))
         throw InputError(fmt::format("{}:{}: column `{}`: expected a number, got `{}`", path.string(), line_no,
                                      kColumns[column], f[column]));
+      if (v < lo || v > hi)
+        throw InputError(fmt::format("{}:{}: column `{}`: {} is outside [{:g}, {:g}]", path.string(), line_no,
+                                     kColumns[column], f[column], lo, hi));
       return v;
     };
+    constexpr double kMaxTimeS = 1e6;   // the longest run (kMaxDurationS of the drum config)
+    constexpr double kMaxRiseK = 1e3;   // steel in a drum; a larger number is no measured rise
+    constexpr double kMaxCount = 1e9;
     if (f[0].empty()) throw InputError(fmt::format("{}:{}: column `condition` is empty", path.string(), line_no));
-    const double rpm = number(1);
-    const double particles = number(2);
-    const double time = number(3);
-    const double rise = number(4);
-    const double sd = number(5);
-    const double repeats = number(6);
+    const double rpm = number(1, 0.0, 1e4);
+    const double particles = number(2, -kMaxCount, kMaxCount);
+    const double time = number(3, 0.0, kMaxTimeS);
+    const double rise = number(4, -kMaxRiseK, kMaxRiseK);
+    const double sd = number(5, -kMaxRiseK, kMaxRiseK);
+    const double repeats = number(6, -kMaxCount, kMaxCount);
     if (particles < 1 || particles != std::floor(particles))
       throw InputError(fmt::format("{}:{}: column `particles`: expected a positive integer, got `{}`", path.string(),
                                    line_no, f[2]));

@@ -104,6 +104,22 @@ TEST(RobustnessFiles, ACurvesFileWithADdofOtherThanZeroOrOneIsRefused) {
   fs::remove_all(dir);
 }
 
+// Found by the hostile campaign: a time of 1e308 s ran the thermal integration for ever, a rise of
+// 1e308 K failed every evaluation without naming the file.
+TEST(RobustnessFiles, CurvesValuesOutsideWhatADrumCanMeasureAreRefusedNamingLineAndColumn) {
+  const fs::path dir = TestDir("curves-range");
+  const std::string header = "condition,rpm,particles,time_s,temperature_rise_K,std_K,repeats\n";
+  {
+    std::ofstream(dir / "time.csv") << header << "a,15,600,0,0,0.1,3\na,15,600,1e308,2,0.1,3\n";
+    std::ofstream(dir / "rise.csv") << header << "a,15,600,0,0,0.1,3\na,15,600,1800,1e308,0.1,3\n";
+  }
+  EXPECT_EQ(CurvesError(dir / "time.csv"),
+            (dir / "time.csv").string() + ":3: column `time_s`: 1e308 is outside [0, 1e+06]");
+  EXPECT_EQ(CurvesError(dir / "rise.csv"),
+            (dir / "rise.csv").string() + ":3: column `temperature_rise_K`: 1e308 is outside [-1000, 1000]");
+  fs::remove_all(dir);
+}
+
 // A curves file saved by a spreadsheet starts with a UTF-8 byte-order mark; it was refused with a
 // header that looked identical to the expected one (hostile campaign).
 TEST(RobustnessFiles, ACurvesFileWithAByteOrderMarkIsRead) {

@@ -144,7 +144,7 @@ TEST(Import, SamplingRepeatsAndCurve) {
       std::ifstream in(dir / "roi.csv");
       std::string header;
       std::getline(in, header);
-      EXPECT_EQ(header, "frame,time_s,mean_K,std_K,median_K,pixels");
+      EXPECT_EQ(header, "frame,time_s,mean_K,std_K,median_K,pixels,min_K,max_K");
       WriteImportHdf5(dir / "roi.h5", frames, o, sum);
       const h5::File f = h5::File::OpenReadOnly(dir / "roi.h5");
       const auto mean = f.OpenGroup("roi_0").ReadDoubles("mean_K");
