@@ -20,6 +20,7 @@
 #include <nlopt.hpp>
 #include <spdlog/spdlog.h>
 
+#include "drumlab/calibration/residual.h"
 #include "drumlab/core/config.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
@@ -477,11 +478,7 @@ void ComputeUncertainty(const Options& options, const Problem& problem, Evaluato
     std::vector<double> r;
     for (std::size_t c = 0; c < nc; ++c) {
       const auto& d = problem.data[c];
-      std::vector<double> res(d.rise_K.size());
-      for (std::size_t k = 0; k < d.rise_K.size(); ++k) {
-        res[k] = d.rise_K[k] - rs[c].offset_K[k] - lambda[c] * rs[c].unit_K[k];
-      }
-      for (double z : Whiten(d, res)) r.push_back(z);
+      for (double z : Whiten(d, RiseResidual(d, rs[c], lambda[c]))) r.push_back(z);
       for (const Observable& o : d.observables) {
         r.push_back(std::sqrt(problem.observable_weight) * ObservableResidual(o, rs[c], d.condition.name));
       }

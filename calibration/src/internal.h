@@ -14,10 +14,6 @@ namespace drumlab::calibration {
 std::pair<EvaluationRecord, std::vector<ConditionResponse>> EvaluatePointWithResponses(
     const Problem& problem, const std::vector<double>& x, int threads, double failure_penalty);
 
-// Sets each condition's model_gain_variance from responses of the same conditions (the packing
-// spread at one θ, held for the whole job so that the objective keeps one covariance).
-void HoldModelVariance(std::vector<ConditionData>& data, const std::vector<ConditionResponse>& responses);
-
 // The flow observables a job may target, by name, and where each is in the solver's
 // FlowObservables: the one table behind FlowObservableNames() and the DEM window's sampling.
 struct FlowObservableField {

@@ -37,6 +37,11 @@ struct LambdaOptions {
 // correlated part this is r/σ. χ² = |W r|².
 std::vector<double> Whiten(const ConditionData& data, const std::vector<double>& r);
 
+// Sets each condition's model_gain_variance from responses of the same conditions (the packing
+// spread at one θ, held for the whole job so that the objective keeps one covariance; the
+// diagnosis holds it for every candidate fit).
+void HoldModelVariance(std::vector<ConditionData>& data, const std::vector<ConditionResponse>& responses);
+
 // Generalised least-squares λ for y ≈ offset + λ·unit (covariance of Whiten), clamped to [lower, upper]
 // (the objective is a parabola in λ, so clamping gives the constrained optimum exactly).
 // All conditions passed are pooled into one λ (call once per condition for per-condition λ).
