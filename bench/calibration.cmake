@@ -6,6 +6,6 @@ drumlab_set_warnings(calibration_fit_bench)
 add_executable(calibration_withheld_bench ${CMAKE_CURRENT_SOURCE_DIR}/calibration_withheld.cpp)
 target_include_directories(calibration_withheld_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/calibration)
 target_compile_definitions(calibration_withheld_bench PRIVATE DRUMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(calibration_withheld_bench PRIVATE drumlab::calibration drumlab::solver drumlab::thermography
-                                                         drumlab::core nlohmann_json::nlohmann_json)
+target_link_libraries(calibration_withheld_bench PRIVATE drumlab::diagnosis drumlab::calibration drumlab::solver
+                                                         drumlab::thermography drumlab::core nlohmann_json::nlohmann_json)
 drumlab_set_warnings(calibration_withheld_bench)

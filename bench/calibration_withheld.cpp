@@ -38,11 +38,12 @@
 #include <memory>
 #include <sstream>
 
-#include "drumlab/calibration/diagnose.h"
+#include "drumlab/calibration/calibrate.h"
 #include "drumlab/calibration/solver_model.h"
 #include "drumlab/calibration/synth.h"
 #include "drumlab/core/config.h"
 #include "drumlab/core/files.h"
+#include "drumlab/diagnosis/diagnose.h"
 #include "drumlab/solver/config.h"
 #include "drumlab/solver/thermal.h"
 #include "drumlab/thermography/experiment_frames.h"
@@ -52,6 +53,7 @@ namespace {
 
 using namespace drumlab;
 using namespace drumlab::calibration;
+using namespace drumlab::diagnosis;
 
 struct Case {
   std::string name;      // what the data were made with

@@ -1,7 +1,7 @@
 file(GLOB DRUMLAB_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(drumlab ${DRUMLAB_CLI_SOURCES})
 target_link_libraries(drumlab PRIVATE drumlab::core drumlab::h5 CLI11::CLI11 spdlog::spdlog fmt::fmt)
-foreach(module solver thermography calibration reports)
+foreach(module solver thermography calibration diagnosis reports)
   if(TARGET drumlab::${module})
     target_link_libraries(drumlab PRIVATE drumlab::${module})
   endif()

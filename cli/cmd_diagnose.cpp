@@ -5,13 +5,13 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "drumlab/calibration/diagnose.h"
 #include "drumlab/calibration/job.h"
 #include "drumlab/calibration/solver_model.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
 #include "drumlab/core/folder_lock.h"
 #include "drumlab/core/run_info.h"
+#include "drumlab/diagnosis/diagnose.h"
 
 namespace drumlab::cli {
 
@@ -29,9 +29,10 @@ struct DiagnoseArgs {
 
 // The report's before/after figure: each condition's measured curve with the baseline model and
 // the verdict's model, each at its own fitted shared λ (no verdict: the baseline only).
-nlohmann::json BeforeAfterCurves(const calibration::DiagnosisProblem& problem,
-                                 const calibration::DiagnosisSummary& summary) {
+nlohmann::json BeforeAfterCurves(const diagnosis::DiagnosisProblem& problem,
+                                 const diagnosis::DiagnosisSummary& summary) {
   using namespace calibration;
+  using namespace diagnosis;
   const CandidateResult* winner = nullptr;
   for (const CandidateResult& c : summary.ranking) {
     if (c.effect == summary.verdict) winner = &c;
@@ -58,6 +59,7 @@ nlohmann::json BeforeAfterCurves(const calibration::DiagnosisProblem& problem,
 
 int RunDiagnose(const DiagnoseArgs& args) {
   using namespace calibration;
+  using namespace diagnosis;
   if (args.out_dir.empty()) throw UsageError("diagnose: --out DIR is required");
   const Job job = LoadJob(args.job, args.overrides);
   const std::filesystem::path store = args.store_dir.empty() ? job.path.parent_path() / "mechanics" : std::filesystem::path(args.store_dir);

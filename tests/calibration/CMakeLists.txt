@@ -2,8 +2,6 @@ drumlab_add_test(calibration_job_test SOURCES job_test.cpp LIBS drumlab::calibra
 drumlab_add_test(calibration_lambda_test SOURCES lambda_test.cpp LIBS drumlab::calibration drumlab::core Eigen3::Eigen)
 drumlab_add_test(calibration_calibrate_test SOURCES calibrate_test.cpp
                  LIBS drumlab::calibration drumlab::core drumlab::h5 nlohmann_json::nlohmann_json)
-drumlab_add_test(calibration_diagnose_test SOURCES diagnose_test.cpp
-                 LIBS drumlab::calibration drumlab::solver drumlab::core nlohmann_json::nlohmann_json)
 if(DRUMLAB_WITH_MPI)
   # Two ranks on one machine (issue 6 item 5); root in containers needs OpenMPI's explicit consent.
   add_executable(calibration_mpi_farm_test mpi_farm_test.cpp)

@@ -5,13 +5,15 @@
 
 #include <gtest/gtest.h>
 
-#include "drumlab/calibration/diagnose.h"
 #include "drumlab/calibration/solver_model.h"
 #include "drumlab/calibration/synth.h"
+#include "drumlab/diagnosis/diagnose.h"
 #include "paper_mechanics.h"
 
-namespace drumlab::calibration {
+namespace drumlab::diagnosis {
 namespace {
+
+using namespace calibration;
 
 // Twin experiment: the five paper conditions made with `truth`, diagnosed with every effect off.
 // `noise_scale` scales the spread (gain, reading noise) and the σ floor: 1e-3 is nearly noise-free.
@@ -243,4 +245,4 @@ TEST(CalibrationDiagnose, HeatingBeyondTheDissipationIsAnEnergyGapNotAThermalOne
 }
 
 }  // namespace
-}  // namespace drumlab::calibration
+}  // namespace drumlab::diagnosis

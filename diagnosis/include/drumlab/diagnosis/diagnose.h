@@ -1,5 +1,6 @@
 // Sim-to-real gap diagnosis (issue 7): where the calibrated baseline misses the data, which
-// unmodelled effect explains it, and how far the gap shrinks when that effect is added.
+// unmodelled effect explains it, and how far the gap shrinks when that effect is added. Its own
+// module above calibration (issue 17 item 1); the sources are split by job (docs/diagnosis.md).
 //
 // Everything runs on the stored mechanics of one θ: the forward model is asked for the λ-free
 // response with different EffectsConfig, never for a new drum run per candidate.
@@ -9,8 +10,8 @@
 //   DiagnosisSummary summary;
 //   Diagnose(options, problem, &summary);
 //   WriteJsonAtomically(out / "diagnosis.json", summary.ToJson());
-#ifndef DRUMLAB_CALIBRATION_DIAGNOSE_H_
-#define DRUMLAB_CALIBRATION_DIAGNOSE_H_
+#ifndef DRUMLAB_DIAGNOSIS_DIAGNOSE_H_
+#define DRUMLAB_DIAGNOSIS_DIAGNOSE_H_
 
 #include <map>
 #include <string>
@@ -18,11 +19,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "drumlab/calibration/calibrate.h"
 #include "drumlab/calibration/forward_model.h"
 #include "drumlab/calibration/job.h"
 
-namespace drumlab::calibration {
+namespace drumlab::diagnosis {
 
 // The candidate effects and their fitted parameters (keys under effects.<name>).
 //   convection     h_W_m2K                         (fixed h on the exposed surface), or
@@ -46,13 +46,13 @@ struct DiagnosisOptions {
   int threads = 2;
   std::string Validate() const;
 };
-DiagnosisOptions DiagnosisOptionsFromJob(const Job& job);
+DiagnosisOptions DiagnosisOptionsFromJob(const calibration::Job& job);
 
 struct DiagnosisProblem {
-  std::vector<ConditionData> data;
-  MechanicalParameters theta;      // the calibrated mechanics (stored)
-  solver::EffectsConfig baseline;  // the calibrated model's effects (usually all off)
-  ForwardModel* model = nullptr;
+  std::vector<calibration::ConditionData> data;
+  calibration::MechanicalParameters theta;  // the calibrated mechanics (stored)
+  solver::EffectsConfig baseline;           // the calibrated model's effects (usually all off)
+  calibration::ForwardModel* model = nullptr;
   double lambda_lower = 0.0;
   double lambda_upper = 1.0;
 };
@@ -228,6 +228,6 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& problem,
 // sets the form it belongs to (h_W_m2K: fixed, exposed_fraction: ranz_marshall).
 void SetEffectParameter(solver::EffectsConfig& effects, const std::string& key, double value);
 
-}  // namespace drumlab::calibration
+}  // namespace drumlab::diagnosis
 
-#endif  // DRUMLAB_CALIBRATION_DIAGNOSE_H_
+#endif  // DRUMLAB_DIAGNOSIS_DIAGNOSE_H_
