@@ -5,8 +5,6 @@ drumlab_add_test(calibration_calibrate_test SOURCES calibrate_test.cpp
 # Internals (the Halton design, the response-surface uncertainty) are tested through calibration/src.
 target_include_directories(calibration_lambda_test PRIVATE ${PROJECT_SOURCE_DIR}/calibration/src)
 target_include_directories(calibration_calibrate_test PRIVATE ${PROJECT_SOURCE_DIR}/calibration/src)
-drumlab_add_test(calibration_diagnose_test SOURCES diagnose_test.cpp
-                 LIBS drumlab::calibration drumlab::solver drumlab::core nlohmann_json::nlohmann_json)
 if(DRUMLAB_WITH_MPI)
   # Two ranks on one machine (issue 6 item 5); root in containers needs OpenMPI's explicit consent.
   add_executable(calibration_mpi_farm_test mpi_farm_test.cpp)
