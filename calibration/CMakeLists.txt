@@ -1,6 +1,6 @@
 drumlab_add_library(calibration
   SOURCES src/calibrate.cpp src/dem_mechanics.cpp src/forward_model.cpp src/job.cpp src/mpi_farm.cpp
-          src/objective.cpp src/solver_model.cpp src/synth.cpp
+          src/objective.cpp src/residual.cpp src/solver_model.cpp src/synth.cpp
   PUBLIC_LIBS drumlab::core drumlab::solver nlohmann_json::nlohmann_json
   PRIVATE_LIBS drumlab::h5 ${NLOPT_LIBRARIES} OpenMP::OpenMP_CXX Eigen3::Eigen spdlog::spdlog fmt::fmt)
 

@@ -166,6 +166,8 @@ class Campaign:
         rec = {"family": family, "class": cls, "status": status, "rss_MB": round(rss / 2**20),
                "wall_s": round(wall, 2), "args": args, "message": first[:300]}
         self.results.append(rec)
+        with open(os.path.join(self.work, "cases.jsonl"), "a") as fh:  # kept if the campaign is stopped
+            fh.write(json.dumps(rec) + "\n")
         return rec
 
     # --- families ---------------------------------------------------------------------------
@@ -291,9 +293,8 @@ class Campaign:
                 fh.write(text)
             with open(os.path.join(d, "job.toml"), "w") as fh:
                 fh.write(job)
-            shutil.rmtree(os.path.join(d, "mechanics"), ignore_errors=True)
-            # Loading the job and the curves is all that is exercised: the store is empty, so a
-            # valid job ends in the mechanics step with exit 1 naming the store.
+            # The first valid job runs the drum and stores its window; the others reuse it, so
+            # the case exercises reading the job and the curves, not the DEM.
             self.case(f"curves file ({kind})", ANY,
                       ["calibrate", os.path.join(d, "job.toml"), "--out", out, "--set", "algorithm.max_evaluations=1",
                        "--drum-set", "particles.count=40", "--drum-set", "drum.inner_diameter_m=0.08",
@@ -334,9 +335,6 @@ def main():
     c.curves_files(rng)
     c.report_folders()
     c.config_values(a.quick)
-    with open(os.path.join(a.work, "cases.jsonl"), "w") as fh:
-        for r in c.results:
-            fh.write(json.dumps(r) + "\n")
     classes = ["refused", "accepted", "crash", "hang", "memory", "silent wrong", "unnamed"]
     families = sorted({r["family"] for r in c.results})
     print(f"{'family':28s} {'cases':>6s} " + " ".join(f"{k:>12s}" for k in classes))
