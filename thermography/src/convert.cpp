@@ -84,7 +84,8 @@ const CountsToKelvinTable& TemperatureConverter::Table(const Frame& f) {
     table_ = CountsToKelvinTable(ObjectTemperatureModel(cam->planck, cam->atmosphere, p, options_.model));
   } else if (!overrides) {
     const double k = f.kelvin_per_count;
-    table_ = CountsToKelvinTable::FromFunction([k](int c) { return c * k; });
+    // A count of 0 is no measurement (0 K), as in the re-corrected branch below: excluded, never averaged.
+    table_ = CountsToKelvinTable::FromFunction([k](int c) { return c == 0 ? std::nan("") : c * k; });
   } else {
     // Undo the camera's stated correction, then apply the new parameters (same model form).
     CheckFileParameters(f, cam->object, "the camera settings the file's temperatures were computed with");

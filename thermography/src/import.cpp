@@ -102,9 +102,17 @@ FrameResult ProcessFrame(const Recording& rec, std::size_t i, const ImportOption
     r.bed_fill_fraction = bed.fill_fraction;
     r.bed_pixels = bed.pixels;
   }
-  for (const auto& px : roi_pixels) {
-    if (options.roi_within_bed) r.rois.push_back(ComputeRoiStats(wk.kelvin, px, bed.mask, &wk.scratch));
-    else r.rois.push_back(ComputeRoiStats(wk.kelvin, px, &wk.scratch));
+  for (std::size_t k = 0; k < roi_pixels.size(); ++k) {
+    if (options.roi_within_bed) {
+      r.rois.push_back(ComputeRoiStats(wk.kelvin, roi_pixels[k], bed.mask, &wk.scratch));
+    } else {
+      r.rois.push_back(ComputeRoiStats(wk.kelvin, roi_pixels[k], &wk.scratch));
+      // A whole ROI without one valid temperature is a broken frame, not a NaN row of the curve.
+      if (r.rois.back().pixels == 0)
+        throw InputError(fmt::format("{}: no pixel of ROI {} has a valid temperature (the file's counts and camera "
+                                     "settings give none)",
+                                     wk.frame.source, options.rois[k].ToString()));
+    }
   }
   return r;
 }
