@@ -171,6 +171,26 @@ std::pair<double, double> ConditionLambda(const ConditionData& d, const Conditio
   return {lambda, uu > 0.0 ? 1.0 / std::sqrt(uu) : std::numeric_limits<double>::infinity()};
 }
 
+double Chi2WithConditionLambdas(const std::vector<ConditionData>& data, const std::vector<ConditionResponse>& rs,
+                                std::vector<double>* lambdas) {
+  double chi2 = 0.0;
+  for (std::size_t c = 0; c < data.size(); ++c) {
+    const double lambda = ConditionLambda(data[c], rs[c]).first;
+    if (lambdas) lambdas->push_back(lambda);
+    for (double z : Whiten(data[c], RiseResidual(data[c], rs[c], lambda))) chi2 += z * z;
+  }
+  return chi2;
+}
+
+double CoefficientOfVariation(const std::vector<double>& values) {
+  if (values.empty()) return 0.0;
+  const double n = static_cast<double>(values.size());
+  const double mean = std::accumulate(values.begin(), values.end(), 0.0) / n;
+  double var = 0.0;
+  for (double v : values) var += (v - mean) * (v - mean);
+  return mean > 0.0 && values.size() > 1 ? std::sqrt(var / (n - 1.0)) / mean : 0.0;
+}
+
 // Full evaluation of one candidate (or the baseline when `effect` is empty).
 CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, const std::string& effect,
                          int n_points) {
@@ -242,20 +262,10 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
   out.rmse_K = std::sqrt(sq / std::max(1, count));
   // Do the conditions agree on λ once the effect is in? With one λ per condition (the effect's
   // parameters held) a right model gains only noise: χ²(shared) − χ²(per condition) ~ χ²(nc − 1).
-  for (std::size_t c = 0; c < nc; ++c) {
-    const ConditionData& d = problem.data[c];
-    const double lambda_c = ConditionLambda(d, rs[c]).first;
-    for (double z : Whiten(d, RiseResidual(d, rs[c], lambda_c))) out.chi2_lambda_per_condition += z * z;
-  }
+  out.chi2_lambda_per_condition = Chi2WithConditionLambdas(problem.data, rs);
   out.lambda_homogeneity_p =
       nc > 1 ? Chi2PValue(std::max(0.0, out.chi2 - out.chi2_lambda_per_condition), static_cast<double>(nc - 1)) : 1.0;
-  {
-    const auto& l = out.lambda_per_condition;
-    const double mean = std::accumulate(l.begin(), l.end(), 0.0) / l.size();
-    double var = 0.0;
-    for (double v : l) var += (v - mean) * (v - mean);
-    out.lambda_cv = mean > 0.0 && l.size() > 1 ? std::sqrt(var / (l.size() - 1)) / mean : 0.0;
-  }
+  out.lambda_cv = CoefficientOfVariation(out.lambda_per_condition);
   // Uncertainty: Jacobian σ and 2σ profile intervals (uncertainty.cpp).
   EstimateUncertainty(problem, fitter, specs, fit, rs, n_points, &out);
   // Plausibility (calibration notes §7): implausible when the whole 2σ profile interval lies

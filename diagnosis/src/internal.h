@@ -102,6 +102,11 @@ std::vector<int> AllConditions(std::size_t n);
 double Aicc(double chi2, int k, int n);
 // GLS λ of one condition without bounds, and its σ (1/|W u| for the whitened unit response u).
 std::pair<double, double> ConditionLambda(const ConditionData& d, const ConditionResponse& r);
+// Whitened χ² with one unbounded λ per condition (ConditionLambda); the λ go to `lambdas` when given.
+double Chi2WithConditionLambdas(const std::vector<ConditionData>& data, const std::vector<ConditionResponse>& rs,
+                                std::vector<double>* lambdas = nullptr);
+// Sample coefficient of variation (std with ddof = 1 over the mean); 0 for fewer than two values or mean <= 0.
+double CoefficientOfVariation(const std::vector<double>& values);
 // Full evaluation of one candidate (or the baseline when `effect` is empty): fit in the better
 // convection form, per-condition statistics, uncertainty, plausibility flags, leave-one-out.
 CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, const std::string& effect,

@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numeric>
 #include <set>
 #include <sstream>
 
@@ -257,17 +256,9 @@ ResidualSignature Signature(const std::vector<ConditionData>& data, const std::v
                             const std::vector<ConditionWhere>& where, double chi2_shared, int n_points) {
   ResidualSignature sig;
   sig.chi2_shared_lambda = chi2_shared;
-  for (std::size_t c = 0; c < data.size(); ++c) {
-    const ConditionData& d = data[c];
-    const double lambda = ConditionLambda(d, rs[c]).first;
-    sig.lambda_per_condition.push_back(lambda);
-    for (double z : Whiten(d, RiseResidual(d, rs[c], lambda))) sig.chi2_lambda_per_condition += z * z;
-  }
+  sig.chi2_lambda_per_condition = Chi2WithConditionLambdas(data, rs, &sig.lambda_per_condition);
   const auto& l = sig.lambda_per_condition;
-  const double mean = std::accumulate(l.begin(), l.end(), 0.0) / static_cast<double>(l.size());
-  double var = 0.0;
-  for (double v : l) var += (v - mean) * (v - mean);
-  sig.lambda_cv = mean > 0.0 && l.size() > 1 ? std::sqrt(var / static_cast<double>(l.size() - 1)) / mean : 0.0;
+  sig.lambda_cv = CoefficientOfVariation(l);
   std::set<std::string> timings;
   for (const ConditionWhere& w : where) {
     if (w.chi2_p_value >= 0.01) continue;
