@@ -1,7 +1,7 @@
 // DEM engine: neighbour search, the step's phases (integration, particle-particle and wall
 // contacts through the contact model chosen by name, checks) and the energy bookkeeping. The
 // contact law itself lives in solver/src/contact/, one file per sub-model.
-#include "drumlab/solver/engine.h"
+#include "engine.h"
 
 #include <omp.h>
 #include <sched.h>
@@ -19,7 +19,7 @@
 
 #include "drumlab/core/errors.h"
 #include "contact/registry.h"
-#include "drumlab/solver/contact_law.h"
+#include "contact_law.h"
 #include "dem_internal.h"
 
 namespace drumlab::solver {

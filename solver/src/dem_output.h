@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "drumlab/h5/h5.h"
-#include "drumlab/solver/engine.h"
+#include "engine.h"
 
 namespace drumlab::solver::internal {
 

@@ -18,7 +18,7 @@
 #include "drumlab/core/progress.h"
 #include "contact/registry.h"
 #include "drumlab/solver/dem.h"
-#include "drumlab/solver/engine.h"
+#include "engine.h"
 #include "drumlab/solver/observables.h"
 #include "drumlab/solver/stl.h"
 

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "drumlab/core/errors.h"
+#include "contact_law.h"
 #include "drumlab/solver/thermal.h"
 
 namespace drumlab::solver {
@@ -42,10 +43,6 @@ double HertzContactRadius(double effective_radius_m, double overlap_m) {
   return std::sqrt(effective_radius_m * overlap_m);
 }
 
-double EffectiveModulus(double e1_Pa, double nu1, double e2_Pa, double nu2) {
-  return 1.0 / ((1.0 - nu1 * nu1) / e1_Pa + (1.0 - nu2 * nu2) / e2_Pa);
-}
-
 double RadiusCorrectionFactor(RadiusCorrection correction, double effective_modulus_sim_Pa,
                               double effective_modulus_real_Pa) {
   const double ratio = effective_modulus_sim_Pa / effective_modulus_real_Pa;
@@ -77,10 +74,9 @@ ConductanceTable::ConductanceTable(const ThermalGeometry& geometry, ContactRadiu
     }
   }
   auto factor = [&](const ThermalGeometry::MaterialProps& a, const ThermalGeometry::MaterialProps& b) {
-    const double e_sim = EffectiveModulus(a.youngs_modulus_Pa, a.poisson_ratio, b.youngs_modulus_Pa,
-                                          b.poisson_ratio);
-    const double e_real = EffectiveModulus(a.youngs_modulus_real_Pa, a.poisson_ratio,
-                                           b.youngs_modulus_real_Pa, b.poisson_ratio);
+    const double e_sim = EffectiveYoung(a.youngs_modulus_Pa, a.poisson_ratio, b.youngs_modulus_Pa, b.poisson_ratio);
+    const double e_real =
+        EffectiveYoung(a.youngs_modulus_real_Pa, a.poisson_ratio, b.youngs_modulus_real_Pa, b.poisson_ratio);
     return BatchelorOBrienConductance(a.conductivity_W_mK, b.conductivity_W_mK, 1.0) *
            RadiusCorrectionFactor(correction, e_sim, e_real);
   };

@@ -12,10 +12,10 @@
 
 #include "drumlab/core/errors.h"
 #include "drumlab/solver/config.h"
-#include "drumlab/solver/contact_law.h"
+#include "contact_law.h"
 #include "drumlab/solver/contact_models.h"
 #include "drumlab/solver/dem.h"
-#include "drumlab/solver/engine.h"
+#include "engine.h"
 
 namespace drumlab::solver {
 namespace {

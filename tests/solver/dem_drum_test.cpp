@@ -13,7 +13,7 @@
 #include "drumlab/core/progress.h"
 #include "drumlab/h5/h5.h"
 #include "drumlab/solver/dem.h"
-#include "drumlab/solver/engine.h"
+#include "engine.h"
 #include "drumlab/solver/observables.h"
 #include "drumlab/solver/stl.h"
 

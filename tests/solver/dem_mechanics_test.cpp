@@ -7,8 +7,8 @@
 #include <cstdio>
 #include <numbers>
 
-#include "drumlab/solver/contact_law.h"
-#include "drumlab/solver/engine.h"
+#include "contact_law.h"
+#include "engine.h"
 
 namespace drumlab::solver {
 namespace {

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "drumlab/solver/engine.h"
+#include "engine.h"
 #include "drumlab/solver/thermal.h"
 
 namespace drumlab::solver {

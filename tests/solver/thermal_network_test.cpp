@@ -5,6 +5,7 @@
 #include <numbers>
 #include <random>
 
+#include "contact_law.h"  // EffectiveYoung (solver/src)
 #include "drumlab/core/errors.h"
 #include "drumlab/solver/thermal.h"
 #include "thermal_test_util.h"
@@ -39,8 +40,8 @@ TEST(ThermalConduction, GeometricRadiusOfEqualSpheresIsTheLens) {
 }
 
 TEST(ThermalConduction, ZhouAndSameForceFactorsForThePaperSteel) {
-  const double sim = EffectiveModulus(40e6, 0.24, 40e6, 0.24);
-  const double real = EffectiveModulus(200e9, 0.24, 200e9, 0.24);
+  const double sim = EffectiveYoung(40e6, 0.24, 40e6, 0.24);
+  const double real = EffectiveYoung(200e9, 0.24, 200e9, 0.24);
   EXPECT_NEAR(sim, 40e6 / (2.0 * (1.0 - 0.24 * 0.24)), 1e-6);
   // dem-notes section 13: 0.182 and 0.058.
   EXPECT_NEAR(RadiusCorrectionFactor(RadiusCorrection::kZhou, sim, real), 0.1821, 5e-4);
@@ -57,10 +58,10 @@ TEST(ThermalConduction, TableUsesEachWallsConductivityAndModuli) {
   ConductanceTable t(g, ContactRadiusModel::kGeometric, RadiusCorrection::kZhou);
   const double delta = static_cast<float>(1e-5);  // samples carry float overlaps
   const double rc_pp = GeometricContactRadius(kR, kR, delta);
-  const double f_pp = std::pow(EffectiveModulus(40e6, 0.24, 40e6, 0.24) / EffectiveModulus(200e9, 0.24, 200e9, 0.24), 0.2);
+  const double f_pp = std::pow(EffectiveYoung(40e6, 0.24, 40e6, 0.24) / EffectiveYoung(200e9, 0.24, 200e9, 0.24), 0.2);
   EXPECT_NEAR(t.Conductance(Contact(0, 1, delta)), 2.0 * 24.9 * rc_pp * f_pp, 1e-12);
   // Mesh front wall (wall 2): k = 10, E 0.66 MPa sim / 3300 MPa real, nu 0.37.
-  const double f_mesh = std::pow(EffectiveModulus(40e6, 0.24, 0.66e6, 0.37) / EffectiveModulus(200e9, 0.24, 3300e6, 0.37), 0.2);
+  const double f_mesh = std::pow(EffectiveYoung(40e6, 0.24, 0.66e6, 0.37) / EffectiveYoung(200e9, 0.24, 3300e6, 0.37), 0.2);
   const double h_mesh = 4.0 * 24.9 * 10.0 / 34.9 * GeometricWallContactRadius(kR, delta) * f_mesh;
   EXPECT_NEAR(t.Conductance(WallContact(0, 2, delta)), h_mesh, 1e-12);
   // The acrylic back wall has the mesh's moduli: only k_eff differs (k 0.19 vs 10, ~38x).

@@ -8,7 +8,7 @@
 #include "contact/contact_const.h"
 #include "contact/rolling_constant_torque.h"
 #include "contact/tangential_mindlin.h"
-#include "drumlab/solver/engine.h"
+#include "engine.h"
 #include "drumlab/solver/vec3.h"
 
 namespace drumlab::solver::contact {

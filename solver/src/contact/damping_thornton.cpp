@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "drumlab/solver/contact_law.h"
+#include "contact_law.h"
 
 namespace drumlab::solver {
 

@@ -6,7 +6,7 @@
 #include <string_view>
 
 #include "contact/contact_const.h"
-#include "drumlab/solver/engine.h"
+#include "engine.h"
 #include "drumlab/solver/vec3.h"
 
 namespace drumlab::solver::contact {

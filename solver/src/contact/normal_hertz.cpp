@@ -4,7 +4,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "drumlab/solver/contact_law.h"
+#include "contact_law.h"
 #include "drumlab/solver/dem.h"
 
 namespace drumlab::solver {

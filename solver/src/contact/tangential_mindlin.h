@@ -9,7 +9,7 @@
 
 #include "contact/contact_const.h"
 #include "contact/normal_hertz.h"
-#include "drumlab/solver/engine.h"
+#include "engine.h"
 #include "drumlab/solver/vec3.h"
 
 namespace drumlab::solver::contact {

@@ -54,8 +54,6 @@ double GeometricContactRadius(double r1, double r2, double overlap_m);
 double GeometricWallContactRadius(double r, double overlap_m);
 // Hertz contact radius a = sqrt(R* delta), R* = r1 r2 / (r1 + r2) (R* = r at a wall).
 double HertzContactRadius(double effective_radius_m, double overlap_m);
-// 1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2.
-double EffectiveModulus(double e1_Pa, double nu1, double e2_Pa, double nu2);
 // Factor on the simulated contact radius: (E*sim/E*real)^0.2 (Zhou et al. 2010, paper eq. 12),
 // ^(1/3) for the same force as the real material (quasi-static Hertz), 1 for none.
 double RadiusCorrectionFactor(RadiusCorrection correction, double effective_modulus_sim_Pa,

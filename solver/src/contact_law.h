@@ -1,8 +1,8 @@
 // Closed-form pieces of the contact law (Hertz-Mindlin, Thornton 2013 damping, Tsuji option)
 // and the critical time steps. The contact sub-models that use them live in solver/src/contact/
 // (one file each, docs/contact-models.md); the models a config may name are in contact_models.h.
-#ifndef DRUMLAB_SOLVER_CONTACT_LAW_H_
-#define DRUMLAB_SOLVER_CONTACT_LAW_H_
+#ifndef DRUMLAB_SOLVER_SRC_CONTACT_LAW_H_
+#define DRUMLAB_SOLVER_SRC_CONTACT_LAW_H_
 
 namespace drumlab::solver {
 
@@ -38,4 +38,4 @@ HertzImpact HertzImpactOf(double effective_young_Pa, double effective_radius_m, 
 
 }  // namespace drumlab::solver
 
-#endif  // DRUMLAB_SOLVER_CONTACT_LAW_H_
+#endif  // DRUMLAB_SOLVER_SRC_CONTACT_LAW_H_

@@ -6,8 +6,8 @@
 // damping and friction kernels see a second-order estimate of the end-of-step velocity
 // (v_{n+1/2} + dt/2 a_n) instead of the lagged half-step velocity, which keeps the dissipated
 // energy consistent with the kinetic energy change to O(dt^2).
-#ifndef DRUMLAB_SOLVER_ENGINE_H_
-#define DRUMLAB_SOLVER_ENGINE_H_
+#ifndef DRUMLAB_SOLVER_SRC_ENGINE_H_
+#define DRUMLAB_SOLVER_SRC_ENGINE_H_
 
 #include <array>
 #include <cstdint>
@@ -208,4 +208,4 @@ class DemEngine {
 
 }  // namespace drumlab::solver
 
-#endif  // DRUMLAB_SOLVER_ENGINE_H_
+#endif  // DRUMLAB_SOLVER_SRC_ENGINE_H_
