@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
@@ -57,12 +58,76 @@ std::pair<double, double> WindowMeanAndError(std::vector<double> x) {
   return {mean, error};
 }
 
-// The config with its thermal and effects sections at their defaults: what the stored mechanics
-// depend on (the hash of a packing or a window).
+// A stored file is found by the hash of its inputs and reused only when it provably belongs to
+// them: the inputs themselves (`key`, TOML text) are kept in its JSON and compared on every read.
+std::filesystem::path StoreFile(const std::filesystem::path& dir, const char* prefix, const std::string& key) {
+  Fnv1a h;
+  h.Add(key);
+  return dir / fmt::format("{}_{:016x}.h5", prefix, h.value());
+}
+
+std::filesystem::path MetaOf(std::filesystem::path data) { return data.replace_extension(".json"); }
+
+nlohmann::json ReadMeta(const std::filesystem::path& path) {
+  try {
+    return nlohmann::json::parse(ReadFile(path));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(fmt::format("{}: not a stored window's JSON ({}); remove it and the .h5 beside it", path.string(), e.what()));
+  }
+}
+
+// Throws when the stored inputs are not `key`: a hash collision or an edited store, never reused.
+void ConfirmStoreKey(const std::filesystem::path& meta_path, const nlohmann::json& meta, const std::string& key) {
+  const std::string stored = meta.contains("store_key") && meta["store_key"].is_string() ? meta["store_key"].get<std::string>() : "";
+  if (stored == key) return;
+  std::istringstream a(stored), b(key);
+  std::string la, lb;
+  int line = 0;
+  while (true) {
+    ++line;
+    const bool more_a = static_cast<bool>(std::getline(a, la)), more_b = static_cast<bool>(std::getline(b, lb));
+    if (!more_a) la = "(end)";
+    if (!more_b) lb = "(end)";
+    if (la != lb || (!more_a && !more_b)) break;
+  }
+  throw InputError(fmt::format(
+      "{}: {}; line {} of the inputs it was made from is `{}`, this run's is `{}`. It is not reused: remove it "
+      "(and the .h5 beside it) or give another store",
+      meta_path.string(), stored.empty() ? "holds no `store_key` (the inputs it was made from)" : "was made from other inputs",
+      line, la, lb));
+}
+
+// The config with its thermal and effects sections at their defaults: what a settled packing or
+// a window is simulated from.
 solver::SimulationConfig MechanicsOnly(solver::SimulationConfig c) {
   c.thermal = solver::ThermalConfig{};
   c.effects = solver::EffectsConfig{};
   return c;
+}
+
+struct MechanicalSections {
+  solver::SimulationConfig& c;
+  template <class V>
+  void Visit(V& v) {
+    v.Section("drum", c.drum);
+    v.Section("particles", c.particles);
+    v.Map("materials", c.materials);
+    v.Section("contact", c.contact);
+    v.Section("run", c.run);
+  }
+};
+
+// The sections stored mechanics depend on (drum, particles, materials, contact law, run), as TOML.
+// The thermal model, the effects and the output are left out, and so are the run's length and log
+// interval: a key added or changed there does not orphan a store (the embedded data's test,
+// CalibrationDemMechanics.TheEmbeddedStoreHoldsEveryWindowOfTheEmbeddedJob, watches the rest).
+std::string MechanicsToml(solver::SimulationConfig c) {
+  c.run.threads = 1;  // a store is reused for any thread count
+  c.run.duration_s = solver::RunConfig{}.duration_s;
+  c.run.log_every_steps = solver::RunConfig{}.log_every_steps;
+  c.particles.packings = 1;  // one window or packing is one seed (its seed is in the key)
+  MechanicalSections sections{c};
+  return config::ToToml(sections);
 }
 
 }  // namespace
@@ -83,15 +148,16 @@ std::filesystem::path DemMechanicsSource::SettledPacking(const solver::Simulatio
   c.particles.seed = config.particles.seed;  // the packing of an ensemble
   c.particles.packings = 1;
   c.drum.rpm = 0.0;  // the drum is still while the bed settles
-  c.run.threads = threads_per_run_;
   c.run.time_step_s = config.run.time_step_s;
-  Fnv1a h;
-  h.Add(solver::ToToml(c));
-  std::ostringstream name;
-  name << "settled_" << std::hex << h.value() << ".h5";
-  const std::filesystem::path path = store_dir_ / name.str();
+  // Settling runs on the job's threads per run; the summation order is part of the packing.
+  const std::string key = MechanicsToml(c) + fmt::format("\n# settling\nthreads = {}\n", threads_per_run_);
+  c.run.threads = threads_per_run_;
+  const std::filesystem::path path = StoreFile(store_dir_, "settled", key);
+  const std::filesystem::path meta = MetaOf(path);
   std::lock_guard<std::mutex> lock(packing_mutex_);  // one settling per packing, others wait
-  if (!std::filesystem::exists(path)) {
+  if (std::filesystem::exists(path) && std::filesystem::exists(meta)) {
+    ConfirmStoreKey(meta, ReadMeta(meta), key);
+  } else {
     spdlog::info("settling the packing of {} particles once: {}", c.particles.count, path.filename().string());
     solver::DemSimulation sim(c);
     sim.FillAndSettle();
@@ -99,6 +165,7 @@ std::filesystem::path DemMechanicsSource::SettledPacking(const solver::Simulatio
     const std::filesystem::path tmp = path.string() + ".tmp";
     sim.SaveRestart(tmp);
     std::filesystem::rename(tmp, path);
+    WriteJsonAtomically(meta, nlohmann::json{{"store_key", key}});
   }
   return path;
 }
@@ -107,48 +174,45 @@ std::string DemMechanicsSource::Describe() const {
   return "DEM runs, windows stored in " + store_dir_.string();
 }
 
-std::filesystem::path DemMechanicsSource::StorePath(const solver::SimulationConfig& config) const {
-  // Everything that changes the mechanics or the window: the effective config without the
-  // thermal and effects sections, which the stored window does not depend on (except the
-  // window timing, hashed explicitly).
-  solver::SimulationConfig c = MechanicsOnly(config);
-  c.run.threads = 1;
-  c.particles.packings = 1;  // one window is one packing (its seed is hashed)
-  Fnv1a h;
-  h.Add(solver::ToToml(c));
-  h.Add(config.thermal.window_start_s);
-  h.Add(config.thermal.window_length_s);
-  h.Add(config.thermal.sample_interval_s);
-  h.Add(config.thermal.replay_step_s);
-  if (have_packing_) {  // the packing's coefficients shape the bed every θ starts from
+std::string DemMechanicsSource::StoreKey(const solver::SimulationConfig& config) const {
+  // The mechanics the window is simulated from, its timing, and the packing's config, whose
+  // coefficients shape the bed every θ starts from.
+  std::string key = MechanicsToml(config);
+  key += fmt::format("\n# window\nwindow_start_s = {}\nwindow_length_s = {}\nsample_interval_s = {}\nreplay_step_s = {}\n",
+                     config.thermal.window_start_s, config.thermal.window_length_s, config.thermal.sample_interval_s,
+                     config.thermal.replay_step_s);
+  if (have_packing_) {
     solver::SimulationConfig p = packing_;
-    p.thermal = solver::ThermalConfig{};
-    p.effects = solver::EffectsConfig{};
-    p.run.threads = 1;
     p.particles.seed = config.particles.seed;  // the settled bed is the asked packing's
-    p.particles.packings = 1;
-    h.Add(solver::ToToml(p));
+    key += "\n# packing\n" + MechanicsToml(p);
   }
-  std::ostringstream name;
-  name << "mechanics_" << std::hex << h.value() << ".h5";
-  return store_dir_ / name.str();
+  return key;
+}
+
+std::filesystem::path DemMechanicsSource::StorePath(const solver::SimulationConfig& config) const {
+  return StoreFile(store_dir_, "mechanics", StoreKey(config));
 }
 
 StoredMechanics DemMechanicsSource::Get(const solver::SimulationConfig& config_in, const MechanicalParameters& theta,
                                         const Condition& condition) {
   solver::SimulationConfig config = config_in;
   config.run.threads = threads_per_run_;
-  const std::filesystem::path path = StorePath(config);
-  std::filesystem::path meta = path;
-  meta.replace_extension(".json");
+  const std::string key = StoreKey(config);
+  const std::filesystem::path path = StoreFile(store_dir_, "mechanics", key);
+  const std::filesystem::path meta = MetaOf(path);
   StoredMechanics out;
   if (std::filesystem::exists(path) && std::filesystem::exists(meta)) {
+    const nlohmann::json j = ReadMeta(meta);
+    ConfirmStoreKey(meta, j, key);
     auto window = std::make_shared<solver::ThermalWindow>(solver::ReadThermalWindow(path));
-    const nlohmann::json j = nlohmann::json::parse(ReadFile(meta));
-    out.observables = j.at("observables").get<std::map<std::string, double>>();
-    out.observable_std = j.value("observable_std", std::map<std::string, double>{});
+    try {
+      out.observables = j.at("observables").get<std::map<std::string, double>>();
+      out.observable_std = j.value("observable_std", std::map<std::string, double>{});
+      out.drive_power_W = StoredDrivePower(j);
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(fmt::format("{}: `observables`, `observable_std`: expected maps of numbers, `drive_power_W` a number ({})", meta.string(), e.what()));
+    }
     out.lumped = solver::LumpedModelFromWindow(*window, config.thermal);
-    out.drive_power_W = StoredDrivePower(j);
     out.window = std::move(window);
     return out;
   }
@@ -195,6 +259,7 @@ StoredMechanics DemMechanicsSource::Get(const solver::SimulationConfig& config_i
   j["observable_sample_interval_s"] = sample;
   j["mechanics"] = solver::ToJson(summary);
   j["drive_power_W"] = out.drive_power_W;
+  j["store_key"] = key;
   WriteJsonAtomically(meta, j);
   out.window = std::move(window);
   return out;

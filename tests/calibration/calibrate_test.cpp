@@ -11,6 +11,7 @@
 
 #include "drumlab/calibration/calibrate.h"
 #include "drumlab/calibration/solver_model.h"
+#include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
 #include "drumlab/h5/h5.h"
@@ -291,6 +292,75 @@ TEST(CalibrationDemMechanics, WindowObservablesCarryTheirSamplingError) {
   const StoredMechanics again = source.Get(config, {}, condition);  // from the store
   EXPECT_EQ(again.observables, first.observables);
   EXPECT_EQ(again.observable_std, first.observable_std);
+}
+
+// A stored window is reused only when it was made from the same inputs: its JSON keeps them, and
+// a store whose inputs differ (an edited file, a hash collision) is an error naming the file, never
+// a silent reuse.
+TEST(CalibrationDemMechanics, AStoredWindowOfOtherInputsIsNotReused) {
+  const fs::path dir = TestDir();
+  solver::SimulationConfig base;
+  base.particles.count = 30;
+  base.run.threads = 1;
+  base.run.settle_max_s = 0.02;
+  base.thermal.window_start_s = 0.01;
+  base.thermal.window_length_s = 0.02;
+  base.thermal.sample_interval_s = 0.005;
+  base.thermal.replay_step_s = 0.01;
+  DemMechanicsSource source(dir / "store", 1, base);
+  const Condition condition{"rpm60_n30", 60.0, 30, {0.0, 60.0}};
+  const solver::SimulationConfig config = SolverForwardModel::ConfigFor(base, {}, condition);
+  source.Get(config, {}, condition);
+  fs::path meta = source.StorePath(config);
+  meta.replace_extension(".json");
+  nlohmann::json j = nlohmann::json::parse(ReadFile(meta));
+  ASSERT_EQ(j.at("store_key").get<std::string>(), source.StoreKey(config));
+  EXPECT_NO_THROW(source.Get(config, {}, condition));
+
+  std::string key = source.StoreKey(config);
+  const auto at = key.find("rpm = 60.0");
+  ASSERT_NE(at, std::string::npos) << key;
+  key.replace(at, 10, "rpm = 61.0");
+  j["store_key"] = key;
+  WriteJsonAtomically(meta, j);
+  try {
+    source.Get(config, {}, condition);
+    ADD_FAILURE() << "a window of other inputs was reused";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(meta.string()), std::string::npos) << msg;
+    EXPECT_NE(msg.find("was made from other inputs"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("is `rpm = 61.0`, this run's is `rpm = 60.0`"), std::string::npos) << msg;
+  }
+  std::ofstream(meta) << "{ not json";
+  EXPECT_THROW(source.Get(config, {}, condition), InputError);
+}
+
+// `drumlab reproduce` (README, first command) runs no drum: every window the embedded job needs
+// (each condition of data/embedded/curves.csv, each packing) is in data/embedded/mechanics and
+// belongs to this code's inputs. Fails when a config key added, removed or renamed changes the
+// inputs of the stored mechanics (then regenerate: scripts/make-embedded-data).
+TEST(CalibrationDemMechanics, TheEmbeddedStoreHoldsEveryWindowOfTheEmbeddedJob) {
+  const fs::path data = fs::path(DRUMLAB_SOURCE_DIR) / "data/embedded";
+  JobModel jm = MakeJobModel(data / "drum.toml", {}, data / "mechanics", "", 1);
+  const int packings = std::max(1, jm.base.particles.packings);
+  int windows = 0;
+  for (const ExperimentCurve& curve : ReadCurvesCsv(data / "curves.csv")) {
+    const Condition condition{curve.condition, curve.rpm, curve.particles, curve.time_s};
+    for (int k = 0; k < packings; ++k) {
+      solver::SimulationConfig config = SolverForwardModel::ConfigFor(jm.base, {}, condition);
+      config.particles.seed += static_cast<std::uint64_t>(k);
+      config.particles.packings = 1;
+      const fs::path path = jm.source->StorePath(config);
+      fs::path meta = path;
+      meta.replace_extension(".json");
+      ASSERT_TRUE(fs::exists(path) && fs::exists(meta))
+          << curve.condition << " packing " << k << ": " << path << " is not stored (scripts/make-embedded-data)";
+      EXPECT_EQ(nlohmann::json::parse(ReadFile(meta)).value("store_key", ""), jm.source->StoreKey(config)) << meta;
+      ++windows;
+    }
+  }
+  EXPECT_EQ(windows, 20);  // 5 conditions x 4 packings
 }
 
 TEST(CalibrationCalibrate, TemperatureOnlyFitWarnsThatLambdaAndPowerAreAProduct) {

@@ -74,6 +74,9 @@ class DemMechanicsSource : public MechanicsSource {
   StoredMechanics Get(const solver::SimulationConfig& config, const MechanicalParameters& theta,
                       const Condition& condition) override;
   std::string Describe() const override;
+  // The inputs a window of `config` is made from (TOML text): stored with the window and
+  // compared on every read; its hash names the file StorePath.
+  std::string StoreKey(const solver::SimulationConfig& config) const;
   // The file a (config, θ, condition) window is stored in.
   std::filesystem::path StorePath(const solver::SimulationConfig& config) const;
 
