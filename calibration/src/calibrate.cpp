@@ -904,7 +904,7 @@ void Calibrate(const Options& options, const Problem& job_problem, Summary* summ
     }
   }
   if (static_cast<int>(points.size()) > options.max_evaluations) points.resize(options.max_evaluations);
-  Progress progress("calibration", options.max_evaluations);
+  Progress progress("calibration [evaluations]", options.max_evaluations, 10.0, Progress::End::kAtMost);
   auto screen = evaluator.GetBatch(points, "screen");
   progress.Update(evaluator.visited(), "screen done");
 

@@ -548,7 +548,7 @@ void DemSimulation::FillAndSettle() {
   const std::int64_t chunk = std::max<std::int64_t>(1, std::llround(0.01 / m.dt));
   const std::int64_t min_steps = std::llround(0.1 / m.dt);
   const std::int64_t max_steps = std::llround(m.cfg.run.settle_max_s / m.dt);
-  Progress progress("settle", m.cfg.run.settle_max_s);
+  Progress progress("settle [s]", m.cfg.run.settle_max_s, 10.0, Progress::End::kAtMost);
   std::int64_t steps = 0;
   double ke = 0.0;
   bool at_rest = false;
@@ -673,6 +673,8 @@ void DemSimulation::Advance(double drum_time_s) {
     m.last_log_time = e.state().time_s;
   }
   const auto wall0 = std::chrono::steady_clock::now();
+  const EngineTimings before = e.timings();  // the engine's timings add up over its life
+  const double output_before_s = m.output_s;
   while (e.state().step < target) {
     const std::int64_t now = e.state().step;
     std::int64_t next = std::min(target, next_multiple(now, ts_steps));
@@ -747,13 +749,18 @@ void DemSimulation::Advance(double drum_time_s) {
     }
     m.output_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - o0).count();
   }
-  const auto& t = e.timings();
+  // The parts of this call, which sum to its wall time with the rest (loop and bookkeeping).
+  const EngineTimings& t = e.timings();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  spdlog::info("advanced {} steps in {:.2f} s wall ({:.3g} particle-steps/s); totals: neighbour {:.2f} s, pair forces "
-               "{:.2f} s, wall forces + kick {:.2f} s, kick + drift {:.2f} s, output {:.2f} s",
+  const double neighbour = t.neighbour_s - before.neighbour_s, pair = t.pair_s - before.pair_s,
+               particle = t.particle_s - before.particle_s, integrate = t.integrate_s - before.integrate_s,
+               output = m.output_s - output_before_s;
+  spdlog::info("advanced {} steps in {:.2f} s wall ({:.3g} particle-steps/s): neighbour {:.2f} s, pair forces {:.2f} s, "
+               "wall forces + kick {:.2f} s, kick + drift {:.2f} s, output {:.2f} s, other {:.2f} s",
                target - start, wall,
                wall > 0 ? static_cast<double>(target - start) * static_cast<double>(e.particle_count()) / wall : 0.0,
-               t.neighbour_s, t.pair_s, t.particle_s, t.integrate_s, m.output_s);
+               neighbour, pair, particle, integrate, output,
+               std::max(0.0, wall - neighbour - pair - particle - integrate - output));
 }
 
 ThermalGeometry DemSimulation::Geometry() const {

@@ -475,6 +475,12 @@ void Run(const RunOptions& options, RunSummary* summary) {
             if (f.time_s - f.interval_s >= record_from - eps && recorder.blocks() < blocks) recorder.Add(f);
           },
           th.sample_interval_s);
+      // run.duration_s is the thermal integration's length here, not the DEM's: say so, since a
+      // short duration still runs the whole window through the DEM.
+      spdlog::info("thermal.mode = {}: the DEM rotates the drum for {:g} s (thermal.window_start_s {:g} + "
+                   "thermal.window_length_s {:g}); the {:g} s of run.duration_s are then integrated on that window",
+                   th.mode, th.window_start_s + th.window_length_s, th.window_start_s, th.window_length_s,
+                   cfg.run.duration_s);
       sim->Advance(th.window_start_s + th.window_length_s);
       window = recorder.Finish();
       have_window = true;
