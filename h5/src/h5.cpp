@@ -171,6 +171,13 @@ std::vector<T> ReadDataset(const Group& g, const std::string& name, Dims* dims) 
   if (!g.Exists(name)) throw InputError(fmt::format("{}: missing dataset {}", g.file(), JoinPath(g.path(), name)));
   Handle ds(H5Dopen2(g.id(), name.c_str(), H5P_DEFAULT));
   if (!ds.valid()) throw InputError(fmt::format("{}: {} is not a dataset", g.file(), JoinPath(g.path(), name)));
+  if constexpr (std::is_same_v<T, std::int64_t>) {
+    // HDF5 would convert floats to integers silently, truncating; an integer field is stored as one.
+    Handle type(H5Dget_type(ds.id()));
+    if (H5Tget_class(type.id()) != H5T_INTEGER)
+      throw InputError(fmt::format("{}: dataset {}: expected integers, got another type", g.file(),
+                                   JoinPath(g.path(), name)));
+  }
   Handle space(H5Dget_space(ds.id()));
   const int rank = H5Sget_simple_extent_ndims(space.id());
   std::vector<hsize_t> h5dims(static_cast<std::size_t>(std::max(rank, 0)));
@@ -265,8 +272,12 @@ std::vector<std::int64_t> Group::ReadInts(const std::string& name, Dims* dims) c
   return ReadDataset<std::int64_t>(*this, name, dims);
 }
 
+namespace {
+hid_t NativeType(Element element) { return element == Element::kInt64 ? H5T_NATIVE_INT64 : H5T_NATIVE_DOUBLE; }
+}  // namespace
+
 AppendableDataset Group::CreateAppendable(const std::string& name, const Dims& row_dims, std::string_view unit,
-                                          std::size_t chunk_rows) {
+                                          std::size_t chunk_rows, Element element) {
   std::vector<hsize_t> dims{0};
   std::vector<hsize_t> maxdims{H5S_UNLIMITED};
   std::vector<hsize_t> chunk{std::max<std::size_t>(chunk_rows, 1)};
@@ -282,21 +293,31 @@ AppendableDataset Group::CreateAppendable(const std::string& name, const Dims& r
   H5Pset_shuffle(dcpl.id());
   H5Pset_deflate(dcpl.id(), 4);
   Handle lcpl = LinkCreateProps();
-  Handle ds(H5Dcreate2(id(), name.c_str(), H5T_NATIVE_DOUBLE, space.id(), lcpl.id(), dcpl.id(), H5P_DEFAULT));
+  Handle ds(H5Dcreate2(id(), name.c_str(), NativeType(element), space.id(), lcpl.id(), dcpl.id(), H5P_DEFAULT));
   if (!ds.valid()) Fail(file_, fmt::format("cannot create dataset {}", JoinPath(path_, name)));
   if (!unit.empty()) SetMemberAttribute(name, "unit", unit);
-  return AppendableDataset(std::move(ds), row_dims, file_ + ":" + JoinPath(path_, name));
+  return AppendableDataset(std::move(ds), row_dims, file_ + ":" + JoinPath(path_, name), element);
 }
 
-AppendableDataset::AppendableDataset(Handle dataset, Dims row_dims, std::string description)
+AppendableDataset::AppendableDataset(Handle dataset, Dims row_dims, std::string description, Element element)
     : dataset_(std::move(dataset)),
+      element_(element),
       row_dims_(std::move(row_dims)),
       row_size_(Product(row_dims_)),
       description_(std::move(description)) {}
 
-void AppendableDataset::Append(std::span<const double> row) {
-  if (row.size() != row_size_)
-    throw RuntimeFailure(fmt::format("HDF5 {}: appended row has {} values, expected {}", description_, row.size(),
+void AppendableDataset::Append(std::span<const double> row) { AppendRow(row.data(), row.size(), Element::kDouble); }
+void AppendableDataset::Append(std::span<const std::int64_t> row) {
+  AppendRow(row.data(), row.size(), Element::kInt64);
+}
+
+void AppendableDataset::AppendRow(const void* row, std::size_t size, Element element) {
+  if (element != element_)
+    throw RuntimeFailure(fmt::format("HDF5 {}: appended a row of {} to a dataset of {}", description_,
+                                     element == Element::kInt64 ? "integers" : "doubles",
+                                     element_ == Element::kInt64 ? "integers" : "doubles"));
+  if (size != row_size_)
+    throw RuntimeFailure(fmt::format("HDF5 {}: appended row has {} values, expected {}", description_, size,
                                      row_size_));
   std::vector<hsize_t> dims{rows_ + 1};
   std::vector<hsize_t> start{rows_};
@@ -311,7 +332,7 @@ void AppendableDataset::Append(std::span<const double> row) {
   Handle file_space(H5Dget_space(dataset_.id()));
   H5Sselect_hyperslab(file_space.id(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
   Handle mem_space(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr));
-  if (H5Dwrite(dataset_.id(), H5T_NATIVE_DOUBLE, mem_space.id(), file_space.id(), H5P_DEFAULT, row.data()) < 0)
+  if (H5Dwrite(dataset_.id(), NativeType(element), mem_space.id(), file_space.id(), H5P_DEFAULT, row) < 0)
     throw RuntimeFailure(fmt::format("HDF5 {}: cannot write row {}", description_, rows_));
   ++rows_;
 }

@@ -14,8 +14,11 @@
 namespace drumlab::solver::internal {
 
 // /particles/all/<field>/{value [T, N(, 3)], step [T], time [T]} plus /particles/all/radius and
-// /particles/all/material (time independent), and <file>.xdmf beside it (Temporal collection of
-// Polyvertex grids with hyperslab references) for ParaView.
+// /particles/all/material (time independent), and two XDMF sidecars beside it, each a Temporal
+// collection of Polyvertex grids that select row k of the [T, ...] datasets: <file>.xdmf in XDMF 3
+// (the row selection inline in the HDF reference, which ParaView's default Xdmf3 readers read; they
+// skip HyperSlab items inside an Attribute) and <file>_xdmf2.xmf in XDMF 2 (HyperSlab items, for
+// VisIt and ParaView's legacy "XDMF Reader", which do not know the inline form).
 class SnapshotWriter {
  public:
   SnapshotWriter(const std::filesystem::path& h5_path, const EngineState& state);
@@ -28,8 +31,10 @@ class SnapshotWriter {
   std::size_t count() const { return times_.size(); }
 
  private:
-  void WriteXdmf() const;
-  // Removes the .h5 and .xdmf unless disarmed, so a write that failed (disk full) leaves no partial
+  enum class XdmfDialect { kXdmf3, kXdmf2 };
+  static std::filesystem::path XdmfPath(const std::filesystem::path& h5_path, XdmfDialect dialect);
+  void WriteXdmf(XdmfDialect dialect) const;
+  // Removes the .h5 and the XDMF files unless disarmed, so a write that failed (disk full) leaves no partial
   // file. Declared before file_, so it runs after the file is closed.
   struct RemoveUnlessDone {
     std::filesystem::path h5_path;

@@ -47,8 +47,13 @@ SnapshotWriter::RemoveUnlessDone::~RemoveUnlessDone() {
   if (!armed) return;
   std::error_code ec;
   std::filesystem::remove(h5_path, ec);
-  std::filesystem::path xdmf = h5_path;
-  std::filesystem::remove(xdmf.replace_extension(".xdmf"), ec);
+  for (XdmfDialect d : {XdmfDialect::kXdmf3, XdmfDialect::kXdmf2}) std::filesystem::remove(XdmfPath(h5_path, d), ec);
+}
+
+std::filesystem::path SnapshotWriter::XdmfPath(const std::filesystem::path& h5_path, XdmfDialect dialect) {
+  std::filesystem::path p = h5_path;
+  if (dialect == XdmfDialect::kXdmf3) return p.replace_extension(".xdmf");
+  return p.replace_filename(p.stem().string() + "_xdmf2.xmf");
 }
 
 void SnapshotWriter::Write(std::int64_t step, double time_s, const std::vector<Field>& fields) {
@@ -63,7 +68,7 @@ void SnapshotWriter::Write(std::int64_t step, double time_s, const std::vector<F
       s.name = f.name;
       s.components = comps;
       s.value = std::make_unique<h5::AppendableDataset>(g.CreateAppendable("value", row, f.unit, 1));
-      s.step = std::make_unique<h5::AppendableDataset>(g.CreateAppendable("step", {}, {}, 256));
+      s.step = std::make_unique<h5::AppendableDataset>(g.CreateAppendable("step", {}, {}, 256, h5::Element::kInt64));
       s.time = std::make_unique<h5::AppendableDataset>(g.CreateAppendable("time", {}, "s", 256));
       series_.push_back(std::move(s));
     }
@@ -79,45 +84,55 @@ void SnapshotWriter::Write(std::int64_t step, double time_s, const std::vector<F
                                        fields[k].name, fields[k].values.size(), n_ * s.components));
     }
     s.value->Append(fields[k].values);
-    const double st = static_cast<double>(step);
-    s.step->Append(std::span<const double>(&st, 1));
+    s.step->Append(std::span<const std::int64_t>(&step, 1));
     s.time->Append(std::span<const double>(&time_s, 1));
   }
   file_.Flush();
   times_.push_back(time_s);
-  WriteXdmf();
+  WriteXdmf(XdmfDialect::kXdmf3);
+  WriteXdmf(XdmfDialect::kXdmf2);
   remove_.armed = false;
 }
 
-void SnapshotWriter::WriteXdmf() const {
+void SnapshotWriter::WriteXdmf(XdmfDialect dialect) const {
   const std::string h5name = path_.filename().string();
   const std::size_t t = times_.size();
-  std::string x = "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n<Domain>\n"
-                  "<Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  auto slab = [&](std::size_t k, const Series& s) {
+  std::string x = fmt::format(
+      "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"{}\">\n<Domain>\n"
+      "<Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n",
+      dialect == XdmfDialect::kXdmf3 ? "3.0" : "2.0");
+  // Row k of a [T, N] or [T, N, 3] dataset: start, stride and count per dimension.
+  auto row = [&](std::size_t k, const Series& s) {
     const std::string dims = s.components == 3 ? fmt::format("{} 3", n_) : fmt::format("{}", n_);
     const std::string full = s.components == 3 ? fmt::format("{} {} 3", t, n_) : fmt::format("{} {}", t, n_);
-    const std::string sel = s.components == 3 ? fmt::format("{} 0 0 1 1 1 1 {} 3", k, n_)
-                                              : fmt::format("{} 0 1 1 1 {}", k, n_);
+    const std::string start = s.components == 3 ? fmt::format("{} 0 0", k) : fmt::format("{} 0", k);
+    const std::string stride = s.components == 3 ? "1 1 1" : "1 1";
+    const std::string count = s.components == 3 ? fmt::format("1 {} 3", n_) : fmt::format("1 {}", n_);
+    const std::string dataset = fmt::format("{}:/particles/all/{}/value", h5name, s.name);
+    if (dialect == XdmfDialect::kXdmf3) {
+      return fmt::format("<DataItem Dimensions=\"{}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">"
+                         "{}|{}:{}:{}:{}</DataItem>\n",
+                         dims, dataset, start, stride, count, full);
+    }
     return fmt::format(
         "<DataItem ItemType=\"HyperSlab\" Dimensions=\"{}\" Type=\"HyperSlab\">\n"
-        "<DataItem Dimensions=\"3 {}\" Format=\"XML\">{}</DataItem>\n"
-        "<DataItem Dimensions=\"{}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{}:/particles/all/{}/value</DataItem>\n"
+        "<DataItem Dimensions=\"3 {}\" Format=\"XML\">{} {} {}</DataItem>\n"
+        "<DataItem Dimensions=\"{}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{}</DataItem>\n"
         "</DataItem>\n",
-        dims, s.components == 3 ? 3 : 2, sel, full, h5name, s.name);
+        dims, s.components == 3 ? 3 : 2, start, stride, count, full, dataset);
   };
   for (std::size_t k = 0; k < t; ++k) {
     x += fmt::format("<Grid Name=\"step{}\" GridType=\"Uniform\">\n<Time Value=\"{:.9g}\"/>\n", k, times_[k]);
     x += fmt::format("<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" NodesPerElement=\"1\"/>\n", n_);
     for (const auto& s : series_) {
       if (s.name != "position") continue;
-      x += "<Geometry GeometryType=\"XYZ\">\n" + slab(k, s) + "</Geometry>\n";
+      x += "<Geometry GeometryType=\"XYZ\">\n" + row(k, s) + "</Geometry>\n";
     }
     for (const auto& s : series_) {
       if (s.name == "position") continue;
       x += fmt::format("<Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"Node\">\n", s.name,
                        s.components == 3 ? "Vector" : "Scalar");
-      x += slab(k, s) + "</Attribute>\n";
+      x += row(k, s) + "</Attribute>\n";
     }
     x += fmt::format(
         "<Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n<DataItem Dimensions=\"{}\" "
@@ -126,9 +141,7 @@ void SnapshotWriter::WriteXdmf() const {
     x += "</Grid>\n";
   }
   x += "</Grid>\n</Domain>\n</Xdmf>\n";
-  std::filesystem::path xdmf = path_;
-  xdmf.replace_extension(".xdmf");
-  WriteFileAtomically(xdmf, x);
+  WriteFileAtomically(XdmfPath(path_, dialect), x);
 }
 
 // ---- restart -------------------------------------------------------------------------------------

@@ -39,6 +39,11 @@ void WriteSample(const std::filesystem::path& path) {
       series.Append(row);
     }
     EXPECT_EQ(series.rows(), 10u);
+    AppendableDataset steps = f.CreateAppendable("observables/step", {}, {}, 4, Element::kInt64);
+    const std::int64_t step = 2000;
+    steps.Append(std::span<const std::int64_t>(&step, 1));
+    const double not_a_step = 1.0;
+    EXPECT_THROW(steps.Append(std::span<const double>(&not_a_step, 1)), RuntimeFailure);
   });
 }
 
@@ -59,11 +64,13 @@ TEST(H5, WriteAndReadBack) {
   EXPECT_EQ(dims, (Dims{2, 3}));
   EXPECT_DOUBLE_EQ(repeats[4], 1.5);
   EXPECT_EQ(g.ReadInts("temperature_n"), (std::vector<std::int64_t>{5, 5, 5}));
+  EXPECT_THROW(g.ReadInts("temperature_mean"), InputError);  // floats are not read as integers
   EXPECT_DOUBLE_EQ(g.DoubleAttribute("drum_rpm"), 55.0);
   EXPECT_EQ(g.DoublesAttribute("roi"), (std::vector<double>{10, 20, 30, 40}));
   const auto energy = f.ReadDoubles("observables/energy", &dims);
   EXPECT_EQ(dims, (Dims{10, 2}));
   EXPECT_DOUBLE_EQ(energy[19], 18.0);
+  EXPECT_EQ(f.ReadInts("observables/step"), (std::vector<std::int64_t>{2000}));
   const auto children = f.Children();
   EXPECT_EQ(children, (std::vector<std::string>{"experiments", "observables"}));
   std::filesystem::remove(path);

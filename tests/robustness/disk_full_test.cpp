@@ -84,6 +84,7 @@ TEST(RobustnessDiskFull, SnapshotsOnAFullDiskExitOneNamingSnapshotsH5AndAreRemov
   EXPECT_NE(output.find((out / "snapshots.h5").string()), std::string::npos) << output;
   EXPECT_FALSE(fs::exists(out / "snapshots.h5"));
   EXPECT_FALSE(fs::exists(out / "snapshots.xdmf"));
+  EXPECT_FALSE(fs::exists(out / "snapshots_xdmf2.xmf"));
 }
 
 // In a child process, as the crash was in HDF5's exit handler, after the error had been reported.

@@ -13,3 +13,11 @@ drumlab_add_test(solver_thermal_generation_test SOURCES thermal_generation_test.
 target_include_directories(solver_thermal_generation_test PRIVATE ${PROJECT_SOURCE_DIR}/solver/src)
 # solver::Run end to end on a tiny bed.
 drumlab_add_test(solver_thermal_run_test SOURCES thermal_run_test.cpp LIBS drumlab::solver drumlab::core drumlab::h5)
+# ParaView's default (XDMF 3) and legacy (XDMF 2) readers on the snapshot files, when ParaView's
+# pvbatch is installed (Debian: paraview python3-paraview); skipped otherwise.
+find_program(DRUMLAB_PVBATCH pvbatch)
+if(DRUMLAB_PVBATCH AND TARGET drumlab)
+  add_test(NAME Solver.ParaViewReadsTheSnapshots
+           COMMAND ${DRUMLAB_PVBATCH} ${CMAKE_CURRENT_SOURCE_DIR}/paraview_snapshots.py $<TARGET_FILE:drumlab>
+                   ${PROJECT_SOURCE_DIR}/data/paper/drum.toml ${CMAKE_CURRENT_BINARY_DIR})
+endif()

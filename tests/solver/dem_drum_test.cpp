@@ -324,10 +324,18 @@ TEST_F(DrumTest, SnapshotsAndTimeSeriesAreWritten) {
   EXPECT_EQ(temp[0], 293.15);
   const auto times = f.ReadDoubles("particles/all/position/time");
   EXPECT_NEAR(times.back(), 0.1, 1e-12);
+  // H5MD: the step of each row is an integer (i8), as docs/data-layout.md says.
+  const auto steps = f.ReadInts("particles/all/position/step");
+  ASSERT_EQ(steps.size(), 5u);
+  EXPECT_EQ(steps[1] - steps[0], std::llround(0.02 / c.run.time_step_s));
   const std::string xdmf = ReadFile(dir / "snapshots.xdmf");
   EXPECT_NE(xdmf.find("CollectionType=\"Temporal\""), std::string::npos);
   EXPECT_NE(xdmf.find("TopologyType=\"Polyvertex\""), std::string::npos);
-  EXPECT_NE(xdmf.find("snapshots.h5:/particles/all/velocity/value"), std::string::npos);
+  // XDMF 3 (ParaView's default reader): row 4 of the [5, 60, 3] dataset selected inline.
+  EXPECT_NE(xdmf.find("snapshots.h5:/particles/all/velocity/value|4 0 0:1 1 1:1 60 3:5 60 3"), std::string::npos);
+  const std::string xdmf2 = ReadFile(dir / "snapshots_xdmf2.xmf");  // XDMF 2: HyperSlab items
+  EXPECT_NE(xdmf2.find("<DataItem Dimensions=\"3 3\" Format=\"XML\">4 0 0 1 1 1 1 60 3</DataItem>"),
+            std::string::npos);
   const std::string ts = ReadFile(dir / "timeseries.csv");
   EXPECT_EQ(std::count(ts.begin(), ts.end(), '\n'), 11);  // header + 10 rows
   EXPECT_EQ(ts.rfind("time_s,drum_angle_deg,kinetic_J", 0), 0u);

@@ -36,14 +36,22 @@ class Handle {
 };
 
 // A dataset whose first dimension grows by one row per Append (time series, snapshots).
+// The element type of a dataset created for appending (H5MD stores steps as integers).
+enum class Element { kDouble, kInt64 };
+
 class AppendableDataset {
  public:
-  AppendableDataset(Handle dataset, Dims row_dims, std::string description);
-  void Append(std::span<const double> row);  // row.size() must equal the product of row_dims
+  AppendableDataset(Handle dataset, Dims row_dims, std::string description, Element element = Element::kDouble);
+  // row.size() must equal the product of row_dims, and its type the dataset's element type.
+  void Append(std::span<const double> row);
+  void Append(std::span<const std::int64_t> row);
   std::size_t rows() const { return rows_; }
 
  private:
+  void AppendRow(const void* row, std::size_t size, Element element);
+
   Handle dataset_;
+  Element element_;
   Dims row_dims_;
   std::size_t row_size_ = 1;
   std::size_t rows_ = 0;
@@ -69,7 +77,8 @@ class Group {
   std::vector<std::int64_t> ReadInts(const std::string& name, Dims* dims = nullptr) const;
   // A chunked, deflated dataset of shape [unlimited, row_dims...].
   AppendableDataset CreateAppendable(const std::string& name, const Dims& row_dims,
-                                     std::string_view unit = {}, std::size_t chunk_rows = 64);
+                                     std::string_view unit = {}, std::size_t chunk_rows = 64,
+                                     Element element = Element::kDouble);
 
   // Attributes: strings are variable-length UTF-8 (h5py reads them as str).
   void SetAttribute(const std::string& name, std::string_view value);
