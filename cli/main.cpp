@@ -37,6 +37,8 @@ namespace {
 
 // Every subcommand on one app; used by main() and by jobs that chain subcommands in process.
 void AddAllSubcommands(CLI::App& app, Action& action) {
+  // Every option's default in --help (subcommands inherit the option defaults of their parent).
+  app.option_defaults()->always_capture_default();
   AddSimulate(app, action);
   AddImport(app, action);
   AddSynth(app, action);

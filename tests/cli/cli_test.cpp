@@ -38,6 +38,13 @@ TEST(Cli, HelpListsEverySubcommand) {
     EXPECT_NE(r.output.find(sub), std::string::npos) << sub;
 }
 
+// A subcommand's --help shows each option's default (it showed none).
+TEST(Cli, HelpShowsTheDefaults) {
+  const Result r = RunDrumlab("reproduce --help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--out TEXT=out/reproduce"), std::string::npos) << r.output;
+}
+
 TEST(Cli, UnknownKeyExitsTwoNamingFileKeyAndSuggestion) {
   const Result r = RunDrumlab("simulate " + kPaper + " --set drum.rpmm=3");
   EXPECT_EQ(r.exit_code, 2) << r.output;
