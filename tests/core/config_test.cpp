@@ -181,6 +181,26 @@ TEST(Config, EffectiveConfigRoundTrips) {
   EXPECT_EQ(ToToml(again), text);
 }
 
+// The effective config prints each double as the shortest text that reads back as the same
+// double (it printed 0.29999999999999999), and reads back bit for bit.
+TEST(Config, EffectiveConfigPrintsShortestFloats) {
+  Machine m;
+  m.speed_rpm = 0.3;
+  m.weights = {0.1, 1e-5, 2.0, 1e300, 1.0 / 3.0};
+  m.names = {"0.29999999999999999", "a, 0.1"};  // strings are not numbers
+  const std::string text = ToToml(m);
+  EXPECT_NE(text.find("speed_rpm = 0.3\n"), std::string::npos) << text;
+  for (const char* shortest : {"0.1,", "1e-05,", "2.0,", "1e+300,", "0.3333333333333333"})
+    EXPECT_NE(text.find(shortest), std::string::npos) << shortest << "\n" << text;
+  EXPECT_EQ(text.find("0.10000000000000001"), std::string::npos) << text;
+  EXPECT_NE(text.find("'0.29999999999999999'"), std::string::npos) << text;
+  Machine again;
+  Read(Document::FromString(text, "effective.toml"), again);
+  EXPECT_EQ(again.speed_rpm, 0.3);
+  EXPECT_EQ(again.weights, m.weights);
+  EXPECT_EQ(again.names, m.names);
+}
+
 TEST(Config, LoaderIgnoresForeignSectionsButNotTypos) {
   const Document doc = Document::FromString("speed_rpm = 1\n[calibration]\nx = 1\n[calibraton]\ny = 2\n", "j.toml");
   Machine m;

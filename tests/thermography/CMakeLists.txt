@@ -1,8 +1,17 @@
-file(GLOB DRUMLAB_THERMOGRAPHY_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-foreach(test_source ${DRUMLAB_THERMOGRAPHY_TESTS})
-  get_filename_component(test_name ${test_source} NAME_WE)
-  string(REPLACE "_test" "" short ${test_name})
-  drumlab_add_test(ThermographyTest_${short} SOURCES ${test_source}
+# One executable per test file, named ThermographyTest_<name> for <name>_test.cpp.
+set(DRUMLAB_THERMOGRAPHY_TESTS
+  exiftool
+  experiment_frames
+  formats
+  import
+  png16
+  radiometry
+  real_files
+  robustness
+  synth_roundtrip
+)
+foreach(short ${DRUMLAB_THERMOGRAPHY_TESTS})
+  drumlab_add_test(ThermographyTest_${short} SOURCES ${short}_test.cpp
     LIBS drumlab::thermography drumlab::core drumlab::h5)
   target_include_directories(ThermographyTest_${short} PRIVATE ${PROJECT_SOURCE_DIR}/thermography/src)
 endforeach()
