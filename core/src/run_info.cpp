@@ -5,6 +5,8 @@
 
 #include <fmt/format.h>
 
+#include "drumlab/core/record.h"
+
 namespace drumlab {
 
 namespace detail {
@@ -23,13 +25,11 @@ std::string UtcTimestamp() {
   return buffer;
 }
 
-nlohmann::json RunMetadata() {
-  return {{"version", Version()},
-          {"git", GitDescribe()},
-          {"created_utc", UtcTimestamp()},
-          {"host_threads", std::thread::hardware_concurrency()},
-          {"compiler", fmt::format("{} {}", "gcc", __VERSION__)},
-          {"build_type", DRUMLAB_BUILD_TYPE}};
+RunInfo CurrentRunInfo() {
+  return {Version(), GitDescribe(), UtcTimestamp(), std::thread::hardware_concurrency(),
+          fmt::format("{} {}", "gcc", __VERSION__), DRUMLAB_BUILD_TYPE};
 }
+
+nlohmann::json RunMetadata() { return record::ToJson(CurrentRunInfo()); }
 
 }  // namespace drumlab

@@ -1,6 +1,7 @@
 drumlab_add_test(core_config_test SOURCES config_test.cpp LIBS drumlab::core)
 drumlab_add_test(core_curves_test SOURCES curves_test.cpp LIBS drumlab::core)
 drumlab_add_test(core_files_test SOURCES files_test.cpp LIBS drumlab::core)
+drumlab_add_test(core_record_test SOURCES record_test.cpp LIBS drumlab::core)
 drumlab_add_test(core_h5_test SOURCES h5_test.cpp LIBS drumlab::h5)
 if(TARGET drumlab::solver)
   drumlab_add_test(core_simulation_config_test SOURCES simulation_config_test.cpp LIBS drumlab::solver)
