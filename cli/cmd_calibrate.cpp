@@ -3,15 +3,9 @@
 #include <iostream>
 #include <memory>
 
-#include <spdlog/spdlog.h>
-
 #include "commands.h"
-#include "drumlab/calibration/calibrate.h"
 #include "drumlab/calibration/job.h"
-#include "drumlab/calibration/mpi_farm.h"
-#include "drumlab/calibration/solver_model.h"
-#include "drumlab/core/errors.h"
-#include "drumlab/core/folder_lock.h"
+#include "pipeline.h"
 
 namespace drumlab::cli {
 
@@ -28,32 +22,18 @@ struct CalibrateArgs {
 };
 
 int RunCalibrate(const CalibrateArgs& args) {
-  using namespace calibration;
-  const Job job = LoadJob(args.job, args.overrides);
-  const std::filesystem::path out =
-      args.out_dir.empty() ? job.path.parent_path() / (job.path.stem().string() + "_calibration") : std::filesystem::path(args.out_dir);
-  const std::filesystem::path store = args.store_dir.empty() ? job.path.parent_path() / "mechanics" : std::filesystem::path(args.store_dir);
-  JobModel jm = MakeJobModel(job.drum_config, args.drum_overrides, store, args.mode, args.threads_per_run);
-  const Problem problem = MakeProblem(job, jm.model.get(), jm.base.effects);
-  Options options = OptionsFromJob(job, out);
-
-  std::unique_ptr<MpiFarm> farm;
-  if (LaunchedUnderMpi()) {
-    if (!MpiAvailable()) throw UsageError("launched under MPI but this drumlab was built without DRUMLAB_WITH_MPI");
-    farm = std::make_unique<MpiFarm>();
-    if (farm->rank() > 0) {
-      farm->Serve(problem);
-      return 0;
-    }
-    spdlog::info("MPI: rank 0 drives the job, {} worker ranks run the evaluations", farm->size() - 1);
-    options.runner = farm.get();
-  }
-  const FolderLock lock(out);  // by the rank that writes only
-  const FolderLog log(out);
-  Summary summary;
-  Calibrate(options, problem, &summary);
-  if (farm) farm->StopWorkers();
-  WriteResults(out, problem, summary);
+  const calibration::Job job = calibration::LoadJob(args.job, args.overrides);
+  CalibrateJobOptions options;
+  options.out_dir = args.out_dir.empty() ? job.path.parent_path() / (job.path.stem().string() + "_calibration")
+                                         : std::filesystem::path(args.out_dir);
+  options.store_dir = args.store_dir.empty() ? job.path.parent_path() / "mechanics" : std::filesystem::path(args.store_dir);
+  options.drum_overrides = args.drum_overrides;
+  options.mode = args.mode;
+  options.threads_per_run = args.threads_per_run;
+  CalibrateJobSummary result;
+  CalibrateJob(options, job, &result);
+  if (result.mpi_worker) return 0;
+  const calibration::Summary& summary = result.summary;
   std::cout << "calibration " << summary.status << ": objective " << summary.objective << " after "
             << summary.evaluations << " evaluations (" << summary.new_evaluations << " new, "
             << summary.cached_evaluations << " from the log, " << summary.failed_evaluations << " failed) in "
@@ -63,11 +43,9 @@ int RunCalibrate(const CalibrateArgs& args) {
     if (i < summary.uncertainty.std_scaled.size()) std::cout << " ± " << summary.uncertainty.std_scaled[i];
     std::cout << "\n";
   }
-  for (std::size_t c = 0; c < summary.lambda.size(); ++c) {
-    std::cout << "  lambda[" << problem.data[c].condition.name << "] = " << summary.lambda[c] << "\n";
-  }
+  for (const auto& [condition, lambda] : result.file.lambda) std::cout << "  lambda[" << condition << "] = " << lambda << "\n";
   for (const auto& w : summary.warnings) std::cout << "warning: " << w << "\n";
-  std::cout << "results in " << out.string() << "\n";
+  std::cout << "results in " << options.out_dir.string() << "\n";
   return summary.status == "failed" ? 1 : 0;
 }
 

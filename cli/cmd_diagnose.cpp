@@ -2,16 +2,12 @@
 #include <iostream>
 #include <memory>
 
-#include <nlohmann/json.hpp>
-
 #include "commands.h"
+#include "drumlab/calibration/calibrate.h"
 #include "drumlab/calibration/job.h"
-#include "drumlab/calibration/solver_model.h"
 #include "drumlab/core/errors.h"
-#include "drumlab/core/files.h"
-#include "drumlab/core/folder_lock.h"
-#include "drumlab/core/run_info.h"
-#include "drumlab/diagnosis/diagnose.h"
+#include "drumlab/core/record.h"
+#include "pipeline.h"
 
 namespace drumlab::cli {
 
@@ -27,85 +23,23 @@ struct DiagnoseArgs {
   std::string mode = "lumped";
 };
 
-// The report's before/after figure: each condition's measured curve with the baseline model and
-// the verdict's model, each at its own fitted shared λ (no verdict: the baseline only).
-nlohmann::json BeforeAfterCurves(const diagnosis::DiagnosisProblem& problem,
-                                 const diagnosis::DiagnosisSummary& summary) {
-  using namespace calibration;
-  using namespace diagnosis;
-  const CandidateResult* winner = nullptr;
-  for (const CandidateResult& c : summary.ranking) {
-    if (c.effect == summary.verdict) winner = &c;
-  }
-  solver::EffectsConfig best = problem.baseline;
-  if (winner != nullptr) {
-    for (const FittedEffectParameter& p : winner->params) SetEffectParameter(best, p.key, p.value);
-  }
-  nlohmann::json curves = nlohmann::json::object();
-  for (const ConditionData& d : problem.data) {
-    nlohmann::json c = {{"time_s", d.condition.time_s},
-                        {"measured_K", d.rise_K},
-                        {"std_K", d.curve.std_K},
-                        {"baseline_K", problem.model->Evaluate(problem.theta, d.condition, problem.baseline)
-                                           .RiseAt(summary.baseline.lambda)}};
-    if (winner != nullptr) {
-      c["best_K"] = problem.model->Evaluate(problem.theta, d.condition, best).RiseAt(winner->lambda);
-      c["best_effect"] = winner->effect;
-    }
-    curves[d.condition.name] = c;
-  }
-  return curves;
-}
-
 int RunDiagnose(const DiagnoseArgs& args) {
-  using namespace calibration;
-  using namespace diagnosis;
   if (args.out_dir.empty()) throw UsageError("diagnose: --out DIR is required");
-  const Job job = LoadJob(args.job, args.overrides);
-  const std::filesystem::path store = args.store_dir.empty() ? job.path.parent_path() / "mechanics" : std::filesystem::path(args.store_dir);
-  JobModel jm = MakeJobModel(job.drum_config, args.drum_overrides, store, args.mode, 1);
-  const FolderLock lock(args.out_dir);
-  const FolderLog log(args.out_dir);
+  const calibration::Job job = calibration::LoadJob(args.job, args.overrides);
+  DiagnoseJobOptions options;
+  options.out_dir = args.out_dir;
+  options.store_dir = args.store_dir.empty() ? job.path.parent_path() / "mechanics" : std::filesystem::path(args.store_dir);
+  options.drum_overrides = args.drum_overrides;
+  options.mode = args.mode;
   // Mechanics: the calibrated best point, else the job's start values (the drum config's own
   // coefficients when the job fits none).
-  std::vector<double> x = job.Start();
   if (!args.calibration_dir.empty()) {
     const auto path = std::filesystem::path(args.calibration_dir) / "summary.json";
-    const nlohmann::json cal = nlohmann::json::parse(ReadFile(path));
-    for (std::size_t i = 0; i < job.parameters.size(); ++i) {
-      const auto& best = cal.at("best");
-      if (!best.contains(job.parameters[i].name)) {
-        throw InputError(path.string() + ": `best` has no " + job.parameters[i].name);
-      }
-      x[i] = best[job.parameters[i].name].get<double>();
-    }
+    options.x = record::ReadJsonFile<calibration::SummaryFile>(path).BestX(job.parameters, path.string());
   }
-  DiagnosisProblem problem;
-  problem.data = job.data;
-  problem.theta = job.Theta(x);
-  problem.baseline = jm.base.effects;
-  problem.model = jm.model.get();
-  problem.lambda_lower = job.spec.lambda.lower;
-  problem.lambda_upper = job.spec.lambda.upper;
-  DiagnosisSummary summary;
-  Diagnose(DiagnosisOptionsFromJob(job), problem, &summary);
-  const std::filesystem::path out = args.out_dir;
-  nlohmann::json j = summary.ToJson();
-  j["curves"] = BeforeAfterCurves(problem, summary);
-  j["mechanics"] = problem.theta.values;
-  j["model"] = jm.model->Describe();
-  j["metadata"] = RunMetadata();
-  WriteJsonAtomically(out / "diagnosis.json", j);
-  WriteFileAtomically(out / "diagnosis.md", summary.ToMarkdown());
-  nlohmann::json s;
-  s["verdict"] = summary.verdict;
-  s["verdict_reason"] = summary.verdict_reason;
-  s["evaluations"] = summary.evaluations;
-  s["wall_s"] = summary.wall_s;
-  s["diagnosis"] = "diagnosis.json";
-  s["metadata"] = RunMetadata();
-  WriteJsonAtomically(out / "summary.json", s);
-  std::cout << summary.ToMarkdown() << "\nresults in " << out.string() << "\n";
+  DiagnoseJobSummary result;
+  DiagnoseJob(options, job, &result);
+  std::cout << result.file.summary.ToMarkdown() << "\nresults in " << options.out_dir.string() << "\n";
   return 0;
 }
 

@@ -6,8 +6,8 @@
 #include <spdlog/spdlog.h>
 
 #include "commands.h"
-#include "drumlab/core/folder_lock.h"
 #include "drumlab/reports/report.h"
+#include "pipeline.h"
 
 namespace drumlab::cli {
 
@@ -39,13 +39,8 @@ void AddReport(CLI::App& root, Action& action) {
       options.gnuplot = args->gnuplot;
       options.png = !args->no_png;
       options.title = args->title;
-      std::filesystem::path out = std::filesystem::absolute(
-          args->out_dir.empty() ? std::filesystem::path(args->job_dir) / "report" : std::filesystem::path(args->out_dir));
-      if (!out.has_filename()) out = out.parent_path();
-      // The report folder is swapped in whole, so its lock file sits beside it.
-      const FolderLock lock(out, out.parent_path() / ("." + out.filename().string() + ".lock"));
       reports::ReportSummary summary;
-      reports::WriteReport(options, &summary);
+      Report(options, &summary);
       int rendered = 0;
       for (const auto& f : summary.figures) rendered += f.rendered ? 1 : 0;
       int unavailable = 0;

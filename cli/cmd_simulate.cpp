@@ -5,9 +5,9 @@
 #include "commands.h"
 #include "drumlab/core/config.h"
 #include "drumlab/core/errors.h"
-#include "drumlab/core/folder_lock.h"
 #include "drumlab/solver/config.h"
 #include "drumlab/solver/run.h"
+#include "pipeline.h"
 
 namespace drumlab::cli {
 
@@ -27,12 +27,10 @@ int RunSimulate(const SimulateArgs& args) {
   options.config = solver::LoadSimulationConfig(doc, {"calibration", "diagnosis"});
   if (args.config.out_dir.empty()) throw UsageError("simulate: --out DIR is required");
   options.out_dir = args.config.out_dir;
-  const FolderLock lock(options.out_dir);
-  const FolderLog log(options.out_dir);
   options.window_from = args.window_from;
   options.store_window = !args.no_window;
   solver::RunSummary summary;
-  solver::Run(options, &summary);
+  Simulate(options, &summary);
   std::cout << summary.BriefReport() << "results in " << options.out_dir.string() << "\n";
   return 0;
 }

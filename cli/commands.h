@@ -52,10 +52,6 @@ class FolderLog {
 };
 void LogFailure(const std::string& message);
 
-// Runs one subcommand in process, e.g. {"calibrate", "job.toml", "--out", "dir"}; returns its exit
-// code, throws what it throws (main maps exceptions to exit codes).
-int RunSubcommand(const std::vector<std::string>& args);
-
 }  // namespace drumlab::cli
 
 #endif  // DRUMLAB_CLI_COMMANDS_H_

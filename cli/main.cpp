@@ -35,7 +35,7 @@ void AddConfigOptions(CLI::App& app, ConfigArgs& args, bool config_required) {
 
 namespace {
 
-// Every subcommand on one app; used by main() and by jobs that chain subcommands in process.
+// Every subcommand on one app.
 void AddAllSubcommands(CLI::App& app, Action& action) {
   AddSimulate(app, action);
   AddImport(app, action);
@@ -148,21 +148,6 @@ void LogFailure(const std::string& message) {
     }
   }
   FailedSinks().clear();
-}
-
-int RunSubcommand(const std::vector<std::string>& args) {
-  CLI::App app{"drumlab"};
-  app.require_subcommand(1);
-  Action action;
-  AddAllSubcommands(app, action);
-  std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes argv reversed
-  try {
-    app.parse(reversed);
-  } catch (const CLI::ParseError& e) {
-    throw UsageError(fmt::format("{}: {}", args.empty() ? "" : args.front(), e.what()));
-  }
-  if (!action) throw UsageError("no subcommand");
-  return action();
 }
 
 }  // namespace drumlab::cli

@@ -1011,60 +1011,50 @@ void Calibrate(const Options& options, const Problem& job_problem, Summary* summ
   progress.Finish(summary->status);
 }
 
-nlohmann::json Summary::ToJson(const Problem& problem) const {
-  nlohmann::json j;
-  j["status"] = status;
-  nlohmann::json best = nlohmann::json::object();
-  for (std::size_t i = 0; i < names.size() && i < best_x.size(); ++i) best[names[i]] = best_x[i];
-  j["best"] = best;
-  j["objective"] = objective;
-  j["evaluations"] = evaluations;
-  j["new_evaluations"] = new_evaluations;
-  j["cached_evaluations"] = cached_evaluations;
-  j["failed_evaluations"] = failed_evaluations;
-  j["wall_s"] = wall_s;
-  j["model"] = model;
-  nlohmann::json lam = nlohmann::json::object();
-  for (std::size_t c = 0; c < problem.data.size() && c < lambda.size(); ++c) {
-    lam[problem.data[c].condition.name] = lambda[c];
-  }
-  j["lambda"] = lam;
-  j["lambda_mode"] = problem.lambda.mode == LambdaMode::kShared         ? "shared"
-                     : problem.lambda.mode == LambdaMode::kPerCondition ? "per_condition"
-                                                                        : "fixed";
-  nlohmann::json per = nlohmann::json::object();
+SummaryFile Summary::ToFile(const Problem& problem) const {
+  SummaryFile f;
+  f.status = status;
+  for (std::size_t i = 0; i < names.size() && i < best_x.size(); ++i) f.best[names[i]] = best_x[i];
+  f.objective = objective;
+  f.evaluations = evaluations;
+  f.new_evaluations = new_evaluations;
+  f.cached_evaluations = cached_evaluations;
+  f.failed_evaluations = failed_evaluations;
+  f.wall_s = wall_s;
+  f.model = model;
+  for (std::size_t c = 0; c < problem.data.size() && c < lambda.size(); ++c) f.lambda[problem.data[c].condition.name] = lambda[c];
+  f.lambda_mode = problem.lambda.mode == LambdaMode::kShared         ? "shared"
+                  : problem.lambda.mode == LambdaMode::kPerCondition ? "per_condition"
+                                                                     : "fixed";
   for (std::size_t c = 0; c < problem.data.size() && c < best_fit.chi2_per_condition.size(); ++c) {
-    per[problem.data[c].condition.name] = {{"chi2", best_fit.chi2_per_condition[c]},
-                                           {"rmse_K", best_fit.rmse_per_condition[c]},
-                                           {"points", problem.data[c].rise_K.size()}};
+    f.conditions[problem.data[c].condition.name] = {best_fit.chi2_per_condition[c], best_fit.rmse_per_condition[c],
+                                                    static_cast<int>(problem.data[c].rise_K.size())};
   }
-  j["conditions"] = per;
-  j["chi2_temperature"] = best_fit.chi2_temperature;
-  j["chi2_observables"] = best_fit.chi2_observables;
-  if (!uncertainty.names.empty()) {
-    nlohmann::json u = nlohmann::json::object();
-    for (std::size_t i = 0; i < uncertainty.names.size(); ++i) {
-      u[uncertainty.names[i]] = {{"value", uncertainty.value[i]},
-                                 {"std", uncertainty.std[i]},
-                                 {"std_scaled", uncertainty.std_scaled[i]},
-                                 {"std_jacobian", uncertainty.std_jacobian[i]},
-                                 {"std_profile", uncertainty.std_profile[i]}};
-    }
-    j["uncertainty"] = u;
-    j["uncertainty_valid"] = uncertainty.valid;
-    j["correlation"] = {{"names", uncertainty.names}, {"matrix", uncertainty.correlation}};
-    j["profile"] = {{"points", uncertainty.profile_points},
-                    {"flat", uncertainty.profile_flat},
-                    {"correlation", uncertainty.profile_correlation}};
+  f.chi2_temperature = best_fit.chi2_temperature;
+  f.chi2_observables = best_fit.chi2_observables;
+  const ParameterUncertainty& u = uncertainty;
+  for (std::size_t i = 0; i < u.names.size(); ++i)
+    f.uncertainty[u.names[i]] = {u.value[i], u.std[i], u.std_scaled[i], u.std_jacobian[i], u.std_profile[i]};
+  f.uncertainty_valid = u.valid;
+  f.correlation = {u.names, u.correlation};
+  f.profile = {u.profile_points, u.profile_flat, u.profile_correlation};
+  f.warnings = warnings;
+  f.metadata = CurrentRunInfo();
+  return f;
+}
+
+std::vector<double> SummaryFile::BestX(const std::vector<FittedParameter>& parameters, const std::string& source) const {
+  std::vector<double> x;
+  for (const FittedParameter& p : parameters) {
+    const auto it = best.find(p.name);
+    if (it == best.end()) throw InputError(source + ": best: no " + p.name + " (the job fits it)");
+    x.push_back(it->second);
   }
-  j["warnings"] = warnings;
-  return j;
+  return x;
 }
 
 void WriteResults(const std::filesystem::path& out_dir, const Problem& problem, const Summary& summary) {
   std::filesystem::create_directories(out_dir);
-  nlohmann::json j = summary.ToJson(problem);
-  j["metadata"] = RunMetadata();
   h5::WriteAtomically(out_dir / "calibration.h5", [&](h5::File& f) {
     f.SetAttribute("status", summary.status);
     f.SetAttribute("model", summary.model);
@@ -1115,7 +1105,7 @@ void WriteResults(const std::filesystem::path& out_dir, const Problem& problem, 
       u.WriteDoubles("correlation", corr, {q, q});
     }
   });
-  WriteJsonAtomically(out_dir / "summary.json", j);
+  record::WriteJsonFile(out_dir / "summary.json", summary.ToFile(problem));
 }
 
 }  // namespace drumlab::calibration

@@ -56,8 +56,6 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& calibrate
 
   // Baseline: the calibrated model, one λ for all conditions.
   s.baseline = Evaluate(problem, fitter, "", n_points);
-  s.baseline_lambda_per_condition = s.baseline.lambda_per_condition;
-  s.baseline_lambda_cv = s.baseline.lambda_cv;
   const std::vector<ConditionResponse> base_rs = fitter.Responses({}, {}, AllConditions(problem.data.size()));
   {
     const auto& rs = base_rs;
@@ -303,7 +301,7 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& calibrate
   {
     std::ostringstream n;
     n.precision(3);
-    n << "lambda per condition (baseline) has CV " << 100.0 * s.baseline_lambda_cv
+    n << "lambda per condition (baseline) has CV " << 100.0 * s.baseline.lambda_cv
       << " %: a right model fits all conditions with one lambda";
     s.notes.push_back(n.str());
   }

@@ -11,6 +11,7 @@
 
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
+#include "drumlab/core/record.h"
 #include "drumlab/h5/h5.h"
 
 namespace fs = std::filesystem;
@@ -38,6 +39,23 @@ nlohmann::json ReadJsonFile(const fs::path& path, std::string* error) {
     *error = fmt::format("{}: {}", path.string(), e.what());
   }
   return nullptr;
+}
+
+// A result file read through its record; on failure empty and `error` says why (the file and the
+// JSON path of what is wrong).
+template <class T>
+std::optional<T> ReadRecordFile(const fs::path& path, std::string* error) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) {
+    *error = fmt::format("no file {}", path.string());
+    return std::nullopt;
+  }
+  try {
+    return record::ReadJsonFile<T>(path);
+  } catch (const std::exception& e) {
+    *error = e.what();
+  }
+  return std::nullopt;
 }
 
 // Drum radius from a summary's config: a JSON object {"drum": {"inner_diameter_m": ...}} or the
@@ -251,10 +269,10 @@ JobResults LoadJobResults(const fs::path& dir) {
 
   // Calibration.
   const fs::path cal = dir / "calibration";
-  job.calibration.summary = ReadJsonFile(cal / "summary.json", &job.calibration.summary_error);
-  if (!job.calibration.summary.is_null()) {
+  job.calibration.summary = ReadRecordFile<calibration::SummaryFile>(cal / "summary.json", &job.calibration.summary_error);
+  if (job.calibration.summary) {
     job.inputs.push_back(cal / "summary.json");
-    job.metadata.push_back({"calibration", cal / "summary.json", job.calibration.summary});
+    job.metadata.push_back({"calibration", cal / "summary.json", record::ToJson(*job.calibration.summary)});
   }
   {
     std::vector<fs::path> logs;
@@ -279,14 +297,8 @@ JobResults LoadJobResults(const fs::path& dir) {
 
   // Diagnosis.
   const fs::path diag = dir / "diagnosis" / "diagnosis.json";
-  job.diagnosis.doc = ReadJsonFile(diag, &job.diagnosis.error);
-  if (!job.diagnosis.doc.is_null()) {
-    job.inputs.push_back(diag);
-    if (!job.diagnosis.doc.is_object()) {
-      job.diagnosis.error = fmt::format("{}: expected a JSON object", diag.string());
-      job.diagnosis.doc = nullptr;
-    }
-  }
+  job.diagnosis.file = ReadRecordFile<diagnosis::DiagnosisFile>(diag, &job.diagnosis.error);
+  if (job.diagnosis.file) job.inputs.push_back(diag);
   std::string ignored;
   const nlohmann::json diag_summary = ReadJsonFile(dir / "diagnosis" / "summary.json", &ignored);
   if (!diag_summary.is_null()) job.metadata.push_back({"diagnosis", dir / "diagnosis" / "summary.json", diag_summary});

@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "drumlab/core/record.h"
 #include "drumlab/core/text.h"
 #include "drumlab/reports/metrics.h"
 
@@ -75,12 +76,6 @@ double GetNumber(const nlohmann::json& j, const std::string& key) {
   const auto* v = Get(j, key);
   return v && v->is_number() ? v->get<double>() : std::numeric_limits<double>::quiet_NaN();
 }
-std::string GetString(const nlohmann::json& j, const std::string& key) {
-  const auto* v = Get(j, key);
-  if (!v) return {};
-  if (v->is_string()) return v->get<std::string>();
-  return v->dump();
-}
 // A stored value as shown in a table: numbers formatted, strings escaped, "—" when absent.
 std::string Cell(const nlohmann::json* v) {
   if (!v) return "—";
@@ -100,7 +95,15 @@ std::string Cell(const nlohmann::json* v) {
   }
   return Escape(v->dump());
 }
-std::string Cell(const nlohmann::json& j, const std::string& key) { return Cell(Get(j, key)); }
+// A number of a result record as shown in a table: "—" when not finite (stored as null).
+std::string Value(double v) { return std::isfinite(v) ? Num(v) : "—"; }
+std::string Value(int v) { return Num(static_cast<double>(v)); }
+// A map of numbers in one cell: "name = value, ...".
+std::string Value(const std::map<std::string, double>& values) {
+  std::string s;
+  for (const auto& [name, v] : values) s += (s.empty() ? "" : ", ") + Escape(name) + " = " + Value(v);
+  return s;
+}
 
 // Every scalar (and short numeric array) of a JSON object, flattened to dotted keys; the
 // "config" entry and long arrays are left out (shown elsewhere or too long for a table).
@@ -606,32 +609,25 @@ Section CalibrationSection(const JobResults& job) {
   s.record = {"calibration", "Calibration: convergence and parameter uncertainty", false, {}};
   s.html = SectionOpen(s.record.id, s.record.title);
   const CalibrationResult& cal = job.calibration;
-  const nlohmann::json& sum = cal.summary;
-  if (sum.is_null() && cal.evaluations.empty()) {
+  const std::optional<calibration::SummaryFile>& sum = cal.summary;
+  if (!sum && cal.evaluations.empty()) {
     s.record.missing.push_back("calibration: " + cal.summary_error);
     s.html += NotAvailable(s.record.missing.back()) + "</section>\n";
     return s;
   }
   s.record.available = true;
-  if (!sum.is_null()) {
+  if (sum) {
     Table t;
     t.id = "calibration-summary";
     t.header = {"status", "objective", "evaluations", "new", "cached", "failed", "wall time [s]", "lambda"};
-    t.rows.push_back({Cell(sum, "status"), Cell(sum, "objective"), Cell(sum, "evaluations"),
-                      Cell(sum, "new_evaluations"), Cell(sum, "cached_evaluations"), Cell(sum, "failed_evaluations"),
-                      Cell(sum, "wall_s"), Cell(sum, "lambda")});
+    t.rows.push_back({Escape(sum->status), Value(sum->objective), Value(sum->evaluations), Value(sum->new_evaluations),
+                      Value(sum->cached_evaluations), Value(sum->failed_evaluations), Value(sum->wall_s),
+                      Value(sum->lambda)});
     s.html += t.Html();
-    // Best parameters: {"name": value} or names + best_x.
     Table best;
     best.id = "calibration-best";
     best.header = {"parameter", "best value"};
-    if (const auto* b = Get(sum, "best"); b && b->is_object()) {
-      for (auto it = b->begin(); it != b->end(); ++it) best.rows.push_back({Escape(it.key()), Cell(&*it)});
-    } else if (const auto* names = Get(sum, "names"); names && names->is_array()) {
-      const auto* x = b && b->is_array() ? b : Get(sum, "best_x");
-      for (std::size_t k = 0; k < names->size(); ++k)
-        best.rows.push_back({Cell(&(*names)[k]), x && x->is_array() && k < x->size() ? Cell(&(*x)[k]) : "—"});
-    }
+    for (const auto& [name, value] : sum->best) best.rows.push_back({Escape(name), Value(value)});
     if (!best.rows.empty()) s.html += best.Html();
   } else {
     s.record.missing.push_back("calibration summary: " + cal.summary_error);
@@ -677,18 +673,14 @@ Section CalibrationSection(const JobResults& job) {
     s.html += NotAvailable(s.record.missing.back());
   }
 
-  // Uncertainty as `drumlab calibrate` stores it: "uncertainty": {"<name>": {value, std,
-  // std_scaled}}, "uncertainty_valid", "correlation": {"names": [...], "matrix": [[...]]}.
+  // Parameter uncertainty (calibration::ParameterStd by name).
   struct Uncertain {
     std::string name;
     double value, std, std_scaled;
   };
   std::vector<Uncertain> params;
-  const nlohmann::json* u = Get(sum, "uncertainty");
-  if (u && u->is_object()) {
-    for (auto it = u->begin(); it != u->end(); ++it)
-      if (it->is_object()) params.push_back({it.key(), GetNumber(*it, "value"), GetNumber(*it, "std"), GetNumber(*it, "std_scaled")});
-  }
+  if (sum)
+    for (const auto& [name, u] : sum->uncertainty) params.push_back({name, u.value, u.std, u.std_scaled});
   if (!params.empty()) {
     Table t;
     t.id = "calibration-uncertainty";
@@ -715,8 +707,7 @@ Section CalibrationSection(const JobResults& job) {
         tallest = std::max({tallest, 100.0 * p.std / std::abs(p.value), 100.0 * p.std_scaled / std::abs(p.value)});
     const std::string y_range =
         tallest > 0.0 && std::isfinite(tallest) ? fmt::format("set yrange [0:{}]\n", Dat(1.15 * tallest)) : "set yrange [0:*]\n";
-    const auto* valid_j = Get(sum, "uncertainty_valid");
-    const bool valid = !valid_j || !valid_j->is_boolean() || valid_j->get<bool>();
+    const bool valid = sum->uncertainty_valid;
     f.body = "set style data histograms\nset style histogram clustered gap 1\nset style fill solid 0.8 noborder\n"
              "set ylabel 'relative standard deviation [%]'\n" + y_range + "set grid ytics\nset key left top\n"
              "set xtics rotate by -20\n"
@@ -728,26 +719,27 @@ Section CalibrationSection(const JobResults& job) {
     s.html += FigurePlaceholder(f.id) + t.Html();
     s.figures.push_back(std::move(f));
   } else {
-    s.record.missing.push_back("parameter uncertainty: calibration/summary.json has no \"uncertainty\"");
+    s.record.missing.push_back(sum ? "parameter uncertainty: calibration/summary.json holds none (\"uncertainty\" is empty)"
+                                   : "parameter uncertainty: " + cal.summary_error);
     s.html += NotAvailable(s.record.missing.back());
   }
+  if (!sum) {
+    s.html += "</section>\n";
+    return s;
+  }
   // Correlation matrix as a coloured table.
-  const nlohmann::json* corr = Get(sum, "correlation");
-  const nlohmann::json* corr_names = corr ? Get(*corr, "names") : nullptr;
-  const nlohmann::json* matrix = corr ? Get(*corr, "matrix") : nullptr;
-  if (corr_names && matrix && corr_names->is_array() && matrix->is_array() && matrix->size() == corr_names->size() &&
-      !corr_names->empty()) {
+  const calibration::Correlation& corr = sum->correlation;
+  if (!corr.names.empty() && corr.matrix.size() == corr.names.size()) {
     Table ct;
     ct.id = "calibration-correlation";
     ct.css_class = "data corr";
     ct.header = {"correlation"};
-    for (const auto& n : *corr_names) ct.header.push_back(Cell(&n));
-    for (std::size_t i = 0; i < matrix->size(); ++i) {
-      std::vector<std::string> row = {Cell(&(*corr_names)[i])};
-      const auto& line = (*matrix)[i];
-      for (std::size_t j = 0; j < corr_names->size(); ++j) {
-        const double r = line.is_array() && j < line.size() && line[j].is_number() ? line[j].get<double>()
-                                                                                   : std::numeric_limits<double>::quiet_NaN();
+    for (const auto& n : corr.names) ct.header.push_back(Escape(n));
+    for (std::size_t i = 0; i < corr.matrix.size(); ++i) {
+      std::vector<std::string> row = {Escape(corr.names[i])};
+      const std::vector<double>& line = corr.matrix[i];
+      for (std::size_t j = 0; j < corr.names.size(); ++j) {
+        const double r = j < line.size() ? line[j] : std::numeric_limits<double>::quiet_NaN();
         const int shade = std::isfinite(r) ? static_cast<int>(255 - 150 * std::min(1.0, std::abs(r))) : 255;
         const std::string colour = r >= 0 ? fmt::format("rgb({},{},255)", shade, shade)
                                           : fmt::format("rgb(255,{},{})", shade, shade);
@@ -758,22 +750,23 @@ Section CalibrationSection(const JobResults& job) {
     s.html += ct.Html();
   }
   // Best fit per condition.
-  if (const auto* conditions = Get(sum, "conditions"); conditions && conditions->is_object() && !conditions->empty()) {
+  if (!sum->conditions.empty()) {
     Table t;
     t.id = "calibration-conditions";
     t.header = {"condition", "χ²", "RMSE [K]", "points", "λ"};
-    const auto* lambda = Get(sum, "lambda");
-    for (auto it = conditions->begin(); it != conditions->end(); ++it)
-      t.rows.push_back({Escape(it.key()), Cell(*it, "chi2"), Cell(*it, "rmse_K"), Cell(*it, "points"),
-                        lambda && lambda->is_object() ? Cell(*lambda, it.key()) : "—"});
+    for (const auto& [name, fit] : sum->conditions) {
+      const auto lambda = sum->lambda.find(name);
+      t.rows.push_back({Escape(name), Value(fit.chi2), Value(fit.rmse_K), Value(fit.points),
+                        lambda == sum->lambda.end() ? "—" : Value(lambda->second)});
+    }
     s.html += "<h3>Best fit per condition</h3>\n" + t.Html();
   }
-  if (const auto* warnings = Get(sum, "warnings"); warnings && warnings->is_array() && !warnings->empty()) {
+  if (!sum->warnings.empty()) {
     s.html += "<ul class=\"notes\">\n";
-    for (const auto& w : *warnings) s.html += "<li>" + Cell(&w) + "</li>\n";
+    for (const auto& w : sum->warnings) s.html += "<li>" + Escape(w) + "</li>\n";
     s.html += "</ul>\n";
   }
-  if (!sum.is_null()) s.html += StoredValuesTable(sum, "all stored calibration values");
+  s.html += StoredValuesTable(record::ToJson(*sum), "all stored calibration values");
   s.html += "</section>\n";
   return s;
 }
@@ -788,75 +781,33 @@ struct DiagnosisCurve {
   std::vector<double> time_s, measured_K, std_K, before_K, after_K;
 };
 
-std::vector<double> Doubles(const nlohmann::json& j, std::initializer_list<const char*> keys) {
-  for (const char* key : keys) {
-    const auto* a = Get(j, key);
-    if (!a || !a->is_array()) continue;
-    std::vector<double> out;
-    for (const auto& v : *a) out.push_back(v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN());
-    return out;
-  }
-  return {};
-}
-
-// "curves": [{condition, time_s, measured_K, std_K, baseline_K, best_K}] or {"<condition>": {...}}.
-std::vector<DiagnosisCurve> DiagnosisCurves(const JobResults& job, std::string* reason) {
+// The before/after curves of diagnosis.json, by condition; *reason says why one cannot be drawn.
+std::vector<DiagnosisCurve> DiagnosisCurves(const diagnosis::DiagnosisFile& file, std::string* reason) {
   std::vector<DiagnosisCurve> out;
-  const auto* curves = Get(job.diagnosis.doc, "curves");
-  if (!curves) {
-    *reason = "diagnosis.json has no \"curves\" (before/after curves)";
-    return out;
-  }
-  auto read = [&](const std::string& name, const nlohmann::json& c) {
-    DiagnosisCurve d;
-    d.condition = name;
-    d.time_s = Doubles(c, {"time_s"});
-    d.measured_K = Doubles(c, {"measured_K"});
-    d.std_K = Doubles(c, {"std_K", "sigma_K"});
-    d.before_K = Doubles(c, {"baseline_K", "before_K"});
-    d.after_K = Doubles(c, {"best_K", "after_K"});
-    const ExperimentCurve* m = FindMeasured(job, name);
-    if (d.measured_K.empty() && m && m->time_s.size() == d.time_s.size()) {
-      d.measured_K = m->temperature_rise_K;
-      d.std_K = m->std_K;
+  for (const auto& [name, c] : file.curves) {
+    const std::size_t n = c.time_s.size();
+    if (n == 0 || c.measured_K.size() != n || c.baseline_K.size() != n || c.best_K.size() != n) {
+      *reason = c.best_K.empty() && n > 0
+                    ? fmt::format("diagnosis.json curves of {}: no best_K (no verdict to draw)", name)
+                    : fmt::format("diagnosis.json curves of {}: time_s, measured_K, baseline_K and best_K must have "
+                                  "the same length",
+                                  name);
+      continue;
     }
-    const std::size_t n = d.time_s.size();
-    if (n == 0 || d.measured_K.size() != n || d.before_K.size() != n || d.after_K.size() != n) {
-      *reason = fmt::format("diagnosis.json curves of {}: time_s, measured_K, baseline_K and best_K must have the "
-                            "same length",
-                            name);
-      return;
-    }
+    DiagnosisCurve d{name, c.time_s, c.measured_K, c.std_K, c.baseline_K, c.best_K};
     if (d.std_K.size() != n) d.std_K.assign(n, 0.0);
     out.push_back(std::move(d));
-  };
-  if (curves->is_array()) {
-    for (const auto& c : *curves) read(GetString(c, "condition"), c);
-  } else if (curves->is_object()) {
-    for (auto it = curves->begin(); it != curves->end(); ++it) read(it.key(), *it);
   }
   if (out.empty() && reason->empty()) *reason = "diagnosis.json \"curves\" is empty";
   return out;
 }
 
-std::string ParamsCell(const nlohmann::json& candidate) {
-  const auto* params = Get(candidate, "params");
-  if (!params) return "—";
+std::string ParamsCell(const diagnosis::CandidateResult& candidate) {
   std::string s;
-  auto one = [&](const std::string& key, const nlohmann::json& p) {
-    std::string text = Escape(key) + " = ";
-    if (p.is_object()) {
-      text += Cell(p, "value");
-      if (Get(p, "std")) text += " ± " + Cell(p, "std");
-    } else {
-      text += Cell(&p);
-    }
+  for (const diagnosis::FittedEffectParameter& p : candidate.params) {
+    std::string text = Escape(p.key) + " = " + Value(p.value);
+    if (std::isfinite(p.std)) text += " ± " + Value(p.std);
     s += (s.empty() ? "" : "<br/>") + text;
-  };
-  if (params->is_array()) {
-    for (const auto& p : *params) one(GetString(p, "key"), p);
-  } else if (params->is_object()) {
-    for (auto it = params->begin(); it != params->end(); ++it) one(it.key(), *it);
   }
   return s.empty() ? "—" : s;
 }
@@ -867,45 +818,35 @@ Section DiagnosisSection(const JobResults& job) {
   Section s;
   s.record = {"diagnosis", "Gap diagnosis: which unmodelled effect explains the residual", false, {}};
   s.html = SectionOpen(s.record.id, s.record.title);
-  const nlohmann::json& d = job.diagnosis.doc;
-  if (d.is_null()) {
+  if (!job.diagnosis.file) {
     s.record.missing.push_back("diagnosis: " + job.diagnosis.error);
     s.html += NotAvailable(s.record.missing.back()) + "</section>\n";
     return s;
   }
   s.record.available = true;
-  const std::string verdict = GetString(d, "verdict");
-  s.html += fmt::format("<p class=\"verdict\">Verdict: <strong id=\"diagnosis-verdict\">{}</strong>{}</p>\n",
-                        verdict.empty() ? "—" : Escape(verdict),
-                        Get(d, "verdict_reason") ? " — " + Escape(GetString(d, "verdict_reason")) : std::string());
+  const diagnosis::DiagnosisSummary& d = job.diagnosis.file->summary;
+  const std::string& verdict = d.verdict;
+  s.html += fmt::format("<p class=\"verdict\">Verdict: <strong id=\"diagnosis-verdict\">{}</strong> — {}</p>\n",
+                        verdict.empty() ? "—" : Escape(verdict), Escape(d.verdict_reason));
 
-  // Baseline as `drumlab diagnose` stores it: per-condition objects rmse_K, chi2, lambda (λ fitted
-  // to that condition alone) and holdout_rmse_per_condition_K, plus the shared-λ totals.
-  if (const auto* b = Get(d, "baseline"); b && b->is_object()) {
+  // The baseline, shared λ over all conditions, then each condition with its own λ fitted alone.
+  {
+    const diagnosis::CandidateResult& b = d.baseline;
     Table t;
     t.id = "diagnosis-baseline";
     t.header = {"baseline", "RMSE [K]", "χ²", "λ", "AICc", "held-out RMSE [K]"};
-    std::string lambda = Cell(*b, "lambda_shared");
-    if (Get(*b, "lambda_shared_std")) lambda += " ± " + Cell(*b, "lambda_shared_std");
-    t.rows.push_back({"all conditions, shared λ", Cell(*b, "rmse_total_K"), Cell(*b, "chi2_total"), lambda,
-                      Cell(*b, "aicc"), Cell(*b, "holdout_rmse_K")});
-    std::vector<std::string> names;
-    if (const auto* c = Get(d, "conditions"); c && c->is_array())
-      for (const auto& n : *c) names.push_back(n.is_string() ? n.get<std::string>() : n.dump());
-    auto per = [&](const char* key, const std::string& condition) {
-      const auto* m = Get(*b, key);
-      return m && m->is_object() ? Cell(*m, condition) : std::string("—");
+    t.rows.push_back({"all conditions, shared λ", Value(b.rmse_K), Value(b.chi2),
+                      Value(b.lambda) + (std::isfinite(b.lambda_std) ? " ± " + Value(b.lambda_std) : ""), Value(b.aicc),
+                      Value(b.holdout_rmse_K)});
+    auto per = [](const std::vector<double>& values, std::size_t c) {
+      return c < values.size() ? Value(values[c]) : std::string("—");
     };
-    for (const auto& c : names)
-      t.rows.push_back({Escape(c), per("rmse_K", c), per("chi2", c), per("lambda", c) + " (alone)", "",
-                        per("holdout_rmse_per_condition_K", c)});
+    for (std::size_t c = 0; c < d.conditions.size(); ++c)
+      t.rows.push_back({Escape(d.conditions[c]), per(b.rmse_per_condition, c), per(b.chi2_per_condition, c),
+                        per(b.lambda_per_condition, c) + " (alone)", "", per(b.holdout_rmse_per_condition, c)});
     s.html += t.Html();
-    if (Get(*b, "lambda_cv") || Get(*b, "noise_rms_K"))
-      s.html += fmt::format("<p>Coefficient of variation of the per-condition λ: {}; RMS measurement noise: {} K.</p>\n",
-                            Cell(*b, "lambda_cv"), Cell(*b, "noise_rms_K"));
-  } else {
-    s.record.missing.push_back("baseline: diagnosis.json has no \"baseline\" object");
-    s.html += NotAvailable(s.record.missing.back());
+    s.html += fmt::format("<p>Coefficient of variation of the per-condition λ: {}; RMS measurement noise: {} K.</p>\n",
+                          Value(b.lambda_cv), Value(d.noise_rms_K));
   }
 
   // Worst windows of the baseline residual, shaded on the diagnosis figure.
@@ -914,11 +855,8 @@ Section DiagnosisSection(const JobResults& job) {
     std::string signature;
   };
   std::map<std::string, Window> windows;
-  if (const auto* where = Get(d, "where"); where && where->is_object())
-    for (auto it = where->begin(); it != where->end(); ++it)
-      if (const auto* ws = Get(*it, "worst_window_s"); ws && ws->is_array() && ws->size() == 2 &&
-                                                       (*ws)[0].is_number() && (*ws)[1].is_number())
-        windows[it.key()] = {(*ws)[0].get<double>(), (*ws)[1].get<double>(), GetString(*it, "signature")};
+  for (const diagnosis::ConditionWhere& w : d.where)
+    windows[w.condition] = {w.worst_window_start_s, w.worst_window_end_s, w.signature};
   auto shade = [&](const std::string& condition, std::size_t k) {
     const auto it = windows.find(condition);
     if (it == windows.end()) return std::string();
@@ -931,7 +869,7 @@ Section DiagnosisSection(const JobResults& job) {
 
   // Before/after curves, or, without them, the measured curves with the worst windows.
   std::string reason;
-  const std::vector<DiagnosisCurve> curves = DiagnosisCurves(job, &reason);
+  const std::vector<DiagnosisCurve> curves = DiagnosisCurves(*job.diagnosis.file, &reason);
   if (!curves.empty()) {
     FigureSpec f;
     f.id = "fig8_diagnosis_before_after";
@@ -998,49 +936,44 @@ Section DiagnosisSection(const JobResults& job) {
   }
 
   // Ranking.
-  if (const auto* ranking = Get(d, "ranking"); ranking && ranking->is_array() && !ranking->empty()) {
+  if (!d.ranking.empty()) {
     Table t;
     t.id = "diagnosis-ranking";
     t.header = {"rank", "effect", "ΔAICc", "held-out RMSE [K]", "RMSE [K]", "gap shrink [%]", "λ",
                 "fitted parameters", "flags"};
-    for (std::size_t k = 0; k < ranking->size(); ++k) {
-      const auto& c = (*ranking)[k];
+    for (std::size_t k = 0; k < d.ranking.size(); ++k) {
+      const diagnosis::CandidateResult& c = d.ranking[k];
       std::string flags;
-      if (const auto* f = Get(c, "flags"); f && f->is_array())
-        for (const auto& x : *f) flags += (flags.empty() ? "" : "<br/>") + Cell(&x);
-      t.rows.push_back({std::to_string(k + 1), Cell(c, "effect"), Cell(c, "delta_aicc"), Cell(c, "holdout_rmse_K"),
-                        Cell(c, "rmse_K"), Cell(c, "shrink_percent"), Cell(c, "lambda"), ParamsCell(c),
+      for (const diagnosis::CandidateFlag& f : c.flags) flags += (flags.empty() ? "" : "<br/>") + Escape(f.text);
+      t.rows.push_back({std::to_string(k + 1), Escape(c.effect), Value(c.delta_aicc), Value(c.holdout_rmse_K),
+                        Value(c.rmse_K), Value(c.shrink_percent), Value(c.lambda), ParamsCell(c),
                         flags.empty() ? "—" : flags});
     }
     s.html += "<h3>Ranking of the candidate effects</h3>\n" + t.Html();
   } else {
-    s.record.missing.push_back("ranking: diagnosis.json has no \"ranking\" list");
+    s.record.missing.push_back("ranking: diagnosis.json ranks no candidate");
     s.html += NotAvailable(s.record.missing.back());
   }
 
-  // Where the gap lies: {"<condition>": {signature, worst_window_s: [start, end], ...}}.
-  if (const auto* where = Get(d, "where"); where && where->is_object() && !where->empty()) {
+  // Where the gap lies, per condition.
+  if (!d.where.empty()) {
     Table t;
     t.id = "diagnosis-where";
     t.header = {"condition", "signature", "χ²", "points", "p-value", "worst window [min]", "RMS residual/σ there",
                 "z source", "z curvature"};
-    for (auto it = where->begin(); it != where->end(); ++it) {
-      const nlohmann::json& w = *it;
-      std::string window = "—";
-      if (const auto* ws = Get(w, "worst_window_s"); ws && ws->is_array() && ws->size() == 2 && (*ws)[0].is_number() &&
-                                                     (*ws)[1].is_number())
-        window = Num((*ws)[0].get<double>() / 60.0, 4) + " – " + Num((*ws)[1].get<double>() / 60.0, 4);
-      t.rows.push_back({Escape(it.key()), Cell(w, "signature"), Cell(w, "chi2"), Cell(w, "points"), Cell(w, "p_value"),
-                        window, Cell(w, "worst_window_rms_sigma"), Cell(w, "z_source"), Cell(w, "z_curvature")});
+    for (const diagnosis::ConditionWhere& w : d.where) {
+      const std::string window = Num(w.worst_window_start_s / 60.0, 4) + " – " + Num(w.worst_window_end_s / 60.0, 4);
+      t.rows.push_back({Escape(w.condition), Escape(w.signature), Value(w.chi2), Value(w.points), Value(w.chi2_p_value),
+                        window, Value(w.worst_window_rms_sigma), Value(w.z_source), Value(w.z_curvature)});
     }
     s.html += "<h3>Where the gap lies</h3>\n" + t.Html();
   } else {
-    s.record.missing.push_back("where: diagnosis.json has no \"where\" entries");
+    s.record.missing.push_back("where: diagnosis.json locates no gap (\"where\" is empty)");
     s.html += NotAvailable(s.record.missing.back());
   }
-  if (const auto* notes = Get(d, "notes"); notes && notes->is_array() && !notes->empty()) {
+  if (!d.notes.empty()) {
     s.html += "<ul class=\"notes\">\n";
-    for (const auto& n : *notes) s.html += "<li>" + Cell(&n) + "</li>\n";
+    for (const auto& n : d.notes) s.html += "<li>" + Escape(n) + "</li>\n";
     s.html += "</ul>\n";
   }
   s.html += "</section>\n";

@@ -578,6 +578,12 @@ TEST(CalibrationCalibrate, WritesSummaryJsonAndHdf5History) {
   EXPECT_DOUBLE_EQ(j["lambda"]["rpm15_n800"].get<double>(), s.lambda[0]);
   EXPECT_TRUE(j.contains("uncertainty"));
   EXPECT_TRUE(j.contains("metadata"));
+  // The file reads back through its record as the summary wrote it.
+  SummaryFile expected = s.ToFile(problem);
+  const SummaryFile back = record::ReadJsonFile<SummaryFile>(dir / "summary.json");
+  expected.metadata.created_utc = back.metadata.created_utc;  // written a moment apart
+  EXPECT_EQ(back, expected);
+  EXPECT_EQ(back.BestX(problem.parameters, "summary.json"), s.best_x);
   h5::File f = h5::File::OpenReadOnly(dir / "calibration.h5");
   h5::Dims dims;
   const auto x = f.ReadDoubles("history/x", &dims);

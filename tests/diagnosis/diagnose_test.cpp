@@ -7,6 +7,8 @@
 
 #include "drumlab/calibration/solver_model.h"
 #include "drumlab/calibration/synth.h"
+#include "drumlab/core/errors.h"
+#include "drumlab/core/record.h"
 #include "drumlab/diagnosis/diagnose.h"
 #include "paper_mechanics.h"
 
@@ -62,7 +64,7 @@ TEST(CalibrationDiagnose, NullCaseGivesNoVerdict) {
   }
   EXPECT_NEAR(s.baseline.lambda, 0.25, 0.02);
   for (const auto& w : s.where) EXPECT_EQ(w.signature, "consistent") << w.condition;
-  EXPECT_LT(s.baseline_lambda_cv, 0.08);
+  EXPECT_LT(s.baseline.lambda_cv, 0.08);
   EXPECT_EQ(s.ranking.size(), 5u + 6u);  // five alone, six pairs without the camera gain
 }
 
@@ -121,23 +123,81 @@ TEST(CalibrationDiagnose, CameraGainIsReportedAsIndistinguishableNotDetected) {
   EXPECT_TRUE(note);
 }
 
-TEST(CalibrationDiagnose, JsonHasTheContractKeys) {
+TEST(CalibrationDiagnose, JsonHasTheContractKeysWithOneTypePerKey) {
   solver::EffectsConfig truth;
   truth.ambient_drift.enabled = true;
   truth.ambient_drift.K_per_h = 1.5;
   const DiagnosisSummary s = DiagnoseTwin(truth);
   const nlohmann::json j = s.ToJson();
-  for (const char* k : {"baseline", "ranking", "verdict", "where"}) EXPECT_TRUE(j.contains(k)) << k;
-  EXPECT_TRUE(j["baseline"]["rmse_K"].contains("rpm15_n600"));
-  EXPECT_TRUE(j["baseline"]["chi2"].contains("rpm35_n800"));
-  EXPECT_TRUE(j["baseline"]["lambda"].contains("rpm55_n600"));
-  for (const char* k : {"effect", "delta_aicc", "holdout_rmse_K", "rmse_K", "shrink_percent", "params"}) {
-    EXPECT_TRUE(j["ranking"][0].contains(k)) << k;
+  for (const char* k : {"baseline", "ranking", "verdict", "verdict_kind", "where", "energy_bound", "signature"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  ASSERT_EQ(j["conditions"].size(), 5u);
+  // The baseline is a candidate record like every entry of the ranking: the same key has the
+  // same type in both, per-condition values are one list of rows in the order of `conditions`.
+  for (const nlohmann::json* c : {&j["baseline"], &j["ranking"][0]}) {
+    for (const char* k : {"effect", "delta_aicc", "holdout_rmse_K", "rmse_K", "chi2", "lambda", "shrink_percent"})
+      EXPECT_TRUE((*c)[k].is_number() || (*c)[k].is_string()) << k;
+    EXPECT_TRUE((*c)["rmse_K"].is_number());
+    EXPECT_TRUE((*c)["params"].is_array());
+    ASSERT_EQ((*c)["per_condition"].size(), 5u);
+    for (const char* k : {"rmse_K", "chi2", "lambda", "holdout_rmse_K"}) EXPECT_TRUE((*c)["per_condition"][4][k].is_number()) << k;
   }
-  EXPECT_TRUE(j["where"]["rpm15_n600"].contains("signature"));
-  EXPECT_EQ(j["where"]["rpm15_n600"]["worst_window_s"].size(), 2u);
+  EXPECT_EQ(j["baseline"]["effect"], "baseline");
+  EXPECT_EQ(j["where"][0]["condition"], j["conditions"][0]);
+  EXPECT_TRUE(j["where"][0].contains("signature"));
+  EXPECT_EQ(j["verdict_kind"], "effect");
   EXPECT_EQ(s.verdict, "ambient_drift") << s.verdict_reason;
   EXPECT_FALSE(s.ToMarkdown().empty());
+}
+
+TEST(CalibrationDiagnose, TheDiagnosisFileReadsBackAsWritten) {
+  solver::EffectsConfig truth;
+  truth.convection.enabled = true;
+  truth.convection.h_W_m2K = 10.0;
+  DiagnosisFile file;
+  file.summary = DiagnoseTwin(truth);
+  file.curves["rpm15_n600"] = {{0.0, 300.0}, {0.0, 0.5}, {0.01, 0.02}, {0.0, 0.6}, {0.0, 0.49}, "convection"};
+  file.mechanics = {{"contact.particle_particle.dynamic_friction", 0.3}};
+  file.model = "twin";
+  file.metadata = CurrentRunInfo();
+  const nlohmann::json written = record::ToJson(file);
+  DiagnosisFile back;
+  record::FromJson(written, "diagnosis.json", &back);
+  // Equal as JSON (a non-finite σ is null in both) and, where every number is finite, as structs.
+  EXPECT_EQ(record::ToJson(back), written);
+  EXPECT_EQ(back.curves, file.curves);
+  EXPECT_EQ(back.summary.verdict_kind, file.summary.verdict_kind);
+  ASSERT_EQ(back.summary.ranking.size(), file.summary.ranking.size());
+  EXPECT_EQ(back.summary.ranking[0].flags, file.summary.ranking[0].flags);
+  EXPECT_EQ(back.summary.where, file.summary.where);
+  EXPECT_EQ(back.summary.baseline.rmse_per_condition, file.summary.baseline.rmse_per_condition);
+  EXPECT_EQ(back.summary.baseline.holdout_rmse_per_condition, file.summary.baseline.holdout_rmse_per_condition);
+}
+
+TEST(CalibrationDiagnose, AMistypedValueOfTheDiagnosisFileIsNamedWithItsPath) {
+  DiagnosisFile file;
+  file.summary.conditions = {"a", "b", "c"};
+  file.summary.ranking.resize(3);
+  file.summary.ranking[2].params = {{"convection.h_W_m2K", 7.5, 0.8}};
+  nlohmann::json j = record::ToJson(file);
+  j["ranking"][2]["params"][0]["std"] = "0.8";
+  DiagnosisFile back;
+  try {
+    record::FromJson(j, "diagnosis.json", &back);
+    FAIL() << "a string where a number belongs was read";
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "diagnosis.json: ranking[2].params[0].std: expected a number, got a string (\"0.8\")");
+  }
+  j = record::ToJson(file);
+  j["ranking"][0]["flags"] = nlohmann::json::array({{{"kind", "sideways"}, {"text", "?"}}});
+  try {
+    record::FromJson(j, "diagnosis.json", &back);
+    FAIL() << "an unknown flag kind was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("diagnosis.json: ranking[0].flags[0].kind: expected one of form_not_determined"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 double Param(const CandidateResult& r, const std::string& key) {

@@ -12,8 +12,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "drumlab/calibration/calibrate.h"
 #include "drumlab/core/curves.h"
 #include "drumlab/core/files.h"
+#include "drumlab/core/record.h"
+#include "drumlab/diagnosis/diagnose.h"
 #include "drumlab/h5/h5.h"
 
 namespace drumlab::reports::testing {
@@ -76,7 +79,7 @@ struct FixtureParts {
   bool simulations = true;
   bool calibration = true;
   bool diagnosis = true;
-  bool diagnosis_curves = true;  // `drumlab diagnose` does not store them (yet)
+  bool diagnosis_curves = true;  // the before/after curves (empty: none to draw)
 };
 
 inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts = {}) {
@@ -160,35 +163,29 @@ inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts
   if (parts.calibration) {
     const fs::path cal = dir / "calibration";
     fs::create_directories(cal);
-    // Shaped as calibration::Summary::ToJson + metadata.
-    nlohmann::json summary = {
-        {"status", "converged"},
-        {"best", {{"dynamic_friction", 0.3125}, {"rolling_friction", 0.0421}}},
-        {"objective", 17.25},
-        {"evaluations", 42},
-        {"new_evaluations", 40},
-        {"cached_evaluations", 2},
-        {"failed_evaluations", 1},
-        {"wall_s", 321.5},
-        {"model", "lumped on stored mechanics"},
-        {"lambda", {{"rpm15_n800", 0.3}, {"rpm55_n800", 0.19}}},
-        {"lambda_mode", "per_condition"},
-        {"conditions",
-         {{"rpm15_n800", {{"chi2", 8.5}, {"rmse_K", 0.0875}, {"points", 31}}},
-          {"rpm55_n800", {{"chi2", 8.75}, {"rmse_K", 0.0925}, {"points", 31}}}}},
-        {"chi2_temperature", 17.25},
-        {"chi2_observables", 0.0},
-        {"uncertainty",
-         {{"dynamic_friction", {{"value", 0.3125}, {"std", 0.0125}, {"std_scaled", 0.025}}},
-          {"lambda", {{"value", 0.25}, {"std", 0.01}, {"std_scaled", 0.02}}},
-          {"rolling_friction", {{"value", 0.0421}, {"std", 0.0042}, {"std_scaled", 0.0084}}}}},
-        {"uncertainty_valid", true},
-        {"correlation",
-         {{"names", {"dynamic_friction", "rolling_friction", "lambda"}},
-          {"matrix", {{1.0, -0.61, 0.2}, {-0.61, 1.0, 0.1}, {0.2, 0.1, 1.0}}}}},
-        {"warnings", {"fixture warning: screen used 16 points"}},
-        {"metadata", {{"version", "0.1.0"}, {"git", "fixture-git"}, {"created_utc", "2026-12-14T21:50:00Z"}}}};
-    WriteJsonAtomically(cal / "summary.json", summary);
+    calibration::SummaryFile summary;
+    summary.status = "converged";
+    summary.best = {{"dynamic_friction", 0.3125}, {"rolling_friction", 0.0421}};
+    summary.objective = 17.25;
+    summary.evaluations = 42;
+    summary.new_evaluations = 40;
+    summary.cached_evaluations = 2;
+    summary.failed_evaluations = 1;
+    summary.wall_s = 321.5;
+    summary.model = "lumped on stored mechanics";
+    summary.lambda = {{"rpm15_n800", 0.3}, {"rpm55_n800", 0.19}};
+    summary.lambda_mode = "per_condition";
+    summary.conditions = {{"rpm15_n800", {8.5, 0.0875, 31}}, {"rpm55_n800", {8.75, 0.0925, 31}}};
+    summary.chi2_temperature = 17.25;
+    summary.uncertainty = {{"dynamic_friction", {0.3125, 0.0125, 0.025, 0.0125, 0.0}},
+                           {"lambda", {0.25, 0.01, 0.02, 0.01, 0.0}},
+                           {"rolling_friction", {0.0421, 0.0042, 0.0084, 0.0042, 0.0}}};
+    summary.uncertainty_valid = true;
+    summary.correlation = {{"dynamic_friction", "rolling_friction", "lambda"},
+                           {{1.0, -0.61, 0.2}, {-0.61, 1.0, 0.1}, {0.2, 0.1, 1.0}}};
+    summary.warnings = {"fixture warning: screen used 16 points"};
+    summary.metadata = {"0.1.0", "fixture-git", "2026-12-14T21:50:00Z", 2, "gcc", "Release"};
+    record::WriteJsonFile(cal / "summary.json", summary);
     std::string log = R"({"header": "drumlab calibration log", "fingerprint": 12345})" "\n";
     for (int k = 0; k < 42; ++k) {
       nlohmann::json e = {{"sequence", k}, {"ok", k != 7}, {"objective", k == 7 ? 1e12 : 17.25 + 400.0 / (1.0 + k)},
@@ -201,66 +198,70 @@ inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts
   if (parts.diagnosis) {
     const fs::path diag = dir / "diagnosis";
     fs::create_directories(diag);
-    nlohmann::json curves = nlohmann::json::array();
-    for (int which = 0; which < 2; ++which) {
-      nlohmann::json c = {{"condition", which == 0 ? "rpm15_n800" : "rpm55_n800"}};
-      std::vector<double> m, sd, before, after;
-      for (double t : t_measured) {
-        const double y = which == 0 ? MeasuredRise15(t) : MeasuredRise55(t);
-        m.push_back(y);
-        sd.push_back(0.1);
-        before.push_back(y * 1.1);
-        after.push_back(y * 1.01);
+    diagnosis::DiagnosisFile file;
+    if (parts.diagnosis_curves) {
+      for (int which = 0; which < 2; ++which) {
+        diagnosis::BeforeAfterCurve& c = file.curves[which == 0 ? "rpm15_n800" : "rpm55_n800"];
+        c.time_s = t_measured;
+        for (double t : t_measured) {
+          const double y = which == 0 ? MeasuredRise15(t) : MeasuredRise55(t);
+          c.measured_K.push_back(y);
+          c.std_K.push_back(0.1);
+          c.baseline_K.push_back(y * 1.1);
+          c.best_K.push_back(y * 1.01);
+        }
+        c.best_effect = "convection";
       }
-      c["time_s"] = t_measured;
-      c["measured_K"] = m;
-      c["std_K"] = sd;
-      c["baseline_K"] = before;
-      c["best_K"] = after;
-      curves.push_back(c);
     }
-    // Shaped as calibration::DiagnosisSummary::ToJson (+ the before/after "curves" the report
-    // reads when present; docs/reports.md).
-    nlohmann::json d = {
-        {"conditions", {"rpm15_n800", "rpm55_n800"}},
-        {"points", 62},
-        {"baseline",
-         {{"rmse_K", {{"rpm15_n800", 0.41}, {"rpm55_n800", 0.45}}},
-          {"chi2", {{"rpm15_n800", 250.5}, {"rpm55_n800", 262.0}}},
-          {"lambda", {{"rpm15_n800", 0.3}, {"rpm55_n800", 0.19}}},
-          {"lambda_shared", 0.27},
-          {"lambda_shared_std", 0.015},
-          {"lambda_cv", 0.2245},
-          {"rmse_total_K", 0.4321},
-          {"chi2_total", 512.5},
-          {"aicc", 100.0},
-          {"holdout_rmse_K", 0.5125},
-          {"noise_rms_K", 0.05},
-          {"holdout_rmse_per_condition_K", {{"rpm15_n800", 0.49}, {"rpm55_n800", 0.535}}}}},
-        {"where",
-         {{"rpm15_n800",
-           {{"signature", "curvature_asymptote"}, {"worst_window_s", {1200.0, 1800.0}}, {"worst_window_rms_sigma", 3.25},
-            {"chi2", 210.5}, {"points", 31}, {"p_value", 1e-6}, {"z_source", 1.5}, {"z_curvature", 6.25}}},
-          {"rpm55_n800",
-           {{"signature", "early_slope"}, {"worst_window_s", {0.0, 300.0}}, {"worst_window_rms_sigma", 4.5},
-            {"chi2", 301.75}, {"points", 31}, {"p_value", 2e-9}, {"z_source", 7.5}, {"z_curvature", 0.5}}}}},
-        {"ranking",
-         {{{"effect", "convection"}, {"delta_aicc", -42.5}, {"aicc", 57.5}, {"holdout_rmse_K", 0.1811},
-           {"rmse_K", 0.1592}, {"shrink_percent", 63.2}, {"params", {{"convection.h_W_m2K", {{"value", 7.5}, {"std", 0.8}}}}},
-           {"lambda", 0.41}, {"flags", nlohmann::json::array()}, {"plausible", true}, {"identifiable", true}},
-          {{"effect", "radiation"}, {"delta_aicc", -12.25}, {"aicc", 87.75}, {"holdout_rmse_K", 0.2905},
-           {"rmse_K", 0.2611}, {"shrink_percent", 39.6}, {"params", {{"radiation.emissivity", {{"value", 0.93}, {"std", 0.05}}}}},
-           {"lambda", 0.36}, {"flags", {"emissivity at its upper bound"}}, {"plausible", true}, {"identifiable", true}}}},
-        {"verdict", "convection"},
-        {"verdict_reason", "largest AICc gain and held-out RMSE gain above the thresholds"},
-        {"curves", parts.diagnosis_curves ? curves : nlohmann::json()},
-        {"notes", {"camera_gain is absorbed by lambda and never a verdict"}},
-        {"evaluations", 420},
-        {"wall_s", 12.5},
-        {"metadata", {{"version", "0.1.0"}, {"git", "fixture-git"}}}};
+    diagnosis::DiagnosisSummary& d = file.summary;
+    d.conditions = {"rpm15_n800", "rpm55_n800"};
+    d.points = 62;
+    d.noise_rms_K = 0.05;
+    d.baseline.effect = "baseline";
+    d.baseline.rmse_per_condition = {0.41, 0.45};
+    d.baseline.chi2_per_condition = {250.5, 262.0};
+    d.baseline.lambda_per_condition = {0.3, 0.19};
+    d.baseline.holdout_rmse_per_condition = {0.49, 0.535};
+    d.baseline.lambda = 0.27;
+    d.baseline.lambda_std = 0.015;
+    d.baseline.lambda_cv = 0.2245;
+    d.baseline.rmse_K = 0.4321;
+    d.baseline.chi2 = 512.5;
+    d.baseline.aicc = 100.0;
+    d.baseline.holdout_rmse_K = 0.5125;
+    d.where = {{"rpm15_n800", "curvature_asymptote", 210.5, 31, 1e-6, 1.5, 6.25, 1200.0, 1800.0, 3.25},
+               {"rpm55_n800", "early_slope", 301.75, 31, 2e-9, 7.5, 0.5, 0.0, 300.0, 4.5}};
+    diagnosis::CandidateResult convection;
+    convection.effect = "convection";
+    convection.convection_model = "fixed";
+    convection.delta_aicc = -42.5;
+    convection.aicc = 57.5;
+    convection.holdout_rmse_K = 0.1811;
+    convection.rmse_K = 0.1592;
+    convection.shrink_percent = 63.2;
+    convection.params = {{"convection.h_W_m2K", 7.5, 0.8}};
+    convection.lambda = 0.41;
+    diagnosis::CandidateResult radiation;
+    radiation.effect = "radiation";
+    radiation.delta_aicc = -12.25;
+    radiation.aicc = 87.75;
+    radiation.holdout_rmse_K = 0.2905;
+    radiation.rmse_K = 0.2611;
+    radiation.shrink_percent = 39.6;
+    radiation.params = {{"radiation.emissivity", 0.93, 0.05}};
+    radiation.lambda = 0.36;
+    radiation.flags = {{diagnosis::FlagKind::kAtSearchBound, "emissivity at its upper bound"}};
+    d.ranking = {convection, radiation};
+    d.verdict = "convection";
+    d.verdict_kind = diagnosis::VerdictKind::kEffect;
+    d.verdict_reason = "largest AICc gain and held-out RMSE gain above the thresholds";
+    d.notes = {"camera_gain is absorbed by lambda and never a verdict"};
+    d.evaluations = 420;
+    d.wall_s = 12.5;
+    file.metadata = {"0.1.0", "fixture-git", "2026-12-14T21:55:00Z", 2, "gcc", "Release"};
+    record::WriteJsonFile(diag / "diagnosis.json", file);
     WriteJsonAtomically(diag / "summary.json", {{"verdict", "convection"}, {"evaluations", 420}, {"wall_s", 12.5},
                                                 {"metadata", {{"version", "0.1.0"}, {"git", "fixture-git"}}}});
-    WriteJsonAtomically(diag / "diagnosis.json", d);
   }
 }
 

@@ -544,6 +544,32 @@ TEST(ReportsDegrade, CommandLineWritesTheReportAndMapsErrorsToExitCodes) {
   EXPECT_EQ(WEXITSTATUS(refused), 2);
 }
 
+TEST(ReportsDegrade, AMistypedResultValueIsNamedWithItsFileAndJsonPath) {
+  const fs::path dir = TestDir("mistyped");
+  CleanUpIfPassed cleanup{dir};
+  const fs::path job = dir / "job";
+  WriteFixtureJob(job, {.simulations = false});
+  nlohmann::json d = nlohmann::json::parse(ReadFile(job / "diagnosis" / "diagnosis.json"));
+  d["ranking"][1]["params"][0]["std"] = "0.05";
+  WriteJsonAtomically(job / "diagnosis" / "diagnosis.json", d);
+  nlohmann::json c = nlohmann::json::parse(ReadFile(job / "calibration" / "summary.json"));
+  c.erase("lambda");
+  WriteJsonAtomically(job / "calibration" / "summary.json", c);
+  ReportOptions options;
+  options.job_dir = job;
+  options.png = false;
+  ReportSummary summary;
+  WriteReport(options, &summary);
+  const auto doc = ParseOrFail(job / "report" / "index.html");
+  const std::string diagnosis = AllText(doc.select_node("//section[@id='diagnosis']").node());
+  EXPECT_NE(diagnosis.find("diagnosis.json: ranking[1].params[0].std: expected a number, got a string"),
+            std::string::npos)
+      << diagnosis;
+  EXPECT_EQ(TableRows(doc, "diagnosis-ranking").size(), 0u);  // nothing of a file that does not read
+  const std::string cal = AllText(doc.select_node("//section[@id='calibration']").node());
+  EXPECT_NE(cal.find("summary.json: lambda: missing"), std::string::npos) << cal;
+}
+
 TEST(ReportsDegrade, WithoutStoredModelCurvesTheDiagnosisShowsWhereOnTheMeasuredCurves) {
   const fs::path dir = TestDir("nocurves");
   CleanUpIfPassed cleanup{dir};
@@ -565,7 +591,7 @@ TEST(ReportsDegrade, WithoutStoredModelCurvesTheDiagnosisShowsWhereOnTheMeasured
   EXPECT_NE(script.find("rpm15_n800 (curvature_asymptote)"), std::string::npos);
   const auto doc = ParseOrFail(dir / "job" / "report" / "index.html");
   const std::string text = AllText(doc.select_node("//section[@id='diagnosis']").node());
-  EXPECT_NE(text.find("not available: before/after curves: diagnosis.json has no \"curves\""), std::string::npos)
+  EXPECT_NE(text.find("not available: before/after curves: diagnosis.json \"curves\" is empty"), std::string::npos)
       << text;
   EXPECT_EQ(TableRows(doc, "diagnosis-ranking").size(), 2u);
 }
@@ -663,7 +689,8 @@ TEST(ReportsResults, LoaderReadsTheFixtureAsStored) {
   ASSERT_EQ(job.calibration.evaluations.size(), 42u);
   EXPECT_FALSE(job.calibration.evaluations[7].ok);
   EXPECT_EQ(job.calibration.evaluations[20].phase, "local0");
-  EXPECT_TRUE(job.diagnosis.doc.is_object());
+  ASSERT_TRUE(job.diagnosis.file.has_value()) << job.diagnosis.error;
+  EXPECT_EQ(job.diagnosis.file->summary.ranking.size(), 2u);
   EXPECT_EQ(job.metadata.size(), 4u);  // two simulations, calibration, diagnosis
 }
 

@@ -96,9 +96,12 @@ TEST(RobustnessReports, StoredStringsReachScriptsOnlyQuotedAndThePageOnlyEscaped
     testing::WriteFixtureJob(job, {.diagnosis_curves = curves});
     auto d = nlohmann::json::parse(ReadFile(job / "diagnosis" / "diagnosis.json"));
     d["verdict"] = "x'\nsystem(\"touch PWNED\")\n'`touch PWNED`<b>&amp;</b>";
-    d["where"]["rpm15_n800"]["signature"] = "s\r\nsystem(\"touch PWNED\") #\\";
+    d["where"][0]["signature"] = "s\r\nsystem(\"touch PWNED\") #\\";
     // A condition name goes into the data file's block comments.
-    if (curves) d["curves"][1]["condition"] = "rpm55\n\nsystem(\"touch PWNED\")";
+    if (curves) {
+      d["curves"]["rpm55\n\nsystem(\"touch PWNED\")"] = d["curves"]["rpm55_n800"];
+      d["curves"].erase("rpm55_n800");
+    }
     WriteJsonAtomically(job / "diagnosis" / "diagnosis.json", d);
     ReportOptions options;
     options.job_dir = job;

@@ -20,6 +20,8 @@
 #include "drumlab/calibration/forward_model.h"
 #include "drumlab/calibration/job.h"
 #include "drumlab/calibration/statistics.h"
+#include "drumlab/core/record.h"
+#include "drumlab/core/run_info.h"
 
 namespace drumlab::calibration {
 
@@ -113,6 +115,102 @@ struct ParameterUncertainty {
   bool valid = false;
 };
 
+// calibration/summary.json, a record (core/record.h): written by WriteResults, read through the
+// same description by `drumlab diagnose --calibration`, the report and `drumlab reproduce`.
+struct ConditionFit {
+  double chi2 = 0.0;    // temperature points of the best fit
+  double rmse_K = 0.0;
+  int points = 0;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("chi2", chi2);
+    v.Field("rmse_K", rmse_K);
+    v.Field("points", points);
+  }
+  bool operator==(const ConditionFit&) const = default;
+};
+struct ParameterStd {  // one row of ParameterUncertainty
+  double value = 0.0, std = 0.0, std_scaled = 0.0, std_jacobian = 0.0, std_profile = 0.0;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("value", value);
+    v.Field("std", std);
+    v.Field("std_scaled", std_scaled);
+    v.Field("std_jacobian", std_jacobian);
+    v.Field("std_profile", std_profile);
+  }
+  bool operator==(const ParameterStd&) const = default;
+};
+struct Correlation {
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> matrix;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("names", names);
+    v.Field("matrix", matrix);
+  }
+  bool operator==(const Correlation&) const = default;
+};
+struct ProfileSurface {  // ParameterUncertainty's response surface
+  int points = 0;
+  bool flat = false;
+  std::vector<std::vector<double>> correlation;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("points", points);
+    v.Field("flat", flat);
+    v.Field("correlation", correlation);
+  }
+  bool operator==(const ProfileSurface&) const = default;
+};
+struct SummaryFile {
+  std::string status;
+  std::map<std::string, double> best;  // fitted parameter -> best value
+  double objective = 0.0;
+  int evaluations = 0, new_evaluations = 0, cached_evaluations = 0, failed_evaluations = 0;
+  double wall_s = 0.0;
+  std::string model;
+  std::map<std::string, double> lambda;  // condition -> λ
+  std::string lambda_mode;               // "shared", "per_condition", "fixed"
+  std::map<std::string, ConditionFit> conditions;
+  double chi2_temperature = 0.0, chi2_observables = 0.0;
+  std::map<std::string, ParameterStd> uncertainty;  // empty when not estimated
+  bool uncertainty_valid = false;
+  Correlation correlation;
+  ProfileSurface profile;
+  std::vector<std::string> warnings;
+  RunInfo metadata;
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("status", status);
+    v.Field("best", best);
+    v.Field("objective", objective);
+    v.Field("evaluations", evaluations);
+    v.Field("new_evaluations", new_evaluations);
+    v.Field("cached_evaluations", cached_evaluations);
+    v.Field("failed_evaluations", failed_evaluations);
+    v.Field("wall_s", wall_s);
+    v.Field("model", model);
+    v.Field("lambda", lambda);
+    v.Field("lambda_mode", lambda_mode);
+    v.Field("conditions", conditions);
+    v.Field("chi2_temperature", chi2_temperature);
+    v.Field("chi2_observables", chi2_observables);
+    v.Field("uncertainty", uncertainty);
+    v.Field("uncertainty_valid", uncertainty_valid);
+    v.Field("correlation", correlation);
+    v.Field("profile", profile);
+    v.Field("warnings", warnings);
+    v.Field("metadata", metadata);
+  }
+  bool operator==(const SummaryFile&) const = default;
+
+  // The fitted parameters of `job` in its order, from `best`; throws InputError naming `source`
+  // and the parameter it lacks.
+  std::vector<double> BestX(const std::vector<FittedParameter>& parameters, const std::string& source) const;
+};
+
 struct Summary {
   std::string status;  // "converged", "budget", "interrupted", "failed"
   std::vector<std::string> names;
@@ -130,7 +228,8 @@ struct Summary {
   std::vector<EvaluationRecord> history;  // completion order
   std::string model;
 
-  nlohmann::json ToJson(const Problem& problem) const;
+  // What summary.json holds (metadata: this drumlab, now).
+  SummaryFile ToFile(const Problem& problem) const;
 };
 
 Problem MakeProblem(const Job& job, ForwardModel* model, const solver::EffectsConfig& effects);

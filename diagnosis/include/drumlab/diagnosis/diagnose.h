@@ -9,11 +9,15 @@
 //   DiagnosisOptions options = DiagnosisOptionsFromJob(job);
 //   DiagnosisSummary summary;
 //   Diagnose(options, problem, &summary);
-//   WriteJsonAtomically(out / "diagnosis.json", summary.ToJson());
+//   record::WriteJsonFile(out / "diagnosis.json", DiagnosisFile{summary, ...});
+//
+// Every result struct here is a record (core/record.h): diagnosis.json is written and read
+// through these Visit descriptions, by `drumlab diagnose`, the report and `drumlab reproduce`.
 #ifndef DRUMLAB_DIAGNOSIS_DIAGNOSE_H_
 #define DRUMLAB_DIAGNOSIS_DIAGNOSE_H_
 
 #include <map>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -21,6 +25,8 @@
 
 #include "drumlab/calibration/forward_model.h"
 #include "drumlab/calibration/job.h"
+#include "drumlab/core/record.h"
+#include "drumlab/core/run_info.h"
 
 namespace drumlab::diagnosis {
 
@@ -67,6 +73,20 @@ struct FittedEffectParameter {
   // bound and along curved valleys where the Jacobian σ does not; a search bound when open.
   double lower_2sigma = 0.0, upper_2sigma = 0.0;
   double lower = 0.0, upper = 0.0;  // search range
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("key", key);
+    v.Field("value", value);
+    v.Field("std", std);
+    v.Field("log_scale", log_scale);
+    v.Field("std_ln", std_ln);
+    v.Field("lower_2sigma", lower_2sigma);
+    v.Field("upper_2sigma", upper_2sigma);
+    v.Field("lower", lower);
+    v.Field("upper", upper);
+  }
+  bool operator==(const FittedEffectParameter&) const = default;
 };
 
 // What a candidate's fit says about it, as a kind the verdict rules test and a text for people.
@@ -81,10 +101,18 @@ enum class FlagKind {
   kAbsorbedByLambda,           // camera gain: multiplies the rise exactly as λ does
 };
 const char* ToString(FlagKind kind);
+std::span<const record::EnumName<FlagKind>> EnumNames(FlagKind);  // the names diagnosis.json stores
 
 struct CandidateFlag {
-  FlagKind kind;
+  FlagKind kind = FlagKind::kNotIdentifiable;
   std::string text;
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("kind", kind);
+    v.Field("text", text);
+  }
+  bool operator==(const CandidateFlag&) const = default;
 };
 
 struct CandidateResult {
@@ -130,6 +158,44 @@ struct CandidateResult {
   std::vector<CandidateFlag> flags;
   int evaluations = 0;
   bool Has(FlagKind kind) const;
+
+  // The baseline is written with this record too, so a key has one meaning for every model. The
+  // per-condition vectors are one list of rows in the order of DiagnosisSummary::conditions
+  // (held-out values absent with fewer than two conditions).
+  template <class V>
+  void Visit(V& v) {
+    v.Field("effect", effect);
+    v.Optional("convection_model", convection_model);  // older files leave it out when empty
+    v.Field("params", params);
+    v.Field("lambda", lambda);
+    v.Field("lambda_std", lambda_std);
+    v.Field("lambda_cv", lambda_cv);
+    v.Field("chi2_lambda_per_condition", chi2_lambda_per_condition);
+    v.Field("lambda_homogeneity_p", lambda_homogeneity_p);
+    v.Field("chi2", chi2);
+    v.Field("rmse_K", rmse_K);
+    v.Field("aicc", aicc);
+    v.Field("delta_aicc", delta_aicc);
+    v.Field("akaike_weight", akaike_weight);
+    v.Field("holdout_rmse_K", holdout_rmse_K);
+    v.Field("holdout_chi2", holdout_chi2);
+    v.Field("smooth_chi2", smooth_chi2);
+    v.Field("holdout_smooth_chi2", holdout_smooth_chi2);
+    v.Field("gap_sigma", gap_sigma);
+    v.Field("holdout_gap_sigma", holdout_gap_sigma);
+    v.Field("shrink_percent", shrink_percent);
+    v.Field("rmse_shrink_percent", rmse_shrink_percent);
+    v.Field("holdout_shrink_percent", holdout_shrink_percent);
+    v.Field("plausible", plausible);
+    v.Field("point_plausible", point_plausible);
+    v.Field("identifiable", identifiable);
+    v.Field("flags", flags);
+    v.Field("evaluations", evaluations);
+    v.Columns("per_condition", record::Column("rmse_K", rmse_per_condition), record::Column("chi2", chi2_per_condition),
+              record::Column("lambda", lambda_per_condition),
+              record::OptionalColumn("holdout_rmse_K", holdout_rmse_per_condition));
+  }
+  bool operator==(const CandidateResult&) const = default;
 };
 
 struct ConditionWhere {
@@ -141,6 +207,21 @@ struct ConditionWhere {
   double z_source = 0.0, z_curvature = 0.0;  // significance of the two residual templates
   double worst_window_start_s = 0.0, worst_window_end_s = 0.0;
   double worst_window_rms_sigma = 0.0;  // RMS of residual/σ in the worst window
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("condition", condition);
+    v.Field("signature", signature);
+    v.Field("chi2", chi2);
+    v.Field("points", points);
+    v.Field("p_value", chi2_p_value);
+    v.Field("z_source", z_source);
+    v.Field("z_curvature", z_curvature);
+    v.Field("worst_window_start_s", worst_window_start_s);
+    v.Field("worst_window_end_s", worst_window_end_s);
+    v.Field("worst_window_rms_sigma", worst_window_rms_sigma);
+  }
+  bool operator==(const ConditionWhere&) const = default;
 };
 
 struct SparseTerm {
@@ -149,6 +230,16 @@ struct SparseTerm {
   double coefficient = 0.0;
   double std = 0.0;
   bool active = false;
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("term", term);
+    v.Field("effect", effect);
+    v.Field("coefficient", coefficient);
+    v.Field("std", std);
+    v.Field("active", active);
+  }
+  bool operator==(const SparseTerm&) const = default;
 };
 
 // Why the verdict is what it is; the report and the benchmarks read this, not the reason's text.
@@ -159,6 +250,7 @@ enum class VerdictKind {
   kEnergy,       // the measured heating needs more heat than the drive delivers: mechanics or measurement
 };
 const char* ToString(VerdictKind kind);
+std::span<const record::EnumName<VerdictKind>> EnumNames(VerdictKind);  // the names diagnosis.json stores
 
 // The energy bound of one condition: how much of the bed's dissipation (λ) and of the drive's work
 // the measured curve requires. The stored heat C·ΔT at the last reading is a lower bound of the
@@ -173,6 +265,20 @@ struct EnergyBound {
   double lambda_required = 0.0;     // λ of this condition alone in the baseline (its losses included), unbounded
   double drive_fraction = 0.0;      // stored heat / (P_drive · t)
   bool exceeded = false;            // λ_required > 1 or drive_fraction > 1
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("condition", condition);
+    v.Field("drive_power_W", drive_power_W);
+    v.Field("dissipated_power_W", dissipated_power_W);
+    v.Field("heat_capacity_J_K", heat_capacity_J_K);
+    v.Field("stored_heat_J", stored_heat_J);
+    v.Field("lambda_lossless", lambda_lossless);
+    v.Field("lambda_required", lambda_required);
+    v.Field("drive_fraction", drive_fraction);
+    v.Field("exceeded", exceeded);
+  }
+  bool operator==(const EnergyBound&) const = default;
 };
 
 // How the baseline's residual looks, for a gap no candidate explains.
@@ -187,13 +293,24 @@ struct ResidualSignature {
   std::vector<double> lambda_per_condition;  // unbounded, one per condition
   double lambda_cv = 0.0;
   std::string text;                     // one sentence for the reason and the report
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("conditions", conditions);
+    v.Field("timing", timing);
+    v.Field("kind", kind);
+    v.Field("chi2_shared_lambda", chi2_shared_lambda);
+    v.Field("chi2_lambda_per_condition", chi2_lambda_per_condition);
+    v.Field("lambda_per_condition", lambda_per_condition);
+    v.Field("lambda_cv", lambda_cv);
+    v.Field("text", text);
+  }
+  bool operator==(const ResidualSignature&) const = default;
 };
 
 struct DiagnosisSummary {
   std::vector<std::string> conditions;
-  CandidateResult baseline;  // the model as calibrated, shared λ
-  std::vector<double> baseline_lambda_per_condition;
-  double baseline_lambda_cv = 0.0;
+  CandidateResult baseline;  // the model as calibrated, shared λ (effect "baseline")
   std::vector<ConditionWhere> where;
   std::vector<CandidateResult> ranking;  // sorted by AICc
   std::string verdict;                   // effect, "a+b", or "none"
@@ -201,7 +318,7 @@ struct DiagnosisSummary {
   std::string verdict_reason;
   // The candidate that removes the most of an unexplained gap (kUnexplained only; never the
   // verdict: it leaves a significant misfit), and how much of the gap it removes.
-  std::string partial;
+  std::string partial;  // empty when there is none
   double partial_shrink_percent = 0.0;
   ResidualSignature signature;
   std::vector<EnergyBound> energy;  // empty when the model does not give drive power and heat capacity
@@ -216,13 +333,79 @@ struct DiagnosisSummary {
   int points = 0;
   double noise_rms_K = 0.0;  // RMS σ of the mean curves: the RMSE a perfect model leaves
 
-  nlohmann::json ToJson() const;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("conditions", conditions);
+    v.Field("points", points);
+    v.Field("noise_rms_K", noise_rms_K);
+    v.Field("baseline", baseline);
+    v.Field("where", where);
+    v.Field("ranking", ranking);
+    v.Field("verdict", verdict);
+    v.Field("verdict_kind", verdict_kind);
+    v.Field("verdict_reason", verdict_reason);
+    v.Field("partial", partial);
+    v.Field("partial_shrink_percent", partial_shrink_percent);
+    v.Field("signature", signature);
+    v.Field("energy_bound", energy);
+    v.Field("detectable_gap_sigma", detectable_gap_sigma);
+    v.Field("detectable_gap_K", detectable_gap_K);
+    v.Field("sparse_regression", sparse);
+    v.Field("sparse_verdict", sparse_verdict);
+    v.Field("notes", notes);
+    v.Field("evaluations", evaluations);
+    v.Field("wall_s", wall_s);
+  }
+  bool operator==(const DiagnosisSummary&) const = default;
+
+  nlohmann::json ToJson() const;  // record::ToJson(*this)
   // A short Markdown section for the report.
   std::string ToMarkdown() const;
 };
 
 void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& problem,
               DiagnosisSummary* summary);
+
+// One condition's measured curve with the baseline model and the verdict's model, each at its own
+// fitted shared λ: the report's before/after figure.
+struct BeforeAfterCurve {
+  std::vector<double> time_s, measured_K, std_K, baseline_K;
+  std::vector<double> best_K;  // empty without a verdict
+  std::string best_effect;     // the verdict; empty without one
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("time_s", time_s);
+    v.Field("measured_K", measured_K);
+    v.Field("std_K", std_K);
+    v.Field("baseline_K", baseline_K);
+    v.Field("best_K", best_K);
+    v.Field("best_effect", best_effect);
+  }
+  bool operator==(const BeforeAfterCurve&) const = default;
+};
+// The curves of every condition, by condition name.
+std::map<std::string, BeforeAfterCurve> BeforeAfterCurves(const DiagnosisProblem& problem,
+                                                          const DiagnosisSummary& summary);
+
+// diagnosis.json: the summary's fields at the top level, and what the report needs beside them.
+struct DiagnosisFile {
+  DiagnosisSummary summary;
+  std::map<std::string, BeforeAfterCurve> curves;
+  std::map<std::string, double> mechanics;  // the θ diagnosed
+  std::string model;                        // ForwardModel::Describe
+  RunInfo metadata;
+
+  template <class V>
+  void Visit(V& v) {
+    summary.Visit(v);
+    v.Field("curves", curves);
+    v.Field("mechanics", mechanics);
+    v.Field("model", model);
+    v.Field("metadata", metadata);
+  }
+  bool operator==(const DiagnosisFile&) const = default;
+};
 
 // Sets effects.<key> ("convection.h_W_m2K", ...) and enables the effect; a convection key also
 // sets the form it belongs to (h_W_m2K: fixed, exposed_fraction: ranz_marshall).

@@ -7,20 +7,23 @@
 //   curves.csv                               measured curves (core/curves.h)
 //   simulations/<condition>/summary.json     `drumlab simulate` summary (config, version, wall time)
 //   simulations/<condition>/results.h5       temperature curve, heat per mechanism, final particles
-//   calibration/summary.json                 `drumlab calibrate` summary
+//   calibration/summary.json                 `drumlab calibrate` summary (calibration::SummaryFile)
 //   calibration/*.jsonl                      evaluation log (one JSON object per line)
-//   diagnosis/diagnosis.json                 `drumlab diagnose` result
+//   diagnosis/diagnosis.json                 `drumlab diagnose` result (diagnosis::DiagnosisFile)
 #ifndef DRUMLAB_REPORTS_RESULTS_H_
 #define DRUMLAB_REPORTS_RESULTS_H_
 
 #include <array>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "drumlab/calibration/calibrate.h"
 #include "drumlab/core/curves.h"
+#include "drumlab/diagnosis/diagnose.h"
 
 namespace drumlab::reports {
 
@@ -70,7 +73,8 @@ struct Evaluation {
 };
 
 struct CalibrationResult {
-  nlohmann::json summary;  // calibration/summary.json; null when unreadable
+  // calibration/summary.json, read through its record; empty when missing or unreadable.
+  std::optional<calibration::SummaryFile> summary;
   std::string summary_error;
   std::filesystem::path log_path;
   std::vector<Evaluation> evaluations;  // completion order
@@ -78,7 +82,8 @@ struct CalibrationResult {
 };
 
 struct DiagnosisResult {
-  nlohmann::json doc;  // diagnosis/diagnosis.json; null when unreadable
+  // diagnosis/diagnosis.json, read through its record; empty when missing or unreadable.
+  std::optional<diagnosis::DiagnosisFile> file;
   std::string error;
 };
 

@@ -1,0 +1,91 @@
+#include "pipeline.h"
+
+#include <memory>
+
+#include <spdlog/spdlog.h>
+
+#include "commands.h"
+#include "drumlab/calibration/mpi_farm.h"
+#include "drumlab/calibration/solver_model.h"
+#include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
+#include "drumlab/core/folder_lock.h"
+#include "drumlab/core/record.h"
+#include "drumlab/core/run_info.h"
+
+namespace drumlab::cli {
+
+void CalibrateJob(const CalibrateJobOptions& options, const calibration::Job& job, CalibrateJobSummary* out) {
+  using namespace calibration;
+  *out = CalibrateJobSummary{};
+  JobModel jm = MakeJobModel(job.drum_config, options.drum_overrides, options.store_dir, options.mode,
+                             options.threads_per_run);
+  const Problem problem = MakeProblem(job, jm.model.get(), jm.base.effects);
+  Options calibrate = OptionsFromJob(job, options.out_dir);
+  std::unique_ptr<MpiFarm> farm;
+  if (LaunchedUnderMpi()) {
+    if (!MpiAvailable()) throw UsageError("launched under MPI but this drumlab was built without DRUMLAB_WITH_MPI");
+    farm = std::make_unique<MpiFarm>();
+    if (farm->rank() > 0) {
+      farm->Serve(problem);
+      out->mpi_worker = true;
+      return;
+    }
+    spdlog::info("MPI: rank 0 drives the job, {} worker ranks run the evaluations", farm->size() - 1);
+    calibrate.runner = farm.get();
+  }
+  const FolderLock lock(options.out_dir);  // by the rank that writes only
+  const FolderLog log(options.out_dir);
+  Calibrate(calibrate, problem, &out->summary);
+  if (farm) farm->StopWorkers();
+  WriteResults(options.out_dir, problem, out->summary);
+  out->file = out->summary.ToFile(problem);
+  out->theta = job.Theta(out->summary.best_x);
+}
+
+void DiagnoseJob(const DiagnoseJobOptions& options, const calibration::Job& job, DiagnoseJobSummary* out) {
+  using namespace calibration;
+  *out = DiagnoseJobSummary{};
+  JobModel jm = MakeJobModel(job.drum_config, options.drum_overrides, options.store_dir, options.mode, 1);
+  const FolderLock lock(options.out_dir);
+  const FolderLog log(options.out_dir);
+  diagnosis::DiagnosisProblem problem;
+  problem.data = job.data;
+  problem.theta = job.Theta(options.x.empty() ? job.Start() : options.x);
+  problem.baseline = jm.base.effects;
+  problem.model = jm.model.get();
+  problem.lambda_lower = job.spec.lambda.lower;
+  problem.lambda_upper = job.spec.lambda.upper;
+  diagnosis::DiagnosisFile& file = out->file;
+  diagnosis::Diagnose(diagnosis::DiagnosisOptionsFromJob(job), problem, &file.summary);
+  file.curves = diagnosis::BeforeAfterCurves(problem, file.summary);
+  file.mechanics = problem.theta.values;
+  file.model = jm.model->Describe();
+  file.metadata = CurrentRunInfo();
+  record::WriteJsonFile(options.out_dir / "diagnosis.json", file);
+  WriteFileAtomically(options.out_dir / "diagnosis.md", file.summary.ToMarkdown());
+  nlohmann::json s;
+  s["verdict"] = file.summary.verdict;
+  s["verdict_reason"] = file.summary.verdict_reason;
+  s["evaluations"] = file.summary.evaluations;
+  s["wall_s"] = file.summary.wall_s;
+  s["diagnosis"] = "diagnosis.json";
+  s["metadata"] = RunMetadata();
+  WriteJsonAtomically(options.out_dir / "summary.json", s);
+}
+
+void Simulate(const solver::RunOptions& options, solver::RunSummary* summary) {
+  const FolderLock lock(options.out_dir);
+  const FolderLog log(options.out_dir);
+  solver::Run(options, summary);
+}
+
+void Report(const reports::ReportOptions& options, reports::ReportSummary* summary) {
+  std::filesystem::path out = std::filesystem::absolute(options.out_dir.empty() ? options.job_dir / "report"
+                                                                                : options.out_dir);
+  if (!out.has_filename()) out = out.parent_path();
+  const FolderLock lock(out, out.parent_path() / ("." + out.filename().string() + ".lock"));
+  reports::WriteReport(options, summary);
+}
+
+}  // namespace drumlab::cli
