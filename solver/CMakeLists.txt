@@ -5,6 +5,7 @@ set(DRUMLAB_SOLVER_SOURCES
   src/contact/damping_tsuji.cpp
   src/contact/normal_hertz.cpp
   src/contact/registry.cpp
+  src/effects/registry.cpp
   src/dem_engine.cpp
   src/dem_simulation.cpp
   src/ensemble.cpp

@@ -51,13 +51,16 @@ void LambdaSpec::Check(config::Problems& p) const {
 }
 
 void DiagnosisSpec::Check(config::Problems& p) const {
-  static const std::vector<std::string> known = {"convection", "wall_heating", "radiation", "camera_gain",
-                                                 "ambient_drift"};
+  // Every registered effect with parameters to fit (drumlab/solver/effects/registry.h).
+  std::vector<std::string> known;
+  for (const std::string& e : solver::EffectNames())
+    if (!solver::EffectParameters(e).empty()) known.push_back(e);
+  std::string expected;
+  for (std::size_t k = 0; k < known.size(); ++k)
+    expected += (k == 0 ? "" : k + 1 == known.size() ? " or " : ", ") + known[k];
   for (const std::string& c : candidates) {
-    if (std::find(known.begin(), known.end(), c) == known.end()) {
-      p.Add("candidates", "unknown effect `" + c +
-                              "`; expected convection, wall_heating, radiation, camera_gain or ambient_drift");
-    }
+    if (std::find(known.begin(), known.end(), c) == known.end())
+      p.Add("candidates", "unknown effect `" + c + "`; expected " + expected);
   }
 }
 

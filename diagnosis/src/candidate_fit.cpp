@@ -10,6 +10,7 @@
 
 #include <nlopt.hpp>
 
+#include "drumlab/solver/effects.h"
 #include "internal.h"
 
 namespace drumlab::diagnosis {
@@ -197,40 +198,62 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
   CandidateResult out;
   out.effect = effect.empty() ? "baseline" : effect;
   const std::vector<std::string> parts = effect.empty() ? std::vector<std::string>{} : Split(effect);
-  const bool convective = std::find(parts.begin(), parts.end(), "convection") != parts.end();
   const std::size_t nc = problem.data.size();
   const std::vector<int> all = AllConditions(nc);
-  // Convection is fitted in both of its forms and the better one is kept: a loss that does not
-  // depend on the drum speed (fixed h) and one that grows with the particles' speed (Ranz-Marshall).
-  // Both have one parameter, so AICc compares them fairly; the chosen form is reported.
+  // An effect with several forms (convection: a loss that does not depend on the drum speed, fixed
+  // h, and one that grows with the particles' speed, Ranz-Marshall) is fitted in each and the
+  // better one is kept. The forms of one effect have as many parameters, so AICc compares them
+  // fairly; the chosen form is reported (convection_model). A pair tries every combination.
+  std::vector<std::vector<std::string>> combinations{{}};
+  for (const std::string& part : parts) {
+    std::vector<std::vector<std::string>> next;
+    for (const auto& c : combinations) {
+      for (const std::string& form : FormsOf(part)) {
+        next.push_back(c);
+        next.back().push_back(form);
+      }
+    }
+    combinations = std::move(next);
+  }
+  auto form_name = [&](const std::vector<std::string>& forms) {
+    std::string name;
+    for (const std::string& f : forms) {
+      if (!f.empty()) name += (name.empty() ? "" : "+") + f;
+    }
+    return name;
+  };
+  std::string multi_form;  // the effect whose form is chosen, for the flag
+  for (const std::string& part : parts) {
+    if (FormsOf(part).size() > 1) multi_form += (multi_form.empty() ? "" : "+") + part;
+  }
   std::vector<ParamSpec> specs;
   Fitter::Fit fit;
   int evaluations = 0;
   double other_form_chi2 = std::numeric_limits<double>::infinity();
-  const std::vector<std::string> forms =
-      convective ? std::vector<std::string>{"fixed", "ranz_marshall"} : std::vector<std::string>{""};
-  for (const std::string& form : forms) {
+  std::string other_form;
+  for (const std::vector<std::string>& forms : combinations) {
     std::vector<ParamSpec> trial;
-    for (const std::string& part : parts) {
-      for (const ParamSpec& s : SpecsOf(part, form)) trial.push_back(s);
+    for (std::size_t p = 0; p < parts.size(); ++p) {
+      for (const ParamSpec& s : SpecsOf(parts[p], forms[p])) trial.push_back(s);
     }
     Fitter::Fit f = fitter.Run(trial, all);
     evaluations += f.evaluations;
     if (specs.empty() || f.chi2 < fit.chi2) {
-      if (!specs.empty()) other_form_chi2 = fit.chi2;
+      if (!specs.empty() && fit.chi2 < other_form_chi2) other_form_chi2 = fit.chi2, other_form = out.convection_model;
       fit = std::move(f);
       specs = std::move(trial);
-      out.convection_model = form;
-    } else {
+      out.convection_model = form_name(forms);
+    } else if (f.chi2 < other_form_chi2) {
       other_form_chi2 = f.chi2;
+      other_form = form_name(forms);
     }
   }
   fit.evaluations = evaluations;
-  if (convective && other_form_chi2 - fit.chi2 < 2.0) {
+  if (combinations.size() > 1 && other_form_chi2 - fit.chi2 < 2.0) {
     std::ostringstream f;
     f.precision(3);
-    f << "convection form not determined: the " << (out.convection_model == "fixed" ? "ranz_marshall" : "fixed")
-      << " form fits about as well (chi2 " << other_form_chi2 << " vs " << fit.chi2 << ")";
+    f << multi_form << " form not determined: the " << other_form << " form fits about as well (chi2 "
+      << other_form_chi2 << " vs " << fit.chi2 << ")";
     out.flags.push_back({FlagKind::kFormNotDetermined, f.str()});
   }
   out.evaluations = fit.evaluations;
@@ -299,10 +322,13 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
     out.flags.push_back({FlagKind::kLambdaAtBound, "lambda at its bound"});
     out.plausible = false;
   }
-  if (effect.find("camera_gain") != std::string::npos) {
+  for (const std::string& part : parts) {
+    if (!solver::EffectScalesLikeLambda(part)) continue;
+    std::string words = part;  // "camera_gain" -> "camera gain"
+    std::replace(words.begin(), words.end(), '_', ' ');
     out.identifiable = false;
     out.flags.push_back({FlagKind::kAbsorbedByLambda,
-                         "camera gain multiplies the rise exactly like lambda: indistinguishable in temperature data"});
+                         words + " multiplies the rise exactly like lambda: indistinguishable in temperature data"});
   }
   // Leave one condition out: fit on the others, predict the one left out.
   if (nc >= 2) {

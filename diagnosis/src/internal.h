@@ -28,18 +28,9 @@ using calibration::Whiten;
 
 // ---- Effect catalogue (effect_catalogue.cpp) ---------------------------------------------------
 
-// One fitted parameter of a candidate: bounds of the search and the physically plausible range
-// (calibration notes §7): h of a 6.35 mm sphere is never below the conduction limit Nu = 2,
-// h = 2 k_air / d = 8.1 W/m²K (lower bound 7 leaves margin; forced flow reaches ~50); emissivity
-// is at most 1, so linearised radiation is at most 4σT³ = 5.7 W/m²K — the two losses have the same
-// shape and are told apart by these ranges. Walls: PMMA plates 250-1700 J/K each plus the ring,
-// of which at least the part under the bed takes part in 30 minutes (heat penetrates ~14 mm of
-// PMMA in that time), so the search keeps C_w in [100, 2·10⁴] J/K: below ~100 J/K the wall would
-// follow the bed within a minute, a basin that only mimics a smaller wall conductance. The wall's
-// loss to the room (natural convection from ~0.1 m² of plate, 0.5-1 W/K) is searched in
-// [10⁻³, 10] W/K. Both in log space: their effect on the bed scales with ratios (time constant
-// C_w/(G + G_wa), coupling G_wa/(G + G_wa)), not with differences. A controlled room drifts well
-// under 3 K/h; a camera gain beyond ±20 % is an operator error.
+// One fitted parameter of a candidate under its full key ("convection.h_W_m2K"): bounds of the
+// search and the physically plausible range, as the effect's file gives them
+// (solver::EffectParameter; the reasons for each range are there).
 struct ParamSpec {
   std::string key;
   double lower, upper, start;
@@ -47,9 +38,11 @@ struct ParamSpec {
   double plausible_lo, plausible_hi;
 };
 
-// The parameters of one effect; convection in the form `convection_model` ("fixed" or
-// "ranz_marshall"). Throws UsageError for an unknown effect.
-std::vector<ParamSpec> SpecsOf(const std::string& effect, const std::string& convection_model);
+// The parameters of one effect in one of its forms (FormsOf). Throws UsageError for an unknown
+// effect.
+std::vector<ParamSpec> SpecsOf(const std::string& effect, const std::string& form);
+// The forms of an effect ({"fixed", "ranz_marshall"} for convection), {""} when it has one.
+std::vector<std::string> FormsOf(const std::string& effect);
 // "convection+wall_heating" -> {"convection", "wall_heating"}.
 std::vector<std::string> Split(const std::string& effect);
 // The search coordinate z in [0, 1] and back (log-scaled parameters: z is linear in ln v).

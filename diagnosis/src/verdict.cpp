@@ -8,14 +8,16 @@
 #include <sstream>
 
 #include "drumlab/core/errors.h"
+#include "drumlab/solver/effects.h"
 #include "internal.h"
 
 namespace drumlab::diagnosis {
 
 std::string DiagnosisOptions::Validate() const {
+  const std::vector<std::string> known = solver::EffectNames();
   for (const auto& c : candidates) {
-    const auto& known = CandidateEffects();
-    if (std::find(known.begin(), known.end(), c) == known.end()) return "unknown candidate effect `" + c + "`";
+    if (std::find(known.begin(), known.end(), c) == known.end() || solver::EffectParameters(c).empty())
+      return "unknown candidate effect `" + c + "`";
   }
   if (max_evaluations_per_fit < 10) return "max_evaluations_per_fit must be at least 10";
   return {};
@@ -69,12 +71,15 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& calibrate
     s.sparse = SparseRegression(problem.data, model, &s.sparse_verdict);
   }
 
-  // Candidates alone, then pairs (camera gain excluded from pairs: it only rescales λ).
+  // Candidates alone, then pairs (an effect that scales like λ, the camera gain, is excluded from
+  // pairs: it only rescales λ).
   std::vector<std::string> effects = options.candidates;
   if (options.pairs) {
     for (std::size_t i = 0; i < options.candidates.size(); ++i) {
       for (std::size_t j = i + 1; j < options.candidates.size(); ++j) {
-        if (options.candidates[i] == "camera_gain" || options.candidates[j] == "camera_gain") continue;
+        if (solver::EffectScalesLikeLambda(options.candidates[i]) ||
+            solver::EffectScalesLikeLambda(options.candidates[j]))
+          continue;
         effects.push_back(options.candidates[i] + "+" + options.candidates[j]);
       }
     }

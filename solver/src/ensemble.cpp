@@ -37,16 +37,6 @@ void MeanOf(const std::vector<const T*>& items, double T::*member, T& out) {
   out.*member = m / static_cast<double>(items.size());
 }
 
-HeatBalance MeanBalance(const std::vector<const HeatBalance*>& b) {
-  HeatBalance out = *b[0];
-  for (double HeatBalance::*m :
-       {&HeatBalance::generated_absorbed_J, &HeatBalance::generated_wall_J, &HeatBalance::particles_to_walls_J,
-        &HeatBalance::particles_to_air_J, &HeatBalance::particles_radiated_J, &HeatBalance::walls_to_room_J,
-        &HeatBalance::particle_energy_change_J, &HeatBalance::wall_energy_change_J})
-    MeanOf(b, m, out);
-  return out;
-}
-
 template <std::size_t N>
 std::array<double, N> MeanArray(const std::vector<const std::array<double, N>*>& a) {
   std::array<double, N> out{};
@@ -55,6 +45,19 @@ std::array<double, N> MeanArray(const std::vector<const std::array<double, N>*>&
   for (double& v : out) v /= static_cast<double>(a.size());
   return out;
 }
+
+HeatBalance MeanBalance(const std::vector<const HeatBalance*>& b) {
+  HeatBalance out = *b[0];
+  for (double HeatBalance::*m :
+       {&HeatBalance::generated_absorbed_J, &HeatBalance::generated_wall_J, &HeatBalance::particles_to_walls_J,
+        &HeatBalance::walls_to_room_J, &HeatBalance::particle_energy_change_J, &HeatBalance::wall_energy_change_J})
+    MeanOf(b, m, out);
+  std::vector<const std::array<double, Effects::kLosses>*> losses;
+  for (const HeatBalance* x : b) losses.push_back(&x->losses_J);
+  out.losses_J = MeanArray(losses);
+  return out;
+}
+
 
 }  // namespace
 
@@ -120,9 +123,11 @@ LumpedModel MeanLumped(const std::vector<const LumpedModel*>& models) {
   LumpedModel out = *models[0];
   for (double LumpedModel::*m :
        {&LumpedModel::heat_capacity_J_K, &LumpedModel::absorbed_power_W, &LumpedModel::wall_share_power_W,
-        &LumpedModel::wall_conductance_W_K, &LumpedModel::surface_area_m2, &LumpedModel::ranz_marshall_s1_m,
-        &LumpedModel::ranz_marshall_s2, &LumpedModel::particle_conductance_W_K})
+        &LumpedModel::wall_conductance_W_K, &LumpedModel::particle_conductance_W_K})
     MeanOf(models, m, out);
+  std::vector<const std::array<double, Effects::kLossWeights>*> weights;
+  for (const LumpedModel* x : models) weights.push_back(&x->loss_weights);
+  out.loss_weights = MeanArray(weights);
   return out;
 }
 

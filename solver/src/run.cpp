@@ -41,15 +41,24 @@ double FrameInterval(const ThermalConfig& t) {
 }
 
 nlohmann::json BalanceJson(const HeatBalance& b) {
-  return {{"generated_absorbed_J", b.generated_absorbed_J},
-          {"generated_wall_J", b.generated_wall_J},
-          {"particles_to_walls_J", b.particles_to_walls_J},
-          {"particles_to_air_J", b.particles_to_air_J},
-          {"particles_radiated_J", b.particles_radiated_J},
-          {"walls_to_room_J", b.walls_to_room_J},
-          {"particle_energy_change_J", b.particle_energy_change_J},
-          {"wall_energy_change_J", b.wall_energy_change_J},
-          {"residual_J", b.Residual_J()}};
+  nlohmann::json j = {{"generated_absorbed_J", b.generated_absorbed_J},
+                      {"generated_wall_J", b.generated_wall_J},
+                      {"particles_to_walls_J", b.particles_to_walls_J},
+                      {"walls_to_room_J", b.walls_to_room_J},
+                      {"particle_energy_change_J", b.particle_energy_change_J},
+                      {"wall_energy_change_J", b.wall_energy_change_J},
+                      {"residual_J", b.Residual_J()}};
+  const std::vector<std::string> keys = EffectLossKeys();
+  for (std::size_t k = 0; k < keys.size(); ++k) j[keys[k]] = b.losses_J[k];
+  return j;
+}
+
+// The loss effects' weights by name ("convection.surface_area_m2", ...).
+nlohmann::json LossWeightsJson(const LumpedModel& m) {
+  nlohmann::json j = nlohmann::json::object();
+  const std::vector<std::string> names = EffectLossWeightNames();
+  for (std::size_t f = 0; f < names.size(); ++f) j[names[f]] = m.loss_weights[f];
+  return j;
 }
 
 nlohmann::json LumpedJson(const LumpedModel& m) {
@@ -58,9 +67,7 @@ nlohmann::json LumpedJson(const LumpedModel& m) {
           {"wall_share_power_W", m.wall_share_power_W},
           {"wall_conductance_W_K", m.wall_conductance_W_K},
           {"particle_conductance_W_K", m.particle_conductance_W_K},
-          {"surface_area_m2", m.surface_area_m2},
-          {"ranz_marshall_s1_m", m.ranz_marshall_s1_m},
-          {"ranz_marshall_s2", m.ranz_marshall_s2}};
+          {"loss_weights", LossWeightsJson(m)}};
 }
 
 void WriteLumped(h5::Group& g, const LumpedModel& m) {
@@ -69,9 +76,8 @@ void WriteLumped(h5::Group& g, const LumpedModel& m) {
   g.SetAttribute("wall_share_power_W", m.wall_share_power_W);
   g.SetAttribute("wall_conductance_W_K", m.wall_conductance_W_K);
   g.SetAttribute("particle_conductance_W_K", m.particle_conductance_W_K);
-  g.SetAttribute("surface_area_m2", m.surface_area_m2);
-  g.SetAttribute("ranz_marshall_s1_m", m.ranz_marshall_s1_m);
-  g.SetAttribute("ranz_marshall_s2", m.ranz_marshall_s2);
+  const std::vector<std::string> names = EffectLossWeightNames();
+  for (std::size_t f = 0; f < names.size(); ++f) g.SetAttribute(names[f], m.loss_weights[f]);
 }
 
 }  // namespace

@@ -281,8 +281,8 @@ void WriteThermalCurve(h5::Group& g, const ThermalCurve& c, double lambda) {
   hb.SetAttribute("generated_absorbed_J", b.generated_absorbed_J);
   hb.SetAttribute("generated_wall_J", b.generated_wall_J);
   hb.SetAttribute("particles_to_walls_J", b.particles_to_walls_J);
-  hb.SetAttribute("particles_to_air_J", b.particles_to_air_J);
-  hb.SetAttribute("particles_radiated_J", b.particles_radiated_J);
+  const std::vector<std::string> loss_keys = EffectLossKeys();
+  for (std::size_t k = 0; k < loss_keys.size(); ++k) hb.SetAttribute(loss_keys[k], b.losses_J[k]);
   hb.SetAttribute("walls_to_room_J", b.walls_to_room_J);
   hb.SetAttribute("particle_energy_change_J", b.particle_energy_change_J);
   hb.SetAttribute("wall_energy_change_J", b.wall_energy_change_J);

@@ -6,12 +6,13 @@
 
 #include "drumlab/core/errors.h"
 #include "drumlab/solver/thermal.h"
+#include "effects/losses.h"
 
 namespace drumlab::solver {
 
 namespace {
 
-// Small dense matrices, row-major; n <= 10.
+// Small dense matrices, row-major; n <= 8 + the number of loss effects.
 using Matrix = std::vector<double>;
 
 Matrix Multiply(const Matrix& a, const Matrix& b, int n) {
@@ -51,8 +52,11 @@ Matrix Expm(const Matrix& a, double h, int n) {
   return result;
 }
 
+constexpr std::size_t kLosses = Effects::kLosses;
+
 struct LumpedParams {
-  double c, p, pw, g, gc, gr, gwa, cw, drift, aw, aa, as;
+  double c, p, pw, g, gwa, cw, drift, aw;
+  std::array<double, kLosses> gl{}, al{};  // per loss effect: conductance, reservoir over T0
   bool heating;
 };
 
@@ -64,30 +68,37 @@ LumpedParams Params(const LumpedModel& model, const ThermalConfig& thermal,
   q.p = lambda * model.absorbed_power_W;
   q.pw = lambda * model.wall_share_power_W;
   q.g = thermal.adiabatic_walls ? 0.0 : model.wall_conductance_W_K;
-  q.gc = model.ConvectionConductance(effects.convection);
-  q.gr = model.RadiationConductance(effects.radiation);
-  q.heating = effects.wall_heating.enabled;
-  q.gwa = effects.wall_heating.loss_W_K;
-  q.cw = effects.wall_heating.heat_capacity_J_K;
+  q.gl = model.LossConductances_W_K(effects);
+  const WallNodeParams node = WallNodeOf(effects);
+  q.heating = node.enabled;
+  q.gwa = node.loss_W_K;
+  q.cw = node.heat_capacity_J_K;
   if (ambient_terms) {
     const double t0 = thermal.initial_temperature_K;
-    q.drift = effects.ambient_drift.enabled ? effects.ambient_drift.K_per_h / 3600.0 : 0.0;
+    q.drift = AmbientDriftRate_K_s(effects);
     q.aw = thermal.wall_temperature_K - t0;
-    q.aa = effects.convection.air_temperature_K - t0;
-    q.as = effects.radiation.surroundings_K - t0;
+    effects::LossTerms::ReservoirRises_K(effects, t0, q.al.data());
   }
   return q;
 }
 
-// States: 0 T, 1 Tw, 2 t, 3 one; with balance: 4 E_gen, 5 E_genw, 6 E_walls, 7 E_air, 8 E_rad,
-// 9 E_room.
+// States: 0 T, 1 Tw, 2 t, 3 one; with the balance: 4 E_gen, 5 E_genw, 6 E_walls, 7 E_room, then
+// one cumulative heat per loss effect.
+constexpr int kBalanceStates = 8 + static_cast<int>(kLosses);
+
 Matrix Generator(const LumpedParams& q, int n) {
   Matrix m(static_cast<std::size_t>(n) * n, 0.0);
   auto at = [&](int r, int c) -> double& { return m[r * n + c]; };
-  at(0, 0) = -(q.g + q.gc + q.gr) / q.c;
+  double g_all = q.g, g_losses = 0.0, p_all = q.p;
+  for (std::size_t k = 0; k < kLosses; ++k) {
+    g_all += q.gl[k];
+    g_losses += q.gl[k];
+    p_all += q.gl[k] * q.al[k];
+  }
+  at(0, 0) = -g_all / q.c;
   at(0, 1) = q.g / q.c;
-  at(0, 2) = (q.gc + q.gr) * q.drift / q.c;
-  at(0, 3) = (q.p + q.gc * q.aa + q.gr * q.as) / q.c;
+  at(0, 2) = g_losses * q.drift / q.c;
+  at(0, 3) = p_all / q.c;
   if (q.heating) {
     at(1, 0) = q.g / q.cw;
     at(1, 1) = -(q.g + q.gwa) / q.cw;
@@ -102,16 +113,16 @@ Matrix Generator(const LumpedParams& q, int n) {
     at(5, 3) = q.heating ? q.pw : 0.0;
     at(6, 0) = q.g;  // G (T - Tw)
     at(6, 1) = -q.g;
-    at(7, 0) = q.gc;  // Gc (T - aa - drift t)
-    at(7, 2) = -q.gc * q.drift;
-    at(7, 3) = -q.gc * q.aa;
-    at(8, 0) = q.gr;
-    at(8, 2) = -q.gr * q.drift;
-    at(8, 3) = -q.gr * q.as;
     if (q.heating) {
-      at(9, 1) = q.gwa;  // Gwa (Tw - aw - drift t)
-      at(9, 2) = -q.gwa * q.drift;
-      at(9, 3) = -q.gwa * q.aw;
+      at(7, 1) = q.gwa;  // Gwa (Tw - aw - drift t)
+      at(7, 2) = -q.gwa * q.drift;
+      at(7, 3) = -q.gwa * q.aw;
+    }
+    for (std::size_t k = 0; k < kLosses; ++k) {
+      const int r = 8 + static_cast<int>(k);  // G_k (T - a_k - drift t)
+      at(r, 0) = q.gl[k];
+      at(r, 2) = -q.gl[k] * q.drift;
+      at(r, 3) = -q.gl[k] * q.al[k];
     }
   }
   return m;
@@ -146,21 +157,19 @@ std::vector<std::vector<double>> Propagate(const Matrix& gen, int n, std::vector
 
 }  // namespace
 
-double LumpedModel::ConvectionConductance(const ConvectionEffect& c) const {
-  if (!c.enabled) return 0.0;
-  if (c.model == "ranz_marshall") {
-    // sum_i h_i A_i with h_i = k/d_i (2 + 0.6 sqrt(d_i |v_i| / nu) Pr^(1/3)) (Ranz-Marshall).
-    return c.exposed_fraction * c.air_conductivity_W_mK *
-           (2.0 * ranz_marshall_s1_m +
-            0.6 * std::cbrt(c.air_prandtl) / std::sqrt(c.air_kinematic_viscosity_m2_s) * ranz_marshall_s2);
-  }
-  return c.h_W_m2K * c.exposed_fraction * surface_area_m2;
+std::size_t LumpedModel::LossWeightIndex(const std::string& name) {
+  const std::vector<std::string> names = EffectLossWeightNames();
+  for (std::size_t f = 0; f < names.size(); ++f)
+    if (names[f] == name) return f;
+  throw UsageError("lumped model: no loss weight `" + name + "`");
 }
 
-double LumpedModel::RadiationConductance(const RadiationEffect& r) const {
-  if (!r.enabled) return 0.0;
-  const double ts = r.surroundings_K;
-  return 4.0 * r.emissivity * kStefanBoltzmann_W_m2K4 * ts * ts * ts * r.exposed_fraction * surface_area_m2;
+std::array<double, Effects::kLosses> LumpedModel::LossConductances_W_K(const EffectsConfig& effects) const {
+  std::array<double, effects::LossTerms::kWeights> c{};
+  effects::LossTerms::Coefficients(effects, c.data());
+  std::array<double, Effects::kLosses> g{};
+  for (std::size_t k = 0; k < g.size(); ++k) g[k] = effects::LossTerms::Conductance(c.data(), loss_weights.data(), k);
+  return g;
 }
 
 LumpedModel LumpedModelFromWindow(const ThermalWindow& window, const ThermalConfig& thermal) {
@@ -168,14 +177,13 @@ LumpedModel LumpedModelFromWindow(const ThermalWindow& window, const ThermalConf
   const ThermalGeometry& g = window.geometry;
   LumpedModel m;
   const std::size_t n = window.particles();
-  for (std::size_t i = 0; i < n; ++i) {
-    m.heat_capacity_J_K += g.mass_kg[i] * g.materials[g.material[i]].heat_capacity_J_kgK;
-    const double r = g.radius_m[i];
-    m.surface_area_m2 += 4.0 * std::numbers::pi * r * r;
-  }
+  for (std::size_t i = 0; i < n; ++i) m.heat_capacity_J_K += g.mass_kg[i] * g.materials[g.material[i]].heat_capacity_J_kgK;
   const double length = window.length_s();
   if (!(length > 0.0)) throw UsageError("lumped model: the thermal window covers no time");
-  std::vector<double> mean_sqrt(n, 0.0);
+  // Window-mean exposure of each particle: <sqrt|v|> and the share of the time at each wall.
+  const std::size_t walls = g.walls.size();
+  std::vector<double> mean_sqrt(n, 0.0), contact(n * walls, 0.0);
+  std::vector<std::size_t> last_block(n * walls, window.blocks.size());  // counts a contact once per block
   for (std::size_t b = 0; b < window.blocks.size(); ++b) {
     const ThermalWindow::Block& block = window.blocks[b];
     const double w = block.covered_s / length;
@@ -185,28 +193,32 @@ LumpedModel LumpedModelFromWindow(const ThermalWindow& window, const ThermalConf
     for (std::size_t k = 0; k < links.size(); ++k) {
       if (links.j[k] < 0) {
         m.wall_conductance_W_K += w * links.conductance_W_K[k];
+        const std::size_t at = links.i[k] * walls + static_cast<std::size_t>(-1 - links.j[k]);
+        if (last_block[at] != b) contact[at] += w, last_block[at] = b;
       } else {
         m.particle_conductance_W_K += w * links.conductance_W_K[k];
       }
     }
     for (std::size_t i = 0; i < n && i < block.mean_sqrt_speed.size(); ++i) mean_sqrt[i] += w * block.mean_sqrt_speed[i];
   }
+  // The loss weights are linear in the exposure: summed at the window-mean exposure they are the
+  // window mean of the network's (effects/effect.h).
+  const effects::LossTerms losses(g);
+  std::array<double, effects::LossTerms::kWeights> w{};
   for (std::size_t i = 0; i < n; ++i) {
-    const double d = 2.0 * g.radius_m[i];
-    const double area = std::numbers::pi * d * d;
-    m.ranz_marshall_s1_m += area / d;
-    m.ranz_marshall_s2 += area / std::sqrt(d) * mean_sqrt[i];
+    losses.Weights({g.radius_m[i], mean_sqrt[i], std::span<const double>(contact).subspan(i * walls, walls)}, w.data());
+    for (std::size_t f = 0; f < w.size(); ++f) m.loss_weights[f] += w[f];
   }
   return m;
 }
 
 ThermalCurve LumpedCurve(const LumpedModel& model, const ThermalConfig& thermal,
                          const EffectsConfig& effects, std::span<const double> times_s) {
-  constexpr int n = 10;
+  constexpr int n = kBalanceStates;
   ThermalCurve curve;
   curve.mode = "lumped";
   curve.initial_temperature_K = thermal.initial_temperature_K;
-  curve.camera_gain = effects.camera_gain.enabled ? effects.camera_gain.factor : 1.0;
+  curve.camera_gain = MeasurementGain(effects);
   curve.total_heat_capacity_J_K = model.heat_capacity_J_K;
   const LumpedParams qa = Params(model, thermal, effects, 0.0, true);
   const LumpedParams qs = Params(model, thermal, effects, 1.0, false);
@@ -226,15 +238,15 @@ ThermalCurve LumpedCurve(const LumpedModel& model, const ThermalConfig& thermal,
     curve.wall_rise_source_K.push_back(ss[k][1]);
   }
   auto balance = [&](const std::vector<double>& z0, const std::vector<double>& z, HeatBalance& b) {
-    b.wall_node = effects.wall_heating.enabled;
+    const WallNodeParams node = WallNodeOf(effects);
+    b.wall_node = node.enabled;
     b.generated_absorbed_J = z[4];
     b.generated_wall_J = z[5];
     b.particles_to_walls_J = z[6];
-    b.particles_to_air_J = z[7];
-    b.particles_radiated_J = z[8];
-    b.walls_to_room_J = z[9];
+    b.walls_to_room_J = z[7];
+    for (std::size_t k = 0; k < kLosses; ++k) b.losses_J[k] = z[8 + k];
     b.particle_energy_change_J = model.heat_capacity_J_K * (z[0] - z0[0]);
-    b.wall_energy_change_J = b.wall_node ? effects.wall_heating.heat_capacity_J_K * (z[1] - z0[1]) : 0.0;
+    b.wall_energy_change_J = b.wall_node ? node.heat_capacity_J_K * (z[1] - z0[1]) : 0.0;
   };
   if (!times_s.empty()) {
     balance(za, sa.back(), curve.ambient);
@@ -254,7 +266,7 @@ std::vector<double> LumpedMeasuredRise(const LumpedModel& model, const ThermalCo
   z[1] = q.aw;
   z[3] = 1.0;
   const auto states = Propagate(Generator(q, n), n, z, times_s);
-  const double gain = effects.camera_gain.enabled ? effects.camera_gain.factor : 1.0;
+  const double gain = MeasurementGain(effects);
   std::vector<double> out(times_s.size());
   for (std::size_t k = 0; k < out.size(); ++k) out[k] = gain * states[k][0];
   return out;

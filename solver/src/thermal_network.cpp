@@ -6,6 +6,7 @@
 
 #include "drumlab/core/errors.h"
 #include "drumlab/solver/thermal.h"
+#include "effects/losses.h"
 
 namespace drumlab::solver {
 
@@ -13,10 +14,18 @@ namespace drumlab::solver {
 // HeatBalance and ThermalCurve.
 
 double HeatBalance::Residual_J() const {
-  double r = generated_absorbed_J - particles_to_walls_J - particles_to_air_J - particles_radiated_J -
-             particle_energy_change_J;
+  double r = generated_absorbed_J - particles_to_walls_J;
+  for (double loss : losses_J) r -= loss;
+  r -= particle_energy_change_J;
   if (wall_node) r += particles_to_walls_J + generated_wall_J - walls_to_room_J - wall_energy_change_J;
   return r;
+}
+
+double HeatBalance::Loss_J(const std::string& balance_key) const {
+  const std::vector<std::string> keys = EffectLossKeys();
+  for (std::size_t k = 0; k < keys.size(); ++k)
+    if (keys[k] == balance_key) return losses_J[k];
+  throw UsageError("heat balance: no loss `" + balance_key + "`");
 }
 
 std::vector<double> ThermalCurve::MeanRise(double lambda) const {
@@ -58,8 +67,7 @@ HeatBalance ThermalCurve::Balance(double lambda) const {
   b.generated_absorbed_J = mix(ambient.generated_absorbed_J, source.generated_absorbed_J);
   b.generated_wall_J = mix(ambient.generated_wall_J, source.generated_wall_J);
   b.particles_to_walls_J = mix(ambient.particles_to_walls_J, source.particles_to_walls_J);
-  b.particles_to_air_J = mix(ambient.particles_to_air_J, source.particles_to_air_J);
-  b.particles_radiated_J = mix(ambient.particles_radiated_J, source.particles_radiated_J);
+  for (std::size_t k = 0; k < b.losses_J.size(); ++k) b.losses_J[k] = mix(ambient.losses_J[k], source.losses_J[k]);
   b.walls_to_room_J = mix(ambient.walls_to_room_J, source.walls_to_room_J);
   b.particle_energy_change_J = mix(ambient.particle_energy_change_J, source.particle_energy_change_J);
   b.wall_energy_change_J = mix(ambient.wall_energy_change_J, source.wall_energy_change_J);
@@ -81,16 +89,22 @@ std::vector<double> OutputTimes(double duration_s, double interval_s) {
 
 ThermalNetwork::ThermalNetwork(const ThermalGeometry& geometry, const ThermalConfig& thermal,
                                const EffectsConfig& effects)
-    : radius_m_(geometry.radius_m), thermal_(thermal), effects_(effects) {
+    : radius_m_(geometry.radius_m),
+      thermal_(thermal),
+      wall_node_(WallNodeOf(effects)),
+      drift_K_s_(AmbientDriftRate_K_s(effects)),
+      camera_gain_(MeasurementGain(effects)),
+      needs_speed_(effects::LossTerms::NeedsSpeed(effects)),
+      loss_coefficients_(effects::LossTerms::kWeights),
+      walls_(geometry.walls.size()),
+      losses_(std::make_shared<const effects::LossTerms>(geometry)) {
   const std::size_t n = geometry.radius_m.size();
   if (geometry.mass_kg.size() != n || geometry.material.size() != n) {
     throw UsageError("thermal geometry: radius, mass and material arrays differ in length");
   }
+  effects::LossTerms::Coefficients(effects, loss_coefficients_.data());
+  effects::LossTerms::ReservoirRises_K(effects, thermal.initial_temperature_K, reservoir_rise_K_.data());
   capacity_.resize(n);
-  area_m2_.resize(n);
-  radiation_W_K_.assign(n, 0.0);
-  const double ts = effects.radiation.surroundings_K;
-  const double h_rad = 4.0 * effects.radiation.emissivity * kStefanBoltzmann_W_m2K4 * ts * ts * ts;
   for (std::size_t i = 0; i < n; ++i) {
     const int m = geometry.material[i];
     if (m < 0 || m >= static_cast<int>(geometry.materials.size())) {
@@ -100,25 +114,23 @@ ThermalNetwork::ThermalNetwork(const ThermalGeometry& geometry, const ThermalCon
     if (!(capacity_[i] > 0.0)) {
       throw UsageError("thermal geometry: particle " + std::to_string(i) + " has no heat capacity");
     }
-    const double r = geometry.radius_m[i];
-    area_m2_[i] = 4.0 * std::numbers::pi * r * r;
-    // Linearised exchange with the surroundings: eps sigma (Ts^4 - T^4) ~ 4 eps sigma Ts^3 (Ts - T).
-    if (effects.radiation.enabled) radiation_W_K_[i] = h_rad * area_m2_[i] * effects.radiation.exposed_fraction;
     total_capacity_ += capacity_[i];
   }
   for (Part* p : {&ambient_, &source_}) {
     p->rise.assign(n, 0.0);
     p->initial.assign(n, 0.0);
-    p->balance.wall_node = effects.wall_heating.enabled;
+    p->balance.wall_node = wall_node_.enabled;
   }
   // The wall node starts at the room (= wall) temperature.
-  if (effects.wall_heating.enabled) {
+  if (wall_node_.enabled) {
     ambient_.wall_rise = ambient_.wall_initial = thermal.wall_temperature_K - thermal.initial_temperature_K;
   }
   flux_a_.assign(n, 0.0);
   flux_s_.assign(n, 0.0);
   diag_.assign(n, 0.0);
-  conv_.assign(n, 0.0);
+  loss_W_K_.assign(n * kLosses, 0.0);
+  contact_.assign(n * walls_, 0.0);
+  weights_.assign(effects::LossTerms::kWeights, 0.0);
 }
 
 void ThermalNetwork::SetInitialTemperatures(std::span<const double> temperature_K) {
@@ -143,47 +155,39 @@ void ThermalNetwork::Permute(std::span<const std::int32_t> from) {
   }
 }
 
-double ThermalNetwork::ConvectionConductance(std::size_t i, double sqrt_speed) const {
-  const ConvectionEffect& c = effects_.convection;
-  if (!c.enabled) return 0.0;
-  double h = c.h_W_m2K;
-  if (c.model == "ranz_marshall") {
-    // Nu = 2 + 0.6 Re^0.5 Pr^(1/3), Re = |v| d / nu_air (Ranz & Marshall 1952).
-    const double d = 2.0 * radius_m_[i];
-    const double nu = 2.0 + 0.6 * std::sqrt(d / c.air_kinematic_viscosity_m2_s) * sqrt_speed *
-                                std::cbrt(c.air_prandtl);
-    h = nu * c.air_conductivity_W_mK / d;
-  }
-  return h * area_m2_[i] * c.exposed_fraction;
-}
-
-void ThermalNetwork::AmbientAt(double t, double* wall, double* air, double* surroundings) const {
-  const double t0 = thermal_.initial_temperature_K;
-  const double drift = effects_.ambient_drift.enabled ? effects_.ambient_drift.K_per_h / 3600.0 * t : 0.0;
-  *wall = thermal_.wall_temperature_K - t0 + drift;
-  *air = effects_.convection.air_temperature_K - t0 + drift;
-  *surroundings = effects_.radiation.surroundings_K - t0 + drift;
-}
-
 void ThermalNetwork::Step(const ThermalLinks& links, std::span<const double> absorbed_J,
                           double wall_generated_J, std::span<const double> sqrt_speed, double dt_s) {
   if (!(dt_s > 0.0)) return;
   const std::size_t n = capacity_.size();
-  const bool heating = effects_.wall_heating.enabled;
+  const bool heating = wall_node_.enabled;
   const bool have_absorbed = !absorbed_J.empty();
   if (have_absorbed && absorbed_J.size() != n) throw UsageError("Step: absorbed heat has the wrong size");
-  const bool rm = effects_.convection.enabled && effects_.convection.model == "ranz_marshall";
-  if (rm && sqrt_speed.size() != n) {
+  const bool have_speed = sqrt_speed.size() == n;
+  if (needs_speed_ && !have_speed) {
     throw UsageError("Ranz-Marshall convection needs particle speeds, which the frames do not carry");
+  }
+  const std::size_t m = links.size();
+
+  // The loss effects' conductances for this step's exposure (speeds and wall contacts).
+  std::fill(contact_.begin(), contact_.end(), 0.0);
+  for (std::size_t k = 0; k < m; ++k) {
+    if (links.j[k] < 0) contact_[links.i[k] * walls_ + static_cast<std::size_t>(-1 - links.j[k])] = 1.0;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const ParticleExposure x{radius_m_[i], have_speed ? sqrt_speed[i] : 0.0,
+                             std::span<const double>(contact_).subspan(i * walls_, walls_)};
+    losses_->Weights(x, weights_.data());
+    double d = 0.0;
+    for (std::size_t k = 0; k < kLosses; ++k) {
+      const double g = effects::LossTerms::Conductance(loss_coefficients_.data(), weights_.data(), k);
+      loss_W_K_[i * kLosses + k] = g;
+      d += g;
+    }
+    diag_[i] = d;
   }
 
   // Stability: dt_sub <= 1 / max_i D_i (see thermal.h).
-  for (std::size_t i = 0; i < n; ++i) {
-    conv_[i] = ConvectionConductance(i, rm ? sqrt_speed[i] : 0.0);
-    diag_[i] = conv_[i] + radiation_W_K_[i];
-  }
-  double wall_diag = heating ? effects_.wall_heating.loss_W_K : 0.0;
-  const std::size_t m = links.size();
+  double wall_diag = heating ? wall_node_.loss_W_K : 0.0;
   for (std::size_t k = 0; k < m; ++k) {
     const double g = links.conductance_W_K[k];
     diag_[links.i[k]] += g;
@@ -195,15 +199,17 @@ void ThermalNetwork::Step(const ThermalLinks& links, std::span<const double> abs
   }
   double max_rate = 0.0;
   for (std::size_t i = 0; i < n; ++i) max_rate = std::max(max_rate, diag_[i] / capacity_[i]);
-  if (heating) max_rate = std::max(max_rate, wall_diag / effects_.wall_heating.heat_capacity_J_K);
+  if (heating) max_rate = std::max(max_rate, wall_diag / wall_node_.heat_capacity_J_K);
   const int sub = std::max(1, static_cast<int>(std::ceil(dt_s * max_rate * (1.0 + 1e-12))));
   const double h = dt_s / sub;
-  const double wall_cap = effects_.wall_heating.heat_capacity_J_K;
+  const double wall_cap = wall_node_.heat_capacity_J_K;
 
   for (int s = 0; s < sub; ++s) {
     // Ambient temperatures at the middle of the sub-step (exact for a linear drift).
-    double wall_amb, air_amb, surr_amb;
-    AmbientAt(time_s_ + (s + 0.5) * h, &wall_amb, &air_amb, &surr_amb);
+    const double drift = DriftAt(time_s_ + (s + 0.5) * h);
+    const double wall_amb = thermal_.wall_temperature_K - thermal_.initial_temperature_K + drift;
+    std::array<double, kLosses> reservoir{};
+    for (std::size_t k = 0; k < kLosses; ++k) reservoir[k] = reservoir_rise_K_[k] + drift;
     const double wa = heating ? ambient_.wall_rise : wall_amb;
     const double ws = heating ? source_.wall_rise : 0.0;
     double wall_flux_a = 0.0, wall_flux_s = 0.0;
@@ -232,27 +238,31 @@ void ThermalNetwork::Step(const ThermalLinks& links, std::span<const double> abs
     }
     ambient_.balance.particles_to_walls_J += wall_flux_a * h;
     source_.balance.particles_to_walls_J += wall_flux_s * h;
-    double air_a = 0.0, air_s = 0.0, rad_a = 0.0, rad_s = 0.0, gen = 0.0;
+    std::array<double, kLosses> loss_a{}, loss_s{};
+    double gen = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
-      const double ca = conv_[i] * (air_amb - ta[i]), cs = -conv_[i] * tsrc[i];
-      const double ra = radiation_W_K_[i] * (surr_amb - ta[i]), rs = -radiation_W_K_[i] * tsrc[i];
       const double p = have_absorbed ? absorbed_J[i] / dt_s : 0.0;
-      air_a -= ca;
-      air_s -= cs;
-      rad_a -= ra;
-      rad_s -= rs;
+      double qa = flux_a_[i], qs = flux_s_[i];
+      for (std::size_t k = 0; k < kLosses; ++k) {
+        const double g = loss_W_K_[i * kLosses + k];
+        const double la = g * (reservoir[k] - ta[i]), ls = -g * tsrc[i];
+        loss_a[k] -= la;
+        loss_s[k] -= ls;
+        qa += la;
+        qs += ls;
+      }
       gen += p;
       const double inv = h / capacity_[i];
-      ambient_.rise[i] += (flux_a_[i] + ca + ra) * inv;
-      source_.rise[i] += (flux_s_[i] + cs + rs + p) * inv;
+      ambient_.rise[i] += qa * inv;
+      source_.rise[i] += (qs + p) * inv;
     }
-    ambient_.balance.particles_to_air_J += air_a * h;
-    source_.balance.particles_to_air_J += air_s * h;
-    ambient_.balance.particles_radiated_J += rad_a * h;
-    source_.balance.particles_radiated_J += rad_s * h;
+    for (std::size_t k = 0; k < kLosses; ++k) {
+      ambient_.balance.losses_J[k] += loss_a[k] * h;
+      source_.balance.losses_J[k] += loss_s[k] * h;
+    }
     source_.balance.generated_absorbed_J += gen * h;
     if (heating) {
-      const double loss = effects_.wall_heating.loss_W_K;
+      const double loss = wall_node_.loss_W_K;
       const double pw = wall_generated_J / dt_s;
       const double room_a = loss * (ambient_.wall_rise - wall_amb), room_s = loss * source_.wall_rise;
       ambient_.balance.walls_to_room_J += room_a * h;
@@ -299,16 +309,15 @@ void ThermalNetwork::Record(ThermalCurve& curve) const {
   curve.variance_ambient_K2.push_back(vaa * inv_n);
   curve.variance_source_K2.push_back(vss * inv_n);
   curve.covariance_K2.push_back(vas * inv_n);
-  double wall_amb, air_amb, surr_amb;
-  AmbientAt(time_s_, &wall_amb, &air_amb, &surr_amb);
-  const bool heating = effects_.wall_heating.enabled;
+  const double wall_amb = thermal_.wall_temperature_K - thermal_.initial_temperature_K + DriftAt(time_s_);
+  const bool heating = wall_node_.enabled;
   curve.wall_rise_ambient_K.push_back(heating ? ambient_.wall_rise : wall_amb);
   curve.wall_rise_source_K.push_back(heating ? source_.wall_rise : 0.0);
 }
 
 void ThermalNetwork::Finish(ThermalCurve& curve) const {
   curve.initial_temperature_K = thermal_.initial_temperature_K;
-  curve.camera_gain = effects_.camera_gain.enabled ? effects_.camera_gain.factor : 1.0;
+  curve.camera_gain = camera_gain_;
   curve.total_heat_capacity_J_K = total_capacity_;
   curve.thermal_steps = steps_;
   curve.final_rise_ambient_K = ambient_.rise;
@@ -317,8 +326,7 @@ void ThermalNetwork::Finish(ThermalCurve& curve) const {
     b = p.balance;
     b.particle_energy_change_J = 0.0;
     for (std::size_t i = 0; i < capacity_.size(); ++i) b.particle_energy_change_J += capacity_[i] * (p.rise[i] - p.initial[i]);
-    b.wall_energy_change_J =
-        effects_.wall_heating.enabled ? effects_.wall_heating.heat_capacity_J_K * (p.wall_rise - p.wall_initial) : 0.0;
+    b.wall_energy_change_J = wall_node_.enabled ? wall_node_.heat_capacity_J_K * (p.wall_rise - p.wall_initial) : 0.0;
   };
   close(ambient_, curve.ambient);
   close(source_, curve.source);

@@ -25,9 +25,11 @@ inline StoredMechanics PaperMechanics(const solver::SimulationConfig&, const Mec
   m.drive_power_W = 1.25 * s.power_W;  // the walls take part of the drive's work (energy bound)
   m.lumped.wall_share_power_W = 0.05 * s.power_W;
   m.lumped.wall_conductance_W_K = s.wall_conductance_W_K;
-  m.lumped.surface_area_m2 = s.area_m2;
-  m.lumped.ranz_marshall_s1_m = c.particles * std::numbers::pi * d;
-  m.lumped.ranz_marshall_s2 = c.particles * std::numbers::pi * std::pow(d, 1.5) * std::sqrt(surface_speed);
+  m.lumped.LossWeight("convection.surface_area_m2") = s.area_m2;
+  m.lumped.LossWeight("convection.ranz_marshall_s1_m") = c.particles * std::numbers::pi * d;
+  m.lumped.LossWeight("convection.ranz_marshall_s2") =
+      c.particles * std::numbers::pi * std::pow(d, 1.5) * std::sqrt(surface_speed);
+  m.lumped.LossWeight("radiation.surface_area_m2") = s.area_m2;
   m.observables["dynamic_angle_deg"] = s.angle_deg;
   m.observables["fraction_in_flight"] = s.flight_fraction;
   return m;

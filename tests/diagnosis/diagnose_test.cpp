@@ -1,6 +1,7 @@
 // Withheld-effect twin experiments on the solver's lumped thermal model (solver/thermal.h) with
 // stand-in mechanics: the diagnosis must name the effect that made the data, and nothing on the
 // null case.
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -18,7 +19,8 @@ using namespace calibration;
 // Twin experiment: the five paper conditions made with `truth`, diagnosed with every effect off.
 // `noise_scale` scales the spread (gain, reading noise) and the σ floor: 1e-3 is nearly noise-free.
 DiagnosisSummary DiagnoseTwin(const solver::EffectsConfig& truth, std::uint64_t seed = 1, double noise_scale = 1.0,
-                              const OutsidePerturbations& outside = {}, double lambda = 0.25) {
+                              const OutsidePerturbations& outside = {}, double lambda = 0.25,
+                              const std::vector<std::string>& candidates = CandidateEffects()) {
   FunctionMechanicsSource source(testing::PaperMechanics, "paper stand-in");
   SolverForwardModel model(solver::SimulationConfig{}, &source, "lumped");
   SynthSpec spec;
@@ -33,6 +35,7 @@ DiagnosisSummary DiagnoseTwin(const solver::EffectsConfig& truth, std::uint64_t 
   for (const auto& c : curves) problem.data.push_back(MakeConditionData(c, targets));
   problem.model = &model;
   DiagnosisOptions options;
+  options.candidates = candidates;
   DiagnosisSummary s;
   Diagnose(options, problem, &s);
   return s;

@@ -199,8 +199,8 @@ TEST(ThermalNetwork, EnergyBalanceClosesWithWallsAndEveryEffect) {
     EXPECT_TRUE(b->wall_node);
     EXPECT_NEAR(b->Residual_J(), 0.0, 1e-11);
   }
-  EXPECT_GT(curve.source.particles_to_air_J, 0.0);
-  EXPECT_GT(curve.source.particles_radiated_J, 0.0);
+  EXPECT_GT(curve.source.Loss_J("particles_to_air_J"), 0.0);
+  EXPECT_GT(curve.source.Loss_J("particles_radiated_J"), 0.0);
   EXPECT_NEAR(curve.source.generated_wall_J, 300 * 1e-3, 1e-9);
   EXPECT_NEAR(curve.Balance(0.4).Residual_J(), 0.0, 1e-11);
 }
@@ -245,7 +245,7 @@ void ExpectCurve(const EffectCase& ec, double lambda, const std::function<double
   const std::vector<double> times = OutputTimes(ec.duration, 60.0);
   const ThermalCurve lumped = LumpedCurve(model, ec.thermal, ec.effects, times);
   const std::vector<double> fast = LumpedMeasuredRise(model, ec.thermal, ec.effects, lambda, times);
-  const double gain = ec.effects.camera_gain.enabled ? ec.effects.camera_gain.factor : 1.0;
+  const double gain = MeasurementGain(ec.effects);
   double scale = 0.0;
   for (double t : times) scale = std::max(scale, std::abs(analytic(t)));
   ASSERT_GT(scale, 0.01);
@@ -280,8 +280,10 @@ TEST(ThermalEffects, RanzMarshallCoefficientMatchesCalibrationNotes) {
   ec.effects.convection.enabled = true;
   ec.effects.convection.model = "ranz_marshall";
   ec.effects.convection.exposed_fraction = 1.0;
-  ThermalNetwork net(ec.g, ec.thermal, ec.effects);
-  const double h = net.ConvectionConductance(0, std::sqrt(0.72)) / ec.area();
+  // The effect's own formula (drumlab/solver/effects/convection.h): coefficients x weights.
+  const auto c = Convection::Coefficients(ec.effects.convection);
+  const auto w = Convection::Weighting(ec.g)({kR, std::sqrt(0.72), {}});
+  const double h = (c[0] * w[0] + c[1] * w[1] + c[2] * w[2]) / ec.area();
   EXPECT_NEAR(h, 45.8, 0.1);
   const double g = h * ec.area();
   const double tau = ec.c() / g;

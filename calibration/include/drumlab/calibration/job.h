@@ -37,6 +37,7 @@
 #include "drumlab/calibration/forward_model.h"
 #include "drumlab/core/config.h"
 #include "drumlab/core/curves.h"
+#include "drumlab/solver/effects.h"
 
 namespace drumlab::calibration {
 
@@ -165,8 +166,7 @@ struct UncertaintySpec {
 };
 
 struct DiagnosisSpec {
-  std::vector<std::string> candidates = {"convection", "wall_heating", "radiation", "camera_gain",
-                                         "ambient_drift"};
+  std::vector<std::string> candidates = solver::DefaultCandidateEffects();  // the effect registry's
   bool pairs = true;
   int max_evaluations_per_fit = 300;
   double min_delta_aicc = 10.0;    // a verdict needs AICc at least this much below the baseline

@@ -21,16 +21,14 @@
 
 #include "drumlab/calibration/forward_model.h"
 #include "drumlab/calibration/job.h"
+#include "drumlab/solver/effects.h"
 
 namespace drumlab::diagnosis {
 
-// The candidate effects and their fitted parameters (keys under effects.<name>).
-//   convection     h_W_m2K                         (fixed h on the exposed surface), or
-//                  exposed_fraction                (Ranz-Marshall h from each particle's speed)
-//   wall_heating   heat_capacity_J_K, loss_W_K     (walls as a lumped capacity)
-//   radiation      emissivity                      (linearised exchange with the surroundings)
-//   ambient_drift  K_per_h                         (room warming)
-//   camera_gain    factor                          (indistinguishable from λ: reported, never a verdict)
+// The default candidate effects (solver::DefaultCandidateEffects(): every registered effect in
+// drumlab/solver/effects/registry.h with parameters, less those left out of the default list);
+// each effect's file gives its fitted parameters (keys under effects.<name>) and their ranges.
+// Any registered effect with parameters may be named in DiagnosisOptions::candidates.
 const std::vector<std::string>& CandidateEffects();
 
 struct DiagnosisOptions {
@@ -224,9 +222,8 @@ struct DiagnosisSummary {
 void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& problem,
               DiagnosisSummary* summary);
 
-// Sets effects.<key> ("convection.h_W_m2K", ...) and enables the effect; a convection key also
-// sets the form it belongs to (h_W_m2K: fixed, exposed_fraction: ranz_marshall).
-void SetEffectParameter(solver::EffectsConfig& effects, const std::string& key, double value);
+// Sets effects.<key> ("convection.h_W_m2K", ...) and enables the effect (the registry's setter).
+using solver::SetEffectParameter;
 
 }  // namespace drumlab::diagnosis
 

@@ -11,6 +11,7 @@
 
 #include "drumlab/core/config.h"
 #include "drumlab/solver/contact_models.h"
+#include "drumlab/solver/effects/registry.h"
 
 namespace drumlab::solver {
 
@@ -255,93 +256,12 @@ struct ThermalConfig {
   }
 };
 
-// Extra heat-transfer effects for the gap diagnosis; each off by default.
-struct ConvectionEffect {
-  bool enabled = false;
-  std::string model = "fixed";  // "fixed" h, or "ranz_marshall" on each particle's speed
-  double h_W_m2K = 10.0;
-  double air_temperature_K = 293.15;
-  double exposed_fraction = 0.5;  // share of a particle's surface exposed to air
-  // Air at 20 C (engineeringtoolbox), for Ranz-Marshall Nu = 2 + 0.6 Re^0.5 Pr^(1/3).
-  double air_conductivity_W_mK = 0.0257;
-  double air_kinematic_viscosity_m2_s = 15.11e-6;
-  double air_prandtl = 0.713;
+// Extra heat-transfer effects for the gap diagnosis, each off by default: one section per effect
+// of the registry (drumlab/solver/effects/registry.h), which names them and gives each its keys.
+struct EffectsConfig : Effects::Slots {
   template <class V>
   void Visit(V& v) {
-    v.Field("enabled", enabled, "loss to air from the exposed particle surface");
-    v.Field("model", model, "heat transfer coefficient model", config::OneOf({"fixed", "ranz_marshall"}));
-    v.Field("h_W_m2K", h_W_m2K, "fixed heat transfer coefficient [W/(m2 K)]", config::NonNegative());
-    v.Field("air_temperature_K", air_temperature_K, "air temperature [K]", config::Positive());
-    v.Field("exposed_fraction", exposed_fraction, "exposed share of the particle surface",
-            config::InRange(0.0, 1.0));
-    v.Field("air_conductivity_W_mK", air_conductivity_W_mK, "air conductivity (Ranz-Marshall) [W/(m K)]",
-            config::Positive());
-    v.Field("air_kinematic_viscosity_m2_s", air_kinematic_viscosity_m2_s,
-            "air kinematic viscosity (Ranz-Marshall) [m2/s]", config::Positive());
-    v.Field("air_prandtl", air_prandtl, "air Prandtl number (Ranz-Marshall) [-]", config::Positive());
-  }
-};
-
-struct WallHeatingEffect {
-  bool enabled = false;
-  double heat_capacity_J_K = 2000.0;  // lumped heat capacity of all walls
-  double loss_W_K = 0.5;              // conductance from the walls to ambient
-  template <class V>
-  void Visit(V& v) {
-    v.Field("enabled", enabled, "walls as a lumped heat capacity instead of fixed temperature");
-    v.Field("heat_capacity_J_K", heat_capacity_J_K, "wall heat capacity [J/K]", config::Positive());
-    v.Field("loss_W_K", loss_W_K, "wall-to-ambient conductance [W/K]", config::NonNegative());
-  }
-};
-
-struct RadiationEffect {
-  bool enabled = false;
-  double emissivity = 0.38;
-  double surroundings_K = 293.15;
-  double exposed_fraction = 0.5;
-  template <class V>
-  void Visit(V& v) {
-    v.Field("enabled", enabled, "linearised radiative exchange with the surroundings");
-    v.Field("emissivity", emissivity, "particle emissivity", config::InRange(0.0, 1.0));
-    v.Field("surroundings_K", surroundings_K, "surroundings temperature [K]", config::Positive());
-    v.Field("exposed_fraction", exposed_fraction, "exposed share of the particle surface",
-            config::InRange(0.0, 1.0));
-  }
-};
-
-struct AmbientDriftEffect {
-  bool enabled = false;
-  double K_per_h = 0.5;
-  template <class V>
-  void Visit(V& v) {
-    v.Field("enabled", enabled, "room (walls and air) warms linearly");
-    v.Field("K_per_h", K_per_h, "ambient warming rate [K/h]");
-  }
-};
-
-struct CameraGainEffect {
-  bool enabled = false;
-  double factor = 1.0;
-  template <class V>
-  void Visit(V& v) {
-    v.Field("enabled", enabled, "measured rise is the true rise times factor (synthetic data only)");
-    v.Field("factor", factor, "camera gain on the temperature rise", config::Positive());
-  }
-};
-
-struct EffectsConfig {
-  ConvectionEffect convection;
-  WallHeatingEffect wall_heating;
-  RadiationEffect radiation;
-  AmbientDriftEffect ambient_drift;
-  CameraGainEffect camera_gain;
-  template <class V>
-  void Visit(V& v) {
-    v.Section("convection", convection);
-    v.Section("wall_heating", wall_heating);
-    v.Section("radiation", radiation);
-    v.Section("ambient_drift", ambient_drift);
-    v.Section("camera_gain", camera_gain);
+    Effects::ForEach([&]<class E>() { v.Section(E::kName, E::Of(*this)); });
   }
 };
 

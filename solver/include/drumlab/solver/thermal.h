@@ -18,24 +18,30 @@
 //             per thermal step, exact absorbed energies), IntegrateReplay cycles it over the run;
 //   lumped  - LumpedModelFromWindow reduces the window to a bed-level ODE (heat capacity, absorbed
 //             power, particle-wall conductance, exposed areas), LumpedCurve solves it exactly.
-// The extra effects of the gap diagnosis (EffectsConfig) apply to replay and lumped on a stored
-// window, so they need no new mechanics.
+// The extra effects of the gap diagnosis (EffectsConfig, one registered file each under
+// drumlab/solver/effects/) apply to replay and lumped on a stored window, so they need no new
+// mechanics.
 #ifndef DRUMLAB_SOLVER_THERMAL_H_
 #define DRUMLAB_SOLVER_THERMAL_H_
 
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "drumlab/solver/config.h"
+#include "drumlab/solver/effects.h"
 #include "drumlab/solver/thermal_frame.h"
 
 namespace drumlab::solver {
 
-inline constexpr double kStefanBoltzmann_W_m2K4 = 5.670374419e-8;
+namespace effects {
+template <class List>
+class LossTermsOf;  // solver/src/effects/losses.h
+}  // namespace effects
 
 // ---------------------------------------------------------------------------------------------
 // Contact conductance (paper eqs. 11-12).
@@ -93,20 +99,23 @@ struct HeatBalance {
   double generated_absorbed_J = 0.0;  // generated heat absorbed by the particles
   double generated_wall_J = 0.0;      // walls' share of the generation put into the wall node
   double particles_to_walls_J = 0.0;  // conduction particle -> wall
-  double particles_to_air_J = 0.0;    // convection
-  double particles_radiated_J = 0.0;  // radiation
+  // Particles -> the reservoir of each loss effect (convection: air, radiation: surroundings,
+  // ...), in registry order; keyed by EffectLossKeys() ("particles_to_air_J", ...).
+  std::array<double, Effects::kLosses> losses_J{};
   double walls_to_room_J = 0.0;       // wall heating: wall node -> ambient
   double particle_energy_change_J = 0.0;  // sum C_i (T_i(end) - T_i(0))
   double wall_energy_change_J = 0.0;      // C_w (T_w(end) - T_w(0)) with wall heating
   bool wall_node = false;  // wall heating: the walls are part of the system
   // generated - losses - stored change; zero to round-off in every mode.
   double Residual_J() const;
+  // The loss under its balance key (an EffectLossKeys() entry); throws UsageError for another.
+  double Loss_J(const std::string& balance_key) const;
 };
 
 struct ThermalCurve {
   std::string mode;  // "direct", "replay", "lumped"
   double initial_temperature_K = 293.15;
-  double camera_gain = 1.0;  // effects.camera_gain (1 when off)
+  double camera_gain = 1.0;  // MeasurementGain(effects): effects.camera_gain (1 when off)
   std::vector<double> time_s;
   // Mean particle temperature rise over T0: the ambient part and the source part per unit lambda.
   std::vector<double> mean_rise_ambient_K, mean_rise_source_K;
@@ -158,7 +167,8 @@ class ThermalNetwork {
   // Advances by dt with `links` held constant. `absorbed_J` is the heat each particle absorbs at
   // lambda = 1 during the step (spread uniformly over it), `wall_generated_J` the walls' share
   // (used only with wall heating). `sqrt_speed` is the mean of sqrt(|v|) of each particle over the
-  // step (Ranz-Marshall; may be empty when convection is fixed or off).
+  // step (may be empty unless a loss that is on needs it: Ranz-Marshall convection). A particle
+  // with a link to a wall is in contact with it for the whole step (the loss effects' exposure).
   void Step(const ThermalLinks& links, std::span<const double> absorbed_J, double wall_generated_J,
             std::span<const double> sqrt_speed, double dt_s);
 
@@ -180,9 +190,6 @@ class ThermalNetwork {
   void Finish(ThermalCurve& curve) const;
   int steps() const { return steps_; }
 
-  // Convection conductance of particle i [W/K] for a mean sqrt(|v|) (Ranz-Marshall) or fixed h.
-  double ConvectionConductance(std::size_t i, double sqrt_speed) const;
-
  private:
   struct Part {
     std::vector<double> rise;  // particle rises over T0
@@ -191,19 +198,30 @@ class ThermalNetwork {
     double wall_initial = 0.0;
     HeatBalance balance;
   };
-  void AmbientAt(double t, double* wall, double* air, double* surroundings) const;
+  static constexpr std::size_t kLosses = Effects::kLosses;
+  // The drift of every ambient temperature at time t [K].
+  double DriftAt(double t) const { return drift_K_s_ * t; }
 
   std::vector<double> radius_m_;
   ThermalConfig thermal_;
-  EffectsConfig effects_;
+  // The effects, resolved once: the wall node, the ambient drift, the camera gain, the loss
+  // effects' coefficients (per weight), reservoirs (over T0) and the exposure weights.
+  WallNodeParams wall_node_;
+  double drift_K_s_ = 0.0;
+  double camera_gain_ = 1.0;
+  bool needs_speed_ = false;
+  std::vector<double> loss_coefficients_;
+  std::array<double, kLosses> reservoir_rise_K_{};
+  std::size_t walls_ = 0;
   std::vector<double> capacity_;      // m c_p [J/K]
-  std::vector<double> area_m2_;       // 4 pi r^2
-  std::vector<double> radiation_W_K_; // linearised 4 eps sigma Ts^3 A f
   double total_capacity_ = 0.0;
   double time_s_ = 0.0;
   int steps_ = 0;
   Part ambient_, source_;
-  std::vector<double> flux_a_, flux_s_, diag_, conv_;  // scratch, reused
+  // Scratch, reused: fluxes, the diagonal, the loss conductances [i * kLosses + k], the wall
+  // contacts of the step [i * walls + w], one particle's weights.
+  std::vector<double> flux_a_, flux_s_, diag_, loss_W_K_, contact_, weights_;
+  std::shared_ptr<const effects::LossTermsOf<Effects>> losses_;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -345,15 +363,18 @@ struct LumpedModel {
   double absorbed_power_W = 0.0;      // P at lambda = 1 (window mean)
   double wall_share_power_W = 0.0;    // Pw at lambda = 1
   double wall_conductance_W_K = 0.0;  // G = window mean of the summed particle-wall conductances
-  double surface_area_m2 = 0.0;       // sum 4 pi r^2
-  // Ranz-Marshall sums: sum A_i / d_i [m] and sum A_i <sqrt|v_i|> / sqrt(d_i) [m^1.5 s^-0.5].
-  double ranz_marshall_s1_m = 0.0;
-  double ranz_marshall_s2 = 0.0;
   double particle_conductance_W_K = 0.0;  // window mean of the summed particle-particle ones (info)
+  // The loss effects' weights summed over the bed, each particle at its window-mean exposure
+  // (EffectLossWeightNames(): convection.surface_area_m2 = sum 4 pi r^2, the Ranz-Marshall sums
+  // sum A_i / d_i [m] and sum A_i <sqrt|v_i|> / sqrt(d_i) [m^1.5 s^-0.5], ...).
+  std::array<double, Effects::kLossWeights> loss_weights{};
 
-  // Convection and radiation conductances of the bed for `effects` [W/K].
-  double ConvectionConductance(const ConvectionEffect& c) const;
-  double RadiationConductance(const RadiationEffect& r) const;
+  // The named weight ("convection.surface_area_m2"); throws UsageError for another name.
+  double& LossWeight(const std::string& name) { return loss_weights[LossWeightIndex(name)]; }
+  double LossWeight(const std::string& name) const { return loss_weights[LossWeightIndex(name)]; }
+  static std::size_t LossWeightIndex(const std::string& name);
+  // The bed's conductance of every loss effect under `effects` [W/K], in registry order.
+  std::array<double, Effects::kLosses> LossConductances_W_K(const EffectsConfig& effects) const;
 };
 
 LumpedModel LumpedModelFromWindow(const ThermalWindow& window, const ThermalConfig& thermal);
