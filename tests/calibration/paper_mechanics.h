@@ -30,6 +30,8 @@ inline StoredMechanics PaperMechanics(const solver::SimulationConfig&, const Mec
   m.lumped.LossWeight("convection.ranz_marshall_s2") =
       c.particles * std::numbers::pi * std::pow(d, 1.5) * std::sqrt(surface_speed);
   m.lumped.LossWeight("radiation.surface_area_m2") = s.area_m2;
+  // The bed is two grains deep: half the particles touch the front mesh, each showing it pi r².
+  m.lumped.LossWeight("mesh_front.front_area_m2") = 0.5 * c.particles * std::numbers::pi * d * d / 4.0;
   m.observables["dynamic_angle_deg"] = s.angle_deg;
   m.observables["fraction_in_flight"] = s.flight_fraction;
   return m;

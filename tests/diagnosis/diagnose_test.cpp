@@ -183,6 +183,25 @@ TEST(CalibrationDiagnose, PairIsDiagnosedAsThePair) {
   EXPECT_LT(pair.aicc, Find(s, "wall_heating").aicc - 10.0);
 }
 
+// The effect added through the registry alone (solver/effects/mesh_front.h): named as a
+// candidate, the diagnosis fits its coefficient on data made with it.
+TEST(CalibrationDiagnose, WithheldMeshFrontLossIsFitted) {
+  solver::EffectsConfig truth;
+  SetEffectParameter(truth, "mesh_front.h_W_m2K", 20.0);
+  ASSERT_TRUE(truth.mesh_front.enabled);
+  const DiagnosisSummary s = DiagnoseTwin(truth, 3, 0.1, {}, 0.25, {"mesh_front", "wall_heating"});
+  EXPECT_EQ(s.verdict, "mesh_front") << s.verdict_reason;
+  const CandidateResult& c = Find(s, "mesh_front");
+  ASSERT_EQ(c.params.size(), 1u);
+  EXPECT_EQ(c.params[0].key, "mesh_front.h_W_m2K");
+  EXPECT_LT(std::abs(c.params[0].value - 20.0), 3.0 * c.params[0].std + 1e-9)
+      << c.params[0].value << " ± " << c.params[0].std;
+  EXPECT_GT(c.shrink_percent, 80.0);
+  // Not a default candidate: its loss has the shape of fixed-h convection.
+  const auto defaults = CandidateEffects();
+  EXPECT_EQ(std::find(defaults.begin(), defaults.end(), "mesh_front"), defaults.end());
+}
+
 // Ranz-Marshall convection grows with the particles' speed, so unlike fixed-h convection its
 // curves are not radiation's: the rpm series tells them apart, and the fitted form is reported.
 TEST(CalibrationDiagnose, SpeedDependentConvectionIsFoundInItsFormAndToldFromRadiation) {

@@ -303,6 +303,45 @@ TEST(ThermalEffects, LinearisedRadiationMatchesExponentialApproach) {
   ExpectCurve(ec, 1.0, [&](double t) { return ec.p / g * (1.0 - std::exp(-t / tau)); }, 2e-3);
 }
 
+// Heat through the mesh front (effects/mesh_front.h): every particle of the window touches the
+// front mesh (wall 2), so each loses h phi pi r² (T - T_room) besides its conduction to the mesh.
+TEST(ThermalEffects, MeshFrontLossMatchesExponentialApproach) {
+  EffectCase ec;
+  ec.wall_g = 1e-3;
+  ec.effects.mesh_front.enabled = true;
+  ec.effects.mesh_front.h_W_m2K = 20.0;
+  ec.effects.mesh_front.open_fraction = 0.6;
+  const double g_mesh = 20.0 * 0.6 * std::numbers::pi * kR * kR;
+  const double g = ec.wall_g + g_mesh;
+  const double tau = ec.c() / g;
+  ExpectCurve(ec, 1.0, [&](double t) { return ec.p / g * (1.0 - std::exp(-t / tau)); }, 2e-3);
+  // The lumped model's conductance is the same formula on the window-mean exposure.
+  const LumpedModel model = LumpedModelFromWindow(ec.Window(), ec.thermal);
+  EXPECT_NEAR(model.LossWeight("mesh_front.front_area_m2"), 8 * std::numbers::pi * kR * kR, 1e-12);
+  const auto lumped_g = model.LossConductances_W_K(ec.effects);
+  EXPECT_NEAR(lumped_g[2], 8 * g_mesh, 1e-12);
+  // Its heat leaves through its own balance entry, and the balance closes.
+  const ThermalCurve replay = IntegrateReplay(ec.Window(), ec.thermal, ec.effects, ec.duration);
+  const HeatBalance b = replay.Balance(1.0);
+  EXPECT_GT(b.Loss_J("particles_through_mesh_J"), 0.0);
+  EXPECT_EQ(b.Loss_J("particles_to_air_J"), 0.0);
+  EXPECT_NEAR(b.Loss_J("particles_through_mesh_J") / b.particles_to_walls_J, g_mesh / ec.wall_g, 1e-6);
+}
+
+// Only the particles touching the mesh lose heat through it: with no wall contact the effect is
+// nothing, in both models; off by default.
+TEST(ThermalEffects, MeshFrontNeedsContactWithTheMesh) {
+  EffectCase ec;  // no wall contacts
+  ec.effects.mesh_front.enabled = true;
+  const ThermalCurve replay = IntegrateReplay(ec.Window(), ec.thermal, ec.effects, 600.0);
+  EXPECT_EQ(replay.Balance(1.0).Loss_J("particles_through_mesh_J"), 0.0);
+  const LumpedModel model = LumpedModelFromWindow(ec.Window(), ec.thermal);
+  EXPECT_EQ(model.LossConductances_W_K(ec.effects)[2], 0.0);
+  EXPECT_FALSE(EffectsConfig{}.mesh_front.enabled);
+  EXPECT_EQ(EffectLossKeys(), (std::vector<std::string>{"particles_to_air_J", "particles_radiated_J",
+                                                         "particles_through_mesh_J"}));
+}
+
 TEST(ThermalEffects, WallHeatingMatchesTwoNodeSolution) {
   EffectCase ec;
   ec.wall_g = 2e-3;

@@ -10,6 +10,7 @@
 #include "drumlab/solver/effects/ambient_drift.h"
 #include "drumlab/solver/effects/camera_gain.h"
 #include "drumlab/solver/effects/convection.h"
+#include "drumlab/solver/effects/mesh_front.h"
 #include "drumlab/solver/effects/radiation.h"
 #include "drumlab/solver/effects/wall_heating.h"
 
@@ -41,7 +42,7 @@ struct EffectList {
 };
 
 // ---- the registry ----------------------------------------------------------------------------
-using Effects = EffectList<Convection, WallHeating, Radiation, AmbientDrift, CameraGain>;
+using Effects = EffectList<Convection, WallHeating, Radiation, AmbientDrift, CameraGain, MeshFront>;
 // -----------------------------------------------------------------------------------------------
 
 }  // namespace drumlab::solver
