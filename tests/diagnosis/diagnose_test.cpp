@@ -1,6 +1,7 @@
 // Withheld-effect twin experiments on the solver's lumped thermal model (solver/thermal.h) with
 // stand-in mechanics: the diagnosis must name the effect that made the data, and nothing on the
 // null case.
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -20,7 +21,8 @@ using namespace calibration;
 // Twin experiment: the five paper conditions made with `truth`, diagnosed with every effect off.
 // `noise_scale` scales the spread (gain, reading noise) and the σ floor: 1e-3 is nearly noise-free.
 DiagnosisSummary DiagnoseTwin(const solver::EffectsConfig& truth, std::uint64_t seed = 1, double noise_scale = 1.0,
-                              const OutsidePerturbations& outside = {}, double lambda = 0.25) {
+                              const OutsidePerturbations& outside = {}, double lambda = 0.25,
+                              const std::vector<std::string>& candidates = CandidateEffects()) {
   FunctionMechanicsSource source(testing::PaperMechanics, "paper stand-in");
   SolverForwardModel model(solver::SimulationConfig{}, &source, "lumped");
   SynthSpec spec;
@@ -35,6 +37,7 @@ DiagnosisSummary DiagnoseTwin(const solver::EffectsConfig& truth, std::uint64_t 
   for (const auto& c : curves) problem.data.push_back(MakeConditionData(c, targets));
   problem.model = &model;
   DiagnosisOptions options;
+  options.candidates = candidates;
   DiagnosisSummary s;
   Diagnose(options, problem, &s);
   return s;
@@ -238,6 +241,25 @@ TEST(CalibrationDiagnose, PairIsDiagnosedAsThePair) {
   EXPECT_NEAR(Param(pair, "convection.h_W_m2K"), 10.0, 1.0) << s.ToJson()["ranking"].dump(1);
   EXPECT_LT(pair.aicc, Find(s, "convection").aicc - 10.0);
   EXPECT_LT(pair.aicc, Find(s, "wall_heating").aicc - 10.0);
+}
+
+// The effect added through the registry alone (solver/effects/mesh_front.h): named as a
+// candidate, the diagnosis fits its coefficient on data made with it.
+TEST(CalibrationDiagnose, WithheldMeshFrontLossIsFitted) {
+  solver::EffectsConfig truth;
+  SetEffectParameter(truth, "mesh_front.h_W_m2K", 20.0);
+  ASSERT_TRUE(truth.mesh_front.enabled);
+  const DiagnosisSummary s = DiagnoseTwin(truth, 3, 0.1, {}, 0.25, {"mesh_front", "wall_heating"});
+  EXPECT_EQ(s.verdict, "mesh_front") << s.verdict_reason;
+  const CandidateResult& c = Find(s, "mesh_front");
+  ASSERT_EQ(c.params.size(), 1u);
+  EXPECT_EQ(c.params[0].key, "mesh_front.h_W_m2K");
+  EXPECT_LT(std::abs(c.params[0].value - 20.0), 3.0 * c.params[0].std + 1e-9)
+      << c.params[0].value << " ± " << c.params[0].std;
+  EXPECT_GT(c.shrink_percent, 80.0);
+  // Not a default candidate: its loss has the shape of fixed-h convection.
+  const auto defaults = CandidateEffects();
+  EXPECT_EQ(std::find(defaults.begin(), defaults.end(), "mesh_front"), defaults.end());
 }
 
 // Ranz-Marshall convection grows with the particles' speed, so unlike fixed-h convection its
