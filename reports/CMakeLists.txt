@@ -1,3 +1,4 @@
-drumlab_add_library(reports SOURCES src/figures.cpp src/metrics.cpp src/report.cpp src/results.cpp src/sections.cpp
+drumlab_add_library(reports SOURCES src/conditions.cpp src/figures.cpp src/metrics.cpp src/report.cpp src/results.cpp
+                                    src/sections.cpp
   PUBLIC_LIBS drumlab::core
   PRIVATE_LIBS drumlab::h5 fmt::fmt)
