@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <string_view>
@@ -48,6 +49,97 @@ std::string GnuplotComment(const std::string& text) {
   // gnuplot continues a line ending in a backslash, comments included.
   if (line.back() == '\\') line += ' ';
   return line + "\n";
+}
+
+namespace {
+
+// Space of a multi-panel figure, in pixels of its SVG size: the outer bands hold the shared axis
+// labels and legend, the per-cell pads the tick labels and the title of each panel.
+constexpr double kYLabelBandPx = 30, kXLabelBandPx = 30, kLegendRowPx = 22, kRightBandPx = 12;
+constexpr std::size_t kLegendColumns = 3;
+constexpr double kTickPadLeftPx = 64, kTickPadBottomPx = 26, kTitlePadPx = 30, kStackGapPx = 8, kCellGapPx = 14;
+
+}  // namespace
+
+std::string MultiPanelPlot(const PanelGrid& grid, int width_px, int height_px) {
+  const double w = width_px, h = height_px;
+  const std::size_t columns = static_cast<std::size_t>(std::max(1, grid.columns));
+  const std::size_t cell_rows = (grid.cells.size() + columns - 1) / columns;
+  const bool shared_key = !grid.legend.empty();
+  const double top_band =
+      shared_key ? 16.0 + kLegendRowPx * static_cast<double>((grid.legend.size() + kLegendColumns - 1) / kLegendColumns)
+                 : 14.0;
+  const double cell_w = (w - kYLabelBandPx - kRightBandPx) / static_cast<double>(columns);
+  const double cell_h = (h - top_band - kXLabelBandPx) / static_cast<double>(std::max<std::size_t>(1, cell_rows));
+  const std::size_t stacked = grid.row_heights.size();
+  double total_height = 0.0;
+  for (double r : grid.row_heights) total_height += r;
+  // The box of the r-th stacked panel of cell c, in pixels from the bottom left corner.
+  struct Box {
+    double left, right, top, bottom;
+  };
+  auto box = [&](std::size_t c, std::size_t r) {
+    Box b;
+    b.left = kYLabelBandPx + static_cast<double>(c % columns) * cell_w + kTickPadLeftPx;
+    b.right = b.left - kTickPadLeftPx + cell_w - kCellGapPx - (shared_key ? 0.0 : grid.key_width_px);
+    const double cell_top = h - top_band - static_cast<double>(c / columns) * cell_h;
+    const double stack = cell_h - kTitlePadPx - kTickPadBottomPx - kStackGapPx * static_cast<double>(stacked - 1);
+    b.top = cell_top - kTitlePadPx;
+    for (std::size_t k = 0; k < r; ++k) b.top -= stack * grid.row_heights[k] / total_height + kStackGapPx;
+    b.bottom = b.top - stack * grid.row_heights[r] / total_height;
+    return b;
+  };
+  auto sx = [&](double px) { return fmt::format("screen {:.4f}", px / w); };
+  auto sy = [&](double px) { return fmt::format("screen {:.4f}", px / h); };
+  const double centre_x = kYLabelBandPx + 0.5 * (w - kYLabelBandPx - kRightBandPx);
+
+  // The axis labels, written once for the grid: x below it, y beside each row of panels. Labels
+  // persist across the panels of a multiplot, so they are set for the first panel only.
+  std::string labels = fmt::format("set label 1001 {} at {}, {} center\n", GnuplotQuote(grid.x_label), sx(centre_x),
+                                   sy(0.45 * kXLabelBandPx));
+  int last_label = 1001;
+  for (std::size_t c = 0; c < grid.cells.size(); c += columns)
+    for (std::size_t r = 0; r < stacked && r < grid.row_labels.size(); ++r) {
+      const Box b = box(c, r);
+      labels += fmt::format("set label {} {} at {}, {} center rotate by 90\n", ++last_label,
+                            GnuplotQuote(grid.row_labels[r]), sx(0.4 * kYLabelBandPx), sy(0.5 * (b.top + b.bottom)));
+    }
+
+  std::string s = "set multiplot\n";
+  if (shared_key) {
+    // The shared legend is a panel of its own across the top band: only key entries, no axes.
+    s += fmt::format("set lmargin at screen 0\nset rmargin at screen 1\nset tmargin at screen 1\nset bmargin at {}\n"
+                     "unset border\nunset tics\nset xrange [0:1]\nset yrange [0:1]\n"
+                     "set key center center horizontal maxcols {} Left reverse samplen 2\n",
+                     sy(h - top_band), kLegendColumns);
+    // (gnuplot 5.4 fails an assertion on a plot of key entries alone, hence the NaN.)
+    s += "plot NaN notitle";
+    for (const auto& entry : grid.legend)
+      s += fmt::format(", \\\n     keyentry {} title {}", entry.style, GnuplotQuote(entry.title));
+    s += "\nset border\nset tics\nunset key\nset autoscale xy\n";
+  }
+  s += grid.settings;
+  for (std::size_t c = 0; c < grid.cells.size(); ++c)
+    for (std::size_t r = 0; r < stacked && r < grid.cells[c].size(); ++r) {
+      const Panel& p = grid.cells[c][r];
+      const Box b = box(c, r);
+      s += fmt::format("set lmargin at {}\nset rmargin at {}\nset tmargin at {}\nset bmargin at {}\n", sx(b.left),
+                       sx(b.right), sy(b.top), sy(b.bottom));
+      s += r == 0 ? fmt::format("set title {}\n", GnuplotQuote(p.title)) : std::string("unset title\n");
+      // The stacked panels of a cell share the time axis: tick labels under the lowest only.
+      s += r + 1 == stacked ? "set format x '% h'\n" : "set format x ''\n";
+      if (!shared_key)
+        s += r == 0 ? fmt::format("set key at {}, {} left top vertical Left reverse samplen 2\n", sx(b.right + 8.0),
+                                  sy(b.top))
+                    : std::string("unset key\n");
+      s += "unset arrow\nunset object\nset autoscale y\nset ytics autofreq\n" + p.settings;
+      if (c == 0 && r == 0) s += labels;
+      s += p.plot;
+      if (!p.plot.empty() && p.plot.back() != '\n') s += "\n";
+      if (c == 0 && r == 0)
+        for (int id = 1001; id <= last_label; ++id) s += fmt::format("unset label {}\n", id);
+    }
+  return s + "unset multiplot\n";
 }
 
 std::string GnuplotScript(const FigureSpec& spec, bool png) {

@@ -31,6 +31,34 @@ std::string GnuplotQuote(const std::string& text);
 // A whole comment line "# text\n".
 std::string GnuplotComment(const std::string& text);
 
+// A figure of several panels in a grid, as the paper's figures (a), (b), ...: one cell per
+// condition, each cell a stack of panels sharing the time axis (a curve above its residual), the
+// axis labels written once for the whole grid, and the legend outside the data.
+struct Panel {
+  std::string title;     // cell title (top panel only); text from data allowed, quoted here
+  std::string settings;  // gnuplot commands for this panel only (ranges, arrows)
+  std::string plot;      // the plot command; its titles make the legend entries
+};
+struct PanelGrid {
+  int columns = 1;
+  std::string x_label;                  // shared by every column, with its unit
+  std::vector<std::string> row_labels;  // y label of each stacked panel of a cell, with its unit
+  std::vector<double> row_heights;      // relative heights of the stacked panels
+  std::string settings;                 // gnuplot commands for every panel (grid, x range)
+  std::vector<std::vector<Panel>> cells;  // cells[c][r]: the r-th stacked panel of cell c
+  // The legend: entries that mean the same in every cell make one legend above the grid (the
+  // panels' plots then say notitle); without them each cell's top panel has its own legend, made
+  // from its plot's titles, on its right, key_width_px wide.
+  struct LegendEntry {
+    std::string style;  // gnuplot "with ..." clause of the entry's sample
+    std::string title;  // text from data allowed, quoted here
+  };
+  std::vector<LegendEntry> legend;
+  int key_width_px = 220;
+};
+// The gnuplot commands of the whole grid (a FigureSpec body) for a figure of the given size.
+std::string MultiPanelPlot(const PanelGrid& grid, int width_px, int height_px);
+
 // The .gp script of a figure: it renders <id>.svg (and <id>.png) when run from its folder.
 std::string GnuplotScript(const FigureSpec& spec, bool png);
 
