@@ -4,11 +4,14 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
+#include <utility>
 
 #include <fmt/format.h>
 
 #include "drumlab/core/text.h"
 #include "drumlab/reports/metrics.h"
+#include "conditions.h"
 
 namespace drumlab::reports::internal {
 
@@ -17,12 +20,6 @@ namespace {
 constexpr const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd",
                                     "#8c564b", "#e377c2", "#17becf", "#7f7f7f", "#bcbd22"};
 const char* Colour(std::size_t k) { return kColours[k % (sizeof(kColours) / sizeof(kColours[0]))]; }
-
-// Stack order of Fig. 5: particle-particle mechanisms first, then particle-wall; values are
-// indices into the mechanism-major heat series (HeatIndex).
-constexpr int kStackOrder[kHeatSeries] = {0, 2, 4, 1, 3, 5};
-constexpr const char* kStackColours[kHeatSeries] = {"#08519c", "#4292c6", "#9ecae1",
-                                                    "#a63603", "#f16913", "#fdae6b"};
 
 std::string Num(double v, int digits = 6) { return FormatNumber(v, digits); }
 
@@ -163,6 +160,73 @@ std::string SafeName(const std::string& name) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// What the Figs. 2-5 sections share: the reasons a condition's part is missing, and the colours.
+
+namespace {
+
+// The reasons a section shows nothing for some conditions, one box per distinct reason naming
+// every condition it applies to: four replayed conditions make one box, not four.
+class MissingParts {
+ public:
+  void Add(const std::string& condition, const std::string& reason) {
+    for (auto& [known, conditions] : reasons_)
+      if (known == reason) {
+        conditions.push_back(ConditionLabel(condition));
+        return;
+      }
+    reasons_.push_back({reason, {ConditionLabel(condition)}});
+  }
+  // Text for SectionRecord::missing and the boxes: "15 rpm, 600 particles; 55 rpm, ...: reason".
+  std::vector<std::string> Lines() const {
+    std::vector<std::string> out;
+    for (const auto& [reason, conditions] : reasons_) {
+      std::string names;
+      for (const auto& c : conditions) names += (names.empty() ? "" : "; ") + c;
+      out.push_back(names + ": " + reason);
+    }
+    return out;
+  }
+
+ private:
+  std::vector<std::pair<std::string, std::vector<std::string>>> reasons_;
+};
+
+// Why a condition's results.h5 lacks a part, as the page says it: the file named relative to its
+// condition (so the reason reads the same for every condition), and for a condition whose thermal
+// model was only replayed on a stored mechanics window (the summary holds no DEM "steps"), that
+// only a DEM run stores the particles themselves.
+std::string MissingReason(const SimulationResult& sim, std::string reason, bool needs_dem) {
+  const std::string file = (sim.dir / "results.h5").string();
+  for (std::size_t at = reason.find(file); at != std::string::npos; at = reason.find(file, at))
+    reason.replace(at, file.size(), "results.h5");
+  const std::string mode = GetString(sim.summary, "thermal_mode");
+  if (needs_dem && !Get(sim.summary, "steps") && (mode == "replay" || mode == "lumped"))
+    reason += fmt::format(" (the DEM was not run: the thermal model was replayed on a stored mechanics window, "
+                          "thermal_mode = {}, and only a DEM run stores the particles and the heat of each interval)",
+                          mode);
+  return reason;
+}
+
+void ShowMissing(const MissingParts& missing, Section* s) {
+  for (const auto& line : missing.Lines()) {
+    s->record.missing.push_back(line);
+    s->html += NotAvailable(line);
+  }
+}
+
+// The columns of a grid of one panel per condition: the paper's two side by side, at most three.
+int GridColumns(std::size_t panels) { return static_cast<int>(std::clamp<std::size_t>(panels, 1, 3)); }
+
+// Fig. 5's colours: one hue per mechanism, dark for particle-particle, light for particle-wall.
+constexpr const char* kMechanismColours[kHeatSeries] = {"#08519c", "#6baed6", "#006d2c",
+                                                        "#74c476", "#a63603", "#fd8d3c"};
+std::string SeriesLabel(int series) {
+  return fmt::format("{}, {}", kHeatMechanisms[series / 2], series % 2 == 0 ? "particle-particle" : "particle-wall");
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
 // Fig. 2: measured curves ± std.
 
 namespace {
@@ -209,7 +273,7 @@ std::string MeasuredPlot(const std::vector<ExperimentCurve>& curves, const std::
   std::string plot;
   for (std::size_t k : which) {
     const ExperimentCurve& c = curves[k];
-    const std::string title = GnuplotQuote(fmt::format("{} (n={})", c.condition, c.repeats));
+    const std::string title = GnuplotQuote(ConditionLabel(c.condition));
     plot += fmt::format("{}datafile index {} using ($1/60):($2-$3):($2+$3) with filledcurves fc rgb '{}' "
                         "fs transparent solid 0.18 noborder notitle, \\\n",
                         plot.empty() ? "plot " : "     ", k, Colour(k));
@@ -222,6 +286,21 @@ std::string MeasuredPlot(const std::vector<ExperimentCurve>& curves, const std::
   }
   plot.resize(plot.size() - 4);  // drop the last ", \\\n"
   return plot + "\n";
+}
+
+// "set xrange" over [0, last time] in minutes, so every panel of a grid shares the time axis; a
+// little wider, so the markers at both ends are not cut in half by the border.
+std::string TimeRangeMinutes(double last_s) {
+  return fmt::format("set xrange [{}:{}]\n", Dat(-0.02 * last_s / 60.0), Dat(1.02 * last_s / 60.0));
+}
+
+// A round axis step (1, 2 or 5 times a power of ten) near `about`.
+double RoundStep(double about) {
+  if (!(about > 0.0) || !std::isfinite(about)) return 1.0;
+  const double decade = std::pow(10.0, std::floor(std::log10(about)));
+  for (double m : {1.0, 2.0, 5.0})
+    if (m * decade >= about) return m * decade;
+  return 10.0 * decade;
 }
 
 }  // namespace
@@ -247,38 +326,48 @@ Section MeasuredSection(const JobResults& job) {
   t.header = {"condition", "rpm", "particles", "repeats (n)", "points", "duration [min]", "final rise [K]",
               "SD at end [K]", "largest SD [K]"};
   std::vector<std::size_t> all;
+  double last_s = 0.0;
   for (std::size_t k = 0; k < job.measured.size(); ++k) {
     const ExperimentCurve& c = job.measured[k];
     all.push_back(k);
+    last_s = std::max(last_s, c.time_s.back());
     f.data += GnuplotComment(fmt::format("block {}: {}", k, c.condition));
     for (std::size_t i = 0; i < c.time_s.size(); ++i)
       f.data += fmt::format("{} {} {}\n", Dat(c.time_s[i]), Dat(c.temperature_rise_K[i]), Dat(c.std_K[i]));
     f.data += "\n\n";
     const double largest = c.std_K.empty() ? 0.0 : *std::max_element(c.std_K.begin(), c.std_K.end());
-    t.rows.push_back({Escape(c.condition), Num(c.rpm), std::to_string(c.particles), std::to_string(c.repeats),
-                      std::to_string(c.time_s.size()), Num(c.time_s.back() / 60.0, 4),
+    t.rows.push_back({Escape(ConditionLabel(c.condition)), Num(c.rpm), std::to_string(c.particles),
+                      std::to_string(c.repeats), std::to_string(c.time_s.size()), Num(c.time_s.back() / 60.0, 4),
                       Num(c.temperature_rise_K.back()), Num(c.std_K.back()), Num(largest)});
   }
-  const std::string common = "set xlabel 'time [min]'\nset ylabel 'temperature rise [K]'\nset grid\nset key left top\n";
+  PanelGrid grid;
+  grid.x_label = "time [min]";
+  grid.row_labels = {"temperature rise [K]"};
+  grid.row_heights = {1.0};
+  grid.settings = "set grid\n" + TimeRangeMinutes(last_s);
+  grid.key_width_px = 200;
   const Fig2Panels panels = PaperPanels(job.measured);
   std::string layout;
   if (!panels.by_rpm.empty()) {
+    grid.columns = 2;
+    grid.cells = {{{fmt::format("(a) {} particles, different speeds", panels.particles), "",
+                    MeasuredPlot(job.measured, panels.by_rpm)}},
+                  {{fmt::format("(b) {} rpm, different particle counts", Num(panels.rpm)), "",
+                    MeasuredPlot(job.measured, panels.by_particles)}}};
     f.width_px = 1200;
-    f.height_px = 520;
-    f.body = "set multiplot layout 1,2\n" + common +
-             fmt::format("set title {}\n", GnuplotQuote(fmt::format("(a) {} particles, different speeds", panels.particles))) +
-             MeasuredPlot(job.measured, panels.by_rpm) +
-             fmt::format("set title {}\n", GnuplotQuote(fmt::format("(b) {} rpm, different particle counts", Num(panels.rpm)))) +
-             MeasuredPlot(job.measured, panels.by_particles) + "unset multiplot\n";
+    f.height_px = 500;
     layout = fmt::format(" As in the paper: (a) the speeds at {} particles, (b) the particle counts at {} rpm.",
                          panels.particles, Num(panels.rpm));
   } else {
-    f.body = common + MeasuredPlot(job.measured, all);
+    grid.cells = {{{"all measured conditions", "", MeasuredPlot(job.measured, all)}}};
+    f.width_px = 900;
+    f.height_px = 520;
   }
+  f.body = MultiPanelPlot(grid, f.width_px, f.height_px);
   const int ddof = job.measured.front().ddof;
   f.caption = Escape(fmt::format(
       "Measured temperature rise of each condition: mean over the repeats (line) and ± 1 sample standard "
-      "deviation (ddof = {}) as band{}. n = number of repeats.{}",
+      "deviation (ddof = {}) as band{}; the number of repeats is in the table.{}",
       ddof, job.measured.front().time_s.size() <= 40 ? " and error bars" : "", layout));
   s.html += FigurePlaceholder(f.id) + t.Html() + "</section>\n";
   s.figures.push_back(std::move(f));
@@ -298,32 +387,37 @@ Section ComparisonSection(const JobResults& job) {
     CurveMetrics metrics;
   };
   std::vector<Pair> pairs;
-  std::vector<std::string> missing;
-  if (job.measured.empty()) missing.push_back("measured curves: " + job.measured_error);
-  if (job.simulations.empty()) missing.push_back("simulations: " + job.simulations_error);
+  std::vector<std::string> general;  // reasons that concern no single condition
+  MissingParts missing;
+  if (job.measured.empty()) general.push_back("measured curves: " + job.measured_error);
+  if (job.simulations.empty()) general.push_back("simulations: " + job.simulations_error);
   for (const auto& sim : job.simulations) {
     if (!sim.has_curve()) {
-      missing.push_back(fmt::format("{}: {}", sim.condition, sim.curve_error));
+      missing.Add(sim.condition, MissingReason(sim, sim.curve_error, false));
       continue;
     }
     const ExperimentCurve* m = FindMeasured(job, sim.condition);
     if (!m) {
-      if (!job.measured.empty())
-        missing.push_back(fmt::format("{}: no measured curve of this condition in curves.csv", sim.condition));
+      if (!job.measured.empty()) missing.Add(sim.condition, "no measured curve of this condition in curves.csv");
       continue;
     }
     Pair p{&sim, m, CompareCurves(m->time_s, m->temperature_rise_K, sim.time_s, sim.mean_rise_K)};
     if (p.metrics.points == 0) {
-      missing.push_back(fmt::format("{}: simulated and measured curves do not overlap in time", sim.condition));
+      missing.Add(sim.condition, "simulated and measured curves do not overlap in time");
       continue;
     }
     pairs.push_back(std::move(p));
   }
-  s.record.missing = missing;
+  for (const auto& reason : general) {
+    s.record.missing.push_back(reason);
+    s.html += NotAvailable(reason);
+  }
   if (pairs.empty()) {
-    if (missing.empty()) missing.push_back("no simulated condition to compare");
-    s.record.missing = missing;
-    for (const auto& reason : missing) s.html += NotAvailable(reason);
+    if (general.empty() && missing.Lines().empty()) {
+      s.record.missing.push_back("no simulated condition to compare");
+      s.html += NotAvailable(s.record.missing.back());
+    }
+    ShowMissing(missing, &s);
     s.html += "</section>\n";
     return s;
   }
@@ -334,15 +428,32 @@ Section ComparisonSection(const JobResults& job) {
   f.title = "Simulated bed-mean temperature rise against the measured one, with residuals";
   f.columns = "Blocks 2k: time_s measured_K std_K simulated_at_time_K residual_K (measured - simulated, NaN "
               "outside the simulated time range); blocks 2k+1: time_s simulated_K (the stored simulated curve).";
-  f.height_px = 680;
-  std::string top, bottom;
   Table t;
   t.id = "comparison-metrics";
   t.header = {"condition", "points", "RMSE [K]", "MAE [K]", "max |Δ| [K]", "R²", "bias [K]",
               "measured final [K]", "simulated final [K]"};
+  PanelGrid grid;
+  grid.columns = GridColumns(pairs.size());
+  grid.x_label = "time [min]";
+  grid.row_labels = {"temperature rise [K]", "measured - simulated [K]"};
+  grid.row_heights = {0.68, 0.32};
+  // The same styles in every panel, so one legend above the grid names them all.
+  const bool bars =
+      std::all_of(pairs.begin(), pairs.end(), [](const Pair& p) { return p.measured->time_s.size() <= 60; });
+  const std::string measured_style =
+      fmt::format("with {} lc rgb '{}' pt 7 ps 0.6", bars ? "yerrorbars" : "points", Colour(0));
+  const std::string simulated_style = fmt::format("with lines lc rgb '{}' lw 2", Colour(1));
+  const std::string band_style = "with filledcurves fc rgb '#bbbbbb' fs solid 0.6 noborder";
+  const std::string residual_style = fmt::format("with linespoints lc rgb '{}' pt 7 ps 0.5", Colour(0));
+  grid.legend = {{measured_style, bars ? "measured, mean ± 1 SD of the repeats" : "measured mean"},
+                 {simulated_style, "simulated bed mean"},
+                 {residual_style, "residual, measured - simulated"},
+                 {band_style, "± 1 SD of the measurement"}};
+  double last_s = 0.0;
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const Pair& p = pairs[k];
     const ExperimentCurve& m = *p.measured;
+    last_s = std::max({last_s, m.time_s.back(), p.sim->time_s.back()});
     f.data += GnuplotComment(fmt::format("block {}: {} measured and residuals", 2 * k, m.condition));
     for (std::size_t i = 0; i < m.time_s.size(); ++i)
       f.data += fmt::format("{} {} {} {} {}\n", Dat(m.time_s[i]), Dat(m.temperature_rise_K[i]), Dat(m.std_K[i]),
@@ -351,35 +462,47 @@ Section ComparisonSection(const JobResults& job) {
     for (std::size_t i = 0; i < p.sim->time_s.size(); ++i)
       f.data += fmt::format("{} {}\n", Dat(p.sim->time_s[i]), Dat(p.sim->mean_rise_K[i]));
     f.data += "\n\n";
-    const bool bars = m.time_s.size() <= 60;
-    top += fmt::format("{}datafile index {} using ($1/60):2{} with {} lc rgb '{}' pt 7 ps 0.6 title {}, \\\n",
-                       top.empty() ? "plot " : "     ", 2 * k, bars ? ":3" : "", bars ? "yerrorbars" : "points",
-                       Colour(k), GnuplotQuote(m.condition + " measured ± 1 SD"));
-    top += fmt::format("     datafile index {} using ($1/60):2 with lines lc rgb '{}' lw 2 title {}, \\\n", 2 * k + 1,
-                       Colour(k), GnuplotQuote(m.condition + " simulated"));
-    bottom += fmt::format("{}datafile index {} using ($1/60):5 with linespoints lc rgb '{}' pt 7 ps 0.5 notitle, \\\n",
-                          bottom.empty() ? "plot " : "     ", 2 * k, Colour(k));
+    Panel curve;
+    curve.title = ConditionLabel(m.condition);
+    curve.plot = fmt::format(
+        "plot datafile index {} using ($1/60):2{} {} notitle, \\\n     datafile index {} using ($1/60):2 {} notitle\n",
+        2 * k, bars ? ":3" : "", measured_style, 2 * k + 1, simulated_style);
+    // The residual axis symmetric about zero and wide enough for the band, with a few round ticks.
+    double reach = 0.0;
+    for (std::size_t i = 0; i < m.time_s.size(); ++i) {
+      if (std::isfinite(p.metrics.residual_K[i])) reach = std::max(reach, std::abs(p.metrics.residual_K[i]));
+      if (std::isfinite(m.std_K[i])) reach = std::max(reach, m.std_K[i]);
+    }
+    const double tick = RoundStep(reach / 2.0);
+    const double edge = tick * std::ceil(1.05 * reach / tick);
+    Panel residual;
+    residual.settings =
+        fmt::format("set yrange [{}:{}]\nset ytics {}\n", Dat(-edge), Dat(edge), Dat(tick)) +
+        "set arrow 1 from graph 0, first 0 to graph 1, first 0 nohead lc rgb 'black' dt 2 front\n";
+    residual.plot = fmt::format(
+        "plot datafile index {0} using ($1/60):(-$3):3 {1} notitle, \\\n"
+        "     datafile index {0} using ($1/60):5 {2} notitle\n",
+        2 * k, band_style, residual_style);
+    grid.cells.push_back({curve, residual});
     const CurveMetrics& x = p.metrics;
     const double sim_final = p.sim->mean_rise_K.back();
-    t.rows.push_back({Escape(m.condition), fmt::format("{}{}", x.points, x.outside ? fmt::format(" ({} outside)", x.outside) : ""),
+    t.rows.push_back({Escape(ConditionLabel(m.condition)),
+                      fmt::format("{}{}", x.points, x.outside ? fmt::format(" ({} outside)", x.outside) : ""),
                       Num(x.rmse_K, 4), Num(x.mae_K, 4), Num(x.max_abs_K, 4), Num(x.r2, 4), Num(x.bias_K, 4),
                       Num(m.temperature_rise_K.back()), Num(sim_final)});
   }
-  top.resize(top.size() - 4);
-  bottom.resize(bottom.size() - 4);
-  f.body = "set multiplot\n"
-           "set lmargin 10\nset rmargin 3\n"
-           "set origin 0,0.33\nset size 1,0.67\nset bmargin 1\nset format x ''\nset grid\n"
-           "set ylabel 'temperature rise [K]'\nset key left top\n" + top + "\n" +
-           "set origin 0,0\nset size 1,0.33\nset tmargin 0.5\nset bmargin 3.5\nset format x '%g'\n"
-           "set xlabel 'time [min]'\nset ylabel 'measured - simulated [K]'\n"
-           "set arrow 1 from graph 0, first 0 to graph 1, first 0 nohead lc rgb 'black' dt 2\n" + bottom + "\n" +
-           "unset multiplot\n";
+  grid.settings = "set grid\n" + TimeRangeMinutes(last_s);
+  const std::size_t cell_rows = (pairs.size() + static_cast<std::size_t>(grid.columns) - 1) /
+                                static_cast<std::size_t>(grid.columns);
+  f.width_px = 1200;
+  f.height_px = static_cast<int>(70 + 400 * cell_rows);
+  f.body = MultiPanelPlot(grid, f.width_px, f.height_px);
   f.caption = Escape(
-      "Top: measured mean rise (markers, ± 1 SD of the repeats) and the stored simulated bed-mean rise (line). "
-      "Bottom: residual measured - simulated at the measured times (simulated curve interpolated linearly; "
-      "measured points outside the simulated time range are not compared). Table: RMSE, MAE, largest absolute "
-      "residual and R² = 1 - SS_res/SS_tot over the compared points.");
+      "One panel per condition. Top: measured mean rise (markers, ± 1 SD of the repeats) and the stored simulated "
+      "bed-mean rise (line). Bottom: residual measured - simulated at the measured times (simulated curve "
+      "interpolated linearly; measured points outside the simulated time range are not compared), with the ± 1 SD "
+      "band of the measurement around zero: a residual inside the band is within the scatter of the repeats. "
+      "Table: RMSE, MAE, largest absolute residual and R² = 1 - SS_res/SS_tot over the compared points.");
   std::vector<std::string> datasets;
   for (const auto& p : pairs)
     if (std::find(datasets.begin(), datasets.end(), p.sim->curve_dataset) == datasets.end())
@@ -391,18 +514,18 @@ Section ComparisonSection(const JobResults& job) {
                                       ? " (the bed-mean rise with the camera gain applied, as the camera sees it)"
                                       : ""));
   s.html += FigurePlaceholder(f.id) + t.Html();
-  for (const auto& reason : missing) s.html += NotAvailable(reason);
+  ShowMissing(missing, &s);
   s.html += "</section>\n";
   s.figures.push_back(std::move(f));
   return s;
 }
 
 // ---------------------------------------------------------------------------------------------
-// Fig. 4: particles coloured by temperature.
+// Fig. 4: particles coloured by their temperature rise.
 
 Section ParticlesSection(const JobResults& job) {
   Section s;
-  s.record = {"particles", "Particles in the drum coloured by temperature (paper Fig. 4)", false, {}};
+  s.record = {"particles", "Particles in the drum coloured by their temperature rise (paper Fig. 4)", false, {}};
   s.html = SectionOpen(s.record.id, s.record.title);
   if (job.simulations.empty()) {
     s.record.missing.push_back("simulations: " + job.simulations_error);
@@ -411,38 +534,58 @@ Section ParticlesSection(const JobResults& job) {
   }
   Table t;
   t.id = "particles-table";
-  t.header = {"condition", "particles", "snapshot time [min]", "mean T [K]", "min T [K]", "max T [K]",
-              "SD of T [K]"};
+  t.header = {"condition", "particles", "positions at t [s]", "temperatures at t [min]", "initial T [K]",
+              "mean rise [K]", "min rise [K]", "max rise [K]", "SD of T [K]"};
   std::string body;
+  MissingParts missing;
   for (const auto& sim : job.simulations) {
     if (!sim.has_particles()) {
-      s.record.missing.push_back(fmt::format("{}: {}", sim.condition, sim.particles_error));
-      body += NotAvailable(s.record.missing.back());
+      missing.Add(sim.condition, MissingReason(sim, sim.particles_error, true));
       continue;
     }
+    const std::string name = ConditionLabel(sim.condition);
+    const std::size_t n = sim.x_m.size();
+    double sum = 0.0;
+    for (double v : sim.temperature_K) sum += v;
+    const double mean = sum / static_cast<double>(n);
+    // The initial temperature is the bed mean less the stored mean rise (solver: mean_temperature_rise_K
+    // is the true bed-mean rise at the end of the curve, where the particle temperatures are taken).
+    const double stored_rise = GetNumber(sim.summary, "mean_temperature_rise_K");
+    const bool rise_known = std::isfinite(stored_rise);
+    const double initial = rise_known ? mean - stored_rise : 0.0;
+    double lo = sim.temperature_K[0] - initial, hi = lo, sq = 0.0;
     FigureSpec f;
     f.id = "fig4_particles_" + SafeName(sim.condition);
     f.section = s.record.id;
-    f.title = fmt::format("{}: particle temperatures at t = {} min", sim.condition, Num(sim.snapshot_time_s / 60.0, 4));
-    f.columns = "Columns: x_m y_m radius_m temperature_K (drum frame, rotation axis along z, projected on the "
-                "rotation plane).";
-    f.width_px = 760;
-    f.height_px = 640;
-    const std::size_t n = sim.x_m.size();
-    double lo = sim.temperature_K[0], hi = lo, sum = 0.0;
+    f.columns = "Columns: x_m y_m radius_m temperature_K rise_K (drum frame, rotation axis along z, projected on "
+                "the rotation plane; rise = temperature - initial temperature).";
     for (std::size_t i = 0; i < n; ++i) {
-      f.data += fmt::format("{} {} {} {}\n", Dat(sim.x_m[i]), Dat(sim.y_m[i]), Dat(sim.radius_m[i]),
-                            Dat(sim.temperature_K[i]));
-      lo = std::min(lo, sim.temperature_K[i]);
-      hi = std::max(hi, sim.temperature_K[i]);
-      sum += sim.temperature_K[i];
+      const double rise = sim.temperature_K[i] - initial;
+      f.data += fmt::format("{} {} {} {} {}\n", Dat(sim.x_m[i]), Dat(sim.y_m[i]), Dat(sim.radius_m[i]),
+                            Dat(sim.temperature_K[i]), Dat(rise));
+      lo = std::min(lo, rise);
+      hi = std::max(hi, rise);
+      sq += (sim.temperature_K[i] - mean) * (sim.temperature_K[i] - mean);
     }
-    const double mean = sum / static_cast<double>(n);
-    double sq = 0.0;
-    for (double v : sim.temperature_K) sq += (v - mean) * (v - mean);
     const double sd = n > 1 ? std::sqrt(sq / static_cast<double>(n - 1)) : 0.0;
+    // Positions come from the end of the DEM run, temperatures from the end of the thermal curve
+    // (the thermal model runs on, replaying the stored mechanics, long after the DEM stopped).
+    const bool thermal_end_known = sim.has_curve();
+    const std::string temperatures_at =
+        thermal_end_known ? fmt::format("t = {} min", Num(sim.time_s.back() / 60.0, 4)) : "the end of the thermal run";
+    const std::string positions_at = fmt::format("t = {} s", Num(sim.snapshot_time_s, 4));
+    f.title = fmt::format("{}: particle temperature rise at {}, positions at {}", name, temperatures_at, positions_at);
+    f.width_px = 800;
+    f.height_px = 640;
+    const std::string colour_label =
+        rise_known ? "temperature rise above the initial temperature [K]" : "particle temperature [K]";
+    // gnuplot 5.4's SVG terminal drops the cblabel of a 2D plot: the colour box and its label are
+    // placed by hand.
     std::string b = "set size ratio -1\nset xlabel 'x [mm]'\nset ylabel 'y [mm]'\n"
-                    "set cblabel 'particle temperature [K]'\n"
+                    "set lmargin at screen 0.10\nset rmargin at screen 0.78\n"
+                    "set colorbox user origin screen 0.82, screen 0.15 size screen 0.03, screen 0.70\n" +
+                    fmt::format("set label 1 {} at screen 0.96, screen 0.5 center rotate by 90\n",
+                                GnuplotQuote(colour_label)) +
                     "set palette defined (0 '#440154', 1 '#3b528b', 2 '#21918c', 3 '#5ec962', 4 '#fde725')\n";
     // A uniform bed still needs a colour range gnuplot accepts.
     if (hi - lo < 1e-9) b += fmt::format("set cbrange [{}:{}]\n", Dat(lo - 0.5), Dat(hi + 0.5));
@@ -452,24 +595,36 @@ Section ParticlesSection(const JobResults& job) {
                        Dat(-1.05 * r_mm), Dat(1.05 * r_mm));
       b += fmt::format("set object 1 circle at 0,0 size {} fs empty border lc rgb 'black' lw 2 front\n", Dat(r_mm));
     }
-    b += "plot datafile using ($1*1e3):($2*1e3):($3*1e3):4 with circles lc palette fs solid 1.0 noborder notitle\n";
+    b += fmt::format("plot datafile using ($1*1e3):($2*1e3):($3*1e3):{} with circles lc palette fs solid 1.0 "
+                     "noborder notitle\n",
+                     rise_known ? 5 : 4);
     f.body = b;
     f.caption = Escape(fmt::format(
-        "{}: final stored particle state ({} particles) projected on the rotation plane, circles at the particle "
-        "radius, viridis colour scale of the particle temperature.{}",
-        sim.condition, n, sim.drum_radius_m > 0.0 ? " Black circle: drum wall." : " Drum diameter not stored."));
+        "{}: {} particles projected on the rotation plane, circles at the particle radius. Positions: the last "
+        "stored state of the DEM run, at {}. Colour (viridis): each particle's {} at {}, the end of the thermal "
+        "curve.{}{}",
+        name, n, positions_at,
+        rise_known ? fmt::format("temperature rise above the initial temperature ({} K)", Num(initial))
+                   : "absolute temperature (no stored mean rise, so the initial temperature is unknown)",
+        temperatures_at, sim.drum_radius_m > 0.0 ? " Black circle: drum wall." : " Drum diameter not stored.",
+        hi - lo < 1e-9 ? " The bed is uniform: the colour range is widened by ± 0.5 K." : ""));
     body += FigurePlaceholder(f.id);
-    t.rows.push_back({Escape(sim.condition), std::to_string(n), Num(sim.snapshot_time_s / 60.0, 4), Num(mean),
-                      Num(lo), Num(hi), Num(sd, 4)});
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    t.rows.push_back({Escape(name), std::to_string(n), Num(sim.snapshot_time_s, 4),
+                      thermal_end_known ? Num(sim.time_s.back() / 60.0, 4) : "—", rise_known ? Num(initial) : "—",
+                      Num(rise_known ? stored_rise : nan), Num(rise_known ? lo : nan), Num(rise_known ? hi : nan),
+                      Num(sd, 4)});
     s.figures.push_back(std::move(f));
   }
   s.record.available = !s.figures.empty();
-  s.html += body + (t.rows.empty() ? std::string() : t.Html()) + "</section>\n";
+  s.html += body + (t.rows.empty() ? std::string() : t.Html());
+  ShowMissing(missing, &s);
+  s.html += "</section>\n";
   return s;
 }
 
 // ---------------------------------------------------------------------------------------------
-// Fig. 5: relative contribution of each heat-generation mechanism.
+// Fig. 5: heat generated per mechanism and contact pair.
 
 namespace {
 
@@ -489,112 +644,183 @@ std::array<double, kHeatSeries> StoredHeat(const nlohmann::json& summary, const 
   return out;
 }
 
-std::string SeriesLabel(int series) {
-  return fmt::format("{} {}", kHeatMechanisms[series / 2], series % 2 == 0 ? "p-p" : "p-w");
+// Mean rate of heat generation of each series over the time it was stored for [W]. A replayed
+// condition stores the heat of its mechanics window (summary "thermal.window"), a DEM run that too
+// and the heat over the whole run; the window is preferred, so every condition is measured alike.
+struct MeanHeatPower {
+  std::array<double, kHeatSeries> power_W{};
+  double duration_s = 0.0;
+  std::string source;
+};
+std::optional<MeanHeatPower> StoredMeanPower(const nlohmann::json& summary) {
+  auto from = [](const nlohmann::json* holder, double duration_s, std::string source) -> std::optional<MeanHeatPower> {
+    if (!holder || !(duration_s > 0.0)) return std::nullopt;
+    const auto heat = StoredHeat(*holder, "heat_generated_J");
+    if (!std::all_of(heat.begin(), heat.end(), [](double v) { return std::isfinite(v); })) return std::nullopt;
+    MeanHeatPower p;
+    for (std::size_t k = 0; k < heat.size(); ++k) p.power_W[k] = heat[k] / duration_s;
+    p.duration_s = duration_s;
+    p.source = std::move(source);
+    return p;
+  };
+  const nlohmann::json* thermal = Get(summary, "thermal");
+  const nlohmann::json* window = thermal ? Get(*thermal, "window") : nullptr;
+  if (auto p = from(window, window ? GetNumber(*window, "length_s") : 0.0,
+                    "summary.json thermal.window (the stored mechanics window)"))
+    return p;
+  return from(&summary, GetNumber(summary, "simulated_time_s"), "summary.json heat_generated_J over the DEM run");
+}
+
+// Mechanisms by their mean power, largest first: "sliding > viscous > rolling".
+std::string MechanismOrder(const std::array<double, kHeatSeries>& power_W) {
+  std::vector<int> order = {0, 1, 2};
+  auto total = [&](int m) {
+    return power_W[static_cast<std::size_t>(2 * m)] + power_W[static_cast<std::size_t>(2 * m + 1)];
+  };
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return total(a) > total(b); });
+  std::string s;
+  for (int m : order) s += (s.empty() ? "" : " > ") + std::string(kHeatMechanisms[m]);
+  return s;
 }
 
 }  // namespace
 
 Section HeatSection(const JobResults& job) {
   Section s;
-  s.record = {"heat", "Heat generation per mechanism, particle-particle against particle-wall (paper Fig. 5)",
-              false, {}};
+  s.record = {"heat", "Heat generation per mechanism and contact pair (paper Fig. 5)", false, {}};
   s.html = SectionOpen(s.record.id, s.record.title);
   if (job.simulations.empty()) {
     s.record.missing.push_back("simulations: " + job.simulations_error);
     s.html += NotAvailable(s.record.missing.back()) + "</section>\n";
     return s;
   }
-  Table stored;
-  stored.id = "heat-table";
-  stored.header = {"condition", "source"};
-  for (int k : kStackOrder) stored.header.push_back(Escape(SeriesLabel(k)) + " [J]");
-  stored.header.push_back("p-p share");
-  stored.header.push_back("p-w share");
-  std::string body;
+  MissingParts missing;
+  // Over time: one panel per condition that stores the heat of each interval.
+  FigureSpec shares_fig;
+  shares_fig.id = "fig5_heat";
+  shares_fig.section = s.record.id;
+  shares_fig.title = "Relative contribution of each mechanism and contact pair to the heat generated";
+  std::string names;
+  for (int k = 0; k < kHeatSeries; ++k) names += " share_" + HeatSeriesName(k);
+  shares_fig.columns = "Columns: time_s" + names +
+                       " (share = heat of the series in the interval ending at time_s / heat of all series in it); "
+                       "one block (gnuplot index) per condition, in the order of the panels.";
+  PanelGrid grid;
+  grid.x_label = "time [s]";
+  grid.row_labels = {"share of the heat generated [%]"};
+  grid.row_heights = {1.0};
+  double last_s = 0.0;
+  int dropped = 0;
+  for (int k = 0; k < kHeatSeries; ++k)
+    grid.legend.push_back({fmt::format("with lines lc rgb '{}' lw 2 dt {}", kMechanismColours[k], k % 2 == 0 ? 1 : 2),
+                           SeriesLabel(k)});
   for (const auto& sim : job.simulations) {
-    // Stored totals from summary.json (heat_generated_J), shown as stored.
-    const auto totals = StoredHeat(sim.summary, "heat_generated_J");
-    if (std::any_of(totals.begin(), totals.end(), [](double v) { return std::isfinite(v); })) {
-      double pp = 0.0, pw = 0.0;
-      std::vector<std::string> row = {Escape(sim.condition), "summary.json heat_generated_J"};
-      for (int k : kStackOrder) row.push_back(Num(totals[static_cast<std::size_t>(k)]));
-      for (int k = 0; k < kHeatSeries; ++k)
-        if (std::isfinite(totals[static_cast<std::size_t>(k)])) (k % 2 == 0 ? pp : pw) += totals[static_cast<std::size_t>(k)];
-      row.push_back(pp + pw > 0.0 ? Num(pp / (pp + pw), 4) : "—");
-      row.push_back(pp + pw > 0.0 ? Num(pw / (pp + pw), 4) : "—");
-      stored.rows.push_back(std::move(row));
-    }
     if (!sim.has_heat()) {
-      s.record.missing.push_back(fmt::format("{}: {}", sim.condition, sim.heat_error));
-      body += NotAvailable(s.record.missing.back());
+      missing.Add(sim.condition, MissingReason(sim, sim.heat_error, true));
       continue;
     }
     const HeatShares shares = ComputeHeatShares(sim.heat_time_s, sim.heat_J);
     if (shares.time_s.empty()) {
-      s.record.missing.push_back(fmt::format("{}: the stored heat series are all zero", sim.condition));
-      body += NotAvailable(s.record.missing.back());
+      missing.Add(sim.condition, "the stored heat series are all zero");
       continue;
     }
-    // Time-series totals (sum over the intervals) beside the summary's totals.
-    {
-      double pp = 0.0, pw = 0.0;
-      std::array<double, kHeatSeries> sum{};
-      for (int k = 0; k < kHeatSeries; ++k)
-        for (double v : sim.heat_J[static_cast<std::size_t>(k)])
-          if (std::isfinite(v) && v > 0.0) sum[static_cast<std::size_t>(k)] += v;
-      std::vector<std::string> row = {Escape(sim.condition), "results.h5 series, summed"};
-      for (int k : kStackOrder) row.push_back(Num(sum[static_cast<std::size_t>(k)]));
-      for (int k = 0; k < kHeatSeries; ++k) (k % 2 == 0 ? pp : pw) += sum[static_cast<std::size_t>(k)];
-      row.push_back(Num(pp / (pp + pw), 4));
-      row.push_back(Num(pw / (pp + pw), 4));
-      stored.rows.push_back(std::move(row));
-    }
-    FigureSpec f;
-    f.id = "fig5_heat_" + SafeName(sim.condition);
-    f.section = s.record.id;
-    f.title = fmt::format("{}: relative contribution of each heat-generation mechanism", sim.condition);
-    std::string names;
-    for (int k : kStackOrder) names += " share_" + HeatSeriesName(k);
-    std::string cumulative;
-    for (int k : kStackOrder) cumulative += " stack_" + HeatSeriesName(k);
-    f.columns = "Columns: time_s" + names + cumulative +
-                " (share = heat of the series in the interval ending at time_s / heat of all series in it; "
-                "stack = running sum of the shares, the last one is 1).";
-    f.width_px = 960;
+    dropped += shares.dropped;
+    const std::size_t block = grid.cells.size();
+    shares_fig.data += GnuplotComment(fmt::format("block {}: {}", block, sim.condition));
     for (std::size_t i = 0; i < shares.time_s.size(); ++i) {
-      f.data += Dat(shares.time_s[i]);
-      for (int k : kStackOrder) f.data += fmt::format(" {}", Dat(shares.share[static_cast<std::size_t>(k)][i]));
-      double running = 0.0;
-      for (int k : kStackOrder) {
-        running += shares.share[static_cast<std::size_t>(k)][i];
-        f.data += fmt::format(" {}", Dat(running));
-      }
-      f.data += "\n";
+      shares_fig.data += Dat(shares.time_s[i]);
+      for (int k = 0; k < kHeatSeries; ++k)
+        shares_fig.data += fmt::format(" {}", Dat(shares.share[static_cast<std::size_t>(k)][i]));
+      shares_fig.data += "\n";
     }
+    shares_fig.data += "\n\n";
+    last_s = std::max(last_s, shares.time_s.back());
     std::string plot;
-    for (int j = 0; j < kHeatSeries; ++j) {
-      const std::string lower = j == 0 ? "(0)" : fmt::format("{}", 8 + j - 1);
-      plot += fmt::format("{}datafile using ($1/60):{}:{} with filledcurves fc rgb '{}' fs solid 0.9 noborder "
-                          "title {}, \\\n",
-                          plot.empty() ? "plot " : "     ", lower, 8 + j, kStackColours[j],
-                          GnuplotQuote(SeriesLabel(kStackOrder[j])));
-    }
-    plot += "     datafile using ($1/60):10 with lines lc rgb 'black' lw 1.5 title 'p-p | p-w boundary'\n";
-    f.body = "set xlabel 'time [min]'\nset ylabel 'relative contribution [-]'\nset yrange [0:1]\n"
-             "set key outside right top\nset grid front\n" + plot;
-    f.caption = Escape(fmt::format(
-        "{}: share of each mechanism and partner in the heat generated during each stored interval (paper: "
-        "\"the ratio of heat generated by a particular mechanism to the sum of all mechanisms\"), stacked: "
-        "particle-particle (blues) below the black line, particle-wall (oranges) above it.{}",
-        sim.condition,
-        shares.dropped > 0 ? fmt::format(" {} without any heat left out.", Pluralise(static_cast<std::size_t>(shares.dropped), "interval"))
-                           : std::string()));
-    body += FigurePlaceholder(f.id);
-    s.figures.push_back(std::move(f));
+    for (int k = 0; k < kHeatSeries; ++k)
+      plot += fmt::format("{}datafile index {} using 1:(100*${}) {} notitle{}", k == 0 ? "plot " : "     ", block, k + 2,
+                          grid.legend[static_cast<std::size_t>(k)].style, k + 1 < kHeatSeries ? ", \\\n" : "\n");
+    grid.cells.push_back({{ConditionLabel(sim.condition), "set yrange [0:*]\n", plot}});
   }
-  s.record.available = !s.figures.empty() || !stored.rows.empty();
-  s.html += body + (stored.rows.empty() ? std::string() : stored.Html()) + "</section>\n";
+  // Totals: the mean power of every series of every condition that stores them.
+  FigureSpec power_fig;
+  power_fig.id = "fig5_heat_power";
+  power_fig.section = s.record.id;
+  power_fig.title = "Mean rate of heat generation per mechanism and contact pair";
+  std::string power_names;
+  for (int k = 0; k < kHeatSeries; ++k) power_names += " " + HeatSeriesName(k) + "_W";
+  power_fig.columns = "Columns: condition_index" + power_names + "; one row per condition, in the order of the table.";
+  Table table;
+  table.id = "heat-table";
+  table.header = {"condition", "source", "over [s]"};
+  for (int k = 0; k < kHeatSeries; ++k) table.header.push_back(Escape(SeriesLabel(k)) + " [W]");
+  table.header.insert(table.header.end(), {"particle-particle share", "particle-wall share", "mechanisms by power"});
+  std::string xtics;
+  for (const auto& sim : job.simulations) {
+    const auto power = StoredMeanPower(sim.summary);
+    if (!power) {
+      missing.Add(sim.condition, "summary.json holds no heat per mechanism (heat_generated_J) with its duration");
+      continue;
+    }
+    const std::size_t row = table.rows.size();
+    std::vector<std::string> cells = {Escape(ConditionLabel(sim.condition)), Escape(power->source),
+                                      Num(power->duration_s, 4)};
+    double pp = 0.0, pw = 0.0;
+    power_fig.data += std::to_string(row);
+    for (int k = 0; k < kHeatSeries; ++k) {
+      const double v = power->power_W[static_cast<std::size_t>(k)];
+      cells.push_back(Num(v, 4));
+      (k % 2 == 0 ? pp : pw) += v;
+      power_fig.data += fmt::format(" {}", Dat(v));
+    }
+    power_fig.data += "\n";
+    cells.push_back(pp + pw > 0.0 ? Num(pp / (pp + pw), 4) : "—");
+    cells.push_back(pp + pw > 0.0 ? Num(pw / (pp + pw), 4) : "—");
+    cells.push_back(MechanismOrder(power->power_W));
+    table.rows.push_back(std::move(cells));
+    xtics += fmt::format("{}{} {}", xtics.empty() ? "" : ", ", GnuplotQuote(ConditionLabel(sim.condition)), row);
+  }
+  if (!grid.cells.empty()) {
+    grid.columns = GridColumns(grid.cells.size());
+    grid.settings = fmt::format("set grid\nset xrange [0:{}]\n", Dat(last_s));
+    const std::size_t cell_rows = (grid.cells.size() + static_cast<std::size_t>(grid.columns) - 1) /
+                                  static_cast<std::size_t>(grid.columns);
+    shares_fig.width_px = 1200;
+    shares_fig.height_px = static_cast<int>(70 + 360 * cell_rows);
+    shares_fig.body = MultiPanelPlot(grid, shares_fig.width_px, shares_fig.height_px);
+    shares_fig.caption = Escape(fmt::format(
+        "One panel per condition whose run stores the heat of each interval: the share of each mechanism and "
+        "contact pair in the heat generated during the interval ending at the time shown (paper: \"the ratio of "
+        "heat generated by a particular mechanism to the sum of all mechanisms\"). Colour: mechanism; solid: "
+        "particle-particle, dashed: particle-wall.{}",
+        dropped > 0 ? fmt::format(" {} without any heat left out.", Pluralise(static_cast<std::size_t>(dropped), "interval"))
+                    : std::string()));
+    s.html += FigurePlaceholder(shares_fig.id);
+    s.figures.push_back(std::move(shares_fig));
+  }
+  if (!table.rows.empty()) {
+    power_fig.width_px = 1000;
+    power_fig.height_px = 480;
+    std::string plot;
+    for (int k = 0; k < kHeatSeries; ++k)
+      plot += fmt::format("{}datafile using ($1{:+.3f}):{} with boxes fc rgb '{}' fs solid 0.9 border lc rgb '#333333' "
+                          "title {}{}",
+                          k == 0 ? "plot " : "     ", 0.13 * (k - 2.5), k + 2, kMechanismColours[k],
+                          GnuplotQuote(SeriesLabel(k)), k + 1 < kHeatSeries ? ", \\\n" : "\n");
+    power_fig.body = fmt::format(
+        "set xlabel 'condition'\nset ylabel 'mean rate of heat generation [W]'\nset grid ytics\n"
+        "set key outside right top vertical Left reverse\nset boxwidth 0.12 absolute\nset yrange [0:*]\n"
+        "set xrange [-0.6:{}]\nset xtics ({}) scale 0\n{}",
+        Dat(static_cast<double>(table.rows.size()) - 0.4), xtics, plot);
+    power_fig.caption = Escape(
+        "Mean power of each heat-generation mechanism and contact pair (heat generated at the run's λ over the "
+        "stored time, source in the table): the bars give the ordering of the mechanisms and of particle-particle "
+        "against particle-wall contacts for every condition, the panels above how the shares evolve.");
+    s.html += FigurePlaceholder(power_fig.id) + table.Html();
+    s.figures.push_back(std::move(power_fig));
+  }
+  s.record.available = !s.figures.empty();
+  ShowMissing(missing, &s);
+  s.html += "</section>\n";
   return s;
 }
 

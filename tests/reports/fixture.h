@@ -148,7 +148,7 @@ inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts
           fin.WriteDoubles("position_m", pos, {radius.size(), 3}, "m");
           fin.WriteDoubles("radius_m", radius, {radius.size()}, "m");
           fin.WriteDoubles("temperature_K", temperature, {temperature.size()}, "K");
-          fin.SetAttribute("position_time_s", 1800.0);
+          fin.SetAttribute("position_time_s", 4.0);  // the DEM ran 4 s; the thermal curve 30 min
         } else {
           // A thermal-only run: radii but no positions.
           const std::vector<double> radius(800, 0.0038);

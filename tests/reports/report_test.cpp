@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -169,9 +170,8 @@ TEST_F(ReportsFixtureJob, PageIsWellFormedXhtmlWithoutScriptsOrExternalResources
 TEST_F(ReportsFixtureJob, EveryFigureIsInlinedAndHasItsFilesBeside) {
   if (!HasProgram("gnuplot")) GTEST_SKIP() << "gnuplot not installed";
   const std::vector<std::string> expected = {
-      "fig2_measured",        "fig3_comparison",           "fig4_particles_rpm15_n800",
-      "fig5_heat_rpm15_n800", "fig5_heat_rpm55_n800",      "fig6_calibration_convergence",
-      "fig7_parameter_uncertainty", "fig8_diagnosis_before_after"};
+      "fig2_measured", "fig3_comparison",         "fig4_particles_rpm15_n800",  "fig5_heat",
+      "fig5_heat_power", "fig6_calibration_convergence", "fig7_parameter_uncertainty", "fig8_diagnosis_before_after"};
   const auto j = nlohmann::json::parse(ReadFile(report() / "summary.json"));
   EXPECT_EQ(j["kind"], "drumlab report");
   std::vector<std::string> listed;
@@ -208,7 +208,7 @@ TEST_F(ReportsFixtureJob, ComparisonMetricsMatchTheStoredCurves) {
   ASSERT_EQ(rows.size(), 2u);
   // rpm15: simulated = measured + 0.1 K at every measured time. The measured values are the ones
   // stored in curves.csv (rounded by the CSV writer), not the fixture's formula.
-  const auto* r15 = FindRow(rows, "rpm15_n800");
+  const auto* r15 = FindRow(rows, "15 rpm, 800 particles");
   ASSERT_NE(r15, nullptr);
   const auto curves = ReadCurvesCsv(*dir_ / "job" / "curves.csv");
   const ExperimentCurve& m15 = curves[0];
@@ -231,7 +231,7 @@ TEST_F(ReportsFixtureJob, ComparisonMetricsMatchTheStoredCurves) {
   EXPECT_EQ((*r15)[7], FormatNumber(m15.temperature_rise_K.back()));
   EXPECT_EQ((*r15)[8], FormatNumber(testing::SimulatedRise15(1800.0)));
   // rpm55: simulated = 0.9 x the formula.
-  const auto* r55 = FindRow(rows, "rpm55_n800");
+  const auto* r55 = FindRow(rows, "55 rpm, 800 particles");
   ASSERT_NE(r55, nullptr);
   double sq = 0.0, mx = 0.0;
   for (std::size_t k = 0; k < 31; ++k) {
@@ -265,7 +265,7 @@ TEST_F(ReportsFixtureJob, StoredValuesAppearInTheTables) {
   // Measured curves.
   const auto measured = TableRows(*doc_, "measured-table");
   ASSERT_EQ(measured.size(), 3u);
-  const auto* m35 = FindRow(measured, "rpm35_n600");
+  const auto* m35 = FindRow(measured, "35 rpm, 600 particles");
   ASSERT_NE(m35, nullptr);
   EXPECT_EQ((*m35)[3], "5");
   EXPECT_EQ((*m35)[8], FormatNumber(0.12 + 0.002 * 30));
@@ -282,13 +282,17 @@ TEST_F(ReportsFixtureJob, StoredValuesAppearInTheTables) {
   EXPECT_NE(FindRow(meta, "calibration"), nullptr);
   const std::string page = ReadFile(report() / "index.html");
   EXPECT_NE(page.find("inner_diameter_m = 0.2"), std::string::npos);  // the stored config
-  // Heat totals from summary.json and their p-p share: (12.5 + 2.5 + 5) / 25.
+  // Mean heat power from the summary.json totals over the 1800 s run, and the p-p share:
+  // (12.5 + 2.5 + 5) / 25; sliding 15 J > viscous 6.25 J > rolling 3.75 J.
   const auto heat = TableRows(*doc_, "heat-table");
-  ASSERT_GE(heat.size(), 2u);
-  EXPECT_EQ(heat[0][0], "rpm15_n800");
-  EXPECT_EQ(heat[0][2], "12.5");  // sliding p-p first in stack order
-  EXPECT_EQ(heat[0][8], "0.8");
-  EXPECT_EQ(heat[0][9], "0.2");
+  ASSERT_EQ(heat.size(), 2u);
+  EXPECT_EQ(heat[0][0], "15 rpm, 800 particles");
+  EXPECT_EQ(heat[0][2], "1800");
+  EXPECT_EQ(heat[0][3], FormatNumber(12.5 / 1800.0, 4));  // sliding p-p
+  EXPECT_EQ(heat[0][4], FormatNumber(2.5 / 1800.0, 4));   // sliding p-w
+  EXPECT_EQ(heat[0][9], "0.8");
+  EXPECT_EQ(heat[0][10], "0.2");
+  EXPECT_EQ(heat[0][11], "sliding > viscous > rolling");
   // Calibration.
   const auto cal = TableRows(*doc_, "calibration-summary");
   ASSERT_EQ(cal.size(), 1u);
@@ -338,56 +342,115 @@ TEST_F(ReportsFixtureJob, StoredValuesAppearInTheTables) {
   EXPECT_EQ(baseline[0][5], "0.5125");
   EXPECT_EQ(baseline[2][3], "0.19 (alone)");
   EXPECT_EQ(baseline[2][5], "0.535");
-  // Particles: 200 at 304 + 0.01 j K.
+  // Particles: 200 at 304 + 0.01 j K (mean 304.045 K), a stored mean rise of 4.1 K: initial
+  // temperature 299.945 K, rises 4.055 to 4.145 K.
   const auto particles = TableRows(*doc_, "particles-table");
   ASSERT_EQ(particles.size(), 1u);
   EXPECT_EQ(particles[0][1], "200");
-  EXPECT_EQ(particles[0][4], "304");
-  EXPECT_EQ(particles[0][5], "304.09");
+  EXPECT_EQ(particles[0][2], "4");
+  EXPECT_EQ(particles[0][3], "30");
+  EXPECT_EQ(particles[0][4], FormatNumber(304.045 - 4.1));
+  EXPECT_EQ(particles[0][5], "4.1");
+  EXPECT_EQ(particles[0][6], FormatNumber(304.0 - (304.045 - 4.1)));
+  EXPECT_EQ(particles[0][7], FormatNumber(304.09 - (304.045 - 4.1)));
 }
 
-TEST_F(ReportsFixtureJob, HeatStackSumsToOneAndMatchesTheStoredShares) {
-  for (const char* condition : {"rpm15_n800", "rpm55_n800"}) {
-    const std::string data = ReadFile(report() / "figures" / fmt::format("fig5_heat_{}.dat", condition));
-    std::istringstream in(data);
-    std::string line;
-    int rows = 0;
-    while (std::getline(in, line)) {
-      if (line.empty() || line[0] == '#') continue;
-      std::istringstream row(line);
-      std::vector<double> v;
-      double x;
-      while (row >> x) v.push_back(x);
-      ASSERT_EQ(v.size(), 13u) << line;
-      double sum = 0.0;
-      for (int c = 1; c <= 6; ++c) sum += v[static_cast<std::size_t>(c)];
-      EXPECT_NEAR(sum, 1.0, 1e-12);
-      EXPECT_NEAR(v[12], 1.0, 1e-12) << "top of the stack";
-      for (int c = 8; c <= 12; ++c) EXPECT_LE(v[static_cast<std::size_t>(c) - 1], v[static_cast<std::size_t>(c)] + 1e-15);
-      const int k = static_cast<int>(std::lround(v[0] / 90.0));
-      // Stack order: sliding, rolling, viscous p-p, then p-w -> series 0, 2, 4, 1, 3, 5.
-      const int order[6] = {0, 2, 4, 1, 3, 5};
-      double total = 0.0;
-      for (int s = 0; s < 6; ++s) total += std::string(condition) == "rpm15_n800" ? testing::Heat15(s, k) : testing::Heat55(s, k);
-      for (int c = 0; c < 6; ++c) {
-        const double e = std::string(condition) == "rpm15_n800" ? testing::Heat15(order[c], k) : testing::Heat55(order[c], k);
-        EXPECT_NEAR(v[static_cast<std::size_t>(c) + 1], e / total, 1e-12) << condition << " t=" << v[0];
-      }
-      ++rows;
+TEST_F(ReportsFixtureJob, HeatSharesSumToOneAndMatchTheStoredSeries) {
+  // One block per condition, in the order of the panels: time_s and the six shares.
+  const std::string data = ReadFile(report() / "figures" / "fig5_heat.dat");
+  std::istringstream in(data);
+  std::string line;
+  std::vector<int> rows(2, 0);
+  int block = -1;
+  while (std::getline(in, line)) {
+    if (line.rfind("# block ", 0) == 0) ++block;
+    if (line.empty() || line[0] == '#') continue;
+    ASSERT_GE(block, 0);
+    ASSERT_LT(block, 2);
+    std::istringstream row(line);
+    std::vector<double> v;
+    double x;
+    while (row >> x) v.push_back(x);
+    ASSERT_EQ(v.size(), 7u) << line;
+    const int k = static_cast<int>(std::lround(v[0] / 90.0));
+    double total = 0.0, sum = 0.0;
+    for (int s = 0; s < 6; ++s) total += block == 0 ? testing::Heat15(s, k) : testing::Heat55(s, k);
+    for (int s = 0; s < 6; ++s) {
+      const double e = block == 0 ? testing::Heat15(s, k) : testing::Heat55(s, k);
+      EXPECT_NEAR(v[static_cast<std::size_t>(s) + 1], e / total, 1e-12) << "block " << block << " t=" << v[0];
+      sum += v[static_cast<std::size_t>(s) + 1];
     }
-    EXPECT_EQ(rows, 20) << condition << ": the sample without heat is left out, 20 remain";
+    EXPECT_NEAR(sum, 1.0, 1e-12);
+    ++rows[static_cast<std::size_t>(block)];
   }
+  // The sample without heat is left out, 20 remain per condition.
+  EXPECT_EQ(rows, (std::vector<int>{20, 20}));
 }
 
 TEST_F(ReportsFixtureJob, PartlyMissingInputsAreNamed) {
   // rpm55 has no particle state: its Fig. 4 is "not available" with the reason, rpm15's is there.
   const auto section = doc_->select_node("//section[@id='particles']").node();
   const std::string text = AllText(section);
-  EXPECT_NE(text.find("not available: rpm55_n800:"), std::string::npos) << text;
-  EXPECT_NE(text.find("/thermal/final/position_m"), std::string::npos);
+  EXPECT_NE(text.find("not available: 55 rpm, 800 particles: results.h5: no final particle positions "
+                      "(/thermal/final/position_m)"),
+            std::string::npos)
+      << text;
   // rpm35 has a measured curve and no simulation: it is simply not compared.
-  EXPECT_EQ(FindRow(TableRows(*doc_, "comparison-metrics"), "rpm35_n600"), nullptr);
+  EXPECT_EQ(FindRow(TableRows(*doc_, "comparison-metrics"), "35 rpm, 600 particles"), nullptr);
   for (const auto& s : summary_->sections) EXPECT_TRUE(s.available) << s.id;
+}
+
+TEST_F(ReportsFixtureJob, ConditionsAreNamedBySpeedAndFilling) {
+  // Figs. 2-5 and their tables say "15 rpm, 800 particles", never the folder name rpm15_n800 (in
+  // the text, the table cells and the inlined SVGs' legends and panel titles alike).
+  for (const char* id : {"measured", "comparison", "particles", "heat"}) {
+    const std::string text = AllText(doc_->select_node(fmt::format("//section[@id='{}']", id).c_str()).node());
+    for (const char* folder : {"rpm15_n800", "rpm55_n800", "rpm35_n600"})
+      EXPECT_EQ(text.find(folder), std::string::npos) << id << " shows " << folder;
+    EXPECT_NE(text.find("15 rpm, 800 particles"), std::string::npos) << id;
+  }
+  EXPECT_NE(AllText(doc_->select_node("//section[@id='measured']").node()).find("35 rpm, 600 particles"),
+            std::string::npos);
+}
+
+TEST_F(ReportsFixtureJob, ParticlePictureStatesBothTimesAndColoursTheRise) {
+  const auto figure = doc_->select_node("//figure[@id='fig4_particles_rpm15_n800']").node();
+  ASSERT_TRUE(figure);
+  const std::string caption = AllText(figure.child("figcaption"));
+  // The DEM stopped at 4 s; the temperatures are those at the end of the 30 min thermal curve.
+  EXPECT_NE(caption.find("Positions: the last stored state of the DEM run, at t = 4 s"), std::string::npos) << caption;
+  EXPECT_NE(caption.find("at t = 30 min, the end of the thermal curve"), std::string::npos) << caption;
+  EXPECT_NE(caption.find("temperature rise above the initial temperature"), std::string::npos) << caption;
+  EXPECT_EQ(caption.find("0.06667"), std::string::npos) << caption;
+  // The colour is the rise (column 5: 4.055 to 4.145 K), and the SVG carries the colour bar's label.
+  const std::string script = ReadFile(report() / "figures" / "fig4_particles_rpm15_n800.gp");
+  EXPECT_NE(script.find("($3*1e3):5 with circles lc palette"), std::string::npos) << script;
+  if (!HasProgram("gnuplot")) GTEST_SKIP() << "gnuplot not installed";
+  const std::string svg = ReadFile(report() / "figures" / "fig4_particles_rpm15_n800.svg");
+  EXPECT_NE(svg.find("<text>temperature rise above the initial temperature [K]</text>"), std::string::npos);
+  EXPECT_NE(svg.find("<text> 4.1"), std::string::npos) << "colour bar ticks in K of rise";
+  EXPECT_EQ(svg.find("<text> 304"), std::string::npos) << "colour bar in absolute temperature";
+}
+
+TEST_F(ReportsFixtureJob, HeatFigureHasBothSpeedsInSecondsAndTheTotals) {
+  const std::string script = ReadFile(report() / "figures" / "fig5_heat.gp");
+  EXPECT_NE(script.find("'time [s]'"), std::string::npos);
+  EXPECT_EQ(script.find("$1/60"), std::string::npos) << "time in minutes";
+  EXPECT_NE(script.find("set title '15 rpm, 800 particles'"), std::string::npos);
+  EXPECT_NE(script.find("set title '55 rpm, 800 particles'"), std::string::npos);
+  for (int k = 0; k < 6; ++k) EXPECT_NE(script.find(fmt::format("using 1:(100*${})", k + 2)), std::string::npos);
+  // The totals: one bar per mechanism and pair per condition, and the table that orders them.
+  const std::string bars = ReadFile(report() / "figures" / "fig5_heat_power.gp");
+  EXPECT_NE(bars.find("set xtics ('15 rpm, 800 particles' 0, '55 rpm, 800 particles' 1)"), std::string::npos) << bars;
+  EXPECT_NE(bars.find("'mean rate of heat generation [W]'"), std::string::npos);
+  const auto heat = TableRows(*doc_, "heat-table");
+  ASSERT_EQ(heat.size(), 2u);
+  EXPECT_EQ(heat[1][0], "55 rpm, 800 particles");
+  if (!HasProgram("gnuplot")) GTEST_SKIP() << "gnuplot not installed";
+  const std::string svg = ReadFile(report() / "figures" / "fig5_heat.svg");
+  EXPECT_NE(svg.find("<text>time [s]</text>"), std::string::npos);
+  EXPECT_NE(svg.find("<text>15 rpm, 800 particles</text>"), std::string::npos);
+  EXPECT_NE(svg.find("<text>55 rpm, 800 particles</text>"), std::string::npos);
 }
 
 TEST_F(ReportsFixtureJob, HeadlessChromiumScreenshotIsNotBlank) {
@@ -406,6 +469,64 @@ TEST_F(ReportsFixtureJob, HeadlessChromiumScreenshotIsNotBlank) {
   const PixelStats stats = Pixels(shot);
   EXPECT_GT(stats.non_white, 0.05) << "screenshot is (nearly) blank";
   EXPECT_GT(stats.colours, 20u) << "screenshot has almost no colours: the figures did not draw";
+}
+
+// Where gnuplot put a text in an SVG: the translate() of the group that holds it.
+struct PlacedText {
+  bool found = false;
+  double x = 0.0, y = 0.0;
+};
+PlacedText FindText(const std::string& svg, const std::string& text) {
+  PlacedText t;
+  const std::size_t at = svg.find("<text>" + text + "</text>");
+  if (at == std::string::npos) return t;
+  const std::size_t translate = svg.rfind("translate(", at);
+  if (translate == std::string::npos) return t;
+  t.found = std::sscanf(svg.c_str() + translate, "translate(%lf,%lf)", &t.x, &t.y) == 2;
+  return t;
+}
+
+TEST_F(ReportsFixtureJob, HeadlessChromiumShowsEveryAxisLabelWithItsUnitInsideItsFigure) {
+  const std::string chromium = HasProgram("chromium") ? "chromium" : (HasProgram("chromium-browser") ? "chromium-browser" : "");
+  if (chromium.empty()) GTEST_SKIP() << "chromium not installed";
+  if (!HasProgram("gnuplot")) GTEST_SKIP() << "gnuplot not installed";
+  // The page as the browser built it (the DOM after parsing the XHTML and its inline SVGs).
+  const fs::path dom = *dir_ / "dom.html";
+  const std::string command = fmt::format(
+      "timeout 90 {} --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --disable-background-networking "
+      "--disable-component-update --disable-sync --no-first-run --user-data-dir='{}' --dump-dom 'file://{}' > '{}' "
+      "2> '{}'",
+      chromium, (*dir_ / "chromium-dom-profile").string(), (report() / "index.html").string(), dom.string(),
+      (*dir_ / "chromium-dom.log").string());
+  ASSERT_EQ(std::system(command.c_str()), 0) << ReadFile(*dir_ / "chromium-dom.log");
+  const std::string page = ReadFile(dom);
+  // Each figure of Figs. 2-5 and the axis labels it must show, each with its unit ("condition"
+  // names a categorical axis).
+  const std::map<std::string, std::vector<std::string>> labels = {
+      {"fig2_measured", {"time [min]", "temperature rise [K]"}},
+      {"fig3_comparison", {"time [min]", "temperature rise [K]", "measured - simulated [K]"}},
+      {"fig4_particles_rpm15_n800", {"x [mm]", "y [mm]", "temperature rise above the initial temperature [K]"}},
+      {"fig5_heat", {"time [s]", "share of the heat generated [%]"}},
+      {"fig5_heat_power", {"condition", "mean rate of heat generation [W]"}}};
+  for (const auto& [id, expected] : labels) {
+    const std::size_t begin = page.find(fmt::format("<figure id=\"{}\"", id));
+    ASSERT_NE(begin, std::string::npos) << id;
+    const std::string figure = page.substr(begin, page.find("</figure>", begin) - begin);
+    double width = 0.0, height = 0.0;
+    const std::size_t view_box = figure.find("viewBox=\"");
+    ASSERT_NE(view_box, std::string::npos) << id;
+    ASSERT_EQ(std::sscanf(figure.c_str() + view_box, "viewBox=\"0 0 %lf %lf\"", &width, &height), 2) << id;
+    for (const std::string& label : expected) {
+      const PlacedText t = FindText(figure, label);
+      ASSERT_TRUE(t.found) << id << ": no axis label '" << label << "'";
+      EXPECT_TRUE(label == "condition" || (label.find(" [") != std::string::npos && label.back() == ']'))
+          << id << ": '" << label << "' has no unit";
+      EXPECT_GT(t.x, 0.0) << id << ": '" << label << "' left of the figure";
+      EXPECT_LT(t.x, width) << id << ": '" << label << "' right of the figure";
+      EXPECT_GT(t.y, 0.0) << id << ": '" << label << "' above the figure";
+      EXPECT_LT(t.y, height) << id << ": '" << label << "' below the figure";
+    }
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -440,6 +561,41 @@ TEST(ReportsDegrade, EmptyJobDirectoryGivesAReportOfMissingSections) {
   EXPECT_EQ(j["sections"].size(), 7u);
 }
 
+TEST(ReportsDegrade, ReplayedConditionsShareOneReasonThatSaysWhy) {
+  // Two conditions whose thermal model was only replayed on a stored window (no DEM "steps" in
+  // their summaries, thermal_mode = replay): neither stores particle positions.
+  const fs::path dir = TestDir("replayed");
+  CleanUpIfPassed cleanup{dir};
+  const fs::path job = dir / "job";
+  WriteFixtureJob(job, {.measured = true, .simulations = true, .calibration = false, .diagnosis = false});
+  fs::copy(job / "simulations" / "rpm55_n800", job / "simulations" / "rpm35_n600", fs::copy_options::recursive);
+  for (const char* name : {"rpm55_n800", "rpm35_n600"}) {
+    const fs::path path = job / "simulations" / name / "summary.json";
+    auto summary = nlohmann::json::parse(ReadFile(path));
+    summary.erase("steps");
+    WriteJsonAtomically(path, summary);
+  }
+  ReportOptions options;
+  options.job_dir = job;
+  options.png = false;
+  ReportSummary summary;
+  WriteReport(options, &summary);
+  const auto doc = ParseOrFail(job / "report" / "index.html");
+  const auto boxes = doc.select_nodes("//section[@id='particles']/p[@class='na']");
+  ASSERT_EQ(boxes.size(), 1u) << "one box for both replayed conditions";
+  const std::string box = AllText(boxes.first().node());
+  EXPECT_NE(box.find("not available: 35 rpm, 600 particles; 55 rpm, 800 particles: results.h5: no final particle "
+                     "positions (/thermal/final/position_m) (the DEM was not run: the thermal model was replayed on "
+                     "a stored mechanics window, thermal_mode = replay"),
+            std::string::npos)
+      << box;
+  for (const auto& s : summary.sections) {
+    if (s.id == "particles") {
+      EXPECT_EQ(s.missing.size(), 1u);
+    }
+  }
+}
+
 TEST(ReportsDegrade, BrokenInputsAreReportedWithFileAndLine) {
   const fs::path dir = TestDir("broken");
   CleanUpIfPassed cleanup{dir};
@@ -462,14 +618,16 @@ TEST(ReportsDegrade, BrokenInputsAreReportedWithFileAndLine) {
   const std::string diagnosis = AllText(doc.select_node("//section[@id='diagnosis']").node());
   EXPECT_NE(diagnosis.find("diagnosis.json: not valid JSON"), std::string::npos) << diagnosis;
   const std::string heat = AllText(doc.select_node("//section[@id='heat']").node());
-  EXPECT_NE(heat.find("rpm55_n800"), std::string::npos);
-  EXPECT_NE(heat.find("results.h5"), std::string::npos) << heat;
+  EXPECT_NE(heat.find("55 rpm, 800 particles: results.h5"), std::string::npos) << heat;
   const std::string cal = AllText(doc.select_node("//section[@id='calibration']").node());
   EXPECT_NE(cal.find("evaluations.jsonl:2"), std::string::npos) << cal;
-  // What is intact still shows: rpm15's heat figure and the calibration summary.
+  // What is intact still shows: rpm15's heat panel (the only one) and the calibration summary.
   bool heat15 = false;
-  for (const auto& f : summary.figures) heat15 = heat15 || f.id == "fig5_heat_rpm15_n800";
+  for (const auto& f : summary.figures) heat15 = heat15 || f.id == "fig5_heat";
   EXPECT_TRUE(heat15);
+  const std::string heat_data = ReadFile(job / "report" / "figures" / "fig5_heat.dat");
+  EXPECT_NE(heat_data.find("# block 0: rpm15_n800"), std::string::npos);
+  EXPECT_EQ(heat_data.find("# block 1"), std::string::npos);
   EXPECT_EQ(TableRows(doc, "calibration-summary").size(), 1u);
 }
 
@@ -578,6 +736,9 @@ TEST(ReportsDegrade, ConditionNamesThatCollideAsFileNamesGetDistinctFigures) {
   parts.calibration = false;
   parts.diagnosis = false;
   WriteFixtureJob(dir / "job", parts);
+  // Both with particles, so both have a Fig. 4 (one figure per condition).
+  fs::copy_file(dir / "job" / "simulations" / "rpm15_n800" / "results.h5",
+                dir / "job" / "simulations" / "rpm55_n800" / "results.h5", fs::copy_options::overwrite_existing);
   fs::rename(dir / "job" / "simulations" / "rpm55_n800", dir / "job" / "simulations" / "a b");
   fs::rename(dir / "job" / "simulations" / "rpm15_n800", dir / "job" / "simulations" / "a_b");
   ReportOptions options;
@@ -587,13 +748,13 @@ TEST(ReportsDegrade, ConditionNamesThatCollideAsFileNamesGetDistinctFigures) {
   WriteReport(options, &summary);
   std::vector<std::string> ids;
   for (const auto& f : summary.figures) ids.push_back(f.id);
-  EXPECT_EQ(ids, (std::vector<std::string>{"fig4_particles_a_b", "fig5_heat_a_b", "fig5_heat_a_b_2"}));
+  EXPECT_EQ(ids, (std::vector<std::string>{"fig4_particles_a_b", "fig4_particles_a_b_2", "fig5_heat", "fig5_heat_power"}));
   const auto doc = ParseOrFail(dir / "job" / "report" / "index.html");
-  EXPECT_TRUE(doc.select_node("//figure[@id='fig5_heat_a_b']"));
-  EXPECT_TRUE(doc.select_node("//figure[@id='fig5_heat_a_b_2']"));
+  EXPECT_TRUE(doc.select_node("//figure[@id='fig4_particles_a_b']"));
+  EXPECT_TRUE(doc.select_node("//figure[@id='fig4_particles_a_b_2']"));
   // Each figure shows its own condition: "a b" sorts first and keeps the plain id.
-  EXPECT_NE(AllText(doc.select_node("//figure[@id='fig5_heat_a_b']").node()).find("a b:"), std::string::npos);
-  EXPECT_NE(AllText(doc.select_node("//figure[@id='fig5_heat_a_b_2']").node()).find("a_b:"), std::string::npos);
+  EXPECT_NE(AllText(doc.select_node("//figure[@id='fig4_particles_a_b']").node()).find("a b:"), std::string::npos);
+  EXPECT_NE(AllText(doc.select_node("//figure[@id='fig4_particles_a_b_2']").node()).find("a_b:"), std::string::npos);
   EXPECT_EQ(ReadFile(dir / "job" / "report" / "index.html").find("@@DRUMLAB_FIGURE"), std::string::npos);
 }
 
@@ -621,7 +782,7 @@ TEST(ReportsMeasured, ThePapersFiveConditionsGiveItsTwoPanels) {
   ReportSummary summary;
   WriteReport(options, &summary);
   const std::string script = ReadFile(dir / "job" / "report" / "figures" / "fig2_measured.gp");
-  EXPECT_NE(script.find("set multiplot layout 1,2"), std::string::npos);
+  EXPECT_NE(script.find("set multiplot\n"), std::string::npos);
   EXPECT_NE(script.find("(a) 600 particles, different speeds"), std::string::npos);
   EXPECT_NE(script.find("(b) 35 rpm, different particle counts"), std::string::npos);
   // Panel (a) plots blocks 0-2 (n = 600), panel (b) blocks 1, 3, 4 (35 rpm).
@@ -654,7 +815,7 @@ TEST(ReportsResults, LoaderReadsTheFixtureAsStored) {
       EXPECT_DOUBLE_EQ(s15.heat_J[static_cast<std::size_t>(s)][static_cast<std::size_t>(k)], testing::Heat15(s, k));
   EXPECT_EQ(s15.x_m.size(), 200u);
   EXPECT_DOUBLE_EQ(s15.drum_radius_m, 0.1);  // from the stored config's inner_diameter_m
-  EXPECT_DOUBLE_EQ(s15.snapshot_time_s, 1800.0);
+  EXPECT_DOUBLE_EQ(s15.snapshot_time_s, 4.0);
   const SimulationResult& s55 = job.simulations[1];
   EXPECT_FALSE(s55.has_particles());
   EXPECT_NE(s55.particles_error.find("results.h5"), std::string::npos);
