@@ -453,6 +453,17 @@ TEST_F(ReportsFixtureJob, HeatFigureHasBothSpeedsInSecondsAndTheTotals) {
   EXPECT_NE(svg.find("<text>55 rpm, 800 particles</text>"), std::string::npos);
 }
 
+TEST_F(ReportsFixtureJob, ThePageCountsTheSectionsWithoutDataHonestly) {
+  // Every section shows something; the particle picture misses rpm55 (no positions stored).
+  const std::string text = AllText(doc_->select_node("//p[@id='sections-without-data']").node());
+  EXPECT_EQ(text, "0 of 7 sections without data; 1 with part of their data missing (particles). Each says what is "
+                  "missing and why.");
+  const auto j = nlohmann::json::parse(ReadFile(report() / "summary.json"));
+  for (const auto& s : j["sections"]) EXPECT_EQ(s["partial"].get<bool>(), s["id"] == "particles") << s.dump();
+  EXPECT_NE(AllText(doc_->select_node("//nav").node()).find("(paper Fig. 4) (partly not available)"),
+            std::string::npos);
+}
+
 TEST_F(ReportsFixtureJob, HeadlessChromiumScreenshotIsNotBlank) {
   const std::string chromium = HasProgram("chromium") ? "chromium" : (HasProgram("chromium-browser") ? "chromium-browser" : "");
   if (chromium.empty()) GTEST_SKIP() << "chromium not installed";
@@ -559,6 +570,28 @@ TEST(ReportsDegrade, EmptyJobDirectoryGivesAReportOfMissingSections) {
   const auto j = nlohmann::json::parse(ReadFile(dir / "job" / "report" / "summary.json"));
   EXPECT_TRUE(j["figures"].empty());
   EXPECT_EQ(j["sections"].size(), 7u);
+}
+
+TEST(ReportsDegrade, SectionsWithoutDataAreCountedAndSayWhy) {
+  const fs::path dir = TestDir("counted");
+  CleanUpIfPassed cleanup{dir};
+  WriteFixtureJob(dir / "job", {.measured = true, .simulations = false, .calibration = false, .diagnosis = false});
+  ReportOptions options;
+  options.job_dir = dir / "job";
+  options.png = false;
+  ReportSummary summary;
+  WriteReport(options, &summary);
+  const auto doc = ParseOrFail(dir / "job" / "report" / "index.html");
+  const std::string text = AllText(doc.select_node("//p[@id='sections-without-data']").node());
+  EXPECT_NE(text.find("6 of 7 sections without data (comparison, particles, heat, calibration, diagnosis, metadata); "
+                      "0 with part of their data missing."),
+            std::string::npos)
+      << text;
+  for (const auto& s : summary.sections) {
+    if (s.available) continue;
+    EXPECT_FALSE(s.missing.empty()) << s.id;
+    EXPECT_FALSE(doc.select_nodes(fmt::format("//section[@id='{}']/p[@class='na']", s.id).c_str()).empty()) << s.id;
+  }
 }
 
 TEST(ReportsDegrade, ReplayedConditionsShareOneReasonThatSaysWhy) {
