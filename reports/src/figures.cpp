@@ -57,7 +57,7 @@ namespace {
 // labels and legend, the per-cell pads the tick labels and the title of each panel.
 constexpr double kYLabelBandPx = 30, kXLabelBandPx = 30, kLegendRowPx = 22, kRightBandPx = 12;
 constexpr std::size_t kLegendColumns = 3;
-constexpr double kTickPadLeftPx = 64, kTickPadBottomPx = 26, kTitlePadPx = 30, kStackGapPx = 8, kCellGapPx = 14;
+constexpr double kTickPadLeftPx = 64, kTickPadBottomPx = 30, kTitlePadPx = 38, kStackGapPx = 8, kCellGapPx = 14;
 
 }  // namespace
 
