@@ -73,6 +73,11 @@ double GetNumber(const nlohmann::json& j, const std::string& key) {
   const auto* v = Get(j, key);
   return v && v->is_number() ? v->get<double>() : std::numeric_limits<double>::quiet_NaN();
 }
+// A string of a simulation's summary ("" when absent or not a string).
+std::string GetString(const nlohmann::json& j, const std::string& key) {
+  const auto* v = Get(j, key);
+  return v && v->is_string() ? v->get<std::string>() : std::string();
+}
 // A stored value as shown in a table: numbers formatted, strings escaped, "—" when absent.
 std::string Cell(const nlohmann::json* v) {
   if (!v) return "—";
