@@ -63,8 +63,7 @@ void AddCalibrate(CLI::App& root, Action& action) {
   app->add_option("--store", args->store_dir, "stored mechanics (default: mechanics/ beside the job)");
   app->add_option("--mode", args->mode, "thermal evaluation: replay or lumped (default: the drum config's)")
       ->check(CLI::IsMember({"replay", "lumped"}));
-  app->add_option("--threads-per-run", args->threads_per_run, "OpenMP threads of each drum run")
-      ->check(CLI::PositiveNumber);
+  AddThreadsOption(*app, args->threads_per_run, "OpenMP threads of each drum run (a window not stored yet)");
   app->callback([&action, args] { action = [args] { return RunCalibrate(*args); }; });
 }
 

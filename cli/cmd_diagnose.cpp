@@ -21,6 +21,7 @@ struct DiagnoseArgs {
   std::string calibration_dir;
   std::string store_dir;
   std::string mode = "lumped";
+  int threads = 1;
 };
 
 int RunDiagnose(const DiagnoseArgs& args) {
@@ -31,6 +32,7 @@ int RunDiagnose(const DiagnoseArgs& args) {
   options.store_dir = args.store_dir.empty() ? job.path.parent_path() / "mechanics" : std::filesystem::path(args.store_dir);
   options.drum_overrides = args.drum_overrides;
   options.mode = args.mode;
+  options.threads_per_run = args.threads;
   // Mechanics: the calibrated best point, else the job's start values (the drum config's own
   // coefficients when the job fits none).
   if (!args.calibration_dir.empty()) {
@@ -57,6 +59,7 @@ void AddDiagnose(CLI::App& root, Action& action) {
   app->add_option("--store", args->store_dir, "stored mechanics (default: mechanics/ beside the job)");
   app->add_option("--mode", args->mode, "thermal evaluation: lumped (default) or replay")
       ->check(CLI::IsMember({"replay", "lumped"}));
+  AddThreadsOption(*app, args->threads, "OpenMP threads of each drum run (a window not stored yet)");
   app->callback([&action, args] { action = [args] { return RunDiagnose(*args); }; });
 }
 

@@ -218,7 +218,7 @@ void AddImport(CLI::App& root, Action& action) {
   app->add_option("--rpm", a->rpm, "drum speed for the curves CSV");
   app->add_option("--particles", a->particles, "particle count for the curves CSV");
   app->add_option("--curves-csv", a->curves_csv, "write the temperature-rise curve (mean, std ddof=1, n) here");
-  app->add_option("--threads", a->threads, "frames decoded in parallel (0 = all cores; results do not depend on it)");
+  AddThreadsOption(*app, a->threads, "frames decoded in parallel (0 = all cores; results do not depend on it)");
   app->callback([&action, a] { action = [a] { return RunImport(*a); }; });
 }
 

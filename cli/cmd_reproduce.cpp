@@ -4,6 +4,7 @@
 // calling the same step functions (pipeline.h) the subcommands a user would run by hand call:
 //   import (through the job's frame folders) -> calibrate -> diagnose -> simulate (the calibrated
 //   model of each condition, replayed on its stored window) -> report.
+#include <algorithm>
 #include <chrono>
 #include <iostream>
 #include <memory>
@@ -30,6 +31,7 @@ namespace {
 struct ReproduceArgs {
   std::string data_dir = std::string(DRUMLAB_SOURCE_DIR) + "/data/embedded";
   std::string out_dir = "out/reproduce";
+  int threads = 0;
 };
 
 // OUT/summary.json: the wall time of every step.
@@ -106,6 +108,7 @@ int RunReproduce(const ReproduceArgs& args) {
     CalibrateJobOptions options;
     options.out_dir = out / "calibration";
     options.store_dir = store;
+    options.threads_per_run = std::max(1, args.threads);
     CalibrateJob(options, job, &calibrated);
     if (calibrated.summary.status == "failed") throw RuntimeFailure("reproduce: the calibration failed");
   });
@@ -113,6 +116,7 @@ int RunReproduce(const ReproduceArgs& args) {
     DiagnoseJobOptions options;
     options.out_dir = out / "diagnosis";
     options.store_dir = store;
+    options.threads_per_run = std::max(1, args.threads);
     options.x = calibrated.summary.best_x;
     DiagnoseJobSummary diagnosed;
     DiagnoseJob(options, job, &diagnosed);
@@ -138,6 +142,7 @@ int RunReproduce(const ReproduceArgs& args) {
       solver::RunOptions options;
       options.config = calibration::SolverForwardModel::ConfigFor(jm.base, calibrated.theta, d.condition);
       options.config.thermal.lambda = calibrated.file.lambda.at(name);
+      if (args.threads > 0) options.config.run.threads = args.threads;
       options.out_dir = out / "simulations" / name;
       solver::RunSummary simulated;
       if (name == fullest) {
@@ -180,6 +185,9 @@ void AddReproduce(CLI::App& root, Action& action) {
   app->add_option("--data", args->data_dir, "dataset folder with job.toml (default: data/embedded of the source tree)")
       ->check(CLI::ExistingDirectory);
   app->add_option("--out", args->out_dir, "output directory (default: out/reproduce)");
+  AddThreadsOption(*app, args->threads,
+                   "OpenMP threads of every drum run of the job (0 = the drum config's run.threads for the DEM run "
+                   "of the fullest bed, 1 for windows not stored yet)");
   app->callback([&action, args] { action = [args] { return RunReproduce(*args); }; });
 }
 

@@ -17,6 +17,7 @@ struct SimulateArgs {
   ConfigArgs config;
   std::string window_from;
   bool no_window = false;
+  int threads = 0;
 };
 
 int RunSimulate(const SimulateArgs& args) {
@@ -25,6 +26,7 @@ int RunSimulate(const SimulateArgs& args) {
   doc.Override(args.config.overrides);
   solver::RunOptions options;
   options.config = solver::LoadSimulationConfig(doc, {"calibration", "diagnosis"});
+  if (args.threads > 0) options.config.run.threads = args.threads;
   if (args.config.out_dir.empty()) throw UsageError("simulate: --out DIR is required");
   options.out_dir = args.config.out_dir;
   options.window_from = args.window_from;
@@ -46,6 +48,7 @@ void AddSimulate(CLI::App& root, Action& action) {
                   "thermal.mode must be replay or lumped")
       ->check(CLI::ExistingFile);
   app->add_flag("--no-window", args->no_window, "do not store the recorded window in results.h5");
+  AddThreadsOption(*app, args->threads, "OpenMP threads of the drum run (0 = the config's run.threads)");
   app->callback([&action, args] { action = [args] { return RunSimulate(*args); }; });
 }
 

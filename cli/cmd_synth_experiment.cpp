@@ -29,6 +29,7 @@ struct SynthExperimentArgs {
   ConfigArgs config;
   std::string store_dir;
   std::string mode;
+  int threads = 0;
 };
 
 int RunSynthExperiment(const SynthExperimentArgs& args) {
@@ -38,6 +39,7 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
   config::Document doc = config::Document::FromFile(args.config.config_path);
   doc.Override(args.config.overrides);
   solver::SimulationConfig truth = solver::LoadSimulationConfig(doc, {"synth", "calibration", "diagnosis"});
+  if (args.threads > 0) truth.run.threads = args.threads;
   SynthSpec spec;
   config::Loader loader(doc);
   loader.Section("synth", spec);
@@ -124,6 +126,7 @@ void AddSynthExperiment(CLI::App& synth, Action& action) {
   auto args = std::make_shared<SynthExperimentArgs>();
   AddConfigOptions(*app, args->config);
   app->add_option("--store", args->store_dir, "stored mechanics (default: DIR/mechanics)");
+  AddThreadsOption(*app, args->threads, "OpenMP threads of each drum run (0 = the truth config's run.threads)");
   app->add_option("--mode", args->mode, "thermal model of the truth: replay or lumped (default: the config's)")
       ->check(CLI::IsMember({"replay", "lumped"}));
   app->callback([&action, args] { action = [args] { return RunSynthExperiment(*args); }; });

@@ -36,6 +36,10 @@ struct ConfigArgs {
 };
 void AddConfigOptions(CLI::App& app, ConfigArgs& args, bool config_required = true);
 
+// `--threads N`, the one thread option of every command that runs work; `what` says what the
+// threads do in that command (and what the default means).
+void AddThreadsOption(CLI::App& app, int& threads, const std::string& what);
+
 // The command's log in its output folder: while it lives, every log line (the thermo table, the
 // timing breakdown, warnings) also goes to FOLDER/drumlab.log, appended, with the date. A command
 // that ends with an error gets the error message there too (LogFailure, called by main()).

@@ -33,6 +33,10 @@ void AddConfigOptions(CLI::App& app, ConfigArgs& args, bool config_required) {
   app.add_option("--out", args.out_dir, "output directory (summary.json and results)");
 }
 
+void AddThreadsOption(CLI::App& app, int& threads, const std::string& what) {
+  app.add_option("--threads", threads, "threads: " + what)->check(CLI::NonNegativeNumber);
+}
+
 namespace {
 
 // Every subcommand on one app.

@@ -46,7 +46,8 @@ void CalibrateJob(const CalibrateJobOptions& options, const calibration::Job& jo
 void DiagnoseJob(const DiagnoseJobOptions& options, const calibration::Job& job, DiagnoseJobSummary* out) {
   using namespace calibration;
   *out = DiagnoseJobSummary{};
-  JobModel jm = MakeJobModel(job.drum_config, options.drum_overrides, options.store_dir, options.mode, 1);
+  JobModel jm = MakeJobModel(job.drum_config, options.drum_overrides, options.store_dir, options.mode,
+                              options.threads_per_run);
   const FolderLock lock(options.out_dir);
   const FolderLog log(options.out_dir);
   diagnosis::DiagnosisProblem problem;

@@ -40,6 +40,7 @@ struct DiagnoseJobOptions {
   std::filesystem::path store_dir;
   std::vector<std::string> drum_overrides;
   std::string mode = "lumped";
+  int threads_per_run = 1;  // of a drum run, when a window is not stored yet
   std::vector<double> x;  // the mechanics: the job's fitted parameters in its order; empty = its start values
 };
 struct DiagnoseJobSummary {

@@ -45,6 +45,17 @@ TEST(Cli, HelpShowsTheDefaults) {
   EXPECT_NE(r.output.find("--out TEXT=out/reproduce"), std::string::npos) << r.output;
 }
 
+// One thread option: every command that runs work takes --threads (calibrate had
+// --threads-per-run, simulate only --set run.threads, reproduce none).
+TEST(Cli, EveryCommandThatRunsWorkTakesThreads) {
+  for (const char* sub : {"simulate", "import", "calibrate", "diagnose", "reproduce", "synth experiment"}) {
+    const Result r = RunDrumlab(std::string(sub) + " --help");
+    EXPECT_EQ(r.exit_code, 0) << sub;
+    EXPECT_NE(r.output.find("--threads"), std::string::npos) << sub << "\n" << r.output;
+    EXPECT_EQ(r.output.find("--threads-per-run"), std::string::npos) << sub;
+  }
+}
+
 TEST(Cli, UnknownKeyExitsTwoNamingFileKeyAndSuggestion) {
   const Result r = RunDrumlab("simulate " + kPaper + " --set drum.rpmm=3");
   EXPECT_EQ(r.exit_code, 2) << r.output;
