@@ -15,6 +15,16 @@
 
 namespace drumlab::cli {
 
+namespace {
+// The inputs beside the results, written before the run: the job after its --set overrides and
+// the effective drum config the model was built from (after --drum-set).
+void WriteInputs(const std::filesystem::path& out_dir, const calibration::Job& job,
+                 const solver::SimulationConfig& drum) {
+  WriteFileAtomically(out_dir / "job.toml", job.effective_toml);
+  WriteFileAtomically(out_dir / "drum.toml", solver::ToToml(drum));
+}
+}  // namespace
+
 void CalibrateJob(const CalibrateJobOptions& options, const calibration::Job& job, CalibrateJobSummary* out) {
   using namespace calibration;
   *out = CalibrateJobSummary{};
@@ -36,6 +46,7 @@ void CalibrateJob(const CalibrateJobOptions& options, const calibration::Job& jo
   }
   const FolderLock lock(options.out_dir);  // by the rank that writes only
   const FolderLog log(options.out_dir);
+  WriteInputs(options.out_dir, job, jm.base);
   Calibrate(calibrate, problem, &out->summary);
   if (farm) farm->StopWorkers();
   WriteResults(options.out_dir, problem, out->summary);
@@ -50,6 +61,7 @@ void DiagnoseJob(const DiagnoseJobOptions& options, const calibration::Job& job,
                               options.threads_per_run);
   const FolderLock lock(options.out_dir);
   const FolderLog log(options.out_dir);
+  WriteInputs(options.out_dir, job, jm.base);
   diagnosis::DiagnosisProblem problem;
   problem.data = job.data;
   problem.theta = job.Theta(options.x.empty() ? job.Start() : options.x);

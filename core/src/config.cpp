@@ -234,11 +234,86 @@ Location Document::LocationOf(std::string_view key) const {
 
 bool Document::Has(std::string_view key) const { return Find(impl_->root, key) != nullptr; }
 
+namespace {
+// toml++ prints every double with 17 significant digits (`0.29999999999999999`); the shortest text
+// that reads back as the same double (fmt's "{}", Ryu-like) is what the user wrote. Only number
+// tokens in value position are touched: not keys, table headers or strings.
+std::string ShortestFloats(const std::string& toml) {
+  std::string out;
+  out.reserve(toml.size());
+  char quote = 0;
+  bool value = false, header = false, line_start = true;
+  int array_depth = 0;  // a long array is printed one element per line
+  for (std::size_t i = 0; i < toml.size();) {
+    const char c = toml[i];
+    if (quote != 0) {
+      out += c;
+      if (c == '\\' && quote == '"' && i + 1 < toml.size()) {
+        out += toml[i + 1];
+        i += 2;
+        continue;
+      }
+      if (c == quote) quote = 0;
+      ++i;
+      continue;
+    }
+    if (c == '\n') {
+      header = false;
+      value = array_depth > 0;
+      line_start = true;
+      out += c;
+      ++i;
+      continue;
+    }
+    if (c == ' ' || c == '\t') {
+      out += c;
+      ++i;
+      continue;
+    }
+    if (line_start && c == '[' && array_depth == 0) header = true;
+    line_start = false;
+    if (c == '\'' || c == '"') {
+      quote = c;
+      value = false;
+    } else if (!header && (c == '=' || c == '[' || c == ',')) {
+      if (c == '[') ++array_depth;
+      value = true;
+    } else if (!header && c == ']') {
+      array_depth = std::max(0, array_depth - 1);
+      value = false;
+    } else if (value && (std::isdigit(static_cast<unsigned char>(c)) || c == '-' || c == '+')) {
+      std::size_t j = i;
+      while (j < toml.size() && (std::isalnum(static_cast<unsigned char>(toml[j])) || toml[j] == '.' ||
+                                 toml[j] == '-' || toml[j] == '+' || toml[j] == '_'))
+        ++j;
+      const std::string token = toml.substr(i, j - i);
+      const bool is_float = token.find_first_of(".eE") != std::string::npos && token.find("inf") == std::string::npos &&
+                            token.find("nan") == std::string::npos;
+      if (is_float) {
+        std::string shortest = fmt::format("{}", std::strtod(token.c_str(), nullptr));
+        if (shortest.find_first_of(".e") == std::string::npos) shortest += ".0";
+        out += shortest;
+      } else {
+        out += token;
+      }
+      i = j;
+      value = false;
+      continue;
+    } else {
+      value = false;
+    }
+    out += c;
+    ++i;
+  }
+  return out;
+}
+}  // namespace
+
 std::string Document::ToToml() const {
   std::ostringstream out;
   out << toml::toml_formatter(impl_->root);
   out << '\n';
-  return out.str();
+  return ShortestFloats(out.str());
 }
 
 Problems::Problems(const Document* doc, std::string prefix)
@@ -532,80 +607,6 @@ void Writer::Put(const std::string& key, const std::vector<std::string>& value) 
   Insert(table_.get(), key, std::move(array));
 }
 
-namespace {
-// toml++ prints every double with 17 significant digits (`0.29999999999999999`); the shortest text
-// that reads back as the same double (fmt's "{}", Ryu-like) is what the user wrote. Only number
-// tokens in value position are touched: not keys, table headers or strings.
-std::string ShortestFloats(const std::string& toml) {
-  std::string out;
-  out.reserve(toml.size());
-  char quote = 0;
-  bool value = false, header = false, line_start = true;
-  int array_depth = 0;  // a long array is printed one element per line
-  for (std::size_t i = 0; i < toml.size();) {
-    const char c = toml[i];
-    if (quote != 0) {
-      out += c;
-      if (c == '\\' && quote == '"' && i + 1 < toml.size()) {
-        out += toml[i + 1];
-        i += 2;
-        continue;
-      }
-      if (c == quote) quote = 0;
-      ++i;
-      continue;
-    }
-    if (c == '\n') {
-      header = false;
-      value = array_depth > 0;
-      line_start = true;
-      out += c;
-      ++i;
-      continue;
-    }
-    if (c == ' ' || c == '\t') {
-      out += c;
-      ++i;
-      continue;
-    }
-    if (line_start && c == '[' && array_depth == 0) header = true;
-    line_start = false;
-    if (c == '\'' || c == '"') {
-      quote = c;
-      value = false;
-    } else if (!header && (c == '=' || c == '[' || c == ',')) {
-      if (c == '[') ++array_depth;
-      value = true;
-    } else if (!header && c == ']') {
-      array_depth = std::max(0, array_depth - 1);
-      value = false;
-    } else if (value && (std::isdigit(static_cast<unsigned char>(c)) || c == '-' || c == '+')) {
-      std::size_t j = i;
-      while (j < toml.size() && (std::isalnum(static_cast<unsigned char>(toml[j])) || toml[j] == '.' ||
-                                 toml[j] == '-' || toml[j] == '+' || toml[j] == '_'))
-        ++j;
-      const std::string token = toml.substr(i, j - i);
-      const bool is_float = token.find_first_of(".eE") != std::string::npos && token.find("inf") == std::string::npos &&
-                            token.find("nan") == std::string::npos;
-      if (is_float) {
-        std::string shortest = fmt::format("{}", std::strtod(token.c_str(), nullptr));
-        if (shortest.find_first_of(".e") == std::string::npos) shortest += ".0";
-        out += shortest;
-      } else {
-        out += token;
-      }
-      i = j;
-      value = false;
-      continue;
-    } else {
-      value = false;
-    }
-    out += c;
-    ++i;
-  }
-  return out;
-}
-}  // namespace
 
 std::string Writer::ToToml() const {
   std::ostringstream out;

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
@@ -54,6 +55,23 @@ TEST(Cli, EveryCommandThatRunsWorkTakesThreads) {
     EXPECT_NE(r.output.find("--threads"), std::string::npos) << sub << "\n" << r.output;
     EXPECT_EQ(r.output.find("--threads-per-run"), std::string::npos) << sub;
   }
+}
+
+// A diagnosis keeps its inputs beside its results: the job after --set and the effective drum
+// config after --drum-set (before, only the version was stored).
+TEST(Cli, DiagnosisStoresTheJobAndDrumConfigItRan) {
+  const std::string out = ::testing::TempDir() + "drumlab_cli_inputs_" + std::to_string(::getpid());
+  const Result r = RunDrumlab("diagnose " + std::string(DRUMLAB_SOURCE_DIR) + "/data/embedded/job.toml --out " + out +
+                              " --set diagnosis.min_gap_shrink=0.6 --drum-set thermal.lambda=0.4");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  auto read = [](const std::string& path) {
+    std::ifstream in(path);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string job = read(out + "/job.toml"), drum = read(out + "/drum.toml");
+  EXPECT_NE(job.find("min_gap_shrink = 0.6\n"), std::string::npos) << job;
+  EXPECT_NE(drum.find("lambda = 0.4\n"), std::string::npos) << drum;
+  std::filesystem::remove_all(out);
 }
 
 TEST(Cli, UnknownKeyExitsTwoNamingFileKeyAndSuggestion) {
