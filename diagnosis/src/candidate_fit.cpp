@@ -92,8 +92,11 @@ std::pair<double, double> Fitter::SharedLambdaChi2(const std::vector<ConditionRe
 Fitter::Fit Fitter::Run(const std::vector<ParamSpec>& specs, const std::vector<int>& use) const {
   Fit best;
   const int n = static_cast<int>(specs.size());
-  const int before = evaluations_.load();
+  // This fit's own count: fits of other candidates run on other threads at the same time, so the
+  // shared counter's difference would count theirs too (the counts changed from run to run).
+  int calls = 0;
   auto objective = [&](const std::vector<double>& z) {
+    ++calls;
     std::vector<double> v(n);
     for (int i = 0; i < n; ++i) v[i] = FromUnit(specs[i], z[i]);
     try {
@@ -111,7 +114,7 @@ Fitter::Fit Fitter::Run(const std::vector<ParamSpec>& specs, const std::vector<i
   };
   if (n == 0) {
     objective({});
-    best.evaluations = evaluations_.load() - before;
+    best.evaluations = calls;
     return best;
   }
   // Multi-start: the two-parameter wall (and the pairs with it) has a curved valley.
@@ -147,7 +150,7 @@ Fitter::Fit Fitter::Run(const std::vector<ParamSpec>& specs, const std::vector<i
     }
     Polish(objective, z, -1, left, 0.5 / per_dim);
   }
-  best.evaluations = evaluations_.load() - before;
+  best.evaluations = calls;
   return best;
 }
 

@@ -177,6 +177,19 @@ TEST(CalibrationDiagnose, TheDiagnosisFileReadsBackAsWritten) {
   EXPECT_EQ(back.summary.baseline.holdout_rmse_per_condition, file.summary.baseline.holdout_rmse_per_condition);
 }
 
+// The same inputs give the same diagnosis.json, the wall time aside: each candidate's evaluation
+// count is its own (it was a shared counter's difference while other candidates ran on other
+// threads, and changed from run to run).
+TEST(CalibrationDiagnose, TheSameInputsGiveTheSameDiagnosis) {
+  solver::EffectsConfig truth;
+  truth.convection.enabled = true;
+  truth.convection.h_W_m2K = 10.0;
+  nlohmann::json a = record::ToJson(DiagnoseTwin(truth)), b = record::ToJson(DiagnoseTwin(truth));
+  a.erase("wall_s");
+  b.erase("wall_s");
+  EXPECT_EQ(a, b);
+}
+
 TEST(CalibrationDiagnose, AMistypedValueOfTheDiagnosisFileIsNamedWithItsPath) {
   DiagnosisFile file;
   file.summary.conditions = {"a", "b", "c"};
