@@ -43,14 +43,19 @@ void AddReport(CLI::App& root, Action& action) {
       Report(options, &summary);
       int rendered = 0;
       for (const auto& f : summary.figures) rendered += f.rendered ? 1 : 0;
-      int unavailable = 0;
-      for (const auto& s : summary.sections) unavailable += s.available ? 0 : 1;
+      int unavailable = 0, partly = 0;  // counted as the page counts them
+      for (const auto& s : summary.sections) {
+        unavailable += s.available ? 0 : 1;
+        partly += s.available && !s.missing.empty() ? 1 : 0;
+      }
       for (const auto& w : summary.warnings) spdlog::warn("{}", w);
       for (const auto& s : summary.sections)
         for (const auto& m : s.missing) spdlog::info("{}: not available: {}", s.id, m);
-      std::cout << fmt::format("report: {} ({} of {} figures rendered, {} of {} sections without data, {:.2f} s)\n",
-                               summary.index_html.string(), rendered, summary.figures.size(), unavailable,
-                               summary.sections.size(), summary.wall_s);
+      std::cout << fmt::format(
+          "report: {} ({} of {} figures rendered, {} of {} sections without data, {} with part of their data missing, "
+          "{:.2f} s)\n",
+          summary.index_html.string(), rendered, summary.figures.size(), unavailable, summary.sections.size(), partly,
+          summary.wall_s);
       return 0;
     };
   });

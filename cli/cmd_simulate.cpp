@@ -40,7 +40,12 @@ int RunSimulate(const SimulateArgs& args) {
 }  // namespace
 
 void AddSimulate(CLI::App& root, Action& action) {
-  auto* app = root.add_subcommand("simulate", "run the thermal DEM of the drum from a config");
+  auto* app = root.add_subcommand(
+      "simulate",
+      "run the thermal DEM of the drum from a config. run.duration_s is the drum time after settling: in "
+      "thermal.mode = direct the DEM runs all of it; in replay and lumped the DEM runs settling + "
+      "thermal.window_start_s + thermal.window_length_s and the thermal model integrates run.duration_s on that "
+      "window");
   auto args = std::make_shared<SimulateArgs>();
   AddConfigOptions(*app, args->config);
   app->add_option("--window", args->window_from,

@@ -44,6 +44,9 @@ TEST(Cli, HelpShowsTheDefaults) {
   const Result r = RunDrumlab("reproduce --help");
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_NE(r.output.find("--out TEXT=out/reproduce"), std::string::npos) << r.output;
+  // What run.duration_s means in each thermal mode (replay ran the whole window without saying so).
+  const Result sim = RunDrumlab("simulate --help");
+  EXPECT_NE(sim.output.find("in replay and lumped the DEM runs settling"), std::string::npos) << sim.output;
 }
 
 // One thread option: every command that runs work takes --threads (calibrate had
