@@ -257,18 +257,25 @@ TEST(CalibrationCalibrate, NoisyTwinWithTwoObservablesIsFittedBackWithinItsUncer
   }
 }
 
+// A small drum on one thread whose window (samples every 5 ms) takes a fraction of a second.
+solver::SimulationConfig SmallDrum(int particles, double settle_max_s, double window_start_s, double window_length_s,
+                                   double replay_step_s) {
+  solver::SimulationConfig base;
+  base.particles.count = particles;
+  base.run.threads = 1;
+  base.run.settle_max_s = settle_max_s;
+  base.thermal.window_start_s = window_start_s;
+  base.thermal.window_length_s = window_length_s;
+  base.thermal.sample_interval_s = 0.005;
+  base.thermal.replay_step_s = replay_step_s;
+  return base;
+}
+
 // A DEM window's flow observables come with their sampling error (blocking over the window's
 // samples, never below the naive s/√n), are stored with the window and read back unchanged.
 TEST(CalibrationDemMechanics, WindowObservablesCarryTheirSamplingError) {
   const fs::path dir = TestDir();
-  solver::SimulationConfig base;
-  base.particles.count = 60;
-  base.run.threads = 1;
-  base.run.settle_max_s = 0.05;
-  base.thermal.window_start_s = 0.05;
-  base.thermal.window_length_s = 0.1;
-  base.thermal.sample_interval_s = 0.005;
-  base.thermal.replay_step_s = 0.05;
+  const solver::SimulationConfig base = SmallDrum(60, 0.05, 0.05, 0.1, 0.05);
   DemMechanicsSource source(dir / "store", 1, base);
   const Condition condition{"rpm60_n60", 60.0, 60, {0.0, 60.0}};
   const solver::SimulationConfig config = SolverForwardModel::ConfigFor(base, {}, condition);
@@ -299,14 +306,7 @@ TEST(CalibrationDemMechanics, WindowObservablesCarryTheirSamplingError) {
 // a silent reuse.
 TEST(CalibrationDemMechanics, AStoredWindowOfOtherInputsIsNotReused) {
   const fs::path dir = TestDir();
-  solver::SimulationConfig base;
-  base.particles.count = 30;
-  base.run.threads = 1;
-  base.run.settle_max_s = 0.02;
-  base.thermal.window_start_s = 0.01;
-  base.thermal.window_length_s = 0.02;
-  base.thermal.sample_interval_s = 0.005;
-  base.thermal.replay_step_s = 0.01;
+  const solver::SimulationConfig base = SmallDrum(30, 0.02, 0.01, 0.02, 0.01);
   DemMechanicsSource source(dir / "store", 1, base);
   const Condition condition{"rpm60_n30", 60.0, 30, {0.0, 60.0}};
   const solver::SimulationConfig config = SolverForwardModel::ConfigFor(base, {}, condition);
