@@ -15,6 +15,7 @@
 
 #include "commands.h"
 #include "drumlab/calibration/job.h"
+#include "drumlab/calibration/mpi_farm.h"
 #include "drumlab/calibration/solver_model.h"
 #include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
@@ -75,6 +76,21 @@ int RunReproduce(const ReproduceArgs& args) {
                                  "mechanics/ (regenerate the embedded one with scripts/make-embedded-data)",
                                  data.string()));
   }
+  const std::filesystem::path store = data / "mechanics";
+  auto calibrate_options = [&] {
+    CalibrateJobOptions options;
+    options.out_dir = out / "calibration";
+    options.store_dir = store;
+    options.threads_per_run = std::max(1, args.threads);
+    return options;
+  };
+  // Under mpirun the worker ranks run the calibration's drum evaluations and nothing else: rank 0
+  // alone writes the output folder.
+  if (calibration::LaunchedUnderMpi() && calibration::LauncherRank() > 0) {
+    CalibrateJobSummary served;
+    CalibrateJob(calibrate_options(), calibration::LoadJob(job_path), &served);
+    return 0;
+  }
   // Its steps write into subfolders, each under its own lock.
   const FolderLock lock(out);
   const FolderLog log(out);
@@ -102,14 +118,9 @@ int RunReproduce(const ReproduceArgs& args) {
     h5::WriteAtomically(out / "curves.h5", [&](h5::File& f) { h5::WriteExperiments(f, curves); });
     summary.conditions = static_cast<int>(curves.size());
   });
-  const std::filesystem::path store = data / "mechanics";
   CalibrateJobSummary calibrated;
   step("calibrate", [&] {
-    CalibrateJobOptions options;
-    options.out_dir = out / "calibration";
-    options.store_dir = store;
-    options.threads_per_run = std::max(1, args.threads);
-    CalibrateJob(options, job, &calibrated);
+    CalibrateJob(calibrate_options(), job, &calibrated);
     if (calibrated.summary.status == "failed") throw RuntimeFailure("reproduce: the calibration failed");
   });
   step("diagnose", [&] {

@@ -19,6 +19,7 @@
 #include "drumlab/core/progress.h"
 #include "drumlab/core/run_info.h"
 #include "drumlab/calibration/job.h"
+#include "drumlab/calibration/mpi_farm.h"
 #include "drumlab/thermography/experiment_frames.h"
 
 namespace drumlab::cli {
@@ -194,6 +195,16 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  // Only calibrate and reproduce farm drum runs out to MPI ranks; any other command would run once
+  // per rank and the copies would fight over one output folder.
+  if (calibration::LaunchedUnderMpi()) {
+    const std::string command = app.get_subcommands().empty() ? "" : app.get_subcommands().front()->get_name();
+    if (command != "calibrate" && command != "reproduce") {
+      std::cerr << "usage error: drumlab " << command
+                << " does not use MPI ranks (calibrate and reproduce do); run it without mpirun\n";
+      return 2;
+    }
+  }
   spdlog::set_pattern("[%H:%M:%S.%e] [%l] %v");
   // A folder log that cannot be written (a full disk) is said once; the command goes on.
   spdlog::set_error_handler([](const std::string& message) {

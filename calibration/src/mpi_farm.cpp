@@ -24,6 +24,13 @@ bool LaunchedUnderMpi() {
   return false;
 }
 
+int LauncherRank() {
+  for (const char* var : {"OMPI_COMM_WORLD_RANK", "PMI_RANK", "PMIX_RANK"}) {
+    if (const char* v = std::getenv(var); v != nullptr) return std::atoi(v);
+  }
+  return 0;
+}
+
 #ifndef DRUMLAB_WITH_MPI
 
 bool MpiAvailable() { return false; }

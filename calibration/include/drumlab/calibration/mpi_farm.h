@@ -19,6 +19,9 @@ namespace drumlab::calibration {
 bool MpiAvailable();
 // Launched by mpirun/mpiexec with more than one rank (from the launcher's environment).
 bool LaunchedUnderMpi();
+// This process's rank as its launcher set it (0 when not launched under MPI): lets a command
+// choose its part before MPI_Init, which MpiFarm calls.
+int LauncherRank();
 
 class MpiFarm : public BatchRunner {
  public:

@@ -1,0 +1,98 @@
+// Commands under mpirun: reproduce farms its calibration out to the worker ranks and rank 0 alone
+// writes the output folder; a command that uses no ranks is refused instead of running once per
+// rank into one folder.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int exit_code = -1;
+  std::string output;
+};
+
+// Root in containers needs OpenMPI's explicit consent; OpenMPI's plugins keep allocations until
+// exit, which LeakSanitizer would report from libmpi in the sanitizer build (address and UB checks
+// stay on), as for CalibrationMpiFarm.
+Result RunUnderMpi(const std::string& args) {
+  const std::string cmd = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1 "
+                          "ASAN_OPTIONS=detect_leaks=0 " +
+                          std::string(DRUMLAB_MPIEXEC) + " -np 2 --oversubscribe " + DRUMLAB_BINARY_DIR +
+                          "/drumlab " + args + " 2>&1";
+  Result r;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (pipe == nullptr) return r;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) r.output += buffer;
+  const int status = ::pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string Replace(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+// The embedded drum with 30 particles and a 0.1 s window: a whole reproduce in seconds.
+fs::path TinyDataset(const fs::path& dir) {
+  fs::remove_all(dir);
+  fs::create_directories(dir / "mechanics");
+  std::ifstream in(std::string(DRUMLAB_SOURCE_DIR) + "/data/embedded/drum.toml");
+  std::stringstream drum;
+  drum << in.rdbuf();
+  std::string toml = Replace(drum.str(), "settle_max_s = 3.0", "settle_max_s = 0.2");
+  toml = Replace(toml, "window_length_s = 1.0", "window_length_s = 0.1");
+  toml = Replace(toml, "window_start_s = 2.0", "window_start_s = 0.1");
+  std::ofstream(dir / "drum.toml") << toml;
+  std::ofstream(dir / "curves.csv") << "condition,rpm,particles,time_s,temperature_rise_K,std_K,repeats\n"
+                                       "rpm15_n30,15,30,0,0,0.1,3\nrpm15_n30,15,30,1800,0.01,0.1,3\n";
+  std::ofstream(dir / "job.toml") << "name = \"tiny\"\ndrum_config = \"drum.toml\"\n"
+                                     "[experiments.rpm15_n30]\ncurves = \"curves.csv\"\nrpm = 15\nparticles = 30\n"
+                                     "[lambda]\nmode = \"shared\"\n";
+  return dir;
+}
+
+TEST(CliMpi, ReproduceRunsWithWorkerRanksAndRankZeroAloneWritesTheFolder) {
+  const fs::path data = TinyDataset(fs::temp_directory_path() / "drumlab_mpi_reproduce_data");
+  const fs::path out = fs::temp_directory_path() / "drumlab_mpi_reproduce_out";
+  fs::remove_all(out);
+  const Result r = RunUnderMpi("reproduce --data " + data.string() + " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("MPI: rank 0 drives the job, 1 worker ranks run the evaluations"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("is in use by another drumlab process"), std::string::npos) << r.output;
+  for (const char* file : {"summary.json", "calibration/summary.json", "diagnosis/diagnosis.json",
+                           "report/index.html", "simulations/rpm15_n30/summary.json"}) {
+    EXPECT_TRUE(fs::exists(out / file)) << file << "\n" << r.output;
+  }
+  fs::remove_all(out);
+  fs::remove_all(data);
+}
+
+TEST(CliMpi, ACommandWithoutWorkerRanksIsRefusedUnderMpi) {
+  const fs::path data = TinyDataset(fs::temp_directory_path() / "drumlab_mpi_diagnose_data");
+  const fs::path out = fs::temp_directory_path() / "drumlab_mpi_diagnose_out";
+  fs::remove_all(out);
+  const Result r = RunUnderMpi("diagnose " + (data / "job.toml").string() + " --out " + out.string());
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("drumlab diagnose does not use MPI ranks (calibrate and reproduce do); run it without "
+                          "mpirun"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(out));
+  fs::remove_all(data);
+}
+
+}  // namespace
