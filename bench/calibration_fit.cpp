@@ -4,13 +4,18 @@
 // flight) are made by the same model at known coefficients (plus repeat spread and measurement
 // noise), so the answer is known. Reports evaluations, wall time and fitted values ± σ.
 //
-//   calibration_fit_bench [OUT_DIR] [window_s] [spin_up_s]        the calibration
-//   calibration_fit_bench OUT_DIR window_s spin_up_s scan         flow observables ± window
+//   calibration_fit_bench [OUT_DIR] [window_s] [spin_up_s] [SEED]  the calibration
+//   calibration_fit_bench OUT_DIR window_s spin_up_s scan           flow observables ± window
 //       error on a 5-point design around the truth (which observable separates μ_k from e)
-// window_s (default 1.0) is recorded after spin_up_s (default 1.5) of rotation.
+// window_s (default 1.0) is recorded after spin_up_s (default 1.5) of rotation. SEED (default 1)
+// draws the experiment's repeat spread and noise; each seed's results go to OUT_DIR/seed-SEED while
+// the DEM windows stay in OUT_DIR/mechanics, shared by the seeds (the truth's and the screen's
+// windows are the same for every seed). Several seeds measure how often the reported σ covers the
+// truth, which one draw cannot.
 #include <chrono>
 #include <cmath>
 #include <iostream>
+#include <map>
 #include <random>
 #include <string>
 #include <thread>
@@ -32,6 +37,8 @@ int main(int argc, char** argv) {
   const double window_s = argc > 2 ? std::stod(argv[2]) : 1.0;
   const double spin_up_s = argc > 3 ? std::stod(argv[3]) : 1.5;
   const bool scan_only = argc > 4 && std::string(argv[4]) == "scan";
+  const std::uint64_t seed = argc > 4 && !scan_only ? std::stoull(argv[4]) : 1;
+  const std::filesystem::path results = out / ("seed-" + std::to_string(seed));
   const auto start = std::chrono::steady_clock::now();
 
   solver::SimulationConfig base;  // the paper's drum (solver defaults)
@@ -96,10 +103,11 @@ int main(int argc, char** argv) {
   SynthSpec spec;
   spec.rpm = {15.0, 55.0};
   spec.particles = {800.0, 800.0};
+  spec.seed = seed;
   std::vector<std::vector<double>> truth_K;
   const auto curves = SynthesizeCurves(spec, model, truth, {}, truth_lambda, &truth_K);
   Problem problem;
-  std::mt19937_64 rng(7);
+  std::mt19937_64 rng(6 + seed);  // seed 1 draws what the single-seed runs before drew
   std::normal_distribution<double> normal(0.0, 1.0);
   // Measurement errors of the observables: 0.5° for the angle, 0.005 for the fraction in flight
   // (image analysis), each combined with the truth window's own sampling error — the "measured"
@@ -132,26 +140,39 @@ int main(int argc, char** argv) {
   options.xtol_rel = 0.02;
   options.threads = 2;
   options.uncertainty_step = 0.05;
-  options.log_path = out / "evaluations.jsonl";
+  options.log_path = results / "evaluations.jsonl";
   Summary summary;
   Calibrate(options, problem, &summary);
-  WriteResults(out, problem, summary);
+  WriteResults(results, problem, summary);
   const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  nlohmann::json j = nlohmann::json::parse(ReadFile(out / "summary.json"));
-  j["bench"] = {{"truth", {{"dynamic_friction", truth_mu}, {"restitution", truth_e}, {"lambda", truth_lambda}}},
+  const std::map<std::string, double> truth_values = {
+      {"dynamic_friction", truth_mu}, {"restitution", truth_e}, {"lambda", truth_lambda}};
+  nlohmann::json j = nlohmann::json::parse(ReadFile(results / "summary.json"));
+  nlohmann::json z;  // (fitted − truth) / reported σ: |z| ≤ 1 about 68 % of the seeds if σ is right
+  for (std::size_t i = 0; i < summary.uncertainty.names.size(); ++i) {
+    const auto t = truth_values.find(summary.uncertainty.names[i]);
+    if (t != truth_values.end()) {
+      z[t->first] = (summary.uncertainty.value[i] - t->second) / summary.uncertainty.std_scaled[i];
+    }
+  }
+  j["bench"] = {{"truth", truth_values},
+                {"seed", seed},
+                {"z", z},
                 {"window_s", window_s},
                 {"spin_up_s", spin_up_s},
                 {"truth_wall_s", truth_s},
                 {"total_wall_s", total_s},
                 {"threads", 2}};
-  WriteJsonAtomically(out / "bench.json", j);
+  WriteJsonAtomically(results / "bench.json", j);
   std::cout << "evaluations " << summary.evaluations << " (new " << summary.new_evaluations << ", failed "
             << summary.failed_evaluations << "), calibration wall " << summary.wall_s << " s, truth runs " << truth_s
             << " s, total " << total_s << " s\n";
   for (std::size_t i = 0; i < summary.uncertainty.names.size(); ++i) {
     std::cout << summary.uncertainty.names[i] << " = " << summary.uncertainty.value[i] << " ± "
               << summary.uncertainty.std_scaled[i] << " (Jacobian " << summary.uncertainty.std_jacobian[i]
-              << ", profile " << summary.uncertainty.std_profile[i] << ")\n";
+              << ", profile " << summary.uncertainty.std_profile[i] << ")";
+    if (z.contains(summary.uncertainty.names[i])) std::cout << ", z = " << z[summary.uncertainty.names[i]];
+    std::cout << "\n";
   }
   for (const auto& w : summary.warnings) std::cout << "warning: " << w << "\n";
   return 0;
