@@ -1,6 +1,8 @@
 #include "drumlab/solver/config.h"
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 
 #include <fmt/format.h>
@@ -87,6 +89,18 @@ void SimulationConfig::Check(config::Problems& p) const {
           fmt::format("a drum of {} m is {:.0f} particle diameters across, more than the {:g} allowed (the bound is "
                       "kMaxDrumToParticle in solver/src/config.cpp)",
                       drum.inner_diameter_m, drum.inner_diameter_m / particles.diameter_m, kMaxDrumToParticle));
+  // The mesh front is the wall named front_wall: an STL drum names its walls by file, so without a
+  // front_wall.stl the loss would find no wall and be zero without a word.
+  if (effects.mesh_front.enabled && drum.geometry == "stl" &&
+      std::none_of(drum.stl_files.begin(), drum.stl_files.end(),
+                   [](const std::string& f) { return IsMeshFrontWall(std::filesystem::path(f).filename().string()); })) {
+    std::string files;
+    for (const auto& f : drum.stl_files) files += (files.empty() ? "" : ", ") + f;
+    p.Add("effects.mesh_front.enabled",
+          fmt::format("the loss goes through the mesh wall, which an STL drum gives as a file named front_wall.stl; "
+                      "drum.stl_files has none ({})",
+                      files));
+  }
   if (std::abs(effects.ambient_drift.K_per_h) > kMaxDriftKPerH)
     p.Add("effects.ambient_drift.K_per_h", fmt::format("must be within [-{0:g}, {0:g}] K/h, got {1}", kMaxDriftKPerH,
                                                        effects.ambient_drift.K_per_h));

@@ -48,6 +48,20 @@ TEST(RobustnessConfig, AmbientDriftIsFiniteAndPhysical) {
   EXPECT_EQ(ConfigProblem("[effects.ambient_drift]\nK_per_h = -2.5\n"), "(loaded)");
 }
 
+// The mesh-front loss goes through the wall named front_wall; an STL drum whose front file is named
+// otherwise had no such wall, and the loss was zero without a word.
+TEST(RobustnessConfig, TheMeshFrontLossNeedsAMeshWallInAnStlDrum) {
+  const std::string stl = "[drum]\ngeometry = \"stl\"\nstl_materials = [\"acrylic\", \"mesh\"]\n";
+  EXPECT_EQ(ConfigProblem(stl + "stl_files = [\"ring.stl\", \"front.stl\"]\n[effects.mesh_front]\nenabled = true\n"),
+            "drum.toml:6:11: key `effects.mesh_front.enabled`: the loss goes through the mesh wall, which an STL drum "
+            "gives as a file named front_wall.stl; drum.stl_files has none (ring.stl, front.stl)");
+  EXPECT_EQ(ConfigProblem(stl + "stl_files = [\"ring.stl\", \"walls/front_wall.stl\"]\n[effects.mesh_front]\n"
+                                "enabled = true\n"),
+            "(loaded)");
+  EXPECT_EQ(ConfigProblem(stl + "stl_files = [\"ring.stl\", \"front.stl\"]\n"), "(loaded)");
+  EXPECT_EQ(ConfigProblem("[effects.mesh_front]\nenabled = true\n"), "(loaded)");
+}
+
 TEST(RobustnessConfig, RunLengthAndRecordedWindowAreBounded) {
   EXPECT_EQ(ConfigProblem("[run]\nduration_s = 1e12\n"),
             "drum.toml:2:14: key `run.duration_s`: 1000000000000 s is more than the 1e+06 s (11.6 days) a run may "

@@ -10,18 +10,25 @@
 //
 // The face a particle of the front layer shows to the mesh is its projected disc pi r², so the
 // loss of particle i is h phi pi r_i² chi_i (T_i - T_room), chi_i the share of the time it touches
-// the wall named "front_wall" (the analytic drum's front; an STL drum names it by its file).
+// the wall named "front_wall" (the analytic drum's front; in an STL drum the file front_wall.stl).
 #ifndef DRUMLAB_SOLVER_EFFECTS_MESH_FRONT_H_
 #define DRUMLAB_SOLVER_EFFECTS_MESH_FRONT_H_
 
 #include <array>
 #include <cstddef>
 #include <numbers>
+#include <string>
 #include <vector>
 
 #include "drumlab/solver/effects/effect.h"
 
 namespace drumlab::solver {
+
+// Whether a wall is the mesh: the analytic drum's front, or an STL wall from a file front_wall.stl
+// (STL walls carry their file's name).
+inline bool IsMeshFrontWall(const std::string& wall_name) {
+  return wall_name == "front_wall" || wall_name == "front_wall.stl" || wall_name == "front_wall.STL";
+}
 
 struct MeshFrontEffect {
   bool enabled = false;
@@ -62,7 +69,7 @@ struct MeshFront : EffectDefaults {
   struct Weighting {
     explicit Weighting(const ThermalGeometry& g) {
       for (std::size_t w = 0; w < g.walls.size(); ++w)
-        if (g.walls[w].name == "front_wall") front = static_cast<int>(w);
+        if (IsMeshFrontWall(g.walls[w].name)) front = static_cast<int>(w);
     }
     // pi r² chi: the particle's share of the bed's front face.
     std::array<double, 1> operator()(const ParticleExposure& x) const {
