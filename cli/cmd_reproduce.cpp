@@ -2,7 +2,7 @@
 // embedded synthetic one in data/embedded) it imports the camera recordings of every condition,
 // calibrates λ against the measured curves, diagnoses the remaining gap and writes the report,
 // calling the same step functions (pipeline.h) the subcommands a user would run by hand call:
-//   import (through the job's frame folders) -> calibrate -> diagnose -> simulate (the calibrated
+//   import (through the job's frame folders; curves.csv, curves.h5, provenance.json) -> calibrate -> diagnose -> simulate (the calibrated
 //   model of each condition, replayed on its stored window) -> report.
 #include <algorithm>
 #include <chrono>
@@ -19,6 +19,7 @@
 #include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/folder_lock.h"
+#include "drumlab/core/provenance.h"
 #include "drumlab/core/record.h"
 #include "drumlab/core/run_info.h"
 #include "drumlab/h5/experiments.h"
@@ -64,6 +65,29 @@ struct ReproduceSummary {
   }
 };
 
+// The provenance of the curves imported from `data`: measured or synthetic as the dataset's own
+// provenance.json says (a camera file cannot tell), "unknown" without one.
+DataProvenance ImportedProvenance(const std::filesystem::path& data, const calibration::Job& job) {
+  DataProvenance p;
+  const bool frames = std::any_of(job.spec.experiments.begin(), job.spec.experiments.end(),
+                                  [](const auto& e) { return !e.second.frames.empty(); });
+  p.form = frames ? DataForm::kCameraFiles : DataForm::kCurves;
+  p.source = std::filesystem::absolute(data).string();
+  const std::string how = frames ? "imported from the camera recordings of the dataset" : "read from the dataset";
+  if (std::filesystem::exists(data / kProvenanceFile)) {
+    const auto dataset = record::ReadJsonFile<DataProvenance>(data / kProvenanceFile);
+    p.origin = dataset.origin;
+    p.description = fmt::format("{} by drumlab reproduce; the dataset: {}", how, dataset.description);
+  } else {
+    p.origin = DataOrigin::kUnknown;
+    p.description = fmt::format("{} by drumlab reproduce; the dataset has no {}, so whether its data are measured "
+                                "or synthetic is not recorded",
+                                how, kProvenanceFile);
+  }
+  p.metadata = CurrentRunInfo();
+  return p;
+}
+
 int RunReproduce(const ReproduceArgs& args) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
@@ -100,6 +124,7 @@ int RunReproduce(const ReproduceArgs& args) {
     for (const calibration::ConditionData& d : job.data) curves.push_back(d.curve);
     WriteCurvesCsv(out / "curves.csv", curves);
     h5::WriteAtomically(out / "curves.h5", [&](h5::File& f) { h5::WriteExperiments(f, curves); });
+    record::WriteJsonFile(out / kProvenanceFile, ImportedProvenance(data, job));
     summary.conditions = static_cast<int>(curves.size());
   });
   const std::filesystem::path store = data / "mechanics";

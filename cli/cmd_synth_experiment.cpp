@@ -1,11 +1,13 @@
 // drumlab synth experiment TRUTH.toml --out DIR [--set k=v]... [--store DIR] [--mode replay|lumped]
 // A synthetic experiment with effects the calibrated model is not told about (issue 7 item 4):
-// DIR/curves.csv (five repeats per condition), DIR/truth.json, DIR/drum.toml (the truth with
-// every effect off) and DIR/job.toml, so that `drumlab diagnose DIR/job.toml --out D` runs as is.
+// DIR/curves.csv (five repeats per condition), DIR/truth.json, DIR/provenance.json (origin
+// synthetic, core/provenance.h), DIR/drum.toml (the truth with every effect off) and DIR/job.toml,
+// so that `drumlab diagnose DIR/job.toml --out D` runs as is.
 #include <algorithm>
 #include <iostream>
 #include <memory>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
@@ -17,6 +19,8 @@
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
 #include "drumlab/core/folder_lock.h"
+#include "drumlab/core/provenance.h"
+#include "drumlab/core/record.h"
 #include "drumlab/core/run_info.h"
 #include "drumlab/solver/config.h"
 #include "drumlab/thermography/experiment_frames.h"
@@ -105,6 +109,18 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
   t["frames"] = spec.frames;
   t["frames_format"] = spec.frames ? spec.frames_format : "";
   WriteJsonAtomically(out / "truth.json", t);
+  // The marker the report's synthetic-data warning reads (and `drumlab reproduce` passes on).
+  DataProvenance provenance;
+  provenance.origin = DataOrigin::kSynthetic;
+  provenance.form = spec.frames ? DataForm::kCameraFiles : DataForm::kCurves;
+  provenance.source = std::filesystem::absolute(args.config.config_path).string();
+  provenance.description = fmt::format(
+      "synthetic experiment made by drumlab synth experiment from {} ({} repeats per condition{}); the truth, "
+      "withheld effects included, is in truth.json",
+      std::filesystem::path(args.config.config_path).filename().string(), spec.repeats,
+      spec.frames ? fmt::format(", rendered as {} camera recordings", spec.frames_format) : std::string());
+  provenance.metadata = CurrentRunInfo();
+  record::WriteJsonFile(out / kProvenanceFile, provenance);
   nlohmann::json s;
   s["curves"] = "curves.csv";
   s["job"] = "job.toml";
