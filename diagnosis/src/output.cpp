@@ -60,9 +60,20 @@ std::map<std::string, BeforeAfterCurve> BeforeAfterCurves(const DiagnosisProblem
     c.time_s = d.condition.time_s;
     c.measured_K = d.rise_K;
     c.std_K = d.curve.std_K;
-    c.baseline_K = problem.model->Evaluate(problem.theta, d.condition, problem.baseline).RiseAt(summary.baseline.lambda);
+    calibration::Condition dense = d.condition;
+    dense.time_s.clear();
+    const double last_s = c.time_s.empty() ? 0.0 : c.time_s.back();
+    for (int k = 0; k < kDenseModelPoints; ++k)
+      dense.time_s.push_back(last_s * static_cast<double>(k) / (kDenseModelPoints - 1));
+    c.model_time_s = dense.time_s;
+    auto rise = [&](const calibration::Condition& at, const solver::EffectsConfig& effects, double lambda) {
+      return problem.model->Evaluate(problem.theta, at, effects).RiseAt(lambda);
+    };
+    c.baseline_K = rise(d.condition, problem.baseline, summary.baseline.lambda);
+    c.baseline_model_K = rise(dense, problem.baseline, summary.baseline.lambda);
     if (winner != nullptr) {
-      c.best_K = problem.model->Evaluate(problem.theta, d.condition, best).RiseAt(winner->lambda);
+      c.best_K = rise(d.condition, best, winner->lambda);
+      c.best_model_K = rise(dense, best, winner->lambda);
       c.best_effect = winner->effect;
     }
     curves[d.condition.name] = std::move(c);

@@ -365,11 +365,15 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& problem,
               DiagnosisSummary* summary);
 
 // One condition's measured curve with the baseline model and the verdict's model, each at its own
-// fitted shared λ: the report's before/after figure.
+// fitted shared λ: the report's before/after figure. std_K is the SD over the repeats as measured
+// (the fit weights the mean curve by its own covariance instead: ConditionData in job.h).
 struct BeforeAfterCurve {
   std::vector<double> time_s, measured_K, std_K, baseline_K;
   std::vector<double> best_K;  // empty without a verdict
   std::string best_effect;     // the verdict; empty without one
+  // The same models on kDenseModelPoints times from 0 to the last reading, so the figure draws
+  // them as curves rather than lines through the readings; empty in files written before.
+  std::vector<double> model_time_s, baseline_model_K, best_model_K;
 
   template <class V>
   void Visit(V& v) {
@@ -379,9 +383,13 @@ struct BeforeAfterCurve {
     v.Field("baseline_K", baseline_K);
     v.Field("best_K", best_K);
     v.Field("best_effect", best_effect);
+    v.Optional("model_time_s", model_time_s);
+    v.Optional("baseline_model_K", baseline_model_K);
+    v.Optional("best_model_K", best_model_K);
   }
   bool operator==(const BeforeAfterCurve&) const = default;
 };
+inline constexpr int kDenseModelPoints = 241;
 // The curves of every condition, by condition name.
 std::map<std::string, BeforeAfterCurve> BeforeAfterCurves(const DiagnosisProblem& problem,
                                                           const DiagnosisSummary& summary);
