@@ -193,7 +193,25 @@ void LoadSimulationResults(const fs::path& results_h5, SimulationResult* r) {
   guarded(LoadParticles, &r->particles_error);
 }
 
-std::vector<Evaluation> ReadEvaluationLog(const fs::path& path) {
+namespace {
+
+std::vector<std::string> Strings(const nlohmann::json& j, const char* key) {
+  std::vector<std::string> out;
+  if (j.contains(key) && j[key].is_array())
+    for (const auto& v : j[key])
+      if (v.is_string()) out.push_back(v.get<std::string>());
+  return out;
+}
+std::vector<double> Numbers(const nlohmann::json& j, const char* key) {
+  std::vector<double> out;
+  if (j.contains(key) && j[key].is_array())
+    for (const auto& v : j[key]) out.push_back(v.is_number() ? v.get<double>() : std::nan(""));
+  return out;
+}
+
+}  // namespace
+
+std::vector<Evaluation> ReadEvaluationLog(const fs::path& path, CalibrationLogHeader* header) {
   std::istringstream in(ReadFile(path, kMaxReadFileBytes, "evaluation log"));
   std::vector<Evaluation> out;
   std::string line;
@@ -209,8 +227,12 @@ std::vector<Evaluation> ReadEvaluationLog(const fs::path& path) {
       if (in.peek() == std::char_traits<char>::eof()) break;
       throw InputError(fmt::format("{}:{}: expected one JSON object per line: {}", path.string(), line_no, e.what()));
     }
+    if (header && j.is_object() && j.value("type", std::string()) == "header")
+      *header = {Strings(j, "parameters"), Strings(j, "conditions")};
     if (!j.is_object() || !j.contains("objective") || !j["objective"].is_number()) continue;
     Evaluation e;
+    e.x = Numbers(j, "x");
+    e.lambda = Numbers(j, "lambda");
     e.objective = j["objective"].get<double>();
     e.ok = !j.contains("ok") || !j["ok"].is_boolean() || j["ok"].get<bool>();
     e.sequence = j.contains("sequence") && j["sequence"].is_number_integer() ? j["sequence"].get<long long>()
@@ -241,6 +263,9 @@ JobResults LoadJobResults(const fs::path& dir) {
       job.measured_error = e.what();
     }
   }
+
+  job.provenance = ReadRecordFile<DataProvenance>(dir / kProvenanceFile, &job.provenance_error);
+  if (job.provenance) job.inputs.push_back(dir / kProvenanceFile);
 
   // Simulations.
   const fs::path sims = dir / "simulations";
@@ -285,7 +310,7 @@ JobResults LoadJobResults(const fs::path& dir) {
     } else {
       job.calibration.log_path = logs.front();
       try {
-        job.calibration.evaluations = ReadEvaluationLog(logs.front());
+        job.calibration.evaluations = ReadEvaluationLog(logs.front(), &job.calibration.header);
         job.inputs.push_back(logs.front());
         if (job.calibration.evaluations.empty())
           job.calibration.log_error = fmt::format("{}: no evaluations", logs.front().string());

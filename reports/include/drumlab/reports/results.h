@@ -5,6 +5,7 @@
 //
 // Layout of a job directory (docs/reports.md has the full description):
 //   curves.csv                               measured curves (core/curves.h)
+//   provenance.json                          where they came from (core/provenance.h)
 //   simulations/<condition>/summary.json     `drumlab simulate` summary (config, version, wall time)
 //   simulations/<condition>/results.h5       temperature curve, heat per mechanism, final particles
 //   calibration/summary.json                 `drumlab calibrate` summary (calibration::SummaryFile)
@@ -23,6 +24,7 @@
 
 #include "drumlab/calibration/calibrate.h"
 #include "drumlab/core/curves.h"
+#include "drumlab/core/provenance.h"
 #include "drumlab/diagnosis/diagnose.h"
 
 namespace drumlab::reports {
@@ -70,6 +72,14 @@ struct Evaluation {
   double objective = 0.0;
   bool ok = true;
   std::string phase;
+  std::vector<double> x;       // the fitted parameters, in the order of CalibrationLogHeader::parameters
+  std::vector<double> lambda;  // λ projected out, one per condition (header order)
+};
+
+// What the evaluation log's header line names: the columns of Evaluation::x and ::lambda.
+struct CalibrationLogHeader {
+  std::vector<std::string> parameters;
+  std::vector<std::string> conditions;
 };
 
 struct CalibrationResult {
@@ -77,6 +87,7 @@ struct CalibrationResult {
   std::optional<calibration::SummaryFile> summary;
   std::string summary_error;
   std::filesystem::path log_path;
+  CalibrationLogHeader header;
   std::vector<Evaluation> evaluations;  // completion order
   std::string log_error;
 };
@@ -98,6 +109,8 @@ struct JobResults {
   std::filesystem::path dir;
   std::vector<ExperimentCurve> measured;
   std::string measured_error;
+  std::optional<DataProvenance> provenance;  // provenance.json; empty when not recorded
+  std::string provenance_error;
   std::vector<SimulationResult> simulations;  // sorted by condition
   std::string simulations_error;               // set when there is no simulations/ folder
   CalibrationResult calibration;
@@ -114,9 +127,9 @@ JobResults LoadJobResults(const std::filesystem::path& dir);
 // parts that are missing. Never throws.
 void LoadSimulationResults(const std::filesystem::path& results_h5, SimulationResult* result);
 
-// Reads an evaluation log (JSON lines; lines without "objective" such as a header are skipped).
-// Throws InputError "file:line: ..." on a line that is not JSON.
-std::vector<Evaluation> ReadEvaluationLog(const std::filesystem::path& path);
+// Reads an evaluation log (JSON lines; lines without "objective" are skipped, the header line
+// goes into *header when given). Throws InputError "file:line: ..." on a line that is not JSON.
+std::vector<Evaluation> ReadEvaluationLog(const std::filesystem::path& path, CalibrationLogHeader* header = nullptr);
 
 }  // namespace drumlab::reports
 
