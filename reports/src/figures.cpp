@@ -95,14 +95,26 @@ std::string MultiPanelPlot(const PanelGrid& grid, int width_px, int height_px) {
 
   // The axis labels, written once for the grid: x below it, y beside each row of panels. Labels
   // persist across the panels of a multiplot, so they are set for the first panel only.
-  std::string labels = fmt::format("set label 1001 {} at {}, {} center\n", GnuplotQuote(grid.x_label), sx(centre_x),
-                                   sy(0.45 * kXLabelBandPx));
-  int last_label = 1001;
+  std::string labels;
+  int last_label = 1000;
+  if (grid.column_labels.empty()) {
+    labels += fmt::format("set label {} {} at {}, {} center\n", ++last_label, GnuplotQuote(grid.x_label),
+                          sx(centre_x), sy(0.45 * kXLabelBandPx));
+  } else {
+    for (std::size_t c = 0; c < grid.column_labels.size() && c < columns; ++c) {
+      const Box b = box(c, 0);
+      labels += fmt::format("set label {} {} at {}, {} center\n", ++last_label, GnuplotQuote(grid.column_labels[c]),
+                            sx(0.5 * (b.left + b.right)), sy(0.45 * kXLabelBandPx));
+    }
+  }
   for (std::size_t c = 0; c < grid.cells.size(); c += columns)
-    for (std::size_t r = 0; r < stacked && r < grid.row_labels.size(); ++r) {
+    for (std::size_t r = 0; r < stacked; ++r) {
+      const std::string& own = r < grid.cells[c].size() ? grid.cells[c][r].y_label : std::string();
+      const std::string& text = !own.empty() ? own : r < grid.row_labels.size() ? grid.row_labels[r] : own;
+      if (text.empty()) continue;
       const Box b = box(c, r);
-      labels += fmt::format("set label {} {} at {}, {} center rotate by 90\n", ++last_label,
-                            GnuplotQuote(grid.row_labels[r]), sx(0.4 * kYLabelBandPx), sy(0.5 * (b.top + b.bottom)));
+      labels += fmt::format("set label {} {} at {}, {} center rotate by 90\n", ++last_label, GnuplotQuote(text),
+                            sx(0.4 * kYLabelBandPx), sy(0.5 * (b.top + b.bottom)));
     }
 
   std::string s = "set multiplot\n";
@@ -119,9 +131,12 @@ std::string MultiPanelPlot(const PanelGrid& grid, int width_px, int height_px) {
     s += "\nset border\nset tics\nunset key\nset autoscale xy\n";
   }
   s += grid.settings;
+  // The labels are drawn with the first panel that has a plot.
+  bool labels_drawn = false;
   for (std::size_t c = 0; c < grid.cells.size(); ++c)
     for (std::size_t r = 0; r < stacked && r < grid.cells[c].size(); ++r) {
       const Panel& p = grid.cells[c][r];
+      if (p.plot.empty()) continue;
       const Box b = box(c, r);
       s += fmt::format("set lmargin at {}\nset rmargin at {}\nset tmargin at {}\nset bmargin at {}\n", sx(b.left),
                        sx(b.right), sy(b.top), sy(b.bottom));
@@ -133,11 +148,12 @@ std::string MultiPanelPlot(const PanelGrid& grid, int width_px, int height_px) {
                                   sy(b.top))
                     : std::string("unset key\n");
       s += "unset arrow\nunset object\nset autoscale y\nset ytics autofreq\n" + p.settings;
-      if (c == 0 && r == 0) s += labels;
+      if (!labels_drawn) s += labels;
       s += p.plot;
-      if (!p.plot.empty() && p.plot.back() != '\n') s += "\n";
-      if (c == 0 && r == 0)
+      if (p.plot.back() != '\n') s += "\n";
+      if (!labels_drawn)
         for (int id = 1001; id <= last_label; ++id) s += fmt::format("unset label {}\n", id);
+      labels_drawn = true;
     }
   return s + "unset multiplot\n";
 }

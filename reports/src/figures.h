@@ -37,12 +37,16 @@ std::string GnuplotComment(const std::string& text);
 struct Panel {
   std::string title;     // cell title (top panel only); text from data allowed, quoted here
   std::string settings;  // gnuplot commands for this panel only (ranges, arrows)
-  std::string plot;      // the plot command; its titles make the legend entries
+  std::string plot;      // the plot command; its titles make the legend entries; empty = no panel
+  // Replaces row_labels[r] beside the grid row of a cell in the first column (panels of one row
+  // whose quantities differ: a corner plot, one parameter per row).
+  std::string y_label;
 };
 struct PanelGrid {
   int columns = 1;
-  std::string x_label;                  // shared by every column, with its unit
-  std::vector<std::string> row_labels;  // y label of each stacked panel of a cell, with its unit
+  std::string x_label;                     // shared by every column, with its unit
+  std::vector<std::string> column_labels;  // or one x label per column (replaces x_label)
+  std::vector<std::string> row_labels;     // y label of each stacked panel of a cell, with its unit
   std::vector<double> row_heights;      // relative heights of the stacked panels
   std::string settings;                 // gnuplot commands for every panel (grid, x range)
   std::vector<std::vector<Panel>> cells;  // cells[c][r]: the r-th stacked panel of cell c

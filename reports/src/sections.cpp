@@ -4,7 +4,9 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <numbers>
 #include <optional>
+#include <string_view>
 #include <utility>
 
 #include <fmt/format.h>
@@ -100,12 +102,6 @@ std::string Cell(const nlohmann::json* v) {
 // A number of a result record as shown in a table: "—" when not finite (stored as null).
 std::string Value(double v) { return std::isfinite(v) ? Num(v) : "—"; }
 std::string Value(int v) { return Num(static_cast<double>(v)); }
-// A map of numbers in one cell: "name = value, ...".
-std::string Value(const std::map<std::string, double>& values) {
-  std::string s;
-  for (const auto& [name, v] : values) s += (s.empty() ? "" : ", ") + Escape(name) + " = " + Value(v);
-  return s;
-}
 
 // Every scalar (and short numeric array) of a JSON object, flattened to dotted keys; the
 // "config" entry and long arrays are left out (shown elsewhere or too long for a table).
@@ -359,15 +355,15 @@ Section MeasuredSection(const JobResults& job) {
   if (!panels.by_rpm.empty()) {
     grid.columns = 2;
     grid.cells = {{{fmt::format("(a) {} particles, different speeds", panels.particles), "",
-                    MeasuredPlot(job.measured, panels.by_rpm)}},
+                    MeasuredPlot(job.measured, panels.by_rpm), {}}},
                   {{fmt::format("(b) {} rpm, different particle counts", Num(panels.rpm)), "",
-                    MeasuredPlot(job.measured, panels.by_particles)}}};
+                    MeasuredPlot(job.measured, panels.by_particles), {}}}};
     f.width_px = 1200;
     f.height_px = 500;
     layout = fmt::format(" As in the paper: (a) the speeds at {} particles, (b) the particle counts at {} rpm.",
                          panels.particles, Num(panels.rpm));
   } else {
-    grid.cells = {{{"all measured conditions", "", MeasuredPlot(job.measured, all)}}};
+    grid.cells = {{{"all measured conditions", "", MeasuredPlot(job.measured, all), {}}}};
     f.width_px = 900;
     f.height_px = 520;
   }
@@ -747,7 +743,7 @@ Section HeatSection(const JobResults& job) {
     for (int k = 0; k < kHeatSeries; ++k)
       plot += fmt::format("{}datafile index {} using 1:(100*${}) {} notitle{}", k == 0 ? "plot " : "     ", block, k + 2,
                           grid.legend[static_cast<std::size_t>(k)].style, k + 1 < kHeatSeries ? ", \\\n" : "\n");
-    grid.cells.push_back({{ConditionLabel(sim.condition), "set yrange [0:*]\n", plot}});
+    grid.cells.push_back({{ConditionLabel(sim.condition), "set yrange [0:*]\n", plot, {}}});
   }
   // Totals: the mean power of every series of every condition that stores them.
   FigureSpec power_fig;
@@ -833,7 +829,381 @@ Section HeatSection(const JobResults& job) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Calibration: convergence and parameter uncertainty.
+// Calibration: convergence (Fig. 6), the fitted quantities over the evaluations (Fig. 7) and
+// their pairs (corner plot).
+
+namespace {
+
+// "0.2414 ± 0.0028", or the value alone when σ is not known.
+std::string PlusMinus(double value, double std) {
+  return std::isfinite(std) ? Num(value, 4) + " ± " + Num(std, 2) : Num(value, 4);
+}
+
+// A fitted quantity's axis label: "λ [-]", "dynamic_friction [-]", "h_W_m2K [W/(m² K)]".
+std::string ParameterAxis(const std::string& name) {
+  return fmt::format("{} [{}]", ParameterLabel(name), ParameterUnit(name));
+}
+
+const char* kEvaluationAxis = "evaluation number, completion order [-]";
+const char* kObjectiveAxis = "objective, weighted χ² [-]";
+
+// One calibrated quantity as the log traces it: a mechanical parameter (the log's x) or λ (the
+// log's "lambda", projected out at every evaluation), with its fit from summary.json.
+struct FittedTrace {
+  std::string name;           // as summary.json's "uncertainty" names it
+  std::vector<double> value;  // one per evaluation of the log (NaN where not logged)
+  const calibration::ParameterStd* fit = nullptr;  // null when summary.json holds no σ for it
+};
+
+std::vector<FittedTrace> FittedTraces(const CalibrationResult& cal) {
+  std::vector<FittedTrace> traces;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto& evaluations = cal.evaluations;
+  for (std::size_t i = 0; i < cal.header.parameters.size(); ++i) {
+    FittedTrace t{cal.header.parameters[i], {}, nullptr};
+    for (const Evaluation& e : evaluations) t.value.push_back(i < e.x.size() ? e.x[i] : nan);
+    traces.push_back(std::move(t));
+  }
+  // λ as summary.json names it: one shared value ("lambda") or one per condition; "fixed" is
+  // not fitted.
+  const std::string mode = cal.summary ? cal.summary->lambda_mode : std::string();
+  if (mode == "shared") {
+    FittedTrace t{"lambda", {}, nullptr};
+    for (const Evaluation& e : evaluations) t.value.push_back(e.lambda.empty() ? nan : e.lambda.front());
+    traces.push_back(std::move(t));
+  } else if (mode == "per_condition") {
+    for (std::size_t c = 0; c < cal.header.conditions.size(); ++c) {
+      FittedTrace t{"lambda_" + cal.header.conditions[c], {}, nullptr};
+      for (const Evaluation& e : evaluations) t.value.push_back(c < e.lambda.size() ? e.lambda[c] : nan);
+      traces.push_back(std::move(t));
+    }
+  }
+  if (cal.summary)
+    for (FittedTrace& t : traces)
+      if (const auto it = cal.summary->uncertainty.find(t.name); it != cal.summary->uncertainty.end())
+        t.fit = &it->second;
+  return traces;
+}
+
+// " name1 name2 ...": the traces' data-file columns.
+std::string TraceColumns(const std::vector<FittedTrace>& traces) {
+  std::string names;
+  for (const auto& t : traces) names += fmt::format(" {}", SafeName(t.name));
+  return names;
+}
+
+// The stored correlation of two quantities; NaN when not stored.
+double StoredCorrelation(const calibration::Correlation& corr, const std::string& a, const std::string& b) {
+  const auto at = [&](const std::string& n) {
+    return static_cast<std::size_t>(std::find(corr.names.begin(), corr.names.end(), n) - corr.names.begin());
+  };
+  const std::size_t i = at(a), j = at(b);
+  if (i >= corr.names.size() || j >= corr.names.size() || i >= corr.matrix.size() || j >= corr.matrix[i].size())
+    return std::numeric_limits<double>::quiet_NaN();
+  return corr.matrix[i][j];
+}
+
+// [lo, hi] padded for an axis; a single value gets a width of its own.
+std::pair<double, double> AxisRange(double lo, double hi, bool log) {
+  if (log) return {lo / 1.6, hi * 1.6};
+  const double pad = hi > lo ? 0.06 * (hi - lo) : std::max(1e-12, 0.05 * std::abs(lo) + (lo == 0.0 ? 1.0 : 0.0));
+  return {lo - pad, hi + pad};
+}
+
+// Fig. 6: the objective of every evaluation, the best so far, and where evaluations failed.
+std::optional<FigureSpec> ConvergenceFigure(const CalibrationResult& cal, std::string* missing) {
+  FigureSpec f;
+  f.id = "fig6_calibration_convergence";
+  f.section = "calibration";
+  f.title = "Calibration convergence: objective of each evaluation";
+  f.columns = "Columns: sequence objective best_so_far (successful evaluations, completion order).";
+  double best = std::numeric_limits<double>::infinity(), lo = best, hi = -best;
+  std::vector<long long> failed;
+  std::map<std::string, int> phases;
+  for (const auto& e : cal.evaluations) {
+    if (!e.ok || !std::isfinite(e.objective)) {
+      failed.push_back(e.sequence);
+      continue;
+    }
+    best = std::min(best, e.objective);
+    lo = std::min(lo, e.objective);
+    hi = std::max(hi, e.objective);
+    ++phases[e.phase.empty() ? "unnamed" : e.phase];
+    f.data += fmt::format("{} {} {}\n", e.sequence, Dat(e.objective), Dat(best));
+  }
+  const std::size_t used = cal.evaluations.size() - failed.size();
+  if (used == 0) {
+    *missing = "convergence: every logged evaluation failed";
+    return std::nullopt;
+  }
+  if (used == 1 && failed.empty() && cal.summary && !cal.summary->conditions.empty()) {
+    // One evaluation is no search: what it can show is how its objective splits over the conditions.
+    f.title = "Calibration objective of its one evaluation, per condition";
+    f.columns = "Columns: condition_index chi2 rmse_K (calibration/summary.json \"conditions\", in the order of the "
+                "axis).";
+    f.data.clear();
+    std::string xtics;
+    double total = 0.0;
+    int k = 0;
+    for (const auto& [name, fit] : cal.summary->conditions) {
+      f.data += fmt::format("{} {} {}\n", k, Dat(fit.chi2), Dat(fit.rmse_K));
+      xtics += fmt::format("{}{} {}", xtics.empty() ? "" : ", ", GnuplotQuote(ConditionLabel(name)), k++);
+      total += fit.chi2;
+    }
+    f.body = fmt::format("set xlabel 'condition'\nset ylabel 'χ² of the temperature curve at the fit [-]'\n"
+                         "set grid ytics\nset boxwidth 0.6\nset style fill solid 0.8 noborder\nset yrange [0:*]\n"
+                         "set xrange [-0.6:{}]\nset xtics ({}) scale 0\nunset key\n"
+                         "plot datafile using 1:2 with boxes lc rgb '#1f77b4' notitle\n",
+                         Dat(k - 0.4), xtics);
+    f.caption = Escape(fmt::format(
+        "One evaluation only ({}): with no mechanical parameter fitted, λ is projected out exactly at the stored "
+        "mechanics, so there is no search to converge. Instead, the χ² of each condition's temperature curve at "
+        "the fit, from calibration/summary.json (sum {}; objective {}, the flow observables' χ² {}).",
+        cal.log_path.filename().string(), Num(total, 4), Num(cal.summary->objective, 4),
+        Num(cal.summary->chi2_observables, 4)));
+    return f;
+  }
+  // Log scale where the objective spans more than a decade, as a screen's far points do.
+  const bool log = lo > 0.0 && hi / lo > 10.0;
+  const auto [y0, y1] = AxisRange(lo, hi, log);
+  const auto [x0, x1] = AxisRange(static_cast<double>(cal.evaluations.front().sequence),
+                                  static_cast<double>(cal.evaluations.back().sequence), false);
+  std::string body = fmt::format("set xlabel '{}'\nset ylabel '{}'\nset grid\n{}set xrange [{}:{}]\nset yrange [{}:{}]\n"
+                                 "set key outside right top vertical Left reverse\n",
+                                 kEvaluationAxis, kObjectiveAxis, log ? "set logscale y\n" : "",
+                                 Dat(std::min(x0, x1 - 1.0)), Dat(std::max(x1, x0 + 1.0)), Dat(y0), Dat(y1));
+  // A failed run's objective is the penalty (calibration failure_penalty), off any useful axis:
+  // each is marked at the top edge instead.
+  for (std::size_t k = 0; k < failed.size(); ++k)
+    body += fmt::format("set label {} '' at first {}, graph 0.97 point pt 2 ps 1.2 lc rgb '#d62728'\n", k + 1,
+                        failed[k]);
+  body += "plot datafile using 1:2 with points pt 7 ps 0.7 lc rgb '#1f77b4' title 'evaluation', \\\n"
+          "     datafile using 1:3 with steps lw 2 lc rgb '#ff7f0e' title 'best so far'";
+  if (!failed.empty()) body += ", \\\n     keyentry with points pt 2 ps 1.2 lc rgb '#d62728' title 'failed (penalised)'";
+  f.body = body + "\n";
+  std::string phase_text;
+  for (const auto& [phase, n] : phases) phase_text += fmt::format("{}{} {}", phase_text.empty() ? "" : ", ", n, phase);
+  f.caption = Escape(fmt::format(
+      "Objective (the weighted χ² of the temperature curves, plus the flow observables where targeted) of each "
+      "evaluation in {} against its number in completion order, with the best value so far ({} successful: {}{}){}.",
+      cal.log_path.filename().string(), used, phase_text,
+      failed.empty() ? std::string() : fmt::format("; {} failed, marked × at the top: their objective is the penalty",
+                                                   failed.size()),
+      log ? "; logarithmic objective axis" : ""));
+  return f;
+}
+
+// The shared styles of Fig. 7's panels and its legend.
+const std::string kTraceStyle = "with linespoints pt 7 ps 0.5 lw 1 lc rgb '#1f77b4'";
+const std::string kFittedStyle = "with lines lw 2 dt 2 lc rgb '#d62728'";
+const std::string kBandStyle = "with filledcurves fc rgb '#d62728' fs transparent solid 0.15 noborder";
+
+// Fig. 7: each fitted quantity over the evaluations with its final value ± σ.
+FigureSpec TraceFigure(const CalibrationResult& cal, const std::vector<FittedTrace>& traces) {
+  FigureSpec f;
+  f.id = "fig7_parameter_traces";
+  f.section = "calibration";
+  f.title = "Fitted quantities over the evaluations, with the final value ± 1σ";
+  f.columns = "Columns: sequence" + TraceColumns(traces) + " (successful evaluations, completion order).";
+  for (std::size_t k = 0; k < cal.evaluations.size(); ++k) {
+    const Evaluation& e = cal.evaluations[k];
+    if (!e.ok || !std::isfinite(e.objective)) continue;
+    f.data += std::to_string(e.sequence);
+    for (const auto& t : traces) f.data += fmt::format(" {}", Dat(t.value[k]));
+    f.data += "\n";
+  }
+  PanelGrid grid;
+  grid.x_label = kEvaluationAxis;
+  grid.row_heights = {1.0};
+  const auto [x0, x1] = AxisRange(static_cast<double>(cal.evaluations.front().sequence),
+                                  static_cast<double>(cal.evaluations.back().sequence), false);
+  grid.settings = fmt::format("set grid\nset xrange [{}:{}]\n", Dat(std::min(x0, x1 - 1.0)), Dat(std::max(x1, x0 + 1.0)));
+  grid.legend = {{kTraceStyle, "value at each evaluation"}, {kFittedStyle, "final value"}, {kBandStyle, "± 1σ"}};
+  for (std::size_t i = 0; i < traces.size(); ++i) {
+    const FittedTrace& t = traces[i];
+    Panel p;
+    p.y_label = ParameterAxis(t.name);
+    p.title = ParameterLabel(t.name) + (t.fit ? " = " + PlusMinus(t.fit->value, t.fit->std) : std::string(" (σ not stored)"));
+    if (t.fit) {
+      const double v = t.fit->value, sd = t.fit->std;
+      if (std::isfinite(sd) && sd > 0.0)
+        p.settings += fmt::format("set object 1 rect from graph 0, first {} to graph 1, first {} fc rgb '#d62728' fs "
+                                  "transparent solid 0.15 noborder behind\n",
+                                  Dat(v - sd), Dat(v + sd));
+      p.settings += fmt::format("set arrow 1 from graph 0, first {0} to graph 1, first {0} nohead lw 2 dt 2 "
+                                "lc rgb '#d62728' front\n",
+                                Dat(v));
+      // The band stays in view with the points.
+      double lo = v - (std::isfinite(sd) ? sd : 0.0), hi = v + (std::isfinite(sd) ? sd : 0.0);
+      for (double x : t.value)
+        if (std::isfinite(x)) lo = std::min(lo, x), hi = std::max(hi, x);
+      const auto [y0, y1] = AxisRange(lo, hi, false);
+      p.settings += fmt::format("set yrange [{}:{}]\n", Dat(y0), Dat(y1));
+    }
+    p.plot = fmt::format("plot datafile using 1:{} {} notitle\n", i + 2, kTraceStyle);
+    grid.cells.push_back({p});
+  }
+  f.width_px = 1000;
+  f.height_px = static_cast<int>(100 + 230 * traces.size());
+  f.body = MultiPanelPlot(grid, f.width_px, f.height_px);
+  f.caption = Escape(
+      "One panel per fitted quantity: its value at each successful evaluation (mechanical parameters as the search "
+      "set them, λ as projected out at that point) and the final value with its ± 1σ band from "
+      "calibration/summary.json (σ: the larger of the Jacobian and the response-surface estimate).");
+  return f;
+}
+
+// The corner plot: every pair of fitted quantities over the evaluated points, coloured by the
+// objective, with the fit ± 1σ and the 1σ covariance ellipse; the diagonal the objective against
+// each quantity with the profile its σ implies.
+FigureSpec CornerFigure(const CalibrationResult& cal, const std::vector<FittedTrace>& traces) {
+  const std::size_t p = traces.size();
+  FigureSpec f;
+  f.id = "fig7_parameter_corner";
+  f.section = "calibration";
+  f.title = p == 1 ? "Objective against the one fitted quantity" : "Pairs of the fitted quantities (corner plot)";
+  f.columns = "Block 0: sequence objective" + TraceColumns(traces) +
+              " (successful evaluations); then for each pair (row > column, row-major) a block with the fit "
+              "(x y σx σy) and one with its 1σ ellipse (x y).";
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (std::size_t k = 0; k < cal.evaluations.size(); ++k) {
+    const Evaluation& e = cal.evaluations[k];
+    if (!e.ok || !std::isfinite(e.objective)) continue;
+    lo = std::min(lo, e.objective);
+    hi = std::max(hi, e.objective);
+    f.data += fmt::format("{} {}", e.sequence, Dat(e.objective));
+    for (const auto& t : traces) f.data += fmt::format(" {}", Dat(t.value[k]));
+    f.data += "\n";
+  }
+  f.data += "\n\n";
+  const bool log = lo > 0.0 && hi / lo > 10.0;
+  // Each quantity's axis: the evaluated values and the fit ± 2σ.
+  std::vector<std::pair<double, double>> range(p);
+  for (std::size_t i = 0; i < p; ++i) {
+    double a = std::numeric_limits<double>::infinity(), b = -a;
+    for (double x : traces[i].value)
+      if (std::isfinite(x)) a = std::min(a, x), b = std::max(b, x);
+    if (const auto* fit = traces[i].fit; fit && std::isfinite(fit->std)) {
+      a = std::min(a, fit->value - 2.0 * fit->std);
+      b = std::max(b, fit->value + 2.0 * fit->std);
+    }
+    range[i] = std::isfinite(a) ? AxisRange(a, b, false) : std::pair<double, double>{0.0, 1.0};
+  }
+  const calibration::Correlation& corr = cal.summary->correlation;
+  PanelGrid grid;
+  grid.columns = static_cast<int>(p);
+  grid.row_heights = {1.0};
+  for (const auto& t : traces) grid.column_labels.push_back(ParameterAxis(t.name));
+  grid.settings = "set grid\nset palette defined (0 '#440154', 1 '#3b528b', 2 '#21918c', 3 '#5ec962', 4 '#fde725')\n" +
+                  fmt::format("set cbrange [{}:{}]\n{}", Dat(lo), Dat(hi > lo ? hi : lo + 1.0),
+                              log ? "set logscale cb\n" : "") +
+                  "set colorbox user origin screen 0.86, screen 0.55 size screen 0.025, screen 0.35\n";
+  const std::string point_style = "with points pt 7 ps 0.8 lc palette";
+  const std::string fit_style = "with xyerrorbars pt 6 ps 1.6 lw 2 lc rgb '#d62728'";
+  const std::string ellipse_style = "with lines lw 2 lc rgb '#d62728'";
+  grid.legend = {{"with points pt 7 ps 0.8 lc rgb '#21918c'", "evaluated point (colour: objective)"},
+                 {fit_style, "fit ± 1σ"},
+                 {ellipse_style, "1σ covariance ellipse / profile χ²_min + ((x − x̂)/σ)²"}};
+  int block = 1, ellipses = 0;
+  const double chi2_min = cal.summary->objective;
+  for (std::size_t i = 0; i < p; ++i)
+    for (std::size_t j = 0; j < p; ++j) {
+      Panel panel;
+      const FittedTrace& row = traces[i];
+      const FittedTrace& col = traces[j];
+      if (j == 0) panel.y_label = i == 0 ? kObjectiveAxis : ParameterAxis(row.name);
+      // A few round ticks: a narrow cell has no room for gnuplot's default count.
+      auto ticks = [&](const char* axis, std::size_t k) {
+        return fmt::format("set {}tics {}\n", axis, Dat(RoundStep((range[k].second - range[k].first) / 4.0)));
+      };
+      std::string settings =
+          fmt::format("set xrange [{}:{}]\n", Dat(range[j].first), Dat(range[j].second)) + ticks("x", j);
+      if (j > i) {
+        grid.cells.push_back({panel});  // the upper triangle stays empty
+        continue;
+      }
+      if (i == j) {
+        panel.title = "objective against " + ParameterLabel(row.name);
+        std::string plot = fmt::format("plot datafile index 0 using {}:2 with points pt 7 ps 0.8 lc rgb '#21918c' notitle",
+                                       i + 3);
+        if (log) settings += "set logscale y\n";
+        else settings += "unset logscale y\n";
+        if (row.fit && std::isfinite(row.fit->std) && row.fit->std > 0.0) {
+          const double v = row.fit->value, sd = row.fit->std;
+          settings += fmt::format("set object 1 rect from first {}, graph 0 to first {}, graph 1 fc rgb '#d62728' fs "
+                                  "transparent solid 0.12 noborder behind\n",
+                                  Dat(v - sd), Dat(v + sd));
+          plot += fmt::format(", \\\n     {} + ((x - {}) / {})**2 {} notitle", Dat(chi2_min), Dat(v), Dat(sd),
+                              ellipse_style);
+        }
+        panel.settings = settings + "set samples 200\n";
+        panel.plot = plot + "\n";
+        grid.cells.push_back({panel});
+        continue;
+      }
+      settings += fmt::format("unset logscale y\nset yrange [{}:{}]\n", Dat(range[i].first), Dat(range[i].second)) +
+                  ticks("y", i);
+      std::string plot = fmt::format("plot datafile index 0 using {}:{}:2 {} notitle", j + 3, i + 3, point_style);
+      if (row.fit && col.fit) {
+        f.data += GnuplotComment(fmt::format("block {}: fit of {} (x) and {} (y) with their σ", block, col.name, row.name));
+        f.data += fmt::format("{} {} {} {}\n\n\n", Dat(col.fit->value), Dat(row.fit->value), Dat(col.fit->std),
+                              Dat(row.fit->std));
+        plot += fmt::format(", \\\n     datafile index {} using 1:2:3:4 {} notitle", block++, fit_style);
+        const double r = StoredCorrelation(corr, col.name, row.name);
+        if (std::isfinite(r) && std::isfinite(col.fit->std) && std::isfinite(row.fit->std)) {
+          // x = x̂ + σx cos t, y = ŷ + σy (r cos t + √(1 − r²) sin t): the covariance's Cholesky factor.
+          f.data += GnuplotComment(fmt::format("block {}: 1σ ellipse of {} (x) and {} (y), correlation {}", block,
+                                               col.name, row.name, Num(r, 4)));
+          for (int k = 0; k <= 100; ++k) {
+            const double t = 2.0 * std::numbers::pi * k / 100.0;
+            const double rc = std::clamp(r, -1.0, 1.0);
+            f.data += fmt::format("{} {}\n", Dat(col.fit->value + col.fit->std * std::cos(t)),
+                                  Dat(row.fit->value + row.fit->std * (rc * std::cos(t) + std::sqrt(1.0 - rc * rc) * std::sin(t))));
+          }
+          f.data += "\n\n";
+          plot += fmt::format(", \\\n     datafile index {} using 1:2 {} notitle", block++, ellipse_style);
+          ++ellipses;
+        }
+      }
+      if (i + 1 == p && j + 1 == i)  // the colour bar's label, once (gnuplot's SVG drops cblabel)
+        settings += fmt::format("set label 2001 {} at screen 0.94, screen 0.725 center rotate by 90\n",
+                                GnuplotQuote(kObjectiveAxis));
+      panel.settings = settings;
+      panel.plot = plot + "\n";
+      grid.cells.push_back({panel});
+    }
+  f.width_px = static_cast<int>(std::min<std::size_t>(1100, 160 + 300 * p));
+  f.height_px = static_cast<int>(std::min<std::size_t>(1000, 130 + 280 * p));
+  if (p == 1) {
+    // No colour bar without pairs.
+    grid.settings += "unset colorbox\n";
+    f.width_px = 800;
+    f.height_px = 480;
+  }
+  f.body = MultiPanelPlot(grid, f.width_px, f.height_px);
+  std::string failed_note;
+  const std::size_t failed = static_cast<std::size_t>(std::count_if(
+      cal.evaluations.begin(), cal.evaluations.end(), [](const Evaluation& e) { return !e.ok || !std::isfinite(e.objective); }));
+  if (failed > 0) failed_note = fmt::format(" {} failed evaluations (penalised) are left out.", failed);
+  const std::string diagonal =
+      "the objective of each evaluation against the quantity, with the ± 1σ interval shaded and the profile "
+      "χ²_min + ((x − x̂)/σ)² that the stated σ implies";
+  if (p == 1)
+    f.caption = Escape(fmt::format(
+        "One fitted quantity ({}), so there are no pairs to draw: {}.{}", ParameterLabel(traces[0].name), diagonal,
+        failed_note));
+  else
+    f.caption = Escape(fmt::format(
+        "Below the diagonal: every pair of fitted quantities at the successful evaluations, coloured by the objective{}, "
+        "with the fit ± 1σ and {}. Diagonal: {}.{}",
+        log ? " (logarithmic colour scale)" : "",
+        ellipses > 0 ? "the 1σ covariance ellipse from the stored σ and correlation"
+                     : "no covariance ellipse (summary.json stores no correlation of the pair)",
+        diagonal, failed_note));
+  return f;
+}
+
+}  // namespace
 
 Section CalibrationSection(const JobResults& job) {
   Section s;
@@ -847,112 +1217,76 @@ Section CalibrationSection(const JobResults& job) {
     return s;
   }
   s.record.available = true;
+  auto missing = [&](const std::string& reason) {
+    s.record.missing.push_back(reason);
+    s.html += NotAvailable(reason);
+  };
   if (sum) {
     Table t;
     t.id = "calibration-summary";
-    t.header = {"status", "objective", "evaluations", "new", "cached", "failed", "wall time [s]", "lambda"};
+    t.header = {"status", "objective", "evaluations", "new", "cached", "failed", "wall time [s]", "λ mode"};
     t.rows.push_back({Escape(sum->status), Value(sum->objective), Value(sum->evaluations), Value(sum->new_evaluations),
                       Value(sum->cached_evaluations), Value(sum->failed_evaluations), Value(sum->wall_s),
-                      Value(sum->lambda)});
+                      Escape(sum->lambda_mode)});
     s.html += t.Html();
     Table best;
     best.id = "calibration-best";
     best.header = {"parameter", "best value"};
-    for (const auto& [name, value] : sum->best) best.rows.push_back({Escape(name), Value(value)});
+    for (const auto& [name, value] : sum->best) best.rows.push_back({Escape(ParameterLabel(name)), Value(value)});
     if (!best.rows.empty()) s.html += best.Html();
   } else {
-    s.record.missing.push_back("calibration summary: " + cal.summary_error);
-    s.html += NotAvailable(s.record.missing.back());
+    missing("calibration summary: " + cal.summary_error);
   }
 
-  // Convergence from the evaluation log.
-  if (!cal.evaluations.empty()) {
-    FigureSpec f;
-    f.id = "fig6_calibration_convergence";
-    f.section = s.record.id;
-    f.title = "Calibration convergence";
-    f.columns = "Columns: sequence objective best_so_far (successful evaluations of the log, completion order).";
-    double best = std::numeric_limits<double>::infinity();
-    bool positive = true;
-    int failed = 0, used = 0;
-    for (const auto& e : cal.evaluations) {
-      if (!e.ok || !std::isfinite(e.objective)) {
-        ++failed;
-        continue;
-      }
-      best = std::min(best, e.objective);
-      positive = positive && e.objective > 0.0;
-      f.data += fmt::format("{} {} {}\n", e.sequence, Dat(e.objective), Dat(best));
-      ++used;
-    }
-    if (used == 0) {
-      s.record.missing.push_back("convergence: every logged evaluation failed");
-      s.html += NotAvailable(s.record.missing.back());
-    } else {
-      f.body = std::string("set xlabel 'evaluation (completion order)'\nset ylabel 'objective (chi-square)'\n") +
-               (positive ? "set logscale y\n" : "") + "set grid\nset key right top\n"
-               "plot datafile using 1:2 with points pt 7 ps 0.6 lc rgb '#7f7f7f' title 'evaluation', \\\n"
-               "     datafile using 1:3 with steps lw 2 lc rgb '#d62728' title 'best so far'\n";
-      f.caption = Escape(fmt::format("Objective of each evaluation in the log {} ({} used{}) and the best value so far.",
-                                     cal.log_path.filename().string(), used,
-                                     failed ? fmt::format(", {} failed left out", failed) : std::string()));
-      s.html += FigurePlaceholder(f.id);
-      s.figures.push_back(std::move(f));
-    }
+  if (cal.evaluations.empty()) {
+    missing("convergence: " + cal.log_error);
+  } else if (std::string why; auto f = ConvergenceFigure(cal, &why)) {
+    s.html += FigurePlaceholder(f->id);
+    s.figures.push_back(std::move(*f));
   } else {
-    s.record.missing.push_back("convergence: " + cal.log_error);
-    s.html += NotAvailable(s.record.missing.back());
+    missing(why);
   }
 
-  // Parameter uncertainty (calibration::ParameterStd by name).
-  struct Uncertain {
-    std::string name;
-    double value, std, std_scaled;
-  };
-  std::vector<Uncertain> params;
-  if (sum)
-    for (const auto& [name, u] : sum->uncertainty) params.push_back({name, u.value, u.std, u.std_scaled});
-  if (!params.empty()) {
+  // Parameter uncertainty (calibration::ParameterStd by name) and the fitted quantities' traces.
+  if (sum && !sum->uncertainty.empty()) {
     Table t;
     t.id = "calibration-uncertainty";
-    t.header = {"parameter", "value", "SD", "SD scaled", "relative SD [%]"};
-    FigureSpec f;
-    f.id = "fig7_parameter_uncertainty";
-    f.section = s.record.id;
-    f.title = "Parameter uncertainty";
-    f.columns = "Columns: index name value std std_scaled relative_std_percent relative_std_scaled_percent.";
-    f.height_px = 460;
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    for (std::size_t k = 0; k < params.size(); ++k) {
-      const Uncertain& p = params[k];
-      const double rel = std::abs(p.value) > 0.0 ? 100.0 * p.std / std::abs(p.value) : nan;
-      const double rel_s = std::abs(p.value) > 0.0 ? 100.0 * p.std_scaled / std::abs(p.value) : nan;
-      t.rows.push_back({Escape(p.name), Num(p.value), Num(p.std), Num(p.std_scaled), Num(rel, 4)});
-      f.data += fmt::format("{} \"{}\" {} {} {} {} {}\n", k, SafeName(p.name), Dat(p.value), Dat(p.std),
-                            Dat(p.std_scaled), Dat(rel), Dat(rel_s));
-    }
-    // Headroom above the tallest bar (gnuplot's autoscale can end exactly at it).
-    double tallest = 0.0;
-    for (const Uncertain& p : params)
-      if (std::abs(p.value) > 0.0)
-        tallest = std::max({tallest, 100.0 * p.std / std::abs(p.value), 100.0 * p.std_scaled / std::abs(p.value)});
-    const std::string y_range =
-        tallest > 0.0 && std::isfinite(tallest) ? fmt::format("set yrange [0:{}]\n", Dat(1.15 * tallest)) : "set yrange [0:*]\n";
-    const bool valid = sum->uncertainty_valid;
-    f.body = "set style data histograms\nset style histogram clustered gap 1\nset style fill solid 0.8 noborder\n"
-             "set ylabel 'relative standard deviation [%]'\n" + y_range + "set grid ytics\nset key left top\n"
-             "set xtics rotate by -20\n"
-             "plot datafile using 6:xtic(2) lc rgb '#1f77b4' title 'SD from the measured std', \\\n"
-             "     datafile using 7 lc rgb '#ff7f0e' title 'SD scaled by sqrt(chi2/dof)'\n";
-    f.caption = Escape(std::string("Standard deviation of each fitted parameter relative to its value, from the "
-                                   "Jacobian at the optimum ((JᵀJ)⁻¹), unscaled and scaled by sqrt(max(1, χ²/dof)).") +
-                       (valid ? "" : " The stored uncertainty is flagged as not valid (uncertainty_valid = false)."));
-    s.html += FigurePlaceholder(f.id) + t.Html();
-    s.figures.push_back(std::move(f));
+    t.header = {"fitted", "unit", "value", "σ", "σ scaled", "relative σ [%]"};
+    for (const auto& [name, u] : sum->uncertainty)
+      t.rows.push_back({Escape(ParameterLabel(name)), Escape(ParameterUnit(name)), Num(u.value), Num(u.std),
+                        Num(u.std_scaled),
+                        std::abs(u.value) > 0.0 ? Num(100.0 * u.std / std::abs(u.value), 4) : std::string("—")});
+    s.html += t.Html();
+    s.html += fmt::format("<p>σ: the larger of the Jacobian ((JᵀJ)⁻¹ at the optimum) and the response-surface "
+                          "estimate; σ scaled: times sqrt(max(1, χ²/dof)).{}</p>\n",
+                          sum->uncertainty_valid ? ""
+                                                 : " The stored uncertainty is flagged as not valid "
+                                                   "(uncertainty_valid = false).");
   } else {
-    s.record.missing.push_back(sum ? "parameter uncertainty: calibration/summary.json holds none (\"uncertainty\" is empty)"
-                                   : "parameter uncertainty: " + cal.summary_error);
-    s.html += NotAvailable(s.record.missing.back());
+    missing(sum ? "parameter uncertainty: calibration/summary.json holds none (\"uncertainty\" is empty)"
+                : "parameter uncertainty: " + cal.summary_error);
+  }
+  const std::vector<FittedTrace> traces = FittedTraces(cal);
+  if (cal.evaluations.empty()) {
+    // Said above (convergence).
+  } else if (traces.empty()) {
+    missing(sum ? "parameter traces: the log names no fitted parameter and λ is not fitted (lambda_mode = " +
+                      sum->lambda_mode + ")"
+                : "parameter traces: without calibration/summary.json the log's λ cannot be named");
+  } else if (std::none_of(cal.evaluations.begin(), cal.evaluations.end(),
+                          [](const Evaluation& e) { return e.ok && std::isfinite(e.objective); })) {
+    // Said above (convergence: every evaluation failed).
+  } else {
+    FigureSpec traced = TraceFigure(cal, traces);
+    s.html += FigurePlaceholder(traced.id);
+    s.figures.push_back(std::move(traced));
+    if (sum) {
+      FigureSpec corner = CornerFigure(cal, traces);
+      s.html += FigurePlaceholder(corner.id);
+      s.figures.push_back(std::move(corner));
+    } else {
+      missing("corner plot: calibration/summary.json is needed for the fit and its σ: " + cal.summary_error);
+    }
   }
   if (!sum) {
     s.html += "</section>\n";
@@ -965,9 +1299,9 @@ Section CalibrationSection(const JobResults& job) {
     ct.id = "calibration-correlation";
     ct.css_class = "data corr";
     ct.header = {"correlation"};
-    for (const auto& n : corr.names) ct.header.push_back(Escape(n));
+    for (const auto& n : corr.names) ct.header.push_back(Escape(ParameterLabel(n)));
     for (std::size_t i = 0; i < corr.matrix.size(); ++i) {
-      std::vector<std::string> row = {Escape(corr.names[i])};
+      std::vector<std::string> row = {Escape(ParameterLabel(corr.names[i]))};
       const std::vector<double>& line = corr.matrix[i];
       for (std::size_t j = 0; j < corr.names.size(); ++j) {
         const double r = j < line.size() ? line[j] : std::numeric_limits<double>::quiet_NaN();
@@ -987,14 +1321,16 @@ Section CalibrationSection(const JobResults& job) {
     t.header = {"condition", "χ²", "RMSE [K]", "points", "λ"};
     for (const auto& [name, fit] : sum->conditions) {
       const auto lambda = sum->lambda.find(name);
-      t.rows.push_back({Escape(name), Value(fit.chi2), Value(fit.rmse_K), Value(fit.points),
+      t.rows.push_back({Escape(ConditionLabel(name)), Value(fit.chi2), Value(fit.rmse_K), Value(fit.points),
                         lambda == sum->lambda.end() ? "—" : Value(lambda->second)});
     }
     s.html += "<h3>Best fit per condition</h3>\n" + t.Html();
   }
   if (!sum->warnings.empty()) {
     s.html += "<ul class=\"notes\">\n";
-    for (const auto& w : sum->warnings) s.html += "<li>" + Escape(w) + "</li>\n";
+    std::vector<std::string> conditions;
+    for (const auto& [name, fit] : sum->conditions) conditions.push_back(name);
+    for (const auto& w : sum->warnings) s.html += "<li>" + Escape(WithConditionLabels(w, conditions)) + "</li>\n";
     s.html += "</ul>\n";
   }
   s.html += StoredValuesTable(record::ToJson(*sum), "all stored calibration values");
@@ -1010,6 +1346,7 @@ namespace {
 struct DiagnosisCurve {
   std::string condition;
   std::vector<double> time_s, measured_K, std_K, before_K, after_K;
+  std::vector<double> model_time_s, model_before_K, model_after_K;  // dense; empty in older files
 };
 
 // The before/after curves of diagnosis.json, by condition; *reason says why one cannot be drawn.
@@ -1025,8 +1362,14 @@ std::vector<DiagnosisCurve> DiagnosisCurves(const diagnosis::DiagnosisFile& file
                                   name);
       continue;
     }
-    DiagnosisCurve d{name, c.time_s, c.measured_K, c.std_K, c.baseline_K, c.best_K};
+    DiagnosisCurve d{name, c.time_s, c.measured_K, c.std_K, c.baseline_K, c.best_K, {}, {}, {}};
     if (d.std_K.size() != n) d.std_K.assign(n, 0.0);
+    const std::size_t m = c.model_time_s.size();
+    if (m > 0 && c.baseline_model_K.size() == m && c.best_model_K.size() == m) {
+      d.model_time_s = c.model_time_s;
+      d.model_before_K = c.baseline_model_K;
+      d.model_after_K = c.best_model_K;
+    }
     out.push_back(std::move(d));
   }
   if (out.empty() && reason->empty()) *reason = "diagnosis.json \"curves\" is empty";
@@ -1058,7 +1401,7 @@ Section DiagnosisSection(const JobResults& job) {
   const diagnosis::DiagnosisSummary& d = job.diagnosis.file->summary;
   const std::string& verdict = d.verdict;
   s.html += fmt::format("<p class=\"verdict\">Verdict: <strong id=\"diagnosis-verdict\">{}</strong> — {}</p>\n",
-                        verdict.empty() ? "—" : Escape(verdict), Escape(d.verdict_reason));
+                        verdict.empty() ? "—" : Escape(verdict), Escape(WithConditionLabels(d.verdict_reason, d.conditions)));
 
   // The baseline, shared λ over all conditions, then each condition with its own λ fitted alone.
   {
@@ -1073,7 +1416,7 @@ Section DiagnosisSection(const JobResults& job) {
       return c < values.size() ? Value(values[c]) : std::string("—");
     };
     for (std::size_t c = 0; c < d.conditions.size(); ++c)
-      t.rows.push_back({Escape(d.conditions[c]), per(b.rmse_per_condition, c), per(b.chi2_per_condition, c),
+      t.rows.push_back({Escape(ConditionLabel(d.conditions[c])), per(b.rmse_per_condition, c), per(b.chi2_per_condition, c),
                         per(b.lambda_per_condition, c) + " (alone)", "", per(b.holdout_rmse_per_condition, c)});
     s.html += t.Html();
     s.html += fmt::format("<p>Coefficient of variation of the per-condition λ: {}; RMS measurement noise: {} K.</p>\n",
@@ -1088,17 +1431,37 @@ Section DiagnosisSection(const JobResults& job) {
   std::map<std::string, Window> windows;
   for (const diagnosis::ConditionWhere& w : d.where)
     windows[w.condition] = {w.worst_window_start_s, w.worst_window_end_s, w.signature};
-  auto shade = [&](const std::string& condition, std::size_t k) {
+  // Before/after curves, or, without them, the measured curves with the worst windows. One panel
+  // per condition with one legend above the grid, as Fig. 3.
+  const std::string measured_style = fmt::format("with yerrorbars lc rgb '{}' pt 7 ps 0.6", Colour(0));
+  const std::string window_style = "with filledcurves fc rgb '#7f7f7f' fs transparent solid 0.15 noborder";
+  auto window_of = [&](const std::string& condition) {
     const auto it = windows.find(condition);
     if (it == windows.end()) return std::string();
-    return fmt::format("set object {} rect from {}, graph 0 to {}, graph 1 fc rgb '{}' fs transparent solid 0.10 "
+    return fmt::format("set object 1 rect from {}, graph 0 to {}, graph 1 fc rgb '#7f7f7f' fs transparent solid 0.15 "
                        "noborder behind\n",
-                       k + 1, Dat(it->second.start_s / 60.0), Dat(it->second.end_s / 60.0), Colour(k));
+                       Dat(it->second.start_s / 60.0), Dat(it->second.end_s / 60.0));
   };
-  const std::string shading_note =
-      windows.empty() ? std::string() : " Shaded: the worst time window of each condition's baseline residual.";
-
-  // Before/after curves, or, without them, the measured curves with the worst windows.
+  auto grid_of = [&](std::size_t panels, double last_s) {
+    PanelGrid grid;
+    grid.columns = GridColumns(panels);
+    grid.x_label = "time [min]";
+    grid.row_labels = {"temperature rise [K]"};
+    grid.row_heights = {1.0};
+    grid.settings = "set grid\n" + TimeRangeMinutes(last_s);
+    return grid;
+  };
+  auto size_of = [](FigureSpec* f, const PanelGrid& grid) {
+    const std::size_t rows = (grid.cells.size() + static_cast<std::size_t>(grid.columns) - 1) /
+                             static_cast<std::size_t>(grid.columns);
+    f->width_px = 1200;
+    f->height_px = static_cast<int>(90 + 360 * rows);
+    f->body = MultiPanelPlot(grid, f->width_px, f->height_px);
+  };
+  const std::string error_bars =
+      "Error bars: ± 1 SD over the repeats, as in Fig. 2 (diagnosis.json std_K). The fits weigh the mean curve by "
+      "its own covariance instead (the standard error of the mean, about SD/√n, with the job's floor and the "
+      "correlated gain and offset terms), so a model inside the bars can still be a poor fit: χ² is in the tables.";
   std::string reason;
   const std::vector<DiagnosisCurve> curves = DiagnosisCurves(*job.diagnosis.file, &reason);
   if (!curves.empty()) {
@@ -1106,28 +1469,56 @@ Section DiagnosisSection(const JobResults& job) {
     f.id = "fig8_diagnosis_before_after";
     f.section = s.record.id;
     f.title = "Measured curves with the baseline model and with the winning effect";
-    f.columns = "Columns: time_s measured_K std_K baseline_K best_K; one block (gnuplot index) per condition.";
-    std::string plot, objects;
+    f.columns = "Blocks 2k: time_s measured_K std_K baseline_K best_K (at the readings); blocks 2k+1: time_s "
+                "baseline_K best_K (the models on a dense time grid; empty in files without it). One pair per "
+                "condition.";
+    const std::string effect = verdict.empty() ? "best effect" : verdict;
+    const std::string baseline_style = fmt::format("with lines lc rgb '{}' lw 2 dt 2", Colour(1));
+    const std::string best_style = fmt::format("with lines lc rgb '{}' lw 2", Colour(2));
+    bool all_dense = true;
+    double last_s = 0.0;
+    std::vector<std::vector<Panel>> cells;
     for (std::size_t k = 0; k < curves.size(); ++k) {
       const DiagnosisCurve& c = curves[k];
-      objects += shade(c.condition, k);
-      f.data += GnuplotComment(fmt::format("block {}: {}", k, c.condition));
+      last_s = std::max(last_s, c.time_s.back());
+      f.data += GnuplotComment(fmt::format("block {}: {} at the readings", 2 * k, c.condition));
       for (std::size_t i = 0; i < c.time_s.size(); ++i)
         f.data += fmt::format("{} {} {} {} {}\n", Dat(c.time_s[i]), Dat(c.measured_K[i]), Dat(c.std_K[i]),
                               Dat(c.before_K[i]), Dat(c.after_K[i]));
+      f.data += "\n\n" + GnuplotComment(fmt::format("block {}: {} models, dense", 2 * k + 1, c.condition));
+      const bool dense = !c.model_time_s.empty();
+      all_dense = all_dense && dense;
+      for (std::size_t i = 0; i < c.model_time_s.size(); ++i)
+        f.data += fmt::format("{} {} {}\n", Dat(c.model_time_s[i]), Dat(c.model_before_K[i]), Dat(c.model_after_K[i]));
+      if (!dense) f.data += "NaN NaN NaN\n";  // gnuplot needs a block to exist
       f.data += "\n\n";
-      plot += fmt::format("{}datafile index {} using ($1/60):2:3 with yerrorbars lc rgb '{}' pt 7 ps 0.5 title {}, \\\n",
-                          plot.empty() ? "plot " : "     ", k, Colour(k), GnuplotQuote(c.condition + " measured"));
-      plot += fmt::format("     datafile index {} using ($1/60):4 with lines lc rgb '{}' lw 1.5 dt 2 title {}, \\\n", k,
-                          Colour(k), GnuplotQuote(c.condition + " baseline"));
-      plot += fmt::format("     datafile index {} using ($1/60):5 with lines lc rgb '{}' lw 2 title {}, \\\n", k,
-                          Colour(k), GnuplotQuote(c.condition + " with " + (verdict.empty() ? "best effect" : verdict)));
+      // Without the dense models (older files) the lines join the models at the readings.
+      const std::size_t model_block = dense ? 2 * k + 1 : 2 * k;
+      const int before_col = dense ? 2 : 4, after_col = dense ? 3 : 5;
+      Panel p;
+      p.title = ConditionLabel(c.condition);
+      p.settings = window_of(c.condition);
+      p.plot = fmt::format("plot datafile index {0} using ($1/60):2:3 {1} notitle, \\\n"
+                           "     datafile index {2} using ($1/60):{3} {4} notitle, \\\n"
+                           "     datafile index {2} using ($1/60):{5} {6} notitle\n",
+                           2 * k, measured_style, model_block, before_col, baseline_style, after_col, best_style);
+      cells.push_back({p});
     }
-    plot.resize(plot.size() - 4);
-    f.body = "set xlabel 'time [min]'\nset ylabel 'temperature rise [K]'\nset grid\nset key left top\n" + objects +
-             plot + "\n";
-    f.caption = Escape("Measured mean rise (markers, ± uncertainty used in the fit), the calibrated baseline (dashed) "
-                       "and the model with the winning effect (solid), as stored in diagnosis.json." + shading_note);
+    PanelGrid grid = grid_of(curves.size(), last_s);
+    grid.cells = std::move(cells);
+    grid.legend = {{measured_style, "measured, mean ± 1 SD of the repeats"},
+                   {baseline_style, "calibrated baseline"},
+                   {best_style, "with " + effect}};
+    if (!windows.empty()) grid.legend.push_back({window_style, "worst window of the baseline residual"});
+    size_of(&f, grid);
+    f.caption = Escape(fmt::format(
+        "One panel per condition: the measured mean rise (markers), the calibrated baseline (dashed) and the model "
+        "with {} (solid), each at its own fitted shared λ, as stored in diagnosis.json{}. {}{}",
+        effect,
+        all_dense ? ", the models on a dense time grid"
+                  : "; this diagnosis.json stores the models at the readings only (written before the dense model "
+                    "curves), so the lines join those values",
+        error_bars, windows.empty() ? "" : " Shaded: the worst time window of each condition's baseline residual."));
     s.html += FigurePlaceholder(f.id);
     s.figures.push_back(std::move(f));
   } else {
@@ -1143,29 +1534,33 @@ Section DiagnosisSection(const JobResults& job) {
       f.section = s.record.id;
       f.title = "Where the gap lies: worst window of the baseline residual on the measured curves";
       f.columns = "Columns: time_s temperature_rise_K std_K (curves.csv); one block (gnuplot index) per condition.";
-      std::string plot, objects;
+      double last_s = 0.0;
+      std::vector<std::vector<Panel>> cells;
       for (std::size_t k = 0; k < measured.size(); ++k) {
         const ExperimentCurve& c = *measured[k];
-        objects += shade(c.condition, k);
+        last_s = std::max(last_s, c.time_s.back());
         f.data += GnuplotComment(fmt::format("block {}: {}", k, c.condition));
         for (std::size_t i = 0; i < c.time_s.size(); ++i)
           f.data += fmt::format("{} {} {}\n", Dat(c.time_s[i]), Dat(c.temperature_rise_K[i]), Dat(c.std_K[i]));
         f.data += "\n\n";
-        plot += fmt::format("{}datafile index {} using ($1/60):2:3 with yerrorlines lc rgb '{}' pt 7 ps 0.5 title {}, \\\n",
-                            plot.empty() ? "plot " : "     ", k, Colour(k),
-                            GnuplotQuote(fmt::format("{} ({})", c.condition, windows[c.condition].signature)));
+        Panel p;
+        p.title = fmt::format("{} ({})", ConditionLabel(c.condition), windows[c.condition].signature);
+        p.settings = window_of(c.condition);
+        p.plot = fmt::format("plot datafile index {} using ($1/60):2:3 {} notitle\n", k, measured_style);
+        cells.push_back({p});
       }
-      plot.resize(plot.size() - 4);
-      f.body = "set xlabel 'time [min]'\nset ylabel 'temperature rise [K]'\nset grid\nset key left top\n" + objects +
-               plot + "\n";
-      f.caption = Escape("Measured mean rise ± 1 SD of the diagnosed conditions with the worst time window of the "
-                         "calibrated baseline's residual shaded and the residual signature in the legend, from "
-                         "diagnosis.json \"where\" (the model curves themselves are not stored).");
+      PanelGrid grid = grid_of(measured.size(), last_s);
+      grid.cells = std::move(cells);
+      grid.legend = {{measured_style, "measured, mean ± 1 SD of the repeats"},
+                     {window_style, "worst window of the baseline residual"}};
+      size_of(&f, grid);
+      f.caption = Escape("Measured mean rise of the diagnosed conditions with the worst time window of the calibrated "
+                         "baseline's residual shaded and the residual signature in the panel title, from diagnosis.json "
+                         "\"where\" (the model curves themselves are not stored). " + error_bars);
       s.html += FigurePlaceholder(f.id);
       s.figures.push_back(std::move(f));
     }
   }
-
   // Ranking.
   if (!d.ranking.empty()) {
     Table t;
@@ -1175,7 +1570,8 @@ Section DiagnosisSection(const JobResults& job) {
     for (std::size_t k = 0; k < d.ranking.size(); ++k) {
       const diagnosis::CandidateResult& c = d.ranking[k];
       std::string flags;
-      for (const diagnosis::CandidateFlag& f : c.flags) flags += (flags.empty() ? "" : "<br/>") + Escape(f.text);
+      for (const diagnosis::CandidateFlag& f : c.flags)
+        flags += (flags.empty() ? "" : "<br/>") + Escape(WithConditionLabels(f.text, d.conditions));
       t.rows.push_back({std::to_string(k + 1), Escape(c.effect), Value(c.delta_aicc), Value(c.holdout_rmse_K),
                         Value(c.rmse_K), Value(c.shrink_percent), Value(c.lambda), ParamsCell(c),
                         flags.empty() ? "—" : flags});
@@ -1194,7 +1590,7 @@ Section DiagnosisSection(const JobResults& job) {
                 "z source", "z curvature"};
     for (const diagnosis::ConditionWhere& w : d.where) {
       const std::string window = Num(w.worst_window_start_s / 60.0, 4) + " – " + Num(w.worst_window_end_s / 60.0, 4);
-      t.rows.push_back({Escape(w.condition), Escape(w.signature), Value(w.chi2), Value(w.points), Value(w.chi2_p_value),
+      t.rows.push_back({Escape(ConditionLabel(w.condition)), Escape(w.signature), Value(w.chi2), Value(w.points), Value(w.chi2_p_value),
                         window, Value(w.worst_window_rms_sigma), Value(w.z_source), Value(w.z_curvature)});
     }
     s.html += "<h3>Where the gap lies</h3>\n" + t.Html();
@@ -1204,10 +1600,165 @@ Section DiagnosisSection(const JobResults& job) {
   }
   if (!d.notes.empty()) {
     s.html += "<ul class=\"notes\">\n";
-    for (const auto& n : d.notes) s.html += "<li>" + Escape(n) + "</li>\n";
+    for (const auto& n : d.notes) s.html += "<li>" + Escape(WithConditionLabels(n, d.conditions)) + "</li>\n";
     s.html += "</ul>\n";
   }
   s.html += "</section>\n";
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The summary at the top of the page: the answer first, then what it rests on.
+
+namespace {
+
+const diagnosis::CandidateResult* VerdictCandidate(const diagnosis::DiagnosisSummary& d) {
+  for (const diagnosis::CandidateResult& c : d.ranking)
+    if (c.effect == d.verdict) return &c;
+  return nullptr;
+}
+
+// "convection.h_W_m2K = 7.5 ± 0.8 W/(m² K), 2σ profile interval 5.9 – 9.1"
+std::string EffectParameterText(const diagnosis::FittedEffectParameter& p) {
+  const std::string unit = ParameterUnit(p.key);
+  std::string text = p.key + " = " + PlusMinus(p.value, p.std) + (unit == "-" ? "" : " " + unit);
+  if (std::isfinite(p.lower_2sigma) && std::isfinite(p.upper_2sigma) && p.upper_2sigma > p.lower_2sigma)
+    text += fmt::format(", 2σ profile interval {} – {}", Num(p.lower_2sigma, 4), Num(p.upper_2sigma, 4));
+  return text;
+}
+
+std::string LambdaText(const diagnosis::CandidateResult& c) { return "λ = " + PlusMinus(c.lambda, c.lambda_std); }
+
+}  // namespace
+
+Section SummarySection(const JobResults& job) {
+  Section s;
+  s.record = {"summary", "Summary", false, {}};
+  s.html = SectionOpen(s.record.id, s.record.title);
+  std::string items;
+  auto item = [&](const char* id, const char* term, const std::string& html) {
+    items += fmt::format("<dt>{}</dt>\n<dd id=\"summary-{}\">{}</dd>\n", term, id, html);
+    s.record.available = true;
+  };
+  auto missing = [&](const char* id, const char* term, const std::string& reason) {
+    s.record.missing.push_back(fmt::format("{}: {}", term, reason));
+    items += fmt::format("<dt>{}</dt>\n<dd id=\"summary-{}\">{}</dd>\n", term, id, NotAvailable(reason));
+  };
+
+  // Synthetic data first of all: every number below then tests the method, not a drum.
+  if (job.provenance && job.provenance->origin == DataOrigin::kSynthetic)
+    s.html += "<p class=\"banner\" id=\"synthetic-data-warning\">Synthetic data: the measured curves of this job were "
+              "made by drumlab's own forward model, not measured on a drum. The verdict and the fitted values test "
+              "the method against a known truth; they say nothing about the real experiment.</p>\n";
+
+  const diagnosis::DiagnosisSummary* d = job.diagnosis.file ? &job.diagnosis.file->summary : nullptr;
+  const diagnosis::CandidateResult* winner = d ? VerdictCandidate(*d) : nullptr;
+  if (!d) {
+    missing("verdict", "Verdict", "diagnosis: " + job.diagnosis.error);
+    missing("gap", "Gap before → after", "diagnosis: " + job.diagnosis.error);
+  } else {
+    const std::string reason = Escape(WithConditionLabels(d->verdict_reason, d->conditions));
+    std::string verdict;
+    switch (d->verdict_kind) {
+      case diagnosis::VerdictKind::kEffect: {
+        std::string params;
+        if (winner)
+          for (const diagnosis::FittedEffectParameter& p : winner->params)
+            params += (params.empty() ? "" : "; ") + Escape(EffectParameterText(p));
+        verdict = fmt::format("<strong>{}</strong> explains the gap{} — {}", Escape(d->verdict),
+                              params.empty() ? "" : ": " + params, reason);
+        break;
+      }
+      case diagnosis::VerdictKind::kNoGap: verdict = "<strong>no gap</strong> to explain — " + reason; break;
+      case diagnosis::VerdictKind::kUnexplained:
+        verdict = "<strong>unexplained</strong>: no candidate effect explains the gap — " + reason +
+                  (d->partial.empty() ? std::string()
+                                      : fmt::format(" Partly: {} removes {} % of it.", Escape(d->partial),
+                                                    Num(d->partial_shrink_percent, 3)));
+        break;
+      case diagnosis::VerdictKind::kEnergy:
+        verdict = "<strong>energy bound</strong>: the measured heating needs more heat than the drive delivers — " +
+                  reason;
+        break;
+    }
+    item("verdict", "Verdict", verdict);
+    const diagnosis::CandidateResult& b = d->baseline;
+    if (winner)
+      item("gap", "Gap before → after",
+           Escape(fmt::format("RMSE {} K → {} K, χ² {} → {} (calibrated baseline → with {}, each at its fitted shared "
+                              "λ; RMS measurement noise {} K)",
+                              Num(b.rmse_K, 4), Num(winner->rmse_K, 4), Num(b.chi2, 4), Num(winner->chi2, 4),
+                              winner->effect, Num(d->noise_rms_K, 3))));
+    else
+      item("gap", "Gap before → after",
+           Escape(fmt::format("RMSE {} K, χ² {} (the calibrated baseline; no effect was chosen, so there is no "
+                              "after; RMS measurement noise {} K)",
+                              Num(b.rmse_K, 4), Num(b.chi2, 4), Num(d->noise_rms_K, 3))));
+  }
+
+  // λ: as calibrated, and as the diagnosis refits it with the baseline and with the verdict.
+  const std::optional<calibration::SummaryFile>& cal = job.calibration.summary;
+  std::string lambda;
+  if (cal)
+    for (const auto& [name, u] : cal->uncertainty)
+      if (name == "lambda" || name.rfind("lambda_", 0) == 0)
+        lambda += (lambda.empty() ? "calibration: " : "; ") + ParameterLabel(name) + " = " + PlusMinus(u.value, u.std);
+  if (cal && cal->lambda_mode == "fixed") lambda += (lambda.empty() ? "" : "; ") + std::string("calibration: λ held fixed");
+  if (d)
+    lambda += fmt::format("{}diagnosis: {} (baseline){}", lambda.empty() ? "" : "; ", LambdaText(d->baseline),
+                          winner ? fmt::format(" → {} (with {})", LambdaText(*winner), winner->effect) : std::string());
+  if (lambda.empty())
+    missing("lambda", "λ", "neither calibration/summary.json nor diagnosis.json is readable (" +
+                               job.calibration.summary_error + "; " + job.diagnosis.error + ")");
+  else
+    item("lambda", "λ", Escape(lambda));
+
+  // What was fitted, and what was held.
+  if (!cal) {
+    missing("fitted", "Fitted", "calibration: " + job.calibration.summary_error);
+  } else {
+    std::string fitted;
+    for (const auto& [name, u] : cal->uncertainty) {
+      const std::string unit = ParameterUnit(name);
+      fitted += (fitted.empty() ? "" : "; ") + ParameterLabel(name) + " = " + PlusMinus(u.value, u.std) +
+                (unit == "-" ? "" : " " + unit);
+    }
+    for (const auto& [name, value] : cal->best)
+      if (!cal->uncertainty.count(name))
+        fitted += (fitted.empty() ? "" : "; ") + ParameterLabel(name) + " = " + Num(value, 4) + " (σ not stored)";
+    std::error_code ec;
+    const bool drum_stored = std::filesystem::exists(job.dir / "calibration" / "drum.toml", ec);
+    const std::string drum = drum_stored ? "the drum configuration (calibration/drum.toml)" : "the drum configuration";
+    const std::string held = cal->best.empty()
+                                 ? fmt::format("every mechanical parameter (none was fitted), at its value in {}", drum)
+                                 : fmt::format("every other parameter, at its value in {}", drum);
+    item("fitted", "Fitted",
+         Escape(fmt::format("{}{} (calibration status: {}, {}). Held fixed: {}.",
+                            fitted.empty() ? "nothing with a stored σ" : fitted,
+                            cal->lambda_mode.empty() ? "" : ", λ " + cal->lambda_mode, cal->status,
+                            Pluralise(static_cast<std::size_t>(std::max(0, cal->evaluations)), "evaluation"), held)));
+  }
+
+  // Where the measured curves came from.
+  if (job.provenance) {
+    const DataProvenance& p = *job.provenance;
+    const std::string origin = p.origin == DataOrigin::kSynthetic  ? "synthetic"
+                               : p.origin == DataOrigin::kMeasured ? "measured"
+                                                                   : "origin not known to the writer";
+    const std::string form = p.form == DataForm::kCameraFiles ? "imported camera files" : "curves";
+    item("data", "Data",
+         fmt::format("<strong>{}</strong>, {}{}{}", Escape(origin), Escape(form),
+                     p.description.empty() ? "" : ": " + Escape(p.description),
+                     p.source.empty() ? "" : fmt::format(" (source <code>{}</code>)", Escape(p.source))));
+  } else {
+    missing("data", "Data",
+            job.provenance_error.rfind("no file", 0) == 0
+                ? "provenance not recorded: no provenance.json beside curves.csv (written by drumlab synth experiment "
+                  "and drumlab reproduce since they record it; a curves.csv alone cannot tell measured from "
+                  "synthetic data)"
+                : "provenance not readable: " + job.provenance_error);
+  }
+  s.html += "<dl class=\"summary\">\n" + items + "</dl>\n</section>\n";
   return s;
 }
 
@@ -1223,6 +1774,13 @@ const nlohmann::json* Meta(const nlohmann::json& j, const std::string& key) {
     if (const auto* n = Get(j, nested); n && n->is_object())
       if (const auto* v = Get(*n, key)) return v;
   return nullptr;
+}
+
+// "simulation of 15 rpm, 800 particles" for a simulation's summary, the label otherwise.
+std::string MetadataLabel(const MetadataSource& m) {
+  constexpr std::string_view kSimulations = "simulations/";
+  if (m.label.rfind(kSimulations, 0) == 0) return "simulation of " + ConditionLabel(m.label.substr(kSimulations.size()));
+  return m.label;
 }
 
 }  // namespace
@@ -1246,7 +1804,7 @@ Section MetadataSection(const JobResults& job) {
       const nlohmann::json* wall = Meta(j, "total_wall_s");
       if (!wall) wall = Meta(j, "wall_time_s");
       if (!wall) wall = Meta(j, "wall_s");
-      t.rows.push_back({Escape(m.label), Cell(Meta(j, "version")), Cell(Meta(j, "git")), Cell(Meta(j, "created_utc")),
+      t.rows.push_back({Escape(MetadataLabel(m)), Cell(Meta(j, "version")), Cell(Meta(j, "git")), Cell(Meta(j, "created_utc")),
                         Cell(wall), Cell(Meta(j, "threads")), Cell(Meta(j, "particles")), Cell(Meta(j, "steps")),
                         Cell(Meta(j, "simulated_time_s")), Cell(Meta(j, "particle_steps_per_s")),
                         Cell(Meta(j, "energy_balance_relative_error")), Cell(Meta(j, "thermal_mode")),
@@ -1258,8 +1816,8 @@ Section MetadataSection(const JobResults& job) {
       std::string text;
       if (config) text = config->is_string() ? config->get<std::string>() : config->dump(2);
       s.html += fmt::format("<details><summary>{}: configuration{}</summary>\n<pre>{}</pre>\n</details>\n",
-                            Escape(m.label), config ? "" : " (not stored)", Escape(text.empty() ? "—" : text));
-      s.html += StoredValuesTable(m.summary, m.label + ": all stored values");
+                            Escape(MetadataLabel(m)), config ? "" : " (not stored)", Escape(text.empty() ? "—" : text));
+      s.html += StoredValuesTable(m.summary, MetadataLabel(m) + ": all stored values");
     }
   }
   if (!job.inputs.empty()) {

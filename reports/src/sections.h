@@ -27,6 +27,9 @@ std::string FigurePlaceholder(const std::string& id);
 // File-name-safe form of a condition name.
 std::string SafeName(const std::string& name);
 
+// The answer first: verdict, gap before and after, λ, what was fitted and where the data came
+// from (with a banner for synthetic data).
+Section SummarySection(const JobResults& job);
 Section MeasuredSection(const JobResults& job);
 Section ComparisonSection(const JobResults& job);
 Section ParticlesSection(const JobResults& job);

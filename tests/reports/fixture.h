@@ -15,6 +15,7 @@
 #include "drumlab/calibration/calibrate.h"
 #include "drumlab/core/curves.h"
 #include "drumlab/core/files.h"
+#include "drumlab/core/provenance.h"
 #include "drumlab/core/record.h"
 #include "drumlab/diagnosis/diagnose.h"
 #include "drumlab/h5/h5.h"
@@ -76,10 +77,14 @@ inline nlohmann::json SimulationSummary(int particles, double wall_s, const char
 
 struct FixtureParts {
   bool measured = true;
+  // provenance.json beside curves.csv: the camera files of a real experiment, a synthetic
+  // experiment, or none (a job written before drumlab recorded it).
+  enum class Provenance { kMeasured, kSynthetic, kNone } provenance = Provenance::kMeasured;
   bool simulations = true;
   bool calibration = true;
   bool diagnosis = true;
   bool diagnosis_curves = true;  // the before/after curves (empty: none to draw)
+  bool dense_models = true;      // ... with the models on a dense grid (false: a file written before)
 };
 
 inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts = {}) {
@@ -106,6 +111,16 @@ inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts
     add("rpm55_n800", 55, 800, MeasuredRise55, 0.15);
     add("rpm35_n600", 35, 600, [](double t) { return 3.0 * (1.0 - std::exp(-t / 700.0)); }, 0.12);
     WriteCurvesCsv(dir / "curves.csv", curves);
+    if (parts.provenance != FixtureParts::Provenance::kNone) {
+      DataProvenance p;
+      const bool synthetic = parts.provenance == FixtureParts::Provenance::kSynthetic;
+      p.origin = synthetic ? DataOrigin::kSynthetic : DataOrigin::kMeasured;
+      p.form = DataForm::kCameraFiles;
+      p.source = synthetic ? "/data/synthetic-fixture" : "/data/drum-lab-2022";
+      p.description = synthetic ? "synthetic experiment made by drumlab synth experiment from truth.toml"
+                                : "imported from the FLIR recordings of the 2022 campaign";
+      record::WriteJsonFile(dir / kProvenanceFile, p);
+    }
   }
   if (parts.simulations) {
     const std::vector<double> t_sim = Grid(30.0, 1800.0);
@@ -173,8 +188,8 @@ inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts
     summary.failed_evaluations = 1;
     summary.wall_s = 321.5;
     summary.model = "lumped on stored mechanics";
-    summary.lambda = {{"rpm15_n800", 0.3}, {"rpm55_n800", 0.19}};
-    summary.lambda_mode = "per_condition";
+    summary.lambda = {{"rpm15_n800", 0.25}, {"rpm55_n800", 0.25}};
+    summary.lambda_mode = "shared";
     summary.conditions = {{"rpm15_n800", {8.5, 0.0875, 31}}, {"rpm55_n800", {8.75, 0.0925, 31}}};
     summary.chi2_temperature = 17.25;
     summary.uncertainty = {{"dynamic_friction", {0.3125, 0.0125, 0.025, 0.0125, 0.0}},
@@ -186,10 +201,18 @@ inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts
     summary.warnings = {"fixture warning: screen used 16 points"};
     summary.metadata = {"0.1.0", "fixture-git", "2026-12-14T21:50:00Z", 2, "gcc", "Release"};
     record::WriteJsonFile(cal / "summary.json", summary);
-    std::string log = R"({"header": "drumlab calibration log", "fingerprint": 12345})" "\n";
+    // As calibrate writes it: the header names x and λ, each evaluation converges on the best point.
+    std::string log = R"({"type": "header", "fingerprint": 12345, "parameters": ["dynamic_friction", )"
+                      R"("rolling_friction"], "conditions": ["rpm15_n800", "rpm55_n800"]})" "\n";
     for (int k = 0; k < 42; ++k) {
-      nlohmann::json e = {{"sequence", k}, {"ok", k != 7}, {"objective", k == 7 ? 1e12 : 17.25 + 400.0 / (1.0 + k)},
-                          {"phase", k < 16 ? "screen" : "local0"}};
+      const double shrink = 1.0 / (1.0 + k);
+      const double lambda = 0.25 + 0.05 * shrink;
+      nlohmann::json e = {{"sequence", k},
+                          {"ok", k != 7},
+                          {"objective", k == 7 ? 1e12 : 17.25 + 400.0 * shrink},
+                          {"phase", k < 16 ? "screen" : "local0"},
+                          {"x", {0.3125 + 0.2 * shrink * std::cos(k), 0.0421 + 0.02 * shrink * std::sin(k)}},
+                          {"lambda", {lambda, lambda}}};
       log += e.dump() + "\n";
     }
     log += R"({"sequence": 42, "obj)";  // torn last line, as a killed writer leaves it
@@ -209,6 +232,14 @@ inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts
           c.std_K.push_back(0.1);
           c.baseline_K.push_back(y * 1.1);
           c.best_K.push_back(y * 1.01);
+        }
+        // The dense models: 241 times up to the last reading.
+        for (int k = 0; parts.dense_models && k < diagnosis::kDenseModelPoints; ++k) {
+          const double t = 1800.0 * k / (diagnosis::kDenseModelPoints - 1);
+          const double y = which == 0 ? MeasuredRise15(t) : MeasuredRise55(t);
+          c.model_time_s.push_back(t);
+          c.baseline_model_K.push_back(y * 1.1);
+          c.best_model_K.push_back(y * 1.01);
         }
         c.best_effect = "convection";
       }
@@ -240,7 +271,11 @@ inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts
     convection.rmse_K = 0.1592;
     convection.shrink_percent = 63.2;
     convection.params = {{"convection.h_W_m2K", 7.5, 0.8}};
+    convection.params[0].lower_2sigma = 5.9;
+    convection.params[0].upper_2sigma = 9.1;
     convection.lambda = 0.41;
+    convection.lambda_std = 0.02;
+    convection.chi2 = 70.25;
     diagnosis::CandidateResult radiation;
     radiation.effect = "radiation";
     radiation.delta_aicc = -12.25;
@@ -254,7 +289,7 @@ inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts
     d.ranking = {convection, radiation};
     d.verdict = "convection";
     d.verdict_kind = diagnosis::VerdictKind::kEffect;
-    d.verdict_reason = "largest AICc gain and held-out RMSE gain above the thresholds";
+    d.verdict_reason = "largest AICc gain and held-out RMSE gain above the thresholds, most of it at rpm55_n800";
     d.notes = {"camera_gain is absorbed by lambda and never a verdict"};
     d.evaluations = 420;
     d.wall_s = 12.5;

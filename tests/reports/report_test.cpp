@@ -171,7 +171,8 @@ TEST_F(ReportsFixtureJob, EveryFigureIsInlinedAndHasItsFilesBeside) {
   if (!HasProgram("gnuplot")) GTEST_SKIP() << "gnuplot not installed";
   const std::vector<std::string> expected = {
       "fig2_measured", "fig3_comparison",         "fig4_particles_rpm15_n800",  "fig5_heat",
-      "fig5_heat_power", "fig6_calibration_convergence", "fig7_parameter_uncertainty", "fig8_diagnosis_before_after"};
+      "fig5_heat_power", "fig6_calibration_convergence", "fig7_parameter_traces", "fig7_parameter_corner",
+      "fig8_diagnosis_before_after"};
   const auto j = nlohmann::json::parse(ReadFile(report() / "summary.json"));
   EXPECT_EQ(j["kind"], "drumlab report");
   std::vector<std::string> listed;
@@ -271,7 +272,7 @@ TEST_F(ReportsFixtureJob, StoredValuesAppearInTheTables) {
   EXPECT_EQ((*m35)[8], FormatNumber(0.12 + 0.002 * 30));
   // Simulation metadata.
   const auto meta = TableRows(*doc_, "metadata-table");
-  const auto* s15 = FindRow(meta, "simulations/rpm15_n800");
+  const auto* s15 = FindRow(meta, "simulation of 15 rpm, 800 particles");
   ASSERT_NE(s15, nullptr);
   EXPECT_EQ((*s15)[1], "0.1.0");
   EXPECT_EQ((*s15)[2], "fixture-git");
@@ -300,19 +301,21 @@ TEST_F(ReportsFixtureJob, StoredValuesAppearInTheTables) {
   EXPECT_EQ(cal[0][1], "17.25");
   EXPECT_EQ(cal[0][2], "42");
   EXPECT_EQ(cal[0][6], "321.5");
-  EXPECT_EQ(cal[0][7], "rpm15_n800 = 0.3, rpm55_n800 = 0.19");
+  EXPECT_EQ(cal[0][7], "shared");
   const auto per = TableRows(*doc_, "calibration-conditions");
   ASSERT_EQ(per.size(), 2u);
-  EXPECT_EQ(per[0], (std::vector<std::string>{"rpm15_n800", "8.5", "0.0875", "31", "0.3"}));
+  EXPECT_EQ(per[0], (std::vector<std::string>{"15 rpm, 800 particles", "8.5", "0.0875", "31", "0.25"}));
   const auto best = TableRows(*doc_, "calibration-best");
   ASSERT_NE(FindRow(best, "dynamic_friction"), nullptr);
   EXPECT_EQ((*FindRow(best, "dynamic_friction"))[1], "0.3125");
   const auto unc = TableRows(*doc_, "calibration-uncertainty");
   ASSERT_EQ(unc.size(), 3u);
+  EXPECT_EQ(unc[1][0], "λ");
   EXPECT_EQ(unc[2][0], "rolling_friction");
-  EXPECT_EQ(unc[2][2], "0.0042");
-  EXPECT_EQ(unc[2][3], "0.0084");
-  EXPECT_EQ(unc[0][4], "4");  // 100 * 0.0125 / 0.3125
+  EXPECT_EQ(unc[2][1], "-");
+  EXPECT_EQ(unc[2][3], "0.0042");
+  EXPECT_EQ(unc[2][4], "0.0084");
+  EXPECT_EQ(unc[0][5], "4");  // 100 * 0.0125 / 0.3125
   const auto corr = TableRows(*doc_, "calibration-correlation");
   ASSERT_EQ(corr.size(), 3u);
   EXPECT_EQ(corr[0][2], "-0.61");
@@ -456,7 +459,7 @@ TEST_F(ReportsFixtureJob, HeatFigureHasBothSpeedsInSecondsAndTheTotals) {
 TEST_F(ReportsFixtureJob, ThePageCountsTheSectionsWithoutDataHonestly) {
   // Every section shows something; the particle picture misses rpm55 (no positions stored).
   const std::string text = AllText(doc_->select_node("//p[@id='sections-without-data']").node());
-  EXPECT_EQ(text, "0 of 7 sections without data; 1 with part of their data missing (particles). Each says what is "
+  EXPECT_EQ(text, "0 of 8 sections without data; 1 with part of their data missing (particles). Each says what is "
                   "missing and why.");
   const auto j = nlohmann::json::parse(ReadFile(report() / "summary.json"));
   for (const auto& s : j["sections"]) EXPECT_EQ(s["partial"].get<bool>(), s["id"] == "particles") << s.dump();
@@ -558,18 +561,18 @@ TEST(ReportsDegrade, EmptyJobDirectoryGivesAReportOfMissingSections) {
   ReportSummary summary;
   WriteReport(options, &summary);
   EXPECT_TRUE(summary.figures.empty());
-  ASSERT_EQ(summary.sections.size(), 7u);
+  ASSERT_EQ(summary.sections.size(), 8u);
   for (const auto& s : summary.sections) {
     EXPECT_FALSE(s.available) << s.id;
     EXPECT_FALSE(s.missing.empty()) << s.id;
   }
   const auto doc = ParseOrFail(dir / "job" / "report" / "index.html");
   const auto na = doc.select_nodes("//p[@class='na']");
-  EXPECT_GE(na.size(), 7u);
+  EXPECT_GE(na.size(), 8u);
   EXPECT_NE(AllText(doc.select_node("//section[@id='measured']").node()).find("curves.csv"), std::string::npos);
   const auto j = nlohmann::json::parse(ReadFile(dir / "job" / "report" / "summary.json"));
   EXPECT_TRUE(j["figures"].empty());
-  EXPECT_EQ(j["sections"].size(), 7u);
+  EXPECT_EQ(j["sections"].size(), 8u);
 }
 
 TEST(ReportsDegrade, SectionsWithoutDataAreCountedAndSayWhy) {
@@ -583,8 +586,8 @@ TEST(ReportsDegrade, SectionsWithoutDataAreCountedAndSayWhy) {
   WriteReport(options, &summary);
   const auto doc = ParseOrFail(dir / "job" / "report" / "index.html");
   const std::string text = AllText(doc.select_node("//p[@id='sections-without-data']").node());
-  EXPECT_NE(text.find("6 of 7 sections without data (comparison, particles, heat, calibration, diagnosis, metadata); "
-                      "0 with part of their data missing."),
+  EXPECT_NE(text.find("6 of 8 sections without data (comparison, particles, heat, calibration, diagnosis, metadata); "
+                      "1 with part of their data missing (summary)."),
             std::string::npos)
       << text;
   for (const auto& s : summary.sections) {
@@ -779,7 +782,7 @@ TEST(ReportsDegrade, WithoutStoredModelCurvesTheDiagnosisShowsWhereOnTheMeasured
   const std::string script = ReadFile(dir / "job" / "report" / "figures" / "fig8_diagnosis_where.gp");
   EXPECT_NE(script.find("rect from 20, graph 0 to 30, graph 1"), std::string::npos) << script;  // 1200-1800 s
   EXPECT_NE(script.find("rect from 0, graph 0 to 5, graph 1"), std::string::npos) << script;    // 0-300 s
-  EXPECT_NE(script.find("rpm15_n800 (curvature_asymptote)"), std::string::npos);
+  EXPECT_NE(script.find("15 rpm, 800 particles (curvature_asymptote)"), std::string::npos);
   const auto doc = ParseOrFail(dir / "job" / "report" / "index.html");
   const std::string text = AllText(doc.select_node("//section[@id='diagnosis']").node());
   EXPECT_NE(text.find("not available: before/after curves: diagnosis.json \"curves\" is empty"), std::string::npos)
@@ -886,6 +889,277 @@ TEST(ReportsResults, LoaderReadsTheFixtureAsStored) {
   ASSERT_TRUE(job.diagnosis.file.has_value()) << job.diagnosis.error;
   EXPECT_EQ(job.diagnosis.file->summary.ranking.size(), 2u);
   EXPECT_EQ(job.metadata.size(), 4u);  // two simulations, calibration, diagnosis
+}
+
+// ---------------------------------------------------------------------------------------------
+// The summary at the top, the calibration and diagnosis figures, and the names on the page.
+
+std::string SummaryItem(const pugi::xml_document& doc, const std::string& id) {
+  return AllText(doc.select_node(fmt::format("//dd[@id='summary-{}']", id).c_str()).node());
+}
+
+TEST_F(ReportsFixtureJob, SummaryOpensThePageWithTheAnswer) {
+  const auto body = doc_->child("html").child("body");
+  const auto first = body.find_child([](const pugi::xml_node& n) { return std::string(n.name()) == "section"; });
+  EXPECT_STREQ(first.attribute("id").value(), "summary");
+  // Before the page's own introduction and its table of contents.
+  EXPECT_LT(first.offset_debug(), body.child("nav").offset_debug());
+  EXPECT_EQ(SummaryItem(*doc_, "verdict"),
+            "convection explains the gap: convection.h_W_m2K = 7.5 ± 0.8 W/(m² K), 2σ profile interval 5.9 – 9.1 — "
+            "largest AICc gain and held-out RMSE gain above the thresholds, most of it at 55 rpm, 800 particles");
+  EXPECT_EQ(SummaryItem(*doc_, "gap"),
+            "RMSE 0.4321 K → 0.1592 K, χ² 512.5 → 70.25 (calibrated baseline → with convection, each at its fitted "
+            "shared λ; RMS measurement noise 0.05 K)");
+  EXPECT_EQ(SummaryItem(*doc_, "lambda"),
+            "calibration: λ = 0.25 ± 0.01; diagnosis: λ = 0.27 ± 0.015 (baseline) → λ = 0.41 ± 0.02 (with convection)");
+  const std::string fitted = SummaryItem(*doc_, "fitted");
+  EXPECT_NE(fitted.find("dynamic_friction = 0.3125 ± 0.013; λ = 0.25 ± 0.01; rolling_friction = 0.0421 ± 0.0042, "
+                        "λ shared (calibration status: converged, 42 evaluations). Held fixed: every other parameter"),
+            std::string::npos)
+      << fitted;
+  const std::string data = SummaryItem(*doc_, "data");
+  EXPECT_NE(data.find("measured, imported camera files: imported from the FLIR recordings"), std::string::npos) << data;
+  // Measured data: no warning.
+  EXPECT_FALSE(doc_->select_node("//*[@id='synthetic-data-warning']"));
+  for (const auto& s : summary_->sections) {
+    if (s.id != "summary") continue;
+    EXPECT_TRUE(s.available);
+    EXPECT_TRUE(s.missing.empty()) << (s.missing.empty() ? std::string() : s.missing.front());
+  }
+}
+
+TEST(ReportsSummary, SyntheticDataAreAnnouncedByABanner) {
+  const fs::path dir = TestDir("synthetic");
+  CleanUpIfPassed cleanup{dir};
+  WriteFixtureJob(dir / "job", {.provenance = testing::FixtureParts::Provenance::kSynthetic});
+  ReportOptions options;
+  options.job_dir = dir / "job";
+  options.gnuplot = "no-such-gnuplot";
+  ReportSummary summary;
+  WriteReport(options, &summary);
+  const auto doc = ParseOrFail(dir / "job" / "report" / "index.html");
+  const auto banner = doc.select_node("//section[@id='summary']/p[@id='synthetic-data-warning']").node();
+  ASSERT_TRUE(banner);
+  EXPECT_NE(AllText(banner).find("not measured on a drum"), std::string::npos);
+  EXPECT_EQ(SummaryItem(doc, "data").rfind("synthetic, imported camera files: synthetic experiment made by drumlab "
+                                           "synth experiment", 0),
+            0u)
+      << SummaryItem(doc, "data");
+}
+
+TEST(ReportsSummary, WithoutDiagnosisOrProvenanceTheSummarySaysWhy) {
+  const fs::path dir = TestDir("nodiagnosis");
+  CleanUpIfPassed cleanup{dir};
+  WriteFixtureJob(dir / "job", {.provenance = testing::FixtureParts::Provenance::kNone, .diagnosis = false});
+  ReportOptions options;
+  options.job_dir = dir / "job";
+  options.gnuplot = "no-such-gnuplot";
+  ReportSummary summary;
+  WriteReport(options, &summary);
+  const auto doc = ParseOrFail(dir / "job" / "report" / "index.html");
+  const std::string file = (dir / "job" / "diagnosis" / "diagnosis.json").string();
+  EXPECT_EQ(SummaryItem(doc, "verdict"), "not available: diagnosis: no file " + file);
+  EXPECT_EQ(SummaryItem(doc, "gap"), "not available: diagnosis: no file " + file);
+  EXPECT_EQ(SummaryItem(doc, "lambda"), "calibration: λ = 0.25 ± 0.01");  // what is there still shows
+  EXPECT_NE(SummaryItem(doc, "data").find("not available: provenance not recorded: no provenance.json"),
+            std::string::npos);
+  EXPECT_FALSE(doc.select_node("//*[@id='synthetic-data-warning']"));
+  // The summary counts as partly missing, with one reason per missing item.
+  const SectionRecord& box = summary.sections.front();
+  ASSERT_EQ(box.id, "summary");
+  EXPECT_TRUE(box.available);
+  EXPECT_EQ(box.missing.size(), 3u);
+  const std::string count = AllText(doc.select_node("//p[@id='sections-without-data']").node());
+  EXPECT_NE(count.find("1 of 8 sections without data (diagnosis); 2 with part of their data missing (summary, "
+                       "particles)"),
+            std::string::npos)
+      << count;
+}
+
+// The axis labels every figure of the fixture's report must show, each with its unit.
+const std::map<std::string, std::vector<std::string>>& FixtureAxisLabels() {
+  static const std::map<std::string, std::vector<std::string>> labels = {
+      {"fig2_measured", {"time [min]", "temperature rise [K]"}},
+      {"fig3_comparison", {"time [min]", "temperature rise [K]", "measured - simulated [K]"}},
+      {"fig4_particles_rpm15_n800", {"x [mm]", "y [mm]", "temperature rise above the initial temperature [K]"}},
+      {"fig5_heat", {"time [s]", "share of the heat generated [%]"}},
+      {"fig5_heat_power", {"condition", "mean rate of heat generation [W]"}},
+      {"fig6_calibration_convergence", {"evaluation number, completion order [-]", "objective, weighted χ² [-]"}},
+      {"fig7_parameter_traces",
+       {"evaluation number, completion order [-]", "dynamic_friction [-]", "rolling_friction [-]", "λ [-]"}},
+      {"fig7_parameter_corner",
+       {"dynamic_friction [-]", "rolling_friction [-]", "λ [-]", "objective, weighted χ² [-]"}},
+      {"fig8_diagnosis_before_after", {"time [min]", "temperature rise [K]"}}};
+  return labels;
+}
+
+TEST_F(ReportsFixtureJob, EveryFigureHasAxisLabelsWithUnitsInItsSvg) {
+  if (!HasProgram("gnuplot")) GTEST_SKIP() << "gnuplot not installed";
+  for (const FigureRecord& f : summary_->figures) {
+    const auto it = FixtureAxisLabels().find(f.id);
+    ASSERT_NE(it, FixtureAxisLabels().end()) << f.id << ": a figure without its expected axis labels";
+    const std::string svg = ReadFile(report() / "figures" / f.svg);
+    double width = 0.0, height = 0.0;
+    const std::size_t view_box = svg.find("viewBox=\"");
+    ASSERT_NE(view_box, std::string::npos) << f.id;
+    ASSERT_EQ(std::sscanf(svg.c_str() + view_box, "viewBox=\"0 0 %lf %lf\"", &width, &height), 2) << f.id;
+    for (const std::string& label : it->second) {
+      const PlacedText t = FindText(svg, label);
+      ASSERT_TRUE(t.found) << f.id << ": no axis label '" << label << "'";
+      EXPECT_TRUE(label == "condition" || (label.find(" [") != std::string::npos && label.back() == ']'))
+          << f.id << ": '" << label << "' has no unit";
+      EXPECT_TRUE(t.x > 0.0 && t.x < width && t.y > 0.0 && t.y < height) << f.id << ": '" << label << "' outside";
+    }
+  }
+}
+
+TEST_F(ReportsFixtureJob, ConvergenceFigureMarksTheFailedEvaluationAndUsesALogAxis) {
+  const std::string script = ReadFile(report() / "figures" / "fig6_calibration_convergence.gp");
+  // The objective falls from 417 to 27: more than a decade.
+  EXPECT_NE(script.find("set logscale y"), std::string::npos);
+  EXPECT_NE(script.find("set label 1 '' at first 7, graph 0.97 point"), std::string::npos) << script;
+  EXPECT_NE(script.find("title 'failed (penalised)'"), std::string::npos);
+  EXPECT_NE(script.find("with steps lw 2 lc rgb '#ff7f0e' title 'best so far'"), std::string::npos);
+  const std::string caption =
+      AllText(doc_->select_node("//figure[@id='fig6_calibration_convergence']/figcaption").node());
+  EXPECT_NE(caption.find("41 successful: 26 local0, 15 screen; 1 failed"), std::string::npos) << caption;
+}
+
+TEST_F(ReportsFixtureJob, ParameterTracesAndCornerPlotShowTheFitWithItsSigma) {
+  const std::string traces = ReadFile(report() / "figures" / "fig7_parameter_traces.gp");
+  // One panel per fitted quantity, the final value ± σ as a band: dynamic_friction 0.3125 ± 0.0125.
+  for (const char* title : {"set title 'dynamic_friction = 0.3125 ± 0.013'", "set title 'rolling_friction = 0.0421 ± 0.0042'",
+                            "set title 'λ = 0.25 ± 0.01'"})
+    EXPECT_NE(traces.find(title), std::string::npos) << title << "\n" << traces;
+  EXPECT_NE(traces.find("rect from graph 0, first 0.29999999999999999 to graph 1, first 0.32500000000000001"),
+            std::string::npos)
+      << traces;
+  // The λ column is the log's projected λ: 0.25 + 0.05 / (1 + k) at evaluation k = 3.
+  std::istringstream data(ReadFile(report() / "figures" / "fig7_parameter_traces.dat"));
+  std::string line;
+  bool found = false;
+  while (std::getline(data, line)) {
+    std::istringstream row(line);
+    double sequence = 0, friction = 0, rolling = 0, lambda = 0;
+    if (line.empty() || line[0] == '#' || !(row >> sequence >> friction >> rolling >> lambda) || sequence != 3) continue;
+    EXPECT_DOUBLE_EQ(friction, 0.3125 + 0.2 / 4 * std::cos(3));
+    EXPECT_DOUBLE_EQ(lambda, 0.25 + 0.05 / 4);
+    found = true;
+  }
+  EXPECT_TRUE(found) << "no row of evaluation 3";
+  // Three pairs, each with its covariance ellipse from the stored σ and correlation.
+  const std::string corner = ReadFile(report() / "figures" / "fig7_parameter_corner.dat");
+  EXPECT_NE(corner.find("1σ ellipse of dynamic_friction (x) and rolling_friction (y), correlation -0.61"),
+            std::string::npos);
+  EXPECT_NE(corner.find("1σ ellipse of dynamic_friction (x) and lambda (y), correlation 0.2"), std::string::npos);
+  EXPECT_NE(corner.find("1σ ellipse of rolling_friction (x) and lambda (y), correlation 0.1"), std::string::npos);
+  const std::string script = ReadFile(report() / "figures" / "fig7_parameter_corner.gp");
+  EXPECT_NE(script.find("with points pt 7 ps 0.8 lc palette"), std::string::npos);
+  EXPECT_NE(script.find("17.25 + ((x - 0.3125) / 0.012500000000000001)**2"), std::string::npos) << "diagonal profile";
+}
+
+TEST(ReportsCalibration, OneFittedQuantityGetsItsProfileInsteadOfAnEmptyCornerPlot) {
+  // The main job's calibration: λ only, projected out, one evaluation.
+  const fs::path dir = TestDir("lambdaonly");
+  CleanUpIfPassed cleanup{dir};
+  WriteFixtureJob(dir / "job", {.simulations = false, .diagnosis = false});
+  const fs::path cal = dir / "job" / "calibration";
+  auto summary_file = record::ReadJsonFile<calibration::SummaryFile>(cal / "summary.json");
+  summary_file.best.clear();
+  summary_file.uncertainty = {{"lambda", {0.2414, 0.0028, 0.011, 0.0028, 0.0028}}};
+  summary_file.correlation = {{"lambda"}, {{1.0}}};
+  summary_file.objective = 520.25;
+  summary_file.evaluations = 1;
+  record::WriteJsonFile(cal / "summary.json", summary_file);
+  WriteFileAtomically(cal / "evaluations.jsonl",
+                      R"({"type": "header", "parameters": [], "conditions": ["rpm15_n800", "rpm55_n800"]})" "\n"
+                      R"({"sequence": 0, "ok": true, "objective": 520.25, "phase": "screen", "x": [], )"
+                      R"("lambda": [0.2414, 0.2414]})" "\n");
+  ReportOptions options;
+  options.job_dir = dir / "job";
+  ReportSummary summary;
+  WriteReport(options, &summary);
+  const auto doc = ParseOrFail(dir / "job" / "report" / "index.html");
+  const auto figure = doc.select_node("//figure[@id='fig7_parameter_corner']").node();
+  ASSERT_TRUE(figure);
+  const std::string caption = AllText(figure.child("figcaption"));
+  EXPECT_NE(caption.find("One fitted quantity (λ), so there are no pairs to draw"), std::string::npos) << caption;
+  // One evaluation is no search: Fig. 6 splits its objective over the conditions instead.
+  EXPECT_NE(AllText(doc.select_node("//figure[@id='fig6_calibration_convergence']/figcaption").node())
+                .find("One evaluation only (evaluations.jsonl): with no mechanical parameter fitted"),
+            std::string::npos);
+  const std::string convergence = ReadFile(dir / "job" / "report" / "figures" / "fig6_calibration_convergence.gp");
+  EXPECT_NE(convergence.find("set xtics ('15 rpm, 800 particles' 0, '55 rpm, 800 particles' 1)"), std::string::npos)
+      << convergence;
+  EXPECT_NE(convergence.find("'χ² of the temperature curve at the fit [-]'"), std::string::npos);
+  const std::string script = ReadFile(dir / "job" / "report" / "figures" / "fig7_parameter_corner.gp");
+  EXPECT_NE(script.find("520.25 + ((x - 0.2414) / 0.0028)**2"), std::string::npos) << script;
+  EXPECT_NE(SummaryItem(doc, "fitted").find("λ = 0.2414 ± 0.0028, λ shared (calibration status: converged, 1 "
+                                            "evaluation). Held fixed: every mechanical parameter (none was fitted)"),
+            std::string::npos)
+      << SummaryItem(doc, "fitted");
+}
+
+TEST_F(ReportsFixtureJob, DiagnosisFigureHasItsLegendOutsideAndTheModelsAsCurves) {
+  const std::string script = ReadFile(report() / "figures" / "fig8_diagnosis_before_after.gp");
+  // Dense models (block 1: 241 times) drawn as lines, the readings as markers (block 0).
+  EXPECT_NE(script.find("datafile index 1 using ($1/60):2 with lines"), std::string::npos) << script;
+  EXPECT_NE(script.find("datafile index 0 using ($1/60):2:3 with yerrorbars"), std::string::npos);
+  const std::string caption =
+      AllText(doc_->select_node("//figure[@id='fig8_diagnosis_before_after']/figcaption").node());
+  EXPECT_NE(caption.find("the models on a dense time grid"), std::string::npos) << caption;
+  EXPECT_NE(caption.find("Error bars: ± 1 SD over the repeats, as in Fig. 2"), std::string::npos) << caption;
+  EXPECT_NE(caption.find("about SD/√n"), std::string::npos) << caption;
+  if (!HasProgram("gnuplot")) GTEST_SKIP() << "gnuplot not installed";
+  // The legend lies above every panel: its entries' text is higher in the SVG than every panel title.
+  const std::string svg = ReadFile(report() / "figures" / "fig8_diagnosis_before_after.svg");
+  const PlacedText legend = FindText(svg, "calibrated baseline");
+  ASSERT_TRUE(legend.found);
+  for (const char* title : {"15 rpm, 800 particles", "55 rpm, 800 particles"}) {
+    const PlacedText t = FindText(svg, title);
+    ASSERT_TRUE(t.found) << title;
+    EXPECT_LT(legend.y, t.y) << "legend not above the panel " << title;
+  }
+}
+
+TEST(ReportsDiagnosis, AnOlderDiagnosisWithoutDenseModelsIsDrawnThroughTheReadingsAndSaysSo) {
+  const fs::path dir = TestDir("sparse");
+  CleanUpIfPassed cleanup{dir};
+  WriteFixtureJob(dir / "job", {.simulations = false, .calibration = false, .dense_models = false});
+  ReportOptions options;
+  options.job_dir = dir / "job";
+  options.gnuplot = "no-such-gnuplot";
+  ReportSummary summary;
+  WriteReport(options, &summary);
+  const std::string script = ReadFile(dir / "job" / "report" / "figures" / "fig8_diagnosis_before_after.gp");
+  EXPECT_NE(script.find("datafile index 0 using ($1/60):4 with lines"), std::string::npos) << script;
+  const auto doc = ParseOrFail(dir / "job" / "report" / "index.html");
+  EXPECT_NE(AllText(doc.select_node("//figure[@id='fig8_diagnosis_before_after']/figcaption").node())
+                .find("stores the models at the readings only"),
+            std::string::npos);
+}
+
+// The page's text without file paths (<code>) and raw stored values (<details>, which show the
+// stored keys as they are).
+std::string ReadersText(const pugi::xml_node& node) {
+  std::string s;
+  for (pugi::xml_node child = node.first_child(); child; child = child.next_sibling()) {
+    if (child.type() == pugi::node_pcdata || child.type() == pugi::node_cdata) s += child.value();
+    else if (std::string(child.name()) != "code" && std::string(child.name()) != "details") s += ReadersText(child);
+  }
+  return s;
+}
+
+TEST_F(ReportsFixtureJob, ConditionsAreNamedByLabelEverywhereOnThePage) {
+  // Every section, its tables, captions, legends and panel titles (the inlined SVGs' text).
+  const std::string text = ReadersText(doc_->child("html").child("body"));
+  for (const char* id : {"rpm15_n800", "rpm55_n800", "rpm35_n600"})
+    EXPECT_EQ(text.find(id), std::string::npos) << id << " near: " << text.substr(text.find(id) > 200 ? text.find(id) - 200 : 0, 400);
+  for (const char* section : {"calibration", "diagnosis", "metadata"})
+    EXPECT_NE(AllText(doc_->select_node(fmt::format("//section[@id='{}']", section).c_str()).node())
+                  .find("15 rpm, 800 particles"),
+              std::string::npos)
+        << section;
 }
 
 }  // namespace

@@ -47,7 +47,7 @@ struct FigureRecord {
 };
 
 struct SectionRecord {
-  std::string id;  // "measured", "comparison", "particles", "heat", "calibration", "diagnosis", "metadata"
+  std::string id;  // "summary", "measured", "comparison", "particles", "heat", "calibration", "diagnosis", "metadata"
   std::string title;
   bool available = false;
   std::vector<std::string> missing;  // "not available" reasons shown in the section
