@@ -943,18 +943,19 @@ std::optional<FigureSpec> ConvergenceFigure(const CalibrationResult& cal, std::s
                 "axis).";
     f.data.clear();
     std::string xtics;
-    double total = 0.0;
+    double total = 0.0, tallest = 0.0;
     int k = 0;
     for (const auto& [name, fit] : cal.summary->conditions) {
       f.data += fmt::format("{} {} {}\n", k, Dat(fit.chi2), Dat(fit.rmse_K));
       xtics += fmt::format("{}{} {}", xtics.empty() ? "" : ", ", GnuplotQuote(ConditionLabel(name)), k++);
       total += fit.chi2;
+      if (std::isfinite(fit.chi2)) tallest = std::max(tallest, fit.chi2);
     }
     f.body = fmt::format("set xlabel 'condition'\nset ylabel 'χ² of the temperature curve at the fit [-]'\n"
-                         "set grid ytics\nset boxwidth 0.6\nset style fill solid 0.8 noborder\nset yrange [0:*]\n"
+                         "set grid ytics\nset boxwidth 0.6\nset style fill solid 0.8 noborder\nset yrange [0:{}]\n"
                          "set xrange [-0.6:{}]\nset xtics ({}) scale 0\nunset key\n"
                          "plot datafile using 1:2 with boxes lc rgb '#1f77b4' notitle\n",
-                         Dat(k - 0.4), xtics);
+                         tallest > 0.0 ? Dat(1.1 * tallest) : std::string("*"), Dat(k - 0.4), xtics);
     f.caption = Escape(fmt::format(
         "One evaluation only ({}): with no mechanical parameter fitted, λ is projected out exactly at the stored "
         "mechanics, so there is no search to converge. Instead, the χ² of each condition's temperature curve at "
@@ -1101,9 +1102,16 @@ FigureSpec CornerFigure(const CalibrationResult& cal, const std::vector<FittedTr
   const std::string point_style = "with points pt 7 ps 0.8 lc palette";
   const std::string fit_style = "with xyerrorbars pt 6 ps 1.6 lw 2 lc rgb '#d62728'";
   const std::string ellipse_style = "with lines lw 2 lc rgb '#d62728'";
-  grid.legend = {{"with points pt 7 ps 0.8 lc rgb '#21918c'", "evaluated point (colour: objective)"},
-                 {fit_style, "fit ± 1σ"},
-                 {ellipse_style, "1σ covariance ellipse / profile χ²_min + ((x − x̂)/σ)²"}};
+  const std::string interval_style = "with filledcurves fc rgb '#d62728' fs transparent solid 0.12 noborder";
+  if (p == 1)
+    grid.legend = {{"with points pt 7 ps 0.8 lc rgb '#21918c'", "evaluated point"},
+                   {interval_style, "± 1σ interval"},
+                   {ellipse_style, "profile χ²_min + ((x − x̂)/σ)²"}};
+  else
+    grid.legend = {{"with points pt 7 ps 0.8 lc rgb '#21918c'", "evaluated point (pairs: colour is the objective)"},
+                   {fit_style, "fit ± 1σ"},
+                   {ellipse_style, "1σ covariance ellipse; diagonal: profile χ²_min + ((x − x̂)/σ)²"},
+                   {interval_style, "± 1σ interval"}};
   int block = 1, ellipses = 0;
   const double chi2_min = cal.summary->objective;
   for (std::size_t i = 0; i < p; ++i)
@@ -1277,9 +1285,15 @@ Section CalibrationSection(const JobResults& job) {
                           [](const Evaluation& e) { return e.ok && std::isfinite(e.objective); })) {
     // Said above (convergence: every evaluation failed).
   } else {
-    FigureSpec traced = TraceFigure(cal, traces);
-    s.html += FigurePlaceholder(traced.id);
-    s.figures.push_back(std::move(traced));
+    if (std::count_if(cal.evaluations.begin(), cal.evaluations.end(),
+                      [](const Evaluation& e) { return e.ok && std::isfinite(e.objective); }) > 1) {
+      FigureSpec traced = TraceFigure(cal, traces);
+      s.html += FigurePlaceholder(traced.id);
+      s.figures.push_back(std::move(traced));
+    } else {
+      // Nothing is missing: one evaluation simply has no trace; the profile below shows the fit.
+      s.html += "<p>One evaluation: no trace of the fitted quantities over the evaluations to draw.</p>\n";
+    }
     if (sum) {
       FigureSpec corner = CornerFigure(cal, traces);
       s.html += FigurePlaceholder(corner.id);

@@ -159,7 +159,9 @@ TEST(CalibrationDiagnose, TheDiagnosisFileReadsBackAsWritten) {
   truth.convection.h_W_m2K = 10.0;
   DiagnosisFile file;
   file.summary = DiagnoseTwin(truth);
-  file.curves["rpm15_n600"] = {{0.0, 300.0}, {0.0, 0.5}, {0.01, 0.02}, {0.0, 0.6}, {0.0, 0.49}, "convection"};
+  file.curves["rpm15_n600"] = {{0.0, 300.0}, {0.0, 0.5},         {0.01, 0.02},      {0.0, 0.6},
+                               {0.0, 0.49},  "convection",       {0.0, 150.0, 300.0}, {0.0, 0.4, 0.6},
+                               {0.0, 0.3, 0.49}};
   file.mechanics = {{"contact.particle_particle.dynamic_friction", 0.3}};
   file.model = "twin";
   file.metadata = CurrentRunInfo();
@@ -175,6 +177,50 @@ TEST(CalibrationDiagnose, TheDiagnosisFileReadsBackAsWritten) {
   EXPECT_EQ(back.summary.where, file.summary.where);
   EXPECT_EQ(back.summary.baseline.rmse_per_condition, file.summary.baseline.rmse_per_condition);
   EXPECT_EQ(back.summary.baseline.holdout_rmse_per_condition, file.summary.baseline.holdout_rmse_per_condition);
+  // A file written before the dense model curves still reads, without them.
+  nlohmann::json older = written;
+  for (const char* key : {"model_time_s", "baseline_model_K", "best_model_K"}) older["curves"]["rpm15_n600"].erase(key);
+  DiagnosisFile old_back;
+  record::FromJson(older, "diagnosis.json", &old_back);
+  EXPECT_TRUE(old_back.curves.at("rpm15_n600").model_time_s.empty());
+  EXPECT_EQ(old_back.curves.at("rpm15_n600").best_K, file.curves.at("rpm15_n600").best_K);
+}
+
+// The report draws the models as curves: besides the readings, diagnosis.json holds them on a
+// dense grid from 0 to the last reading, through the same values at the readings.
+TEST(CalibrationDiagnose, BeforeAfterCurvesHoldTheModelsOnADenseGrid) {
+  solver::EffectsConfig truth;
+  truth.convection.enabled = true;
+  truth.convection.h_W_m2K = 10.0;
+  FunctionMechanicsSource source(testing::PaperMechanics, "paper stand-in");
+  SolverForwardModel model(solver::SimulationConfig{}, &source, "lumped");
+  DiagnosisProblem problem;
+  for (const auto& c : SynthesizeCurves(SynthSpec{}, model, {}, truth, 0.25, nullptr))
+    problem.data.push_back(MakeConditionData(c, TargetsSpec{}));
+  problem.model = &model;
+  DiagnosisOptions options;
+  options.candidates = {"convection"};
+  DiagnosisSummary s;
+  Diagnose(options, problem, &s);
+  ASSERT_EQ(s.verdict, "convection") << s.verdict_reason;
+  for (const auto& [name, c] : BeforeAfterCurves(problem, s)) {
+    ASSERT_EQ(c.model_time_s.size(), static_cast<std::size_t>(kDenseModelPoints)) << name;
+    ASSERT_EQ(c.baseline_model_K.size(), c.model_time_s.size());
+    ASSERT_EQ(c.best_model_K.size(), c.model_time_s.size());
+    EXPECT_EQ(c.model_time_s.front(), 0.0);
+    EXPECT_DOUBLE_EQ(c.model_time_s.back(), c.time_s.back());
+    std::size_t matched = 0;
+    for (std::size_t i = 0; i < c.time_s.size(); ++i) {
+      const auto at = std::find_if(c.model_time_s.begin(), c.model_time_s.end(),
+                                   [&](double t) { return std::abs(t - c.time_s[i]) < 1e-9; });
+      if (at == c.model_time_s.end()) continue;
+      const auto k = static_cast<std::size_t>(at - c.model_time_s.begin());
+      EXPECT_NEAR(c.baseline_model_K[k], c.baseline_K[i], 1e-6 * (1.0 + std::abs(c.baseline_K[i]))) << name << " " << i;
+      EXPECT_NEAR(c.best_model_K[k], c.best_K[i], 1e-6 * (1.0 + std::abs(c.best_K[i]))) << name << " " << i;
+      ++matched;
+    }
+    EXPECT_GT(matched, c.time_s.size() / 2) << name << ": the readings should lie on the dense grid";
+  }
 }
 
 // The same inputs give the same diagnosis.json, the wall time aside: each candidate's evaluation

@@ -1082,6 +1082,7 @@ TEST(ReportsCalibration, OneFittedQuantityGetsItsProfileInsteadOfAnEmptyCornerPl
   const auto doc = ParseOrFail(dir / "job" / "report" / "index.html");
   const auto figure = doc.select_node("//figure[@id='fig7_parameter_corner']").node();
   ASSERT_TRUE(figure);
+  EXPECT_FALSE(doc.select_node("//figure[@id='fig7_parameter_traces']")) << "a trace of one point";
   const std::string caption = AllText(figure.child("figcaption"));
   EXPECT_NE(caption.find("One fitted quantity (λ), so there are no pairs to draw"), std::string::npos) << caption;
   // One evaluation is no search: Fig. 6 splits its objective over the conditions instead.
