@@ -113,7 +113,7 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
   DataProvenance provenance;
   provenance.origin = DataOrigin::kSynthetic;
   provenance.form = spec.frames ? DataForm::kCameraFiles : DataForm::kCurves;
-  provenance.source = std::filesystem::absolute(args.config.config_path).string();
+  provenance.source = args.config.config_path;  // as given: data/ holds no machine's absolute paths
   provenance.description = fmt::format(
       "synthetic experiment made by drumlab synth experiment from {} ({} repeats per condition{}); the truth, "
       "withheld effects included, is in truth.json",
