@@ -12,6 +12,17 @@
 #include "internal.h"
 
 namespace drumlab::diagnosis {
+namespace {
+
+// "gap shrunk" alone read as the RMSE's reduction; it is the systematic misfit beyond the noise.
+std::string GapShrunk(const CandidateResult& baseline, const CandidateResult& r) {
+  std::ostringstream o;
+  o << "systematic gap beyond the noise shrunk " << r.shrink_percent << " % (" << baseline.gap_sigma << " σ → "
+    << r.gap_sigma << " σ)";
+  return o.str();
+}
+
+}  // namespace
 
 std::string DiagnosisOptions::Validate() const {
   const std::vector<std::string> known = solver::EffectNames();
@@ -220,7 +231,7 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& calibrate
     if (take_pair) {
       s.verdict = pair->effect;
       reason << pair->effect << ": delta AICc " << pair->delta_aicc << ", held-out RMSE " << pair->holdout_rmse_K
-             << " K vs " << base_hold << " K, gap shrunk " << pair->shrink_percent << " %";
+             << " K vs " << base_hold << " K, " << GapShrunk(s.baseline, *pair);
       if (single) {
         reason << "; better than " << single->effect << " alone by " << single->aicc - pair->aicc << " in AICc";
         if (excess_left) reason << " (which leaves chi2 = " << single->chi2 << ", p = " << p_single << ")";
@@ -228,7 +239,7 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& calibrate
     } else {
       s.verdict = single->effect;
       reason << single->effect << ": delta AICc " << single->delta_aicc << ", held-out RMSE " << single->holdout_rmse_K
-             << " K vs " << base_hold << " K, gap shrunk " << single->shrink_percent << " %";
+             << " K vs " << base_hold << " K, " << GapShrunk(s.baseline, *single);
       if (excess_left) {
         reason << "; it leaves a significant excess (chi2 = " << single->chi2 << ", p = " << p_single
                << ") that no plausible pair explains";
