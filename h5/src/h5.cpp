@@ -299,6 +299,20 @@ AppendableDataset Group::CreateAppendable(const std::string& name, const Dims& r
   return AppendableDataset(std::move(ds), row_dims, file_ + ":" + JoinPath(path_, name), element);
 }
 
+AppendableDataset Group::OpenAppendable(const std::string& name, Element element) {
+  Handle ds(H5Dopen2(id(), name.c_str(), H5P_DEFAULT));
+  if (!ds.valid()) Fail(file_, fmt::format("no dataset {}", JoinPath(path_, name)));
+  Handle space(H5Dget_space(ds.id()));
+  const int rank = H5Sget_simple_extent_ndims(space.id());
+  if (rank < 1) Fail(file_, fmt::format("dataset {} is not a table of rows", JoinPath(path_, name)));
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  H5Sget_simple_extent_dims(space.id(), dims.data(), nullptr);
+  const Dims row_dims(dims.begin() + 1, dims.end());
+  AppendableDataset a(std::move(ds), row_dims, file_ + ":" + JoinPath(path_, name), element);
+  a.rows_ = static_cast<std::size_t>(dims[0]);
+  return a;
+}
+
 AppendableDataset::AppendableDataset(Handle dataset, Dims row_dims, std::string description, Element element)
     : dataset_(std::move(dataset)),
       element_(element),
@@ -309,6 +323,16 @@ AppendableDataset::AppendableDataset(Handle dataset, Dims row_dims, std::string 
 void AppendableDataset::Append(std::span<const double> row) { AppendRow(row.data(), row.size(), Element::kDouble); }
 void AppendableDataset::Append(std::span<const std::int64_t> row) {
   AppendRow(row.data(), row.size(), Element::kInt64);
+}
+
+void AppendableDataset::Truncate(std::size_t rows) {
+  if (rows > rows_)
+    throw RuntimeFailure(fmt::format("HDF5 {}: cannot keep {} rows of {}", description_, rows, rows_));
+  std::vector<hsize_t> dims{rows};
+  for (std::size_t d : row_dims_) dims.push_back(d);
+  if (H5Dset_extent(dataset_.id(), dims.data()) < 0)
+    throw RuntimeFailure(fmt::format("HDF5 {}: cannot shrink to {} rows", description_, rows));
+  rows_ = rows;
 }
 
 void AppendableDataset::AppendRow(const void* row, std::size_t size, Element element) {

@@ -46,8 +46,12 @@ class AppendableDataset {
   void Append(std::span<const double> row);
   void Append(std::span<const std::int64_t> row);
   std::size_t rows() const { return rows_; }
+  const Dims& row_dims() const { return row_dims_; }
+  // Drops the rows from `rows` on (a resumed run continues a series from its restart point).
+  void Truncate(std::size_t rows);
 
  private:
+  friend class Group;  // OpenAppendable counts the rows already there
   void AppendRow(const void* row, std::size_t size, Element element);
 
   Handle dataset_;
@@ -79,6 +83,8 @@ class Group {
   AppendableDataset CreateAppendable(const std::string& name, const Dims& row_dims,
                                      std::string_view unit = {}, std::size_t chunk_rows = 64,
                                      Element element = Element::kDouble);
+  // An appendable dataset written earlier (file opened read-write), its rows counted.
+  AppendableDataset OpenAppendable(const std::string& name, Element element = Element::kDouble);
 
   // Attributes: strings are variable-length UTF-8 (h5py reads them as str).
   void SetAttribute(const std::string& name, std::string_view value);
