@@ -129,6 +129,13 @@ void SimulationConfig::Check(config::Problems& p) const {
           fmt::format("{:g} s of DEM every {} s are {:.3g} particle snapshots, more than the {:g} allowed "
                       "(kMaxSnapshots in solver/src/config.cpp)",
                       dem_s, output.snapshot_interval_s, dem_s / output.snapshot_interval_s, kMaxSnapshots));
+  // Each restart rewrites one file, so the count bounds the time spent writing, not the disk.
+  constexpr double kMaxRestarts = 1e5;
+  if (lengths_bounded && run.restart_every_s > 0 && dem_s / run.restart_every_s > kMaxRestarts)
+    p.Add("run.restart_every_s",
+          fmt::format("{:g} s of DEM every {} s are {:.3g} restart files, more than the {:g} allowed "
+                      "(kMaxRestarts in solver/src/config.cpp)",
+                      dem_s, run.restart_every_s, dem_s / run.restart_every_s, kMaxRestarts));
   if (thermal.sample_interval_s < run.time_step_s)
     p.Add("thermal.sample_interval_s", fmt::format("must be at least one time step ({} s)", run.time_step_s));
 }

@@ -180,6 +180,7 @@ struct RunConfig {
   double neighbour_skin_m = 0.0008;     // Verlet skin
   int log_every_steps = 20000;
   std::string restart_from;             // HDF5 restart file to continue from ("" = fill and settle)
+  double restart_every_s = 0.0;         // OUT/restart.h5 every this much drum time (0 = none)
   // Blow-up limits on overlap / R. With the paper's softened moduli the 55 rpm drum reaches 7.7 %
   // between particles and 28 % at the 0.66-2 MPa walls (measured), so 5 % would stop it.
   double max_overlap_ratio = 0.15;      // blow-up: a particle-particle overlap above this fraction of R
@@ -198,6 +199,9 @@ struct RunConfig {
     v.Field("neighbour_skin_m", neighbour_skin_m, "Verlet skin of the neighbour list [m]", config::Positive());
     v.Field("log_every_steps", log_every_steps, "steps between log-table rows", config::InRange(1, 1e12));
     v.Field("restart_from", restart_from, "HDF5 restart file to continue from");
+    v.Field("restart_every_s", restart_every_s,
+            "drum time between restart files (OUT/restart.h5, for simulate --resume), 0 = none [s]",
+            config::InRange(0.0, kMaxInterval));
     v.Field("max_overlap_ratio", max_overlap_ratio,
             "blow-up when a particle-particle overlap exceeds this fraction of R", config::InRange(1e-6, 1.0));
     v.Field("max_wall_overlap_ratio", max_wall_overlap_ratio,
