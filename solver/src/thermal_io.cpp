@@ -309,4 +309,217 @@ void WriteHeatTally(h5::Group& g, const HeatTally& t, double lambda) {
   }
 }
 
+// ---- restart state (lossless: the fields themselves, not the curve at lambda) ---------------------
+
+namespace {
+
+void WriteBalance(h5::Group& g, const HeatBalance& b) {
+  g.SetAttribute("generated_absorbed_J", b.generated_absorbed_J);
+  g.SetAttribute("generated_wall_J", b.generated_wall_J);
+  g.SetAttribute("particles_to_walls_J", b.particles_to_walls_J);
+  g.SetAttribute("losses_J", std::span<const double>(b.losses_J));
+  g.SetAttribute("walls_to_room_J", b.walls_to_room_J);
+  g.SetAttribute("particle_energy_change_J", b.particle_energy_change_J);
+  g.SetAttribute("wall_energy_change_J", b.wall_energy_change_J);
+  g.SetAttribute("wall_node", static_cast<std::int64_t>(b.wall_node));
+}
+
+template <std::size_t N>
+void ReadArray(const h5::Group& g, const std::string& name, std::array<double, N>& out) {
+  const std::vector<double> v = g.DoublesAttribute(name);
+  if (v.size() != N) Bad(g, name, fmt::format("{} values, expected {}", v.size(), N));
+  std::copy(v.begin(), v.end(), out.begin());
+}
+
+HeatBalance ReadBalance(const h5::Group& g) {
+  HeatBalance b;
+  b.generated_absorbed_J = g.DoubleAttribute("generated_absorbed_J");
+  b.generated_wall_J = g.DoubleAttribute("generated_wall_J");
+  b.particles_to_walls_J = g.DoubleAttribute("particles_to_walls_J");
+  ReadArray(g, "losses_J", b.losses_J);
+  b.walls_to_room_J = g.DoubleAttribute("walls_to_room_J");
+  b.particle_energy_change_J = g.DoubleAttribute("particle_energy_change_J");
+  b.wall_energy_change_J = g.DoubleAttribute("wall_energy_change_J");
+  b.wall_node = g.IntAttribute("wall_node") != 0;
+  return b;
+}
+
+// The vector members of ThermalCurve that grow by one entry per output row.
+constexpr std::array<std::pair<const char*, std::vector<double> ThermalCurve::*>, 10> kCurveSeries{{
+    {"time_s", &ThermalCurve::time_s},
+    {"mean_rise_ambient_K", &ThermalCurve::mean_rise_ambient_K},
+    {"mean_rise_source_K", &ThermalCurve::mean_rise_source_K},
+    {"variance_ambient_K2", &ThermalCurve::variance_ambient_K2},
+    {"variance_source_K2", &ThermalCurve::variance_source_K2},
+    {"covariance_K2", &ThermalCurve::covariance_K2},
+    {"wall_rise_ambient_K", &ThermalCurve::wall_rise_ambient_K},
+    {"wall_rise_source_K", &ThermalCurve::wall_rise_source_K},
+    {"final_rise_ambient_K", &ThermalCurve::final_rise_ambient_K},
+    {"final_rise_source_K", &ThermalCurve::final_rise_source_K},
+}};
+
+void WriteCurveState(h5::Group& g, const ThermalCurve& c) {
+  g.SetAttribute("mode", c.mode);
+  g.SetAttribute("initial_temperature_K", c.initial_temperature_K);
+  g.SetAttribute("camera_gain", c.camera_gain);
+  g.SetAttribute("total_heat_capacity_J_K", c.total_heat_capacity_J_K);
+  g.SetAttribute("thermal_steps", static_cast<std::int64_t>(c.thermal_steps));
+  for (const auto& [name, member] : kCurveSeries) g.WriteDoubles(name, c.*member, {(c.*member).size()});
+  h5::Group a = g.CreateGroup("ambient");
+  WriteBalance(a, c.ambient);
+  h5::Group s = g.CreateGroup("source");
+  WriteBalance(s, c.source);
+}
+
+ThermalCurve ReadCurveState(const h5::Group& g) {
+  ThermalCurve c;
+  c.mode = g.StringAttribute("mode");
+  c.initial_temperature_K = g.DoubleAttribute("initial_temperature_K");
+  c.camera_gain = g.DoubleAttribute("camera_gain");
+  c.total_heat_capacity_J_K = g.DoubleAttribute("total_heat_capacity_J_K");
+  c.thermal_steps = static_cast<int>(g.IntAttribute("thermal_steps"));
+  for (const auto& [name, member] : kCurveSeries) c.*member = g.ReadDoubles(name);
+  for (std::size_t k = 1; k < 8; ++k) {  // the per-row series share their length
+    if ((c.*kCurveSeries[k].second).size() != c.time_s.size()) Bad(g, kCurveSeries[k].first, "length differs from time_s");
+  }
+  c.ambient = ReadBalance(g.OpenGroup("ambient"));
+  c.source = ReadBalance(g.OpenGroup("source"));
+  return c;
+}
+
+}  // namespace
+
+void ThermalNetwork::SaveState(h5::Group& g) const {
+  g.SetAttribute("time_s", time_s_);
+  g.SetAttribute("steps", static_cast<std::int64_t>(steps_));
+  for (const auto& [name, part] : {std::pair{"ambient", &ambient_}, std::pair{"source", &source_}}) {
+    h5::Group p = g.CreateGroup(name);
+    p.WriteDoubles("rise_K", part->rise, {part->rise.size()}, "K");
+    p.WriteDoubles("initial_K", part->initial, {part->initial.size()}, "K");
+    p.SetAttribute("wall_rise_K", part->wall_rise);
+    p.SetAttribute("wall_initial_K", part->wall_initial);
+    h5::Group b = p.CreateGroup("balance");
+    WriteBalance(b, part->balance);
+  }
+}
+
+void ThermalNetwork::LoadState(const h5::Group& g) {
+  const std::size_t n = capacity_.size();
+  time_s_ = g.DoubleAttribute("time_s");
+  steps_ = static_cast<int>(g.IntAttribute("steps"));
+  for (const auto& [name, part] : {std::pair{"ambient", &ambient_}, std::pair{"source", &source_}}) {
+    const h5::Group p = g.OpenGroup(name);
+    part->rise = ReadExact(p, "rise_K", {n});
+    part->initial = ReadExact(p, "initial_K", {n});
+    part->wall_rise = p.DoubleAttribute("wall_rise_K");
+    part->wall_initial = p.DoubleAttribute("wall_initial_K");
+    part->balance = ReadBalance(p.OpenGroup("balance"));
+  }
+}
+
+void DirectThermal::SaveState(h5::Group& g) const {
+  g.SetAttribute("next_output_s", next_output_s_);
+  h5::Group net = g.CreateGroup("network");
+  network_.SaveState(net);
+  h5::Group curve = g.CreateGroup("curve");
+  WriteCurveState(curve, curve_);
+}
+
+void DirectThermal::LoadState(const h5::Group& g) {
+  next_output_s_ = g.DoubleAttribute("next_output_s");
+  network_.LoadState(g.OpenGroup("network"));
+  curve_ = ReadCurveState(g.OpenGroup("curve"));
+}
+
+void HeatTally::SaveState(h5::Group& g) const {
+  constexpr std::size_t kCells = kMechanisms * kPartners;
+  g.SetAttribute("generated_J", std::span<const double>(generated_J));
+  g.SetAttribute("absorbed_J", std::span<const double>(absorbed_J));
+  g.SetAttribute("wall_share_J", std::span<const double>(wall_share_J));
+  g.SetAttribute("covered_s", covered_s);
+  g.SetAttribute("interval_s", interval_s);
+  g.SetAttribute("pending_J", std::span<const double>(pending_));
+  g.SetAttribute("pending_s", pending_s_);
+  const std::size_t rows = series_time_s.size();
+  std::vector<double> series;
+  series.reserve(rows * kCells);
+  for (const auto& row : series_generated_J) series.insert(series.end(), row.begin(), row.end());
+  g.WriteDoubles("series_time_s", series_time_s, {rows}, "s");
+  g.WriteDoubles("series_generated_J", series, {rows, kCells}, "J");
+}
+
+void HeatTally::LoadState(const h5::Group& g) {
+  constexpr std::size_t kCells = kMechanisms * kPartners;
+  ReadArray(g, "generated_J", generated_J);
+  ReadArray(g, "absorbed_J", absorbed_J);
+  ReadArray(g, "wall_share_J", wall_share_J);
+  covered_s = g.DoubleAttribute("covered_s");
+  interval_s = g.DoubleAttribute("interval_s");
+  ReadArray(g, "pending_J", pending_);
+  pending_s_ = g.DoubleAttribute("pending_s");
+  series_time_s = g.ReadDoubles("series_time_s");
+  const std::size_t rows = series_time_s.size();
+  const std::vector<double> series = ReadExact(g, "series_generated_J", {rows, kCells});
+  series_generated_J.assign(rows, {});
+  for (std::size_t r = 0; r < rows; ++r)
+    std::copy(series.begin() + static_cast<std::ptrdiff_t>(r * kCells),
+              series.begin() + static_cast<std::ptrdiff_t>((r + 1) * kCells), series_generated_J[r].begin());
+}
+
+void WindowRecorder::SaveState(h5::Group& g) const {
+  const std::size_t n = speed_sum_.size();
+  g.SetAttribute("frames_in_block", static_cast<std::int64_t>(frames_in_block_));
+  g.SetAttribute("window_start_s", window_.window_start_s);
+  g.SetAttribute("covered_s", covered_s_);
+  g.SetAttribute("wall_share_J", std::span<const double>(wall_share_sum_));
+  // The window file form holds whole blocks only, and needs one.
+  if (!window_.blocks.empty()) {
+    h5::Group w = g.CreateGroup("window");
+    WriteThermalWindow(w, window_);
+  }
+  std::vector<std::int64_t> keys;
+  std::vector<double> geo, hertz;
+  for (const Entry& e : entries_) {
+    keys.push_back(static_cast<std::int64_t>(e.key));
+    geo.push_back(e.rc_geometric);
+    hertz.push_back(e.rc_hertz);
+  }
+  g.WriteInts("entry_key", keys, {keys.size()});
+  g.WriteDoubles("entry_rc_geometric_m", geo, {geo.size()}, "m");
+  g.WriteDoubles("entry_rc_hertz_m", hertz, {hertz.size()}, "m");
+  std::vector<double> absorbed;
+  absorbed.reserve(absorbed_sum_.size() * n);
+  for (const auto& a : absorbed_sum_) absorbed.insert(absorbed.end(), a.begin(), a.end());
+  g.WriteDoubles("absorbed_J", absorbed, {absorbed_sum_.size(), n}, "J");
+  g.WriteDoubles("speed_sum_m_s", speed_sum_, {n}, "m/s");
+  g.WriteDoubles("sqrt_speed_sum", sqrt_sum_, {n});
+}
+
+void WindowRecorder::LoadState(const h5::Group& g) {
+  const std::size_t n = speed_sum_.size();
+  frames_in_block_ = static_cast<int>(g.IntAttribute("frames_in_block"));
+  covered_s_ = g.DoubleAttribute("covered_s");
+  ReadArray(g, "wall_share_J", wall_share_sum_);
+  window_.blocks.clear();
+  if (g.Exists("window")) {
+    ThermalWindow w = ReadThermalWindow(g.OpenGroup("window"));
+    if (w.particles() != n || w.frames_per_block != window_.frames_per_block)
+      Bad(g, "window", "recorded with another particle count or block length");
+    window_.blocks = std::move(w.blocks);
+  }
+  window_.window_start_s = g.DoubleAttribute("window_start_s");
+  const std::vector<std::int64_t> keys = g.ReadInts("entry_key");
+  const std::vector<double> geo = ReadExact(g, "entry_rc_geometric_m", {keys.size()});
+  const std::vector<double> hertz = ReadExact(g, "entry_rc_hertz_m", {keys.size()});
+  entries_.clear();
+  for (std::size_t k = 0; k < keys.size(); ++k)
+    entries_.push_back({static_cast<std::uint64_t>(keys[k]), static_cast<float>(geo[k]), static_cast<float>(hertz[k])});
+  const std::vector<double> absorbed = ReadExact(g, "absorbed_J", {absorbed_sum_.size(), n});
+  for (std::size_t k = 0; k < absorbed_sum_.size(); ++k)
+    absorbed_sum_[k].assign(absorbed.begin() + static_cast<std::ptrdiff_t>(k * n),
+                            absorbed.begin() + static_cast<std::ptrdiff_t>((k + 1) * n));
+  speed_sum_ = ReadExact(g, "speed_sum_m_s", {n});
+  sqrt_sum_ = ReadExact(g, "sqrt_speed_sum", {n});
+}
+
 }  // namespace drumlab::solver

@@ -36,6 +36,10 @@
 #include "drumlab/solver/effects.h"
 #include "drumlab/solver/thermal_frame.h"
 
+namespace drumlab::h5 {
+class Group;  // drumlab/h5/h5.h; the restart state below is read and written in thermal_io.cpp
+}  // namespace drumlab::h5
+
 namespace drumlab::solver {
 
 namespace effects {
@@ -189,6 +193,10 @@ class ThermalNetwork {
   // Fills the final per-particle rises and the heat balances of `curve`.
   void Finish(ThermalCurve& curve) const;
   int steps() const { return steps_; }
+  // What evolves (both parts, the clock, the step count) for a restart file; the rest follows
+  // from the constructor's arguments. LoadState throws InputError on a state of another size.
+  void SaveState(h5::Group& group) const;
+  void LoadState(const h5::Group& group);
 
  private:
   struct Part {
@@ -238,6 +246,9 @@ class DirectThermal {
   // Records the final state and the heat balances.
   ThermalCurve Finish();
   const ThermalNetwork& network() const { return network_; }
+  // The network, the curve so far and the next output time (restart files).
+  void SaveState(h5::Group& group) const;
+  void LoadState(const h5::Group& group);
 
  private:
   ConductanceTable table_;
@@ -269,6 +280,9 @@ struct HeatTally {
   // Share of each mechanism in the total (Fig. 5), and of each partner kind.
   std::array<double, kMechanisms> MechanismShares() const;
   std::array<double, kPartners> PartnerShares() const;
+  // Every field, the pending series row included (restart files).
+  void SaveState(h5::Group& group) const;
+  void LoadState(const h5::Group& group);
 
  private:
   std::array<double, kMechanisms * kPartners> pending_{};
@@ -313,6 +327,9 @@ class WindowRecorder {
   std::size_t blocks() const { return window_.blocks.size(); }
   // Completes the window; an incomplete last block is dropped (its frames are reported).
   ThermalWindow Finish();
+  // The blocks so far and the open block's sums (restart files).
+  void SaveState(h5::Group& group) const;
+  void LoadState(const h5::Group& group);
 
  private:
   void CloseBlock();
