@@ -22,6 +22,9 @@ namespace drumlab::solver::internal {
 class SnapshotWriter {
  public:
   SnapshotWriter(const std::filesystem::path& h5_path, const EngineState& state);
+  // Continues a file written by this class (a resumed run): keeps its first `keep` snapshots and
+  // drops the later ones; the next Write appends after them.
+  SnapshotWriter(const std::filesystem::path& h5_path, std::size_t keep);
   struct Field {
     std::string name;
     std::string unit;
@@ -51,6 +54,7 @@ class SnapshotWriter {
     std::unique_ptr<h5::AppendableDataset> value, step, time;
   };
   std::vector<Series> series_;
+  std::vector<Series> resumed_;  // a continued file's series, put in the fields' order by the first Write
   std::vector<double> times_;
 };
 

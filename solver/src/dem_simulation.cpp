@@ -322,6 +322,10 @@ struct DemSimulation::Impl {
   // frames
   FrameSink sink;
   std::int64_t frame_steps = 0;
+  bool resumed = false;  // LoadRunState: the engine's frame accumulators hold the frame in progress
+  // restart files of the run
+  std::function<void()> restart_write;
+  std::int64_t restart_steps = 0;
   // output
   std::filesystem::path out_dir;
   std::unique_ptr<AppendOnlyLog> timeseries;
@@ -488,6 +492,10 @@ struct DemSimulation::Impl {
     fill_sites = {};
   }
 
+  void WriteDem(h5::Group& g) const;
+  // The engine state of a WriteDem group, checked against this config.
+  EngineState ReadDem(const h5::Group& g) const;
+
   void LogHeader() {
     spdlog::info("{:>10} {:>10} {:>9} {:>11} {:>11} {:>11} {:>11} {:>9} {:>9}", "step", "t_s", "angle_deg", "KE_J",
                  "P_slide_W", "P_roll_W", "P_visc_W", "wall_s", "ETA_s");
@@ -597,8 +605,16 @@ void DemSimulation::SetFrameSink(FrameSink sink, double interval_s) {
   if (!(interval_s > 0)) throw UsageError(fmt::format("SetFrameSink: interval {} s must be positive", interval_s));
   m.sink = std::move(sink);
   m.frame_steps = std::max<std::int64_t>(1, std::llround(interval_s / m.dt));
+  if (m.resumed) return;
   ContactFrame discard;
   m.engine->TakeFrame(&discard);  // frames start now
+}
+
+void DemSimulation::SetRestartPoint(std::function<void()> write, double interval_s) {
+  Impl& m = *impl_;
+  if (!(interval_s > 0)) throw UsageError(fmt::format("SetRestartPoint: interval {} s must be positive", interval_s));
+  m.restart_write = std::move(write);
+  m.restart_steps = std::max<std::int64_t>(1, std::llround(interval_s / m.dt));
 }
 
 void DemSimulation::SetOutputDirectory(const std::filesystem::path& dir) {
@@ -654,13 +670,16 @@ void DemSimulation::WriteSnapshot() {
 }
 
 void DemSimulation::Advance(double drum_time_s) {
+  if (drum_time_s < 0) throw UsageError(fmt::format("Advance: negative time {} s", drum_time_s));
+  AdvanceToStep(impl_->engine->state().step + std::llround(drum_time_s / impl_->dt));
+}
+
+void DemSimulation::AdvanceToStep(std::int64_t target) {
   Impl& m = *impl_;
   if (!m.rotating) throw UsageError("Advance: call FillAndSettle() or start from a restart first");
-  if (drum_time_s < 0) throw UsageError(fmt::format("Advance: negative time {} s", drum_time_s));
   DemEngine& e = *m.engine;
-  const std::int64_t steps = std::llround(drum_time_s / m.dt);
   const std::int64_t start = e.state().step;
-  const std::int64_t target = start + steps;
+  if (target < start) throw UsageError(fmt::format("Advance: step {} is behind the current step {}", target, start));
   const std::int64_t ts_steps = std::max<std::int64_t>(1, std::llround(m.cfg.output.timeseries_interval_s / m.dt));
   const std::int64_t snap_steps = (m.cfg.output.snapshot_interval_s > 0 && !m.out_dir.empty())
                                       ? std::max<std::int64_t>(1, std::llround(m.cfg.output.snapshot_interval_s / m.dt))
@@ -681,6 +700,7 @@ void DemSimulation::Advance(double drum_time_s) {
     next = std::min(next, next_multiple(now, log_steps));
     if (m.sink) next = std::min(next, next_multiple(now, m.frame_steps));
     if (snap_steps > 0) next = std::min(next, next_multiple(now, snap_steps));
+    if (m.restart_steps > 0) next = std::min(next, next_multiple(now, m.restart_steps));
     const auto t0 = std::chrono::steady_clock::now();
     try {
       e.Step(next - now);
@@ -747,6 +767,7 @@ void DemSimulation::Advance(double drum_time_s) {
       m.last_log_ledger = l;
       m.last_log_time = e.state().time_s;
     }
+    if (m.restart_steps > 0 && st % m.restart_steps == 0) m.restart_write();
     m.output_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - o0).count();
   }
   // The parts of this call, which sum to its wall time with the rest (loop and bookkeeping).
@@ -860,19 +881,44 @@ MechanicsSummary DemSimulation::Summary() const {
   return out;
 }
 
+void DemSimulation::Impl::WriteDem(h5::Group& g) const {
+  g.SetAttribute("format", "drumlab-dem-restart-1");
+  g.SetAttribute("particles", static_cast<std::int64_t>(engine->particle_count()));
+  g.SetAttribute("time_step_s", dt);
+  g.SetAttribute("rpm", cfg.drum.rpm);
+  g.SetAttribute("threads", static_cast<std::int64_t>(cfg.run.threads));
+  g.SetAttribute("settle_time_s", settle_time_s);
+  g.SetAttribute("rotating", static_cast<std::int64_t>(rotating ? 1 : 0));
+  h5::Group st = g.CreateGroup("state");
+  internal::WriteEngineState(st, engine->state());
+}
+
+EngineState DemSimulation::Impl::ReadDem(const h5::Group& g) const {
+  const std::string file = g.file();
+  const std::int64_t n = g.IntAttribute("particles");
+  const double step = g.DoubleAttribute("time_step_s");
+  if (step != cfg.run.time_step_s) {
+    throw UsageError(fmt::format("{}: restart was written with time step {} s, the config asks for {} s", file, step,
+                                 cfg.run.time_step_s));
+  }
+  EngineState s = internal::ReadEngineState(g.OpenGroup("state"));
+  if (static_cast<std::int64_t>(s.x.size()) != n || n != cfg.particles.count) {
+    throw UsageError(fmt::format("{}: restart holds {} particles, the config asks for particles.count = {}", file,
+                                 s.x.size(), cfg.particles.count));
+  }
+  for (int mat : s.material) {
+    if (mat < 0 || mat >= static_cast<int>(material_names.size())) {
+      throw InputError(fmt::format("{}: particle material index {} out of range for the config's {} materials", file,
+                                   mat, material_names.size()));
+    }
+  }
+  return s;
+}
+
 void DemSimulation::SaveRestart(const std::filesystem::path& path) const {
-  const Impl& m = *impl_;
   h5::WriteAtomically(path, [&](h5::File& f) {
     h5::Group g = f.CreateGroup("dem");
-    g.SetAttribute("format", "drumlab-dem-restart-1");
-    g.SetAttribute("particles", static_cast<std::int64_t>(m.engine->particle_count()));
-    g.SetAttribute("time_step_s", m.dt);
-    g.SetAttribute("rpm", m.cfg.drum.rpm);
-    g.SetAttribute("threads", static_cast<std::int64_t>(m.cfg.run.threads));
-    g.SetAttribute("settle_time_s", m.settle_time_s);
-    g.SetAttribute("rotating", static_cast<std::int64_t>(m.rotating ? 1 : 0));
-    h5::Group st = g.CreateGroup("state");
-    internal::WriteEngineState(st, m.engine->state());
+    impl_->WriteDem(g);
   });
 }
 
@@ -883,23 +929,7 @@ DemSimulation DemSimulation::FromRestart(const SimulationConfig& config, const s
     throw InputError(fmt::format("{}: not a drumlab DEM restart file (no /dem/state group)", path.string()));
   }
   h5::Group g = f.OpenGroup("dem");
-  const std::int64_t n = g.IntAttribute("particles");
-  const double dt = g.DoubleAttribute("time_step_s");
-  if (dt != config.run.time_step_s) {
-    throw UsageError(fmt::format("{}: restart was written with time step {} s, the config asks for {} s",
-                                 path.string(), dt, config.run.time_step_s));
-  }
-  EngineState s = internal::ReadEngineState(g.OpenGroup("state"));
-  if (static_cast<std::int64_t>(s.x.size()) != n || n != config.particles.count) {
-    throw UsageError(fmt::format("{}: restart holds {} particles, the config asks for particles.count = {}",
-                                 path.string(), s.x.size(), config.particles.count));
-  }
-  for (int mat : s.material) {
-    if (mat < 0 || mat >= static_cast<int>(impl->material_names.size())) {
-      throw InputError(fmt::format("{}: particle material index {} out of range for the config's {} materials",
-                                   path.string(), mat, impl->material_names.size()));
-    }
-  }
+  EngineState s = impl->ReadDem(g);
   if (g.IntAttribute("threads") != config.run.threads) {
     spdlog::warn("{}: restart written with {} threads, continuing with {}: results equal to round-off, not bit for bit",
                  path.string(), g.IntAttribute("threads"), config.run.threads);
@@ -910,6 +940,136 @@ DemSimulation DemSimulation::FromRestart(const SimulationConfig& config, const s
   impl->rotating = true;
   impl->engine->SetState(std::move(s));
   return DemSimulation(std::move(impl));
+}
+
+namespace {
+
+// FlowObservables as one row of numbers (the regime apart).
+constexpr std::size_t kSampleColumns = 10;
+std::array<double, kSampleColumns> SampleRow(const FlowObservables& o) {
+  return {o.time_s, o.dynamic_angle_of_repose_deg, o.centre_of_mass_m.x, o.centre_of_mass_m.y, o.centre_of_mass_m.z,
+          o.centre_of_mass_angle_deg, o.fraction_in_flight, o.fraction_free, o.froude_number,
+          o.surface_curvature_deg};
+}
+FlowObservables SampleFromRow(const double* r) {
+  FlowObservables o;
+  o.time_s = r[0];
+  o.dynamic_angle_of_repose_deg = r[1];
+  o.centre_of_mass_m = {r[2], r[3], r[4]};
+  o.centre_of_mass_angle_deg = r[5];
+  o.fraction_in_flight = r[6];
+  o.fraction_free = r[7];
+  o.froude_number = r[8];
+  o.surface_curvature_deg = r[9];
+  return o;
+}
+
+std::string JoinLines(const std::vector<std::string>& v) {
+  std::string s;
+  for (std::size_t k = 0; k < v.size(); ++k) s += (k ? "\n" : "") + v[k];
+  return s;
+}
+std::vector<std::string> SplitLines(const std::string& s, std::size_t count) {
+  std::vector<std::string> out;
+  std::size_t from = 0;
+  for (std::size_t k = 0; k < count; ++k) {
+    const std::size_t end = std::min(s.find('\n', from), s.size());
+    out.push_back(s.substr(from, end - from));
+    from = end + 1;
+  }
+  return out;
+}
+
+}  // namespace
+
+void DemSimulation::SaveRunState(h5::Group& group) const {
+  const Impl& m = *impl_;
+  h5::Group dem = group.CreateGroup("dem");
+  m.WriteDem(dem);
+  h5::Group run = group.CreateGroup("run");
+  std::vector<double> rows;
+  std::vector<std::string> regimes;
+  for (const FlowObservables& o : m.samples) {
+    const auto r = SampleRow(o);
+    rows.insert(rows.end(), r.begin(), r.end());
+    regimes.push_back(o.regime);
+  }
+  run.WriteDoubles("samples", rows, {m.samples.size(), kSampleColumns});
+  run.SetAttribute("sample_regimes", JoinLines(regimes));
+  run.SetAttribute("contacts_sum", m.contacts_sum);
+  run.SetAttribute("contacts_samples", static_cast<std::int64_t>(m.contacts_samples));
+  run.SetAttribute("have_settled_packing", static_cast<std::int64_t>(m.have_settled_packing));
+  const PackingStatistics& p = m.settled_packing;
+  run.SetAttribute("solid_fraction_of_drum", p.solid_fraction_of_drum);
+  run.SetAttribute("off_plane_share", p.off_plane_share);
+  run.SetAttribute("end_wall_weight_share", p.end_wall_weight_share);
+  std::vector<std::string> names;
+  std::vector<double> force, share;
+  for (const WallLoad& w : p.walls) {
+    names.push_back(w.wall);
+    force.insert(force.end(), {w.force_N.x, w.force_N.y, w.force_N.z});
+    share.push_back(w.weight_share);
+  }
+  run.SetAttribute("wall_names", JoinLines(names));
+  run.WriteDoubles("wall_force_N", force, {p.walls.size(), 3}, "N");
+  run.WriteDoubles("wall_weight_share", share, {p.walls.size()});
+  // AppendOnlyLog flushes every row, so the file's size is the rows written so far.
+  const std::int64_t ts_bytes =
+      m.timeseries ? static_cast<std::int64_t>(std::filesystem::file_size(m.timeseries->path())) : 0;
+  run.SetAttribute("timeseries_bytes", ts_bytes);
+  run.SetAttribute("snapshots", static_cast<std::int64_t>(m.snapshots ? m.snapshots->count() : 0));
+}
+
+void DemSimulation::LoadRunState(const h5::Group& group) {
+  Impl& m = *impl_;
+  if (m.engine->particle_count() > 0) throw UsageError("LoadRunState: the drum is already filled");
+  const h5::Group dem = group.OpenGroup("dem");
+  EngineState s = m.ReadDem(dem);
+  m.settle_time_s = dem.DoubleAttribute("settle_time_s");
+  const h5::Group run = group.OpenGroup("run");
+  h5::Dims dims;
+  const std::vector<double> rows = run.ReadDoubles("samples", &dims);
+  if (dims.size() != 2 || dims[1] != kSampleColumns)
+    throw InputError(fmt::format("{}: {}/samples: expected {} columns", run.file(), run.path(), kSampleColumns));
+  const std::vector<std::string> regimes = SplitLines(run.StringAttribute("sample_regimes"), dims[0]);
+  m.samples.clear();
+  for (std::size_t k = 0; k < dims[0]; ++k) {
+    m.samples.push_back(SampleFromRow(&rows[k * kSampleColumns]));
+    m.samples.back().regime = regimes[k];
+  }
+  m.contacts_sum = run.DoubleAttribute("contacts_sum");
+  m.contacts_samples = run.IntAttribute("contacts_samples");
+  m.have_settled_packing = run.IntAttribute("have_settled_packing") != 0;
+  PackingStatistics& p = m.settled_packing;
+  p = {};
+  p.solid_fraction_of_drum = run.DoubleAttribute("solid_fraction_of_drum");
+  p.off_plane_share = run.DoubleAttribute("off_plane_share");
+  p.end_wall_weight_share = run.DoubleAttribute("end_wall_weight_share");
+  const std::vector<double> share = run.ReadDoubles("wall_weight_share");
+  const std::vector<double> force = run.ReadDoubles("wall_force_N");
+  if (force.size() != 3 * share.size())
+    throw InputError(fmt::format("{}: {}/wall_force_N: {} values for {} walls", run.file(), run.path(), force.size(),
+                                 share.size()));
+  const std::vector<std::string> names = SplitLines(run.StringAttribute("wall_names"), share.size());
+  for (std::size_t w = 0; w < share.size(); ++w)
+    p.walls.push_back({names[w], {force[3 * w], force[3 * w + 1], force[3 * w + 2]}, share[w]});
+  m.engine->SetState(std::move(s));
+  m.rotating = true;
+  m.resumed = true;
+  if (m.out_dir.empty()) return;
+  // Cut the outputs back to the restart point: what the interrupted run wrote after it comes again.
+  const std::int64_t ts_bytes = run.IntAttribute("timeseries_bytes");
+  const std::filesystem::path ts = m.out_dir / "timeseries.csv";
+  m.timeseries.reset();
+  if (!std::filesystem::exists(ts) || static_cast<std::int64_t>(std::filesystem::file_size(ts)) < ts_bytes) {
+    throw InputError(fmt::format("{}: holds fewer rows than the restart {} counts ({} bytes): not the folder of "
+                                 "that run, or damaged",
+                                 ts.string(), run.file(), ts_bytes));
+  }
+  std::filesystem::resize_file(ts, static_cast<std::uintmax_t>(ts_bytes));
+  m.timeseries = std::make_unique<AppendOnlyLog>(ts);
+  const auto snapshots = static_cast<std::size_t>(run.IntAttribute("snapshots"));
+  if (snapshots > 0) m.snapshots = std::make_unique<internal::SnapshotWriter>(m.out_dir / "snapshots.h5", snapshots);
 }
 
 }  // namespace drumlab::solver

@@ -1,3 +1,5 @@
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "dem_output.h"
@@ -43,6 +45,33 @@ SnapshotWriter::SnapshotWriter(const std::filesystem::path& h5_path, const Engin
   remove_.armed = false;
 }
 
+SnapshotWriter::SnapshotWriter(const std::filesystem::path& h5_path, std::size_t keep)
+    : path_(h5_path), remove_{h5_path, false}, file_(h5::File::OpenReadWrite(h5_path)) {
+  h5::Group all = file_.OpenGroup("particles/all");
+  n_ = all.ReadDoubles("radius").size();
+  for (const std::string& name : all.Children()) {
+    if (name == "radius" || name == "material") continue;
+    h5::Group g = all.OpenGroup(name);
+    Series s;
+    s.name = name;
+    s.value = std::make_unique<h5::AppendableDataset>(g.OpenAppendable("value"));
+    s.step = std::make_unique<h5::AppendableDataset>(g.OpenAppendable("step", h5::Element::kInt64));
+    s.time = std::make_unique<h5::AppendableDataset>(g.OpenAppendable("time"));
+    if (s.value->rows() < keep || s.step->rows() < keep || s.time->rows() < keep) {
+      throw InputError(fmt::format("{}: {} holds {} snapshots, the restart counts {}", h5_path.string(), name,
+                                   s.value->rows(), keep));
+    }
+    for (auto* d : {s.value.get(), s.step.get(), s.time.get()}) d->Truncate(keep);
+    s.components = s.value->row_dims().size() == 2 ? 3 : 1;
+    if (times_.empty()) {
+      const std::vector<double> t = g.ReadDoubles("time");
+      times_.assign(t.begin(), t.end());
+    }
+    resumed_.push_back(std::move(s));
+  }
+  file_.Flush();
+}
+
 SnapshotWriter::RemoveUnlessDone::~RemoveUnlessDone() {
   if (!armed) return;
   std::error_code ec;
@@ -58,6 +87,18 @@ std::filesystem::path SnapshotWriter::XdmfPath(const std::filesystem::path& h5_p
 
 void SnapshotWriter::Write(std::int64_t step, double time_s, const std::vector<Field>& fields) {
   remove_.armed = true;  // until this snapshot is on disk
+  if (series_.empty() && !resumed_.empty()) {
+    for (const auto& f : fields) {
+      auto it = std::find_if(resumed_.begin(), resumed_.end(), [&](const Series& s) { return s.name == f.name; });
+      if (it == resumed_.end())
+        throw RuntimeFailure(fmt::format("{}: the continued file has no snapshot field {}", path_.string(), f.name));
+      series_.push_back(std::move(*it));
+      resumed_.erase(it);
+    }
+    if (!resumed_.empty())
+      throw RuntimeFailure(fmt::format("{}: the continued file has a snapshot field {} this run does not write",
+                                       path_.string(), resumed_.front().name));
+  }
   if (series_.empty()) {
     h5::Group all = file_.OpenGroup("particles/all");
     for (const auto& f : fields) {

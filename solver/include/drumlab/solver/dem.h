@@ -30,6 +30,10 @@
 #include "drumlab/solver/thermal_frame.h"
 #include "drumlab/solver/vec3.h"
 
+namespace drumlab::h5 {
+class Group;  // drumlab/h5/h5.h (restart state)
+}  // namespace drumlab::h5
+
 namespace drumlab::solver {
 
 // Read-only view of the particles (structure of arrays, index = particle id, stable for a run).
@@ -160,11 +164,18 @@ class DemSimulation {
   // `<output dir>/last_good_state.h5` (when an output directory is set) and throws
   // RuntimeFailure naming the step, the particle and the cause.
   void Advance(double drum_time_s);
+  // The same up to rotation step `step` (a resumed run ends where the uninterrupted one does).
+  void AdvanceToStep(std::int64_t step);
 
   // Every `interval_s` of drum time (rounded to whole steps) `sink` gets a ContactFrame: contacts
   // present at the end of the interval and the heat absorbed during it. Frames start at the
-  // current time. The sink must not call back into the simulation.
+  // current time (after LoadRunState: the frame in progress at the restart goes on). The sink must
+  // not call back into the simulation.
   void SetFrameSink(FrameSink sink, double interval_s);
+  // Inside Advance, every `interval_s` of drum time (whole steps, at multiples of the step count)
+  // after that step's frame, time-series row, snapshot and log line, `write` is called: the run
+  // writes its restart file there. Pausing there changes no step, so results do not depend on it.
+  void SetRestartPoint(std::function<void()> write, double interval_s);
 
   // Output directory: time-series table (timeseries.csv), snapshots (snapshots.h5 + .xdmf) at
   // output.snapshot_interval_s, and the last good state on failure. Empty = no files.
@@ -193,6 +204,14 @@ class DemSimulation {
   // with the same thread count.
   void SaveRestart(const std::filesystem::path& path) const;
   static DemSimulation FromRestart(const SimulationConfig& config, const std::filesystem::path& path);
+  // The SaveRestart state plus what a whole run accumulates (the time-series samples behind
+  // Summary(), contact counts, the settled packing) and the output writers' counters (bytes of
+  // timeseries.csv, snapshots written), for a run's restart file (solver::Run).
+  void SaveRunState(h5::Group& group) const;
+  // Continues a simulation constructed from the same config from SaveRunState: timeseries.csv and
+  // snapshots.h5 in the output directory are cut back to what they held at the restart, so the
+  // rows and snapshots after it are written once. Call after SetOutputDirectory.
+  void LoadRunState(const h5::Group& group);
 
   struct Impl;
 
