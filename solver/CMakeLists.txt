@@ -11,6 +11,7 @@ set(DRUMLAB_SOLVER_SOURCES
   src/ensemble.cpp
   src/observables.cpp
   src/run.cpp
+  src/run_restart.cpp
   src/snapshot_output.cpp
   src/stl.cpp
   src/thermal_conduction.cpp

@@ -16,6 +16,7 @@
 #include "drumlab/core/run_info.h"
 #include "drumlab/h5/h5.h"
 #include "ensemble.h"
+#include "run_restart.h"
 #include "thermal_io.h"
 
 namespace drumlab::solver {
@@ -88,6 +89,8 @@ bool RunOptions::IsValid(std::string* why) const {
     return false;
   };
   const ThermalConfig& t = config.thermal;
+  if (resume && out_dir.empty()) return fail("--resume needs the output folder of the run to continue");
+  if (resume && !window_from.empty()) return fail("--resume continues new mechanics; a stored window (--window) runs none");
   if (!window_from.empty()) {
     if (!t.enabled) return fail("a stored window (--window) needs thermal.enabled = true");
     if (t.mode == "direct") {
@@ -343,12 +346,43 @@ void WriteResults(const RunOptions& options, const RunSummary& out, const Therma
   WriteJsonAtomically(options.out_dir / "summary.json", j);
 }
 
+// The /restart group of OUT/restart.h5 (layout in docs/data-layout.md, "Restarts").
+void WriteRunRestart(h5::Group& r, const SimulationConfig& cfg, const RunSummary& out, const DemSimulation& sim,
+                     std::int64_t end_step, double record_from_s, const DirectThermal* direct,
+                     const WindowRecorder* recorder) {
+  r.SetAttribute("format", internal::kRunRestartFormat);
+  r.SetAttribute("drumlab_version", Version());
+  r.SetAttribute("threads", static_cast<std::int64_t>(cfg.run.threads));
+  r.SetAttribute("config", ToToml(cfg));
+  r.SetAttribute("thermal_mode", out.thermal_mode);
+  r.SetAttribute("drum_time_s", sim.drum_time_s());
+  r.SetAttribute("end_step", end_step);
+  r.SetAttribute("record_from_s", record_from_s);
+  h5::Group g = r.CreateGroup("simulation");
+  sim.SaveRunState(g);
+  g = r.CreateGroup("heat");
+  out.heat.SaveState(g);
+  if (direct != nullptr) {
+    g = r.CreateGroup("direct");
+    direct->SaveState(g);
+  }
+  if (recorder != nullptr) {
+    g = r.CreateGroup("recorder");
+    recorder->SaveState(g);
+  }
+}
+
 void RunEnsemble(const RunOptions& options, RunSummary* summary) {
   const auto t_begin = Clock::now();
   const SimulationConfig& cfg = options.config;
   const int k_max = cfg.particles.packings;
   if (!cfg.run.restart_from.empty()) {
     throw UsageError(fmt::format("run.restart_from holds one packing; it needs particles.packings = 1, got {}", k_max));
+  }
+  if (cfg.run.restart_every_s > 0.0 || options.resume) {
+    throw UsageError(fmt::format("run.restart_every_s and --resume continue one drum; they need particles.packings = "
+                                 "1, got {}",
+                                 k_max));
   }
   const bool write = !options.out_dir.empty();
   if (write) {
@@ -401,6 +435,12 @@ void RunEnsemble(const RunOptions& options, RunSummary* summary) {
 
 }  // namespace
 
+void CheckResume(const RunOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw UsageError(why);
+  internal::OpenRunRestart(options.out_dir, options.config);
+}
+
 void Run(const RunOptions& options, RunSummary* summary) {
   if (summary == nullptr) throw UsageError("solver::Run: summary must not be null");
   std::string why;
@@ -419,9 +459,15 @@ void Run(const RunOptions& options, RunSummary* summary) {
   out.thermal_mode = th.enabled ? th.mode : "off";
   out.out_dir = options.out_dir;
   const bool write = !options.out_dir.empty();
+  const std::filesystem::path restart_path = options.out_dir / internal::kRunRestartFile;
+  // Checked before anything in the folder changes.
+  std::optional<h5::File> restart_file;
+  if (options.resume) restart_file.emplace(internal::OpenRunRestart(options.out_dir, cfg));
   if (write) {
     std::filesystem::create_directories(options.out_dir);
     WriteFileAtomically(options.out_dir / "config.toml", ToToml(cfg));
+    internal::RemoveRestartTemporaries(options.out_dir);
+    if (!options.resume) std::filesystem::remove(restart_path);
   }
 
   std::optional<DemSimulation> sim;
@@ -438,23 +484,61 @@ void Run(const RunOptions& options, RunSummary* summary) {
     out.heat = window.Tally();
   } else {
     const auto t_mech = Clock::now();
-    if (cfg.run.restart_from.empty()) {
+    // What a restart file holds beyond the simulation: the thermal state of the mode, the window
+    // recorder, the heat tally, where the rotation ends and where the window starts. Nothing
+    // random is drawn during rotation (the fill is drawn before it, replay's shuffle after it).
+    std::optional<h5::Group> restart;
+    if (restart_file) {
+      restart.emplace(restart_file->OpenGroup("restart"));
       sim.emplace(cfg);
-      sim->FillAndSettle();
+      if (write) sim->SetOutputDirectory(options.out_dir);
+      sim->LoadRunState(restart->OpenGroup("simulation"));
+      spdlog::info("resumed from {} at drum time {} s (step {})", restart_path.string(), sim->drum_time_s(),
+                   sim->step());
     } else {
-      std::filesystem::path restart = cfg.run.restart_from;
-      if (restart.is_relative() && !cfg.base_dir.empty()) restart = std::filesystem::path(cfg.base_dir) / restart;
-      sim.emplace(DemSimulation::FromRestart(cfg, restart));
+      if (cfg.run.restart_from.empty()) {
+        sim.emplace(cfg);
+        sim->FillAndSettle();
+      } else {
+        std::filesystem::path from = cfg.run.restart_from;
+        if (from.is_relative() && !cfg.base_dir.empty()) from = std::filesystem::path(cfg.base_dir) / from;
+        sim.emplace(DemSimulation::FromRestart(cfg, from));
+      }
+      if (write) sim->SetOutputDirectory(options.out_dir);
     }
-    if (write) sim->SetOutputDirectory(options.out_dir);
     geometry = sim->Geometry();
     const double frame = FrameInterval(th);
     // Heat series per mechanism at the replay step (or the frame interval when coarser).
     out.heat.interval_s = std::max(frame, std::min(th.replay_step_s, th.output_interval_s));
+    const double dem_s = windowed ? th.window_start_s + th.window_length_s : cfg.run.duration_s;
+    const std::int64_t end_step = restart ? restart->IntAttribute("end_step")
+                                          : sim->step() + std::llround(dem_s / cfg.run.time_step_s);
+    const double record_from = restart ? restart->DoubleAttribute("record_from_s") : sim->drum_time_s() + th.window_start_s;
+    std::optional<WindowRecorder> recorder;
+    if (windowed) {
+      recorder.emplace(geometry, static_cast<int>(WholeMultiple(th.replay_step_s, th.sample_interval_s)),
+                       th.sample_interval_s);
+    }
+    if (th.enabled && th.mode == "direct") direct.emplace(geometry, th, cfg.effects);
+    if (restart) {
+      out.heat.LoadState(restart->OpenGroup("heat"));
+      if (direct) direct->LoadState(restart->OpenGroup("direct"));
+      if (recorder) recorder->LoadState(restart->OpenGroup("recorder"));
+    }
+    if (write && cfg.run.restart_every_s > 0.0) {
+      sim->SetRestartPoint(
+          [&] {
+            h5::WriteAtomically(restart_path, [&](h5::File& f) {
+              h5::Group r = f.CreateGroup("restart");
+              WriteRunRestart(r, cfg, out, *sim, end_step, record_from, direct ? &*direct : nullptr,
+                              recorder ? &*recorder : nullptr);
+            });
+          },
+          cfg.run.restart_every_s);
+    }
     if (!th.enabled) {
-      sim->Advance(cfg.run.duration_s);
+      sim->AdvanceToStep(end_step);
     } else if (th.mode == "direct") {
-      direct.emplace(geometry, th, cfg.effects);
       sim->SetSnapshotField("temperature_K", "K", [&] {
         std::vector<double> t(geometry.radius_m.size());
         for (std::size_t i = 0; i < t.size(); ++i) t[i] = direct->network().Temperature_K(i, th.lambda);
@@ -468,17 +552,14 @@ void Run(const RunOptions& options, RunSummary* summary) {
             direct_thermal_s += Seconds(t0, Clock::now());
           },
           frame);
-      sim->Advance(cfg.run.duration_s);
+      sim->AdvanceToStep(end_step);
     } else {
-      const int per_block = static_cast<int>(WholeMultiple(th.replay_step_s, th.sample_interval_s));
       const auto blocks = static_cast<std::size_t>(WholeMultiple(th.window_length_s, th.replay_step_s));
-      WindowRecorder recorder(geometry, per_block, th.sample_interval_s);
-      const double record_from = sim->drum_time_s() + th.window_start_s;
       const double eps = 0.25 * th.sample_interval_s;
       sim->SetFrameSink(
           [&](const ContactFrame& f) {
             out.heat.Add(f);
-            if (f.time_s - f.interval_s >= record_from - eps && recorder.blocks() < blocks) recorder.Add(f);
+            if (f.time_s - f.interval_s >= record_from - eps && recorder->blocks() < blocks) recorder->Add(f);
           },
           th.sample_interval_s);
       // run.duration_s is the thermal integration's length here, not the DEM's: say so, since a
@@ -487,8 +568,8 @@ void Run(const RunOptions& options, RunSummary* summary) {
                    "thermal.window_length_s {:g}); the {:g} s of run.duration_s are then integrated on that window",
                    th.mode, th.window_start_s + th.window_length_s, th.window_start_s, th.window_length_s,
                    cfg.run.duration_s);
-      sim->Advance(th.window_start_s + th.window_length_s);
-      window = recorder.Finish();
+      sim->AdvanceToStep(end_step);
+      window = recorder->Finish();
       have_window = true;
     }
     out.mechanics_wall_s = Seconds(t_mech, Clock::now());

@@ -10,7 +10,8 @@
 //
 // Files in out_dir (layout in docs/thermal.md): summary.json, config.toml (effective config),
 // results.h5 (/thermal/curve, /thermal/heat, /thermal/final, /thermal/window, /thermal/lumped),
-// curve.csv (core/curves.h format), plus what the mechanics writes (timeseries.csv, snapshots).
+// curve.csv (core/curves.h format), plus what the mechanics writes (timeseries.csv, snapshots),
+// and restart.h5 every run.restart_every_s of drum time (the state to continue from, `resume`).
 #ifndef DRUMLAB_SOLVER_RUN_H_
 #define DRUMLAB_SOLVER_RUN_H_
 
@@ -33,6 +34,10 @@ struct RunOptions {
   std::filesystem::path window_from;
   // Write the stored window into results.h5 (replay and lumped).
   bool store_window = true;
+  // Continue the run from out_dir/restart.h5 (CheckResume first): the outputs are cut back to the
+  // restart point and continued, so they end as an uninterrupted run's (same thread count).
+  // Without it a run removes a restart.h5 left in out_dir, so no later resume mixes two runs.
+  bool resume = false;
 
   // Returns false and a reason when the options cannot run (e.g. direct mode on a stored window,
   // a window longer than the run, a replay step that is not a whole number of samples).
@@ -88,6 +93,11 @@ struct RunSummary {
 // as a complete single run; out_dir then holds the ensemble: mean curve with the spread over
 // packings as curve.csv's std_K, summary.json with the mean and spread of each packing number.
 void Run(const RunOptions& options, RunSummary* summary);
+
+// Throws unless out_dir/restart.h5 can continue these options: InputError naming the file when
+// it is missing or unreadable, UsageError naming the first differing config line or the thread
+// counts. Reads only, so a refused resume leaves the folder as it was.
+void CheckResume(const RunOptions& options);
 
 // heat_generated_J in the shape of dissipated_J: {mechanism: {partner: J}, "total": J}, at lambda.
 nlohmann::json HeatJson(const HeatTally& tally, double lambda);
