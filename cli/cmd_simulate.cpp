@@ -1,4 +1,4 @@
-// drumlab simulate CONFIG [--set k=v]... --out DIR [--window FILE]
+// drumlab simulate CONFIG [--set k=v]... --out DIR [--window FILE] [--resume]
 #include <iostream>
 #include <memory>
 
@@ -17,6 +17,7 @@ struct SimulateArgs {
   ConfigArgs config;
   std::string window_from;
   bool no_window = false;
+  bool resume = false;
   int threads = 0;
 };
 
@@ -31,6 +32,7 @@ int RunSimulate(const SimulateArgs& args) {
   options.out_dir = args.config.out_dir;
   options.window_from = args.window_from;
   options.store_window = !args.no_window;
+  options.resume = args.resume;
   solver::RunSummary summary;
   Simulate(options, &summary);
   std::cout << summary.BriefReport() << "results in " << options.out_dir.string() << "\n";
@@ -53,6 +55,11 @@ void AddSimulate(CLI::App& root, Action& action) {
                   "thermal.mode must be replay or lumped")
       ->check(CLI::ExistingFile);
   app->add_flag("--no-window", args->no_window, "do not store the recorded window in results.h5");
+  app->add_flag("--resume", args->resume,
+                "continue the run in --out from its restart.h5 (written every run.restart_every_s): the config "
+                "and --threads must be those of the run (refused naming the first differing config line, "
+                "nothing changed); the outputs are cut back to the restart and continued, ending as an "
+                "uninterrupted run's");
   AddThreadsOption(*app, args->threads, "OpenMP threads of the drum run (0 = the config's run.threads)");
   app->callback([&action, args] { action = [args] { return RunSimulate(*args); }; });
 }

@@ -132,6 +132,9 @@ FolderLog::FolderLog(const std::filesystem::path& folder) : exceptions_(std::unc
   auto sink = std::make_shared<spdlog::sinks::basic_file_sink_mt>((folder / "drumlab.log").string(), false);
   sink->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%l] %v");
   sink->set_level(spdlog::level::info);  // the file keeps the info lines also under --quiet
+  // Every line reaches the file at once, so a killed run's log ends where the run did (a resumed
+  // run continues it).
+  spdlog::default_logger()->flush_on(spdlog::level::info);
   spdlog::default_logger()->sinks().push_back(sink);
   sink_ = sink;
   spdlog::info("drumlab {} ({}) in {}", Version(), GitDescribe(), folder.string());

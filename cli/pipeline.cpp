@@ -88,6 +88,8 @@ void DiagnoseJob(const DiagnoseJobOptions& options, const calibration::Job& job,
 }
 
 void Simulate(const solver::RunOptions& options, solver::RunSummary* summary) {
+  // Before the lock and the log write into the folder: a refused resume leaves it as it was.
+  if (options.resume) solver::CheckResume(options);
   const FolderLock lock(options.out_dir);
   const FolderLog log(options.out_dir);
   solver::Run(options, summary);

@@ -48,7 +48,7 @@ struct DiagnoseJobSummary {
 };
 void DiagnoseJob(const DiagnoseJobOptions& options, const calibration::Job& job, DiagnoseJobSummary* summary);
 
-// drumlab simulate: solver::Run in options.out_dir.
+// drumlab simulate: solver::Run in options.out_dir (a --resume checked before the folder changes).
 void Simulate(const solver::RunOptions& options, solver::RunSummary* summary);
 
 // drumlab report: the report folder is swapped in whole, so its lock file sits beside it.
