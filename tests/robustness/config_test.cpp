@@ -68,7 +68,8 @@ TEST(RobustnessConfig, StepsAndRowsAreCountedBeforeTheRunStarts) {
       {"[thermal]\nreplay_step_s = 1e-300\n", "thermal.replay_step_s"},
       {"[thermal]\noutput_interval_s = 1e-308\n", "thermal.output_interval_s"},
       {"[output]\ntimeseries_interval_s = 1e-300\n", "output.timeseries_interval_s"},
-      {"[output]\nsnapshot_interval_s = 1e-300\n", "output.snapshot_interval_s"}};
+      {"[output]\nsnapshot_interval_s = 1e-300\n", "output.snapshot_interval_s"},
+      {"[run]\nrestart_every_s = 1e-300\n", "run.restart_every_s"}};
   for (const auto& [toml, key] : cases) {
     const std::string problem = ConfigProblem(toml);
     EXPECT_NE(problem.find(fmt::format("key `{}`", key)), std::string::npos) << problem;
@@ -93,6 +94,8 @@ TEST(RobustnessConfig, MaterialContactAndIntervalValuesAreWithinPhysicalRanges) 
       {"[materials.steel]\nheat_capacity_J_kgK = 1e-308\n", "materials.steel.heat_capacity_J_kgK"},
       {"[contact.particle_particle]\nrolling_friction = 1e308\n", "contact.particle_particle.rolling_friction"},
       {"[output]\nsnapshot_interval_s = 1e308\n", "output.snapshot_interval_s"},
+      {"[run]\nrestart_every_s = 1e308\n", "run.restart_every_s"},
+      {"[run]\nrestart_every_s = -1.0\n", "run.restart_every_s"},
       {"[run]\nsettle_max_s = 1e308\n", "run.settle_max_s"}};
   for (const auto& [toml, key] : cases) {
     const std::string problem = ConfigProblem(toml);
