@@ -43,9 +43,11 @@ void AddThreadsOption(CLI::App& app, int& threads, const std::string& what);
 // The command's log in its output folder: while it lives, every log line (the thermo table, the
 // timing breakdown, warnings) also goes to FOLDER/drumlab.log, appended, with the date. A command
 // that ends with an error gets the error message there too (LogFailure, called by main()).
+// `flush_every_line`: each line reaches the file at once, so the log of a killed run ends where
+// the run did (simulate, which a resumed run continues); otherwise lines are buffered.
 class FolderLog {
  public:
-  explicit FolderLog(const std::filesystem::path& folder);
+  explicit FolderLog(const std::filesystem::path& folder, bool flush_every_line = false);
   ~FolderLog();
   FolderLog(const FolderLog&) = delete;
   FolderLog& operator=(const FolderLog&) = delete;
@@ -53,6 +55,7 @@ class FolderLog {
  private:
   std::shared_ptr<void> sink_;
   int exceptions_ = 0;
+  int flush_level_ = 0;  // the logger's, restored on destruction
 };
 void LogFailure(const std::string& message);
 

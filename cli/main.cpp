@@ -128,19 +128,19 @@ std::vector<std::shared_ptr<spdlog::sinks::sink>>& FailedSinks() {
 }
 }  // namespace
 
-FolderLog::FolderLog(const std::filesystem::path& folder) : exceptions_(std::uncaught_exceptions()) {
+FolderLog::FolderLog(const std::filesystem::path& folder, bool flush_every_line)
+    : exceptions_(std::uncaught_exceptions()), flush_level_(spdlog::default_logger()->flush_level()) {
   auto sink = std::make_shared<spdlog::sinks::basic_file_sink_mt>((folder / "drumlab.log").string(), false);
   sink->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%l] %v");
   sink->set_level(spdlog::level::info);  // the file keeps the info lines also under --quiet
-  // Every line reaches the file at once, so a killed run's log ends where the run did (a resumed
-  // run continues it).
-  spdlog::default_logger()->flush_on(spdlog::level::info);
+  if (flush_every_line) spdlog::default_logger()->flush_on(spdlog::level::info);
   spdlog::default_logger()->sinks().push_back(sink);
   sink_ = sink;
   spdlog::info("drumlab {} ({}) in {}", Version(), GitDescribe(), folder.string());
 }
 
 FolderLog::~FolderLog() {
+  spdlog::default_logger()->flush_on(static_cast<spdlog::level::level_enum>(flush_level_));
   auto sink = std::static_pointer_cast<spdlog::sinks::sink>(sink_);
   auto& sinks = spdlog::default_logger()->sinks();
   sinks.erase(std::remove(sinks.begin(), sinks.end(), sink), sinks.end());

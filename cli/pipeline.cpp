@@ -91,7 +91,7 @@ void Simulate(const solver::RunOptions& options, solver::RunSummary* summary) {
   // Before the lock and the log write into the folder: a refused resume leaves it as it was.
   if (options.resume) solver::CheckResume(options);
   const FolderLock lock(options.out_dir);
-  const FolderLog log(options.out_dir);
+  const FolderLog log(options.out_dir, /*flush_every_line=*/true);
   solver::Run(options, summary);
 }
 
