@@ -21,6 +21,7 @@
 #include "engine.h"
 #include "drumlab/solver/observables.h"
 #include "drumlab/solver/stl.h"
+#include "thermal_io.h"
 
 namespace drumlab::solver {
 namespace {
@@ -964,22 +965,6 @@ FlowObservables SampleFromRow(const double* r) {
   return o;
 }
 
-std::string JoinLines(const std::vector<std::string>& v) {
-  std::string s;
-  for (std::size_t k = 0; k < v.size(); ++k) s += (k ? "\n" : "") + v[k];
-  return s;
-}
-std::vector<std::string> SplitLines(const std::string& s, std::size_t count) {
-  std::vector<std::string> out;
-  std::size_t from = 0;
-  for (std::size_t k = 0; k < count; ++k) {
-    const std::size_t end = std::min(s.find('\n', from), s.size());
-    out.push_back(s.substr(from, end - from));
-    from = end + 1;
-  }
-  return out;
-}
-
 }  // namespace
 
 void DemSimulation::SaveRunState(h5::Group& group) const {
@@ -1032,6 +1017,9 @@ void DemSimulation::LoadRunState(const h5::Group& group) {
   if (dims.size() != 2 || dims[1] != kSampleColumns)
     throw InputError(fmt::format("{}: {}/samples: expected {} columns", run.file(), run.path(), kSampleColumns));
   const std::vector<std::string> regimes = SplitLines(run.StringAttribute("sample_regimes"), dims[0]);
+  if (regimes.size() != dims[0])
+    throw InputError(fmt::format("{}: {}: sample_regimes has {} lines for {} samples", run.file(), run.path(),
+                                 regimes.size(), dims[0]));
   m.samples.clear();
   for (std::size_t k = 0; k < dims[0]; ++k) {
     m.samples.push_back(SampleFromRow(&rows[k * kSampleColumns]));
@@ -1051,6 +1039,9 @@ void DemSimulation::LoadRunState(const h5::Group& group) {
     throw InputError(fmt::format("{}: {}/wall_force_N: {} values for {} walls", run.file(), run.path(), force.size(),
                                  share.size()));
   const std::vector<std::string> names = SplitLines(run.StringAttribute("wall_names"), share.size());
+  if (names.size() != share.size())
+    throw InputError(fmt::format("{}: {}: wall_names has {} lines for {} walls", run.file(), run.path(), names.size(),
+                                 share.size()));
   for (std::size_t w = 0; w < share.size(); ++w)
     p.walls.push_back({names[w], {force[3 * w], force[3 * w + 1], force[3 * w + 2]}, share[w]});
   m.engine->SetState(std::move(s));

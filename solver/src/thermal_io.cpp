@@ -10,8 +10,6 @@
 
 namespace drumlab::solver {
 
-namespace {
-
 std::string JoinLines(const std::vector<std::string>& names) {
   std::string s;
   for (std::size_t k = 0; k < names.size(); ++k) {
@@ -30,6 +28,8 @@ std::vector<std::string> SplitLines(const std::string& s, std::size_t expected) 
   if (s.empty() || s.back() == '\n') out.push_back("");
   return out;
 }
+
+namespace {
 
 [[noreturn]] void Bad(const h5::Group& g, const std::string& object, const std::string& what) {
   throw InputError(fmt::format("{}: {}/{}: {}", g.file(), g.path(), object, what));

@@ -11,6 +11,11 @@ namespace drumlab::solver {
 inline constexpr const char* kThermalWindowFormat = "drumlab.thermal_window";
 inline constexpr std::int64_t kThermalWindowVersion = 1;
 
+// Names as one string attribute, one per line (materials, walls, regimes); SplitLines gives none
+// for expected == 0, else the lines (the caller checks the count).
+std::string JoinLines(const std::vector<std::string>& names);
+std::vector<std::string> SplitLines(const std::string& s, std::size_t expected);
+
 void WriteThermalWindow(h5::Group& group, const ThermalWindow& window);
 ThermalWindow ReadThermalWindow(const h5::Group& group);
 // The curve at lambda plus both linear parts, so a reader can re-weight lambda.
