@@ -119,7 +119,8 @@ struct MechanicalSections {
 
 // The sections stored mechanics depend on (drum, particles, materials, contact law, run), as TOML.
 // The thermal model, the effects and the output are left out, and so are the run's length and log
-// interval: a key added or changed there does not orphan a store (the embedded data's test,
+// interval, and the restart interval's line (it changes no step, and came after the embedded
+// store): a key added or changed there does not orphan a store (the embedded data's test,
 // CalibrationDemMechanics.TheEmbeddedStoreHoldsEveryWindowOfTheEmbeddedJob, watches the rest).
 std::string MechanicsToml(solver::SimulationConfig c) {
   c.run.threads = 1;  // a store is reused for any thread count
@@ -127,7 +128,10 @@ std::string MechanicsToml(solver::SimulationConfig c) {
   c.run.log_every_steps = solver::RunConfig{}.log_every_steps;
   c.particles.packings = 1;  // one window or packing is one seed (its seed is in the key)
   MechanicalSections sections{c};
-  return config::ToToml(sections);
+  std::string toml = config::ToToml(sections);
+  const std::size_t at = toml.find("\nrestart_every_s = ");
+  if (at != std::string::npos) toml.erase(at, toml.find('\n', at + 1) - at);
+  return toml;
 }
 
 }  // namespace
