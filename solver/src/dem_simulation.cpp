@@ -625,17 +625,17 @@ void DemSimulation::SetOutputDirectory(const std::filesystem::path& dir) {
   m.snapshots.reset();
   if (dir.empty()) return;
   std::filesystem::create_directories(dir);
+  // A new table: the rows of an earlier run in this folder would precede this run's, their clock
+  // starting again at 0 (LoadRunState continues a table instead).
   const auto ts = dir / "timeseries.csv";
-  const bool fresh = !std::filesystem::exists(ts) || std::filesystem::file_size(ts) == 0;
+  std::filesystem::remove(ts);
   m.timeseries = std::make_unique<AppendOnlyLog>(ts);
-  if (fresh) {
-    std::string h = "time_s,drum_angle_deg,kinetic_J,potential_J,elastic_J,input_work_J";
-    for (int k = 0; k < kMechanisms; ++k)
-      for (int p = 0; p < kPartners; ++p) h += fmt::format(",dissipated_{}_{}_J", kMechanismNames[k], kPartnerNames[p]);
-    h += ",balance_relative_error,dynamic_angle_of_repose_deg,centre_of_mass_angle_deg,fraction_in_flight,"
-         "surface_curvature_deg,contacts,regime,fraction_free";
-    m.timeseries->Append(h);
-  }
+  std::string h = "time_s,drum_angle_deg,kinetic_J,potential_J,elastic_J,input_work_J";
+  for (int k = 0; k < kMechanisms; ++k)
+    for (int p = 0; p < kPartners; ++p) h += fmt::format(",dissipated_{}_{}_J", kMechanismNames[k], kPartnerNames[p]);
+  h += ",balance_relative_error,dynamic_angle_of_repose_deg,centre_of_mass_angle_deg,fraction_in_flight,"
+       "surface_curvature_deg,contacts,regime,fraction_free";
+  m.timeseries->Append(h);
 }
 
 void DemSimulation::SetSnapshotField(std::string name, std::string unit, std::function<std::vector<double>()> provider) {
@@ -1005,7 +1005,7 @@ void DemSimulation::SaveRunState(h5::Group& group) const {
   run.SetAttribute("snapshots", static_cast<std::int64_t>(m.snapshots ? m.snapshots->count() : 0));
 }
 
-void DemSimulation::LoadRunState(const h5::Group& group) {
+void DemSimulation::LoadRunState(const h5::Group& group, const std::filesystem::path& out_dir) {
   Impl& m = *impl_;
   if (m.engine->particle_count() > 0) throw UsageError("LoadRunState: the drum is already filled");
   const h5::Group dem = group.OpenGroup("dem");
@@ -1047,7 +1047,8 @@ void DemSimulation::LoadRunState(const h5::Group& group) {
   m.engine->SetState(std::move(s));
   m.rotating = true;
   m.resumed = true;
-  if (m.out_dir.empty()) return;
+  if (out_dir.empty()) return;
+  m.out_dir = out_dir;
   // Cut the outputs back to the restart point: what the interrupted run wrote after it comes again.
   const std::int64_t ts_bytes = run.IntAttribute("timeseries_bytes");
   const std::filesystem::path ts = m.out_dir / "timeseries.csv";

@@ -491,8 +491,7 @@ void Run(const RunOptions& options, RunSummary* summary) {
     if (restart_file) {
       restart.emplace(restart_file->OpenGroup("restart"));
       sim.emplace(cfg);
-      if (write) sim->SetOutputDirectory(options.out_dir);
-      sim->LoadRunState(restart->OpenGroup("simulation"));
+      sim->LoadRunState(restart->OpenGroup("simulation"), write ? options.out_dir : std::filesystem::path());
       spdlog::info("resumed from {} at drum time {} s (step {})", restart_path.string(), sim->drum_time_s(),
                    sim->step());
     } else {

@@ -61,12 +61,21 @@ TEST(Cli, EveryCommandThatRunsWorkTakesThreads) {
 }
 
 // A diagnosis keeps its inputs beside its results: the job after --set and the effective drum
-// config after --drum-set (before, only the version was stored).
+// config after --drum-set (before, only the version was stored). It reads a copy of the embedded
+// store: a window it cannot find is run and stored, and must not land in the source tree.
 TEST(Cli, DiagnosisStoresTheJobAndDrumConfigItRan) {
   const std::string out = ::testing::TempDir() + "drumlab_cli_inputs_" + std::to_string(::getpid());
+  const std::filesystem::path store = out + "_store";
+  std::filesystem::remove_all(store);
+  std::filesystem::copy(std::string(DRUMLAB_SOURCE_DIR) + "/data/embedded/mechanics", store);
+  auto files = [&] { return std::distance(std::filesystem::directory_iterator(store), {}); };
+  const auto stored = files();
   const Result r = RunDrumlab("diagnose " + std::string(DRUMLAB_SOURCE_DIR) + "/data/embedded/job.toml --out " + out +
+                              " --store " + store.string() +
                               " --set diagnosis.min_gap_shrink=0.6 --drum-set thermal.lambda=0.4");
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(files(), stored) << "the diagnosis ran a DEM window the embedded store should hold";
+  std::filesystem::remove_all(store);
   auto read = [](const std::string& path) {
     std::ifstream in(path);
     return std::string(std::istreambuf_iterator<char>(in), {});

@@ -177,6 +177,23 @@ void KillAndResume(const std::string& mode) {
 TEST(Resume, KilledDirectRunResumesBitForBit) { KillAndResume("direct"); }
 TEST(Resume, KilledReplayRunResumesBitForBit) { KillAndResume("replay"); }
 
+// Without --resume a run starts its outputs anew: timeseries.csv held the earlier run's rows,
+// then this run's with the clock from 0 again.
+TEST(Resume, ARunWithoutResumeIntoAnOldFolderStartsItsOutputsAnew) {
+  const fs::path dir = Fresh("rerun");
+  const fs::path config = WriteConfig(dir, "direct");
+  const fs::path once = dir / "once", twice = dir / "twice";
+  const std::string args = " --set run.restart_every_s=0 --set run.duration_s=0.1";
+  Result r = RunDrumlab("simulate " + config.string() + " --out " + once.string() + args);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (int k = 0; k < 2; ++k) {
+    r = RunDrumlab("simulate " + config.string() + " --out " + twice.string() + args);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  EXPECT_EQ(Slurp(twice / "timeseries.csv"), Slurp(once / "timeseries.csv"));
+  ExpectSameRun(once, twice);
+}
+
 // Every file of a folder with its content.
 std::map<std::string, std::string> Contents(const fs::path& dir) {
   std::map<std::string, std::string> m;

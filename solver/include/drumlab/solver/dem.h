@@ -178,7 +178,8 @@ class DemSimulation {
   void SetRestartPoint(std::function<void()> write, double interval_s);
 
   // Output directory: time-series table (timeseries.csv), snapshots (snapshots.h5 + .xdmf) at
-  // output.snapshot_interval_s, and the last good state on failure. Empty = no files.
+  // output.snapshot_interval_s, and the last good state on failure. Empty = no files. Starts a new
+  // timeseries.csv (an earlier run's in the folder is replaced).
   void SetOutputDirectory(const std::filesystem::path& dir);
   // Extra per-particle array stored with every snapshot (e.g. temperature); called just before a
   // snapshot is written with the particle count, must return `count` values.
@@ -208,10 +209,10 @@ class DemSimulation {
   // Summary(), contact counts, the settled packing) and the output writers' counters (bytes of
   // timeseries.csv, snapshots written), for a run's restart file (solver::Run).
   void SaveRunState(h5::Group& group) const;
-  // Continues a simulation constructed from the same config from SaveRunState: timeseries.csv and
-  // snapshots.h5 in the output directory are cut back to what they held at the restart, so the
-  // rows and snapshots after it are written once. Call after SetOutputDirectory.
-  void LoadRunState(const h5::Group& group);
+  // Continues a simulation constructed from the same config from SaveRunState, its outputs in
+  // out_dir (empty = no files; instead of SetOutputDirectory): timeseries.csv and snapshots.h5 are
+  // cut back to what they held at the restart, so the rows and snapshots after it are written once.
+  void LoadRunState(const h5::Group& group, const std::filesystem::path& out_dir);
 
   struct Impl;
 

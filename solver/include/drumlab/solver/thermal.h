@@ -340,7 +340,6 @@ class WindowRecorder {
     float rc_geometric, rc_hertz;
   };
   std::vector<Entry> entries_;
-  ThermalWindow::Block current_;
   std::vector<double> speed_sum_, sqrt_sum_;
   std::array<std::vector<double>, kMechanisms * kPartners> absorbed_sum_;
   std::array<double, kMechanisms> wall_share_sum_{};
