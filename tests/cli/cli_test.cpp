@@ -11,6 +11,8 @@
 #include <iterator>
 #include <string>
 
+#include "run_drumlab.h"
+
 namespace {
 
 struct Result {
@@ -19,14 +21,8 @@ struct Result {
 };
 
 Result RunDrumlab(const std::string& args) {
-  const std::string cmd = std::string(DRUMLAB_BINARY_DIR) + "/drumlab " + args + " 2>&1";
   Result r;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) r.output += buffer;
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.exit_code = drumlab::testing::RunShell(std::string(DRUMLAB_BINARY_DIR) + "/drumlab " + args, &r.output);
   return r;
 }
 

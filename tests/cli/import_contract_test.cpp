@@ -20,18 +20,13 @@
 #include "drumlab/thermography/convert.h"
 #include "drumlab/thermography/readers.h"
 #include "drumlab/thermography/synth.h"
+#include "run_drumlab.h"
 
 namespace drumlab::thermography {
 namespace {
 
 int RunDrumlab(const std::string& args, std::string* output) {
-  const std::string cmd = std::string(DRUMLAB_BINARY_DIR) + "/drumlab " + args + " 2>&1";
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return -1;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) *output += buffer;
-  const int status = ::pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return testing::RunShell(std::string(DRUMLAB_BINARY_DIR) + "/drumlab " + args, output);
 }
 
 struct Row {

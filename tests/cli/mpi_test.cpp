@@ -11,6 +11,8 @@
 #include <sstream>
 #include <string>
 
+#include "run_drumlab.h"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -24,17 +26,12 @@ struct Result {
 // exit, which LeakSanitizer would report from libmpi in the sanitizer build (address and UB checks
 // stay on), as for CalibrationMpiFarm.
 Result RunUnderMpi(const std::string& args) {
-  const std::string cmd = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1 "
-                          "ASAN_OPTIONS=detect_leaks=0 " +
-                          std::string(DRUMLAB_MPIEXEC) + " -np 2 --oversubscribe " + DRUMLAB_BINARY_DIR +
-                          "/drumlab " + args + " 2>&1";
   Result r;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) r.output += buffer;
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.exit_code = drumlab::testing::RunShell("OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1 "
+                                           "ASAN_OPTIONS=detect_leaks=0 " +
+                                               std::string(DRUMLAB_MPIEXEC) + " -np 2 --oversubscribe " +
+                                               DRUMLAB_BINARY_DIR + "/drumlab " + args,
+                                           &r.output);
   return r;
 }
 

@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "drumlab/h5/h5.h"
+#include "run_drumlab.h"
 
 namespace {
 
@@ -32,14 +33,8 @@ struct Result {
 const std::string kDrumlab = std::string(DRUMLAB_BINARY_DIR) + "/drumlab";
 
 Result RunDrumlab(const std::string& args) {
-  const std::string cmd = "timeout 120 " + kDrumlab + " -q " + args + " 2>&1";
   Result r;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) r.output += buffer;
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.exit_code = drumlab::testing::RunDrumlab(args, &r.output);
   return r;
 }
 
