@@ -8,10 +8,11 @@
 //   calibration_fit_bench OUT_DIR window_s spin_up_s scan           flow observables ± window
 //       error on a 5-point design around the truth (which observable separates μ_k from e)
 // window_s (default 1.0) is recorded after spin_up_s (default 1.5) of rotation. SEED (default 1)
-// draws the experiment's repeat spread and noise; each seed's results go to OUT_DIR/seed-SEED while
-// the DEM windows stay in OUT_DIR/mechanics, shared by the seeds (the truth's and the screen's
-// windows are the same for every seed). Several seeds measure how often the reported σ covers the
-// truth, which one draw cannot.
+// draws the experiment: its bed (the truth runs on packing particles.seed + SEED, the fit on the
+// model's own packing, as a real drum is never the model's packing), its repeat spread and its
+// noise. Each seed's results go to OUT_DIR/seed-SEED while the DEM windows stay in
+// OUT_DIR/mechanics, shared by the seeds (the screen's windows are the same for every seed).
+// Several seeds measure how often the reported σ covers the truth, which one draw cannot.
 #include <chrono>
 #include <cmath>
 #include <iostream>
@@ -51,6 +52,11 @@ int main(int argc, char** argv) {
   base.thermal.replay_step_s = 0.1;
   DemMechanicsSource source(out / "mechanics", 1, base);
   SolverForwardModel model(base, &source, "replay");
+  // The experiment's bed: another packing of the same fill for every seed.
+  solver::SimulationConfig experiment = base;
+  experiment.particles.seed = base.particles.seed + seed;
+  DemMechanicsSource experiment_source(out / "mechanics", 1, experiment);
+  SolverForwardModel experiment_model(experiment, &experiment_source, "replay");
 
   // Truth: μ_k = 0.5, e = 0.6 (the drum config's values), λ = 0.25.
   const double truth_mu = 0.5, truth_e = 0.6, truth_lambda = 0.25;
@@ -105,18 +111,24 @@ int main(int argc, char** argv) {
   spec.particles = {800.0, 800.0};
   spec.seed = seed;
   std::vector<std::vector<double>> truth_K;
-  const auto curves = SynthesizeCurves(spec, model, truth, {}, truth_lambda, &truth_K);
+  const auto curves = SynthesizeCurves(spec, experiment_model, truth, {}, truth_lambda, &truth_K);
   Problem problem;
-  std::mt19937_64 rng(6 + seed);  // seed 1 draws what the single-seed runs before drew
+  std::mt19937_64 rng(6 + seed);
   std::normal_distribution<double> normal(0.0, 1.0);
   // Measurement errors of the observables: 0.5° for the angle, 0.005 for the fraction in flight
   // (image analysis), each combined with the truth window's own sampling error — the "measured"
-  // value is one window's realisation, not the long-run mean a camera would average.
+  // value is one window's realisation, not the long-run mean a camera would average. The curves
+  // likewise: the truth window's error in its heat source is a gain error common to every repeat,
+  // which their spread cannot show, so the experiment states it (as a camera states its gain's).
   const std::vector<std::pair<std::string, double>> measured = {{"dynamic_angle_deg", 0.5},
                                                                 {"fraction_in_flight", 0.005}};
+  nlohmann::json truth_window_std;
   for (const auto& c : curves) {
     ConditionData d = MakeConditionData(c, TargetsSpec{});
-    const auto mech = model.Mechanics(truth, d.condition);
+    const double window_gain = experiment_model.Evaluate(truth, d.condition, {}).model_gain_variance;
+    d.gain_variance += window_gain;
+    truth_window_std[d.condition.name] = std::sqrt(window_gain);
+    const auto mech = experiment_model.Mechanics(truth, d.condition);
     for (const auto& [name, error] : measured) {
       d.observables.push_back(Observable{name, mech->observables.at(name) + error * normal(rng),
                                          std::hypot(error, mech->observable_std.at(name))});
@@ -157,6 +169,8 @@ int main(int argc, char** argv) {
   }
   j["bench"] = {{"truth", truth_values},
                 {"seed", seed},
+                {"experiment_packing_seed", experiment.particles.seed},
+                {"truth_window_relative_std", truth_window_std},
                 {"z", z},
                 {"window_s", window_s},
                 {"spin_up_s", spin_up_s},
@@ -173,6 +187,14 @@ int main(int argc, char** argv) {
               << ", profile " << summary.uncertainty.std_profile[i] << ")";
     if (z.contains(summary.uncertainty.names[i])) std::cout << ", z = " << z[summary.uncertainty.names[i]];
     std::cout << "\n";
+  }
+  const std::size_t p = problem.parameters.size();
+  for (std::size_t l = 0; l < summary.uncertainty.lambda_window_std.size(); ++l) {
+    std::cout << summary.uncertainty.names[p + l] << ": model windows' error " << summary.uncertainty.lambda_window_std[l]
+              << " (scatter of lambda* over the evaluations " << summary.uncertainty.lambda_scatter[l] << ")\n";
+  }
+  for (const auto& [name, v] : truth_window_std.items()) {
+    std::cout << "truth window " << name << ": relative error of its heat source " << v.get<double>() << "\n";
   }
   for (const auto& w : summary.warnings) std::cout << "warning: " << w << "\n";
   return 0;

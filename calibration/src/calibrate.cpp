@@ -568,11 +568,30 @@ void ComputeUncertainty(const Options& options, const Problem& problem, Evaluato
   u.profile_correlation =
       CorrelationOf(p, [&](std::size_t i, std::size_t j) { return profile.covariance[i][j]; });
   // λ by the delta method: its error with θ fixed (the analytic λ column) plus the spread of the
-  // closed-form λ*(θ) over the profile's θ covariance (job-unit std, surface correlation).
+  // closed-form λ*(θ) over the profile's θ covariance (job-unit std, surface correlation). The
+  // error with θ fixed holds the model window's sampling error, estimated two ways, the larger
+  // taken: within the best point's windows (model_gain_variance in the covariance) and across the
+  // evaluations' windows (λ*'s scatter about the surface).
+  std::vector<Eigen::VectorXd> measurement_only(nl, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(m)));
+  for (std::size_t c = 0, at = 0; c < nc; ++c) {
+    ConditionData d = problem.data[c];
+    d.model_gain_variance = 0.0;
+    const std::vector<double> wu = Whiten(d, base[c].unit_K);
+    for (std::size_t k = 0; k < wu.size(); ++k) {
+      if (nl > 0) measurement_only[shared ? 0 : c](static_cast<Eigen::Index>(at + k)) = -wu[k];
+    }
+    at += wu.size() + d.observables.size();
+  }
   for (std::size_t l = 0; l < nl; ++l) {
-    const double conditional = 1.0 / std::max(1e-300, jac.col(p + l).squaredNorm());
-    double spread = 0.0;
+    const double with_model = 1.0 / std::max(1e-300, jac.col(p + l).squaredNorm());
+    const double measurement = 1.0 / std::max(1e-300, measurement_only[l].squaredNorm());
     const std::size_t c = shared ? 0 : l;
+    const double scatter = c < profile.lambda_scatter.size() ? profile.lambda_scatter[c] : 0.0;
+    const double window = std::max(with_model - measurement, scatter * scatter);
+    u.lambda_window_std.push_back(std::sqrt(std::max(0.0, window)));
+    u.lambda_scatter.push_back(scatter);
+    const double conditional = measurement + std::max(0.0, window);
+    double spread = 0.0;
     if (c < profile.lambda_gradient.size()) {
       const auto& g = profile.lambda_gradient[c];
       for (std::size_t i = 0; i < p; ++i) {
@@ -789,11 +808,29 @@ ProfileEstimate ProfileFromEvaluations(const std::vector<FittedParameter>& param
     for (std::size_t i = 0; i < p; ++i) linear(k, 1 + i) = near[k]->x[i] - best_x[i];
   }
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(linear, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  // And λ*(θ)'s scatter about a quadratic in θ over the same points: every evaluation runs its own
+  // window, whose sampling error in the heat source λ* inherits 1 : 1, so the residual measures
+  // that error across windows (0 with too few points for a quadratic).
+  const std::size_t coefficients = 1 + p + p * (p + 1) / 2;
+  Eigen::MatrixXd quadratic(m, coefficients);
+  for (std::size_t k = 0; k < m; ++k) {
+    std::size_t col = 0;
+    quadratic(k, col++) = 1.0;
+    for (std::size_t i = 0; i < p; ++i) quadratic(k, col++) = (near[k]->x[i] - best_x[i]) / (parameters[i].upper - parameters[i].lower);
+    for (std::size_t i = 0; i < p; ++i) {
+      for (std::size_t j = i; j < p; ++j, ++col) quadratic(k, col) = quadratic(k, 1 + i) * quadratic(k, 1 + j);
+    }
+  }
+  Eigen::JacobiSVD<Eigen::MatrixXd> qsvd(quadratic, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  qsvd.setThreshold(1e-8);
+  const bool scatter = m >= coefficients + 2 && qsvd.rank() == static_cast<Eigen::Index>(coefficients);
   for (std::size_t c = 0; c < near[0]->lambda.size(); ++c) {
     Eigen::VectorXd y(m);
     for (std::size_t k = 0; k < m; ++k) y(k) = c < near[k]->lambda.size() ? near[k]->lambda[c] : 0.0;
     const Eigen::VectorXd b = svd.solve(y);
     out.lambda_gradient.emplace_back(b.data() + 1, b.data() + 1 + p);
+    out.lambda_scatter.push_back(
+        scatter ? std::sqrt((y - quadratic * qsvd.solve(y)).squaredNorm() / static_cast<double>(m - coefficients)) : 0.0);
   }
   return out;
 }
@@ -879,16 +916,17 @@ void Calibrate(const Options& options, const Problem& job_problem, Summary* summ
   for (const auto& p : job_problem.parameters) summary->names.push_back(p.name);
   std::vector<double> x0;
   for (const auto& p : job_problem.parameters) x0.push_back(p.start);
-  // The packing spread of the model's ensemble, taken at the start point and held for every θ: a
-  // covariance that moved with θ would reward parameters whose packings scatter more.
+  // The model's sampling error (its window's, its packings' spread), taken at the start point and
+  // held for every θ: a covariance that moved with θ would reward parameters whose windows
+  // scatter more.
   Problem problem = job_problem;
-  if (job_problem.model->Packings() > 1) {
+  if (job_problem.model->HasSamplingError()) {
     const Entry at_start = EvaluateEntry(job_problem, x0, options.threads, options.failure_penalty);
     if (at_start.record.ok) {
       HoldModelVariance(problem.data, at_start.responses);
     } else {
       summary->warnings.push_back("the start point failed (" + at_start.record.error +
-                                  "); the model's packing spread is not in the covariance");
+                                  "); the model's sampling error is not in the covariance");
     }
   }
   Evaluator evaluator(options, problem, summary);
@@ -1033,8 +1071,13 @@ SummaryFile Summary::ToFile(const Problem& problem) const {
   f.chi2_temperature = best_fit.chi2_temperature;
   f.chi2_observables = best_fit.chi2_observables;
   const ParameterUncertainty& u = uncertainty;
-  for (std::size_t i = 0; i < u.names.size(); ++i)
-    f.uncertainty[u.names[i]] = {u.value[i], u.std[i], u.std_scaled[i], u.std_jacobian[i], u.std_profile[i]};
+  const std::size_t p = problem.parameters.size();
+  for (std::size_t i = 0; i < u.names.size(); ++i) {
+    const std::size_t l = i - std::min(i, p);
+    const bool lambda_row = i >= p && l < u.lambda_window_std.size();
+    f.uncertainty[u.names[i]] = {u.value[i],      u.std[i], u.std_scaled[i], u.std_jacobian[i], u.std_profile[i],
+                                 lambda_row ? u.lambda_window_std[l] : 0.0, lambda_row ? u.lambda_scatter[l] : 0.0};
+  }
   f.uncertainty_valid = u.valid;
   f.correlation = {u.names, u.correlation};
   f.profile = {u.profile_points, u.profile_flat, u.profile_correlation};

@@ -25,10 +25,6 @@ namespace drumlab::calibration {
 
 namespace {
 
-// Mean of an observable's series over the window and its standard error. Samples are correlated
-// over an avalanche or a cataract, so the plain s/sqrt(n) is optimistic; blocking (Flyvbjerg &
-// Petersen, J. Chem. Phys. 91 (1989) 461): average pairs of consecutive samples repeatedly and take
-// the largest standard error of the block means over the levels that keep at least 4 blocks.
 // The drive's work per second on the bed over the window. A store written before drumlab recorded
 // it has only the whole run's work since the drum started: its mean includes lifting the bed at
 // the start, so it overstates the steady drive power a little (the energy bound stays a bound).
@@ -40,23 +36,6 @@ double StoredDrivePower(const nlohmann::json& meta) {
   return std::numeric_limits<double>::quiet_NaN();
 }
 
-std::pair<double, double> WindowMeanAndError(std::vector<double> x) {
-  if (x.empty()) return {0.0, 0.0};
-  double mean = 0.0;
-  for (double v : x) mean += v;
-  mean /= static_cast<double>(x.size());
-  double error = 0.0;
-  while (x.size() >= 4) {
-    double ss = 0.0;
-    for (double v : x) ss += (v - mean) * (v - mean);
-    const double n = static_cast<double>(x.size());
-    error = std::max(error, std::sqrt(ss / (n - 1.0) / n));
-    std::vector<double> half(x.size() / 2);
-    for (std::size_t k = 0; k < half.size(); ++k) half[k] = 0.5 * (x[2 * k] + x[2 * k + 1]);
-    x = std::move(half);
-  }
-  return {mean, error};
-}
 
 // A stored file is found by the hash of its inputs and reused only when it provably belongs to
 // them: the inputs themselves (`key`, TOML text) are kept in its JSON and compared on every read.
@@ -135,6 +114,24 @@ std::string MechanicsToml(solver::SimulationConfig c) {
 }
 
 }  // namespace
+
+std::pair<double, double> WindowMeanAndError(std::vector<double> x) {
+  if (x.empty()) return {0.0, 0.0};
+  double mean = 0.0;
+  for (double v : x) mean += v;
+  mean /= static_cast<double>(x.size());
+  double error = 0.0;
+  while (x.size() >= 4) {
+    double ss = 0.0;
+    for (double v : x) ss += (v - mean) * (v - mean);
+    const double n = static_cast<double>(x.size());
+    error = std::max(error, std::sqrt(ss / (n - 1.0) / n));
+    std::vector<double> half(x.size() / 2);
+    for (std::size_t k = 0; k < half.size(); ++k) half[k] = 0.5 * (x[2 * k] + x[2 * k + 1]);
+    x = std::move(half);
+  }
+  return {mean, error};
+}
 
 DemMechanicsSource::DemMechanicsSource(std::filesystem::path store_dir, int threads_per_run)
     : store_dir_(std::move(store_dir)), threads_per_run_(std::max(1, threads_per_run)) {}

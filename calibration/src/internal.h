@@ -15,6 +15,12 @@ namespace drumlab::calibration {
 std::pair<EvaluationRecord, std::vector<ConditionResponse>> EvaluatePointWithResponses(
     const Problem& problem, const std::vector<double>& x, int threads, double failure_penalty);
 
+// Mean of a window's series and its standard error. Samples are correlated over an avalanche or
+// a cataract, so the plain s/sqrt(n) is optimistic; blocking (Flyvbjerg & Petersen, J. Chem.
+// Phys. 91 (1989) 461): average pairs of consecutive samples repeatedly and take the largest
+// standard error of the block means over the levels that keep at least 4 blocks.
+std::pair<double, double> WindowMeanAndError(std::vector<double> x);
+
 // The flow observables a job may target, by name, and where each is in the solver's
 // FlowObservables: the one table behind FlowObservableNames() and the DEM window's sampling.
 struct FlowObservableField {
@@ -40,6 +46,7 @@ struct ProfileEstimate {
   std::vector<std::vector<double>> covariance;  // job units
   std::vector<double> likelihood_ratio_half_width;
   std::vector<std::vector<double>> lambda_gradient;  // dλ_c/dx_i over the surface's points
+  std::vector<double> lambda_scatter;                // residual std of λ_c*(x) about a quadratic in x
   std::vector<double> flat_direction;                // unit vector in range-normalised coordinates
   bool flat = false;
   int points = 0;  // 0 = too few evaluations near the best for a surface (std: the likelihood-ratio set)

@@ -7,6 +7,7 @@
 
 #include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
+#include "internal.h"
 
 namespace drumlab::calibration {
 
@@ -27,6 +28,23 @@ std::vector<double> AtTimes(const std::vector<double>& t, const std::vector<doub
   out.reserve(times.size());
   for (double x : times) out.push_back(InterpolateLinear(t, y, x, OutsideRange::kClamp));
   return out;
+}
+
+// The relative variance of one window's mean heat source (the heat the particles absorb per
+// second of each block at λ = 1, blocked like the observables). The model curve's scale is this
+// one window's realisation of a chaotic flow, so its error goes 1 : 1 into λ.
+double WindowGainVariance(const solver::ThermalWindow& window) {
+  std::vector<double> power;
+  for (const solver::ThermalWindow::Block& b : window.blocks) {
+    if (!(b.covered_s > 0.0)) continue;
+    double joules = 0.0;
+    for (const auto& per_particle : b.absorbed_J) {
+      for (double a : per_particle) joules += a;
+    }
+    power.push_back(joules / b.covered_s);
+  }
+  const auto [mean, error] = WindowMeanAndError(std::move(power));
+  return mean > 0.0 ? (error / mean) * (error / mean) : 0.0;
 }
 
 }  // namespace
@@ -109,6 +127,7 @@ ConditionResponse SolverForwardModel::EvaluatePacking(const StoredMechanics& mec
   r.dissipated_power_W = mech.lumped.absorbed_power_W;
   r.drive_power_W = mech.drive_power_W;
   r.heat_capacity_J_K = mech.lumped.heat_capacity_J_K;
+  if (mech.window) r.model_gain_variance = WindowGainVariance(*mech.window);
   solver::ThermalCurve curve;
   if (mode_ == "lumped" || !mech.window) {
     curve = solver::LumpedCurve(mech.lumped, base_.thermal, effects, condition.time_s);
@@ -141,6 +160,7 @@ ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta
   // The ensemble mean of the K packings (linear parts, power, observables) and its spread.
   const double inv = 1.0 / k_max;
   std::vector<double> final_unit = {r.unit_K.empty() ? 0.0 : r.unit_K.back()};
+  double window_gain_variance = r.model_gain_variance;
   std::map<std::string, std::vector<double>> obs, obs_err;
   auto add_observables = [&](const ConditionResponse& x) {
     for (const auto& [name, v] : x.observables) obs[name].push_back(v);
@@ -162,6 +182,7 @@ ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta
     r.drive_power_W += inv * x.drive_power_W;
     r.heat_capacity_J_K += inv * x.heat_capacity_J_K;
     final_unit.push_back(x.unit_K.empty() ? 0.0 : x.unit_K.back());
+    window_gain_variance += x.model_gain_variance;
     add_observables(x);
   }
   auto mean_std = [](const std::vector<double>& v) {
@@ -173,7 +194,10 @@ ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta
   };
   r.packings = k_max;
   const auto [u_mean, u_std] = mean_std(final_unit);
-  r.model_gain_variance = u_mean > 0.0 ? u_std * u_std / (k_max * u_mean * u_mean) : 0.0;
+  // The spread of the packings' final rises (which holds each window's own error too) over K,
+  // never below the windows' combined sampling error, like the observables below.
+  r.model_gain_variance = std::max(u_mean > 0.0 ? u_std * u_std / (k_max * u_mean * u_mean) : 0.0,
+                                   window_gain_variance / (static_cast<double>(k_max) * k_max));
   // An observable's error: the spread of the packings' means (which holds each window's own
   // sampling error too) over sqrt(K), never below the windows' combined sampling error.
   for (const auto& [name, v] : obs) {

@@ -51,10 +51,10 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& calibrate
   if (const std::string why = options.Validate(); !why.empty()) throw UsageError("diagnosis: " + why);
   if (calibrated.model == nullptr || calibrated.data.empty()) throw UsageError("diagnosis: no model or no data");
   const auto start = std::chrono::steady_clock::now();
-  // The model's packing spread at the calibrated mechanics, held for every candidate fit (one
+  // The model's sampling error at the calibrated mechanics, held for every candidate fit (one
   // covariance for all of them, so their χ² and AICc compare).
   DiagnosisProblem problem = calibrated;
-  if (problem.model->Packings() > 1) {
+  if (problem.model->HasSamplingError()) {
     std::vector<ConditionResponse> at_theta;
     for (const ConditionData& d : problem.data)
       at_theta.push_back(problem.model->Evaluate(problem.theta, d.condition, problem.baseline));

@@ -257,6 +257,108 @@ TEST(CalibrationCalibrate, NoisyTwinWithTwoObservablesIsFittedBackWithinItsUncer
   }
 }
 
+// λ*(θ)'s scatter about a quadratic in θ is the window noise λ* inherits: recovered from noisy
+// records, zero from exact ones.
+TEST(CalibrationCalibrate, LambdaScatterAboutTheSurfaceIsTheWindowNoise) {
+  const std::vector<FittedParameter> parameters = {FittedParameter{"dynamic_friction", {}, 0.2, 0.8, 0.5},
+                                                   FittedParameter{"restitution", {}, 0.3, 0.9, 0.6}};
+  for (const double noise : {0.0, 0.004}) {
+    std::mt19937_64 rng(3);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    std::vector<EvaluationRecord> records;
+    for (const auto& u : HaltonDesign(200, 2, 5)) {
+      EvaluationRecord e;
+      e.ok = true;
+      e.x = {0.35 + 0.3 * u[0], 0.45 + 0.3 * u[1]};
+      const double a = (e.x[0] - 0.5) / 0.05, b = (e.x[1] - 0.6) / 0.05;
+      e.objective = 7.0 + a * a + b * b;
+      // Curved in θ (the quadratic must absorb it) plus the window's own noise.
+      e.lambda = {0.25 + 0.1 * (e.x[0] - 0.5) + 0.3 * (e.x[1] - 0.6) * (e.x[1] - 0.6) + noise * normal(rng)};
+      records.push_back(e);
+    }
+    const ProfileEstimate p = ProfileFromEvaluations(parameters, records, {0.5, 0.6}, 7.0);
+    ASSERT_GT(p.points, 20);
+    ASSERT_EQ(p.lambda_scatter.size(), 1u);
+    if (noise == 0.0) {
+      EXPECT_LT(p.lambda_scatter[0], 1e-9);
+    } else {
+      EXPECT_NEAR(p.lambda_scatter[0], noise, 0.3 * noise);
+    }
+  }
+}
+
+// Each (θ, condition) window scales the heat source by its own random factor of relative std
+// `gain_std` (a DEM window's sampling error in the dissipated power), reported as the response's
+// model_gain_variance, on top of NoisyWindowModel's noisy observables. `draw` separates the
+// windows of independent experiments.
+class NoisyHeatModel : public ForwardModel {
+ public:
+  NoisyHeatModel(double gain_std, std::uint64_t draw) : windows_(0.3, 0.004, false), gain_std_(gain_std), draw_(draw) {}
+  ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& c,
+                             const solver::EffectsConfig& effects) override {
+    ConditionResponse r = windows_.Evaluate(theta, c, effects);
+    std::mt19937_64 rng(theta.Hash() ^ (draw_ * 0x9e3779b97f4a7c15ULL) ^ static_cast<std::uint64_t>(c.rpm * 7919.0));
+    std::normal_distribution<double> normal(0.0, 1.0);
+    const double g = 1.0 + gain_std_ * normal(rng);
+    for (double& u : r.unit_K) u *= g;
+    r.model_gain_variance = gain_std_ * gain_std_;
+    return r;
+  }
+  bool HasSamplingError() const override { return true; }
+  std::string Describe() const override { return "analytic stand-in with a noisy heat source"; }
+
+ private:
+  NoisyWindowModel windows_;
+  double gain_std_;
+  std::uint64_t draw_;
+};
+
+// The window noise of the heat source goes 1 : 1 into λ, so λ's σ must hold it. Over
+// independent twin experiments, each made by one window of the model at the truth (whose gain
+// error the experiment states, as a camera states its gain's) and fitted through windows of its
+// own, λ lands within 2σ of the truth as often as a right σ says (95 %) and z = (λ − truth)/σ has
+// an rms near 1. Measured: 60 of 64 within 2σ, rms z 1.09; with the model's window term left out
+// of λ's σ (the code before 2026-12-22), 51 of 64 and rms z 1.51.
+TEST(CalibrationCalibrate, LambdaIsCoveredByItsSigmaWhenEveryWindowScalesTheHeatSourceAnew) {
+  const double gain_std = 0.06;
+  const int draws = 64;
+  int covered = 0;
+  double z2 = 0.0;
+  for (int draw = 0; draw < draws; ++draw) {
+    NoisyHeatModel model(gain_std, 1000 + draw);
+    Twin twin = MakeNoisyTwin(model, true, 40 + draw);
+    MechanicalParameters truth;
+    truth.values["contact.particle_particle.dynamic_friction"] = twin.mu_k;
+    truth.values["contact.particle_particle.restitution"] = twin.e;
+    for (ConditionData& d : twin.data) {
+      // The experiment is the truth's own window: its curves carry that window's gain.
+      const ConditionResponse r = model.Evaluate(truth, d.condition, {});
+      const std::vector<double> clean = testing::StandInModel().Evaluate(truth, d.condition, {}).unit_K;
+      for (std::size_t k = 0; k < d.rise_K.size(); ++k) d.rise_K[k] += twin.lambda * (r.unit_K[k] - clean[k]);
+      d.gain_variance += r.model_gain_variance;
+    }
+    Options options = TwinOptions();
+    options.max_evaluations = 60;
+    options.screen_points = 10;
+    options.local_starts = 1;
+    options.xtol_rel = 1e-3;
+    Summary s;
+    Calibrate(options, MakeTwinProblem(twin, &model), &s);
+    ASSERT_NE(s.status, "failed");
+    ASSERT_EQ(s.uncertainty.names.size(), 3u);
+    ASSERT_EQ(s.uncertainty.lambda_window_std.size(), 1u);
+    // The window term is in λ's σ, of the order of λ·gain_std/√2 for two conditions' windows
+    // pooled with equal weight (the generalised least squares weighs them unequally).
+    EXPECT_GE(s.uncertainty.lambda_window_std[0], 0.5 * s.lambda[0] * gain_std / std::sqrt(2.0)) << "draw " << draw;
+    EXPECT_LE(s.uncertainty.lambda_window_std[0], 2.0 * s.lambda[0] * gain_std) << "draw " << draw;
+    const double z = (s.uncertainty.value[2] - twin.lambda) / s.uncertainty.std_scaled[2];
+    covered += std::abs(z) <= 2.0 ? 1 : 0;
+    z2 += z * z;
+  }
+  EXPECT_GE(covered, 57) << covered << " of " << draws << " draws with λ within 2σ";
+  EXPECT_LE(std::sqrt(z2 / draws), 1.3) << "rms of z over " << draws << " draws";
+}
+
 // A small drum on one thread whose window (samples every 5 ms) takes a fraction of a second.
 solver::SimulationConfig SmallDrum(int particles, double settle_max_s, double window_start_s, double window_length_s,
                                    double replay_step_s) {

@@ -108,6 +108,11 @@ struct ParameterUncertainty {
   std::vector<double> std_scaled;    // std times sqrt(max(1, χ²/dof))
   std::vector<double> std_jacobian;  // local: (JᵀJ)⁻¹ at the best point, from the measured std
   std::vector<double> std_profile;   // ProfileFromEvaluations; λ by the delta method through it
+  // Per λ (after the mechanical parameters in `names`): the model windows' sampling error in λ
+  // that std_profile holds, the larger of the best point's own (model_gain_variance) and
+  // lambda_scatter, the residual std of λ*(θ) about a quadratic over the surface's evaluations.
+  std::vector<double> lambda_window_std;
+  std::vector<double> lambda_scatter;
   std::vector<std::vector<double>> correlation;          // Jacobian, all names
   std::vector<std::vector<double>> profile_correlation;  // response surface, mechanical parameters
   int profile_points = 0;  // evaluations the response surface was fitted to (0: too few)
@@ -131,6 +136,8 @@ struct ConditionFit {
 };
 struct ParameterStd {  // one row of ParameterUncertainty
   double value = 0.0, std = 0.0, std_scaled = 0.0, std_jacobian = 0.0, std_profile = 0.0;
+  // λ rows: ParameterUncertainty::lambda_window_std and lambda_scatter (0 for the others).
+  double window_std = 0.0, scatter = 0.0;
   template <class V>
   void Visit(V& v) {
     v.Field("value", value);
@@ -138,6 +145,8 @@ struct ParameterStd {  // one row of ParameterUncertainty
     v.Field("std_scaled", std_scaled);
     v.Field("std_jacobian", std_jacobian);
     v.Field("std_profile", std_profile);
+    v.Optional("window_std", window_std);  // absent in files written before 2026-12-22
+    v.Optional("scatter", scatter);
   }
   bool operator==(const ParameterStd&) const = default;
 };

@@ -55,11 +55,14 @@ struct ConditionResponse {
   // The model's own stochastic error of each observable (a finite DEM window's mean fluctuates:
   // batch-means standard error over the window); absent = exact (analytic models).
   std::map<std::string, double> observable_std;
-  // Packing ensemble (particles.packings = K): the responses above are the means over K packings,
-  // and this is the relative variance of that mean's λ-response, s²/(K ū²) with s the spread of
-  // the final unit rise ū over the packings (0 for one packing). The spread is a scale
-  // uncertainty of the whole model curve: calibration and diagnosis carry it in the covariance
-  // as a model gain term (ConditionData::model_gain_variance), not as noise to be fitted.
+  // The relative variance of the λ-response's scale: a DEM window is one realisation of a chaotic
+  // flow, so its mean heat source fluctuates from window to window (and from packing to packing).
+  // One packing: the window's own sampling error of its mean absorbed power (blocking over its
+  // blocks). Packing ensemble (particles.packings = K, the responses above are the means over K
+  // packings): s²/(K ū²) with s the spread of the final unit rise ū over the packings, never
+  // below the windows' combined sampling error. 0 for analytic models. It is a scale uncertainty
+  // of the whole model curve: calibration and diagnosis carry it in the covariance as a model
+  // gain term (ConditionData::model_gain_variance), not as noise to be fitted.
   int packings = 1;
   double model_gain_variance = 0.0;
 
@@ -90,9 +93,11 @@ class ForwardModel {
   // config after every override, the thermal mode and where the mechanics are stored); a resumed
   // evaluation log must have been written with the same identity.
   virtual std::string Identity() const { return Describe(); }
-  // Packings averaged per evaluation (ConditionResponse::packings); > 1 makes the calibration and
-  // the diagnosis take the model's packing spread into their covariance.
+  // Packings averaged per evaluation (ConditionResponse::packings).
   virtual int Packings() const { return 1; }
+  // Whether responses carry a model_gain_variance (a stochastic model): the calibration and the
+  // diagnosis then take it into their covariance, evaluated once and held for the job.
+  virtual bool HasSamplingError() const { return Packings() > 1; }
 };
 
 }  // namespace drumlab::calibration

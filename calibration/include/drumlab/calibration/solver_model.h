@@ -101,6 +101,7 @@ class SolverForwardModel : public ForwardModel {
   std::string Describe() const override;
   std::string Identity() const override;
   int Packings() const override { return std::max(1, base_.particles.packings); }
+  bool HasSamplingError() const override { return true; }
 
   // The drum config of one evaluation: the base with drum.rpm, particles.count and θ applied.
   // Throws UsageError for a key that is not a contact coefficient.

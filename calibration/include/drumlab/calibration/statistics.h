@@ -27,8 +27,8 @@ struct LambdaOptions {
 // correlated part this is r/σ. χ² = |W r|².
 std::vector<double> Whiten(const ConditionData& data, const std::vector<double>& r);
 
-// Sets each condition's model_gain_variance from responses of the same conditions (the packing
-// spread at one θ, held for the whole job so that the objective keeps one covariance; the
+// Sets each condition's model_gain_variance from responses of the same conditions (the model's
+// sampling error at one θ, held for the whole job so that the objective keeps one covariance; the
 // diagnosis holds it for every candidate fit).
 void HoldModelVariance(std::vector<ConditionData>& data, const std::vector<ConditionResponse>& responses);
 
