@@ -32,7 +32,9 @@ std::vector<double> AtTimes(const std::vector<double>& t, const std::vector<doub
 
 // The relative variance of one window's mean heat source (the heat the particles absorb per
 // second of each block at λ = 1, blocked like the observables). The model curve's scale is this
-// one window's realisation of a chaotic flow, so its error goes 1 : 1 into λ.
+// one window's realisation of a chaotic flow, so its error goes 1 : 1 into λ. An upper estimate:
+// the power oscillates with the avalanches, so blocks of a tenth of the window scatter more than
+// whole windows do (2-3x the packings' spread on data/embedded, docs/calibration.md).
 double WindowGainVariance(const solver::ThermalWindow& window) {
   std::vector<double> power;
   for (const solver::ThermalWindow::Block& b : window.blocks) {
@@ -160,7 +162,6 @@ ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta
   // The ensemble mean of the K packings (linear parts, power, observables) and its spread.
   const double inv = 1.0 / k_max;
   std::vector<double> final_unit = {r.unit_K.empty() ? 0.0 : r.unit_K.back()};
-  double window_gain_variance = r.model_gain_variance;
   std::map<std::string, std::vector<double>> obs, obs_err;
   auto add_observables = [&](const ConditionResponse& x) {
     for (const auto& [name, v] : x.observables) obs[name].push_back(v);
@@ -182,7 +183,6 @@ ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta
     r.drive_power_W += inv * x.drive_power_W;
     r.heat_capacity_J_K += inv * x.heat_capacity_J_K;
     final_unit.push_back(x.unit_K.empty() ? 0.0 : x.unit_K.back());
-    window_gain_variance += x.model_gain_variance;
     add_observables(x);
   }
   auto mean_std = [](const std::vector<double>& v) {
@@ -194,10 +194,10 @@ ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta
   };
   r.packings = k_max;
   const auto [u_mean, u_std] = mean_std(final_unit);
-  // The spread of the packings' final rises (which holds each window's own error too) over K,
-  // never below the windows' combined sampling error, like the observables below.
-  r.model_gain_variance = std::max(u_mean > 0.0 ? u_std * u_std / (k_max * u_mean * u_mean) : 0.0,
-                                   window_gain_variance / (static_cast<double>(k_max) * k_max));
+  // The spread of the packings' final rises, which holds each window's own error too. Not floored
+  // by the windows' blocked errors as the observables are: the heat source oscillates with the
+  // avalanches, and ten blocks of a window overstate its error (docs/calibration.md).
+  r.model_gain_variance = u_mean > 0.0 ? u_std * u_std / (k_max * u_mean * u_mean) : 0.0;
   // An observable's error: the spread of the packings' means (which holds each window's own
   // sampling error too) over sqrt(K), never below the windows' combined sampling error.
   for (const auto& [name, v] : obs) {

@@ -207,8 +207,7 @@ TEST(CalibrationEnsemble, SolverModelAveragesItsPackingsAndReportsTheirSpread) {
 
 // One packing: the model curve's scale is one window's realisation, so the solver model reports
 // the window's sampling error of its mean absorbed power as model_gain_variance, by blocking over
-// the window's blocks (correlated blocks: the error of 4-block means, not the naive s/√16). An
-// ensemble's is never below its windows' combined error, even when the packings agree exactly.
+// the window's blocks (correlated blocks: the error of 4-block means, not the naive s/√16).
 TEST(CalibrationEnsemble, OnePackingCarriesItsWindowsSamplingErrorOfTheHeatSource) {
   // 16 blocks of 0.1 s: 1.8 W for four blocks, 2.2 W for the next four, and again.
   auto window = std::make_shared<solver::ThermalWindow>();
@@ -223,23 +222,19 @@ TEST(CalibrationEnsemble, OnePackingCarriesItsWindowsSamplingErrorOfTheHeatSourc
   // Blocking by hand: levels of 16, 8 and 4 blocks give squared errors 0.04/15, 0.04/7 and 0.04/3
   // (mean 2 W, every block 0.2 W off it); the largest, relative to the 2 W mean.
   const double expected = (0.04 / 3.0) / (2.0 * 2.0);
-  for (const int packings : {1, 2}) {
-    solver::SimulationConfig base;
-    base.particles.packings = packings;
-    FunctionMechanicsSource source(
-        [&](const solver::SimulationConfig&, const MechanicalParameters&, const Condition&) {
-          StoredMechanics s;
-          s.lumped.heat_capacity_J_K = 380.0;
-          s.lumped.absorbed_power_W = 2.0;
-          s.window = window;
-          return s;
-        },
-        "one noisy window");
-    SolverForwardModel model(base, &source, "lumped");
-    EXPECT_TRUE(model.HasSamplingError());
-    const ConditionResponse r = model.Evaluate({}, Condition{"rpm55_n800", 55.0, 800, {0, 600, 1200, 1800}}, {});
-    EXPECT_NEAR(r.model_gain_variance, expected / packings, 1e-12 * expected) << packings << " packings";
-  }
+  FunctionMechanicsSource source(
+      [&](const solver::SimulationConfig&, const MechanicalParameters&, const Condition&) {
+        StoredMechanics s;
+        s.lumped.heat_capacity_J_K = 380.0;
+        s.lumped.absorbed_power_W = 2.0;
+        s.window = window;
+        return s;
+      },
+      "one noisy window");
+  SolverForwardModel model(solver::SimulationConfig{}, &source, "lumped");
+  EXPECT_TRUE(model.HasSamplingError());
+  const ConditionResponse r = model.Evaluate({}, Condition{"rpm55_n800", 55.0, 800, {0, 600, 1200, 1800}}, {});
+  EXPECT_NEAR(r.model_gain_variance, expected, 1e-12 * expected);
 }
 
 // A rise is the difference to its repeat's first reading: the constant part of the measured

@@ -58,9 +58,9 @@ struct ConditionResponse {
   // The relative variance of the λ-response's scale: a DEM window is one realisation of a chaotic
   // flow, so its mean heat source fluctuates from window to window (and from packing to packing).
   // One packing: the window's own sampling error of its mean absorbed power (blocking over its
-  // blocks). Packing ensemble (particles.packings = K, the responses above are the means over K
-  // packings): s²/(K ū²) with s the spread of the final unit rise ū over the packings, never
-  // below the windows' combined sampling error. 0 for analytic models. It is a scale uncertainty
+  // blocks; an upper estimate). Packing ensemble (particles.packings = K, the responses above are
+  // the means over K packings): s²/(K ū²) with s the spread of the final unit rise ū over the
+  // packings. 0 for analytic models. It is a scale uncertainty
   // of the whole model curve: calibration and diagnosis carry it in the covariance as a model
   // gain term (ConditionData::model_gain_variance), not as noise to be fitted.
   int packings = 1;
