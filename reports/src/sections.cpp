@@ -1259,14 +1259,20 @@ Section CalibrationSection(const JobResults& job) {
   if (sum && !sum->uncertainty.empty()) {
     Table t;
     t.id = "calibration-uncertainty";
-    t.header = {"fitted", "unit", "value", "σ", "σ scaled", "relative σ [%]"};
-    for (const auto& [name, u] : sum->uncertainty)
+    t.header = {"fitted", "unit", "value", "σ", "σ scaled", "relative σ [%]", "model windows' part of σ"};
+    for (const auto& [name, u] : sum->uncertainty) {
+      const bool lambda = name == "lambda" || name.rfind("lambda_", 0) == 0;
       t.rows.push_back({Escape(ParameterLabel(name)), Escape(ParameterUnit(name)), Num(u.value), Num(u.std),
                         Num(u.std_scaled),
-                        std::abs(u.value) > 0.0 ? Num(100.0 * u.std / std::abs(u.value), 4) : std::string("—")});
+                        std::abs(u.value) > 0.0 ? Num(100.0 * u.std / std::abs(u.value), 4) : std::string("—"),
+                        lambda ? Num(u.window_std) : std::string("—")});
+    }
     s.html += t.Html();
     s.html += fmt::format("<p>σ: the larger of the Jacobian ((JᵀJ)⁻¹ at the optimum) and the response-surface "
-                          "estimate; σ scaled: times sqrt(max(1, χ²/dof)).{}</p>\n",
+                          "estimate; σ scaled: times sqrt(max(1, χ²/dof)). Model windows' part: the DEM windows' "
+                          "own error in λ that σ holds (each window is one realisation of the flow, and λ scales "
+                          "its heat source), the larger of the packings' spread (or one window's blocked error) "
+                          "and the scatter of λ over the evaluations.{}</p>\n",
                           sum->uncertainty_valid ? ""
                                                  : " The stored uncertainty is flagged as not valid "
                                                    "(uncertainty_valid = false).");

@@ -316,6 +316,8 @@ TEST_F(ReportsFixtureJob, StoredValuesAppearInTheTables) {
   EXPECT_EQ(unc[2][3], "0.0042");
   EXPECT_EQ(unc[2][4], "0.0084");
   EXPECT_EQ(unc[0][5], "4");  // 100 * 0.0125 / 0.3125
+  EXPECT_EQ(unc[1][6], "0.006");  // λ's model windows' part
+  EXPECT_EQ(unc[0][6], "—");
   const auto corr = TableRows(*doc_, "calibration-correlation");
   ASSERT_EQ(corr.size(), 3u);
   EXPECT_EQ(corr[0][2], "-0.61");
