@@ -924,6 +924,16 @@ void Calibrate(const Options& options, const Problem& job_problem, Summary* summ
     const Entry at_start = EvaluateEntry(job_problem, x0, options.threads, options.failure_penalty);
     if (at_start.record.ok) {
       HoldModelVariance(problem.data, at_start.responses);
+      // The held variance weighs every logged objective: a log is reused only with the same one.
+      Fnv1a held;
+      for (const ConditionData& d : problem.data) held.Add(d.model_gain_variance);
+      const char* part = "model's sampling error held in the covariance";
+      problem.fingerprint_parts[part] = held.value();
+      Fnv1a all;
+      all.Add(static_cast<std::int64_t>(problem.fingerprint));
+      all.Add(part);
+      all.Add(static_cast<std::int64_t>(held.value()));
+      problem.fingerprint = all.value();
     } else {
       summary->warnings.push_back("the start point failed (" + at_start.record.error +
                                   "); the model's sampling error is not in the covariance");

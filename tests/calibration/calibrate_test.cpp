@@ -607,6 +607,35 @@ TEST(CalibrationCalibrate, LogOfTheSameJobOnAnotherModelIsRefusedNamingWhatDiffe
   EXPECT_NE(SolverForwardModel(base, &none, "replay").Identity(), SolverForwardModel(base, &none, "lumped").Identity());
 }
 
+// Every logged objective is weighed by the model's sampling error held in the covariance: a log
+// written with another held error (here: the same model's description with another window
+// noise) is refused naming it; with the same one it is resumed.
+TEST(CalibrationCalibrate, LogWrittenWithAnotherHeldModelErrorIsRefused) {
+  const fs::path dir = TestDir();
+  NoisyHeatModel four(0.04, 1), six(0.06, 1);
+  const Twin twin = MakeNoisyTwin(four, true, 7);
+  Job job;
+  job.data = twin.data;
+  job.parameters = MakeTwinProblem(twin, &four).parameters;
+  job.spec.lambda.mode = "shared";
+  job.fingerprint = 43;
+  Options o = TwinOptions(dir / "job.jsonl");
+  o.max_evaluations = 3;
+  o.uncertainty = false;
+  Summary s;
+  Calibrate(o, MakeProblem(job, &four, {}), &s);
+  EXPECT_EQ(s.new_evaluations, 3);
+  Calibrate(o, MakeProblem(job, &four, {}), &s);
+  EXPECT_EQ(s.new_evaluations, 0);  // the same held error: resumed from the log
+  try {
+    Calibrate(o, MakeProblem(job, &six, {}), &s);
+    ADD_FAILURE() << "a log written with another held model error was reused";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("model's sampling error held in the covariance"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(CalibrationCalibrate, FailingSimulationsAreLoggedAndPenalisedNotFatal) {
   const fs::path dir = TestDir();
   const Twin twin = MakeTwin(true);
