@@ -112,6 +112,8 @@ std::shared_ptr<const StoredMechanics> SolverForwardModel::Mechanics(const Mecha
       config.particles.seed += static_cast<std::uint64_t>(packing);
       config.particles.packings = 1;
       auto m = std::make_shared<StoredMechanics>(source_->Get(config, theta, condition));
+      // Once per window: a lumped evaluation costs microseconds, summing the window is not free.
+      m->window_gain_variance = m->window ? WindowGainVariance(*m->window) : 0.0;
       promise.set_value(std::move(m));
     } catch (...) {
       promise.set_exception(std::current_exception());
@@ -129,7 +131,7 @@ ConditionResponse SolverForwardModel::EvaluatePacking(const StoredMechanics& mec
   r.dissipated_power_W = mech.lumped.absorbed_power_W;
   r.drive_power_W = mech.drive_power_W;
   r.heat_capacity_J_K = mech.lumped.heat_capacity_J_K;
-  if (mech.window) r.model_gain_variance = WindowGainVariance(*mech.window);
+  r.model_gain_variance = mech.window_gain_variance;
   solver::ThermalCurve curve;
   if (mode_ == "lumped" || !mech.window) {
     curve = solver::LumpedCurve(mech.lumped, base_.thermal, effects, condition.time_s);

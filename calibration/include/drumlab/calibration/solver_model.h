@@ -29,6 +29,9 @@ struct StoredMechanics {
   std::map<std::string, double> observable_std;        // their standard error over the window (batch means)
   // Work the drive does on the bed per second over the window [W]; NaN when the store predates it.
   double drive_power_W = std::numeric_limits<double>::quiet_NaN();
+  // Relative variance of the window's mean heat source (ConditionResponse::model_gain_variance of
+  // one packing); SolverForwardModel::Mechanics sets it once from the window, 0 without one.
+  double window_gain_variance = 0.0;
 };
 
 // Where stored mechanics come from. Get is called at most once per (θ, condition) by
