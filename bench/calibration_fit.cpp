@@ -125,10 +125,9 @@ int main(int argc, char** argv) {
   nlohmann::json truth_window_std;
   for (const auto& c : curves) {
     ConditionData d = MakeConditionData(c, TargetsSpec{});
-    const double window_gain = experiment_model.Evaluate(truth, d.condition, {}).model_gain_variance;
-    d.gain_variance += window_gain;
-    truth_window_std[d.condition.name] = std::sqrt(window_gain);
     const auto mech = experiment_model.Mechanics(truth, d.condition);
+    d.gain_variance += mech->window_gain_variance;
+    truth_window_std[d.condition.name] = std::sqrt(mech->window_gain_variance);
     for (const auto& [name, error] : measured) {
       d.observables.push_back(Observable{name, mech->observables.at(name) + error * normal(rng),
                                          std::hypot(error, mech->observable_std.at(name))});

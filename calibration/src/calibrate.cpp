@@ -517,19 +517,28 @@ void ComputeUncertainty(const Options& options, const Problem& problem, Evaluato
     const auto rm = residuals(rm_resp);
     for (std::size_t k = 0; k < m; ++k) jac(k, i) = (rp[k] - rm[k]) / (xp[i] - xm[i]);
   }
-  // λ columns are analytic: ∂r/∂λ_c = -u/σ on condition c.
-  std::size_t row = 0;
-  for (std::size_t c = 0; c < nc; ++c) {
-    const auto& d = problem.data[c];
-    const std::vector<double> wu = Whiten(d, base[c].unit_K);
-    for (std::size_t k = 0; k < d.rise_K.size(); ++k, ++row) {
-      for (std::size_t l = 0; l < nl; ++l) jac(row, p + l) = 0.0;
-      if (nl > 0) jac(row, p + (shared ? 0 : c)) = -wu[k];
+  // λ columns are analytic: ∂r/∂λ_c = -u/σ on condition c, 0 on the observables. Without
+  // `with_model`, σ leaves out the model's held sampling error (the measurement's part alone).
+  auto lambda_columns = [&](bool with_model) {
+    Eigen::MatrixXd cols = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(nl));
+    std::size_t row = 0;
+    for (std::size_t c = 0; c < nc; ++c) {
+      ConditionData measurement_only;
+      const ConditionData* d = &problem.data[c];
+      if (!with_model) {
+        measurement_only = *d;
+        measurement_only.model_gain_variance = 0.0;
+        d = &measurement_only;
+      }
+      const std::vector<double> wu = Whiten(*d, base[c].unit_K);
+      for (std::size_t k = 0; k < d->rise_K.size(); ++k, ++row) {
+        if (nl > 0) cols(static_cast<Eigen::Index>(row), static_cast<Eigen::Index>(shared ? 0 : c)) = -wu[k];
+      }
+      row += d->observables.size();
     }
-    for (std::size_t o = 0; o < d.observables.size(); ++o, ++row) {
-      for (std::size_t l = 0; l < nl; ++l) jac(row, p + l) = 0.0;
-    }
-  }
+    return cols;
+  };
+  jac.rightCols(static_cast<Eigen::Index>(nl)) = lambda_columns(true);
   const Eigen::MatrixXd jtj = jac.transpose() * jac;
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(jtj, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Eigen::VectorXd s = svd.singularValues();
@@ -572,19 +581,10 @@ void ComputeUncertainty(const Options& options, const Problem& problem, Evaluato
   // error with θ fixed holds the model window's sampling error, estimated two ways, the larger
   // taken: within the best point's windows (model_gain_variance in the covariance) and across the
   // evaluations' windows (λ*'s scatter about the surface).
-  std::vector<Eigen::VectorXd> measurement_only(nl, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(m)));
-  for (std::size_t c = 0, at = 0; c < nc; ++c) {
-    ConditionData d = problem.data[c];
-    d.model_gain_variance = 0.0;
-    const std::vector<double> wu = Whiten(d, base[c].unit_K);
-    for (std::size_t k = 0; k < wu.size(); ++k) {
-      if (nl > 0) measurement_only[shared ? 0 : c](static_cast<Eigen::Index>(at + k)) = -wu[k];
-    }
-    at += wu.size() + d.observables.size();
-  }
+  const Eigen::MatrixXd measurement_only = lambda_columns(false);
   for (std::size_t l = 0; l < nl; ++l) {
     const double with_model = 1.0 / std::max(1e-300, jac.col(p + l).squaredNorm());
-    const double measurement = 1.0 / std::max(1e-300, measurement_only[l].squaredNorm());
+    const double measurement = 1.0 / std::max(1e-300, measurement_only.col(l).squaredNorm());
     const std::size_t c = shared ? 0 : l;
     const double scatter = c < profile.lambda_scatter.size() ? profile.lambda_scatter[c] : 0.0;
     const double window = std::max(with_model - measurement, scatter * scatter);
@@ -655,6 +655,27 @@ void ComputeUncertainty(const Options& options, const Problem& problem, Evaluato
   }
 }
 
+// The design of a quadratic in v = (x − best)/range/spread at `points`: per row 1, v_i and
+// v_i v_j (i ≤ j); `pairs` receives the (i, j) of each quadratic column.
+Eigen::MatrixXd QuadraticDesign(const std::vector<const EvaluationRecord*>& points, const std::vector<double>& best_x,
+                                const std::vector<double>& range, const std::vector<double>& spread,
+                                std::vector<std::pair<std::size_t, std::size_t>>* pairs = nullptr) {
+  const std::size_t p = best_x.size(), m = points.size();
+  Eigen::MatrixXd design(m, 1 + p + p * (p + 1) / 2);
+  for (std::size_t k = 0; k < m; ++k) {
+    std::size_t col = 0;
+    design(k, col++) = 1.0;
+    for (std::size_t i = 0; i < p; ++i, ++col) design(k, col) = (points[k]->x[i] - best_x[i]) / range[i] / spread[i];
+    for (std::size_t i = 0; i < p; ++i) {
+      for (std::size_t j = i; j < p; ++j, ++col) {
+        design(k, col) = design(k, 1 + i) * design(k, 1 + j);
+        if (k == 0 && pairs != nullptr) pairs->emplace_back(i, j);
+      }
+    }
+  }
+  return design;
+}
+
 // A quadratic response surface f ≈ c + gᵀv + Σ_{i≤j} q_ij v_i v_j in v = (x − best)/range,
 // fitted to `points`, and the profile covariance it implies (see ProfileEstimate).
 struct Surface {
@@ -679,26 +700,15 @@ Surface FitSurface(const std::vector<FittedParameter>& parameters, const std::ve
     for (const EvaluationRecord* r : points) spread[i] = std::max(spread[i], std::abs(r->x[i] - best_x[i]) / range[i]);
     if (!(spread[i] > 0.0)) return out;  // no evaluation off the best point along this parameter
   }
-  Eigen::MatrixXd design(m, coefficients);
-  Eigen::VectorXd f(m), column_scale(coefficients);
   std::vector<std::pair<std::size_t, std::size_t>> quadratic;  // q coefficients -> (i, j)
-  for (std::size_t k = 0; k < m; ++k) {
-    std::size_t col = 0;
-    column_scale(col) = 1.0;
-    design(k, col++) = 1.0;
-    for (std::size_t i = 0; i < p; ++i, ++col) {
-      column_scale(col) = spread[i];
-      design(k, col) = (points[k]->x[i] - best_x[i]) / range[i] / spread[i];
-    }
-    for (std::size_t i = 0; i < p; ++i) {
-      for (std::size_t j = i; j < p; ++j, ++col) {
-        column_scale(col) = spread[i] * spread[j];
-        design(k, col) = design(k, 1 + i) * design(k, 1 + j);
-        if (k == 0) quadratic.emplace_back(i, j);
-      }
-    }
-    f(k) = points[k]->objective;
+  const Eigen::MatrixXd design = QuadraticDesign(points, best_x, range, spread, &quadratic);
+  Eigen::VectorXd f(m), column_scale(coefficients);
+  column_scale(0) = 1.0;
+  for (std::size_t i = 0; i < p; ++i) column_scale(1 + i) = spread[i];
+  for (std::size_t c = 0; c < quadratic.size(); ++c) {
+    column_scale(1 + p + c) = spread[quadratic[c].first] * spread[quadratic[c].second];
   }
+  for (std::size_t k = 0; k < m; ++k) f(k) = points[k]->objective;
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(design, Eigen::ComputeThinU | Eigen::ComputeThinV);
   svd.setThreshold(1e-8);
   if (svd.rank() < static_cast<Eigen::Index>(coefficients)) return out;  // e.g. all points on one line
@@ -812,15 +822,9 @@ ProfileEstimate ProfileFromEvaluations(const std::vector<FittedParameter>& param
   // window, whose sampling error in the heat source λ* inherits 1 : 1, so the residual measures
   // that error across windows (0 with too few points for a quadratic).
   const std::size_t coefficients = 1 + p + p * (p + 1) / 2;
-  Eigen::MatrixXd quadratic(m, coefficients);
-  for (std::size_t k = 0; k < m; ++k) {
-    std::size_t col = 0;
-    quadratic(k, col++) = 1.0;
-    for (std::size_t i = 0; i < p; ++i) quadratic(k, col++) = (near[k]->x[i] - best_x[i]) / (parameters[i].upper - parameters[i].lower);
-    for (std::size_t i = 0; i < p; ++i) {
-      for (std::size_t j = i; j < p; ++j, ++col) quadratic(k, col) = quadratic(k, 1 + i) * quadratic(k, 1 + j);
-    }
-  }
+  std::vector<double> range(p);
+  for (std::size_t i = 0; i < p; ++i) range[i] = parameters[i].upper - parameters[i].lower;
+  const Eigen::MatrixXd quadratic = QuadraticDesign(near, best_x, range, std::vector<double>(p, 1.0));
   Eigen::JacobiSVD<Eigen::MatrixXd> qsvd(quadratic, Eigen::ComputeThinU | Eigen::ComputeThinV);
   qsvd.setThreshold(1e-8);
   const bool scatter = m >= coefficients + 2 && qsvd.rank() == static_cast<Eigen::Index>(coefficients);

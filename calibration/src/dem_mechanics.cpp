@@ -36,7 +36,6 @@ double StoredDrivePower(const nlohmann::json& meta) {
   return std::numeric_limits<double>::quiet_NaN();
 }
 
-
 // A stored file is found by the hash of its inputs and reused only when it provably belongs to
 // them: the inputs themselves (`key`, TOML text) are kept in its JSON and compared on every read.
 std::filesystem::path StoreFile(const std::filesystem::path& dir, const char* prefix, const std::string& key) {

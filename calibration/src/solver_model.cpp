@@ -34,7 +34,8 @@ std::vector<double> AtTimes(const std::vector<double>& t, const std::vector<doub
 // second of each block at λ = 1, blocked like the observables). The model curve's scale is this
 // one window's realisation of a chaotic flow, so its error goes 1 : 1 into λ. An upper estimate:
 // the power oscillates with the avalanches, so blocks of a tenth of the window scatter more than
-// whole windows do (2-3x the packings' spread on data/embedded, docs/calibration.md).
+// whole windows do (1.8-5.7x the spread of four packings' means on data/embedded,
+// docs/calibration.md).
 double WindowGainVariance(const solver::ThermalWindow& window) {
   std::vector<double> power;
   for (const solver::ThermalWindow::Block& b : window.blocks) {
