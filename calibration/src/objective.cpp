@@ -210,40 +210,6 @@ std::pair<EvaluationRecord, std::vector<ConditionResponse>> EvaluatePointWithRes
   return {std::move(record), std::move(responses)};
 }
 
-nlohmann::json EvaluationRecord::ToJson() const {
-  nlohmann::json j;
-  j["hash"] = hash;
-  j["x"] = x;
-  j["ok"] = ok;
-  if (!ok) j["error"] = error;
-  j["objective"] = objective;
-  j["lambda"] = lambda;
-  j["chi2_per_condition"] = chi2_per_condition;
-  j["rmse_per_condition_K"] = rmse_per_condition;
-  j["chi2_observables"] = chi2_observables;
-  j["wall_s"] = wall_s;
-  j["phase"] = phase;
-  j["sequence"] = sequence;
-  return j;
-}
-
-EvaluationRecord EvaluationRecord::FromJson(const nlohmann::json& j) {
-  EvaluationRecord r;
-  r.hash = j.at("hash").get<std::uint64_t>();
-  r.x = j.at("x").get<std::vector<double>>();
-  r.ok = j.at("ok").get<bool>();
-  r.error = j.value("error", std::string());
-  r.objective = j.at("objective").get<double>();
-  r.lambda = j.at("lambda").get<std::vector<double>>();
-  r.chi2_per_condition = j.at("chi2_per_condition").get<std::vector<double>>();
-  r.rmse_per_condition = j.at("rmse_per_condition_K").get<std::vector<double>>();
-  r.chi2_observables = j.value("chi2_observables", 0.0);
-  r.wall_s = j.value("wall_s", 0.0);
-  r.phase = j.value("phase", std::string());
-  r.sequence = j.value("sequence", std::int64_t{0});
-  return r;
-}
-
 std::vector<std::vector<double>> HaltonDesign(int points, int dims, std::uint64_t seed) {
   static const int primes[] = {2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53};
   if (dims > static_cast<int>(std::size(primes))) throw UsageError("Halton design supports at most 16 dimensions");

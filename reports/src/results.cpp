@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <cstdlib>
 #include <string_view>
 #include <system_error>
@@ -193,57 +192,6 @@ void LoadSimulationResults(const fs::path& results_h5, SimulationResult* r) {
   guarded(LoadParticles, &r->particles_error);
 }
 
-namespace {
-
-std::vector<std::string> Strings(const nlohmann::json& j, const char* key) {
-  std::vector<std::string> out;
-  if (j.contains(key) && j[key].is_array())
-    for (const auto& v : j[key])
-      if (v.is_string()) out.push_back(v.get<std::string>());
-  return out;
-}
-std::vector<double> Numbers(const nlohmann::json& j, const char* key) {
-  std::vector<double> out;
-  if (j.contains(key) && j[key].is_array())
-    for (const auto& v : j[key]) out.push_back(v.is_number() ? v.get<double>() : std::nan(""));
-  return out;
-}
-
-}  // namespace
-
-std::vector<Evaluation> ReadEvaluationLog(const fs::path& path, CalibrationLogHeader* header) {
-  std::istringstream in(ReadFile(path, kMaxReadFileBytes, "evaluation log"));
-  std::vector<Evaluation> out;
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(line);
-    } catch (const nlohmann::json::parse_error& e) {
-      // A killed writer can leave a torn last line; anything else is a corrupt log.
-      if (in.peek() == std::char_traits<char>::eof()) break;
-      throw InputError(fmt::format("{}:{}: expected one JSON object per line: {}", path.string(), line_no, e.what()));
-    }
-    if (header && j.is_object() && j.value("type", std::string()) == "header")
-      *header = {Strings(j, "parameters"), Strings(j, "conditions")};
-    if (!j.is_object() || !j.contains("objective") || !j["objective"].is_number()) continue;
-    Evaluation e;
-    e.x = Numbers(j, "x");
-    e.lambda = Numbers(j, "lambda");
-    e.objective = j["objective"].get<double>();
-    e.ok = !j.contains("ok") || !j["ok"].is_boolean() || j["ok"].get<bool>();
-    e.sequence = j.contains("sequence") && j["sequence"].is_number_integer() ? j["sequence"].get<long long>()
-                                                                                : static_cast<long long>(out.size());
-    if (j.contains("phase") && j["phase"].is_string()) e.phase = j["phase"].get<std::string>();
-    out.push_back(e);
-  }
-  std::stable_sort(out.begin(), out.end(), [](const Evaluation& a, const Evaluation& b) { return a.sequence < b.sequence; });
-  return out;
-}
-
 JobResults LoadJobResults(const fs::path& dir) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw UsageError(fmt::format("{}: not a job directory", dir.string()));
@@ -310,7 +258,12 @@ JobResults LoadJobResults(const fs::path& dir) {
     } else {
       job.calibration.log_path = logs.front();
       try {
-        job.calibration.evaluations = ReadEvaluationLog(logs.front(), &job.calibration.header);
+        calibration::EvaluationLog log = calibration::ReadEvaluationLog(logs.front());
+        if (log.header) job.calibration.header = std::move(*log.header);
+        for (calibration::LoggedEvaluation& e : log.evaluations) job.calibration.evaluations.push_back(std::move(e.record));
+        std::stable_sort(job.calibration.evaluations.begin(), job.calibration.evaluations.end(),
+                         [](const Evaluation& a, const Evaluation& b) { return a.sequence < b.sequence; });
+        job.calibration.torn_lines = std::move(log.torn_lines);
         job.inputs.push_back(logs.front());
         if (job.calibration.evaluations.empty())
           job.calibration.log_error = fmt::format("{}: no evaluations", logs.front().string());

@@ -9,3 +9,7 @@ if(pugixml_FOUND)
 else()
   message(WARNING "drumlab: pugixml not found (Debian package 'libpugixml-dev'); reports_report_test is not built")
 endif()
+# The evaluation log's one reader, in the calibration's resume and the report (the stand-in drum).
+drumlab_add_test(reports_evaluation_log_test SOURCES evaluation_log_test.cpp
+                 LIBS drumlab::reports drumlab::calibration drumlab::core)
+target_include_directories(reports_evaluation_log_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/calibration)

@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "drumlab/calibration/calibrate.h"
+#include "drumlab/calibration/evaluation_log.h"
 #include "drumlab/core/curves.h"
 #include "drumlab/core/provenance.h"
 #include "drumlab/diagnosis/diagnose.h"
@@ -67,28 +68,17 @@ struct SimulationResult {
   bool has_particles() const { return !x_m.empty(); }
 };
 
-struct Evaluation {
-  long long sequence = 0;
-  double objective = 0.0;
-  bool ok = true;
-  std::string phase;
-  std::vector<double> x;       // the fitted parameters, in the order of CalibrationLogHeader::parameters
-  std::vector<double> lambda;  // λ projected out, one per condition (header order)
-};
-
-// What the evaluation log's header line names: the columns of Evaluation::x and ::lambda.
-struct CalibrationLogHeader {
-  std::vector<std::string> parameters;
-  std::vector<std::string> conditions;
-};
+// One evaluation of the calibration's log (calibration/evaluation_log.h reads it).
+using Evaluation = calibration::EvaluationRecord;
 
 struct CalibrationResult {
   // calibration/summary.json, read through its record; empty when missing or unreadable.
   std::optional<calibration::SummaryFile> summary;
   std::string summary_error;
   std::filesystem::path log_path;
-  CalibrationLogHeader header;
-  std::vector<Evaluation> evaluations;  // completion order
+  calibration::EvaluationLogHeader header;  // names the columns of Evaluation::x and ::lambda
+  std::vector<Evaluation> evaluations;      // completion order
+  std::vector<int> torn_lines;              // lines of the log cut short by a kill, skipped
   std::string log_error;
 };
 
@@ -126,10 +116,6 @@ JobResults LoadJobResults(const std::filesystem::path& dir);
 // Reads one results.h5 into `result` (curve, heat series, particles), recording reasons for the
 // parts that are missing. Never throws.
 void LoadSimulationResults(const std::filesystem::path& results_h5, SimulationResult* result);
-
-// Reads an evaluation log (JSON lines; lines without "objective" are skipped, the header line
-// goes into *header when given). Throws InputError "file:line: ..." on a line that is not JSON.
-std::vector<Evaluation> ReadEvaluationLog(const std::filesystem::path& path, CalibrationLogHeader* header = nullptr);
 
 }  // namespace drumlab::reports
 
