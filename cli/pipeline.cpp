@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include "commands.h"
+#include "drumlab/calibration/emulator_calibration.h"
 #include "drumlab/calibration/mpi_farm.h"
 #include "drumlab/calibration/solver_model.h"
 #include "drumlab/core/errors.h"
@@ -47,7 +48,19 @@ void CalibrateJob(const CalibrateJobOptions& options, const calibration::Job& jo
   const FolderLock lock(options.out_dir);  // by the rank that writes only
   const FolderLog log(options.out_dir);
   WriteInputs(options.out_dir, job, jm.base);
-  Calibrate(calibrate, problem, &out->summary);
+  if (job.spec.emulator.enabled) {
+    EmulatorOptions emulator = EmulatorOptionsFromJob(job, options.store_dir, options.out_dir);
+    emulator.runner = farm.get();
+    emulator.pending_particle_steps = [&jm](const MechanicalParameters& theta, const Condition& condition) {
+      return jm.model->PendingParticleSteps(theta, condition);
+    };
+    EmulatorRun run;
+    CalibrateWithEmulator(emulator, calibrate, job, jm.model.get(), jm.base.effects, &run);
+    WriteJsonAtomically(options.out_dir / "emulator.json", EmulatorRunJson(run));
+    out->summary = std::move(run.summary);
+  } else {
+    Calibrate(calibrate, problem, &out->summary);
+  }
   if (farm) farm->StopWorkers();
   WriteResults(options.out_dir, problem, out->summary);
   out->file = out->summary.ToFile(problem);

@@ -193,6 +193,13 @@ std::filesystem::path DemMechanicsSource::StorePath(const solver::SimulationConf
   return StoreFile(store_dir_, "mechanics", StoreKey(config));
 }
 
+double DemMechanicsSource::PendingParticleSteps(const solver::SimulationConfig& config) const {
+  const std::filesystem::path path = StorePath(config);
+  if (std::filesystem::exists(path) && std::filesystem::exists(MetaOf(path))) return 0.0;
+  const double drum_s = config.thermal.window_start_s + config.thermal.window_length_s;
+  return config.particles.count * drum_s / config.run.time_step_s;
+}
+
 StoredMechanics DemMechanicsSource::Get(const solver::SimulationConfig& config_in, const MechanicalParameters& theta,
                                         const Condition& condition) {
   solver::SimulationConfig config = config_in;

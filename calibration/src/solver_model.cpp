@@ -88,6 +88,20 @@ solver::SimulationConfig SolverForwardModel::ConfigFor(const solver::SimulationC
   return config;
 }
 
+solver::SimulationConfig SolverForwardModel::PackingConfig(const MechanicalParameters& theta, const Condition& condition,
+                                                          int packing) const {
+  solver::SimulationConfig config = ConfigFor(base_, theta, condition);
+  config.particles.seed += static_cast<std::uint64_t>(packing);
+  config.particles.packings = 1;
+  return config;
+}
+
+double SolverForwardModel::PendingParticleSteps(const MechanicalParameters& theta, const Condition& condition) const {
+  double steps = 0.0;
+  for (int k = 0; k < Packings(); ++k) steps += source_->PendingParticleSteps(PackingConfig(theta, condition, k));
+  return steps;
+}
+
 std::shared_ptr<const StoredMechanics> SolverForwardModel::Mechanics(const MechanicalParameters& theta,
                                                                      const Condition& condition, int packing) {
   std::ostringstream key;
@@ -109,10 +123,7 @@ std::shared_ptr<const StoredMechanics> SolverForwardModel::Mechanics(const Mecha
   if (owner) {
     // One drum run per key even when several threads ask at once; the others wait on it.
     try {
-      solver::SimulationConfig config = ConfigFor(base_, theta, condition);
-      config.particles.seed += static_cast<std::uint64_t>(packing);
-      config.particles.packings = 1;
-      auto m = std::make_shared<StoredMechanics>(source_->Get(config, theta, condition));
+      auto m = std::make_shared<StoredMechanics>(source_->Get(PackingConfig(theta, condition, packing), theta, condition));
       // Once per window: a lumped evaluation costs microseconds, summing the window is not free.
       m->window_gain_variance = m->window ? WindowGainVariance(*m->window) : 0.0;
       promise.set_value(std::move(m));

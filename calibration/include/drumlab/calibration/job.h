@@ -165,6 +165,37 @@ struct UncertaintySpec {
   }
 };
 
+// Calibration on an emulator of the DEM (emulator_calibration.h): a Sobol design of DEM windows
+// over the parameter box, Gaussian-process emulators, NLopt and an ensemble sampler on them, a
+// confirmation DEM run at the fit and refinements around it.
+struct EmulatorSpec {
+  bool enabled = false;
+  int design_points = 20;
+  int refine_points = 6;
+  double refine_fraction = 0.25;
+  int max_refinements = 2;
+  double confirm_z = 3.0;
+  int walkers = 0;
+  int steps = 1500;
+  int burn_in = 500;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("enabled", enabled, "fit on an emulator of a designed set of DEM windows instead of on the DEM");
+    v.Field("design_points", design_points, "Sobol design points over the parameter box (per condition)",
+            config::InRange(4, 10000));
+    v.Field("refine_points", refine_points, "points added around the fit when the confirmation run fails",
+            config::InRange(0, 10000));
+    v.Field("refine_fraction", refine_fraction, "half-width of the refinement box / parameter range",
+            config::InRange(0.01, 0.5));
+    v.Field("max_refinements", max_refinements, "refinement rounds at most", config::InRange(0, 20));
+    v.Field("confirm_z", confirm_z, "confirmation run within this many sigma of the emulator",
+            config::InRange(0.5, 100.0));
+    v.Field("walkers", walkers, "ensemble sampler walkers (0 = automatic, else even)", config::InRange(0, 100000));
+    v.Field("steps", steps, "sampler steps per walker", config::InRange(10, 10000000));
+    v.Field("burn_in", burn_in, "sampler steps discarded", config::InRange(0, 10000000));
+  }
+};
+
 struct DiagnosisSpec {
   std::vector<std::string> candidates = solver::DefaultCandidateEffects();  // the effect registry's
   bool pairs = true;
@@ -197,6 +228,7 @@ struct JobFile {
   AlgorithmSpec algorithm;
   UncertaintySpec uncertainty;
   DiagnosisSpec diagnosis;
+  EmulatorSpec emulator;
   template <class V>
   void Visit(V& v) {
     v.Field("name", name, "job name");
@@ -208,6 +240,7 @@ struct JobFile {
     v.Section("algorithm", algorithm);
     v.Section("uncertainty", uncertainty);
     v.Section("diagnosis", diagnosis);
+    v.Section("emulator", emulator);
   }
 };
 

@@ -42,6 +42,9 @@ class MechanicsSource {
   virtual StoredMechanics Get(const solver::SimulationConfig& config, const MechanicalParameters& theta,
                               const Condition& condition) = 0;
   virtual std::string Describe() const = 0;
+  // DEM particle-steps a Get of `config` would still run (0 when its window is stored), for the
+  // up-front estimate of a design.
+  virtual double PendingParticleSteps(const solver::SimulationConfig& /*config*/) const { return 0.0; }
 };
 
 // Mechanics from a function (tests, twin experiments on hand-made lumped models).
@@ -77,6 +80,8 @@ class DemMechanicsSource : public MechanicsSource {
   StoredMechanics Get(const solver::SimulationConfig& config, const MechanicalParameters& theta,
                       const Condition& condition) override;
   std::string Describe() const override;
+  // Rotation to the window's end × particles, when the window is not stored yet.
+  double PendingParticleSteps(const solver::SimulationConfig& config) const override;
   // The inputs a window of `config` is made from (TOML text): stored with the window and
   // compared on every read; its hash names the file StorePath.
   std::string StoreKey(const solver::SimulationConfig& config) const;
@@ -114,6 +119,11 @@ class SolverForwardModel : public ForwardModel {
   // computed once and cached. Evaluate averages the base config's particles.packings packings.
   std::shared_ptr<const StoredMechanics> Mechanics(const MechanicalParameters& theta, const Condition& condition,
                                                    int packing = 0);
+  // The drum config of one packing's window (particles.seed + packing, one packing).
+  solver::SimulationConfig PackingConfig(const MechanicalParameters& theta, const Condition& condition,
+                                         int packing) const;
+  // DEM particle-steps an Evaluate of (θ, condition) would still run, over its packings.
+  double PendingParticleSteps(const MechanicalParameters& theta, const Condition& condition) const;
   const solver::SimulationConfig& base() const { return base_; }
 
  private:

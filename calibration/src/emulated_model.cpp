@@ -1,0 +1,219 @@
+#include "drumlab/calibration/emulated_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "drumlab/core/config_visitors.h"
+#include "drumlab/core/errors.h"
+#include "hash.h"
+
+namespace drumlab::calibration {
+
+namespace {
+
+constexpr const char* kLogUnitRise = "log_unit_rise";
+constexpr const char* kLogPower = "log_power_W";
+
+// The λ = 1 rise at the last reading: the scale of the heat source as the curve sees it.
+double FinalUnitRise(const ConditionResponse& r) { return r.unit_K.empty() ? NAN : r.unit_K.back(); }
+
+}  // namespace
+
+std::vector<OutputSamples> EmulatedOutputs(const ConditionDesign& design) {
+  std::vector<OutputSamples> out;
+  if (design.responses.empty()) return out;
+  OutputSamples unit{kLogUnitRise, {}, {}}, power{kLogPower, {}, {}};
+  // On the log scale a relative variance is an absolute one: model_gain_variance is the relative
+  // variance of the window's heat source (ConditionResponse), which scales both the rise and P.
+  for (const ConditionResponse& r : design.responses) {
+    unit.values.push_back(std::log(FinalUnitRise(r)));
+    unit.noise_variance.push_back(r.model_gain_variance);
+    power.values.push_back(std::log(r.dissipated_power_W));
+    power.noise_variance.push_back(r.model_gain_variance);
+  }
+  out.push_back(std::move(unit));
+  if (std::all_of(power.values.begin(), power.values.end(), [](double v) { return std::isfinite(v); })) {
+    out.push_back(std::move(power));
+  }
+  for (const auto& [name, value] : design.responses.front().observables) {
+    OutputSamples o{name, {}, {}};
+    for (const ConditionResponse& r : design.responses) {
+      const auto it = r.observables.find(name);
+      if (it == r.observables.end()) {
+        throw RuntimeFailure(fmt::format("emulator design of {}: observable {} missing at some design points",
+                                         design.condition.name, name));
+      }
+      o.values.push_back(it->second);
+      const auto s = r.observable_std.find(name);
+      o.noise_variance.push_back(s == r.observable_std.end() ? 0.0 : s->second * s->second);
+    }
+    out.push_back(std::move(o));
+  }
+  return out;
+}
+
+EmulatedModel::EmulatedModel(ForwardModel* inner, std::vector<FittedParameter> parameters,
+                             std::vector<ConditionDesign> designs, const GaussianProcessOptions& fit, int threads)
+    : inner_(inner), parameters_(std::move(parameters)) {
+  for (const auto& p : parameters_) {
+    box_.names.push_back(p.name);
+    box_.lower.push_back(p.lower);
+    box_.upper.push_back(p.upper);
+  }
+  box_.Validate();
+  for (ConditionDesign& d : designs) {
+    if (d.x.size() < 2 || d.x.size() != d.responses.size()) {
+      throw RuntimeFailure(fmt::format("emulator of {}: {} usable design points; the design needs more that run",
+                                       d.condition.name, d.x.size()));
+    }
+    for (std::size_t k = 0; k < d.responses.size(); ++k) {
+      const double u = FinalUnitRise(d.responses[k]);
+      if (!(u > 0.0) || !std::isfinite(u)) {
+        throw RuntimeFailure(fmt::format("emulator of {}: design point {} has no positive λ = 1 rise ({})",
+                                         d.condition.name, k, u));
+      }
+    }
+    PerCondition pc;
+    // The reference shapes every emulated curve: the point nearest the box centre (range-scaled).
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < d.x.size(); ++k) {
+      double r2 = 0.0;
+      for (std::size_t i = 0; i < parameters_.size(); ++i) {
+        const double u = (d.x[k][i] - parameters_[i].lower) / (parameters_[i].upper - parameters_[i].lower) - 0.5;
+        r2 += u * u;
+      }
+      if (r2 < best) {
+        best = r2;
+        pc.reference = k;
+      }
+    }
+    pc.emulators = EmulatorSet::Fit(d.condition.name, box_, d.x, EmulatedOutputs(d), fit, threads);
+    pc.design = std::move(d);
+    conditions_.push_back(std::move(pc));
+  }
+}
+
+const EmulatedModel::PerCondition& EmulatedModel::Find(const std::string& condition) const {
+  for (const auto& c : conditions_) {
+    if (c.design.condition.name == condition) return c;
+  }
+  throw UsageError(fmt::format("emulator: no design for condition {}", condition));
+}
+
+const EmulatorSet& EmulatedModel::Emulators(const std::string& condition) const { return Find(condition).emulators; }
+
+std::vector<double> EmulatedModel::X(const MechanicalParameters& theta) const {
+  std::vector<double> x;
+  for (const auto& p : parameters_) {
+    const auto it = theta.values.find(p.keys.front());
+    if (it == theta.values.end()) throw UsageError(fmt::format("emulator: θ has no {} ({})", p.name, p.keys.front()));
+    x.push_back(it->second);
+  }
+  return x;
+}
+
+std::map<std::string, Prediction> EmulatedModel::Predict(const std::string& condition,
+                                                         const std::vector<double>& x) const {
+  return Find(condition).emulators.Predict(x);
+}
+
+ConditionResponse EmulatedModel::Evaluate(const MechanicalParameters& theta, const Condition& condition,
+                                          const solver::EffectsConfig& effects) {
+  const PerCondition& pc = Find(condition.name);
+  // The reference curve for these effects: the inner model's, once per (condition, effects).
+  solver::EffectsConfig copy = effects;
+  const std::string key = condition.name + "\n" + config::ToToml(copy, "effects");
+  ConditionResponse r;
+  {
+    std::unique_lock<std::mutex> lock(mutex_);
+    auto it = reference_.find(key);
+    if (it == reference_.end()) {
+      lock.unlock();
+      MechanicalParameters ref;
+      for (std::size_t i = 0; i < parameters_.size(); ++i) {
+        for (const auto& k : parameters_[i].keys) ref.values[k] = pc.design.x[pc.reference][i];
+      }
+      ConditionResponse computed = inner_->Evaluate(ref, condition, effects);
+      lock.lock();
+      it = reference_.emplace(key, std::move(computed)).first;
+    }
+    r = it->second;
+  }
+  const double reference_unit = FinalUnitRise(pc.design.responses[pc.reference]);
+  const std::map<std::string, Prediction> p = pc.emulators.Predict(X(theta));
+  const Prediction& unit = p.at(kLogUnitRise);
+  const double scale = std::exp(unit.mean) / reference_unit;
+  for (double& u : r.unit_K) u *= scale;
+  if (const auto it = p.find(kLogPower); it != p.end()) r.dissipated_power_W = std::exp(it->second.mean);
+  else r.dissipated_power_W *= scale;
+  r.drive_power_W = NAN;  // not emulated: the energy bound needs a DEM window
+  // The emulator's own error is the model's: in log space its variance is the relative one.
+  r.model_gain_variance = unit.variance;
+  r.observables.clear();
+  r.observable_std.clear();
+  for (const auto& [name, q] : p) {
+    if (name == kLogUnitRise || name == kLogPower) continue;
+    r.observables[name] = q.mean;
+    r.observable_std[name] = std::sqrt(std::max(0.0, q.variance));
+  }
+  return r;
+}
+
+std::string EmulatedModel::Describe() const {
+  std::size_t points = conditions_.empty() ? 0 : conditions_.front().design.x.size();
+  return fmt::format("Gaussian-process emulator of {} design points per condition over {} ({})", points,
+                     fmt::join(box_.names, ", "), inner_->Describe());
+}
+
+std::string EmulatedModel::Identity() const {
+  Fnv1a h;
+  for (const auto& c : conditions_) {
+    h.Add(c.design.condition.name);
+    for (std::size_t k = 0; k < c.design.x.size(); ++k) {
+      h.Add(c.design.x[k]);
+      for (const auto& o : EmulatedOutputs(c.design)) h.Add(o.values[k]), h.Add(o.noise_variance[k]);
+    }
+  }
+  return fmt::format("emulator {:016x} of {} over {}\n{}", h.value(), conditions_.size(), fmt::join(box_.names, ","),
+                     inner_->Identity());
+}
+
+nlohmann::json EmulatedModel::ToJson(bool with_design) const {
+  nlohmann::json j;
+  j["parameters"] = box_.names;
+  j["lower"] = box_.lower;
+  j["upper"] = box_.upper;
+  nlohmann::json cs = nlohmann::json::object();
+  for (const auto& c : conditions_) {
+    nlohmann::json cj;
+    cj["design_points"] = c.design.x.size();
+    cj["reference_point"] = c.reference;
+    if (with_design) cj["x"] = c.design.x;
+    nlohmann::json outs = nlohmann::json::object();
+    for (const auto& [name, gp] : c.emulators.emulators()) {
+      const LeaveOneOut loo = gp.LeaveOneOutPredictions();
+      nlohmann::json o;
+      o["loo_rmse"] = loo.rmse;
+      o["loo_rms_standardised"] = loo.rms_standardised;
+      o["loo_latent_std"] = loo.rms_latent_std;
+      o["noise_std"] = loo.mean_noise_std;
+      o["length_scales"] = gp.hyperparameters().length_scales;
+      o["warnings"] = gp.report().warnings;
+      if (with_design) {
+        o["values"] = gp.data().outputs;
+        o["loo_mean"] = loo.mean;
+      }
+      outs[name] = o;
+    }
+    cj["outputs"] = outs;
+    cs[c.design.condition.name] = cj;
+  }
+  j["conditions"] = cs;
+  return j;
+}
+
+}  // namespace drumlab::calibration
