@@ -235,7 +235,7 @@ Posterior SamplePosterior(const EmulatorOptions& options, const Problem& problem
   post.map = start_x;
   for (std::size_t c = 0; c < nl; ++c) post.map.push_back(start_lambda[c]);
 
-  auto log_probability = [&](const std::vector<double>& v) -> double {
+  auto log_probability = [&](std::span<const double> v) -> double {
     for (std::size_t i = 0; i < d; ++i) {
       if (!(v[i] >= problem.parameters[i].lower && v[i] <= problem.parameters[i].upper)) {
         return -std::numeric_limits<double>::infinity();
@@ -246,7 +246,7 @@ Posterior SamplePosterior(const EmulatorOptions& options, const Problem& problem
         return -std::numeric_limits<double>::infinity();
       }
     }
-    const MechanicalParameters theta = problem.Theta(std::vector<double>(v.begin(), v.begin() + static_cast<long>(d)));
+    const MechanicalParameters theta = problem.Theta(std::vector<double>(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(d)));
     double chi2 = 0.0;
     for (std::size_t c = 0; c < nc; ++c) {
       const ConditionResponse r = problem.model->Evaluate(theta, problem.data[c].condition, problem.effects);
@@ -260,33 +260,31 @@ Posterior SamplePosterior(const EmulatorOptions& options, const Problem& problem
     return -0.5 * chi2;
   };
 
-  EnsembleSamplerOptions so;
-  so.walkers = options.walkers != 0 ? options.walkers
-                                     : static_cast<int>(std::max<std::size_t>(16, 4 * dim + (4 * dim) % 2));
+  EnsembleOptions so;
+  so.walkers = options.walkers != 0 ? options.walkers : static_cast<int>(std::max<std::size_t>(16, 4 * dim));
   so.steps = options.steps;
   so.burn_in = options.burn_in;
   so.seed = options.seed;
   // Walkers start in a small ball around the optimum, inside the box (Goodman & Weare 2010 §5).
-  std::vector<double> scale(dim);
-  for (std::size_t i = 0; i < d; ++i) scale[i] = 0.02 * (problem.parameters[i].upper - problem.parameters[i].lower);
-  for (std::size_t c = 0; c < nl; ++c) scale[d + c] = 0.02 * (problem.lambda.upper - problem.lambda.lower);
-  const EnsembleSample s = SampleEnsemble(log_probability, post.map, scale, so);
+  so.centre = post.map;
+  so.scale.resize(dim);
+  for (std::size_t i = 0; i < d; ++i) so.scale[i] = 0.02 * (problem.parameters[i].upper - problem.parameters[i].lower);
+  for (std::size_t c = 0; c < nl; ++c) so.scale[d + c] = 0.02 * (problem.lambda.upper - problem.lambda.lower);
+  // Thinned for the corner plot: about 2000 samples kept.
+  so.thin = std::max(1, (so.steps - so.burn_in) * so.walkers / 2000);
+  const EnsembleResult s = SampleEnsemble(log_probability, so);
   post.mean = s.mean;
   post.std = s.std;
   post.covariance = s.covariance;
-  post.quantiles = s.quantiles;
+  for (const auto& q : s.quantiles) post.quantiles.emplace_back(q.begin(), q.end());
   post.acceptance = s.acceptance_fraction;
   post.autocorrelation_steps = s.autocorrelation_time;
   post.walkers = so.walkers;
   post.steps = so.steps;
   post.burn_in = so.burn_in;
   post.warning = s.warning;
-  // Thinned for the corner plot: at most ~2000 samples.
-  const std::size_t stride = std::max<std::size_t>(1, s.chain.size() / 2000);
-  for (std::size_t k = 0; k < s.chain.size(); k += stride) {
-    post.chain.push_back(s.chain[k]);
-    post.log_probability.push_back(s.log_probability[k]);
-  }
+  post.chain = s.samples;
+  post.log_probability = s.log_probability;
   return post;
 }
 

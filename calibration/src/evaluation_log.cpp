@@ -13,6 +13,7 @@
 #include "drumlab/core/files.h"
 #include "drumlab/core/run_info.h"
 #include "evaluator.h"
+#include "internal.h"
 
 namespace drumlab::calibration {
 
@@ -46,36 +47,6 @@ std::vector<double> Numbers(const nlohmann::json& j, const char* key) {
   return out;
 }
 
-nlohmann::json ResponseToJson(const ConditionResponse& r) {
-  nlohmann::json j;
-  j["offset_K"] = r.offset_K;
-  j["unit_K"] = r.unit_K;
-  if (std::isfinite(r.dissipated_power_W)) j["power_W"] = r.dissipated_power_W;
-  if (std::isfinite(r.drive_power_W)) j["drive_power_W"] = r.drive_power_W;
-  if (std::isfinite(r.heat_capacity_J_K)) j["heat_capacity_J_K"] = r.heat_capacity_J_K;
-  if (!r.observables.empty()) j["observables"] = r.observables;
-  if (!r.observable_std.empty()) j["observable_std"] = r.observable_std;
-  if (r.packings > 1) {
-    j["packings"] = r.packings;
-    j["model_gain_variance"] = r.model_gain_variance;
-  }
-  return j;
-}
-
-ConditionResponse ResponseFromJson(const nlohmann::json& j, const Condition& c) {
-  ConditionResponse r;
-  r.time_s = c.time_s;
-  r.offset_K = j.at("offset_K").get<std::vector<double>>();
-  r.unit_K = j.at("unit_K").get<std::vector<double>>();
-  if (j.contains("power_W")) r.dissipated_power_W = j["power_W"].get<double>();
-  if (j.contains("drive_power_W")) r.drive_power_W = j["drive_power_W"].get<double>();
-  if (j.contains("heat_capacity_J_K")) r.heat_capacity_J_K = j["heat_capacity_J_K"].get<double>();
-  if (j.contains("observables")) r.observables = j["observables"].get<std::map<std::string, double>>();
-  if (j.contains("observable_std")) r.observable_std = j["observable_std"].get<std::map<std::string, double>>();
-  if (j.contains("packings")) r.packings = j["packings"].get<int>();
-  if (j.contains("model_gain_variance")) r.model_gain_variance = j["model_gain_variance"].get<double>();
-  return r;
-}
 
 EvaluationLogHeader HeaderFromJson(const nlohmann::json& j) {
   EvaluationLogHeader h;
@@ -97,6 +68,36 @@ EvaluationLogHeader HeaderFromJson(const nlohmann::json& j) {
 bool CutShort(const nlohmann::json::parse_error& e, std::string_view line) { return e.byte > line.size(); }
 
 }  // namespace
+
+nlohmann::json ResponseToJson(const ConditionResponse& r) {
+  nlohmann::json j;
+  j["offset_K"] = r.offset_K;
+  j["unit_K"] = r.unit_K;
+  if (std::isfinite(r.dissipated_power_W)) j["power_W"] = r.dissipated_power_W;
+  if (std::isfinite(r.drive_power_W)) j["drive_power_W"] = r.drive_power_W;
+  if (std::isfinite(r.heat_capacity_J_K)) j["heat_capacity_J_K"] = r.heat_capacity_J_K;
+  if (!r.observables.empty()) j["observables"] = r.observables;
+  if (!r.observable_std.empty()) j["observable_std"] = r.observable_std;
+  if (r.packings > 1) j["packings"] = r.packings;
+  // One packing has its window's own error too (solver_model.cpp WindowGainVariance).
+  if (r.model_gain_variance != 0.0) j["model_gain_variance"] = r.model_gain_variance;
+  return j;
+}
+
+ConditionResponse ResponseFromJson(const nlohmann::json& j, const Condition& c) {
+  ConditionResponse r;
+  r.time_s = c.time_s;
+  r.offset_K = j.at("offset_K").get<std::vector<double>>();
+  r.unit_K = j.at("unit_K").get<std::vector<double>>();
+  if (j.contains("power_W")) r.dissipated_power_W = j["power_W"].get<double>();
+  if (j.contains("drive_power_W")) r.drive_power_W = j["drive_power_W"].get<double>();
+  if (j.contains("heat_capacity_J_K")) r.heat_capacity_J_K = j["heat_capacity_J_K"].get<double>();
+  if (j.contains("observables")) r.observables = j["observables"].get<std::map<std::string, double>>();
+  if (j.contains("observable_std")) r.observable_std = j["observable_std"].get<std::map<std::string, double>>();
+  if (j.contains("packings")) r.packings = j["packings"].get<int>();
+  if (j.contains("model_gain_variance")) r.model_gain_variance = j["model_gain_variance"].get<double>();
+  return r;
+}
 
 nlohmann::json EvaluationRecord::ToJson() const {
   nlohmann::json j;

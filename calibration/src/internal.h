@@ -6,6 +6,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "drumlab/calibration/calibrate.h"
 #include "drumlab/solver/dem.h"
 
@@ -14,6 +16,11 @@ namespace drumlab::calibration {
 // EvaluatePoint that also returns the model responses (for the log and the Jacobian).
 std::pair<EvaluationRecord, std::vector<ConditionResponse>> EvaluatePointWithResponses(
     const Problem& problem, const std::vector<double>& x, int threads, double failure_penalty);
+
+// A model response as the evaluation log and the design store keep it (its curves, powers,
+// observables with their errors, and the heat source's sampling variance).
+nlohmann::json ResponseToJson(const ConditionResponse& r);
+ConditionResponse ResponseFromJson(const nlohmann::json& j, const Condition& c);
 
 // Mean of a window's series and its standard error. Samples are correlated over an avalanche or
 // a cataract, so the plain s/sqrt(n) is optimistic; blocking (Flyvbjerg & Petersen, J. Chem.

@@ -22,3 +22,5 @@ if(DRUMLAB_WITH_MPI)
     set_property(TEST CalibrationMpiFarm.TwoRanksMatchOneProcess APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
   endif()
 endif()
+drumlab_add_test(calibration_emulator_calibration_test SOURCES emulator_calibration_test.cpp
+                 LIBS drumlab::calibration drumlab::core nlohmann_json::nlohmann_json)

@@ -1,0 +1,237 @@
+// The emulator-based calibration on stand-ins of the DEM: a design of noisy windows, emulators,
+// NLopt and the ensemble sampler on them, the confirmation run and the refinement.
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "drumlab/calibration/emulator_calibration.h"
+#include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
+#include "standin.h"
+#include "twin.h"
+
+namespace drumlab::calibration {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::MakeNoisyTwin;
+using testing::NoisyHeatModel;
+using testing::Twin;
+
+fs::path TestDir() {
+  const fs::path d = fs::path(DRUMLAB_BINARY_DIR) / "tests" / ("calibration_emulator_" + std::to_string(getpid())) /
+                     ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// Counts the inner model's evaluations (the DEM windows a real design would run).
+class Counting : public ForwardModel {
+ public:
+  explicit Counting(ForwardModel* inner) : inner_(inner) {}
+  ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& c,
+                             const solver::EffectsConfig& effects) override {
+    ++calls;
+    if (fail_after >= 0 && calls > fail_after) throw std::runtime_error("killed (stand-in)");
+    return inner_->Evaluate(theta, c, effects);
+  }
+  std::string Describe() const override { return "counting " + inner_->Describe(); }
+  bool HasSamplingError() const override { return true; }
+  std::atomic<int> calls{0};
+  int fail_after = -1;
+
+ private:
+  ForwardModel* inner_;
+};
+
+Job TwinJob(const Twin& twin) {
+  Job job;
+  job.data = twin.data;
+  job.parameters = {FittedParameter{"dynamic_friction", {"contact.particle_particle.dynamic_friction"}, 0.1, 0.9, 0.5},
+                    FittedParameter{"restitution", {"contact.particle_particle.restitution"}, 0.2, 0.95, 0.5}};
+  job.fingerprint = 7;
+  job.spec.algorithm.screen_points = 16;
+  job.spec.algorithm.max_evaluations = 150;
+  job.spec.algorithm.threads = 2;
+  return job;
+}
+
+EmulatorOptions TwinEmulator(const fs::path& dir) {
+  EmulatorOptions o;
+  o.design_points = 16;
+  o.refine_points = 6;
+  o.steps = 600;
+  o.burn_in = 200;
+  o.threads = 2;
+  o.store_dir = dir / "store";
+  o.out_dir = dir / "out";
+  fs::create_directories(o.out_dir);
+  return o;
+}
+
+Options NloptFor(const Job& job) {
+  Options o = OptionsFromJob(job, {});
+  o.log_path.clear();
+  return o;
+}
+
+// A twin whose windows are noisy like the DEM's (observables ± window error, heat source ± 4 %):
+// the posterior from 16 design windows per condition covers the truth, and the run costs the
+// design, one reference evaluation and the confirmation, not an NLopt search on the model.
+TEST(CalibrationEmulator, NoisyTwinIsFittedBackWithinTwoSigmaFromSixteenWindowsPerCondition) {
+  const fs::path dir = TestDir();
+  NoisyHeatModel noisy(0.04, 3);
+  const Twin twin = MakeNoisyTwin(noisy, true, 11);
+  Counting model(&noisy);
+  const Job job = TwinJob(twin);
+  EmulatorRun run;
+  CalibrateWithEmulator(TwinEmulator(dir), NloptFor(job), job, &model, {}, &run);
+  ASSERT_FALSE(run.posterior.mean.empty());
+  ASSERT_EQ(run.posterior.names.size(), 3u);
+  EXPECT_EQ(run.posterior.names[2], "lambda");
+  const double truth[] = {twin.mu_k, twin.e, twin.lambda};
+  for (int i = 0; i < 3; ++i) {
+    const double sd = run.posterior.std[i];
+    EXPECT_GT(sd, 0.0) << run.posterior.names[i];
+    EXPECT_LT(sd, 0.2) << run.posterior.names[i];  // constrained, not the box
+    EXPECT_LT(std::abs(run.posterior.mean[i] - truth[i]), 2.0 * sd)
+        << run.posterior.names[i] << " = " << run.posterior.mean[i] << " ± " << sd << ", truth " << truth[i];
+    // The summary reports the posterior's σ.
+    EXPECT_DOUBLE_EQ(run.summary.uncertainty.std[i], sd);
+  }
+  EXPECT_GT(run.posterior.acceptance, 0.1);
+  EXPECT_LT(run.posterior.acceptance, 0.9);
+  // Inner evaluations: the design (and refinements), the references and the confirmations only.
+  const int per_condition = run.design_points;
+  EXPECT_LE(per_condition, 16 + 2 * (6 + 1));
+  EXPECT_LE(model.calls.load(), 2 * per_condition + 2 * run.rounds * 2);
+  ASSERT_FALSE(run.confirmations.empty());
+  EXPECT_FALSE(run.confirmations.back().rows.empty());
+  // The emulator's leave-one-out error is stated against the windows' noise, per output.
+  const auto& outs = run.emulator.at("conditions").at("rpm15_n800").at("outputs");
+  for (const char* name : {"log_unit_rise", "dynamic_angle_deg", "fraction_in_flight"}) {
+    ASSERT_TRUE(outs.contains(name)) << name;
+    EXPECT_GT(outs.at(name).at("noise_std").get<double>(), 0.0) << name;
+    EXPECT_TRUE(std::isfinite(outs.at(name).at("loo_rms_standardised").get<double>())) << name;
+  }
+}
+
+// A killed design resumes from its stored points: nothing done is run again.
+TEST(CalibrationEmulator, AKilledDesignResumesWithNoWindowRunTwice) {
+  const fs::path dir = TestDir();
+  NoisyHeatModel noisy(0.04, 3);
+  const Twin twin = MakeNoisyTwin(noisy, true, 11);
+  const Job job = TwinJob(twin);
+  const EmulatorOptions o = TwinEmulator(dir);
+  const auto points = DesignPoints(o, job.parameters, 0, {});
+  ASSERT_EQ(points.size(), 16u);
+  Counting killed(&noisy);
+  killed.fail_after = 11;
+  std::vector<ConditionDesign> partial;
+  EvaluateDesign(o, job.data, job.parameters, &killed, {}, points, &partial);
+  ASSERT_EQ(partial.size(), 2u);
+  const std::size_t done = partial[0].x.size() + partial[1].x.size();
+  EXPECT_EQ(done, 11u);
+  Counting resumed(&noisy);
+  std::vector<ConditionDesign> full;
+  EvaluateDesign(o, job.data, job.parameters, &resumed, {}, points, &full);
+  EXPECT_EQ(resumed.calls.load(), static_cast<int>(2 * points.size() - done));
+  EXPECT_EQ(full[0].x.size() + full[1].x.size(), 2 * points.size());
+  // The stored responses are the model's, bit for bit.
+  Counting fresh(&noisy);
+  std::vector<ConditionDesign> again;
+  EvaluateDesign(o, job.data, job.parameters, &fresh, {}, points, &again);
+  EXPECT_EQ(fresh.calls.load(), 0);
+  for (std::size_t c = 0; c < 2; ++c) {
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      EXPECT_EQ(again[c].responses[k].unit_K, full[c].responses[k].unit_K);
+      EXPECT_EQ(again[c].responses[k].observables, full[c].responses[k].observables);
+      EXPECT_EQ(again[c].responses[k].model_gain_variance, full[c].responses[k].model_gain_variance);
+    }
+  }
+}
+
+// A stored point of other inputs is never reused: its file is refused, naming it.
+TEST(CalibrationEmulator, AStoredPointOfOtherInputsIsRefused) {
+  const fs::path dir = TestDir();
+  NoisyHeatModel noisy(0.04, 3);
+  const Twin twin = MakeNoisyTwin(noisy, true, 11);
+  const Job job = TwinJob(twin);
+  const EmulatorOptions o = TwinEmulator(dir);
+  const auto points = DesignPoints(o, job.parameters, 0, {});
+  std::vector<ConditionDesign> designs;
+  EvaluateDesign(o, job.data, job.parameters, &noisy, {}, {points[0]}, &designs);
+  fs::path file;
+  for (const auto& e : fs::directory_iterator(o.store_dir / "design")) file = e.path();
+  ASSERT_FALSE(file.empty());
+  nlohmann::json j = nlohmann::json::parse(ReadFile(file));
+  j["theta"]["contact.particle_particle.restitution"] = 0.123;
+  WriteJsonAtomically(file, j);
+  std::vector<ConditionDesign> again;
+  try {
+    EvaluateDesign(o, job.data, job.parameters, &noisy, {}, {points[0]}, &again);
+    FAIL() << "a point of other inputs was reused";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("other inputs"), std::string::npos) << e.what();
+  }
+}
+
+// A model with a narrow feature the first design cannot see: the confirmation run at the fit
+// falls outside the emulator's error, the design is refined around the fit, and the refined
+// emulator agrees with the model there.
+class NarrowBump : public ForwardModel {
+ public:
+  ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& c,
+                             const solver::EffectsConfig& effects) override {
+    ConditionResponse r = standin_.Evaluate(theta, c, effects);
+    const double mu_k = testing::Coefficient(theta, "dynamic_friction", 0.5);
+    const double e = testing::Coefficient(theta, "restitution", 0.6);
+    const double d2 = std::pow((mu_k - 0.42) / 0.04, 2) + std::pow((e - 0.72) / 0.05, 2);
+    r.observables["dynamic_angle_deg"] += 3.0 * std::exp(-0.5 * d2);
+    r.observable_std = {{"dynamic_angle_deg", 0.05}, {"fraction_in_flight", 0.001}};
+    r.model_gain_variance = 1e-6;
+    return r;
+  }
+  std::string Describe() const override { return "stand-in with a narrow bump"; }
+  bool HasSamplingError() const override { return true; }
+
+ private:
+  testing::StandInModel standin_;
+};
+
+TEST(CalibrationEmulator, AConfirmationOutsideTheEmulatorsErrorRefinesTheDesignAroundTheFit) {
+  const fs::path dir = TestDir();
+  NarrowBump bump;
+  Twin twin = testing::MakeTwin(false, 5);
+  MechanicalParameters truth;
+  truth.values["contact.particle_particle.dynamic_friction"] = twin.mu_k;
+  truth.values["contact.particle_particle.restitution"] = twin.e;
+  for (ConditionData& d : twin.data) {
+    const ConditionResponse r = bump.Evaluate(truth, d.condition, {});
+    d.observables.push_back(Observable{"dynamic_angle_deg", r.observables.at("dynamic_angle_deg"), 0.1});
+    d.observables.push_back(Observable{"fraction_in_flight", r.observables.at("fraction_in_flight"), 0.002});
+  }
+  const Job job = TwinJob(twin);
+  EmulatorOptions o = TwinEmulator(dir);
+  o.design_points = 8;
+  o.refine_points = 8;
+  o.refine_fraction = 0.1;
+  o.max_refinements = 3;
+  EmulatorRun run;
+  CalibrateWithEmulator(o, NloptFor(job), job, &bump, {}, &run);
+  ASSERT_GE(run.rounds, 2) << "the coarse design's confirmation should have failed";
+  EXPECT_FALSE(run.confirmations.front().passed);
+  EXPECT_GT(run.design_points, 8);
+  EXPECT_TRUE(run.confirmations.back().passed) << "max |z| " << run.confirmations.back().max_abs_z;
+}
+
+}  // namespace
+}  // namespace drumlab::calibration
