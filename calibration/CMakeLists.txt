@@ -4,6 +4,11 @@ drumlab_add_library(calibration
   PUBLIC_LIBS drumlab::core drumlab::solver nlohmann_json::nlohmann_json
   PRIVATE_LIBS drumlab::h5 ${NLOPT_LIBRARIES} OpenMP::OpenMP_CXX Eigen3::Eigen spdlog::spdlog fmt::fmt)
 
+# Design, emulators and MCMC for the emulator-based calibration (issue 25); GSL gives the Sobol'
+# sequence and the FFT of the autocorrelation time.
+target_sources(drumlab_calibration PRIVATE src/design.cpp src/emulator.cpp src/ensemble_sampler.cpp)
+target_link_libraries(drumlab_calibration PRIVATE GSL::gsl)
+
 # MPI farming of evaluations (issue 6 item 5): on when an MPI implementation is found.
 find_package(MPI QUIET COMPONENTS CXX)
 option(DRUMLAB_WITH_MPI "Farm calibration evaluations out to MPI ranks" ${MPI_CXX_FOUND})

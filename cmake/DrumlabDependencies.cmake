@@ -20,6 +20,7 @@ drumlab_require(fmt libfmt-dev CONFIG)
 drumlab_require(spdlog libspdlog-dev CONFIG)
 drumlab_require(nlohmann_json nlohmann-json3-dev 3.10 CONFIG)
 drumlab_require(Threads libc6-dev)
+drumlab_require(GSL libgsl-dev 2.6)  # Sobol' designs, FFT (calibration)
 
 # Libraries that ship no CMake package on Debian 12: pkg-config finds them, else a plain header and
 # library search; either way the result is the imported target PkgConfig::<VAR>.

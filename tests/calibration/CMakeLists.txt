@@ -2,6 +2,7 @@ drumlab_add_test(calibration_job_test SOURCES job_test.cpp LIBS drumlab::calibra
 drumlab_add_test(calibration_lambda_test SOURCES lambda_test.cpp LIBS drumlab::calibration drumlab::core Eigen3::Eigen)
 drumlab_add_test(calibration_calibrate_test SOURCES calibrate_test.cpp
                  LIBS drumlab::calibration drumlab::core drumlab::h5 nlohmann_json::nlohmann_json)
+drumlab_add_test(calibration_emulator_test SOURCES emulator_test.cpp LIBS drumlab::calibration drumlab::core)
 # Internals (the Halton design, the response-surface uncertainty) are tested through calibration/src.
 target_include_directories(calibration_lambda_test PRIVATE ${PROJECT_SOURCE_DIR}/calibration/src)
 target_include_directories(calibration_calibrate_test PRIVATE ${PROJECT_SOURCE_DIR}/calibration/src)
