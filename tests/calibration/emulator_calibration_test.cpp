@@ -184,9 +184,10 @@ TEST(CalibrationEmulator, AStoredPointOfOtherInputsIsRefused) {
   }
 }
 
-// A model with a narrow feature the first design cannot see: the confirmation run at the fit
-// falls outside the emulator's error, the design is refined around the fit, and the refined
-// emulator agrees with the model there.
+// A model with a narrow feature the first design cannot see, right where the smooth emulator puts
+// the fit (the data are the model without the feature at the truth): the confirmation run at the
+// fit falls outside the emulator's error, the design is refined around the fit, and the refined
+// emulator agrees with the model at the new fit.
 class NarrowBump : public ForwardModel {
  public:
   ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& c,
@@ -214,8 +215,9 @@ TEST(CalibrationEmulator, AConfirmationOutsideTheEmulatorsErrorRefinesTheDesignA
   MechanicalParameters truth;
   truth.values["contact.particle_particle.dynamic_friction"] = twin.mu_k;
   truth.values["contact.particle_particle.restitution"] = twin.e;
+  testing::StandInModel smooth;
   for (ConditionData& d : twin.data) {
-    const ConditionResponse r = bump.Evaluate(truth, d.condition, {});
+    const ConditionResponse r = smooth.Evaluate(truth, d.condition, {});
     d.observables.push_back(Observable{"dynamic_angle_deg", r.observables.at("dynamic_angle_deg"), 0.1});
     d.observables.push_back(Observable{"fraction_in_flight", r.observables.at("fraction_in_flight"), 0.002});
   }
