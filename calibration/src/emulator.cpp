@@ -15,6 +15,7 @@
 
 #include "drumlab/core/errors.h"
 #include "drumlab/core/record.h"
+#include "draws.h"
 
 namespace drumlab::calibration {
 
@@ -204,9 +205,6 @@ std::vector<double> LikelihoodGradient(const Prepared& data, const Hyperparamete
   return g;
 }
 
-// Uniform in [0, 1) from the top 53 bits (the same on every standard library).
-double Uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-
 std::span<const record::EnumName<MeanFunction>> EnumNamesOfMean() {
   static constexpr record::EnumName<MeanFunction> kNames[] = {{MeanFunction::kConstant, "constant"},
                                                               {MeanFunction::kLinear, "linear"}};
@@ -378,7 +376,8 @@ GaussianProcess GaussianProcess::Fit(TrainingData data, const GaussianProcessOpt
   for (int k = 0; k < d; ++k) {
     if (best_theta[k] >= hi[k] - kAtBound) {
       impl->report.warnings.push_back(fmt::format(
-          "length scale of {} at its upper bound ({:g}): the output hardly varies with it over the box", box.names[k],
+          "length scale of {} at its upper bound ({:g}): beyond the linear mean, the output is smooth in it "
+          "over the whole box", box.names[k],
           options.max_length_scale));
     } else if (best_theta[k] <= lo[k] + kAtBound) {
       impl->report.warnings.push_back(fmt::format(

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <exception>
 #include <limits>
-#include <numbers>
 #include <random>
 
 #include <fmt/format.h>
@@ -12,20 +11,13 @@
 #include <gsl/gsl_fft_real.h>
 
 #include "drumlab/core/errors.h"
+#include "draws.h"
 
 namespace drumlab::calibration {
 namespace {
 
 constexpr int kStartDraws = 1000;
 constexpr double kChainLengthInTaus = 50.0;
-
-// Uniform in [0, 1) from the top 53 bits, and a standard normal (Box–Muller): the same draws on
-// every standard library, unlike std::*_distribution.
-double Uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-double Normal(std::mt19937_64& rng) {
-  const double u1 = Uniform(rng), u2 = Uniform(rng);
-  return std::sqrt(-2.0 * std::log1p(-u1)) * std::cos(2.0 * std::numbers::pi * u2);
-}
 
 void Validate(const EnsembleOptions& o, int dims) {
   if (dims < 1) throw UsageError("ensemble sampler: initial or centre: no parameters");

@@ -104,7 +104,8 @@ class GaussianProcess {
   static double LogMarginalLikelihood(const TrainingData& data, MeanFunction mean, const Hyperparameters& h,
                                       std::vector<double>* gradient = nullptr);
 
-  // At x (box units; outside the box the linear mean extrapolates).
+  // At x (box units; outside the box the linear mean extrapolates). Thread-safe, as are all the
+  // const members (an MCMC may call them from several threads).
   Prediction Predict(std::span<const double> x) const;
   // ∂mean/∂x_k in output units per box unit.
   std::vector<double> MeanGradient(std::span<const double> x) const;
