@@ -131,6 +131,11 @@ double Quantile(const std::vector<double>& sorted, double q) {
 double IntegratedAutocorrelationTime(const std::vector<std::vector<double>>& chains, double c) {
   if (chains.empty() || chains[0].size() < 2) return std::numeric_limits<double>::infinity();
   const std::size_t n = chains[0].size();
+  for (std::size_t w = 1; w < chains.size(); ++w) {
+    if (chains[w].size() != n) {
+      throw UsageError(fmt::format("autocorrelation time: chains[{}] has {} steps, chains[0] {}", w, chains[w].size(), n));
+    }
+  }
   std::size_t padded = 1;
   while (padded < 2 * n) padded *= 2;  // no wrap-around of lags < n
   std::vector<double> rho(n, 0.0), work(padded);

@@ -409,6 +409,8 @@ TEST(EnsembleSampler, AutocorrelationTimeOfAnAr1Process) {
     for (double& v : chain) v = x = 0.9 * x + normal(rng);
   }
   EXPECT_NEAR(IntegratedAutocorrelationTime(chains), 19.0, 1.5);
+  chains[3].pop_back();
+  EXPECT_THROW(IntegratedAutocorrelationTime(chains), UsageError);
 }
 
 TEST(EnsembleSampler, BadOptionsNameTheField) {

@@ -64,7 +64,7 @@ EnsembleResult SampleEnsemble(const LogProbability& log_probability, const Ensem
 
 // Sokal's integrated autocorrelation time of one parameter, `chains` (walkers × steps): the
 // walker-averaged normalised autocorrelation ρ(t), τ(M) = 1 + 2 Σ_{t=1..M} ρ(t), and the smallest
-// window M ≥ c τ(M).
+// window M ≥ c τ(M). Infinite when no walker moves; UsageError for chains of unequal length.
 double IntegratedAutocorrelationTime(const std::vector<std::vector<double>>& chains, double c = 5.0);
 
 }  // namespace drumlab::calibration
