@@ -7,6 +7,10 @@
 //   calibration_fit_bench [OUT_DIR] [window_s] [spin_up_s] [SEED]  the calibration
 //   calibration_fit_bench OUT_DIR window_s spin_up_s scan           flow observables ± window
 //       error on a 5-point design around the truth (which observable separates μ_k from e)
+//   calibration_fit_bench OUT_DIR window_s spin_up_s SEED emulator [POINTS]  the same fit on an
+//       emulator of a Sobol design of POINTS (default 20) DEM windows per condition
+//       (emulator_calibration.h): the design's seed is fixed, so every SEED shares its windows and
+//       adds only its truth windows and its confirmation runs
 // window_s (default 1.0) is recorded after spin_up_s (default 1.5) of rotation. SEED (default 1)
 // draws the experiment: its bed (the truth runs on packing particles.seed + SEED, the fit on the
 // model's own packing, as a real drum is never the model's packing), its repeat spread and its
@@ -25,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "drumlab/calibration/calibrate.h"
+#include "drumlab/calibration/emulator_calibration.h"
 #include "drumlab/calibration/solver_model.h"
 #include "drumlab/calibration/synth.h"
 #include "drumlab/core/files.h"
@@ -39,6 +44,8 @@ int main(int argc, char** argv) {
   const double spin_up_s = argc > 3 ? std::stod(argv[3]) : 1.5;
   const bool scan_only = argc > 4 && std::string(argv[4]) == "scan";
   const std::uint64_t seed = argc > 4 && !scan_only ? std::stoull(argv[4]) : 1;
+  const bool on_emulator = argc > 5 && std::string(argv[5]) == "emulator";
+  const int design_points = argc > 6 ? std::stoi(argv[6]) : 20;
   const std::filesystem::path results = out / ("seed-" + std::to_string(seed));
   const auto start = std::chrono::steady_clock::now();
 
@@ -153,7 +160,31 @@ int main(int argc, char** argv) {
   options.uncertainty_step = 0.05;
   options.log_path = results / "evaluations.jsonl";
   Summary summary;
-  Calibrate(options, problem, &summary);
+  nlohmann::json emulator_run;
+  if (on_emulator) {
+    Job job;
+    job.data = problem.data;
+    job.parameters = problem.parameters;
+    job.fingerprint = problem.fingerprint;
+    job.spec.algorithm.screen_points = 32;
+    job.spec.algorithm.local_starts = 2;
+    job.spec.algorithm.max_evaluations = 400;
+    job.spec.algorithm.threads = 2;
+    job.spec.algorithm.seed = 1;  // one design for every SEED
+    EmulatorOptions eo = EmulatorOptionsFromJob(job, out / "mechanics", results);
+    eo.design_points = design_points;
+    eo.pending_particle_steps = [&model](const MechanicalParameters& theta, const Condition& c) {
+      return model.PendingParticleSteps(theta, c);
+    };
+    std::filesystem::create_directories(results);
+    EmulatorRun run;
+    CalibrateWithEmulator(eo, OptionsFromJob(job, results), job, &model, {}, &run);
+    emulator_run = EmulatorRunJson(run);
+    WriteJsonAtomically(results / "emulator.json", emulator_run);
+    summary = std::move(run.summary);
+  } else {
+    Calibrate(options, problem, &summary);
+  }
   WriteResults(results, problem, summary);
   const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const std::map<std::string, double> truth_values = {
@@ -175,7 +206,13 @@ int main(int argc, char** argv) {
                 {"spin_up_s", spin_up_s},
                 {"truth_wall_s", truth_s},
                 {"total_wall_s", total_s},
-                {"threads", 2}};
+                {"threads", 2},
+                {"method", on_emulator ? "emulator" : "nlopt on the DEM"}};
+  if (on_emulator) {
+    j["bench"]["dem_windows_per_condition"] = emulator_run["dem_windows_per_condition"];
+    j["bench"]["rounds"] = emulator_run["rounds"];
+    j["bench"]["emulator_wall_s"] = emulator_run["wall_s"];
+  }
   WriteJsonAtomically(results / "bench.json", j);
   std::cout << "evaluations " << summary.evaluations << " (new " << summary.new_evaluations << ", failed "
             << summary.failed_evaluations << "), calibration wall " << summary.wall_s << " s, truth runs " << truth_s
