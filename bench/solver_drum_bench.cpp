@@ -3,9 +3,11 @@
 //
 //   solver_drum_bench [--particles N] [--rpm R] [--time S] [--threads T] [--settled FILE]
 //                     [--geometry analytic|stl] [--summary] [--set key=value]... [--out DIR]
-//                     [--dump FILE]
+//                     [--dump FILE] [--save FILE]
 //   solver_drum_bench --write-stl DIR   writes the drum as ring.stl, back.stl, front.stl
-// --settled FILE stores the settled bed on the first run and reuses it afterwards.
+// --settled FILE stores the settled bed on the first run and reuses it afterwards (any restart
+// works, e.g. one written by --save: a developed flow for a short profile with --warmup 0).
+// --save FILE writes the state at the end as a restart.
 // --dump FILE writes the final positions, velocities, angular velocities, absorbed heat and the
 // energy ledger as hex floats, one particle a line: two builds are bit-identical when the files are.
 #include <cstdio>
@@ -35,6 +37,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> sets;
   std::string write_stl;
   std::string dump;
+  std::string save;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     auto next = [&]() -> std::string {
@@ -56,6 +59,7 @@ int main(int argc, char** argv) {
     else if (a == "--set") sets.push_back(next());
     else if (a == "--write-stl") write_stl = next();
     else if (a == "--dump") dump = next();
+    else if (a == "--save") save = next();
     else if (a == "--max-overlap") c.run.max_overlap_ratio = c.run.max_wall_overlap_ratio = std::stod(next());
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
@@ -141,6 +145,7 @@ int main(int argc, char** argv) {
                    static_cast<long long>(after.neighbour_rebuilds));
       std::fclose(f);
     }
+    if (!save.empty()) sim.SaveRestart(save);
     if (summary) std::printf("%s\n", ToJson(after).dump(2).c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

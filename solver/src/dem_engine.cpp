@@ -31,6 +31,8 @@ using internal::TriangleRegion;
 namespace {
 
 constexpr std::int64_t kKeyShift = 24;  // key = wall << 24 | triangle
+// 1 - 1e-12: fl(a / b) > m implies a > kRatioGuard * fl(m * b) (two roundings of 2^-53 each).
+constexpr double kRatioGuard = 1.0 - 1e-12;
 
 // Per-thread scratch, padded so threads do not share cache lines for the scalars.
 struct alignas(64) ThreadScalars {
@@ -135,7 +137,8 @@ struct DemEngine::Impl {
   using Phase = void (Impl::*)(StepThread&);
   Phase pair_forces[2] = {nullptr, nullptr};  // [uniform]: one radius and material, or any
   Phase pair_phase = nullptr;                  // the one of this Step call
-  Phase walls_kick_checks = nullptr;
+  Phase walls_kick_checks[2] = {nullptr, nullptr};  // [has_mesh]
+  Phase walls_phase = nullptr;                        // the one of this Step call
   double (*elastic_force)(double e_star, double r_eff, double delta) = nullptr;
   double (*elastic_energy)(double e_star, double r_eff, double delta) = nullptr;
   // 1/m, 1/I, dt/(2m), dt/(2I) per particle, refreshed at each Step call.
@@ -153,10 +156,19 @@ struct DemEngine::Impl {
   std::vector<std::uint32_t> stamp;
   std::uint32_t stamp_value = 0;
   std::vector<std::int64_t> stamp_keys;
+  // An analytic wall at the current angle: a plane (point p, unit normal n towards the
+  // particles, lab frame) or a cylinder about the z axis.
+  struct AnalyticWall {
+    bool plane = true;
+    int index = 0;          // in `walls`
+    std::int64_t key = 0;   // index << kKeyShift
+    Vec3 p, n;
+    double radius_m = 0.0;
+  };
   // Wall geometry at the current angle, one copy per thread (threads run a step apart at most).
   struct WallFrame {
     double cos_a = 1.0, sin_a = 0.0;
-    std::vector<Vec3> plane_n, plane_p;
+    std::vector<AnalyticWall> analytic;  // in wall order
   };
   std::vector<WallFrame> frames;
   std::vector<WallScratch> scratch;
@@ -414,12 +426,21 @@ struct DemEngine::Impl {
   void PrepareWalls(double angle, WallFrame& wf) const {
     wf.cos_a = std::cos(angle);
     wf.sin_a = std::sin(angle);
-    wf.plane_n.resize(walls.size());
-    wf.plane_p.resize(walls.size());
+    wf.analytic.clear();  // keeps its capacity: no allocation after the first step
     for (std::size_t w = 0; w < walls.size(); ++w) {
-      if (walls[w].kind != WallSpec::Kind::kPlane) continue;
-      wf.plane_n[w] = RotateZ(walls[w].normal, wf.cos_a, wf.sin_a);
-      wf.plane_p[w] = RotateZ(walls[w].point, wf.cos_a, wf.sin_a);
+      const WallSpec& spec = walls[w];
+      if (spec.kind == WallSpec::Kind::kMesh) continue;
+      AnalyticWall a;
+      a.plane = spec.kind == WallSpec::Kind::kPlane;
+      a.index = static_cast<int>(w);
+      a.key = static_cast<std::int64_t>(w) << kKeyShift;
+      if (a.plane) {
+        a.n = RotateZ(spec.normal, wf.cos_a, wf.sin_a);
+        a.p = RotateZ(spec.point, wf.cos_a, wf.sin_a);
+      } else {
+        a.radius_m = spec.radius_m;
+      }
+      wf.analytic.push_back(a);
     }
   }
 
@@ -434,68 +455,75 @@ struct DemEngine::Impl {
     }
   }
 
-  // Wall hits of particle i at the current positions (lab frame).
+  // Wall hits of particle i at the current positions (lab frame), in wall order (the order of
+  // the history slots and of the force sums). Analytic walls are read from the frame's compact
+  // table; kMesh adds the mesh candidates of the last build.
+  template <bool kMesh>
   int FindWallHits(std::size_t i, const WallFrame& wf, WallHit* hits, int capacity, MeshHit* mesh_scratch) const {
-    const std::vector<Vec3>& plane_p = wf.plane_p;
-    const std::vector<Vec3>& plane_n = wf.plane_n;
     const double cos_a = wf.cos_a, sin_a = wf.sin_a;
     int count = 0;
     const Vec3 x = s.x[i];
     const double r = s.radius[i];
-    for (int w = 0; w < static_cast<int>(walls.size()); ++w) {
-      const auto& wall = walls[w];
-      if (wall.kind == WallSpec::Kind::kPlane) {
-        const double h = Dot(x - plane_p[w], plane_n[w]);
-        if (h < r && count < capacity) {
-          hits[count++] = {static_cast<std::int64_t>(w) << kKeyShift, w, -plane_n[w], x - h * plane_n[w], r - h};
-        }
-      } else if (wall.kind == WallSpec::Kind::kCylinder) {
+    for (const AnalyticWall& wall : wf.analytic) {
+      if (count >= capacity) break;
+      if (wall.plane) {
+        const double h = Dot(x - wall.p, wall.n);
+        if (h < r) hits[count++] = {wall.key, wall.index, -wall.n, x - h * wall.n, r - h};
+      } else {
         const double r2 = x.x * x.x + x.y * x.y;
         const double inner = wall.radius_m - r;
         if (inner < 0 || r2 > inner * inner) {
           const double rho = std::sqrt(r2);
-          if (rho > 0 && count < capacity) {
+          if (rho > 0) {
             const Vec3 nrm{x.x / rho, x.y / rho, 0.0};
-            hits[count++] = {static_cast<std::int64_t>(w) << kKeyShift, w, nrm,
-                             Vec3{nrm.x * wall.radius_m, nrm.y * wall.radius_m, x.z}, rho + r - wall.radius_m};
+            hits[count++] = {wall.key, wall.index, nrm, Vec3{nrm.x * wall.radius_m, nrm.y * wall.radius_m, x.z},
+                             rho + r - wall.radius_m};
           }
         }
       }
     }
-    if (!has_mesh) return count;
-    // Mesh walls: candidates from the last build, in the wall frame.
-    const Vec3 p = RotateZ(x, cos_a, -sin_a);
-    const int first_mesh = count;
-    MeshHit* local = mesh_scratch;
-    int nl = 0;
-    for (std::int32_t k = s.mesh_candidates_offset[i]; k < s.mesh_candidates_offset[i + 1]; ++k) {
-      const std::int64_t key = s.mesh_candidates[k];
-      const auto& t = Triangle(key);
-      TriangleRegion region;
-      const Vec3 q = ClosestOnTriangle(p, t[0], t[1], t[2], &region);
-      const double d2 = Norm2(q - p);
-      if (d2 >= r * r || d2 <= 0 || nl >= kMaxMeshHits) continue;
-      local[nl++] = {key, q, d2, region == TriangleRegion::kFace};
-    }
-    // Edge and vertex hits of a wall with a face hit are the same contact seen from a neighbour;
-    // edge/vertex hits at the same point (shared edges, fan centres) count once.
-    for (int a = 0; a < nl; ++a) {
-      const int wall_a = static_cast<int>(local[a].key >> kKeyShift);
-      bool keep = true;
-      if (!local[a].face) {
-        for (int b = 0; b < nl && keep; ++b) {
-          if (b == a || (local[b].key >> kKeyShift) != wall_a) continue;
-          if (local[b].face) keep = false;
-          else if (b < a && Norm2(local[b].q - local[a].q) <= 1e-18 + 1e-12 * local[a].d2) keep = false;
-        }
+    if constexpr (!kMesh) {
+      (void)cos_a;
+      (void)sin_a;
+      (void)mesh_scratch;
+      return count;
+    } else {
+      // Mesh walls: candidates from the last build, in the wall frame.
+      const Vec3 p = RotateZ(x, cos_a, -sin_a);
+      MeshHit* local = mesh_scratch;
+      int nl = 0;
+      for (std::int32_t k = s.mesh_candidates_offset[i]; k < s.mesh_candidates_offset[i + 1]; ++k) {
+        const std::int64_t key = s.mesh_candidates[k];
+        const auto& t = Triangle(key);
+        TriangleRegion region;
+        const Vec3 q = ClosestOnTriangle(p, t[0], t[1], t[2], &region);
+        const double d2 = Norm2(q - p);
+        if (d2 >= r * r || d2 <= 0 || nl >= kMaxMeshHits) continue;
+        local[nl++] = {key, q, d2, region == TriangleRegion::kFace};
       }
-      if (!keep || count >= capacity) continue;
-      const double d = std::sqrt(local[a].d2);
-      const Vec3 nw = (1.0 / d) * (local[a].q - p);
-      hits[count++] = {local[a].key, wall_a, RotateZ(nw, cos_a, sin_a), RotateZ(local[a].q, cos_a, sin_a), r - d};
+      // Edge and vertex hits of a wall with a face hit are the same contact seen from a neighbour;
+      // edge/vertex hits at the same point (shared edges, fan centres) count once.
+      for (int a = 0; a < nl; ++a) {
+        const int wall_a = static_cast<int>(local[a].key >> kKeyShift);
+        bool keep = true;
+        if (!local[a].face) {
+          for (int b = 0; b < nl && keep; ++b) {
+            if (b == a || (local[b].key >> kKeyShift) != wall_a) continue;
+            if (local[b].face) keep = false;
+            else if (b < a && Norm2(local[b].q - local[a].q) <= 1e-18 + 1e-12 * local[a].d2) keep = false;
+          }
+        }
+        if (!keep || count >= capacity) continue;
+        const double d = std::sqrt(local[a].d2);
+        const Vec3 nw = (1.0 / d) * (local[a].q - p);
+        hits[count++] = {local[a].key, wall_a, RotateZ(nw, cos_a, sin_a), RotateZ(local[a].q, cos_a, sin_a), r - d};
+      }
+      return count;
     }
-    (void)first_mesh;
-    return count;
+  }
+  int FindWallHits(std::size_t i, const WallFrame& wf, WallHit* hits, int capacity, MeshHit* mesh_scratch) const {
+    return has_mesh ? FindWallHits<true>(i, wf, hits, capacity, mesh_scratch)
+                    : FindWallHits<false>(i, wf, hits, capacity, mesh_scratch);
   }
 
   // Energy stored in a contact's springs (normal model plus the Mindlin spring).
@@ -519,7 +547,8 @@ struct DemEngine::Impl {
     contact::WithContactModel(model, [&]<class Model>() {
       pair_forces[0] = &Impl::PairForces<Model, false>;
       pair_forces[1] = &Impl::PairForces<Model, true>;
-      walls_kick_checks = &Impl::WallsKickChecks<Model>;
+      walls_kick_checks[0] = &Impl::WallsKickChecks<Model, false>;
+      walls_kick_checks[1] = &Impl::WallsKickChecks<Model, true>;
       elastic_force = &Model::Normal::ElasticForce;
       elastic_energy = &Model::Normal::ElasticEnergy;
     });
@@ -579,6 +608,7 @@ struct DemEngine::Impl {
     }
     PrepareUniform();
     pair_phase = pair_forces[uniform ? 1 : 0];
+    walls_phase = walls_kick_checks[has_mesh ? 1 : 0];
     const std::size_t np = n();
     const double half = 0.5 * opt.time_step_s;
     inv_mass.resize(np);
@@ -718,7 +748,7 @@ struct DemEngine::Impl {
   template <class Model, bool kUniform>
   void PairForces(StepThread& th) {
     ThreadForces& buf = *th.buf;
-    ThreadScalars& sc = *th.sc;
+    ThreadScalars sc = *th.sc;  // a local the buffer writes cannot alias; stored back at the end
     const double dt = cst.dt;
     const std::size_t npairs = s.pair_i.size();
     constexpr int kSlide = HeatIndex(Mechanism::kSliding, Partner::kParticleParticle);
@@ -753,10 +783,15 @@ struct DemEngine::Impl {
       const Vec3 nrm = (1.0 / dist) * d;
       const double delta = rsum - dist;
       const double ri = s.radius[i], rj = s.radius[j];
-      const double ratio = delta / std::min(ri, rj);
-      if (ratio > sc.max_ratio) {
-        sc.max_ratio = ratio;
-        sc.max_ratio_particle = i;
+      // The overlap check divides only when the overlap may be the thread's largest so far: the
+      // bound below the division's rounding keeps the maximum bit for bit.
+      const double r_min = std::min(ri, rj);
+      if (delta > kRatioGuard * (sc.max_ratio * r_min)) {
+        const double ratio = delta / r_min;
+        if (ratio > sc.max_ratio) {
+          sc.max_ratio = ratio;
+          sc.max_ratio_particle = i;
+        }
       }
       const double ai = ri - 0.5 * delta, aj = rj - 0.5 * delta;
       const Vec3 vrel = vp[i] - vp[j] + Cross(ai * wp[i] + aj * wp[j], nrm);
@@ -798,27 +833,37 @@ struct DemEngine::Impl {
       acc_i.heat[2] += si * o.d_vis;
       acc_j.heat[2] += sj * o.d_vis;
     }
+    *th.sc = sc;
   }
 
   // Phase C, per particle: the pair forces of every thread's buffer, the wall contacts, the
   // second half kick and the checks (no barrier after: phase A of the next step touches only this
-  // thread's particles).
-  template <class Model>
+  // thread's particles). The thread's scalars and the particle's dissipated energy are held in
+  // locals, which the per-particle arrays written here cannot alias; they take the same additions
+  // in the same order as before, so results are bit for bit those of the array updates.
+  template <class Model, bool kMesh>
   void WallsKickChecks(StepThread& th) {
     const std::size_t np = n();
+    ThreadScalars sc = *th.sc;
 #pragma omp for schedule(static) nowait
     for (std::size_t i = 0; i < np; ++i) {
       Vec3 f = s.mass[i] * cst.g;
       Vec3 t{};
-      GatherPairForces(i, f, t);
-      if (cst.nw > 0) WallContacts<Model>(th, i, f, t);
+      double dissipated = s.dissipated_J[i];
+      GatherPairForces(i, f, t, dissipated);
+      if (cst.nw > 0) WallContacts<Model, kMesh>(th, sc, i, f, t, dissipated);
+      s.dissipated_J[i] = dissipated;
       SecondHalfKick(i, f, t);
-      CheckParticle(*th.sc, i);
+      CheckParticle(sc, i);
     }
+    *th.sc = sc;
   }
 
   // Sums particle i's pair forces, torques and heat over the thread buffers and clears them.
-  void GatherPairForces(std::size_t i, Vec3& f, Vec3& t) {
+  void GatherPairForces(std::size_t i, Vec3& f, Vec3& t, double& dissipated) {
+    double heat[kMechanisms];
+    for (int mech = 0; mech < kMechanisms; ++mech)
+      heat[mech] = s.heat_J[HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleParticle)][i];
     for (int b = 0; b < cst.threads; ++b) {
       PairAccumulator& a = buffers[b].acc[i];
       f += a.f;
@@ -828,30 +873,33 @@ struct DemEngine::Impl {
       for (int mech = 0; mech < kMechanisms; ++mech) {
         const double q = a.heat[mech];
         if (q != 0.0) {
-          s.heat_J[HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleParticle)][i] += q;
-          s.dissipated_J[i] += q;
+          heat[mech] += q;
+          dissipated += q;
           a.heat[mech] = 0.0;
         }
       }
     }
+    for (int mech = 0; mech < kMechanisms; ++mech)
+      s.heat_J[HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleParticle)][i] = heat[mech];
   }
 
-  // Wall contacts of particle i with history slots (keys contiguous from slot 0).
-  template <class Model>
-  void WallContacts(StepThread& th, std::size_t i, Vec3& f, Vec3& t) {
-    ThreadScalars& sc = *th.sc;
+  // Wall contacts of particle i with history slots (keys contiguous from slot 0). A particle
+  // without a wall contact now or in the last step returns after the geometric tests.
+  template <class Model, bool kMesh>
+  [[gnu::always_inline]] inline void WallContacts(StepThread& th, ThreadScalars& sc, std::size_t i, Vec3& f, Vec3& t,
+                                                  double& dissipated) {
     WallScratch& ws = *th.scratch;
+    WallHit* hits = ws.hits;
+    const int nh = FindWallHits<kMesh>(i, *th.wf, hits, kWallSlots, ws.mesh);
+    std::int64_t* keys = &s.wall_key[i * kWallSlots];
+    if (nh == 0 && keys[0] < 0) return;
     const double dt = cst.dt;
     const int nw = cst.nw;
     const double omega = cst.omega;
-    WallHit* hits = ws.hits;
-    const int nh = FindWallHits(i, *th.wf, hits, kWallSlots, ws.mesh);
-    std::int64_t* keys = &s.wall_key[i * kWallSlots];
     ContactHistory* hist = &s.wall_history[i * kWallSlots];
     int old_count = 0;
     while (old_count < kWallSlots && keys[old_count] >= 0) ++old_count;
     ContactHistory* new_hist = ws.new_hist;
-    for (int k2 = 0; k2 < nh; ++k2) new_hist[k2] = ContactHistory{};
     bool matched[kWallSlots] = {};
     bool found[kWallSlots] = {};
     for (int k2 = 0; k2 < nh; ++k2) {
@@ -873,7 +921,13 @@ struct DemEngine::Impl {
           matched[slot] = found[k2] = true;
           break;
         }
+      if (!found[k2]) new_hist[k2] = ContactHistory{};
     }
+    constexpr int kIdx[kMechanisms] = {HeatIndex(Mechanism::kSliding, Partner::kParticleWall),
+                                       HeatIndex(Mechanism::kRolling, Partner::kParticleWall),
+                                       HeatIndex(Mechanism::kViscous, Partner::kParticleWall)};
+    double heat[kMechanisms];
+    for (int mech = 0; mech < kMechanisms; ++mech) heat[mech] = s.heat_J[kIdx[mech]][i];
     const double ri = s.radius[i];
     const double sqrt_ri = std::sqrt(ri);
     for (int k2 = 0; k2 < nh; ++k2) {
@@ -905,10 +959,9 @@ struct DemEngine::Impl {
       const double sp_share = c.share_i, sw = 1.0 - c.share_i;
       const double dd[3] = {o.d_slide, roll.d_roll, o.d_vis};
       for (int mech = 0; mech < kMechanisms; ++mech) {
-        const int idx = HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleWall);
-        sc.dissipated[idx] += dd[mech];
-        s.heat_J[idx][i] += sp_share * dd[mech];
-        s.dissipated_J[i] += sp_share * dd[mech];
+        sc.dissipated[kIdx[mech]] += dd[mech];
+        heat[mech] += sp_share * dd[mech];
+        dissipated += sp_share * dd[mech];
         sc.wall_share[mech] += sw * dd[mech];
       }
     }
@@ -918,12 +971,12 @@ struct DemEngine::Impl {
       const double q = hist[slot].tangential_energy_J;
       const int wall = static_cast<int>(keys[slot] >> kKeyShift);
       const double share = pw_const[s.material[i] * nw + wall].share_i;
-      const int idx = HeatIndex(Mechanism::kSliding, Partner::kParticleWall);
-      sc.dissipated[idx] += q;
-      s.heat_J[idx][i] += share * q;
-      s.dissipated_J[i] += share * q;
+      sc.dissipated[kIdx[0]] += q;
+      heat[0] += share * q;
+      dissipated += share * q;
       sc.wall_share[0] += (1.0 - share) * q;
     }
+    for (int mech = 0; mech < kMechanisms; ++mech) s.heat_J[kIdx[mech]][i] = heat[mech];
     for (int slot = 0; slot < nh; ++slot) {
       keys[slot] = hits[slot].key;
       hist[slot] = new_hist[slot];
@@ -1144,7 +1197,7 @@ void DemEngine::Step(std::int64_t steps) {
       (m.*m.pair_phase)(th);
       barrier.Wait();
       th.Lap(&m.timings.pair_s);
-      (m.*m.walls_kick_checks)(th);
+      (m.*m.walls_phase)(th);
       th.Lap(&m.timings.particle_s);
     }
 #pragma omp barrier
