@@ -16,6 +16,7 @@
 #include <numeric>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "drumlab/core/errors.h"
 #include "contact/registry.h"
@@ -175,6 +176,8 @@ struct DemEngine::Impl {
   bool uniform = false;  // one radius and one material: pair constants precomputed
   double uniform_r_eff = 0.0, uniform_m_eff = 0.0, uniform_sqrt_r_eff = 0.0;
   EngineTimings timings;
+  int threads_used = 1;     // ThreadsFor(particle count), set by EnsureBuffers
+  int threads_logged = -1;  // the last choice written to the log
 
   explicit Impl(EngineOptions o) : opt(std::move(o)) {
     if (opt.threads < 1) opt.threads = 1;
@@ -219,9 +222,31 @@ struct DemEngine::Impl {
 
   std::size_t n() const { return s.x.size(); }
 
+  // Threads that pay (issue 26): a second thread costs two barriers per step and the force
+  // buffers' cache lines moving between the cores, about as much as the contact work of ~1,500
+  // particles of the paper's bed on this project's 2-core machine (idle, main a523709: 800
+  // particles ran at 0.84x on 2 threads, 8,000 at 1.42x). So a step runs on at most one thread per
+  // min_particles_per_thread particles, and never more than requested.
+  int ThreadsFor(std::size_t np) const {
+    if (opt.min_particles_per_thread <= 0) return opt.threads;
+    const std::size_t paying = np / static_cast<std::size_t>(opt.min_particles_per_thread);
+    return static_cast<int>(std::clamp<std::size_t>(paying, 1, static_cast<std::size_t>(opt.threads)));
+  }
+
   void EnsureBuffers() {
     const std::size_t np = n();
-    const int nt = opt.threads;
+    threads_used = ThreadsFor(np);
+    if (threads_used != threads_logged && np > 0) {
+      threads_logged = threads_used;
+      if (threads_used < opt.threads) {
+        spdlog::info("DEM engine: {} of the {} requested threads for {} particles (a thread pays from {} particles "
+                     "each: EngineOptions::min_particles_per_thread)",
+                     threads_used, opt.threads, np, opt.min_particles_per_thread);
+      } else {
+        spdlog::info("DEM engine: {} thread(s) for {} particles", threads_used, np);
+      }
+    }
+    const int nt = threads_used;
     if (static_cast<int>(buffers.size()) != nt || (nt > 0 && buffers[0].acc.size() != np)) {
       buffers.assign(nt, {});
       for (auto& b : buffers) b.acc.assign(np, {});
@@ -336,77 +361,54 @@ struct DemEngine::Impl {
     s.mesh_candidates_offset[np] = static_cast<std::int32_t>(s.mesh_candidates.size());
   }
 
-  void BuildNeighbours(double angle) {
-    const std::size_t np = n();
-    max_radius = 0.0;
-    for (double r : s.radius) max_radius = std::max(max_radius, r);
+  // The neighbour list: pairs (i < j) within R_i + R_j + skin, sorted by (i, j), with the contact
+  // history of the pairs already listed carried over. The threads of a step share the work (each
+  // searches and carries over the pairs of its own range of i; the ranges are concatenated in
+  // order), so the list is the same for any thread count; `barrier` is null for one thread. The
+  // arrays are kept between builds and swapped with the state's: no allocation once they have
+  // grown.
+  struct NeighbourBuild {
+    Vec3 lo;
+    double cell = 1.0;
+    int nx = 1, ny = 1, nz = 1;
+    std::vector<std::int32_t> head, next, cell_of;
+    std::vector<std::vector<std::int32_t>> part_i, part_j, mine;  // per thread
+    std::vector<std::size_t> offset;                               // per thread, into the new list
+    std::vector<std::size_t> start;  // thread t searches the partners of i in [start[t], start[t + 1])
+    std::vector<std::int32_t> occupancy;  // pairs of particle i in the last list
     std::vector<std::int32_t> new_i, new_j;
-    if (np > 1) {
-      Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
-      for (const auto& p : s.x) {
-        lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
-        hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+    std::vector<ContactHistory> new_h;
+  } nb;
+
+  void BuildNeighbours(double angle) { BuildNeighbours(0, 1, nullptr, angle); }
+
+  void BuildNeighbours(int tid, int threads, YieldingBarrier* barrier, double angle) {
+    auto sync = [&]() {
+      if (barrier != nullptr) barrier->Wait();
+    };
+    const std::size_t np = n();
+    if (tid == 0) BinParticles(threads);
+    sync();
+    const std::size_t i0 = nb.start[tid], i1 = nb.start[tid + 1];
+    FindPairs(i0, i1, nb.part_i[tid], nb.part_j[tid], nb.mine[tid]);
+    sync();
+    if (tid == 0) {
+      std::size_t total = 0;
+      for (int t = 0; t < threads; ++t) {
+        nb.offset[t] = total;
+        total += nb.part_i[t].size();
       }
-      double cell = 2.0 * max_radius + opt.skin_m;
-      const Vec3 ext = hi - lo;
-      while ((ext.x / cell + 1) * (ext.y / cell + 1) * (ext.z / cell + 1) > 4.0 * static_cast<double>(np) + 1e5)
-        cell *= 1.5;
-      const int nx = static_cast<int>(ext.x / cell) + 1, ny = static_cast<int>(ext.y / cell) + 1,
-                nz = static_cast<int>(ext.z / cell) + 1;
-      const std::size_t cells = static_cast<std::size_t>(nx) * ny * nz;
-      std::vector<std::int32_t> head(cells, -1), next(np, -1), cell_of(np);
-      for (std::size_t i = np; i-- > 0;) {
-        const int cx = std::min(nx - 1, static_cast<int>((s.x[i].x - lo.x) / cell));
-        const int cy = std::min(ny - 1, static_cast<int>((s.x[i].y - lo.y) / cell));
-        const int cz = std::min(nz - 1, static_cast<int>((s.x[i].z - lo.z) / cell));
-        const std::size_t c = (static_cast<std::size_t>(cz) * ny + cy) * nx + cx;
-        cell_of[i] = static_cast<std::int32_t>(c);
-        next[i] = head[c];
-        head[c] = static_cast<std::int32_t>(i);
-      }
-      std::vector<std::int32_t> mine;
-      new_i.reserve(np * 8);
-      new_j.reserve(np * 8);
-      for (std::size_t i = 0; i < np; ++i) {
-        const std::size_t c = static_cast<std::size_t>(cell_of[i]);
-        const int cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny),
-                  cz = static_cast<int>(c / (static_cast<std::size_t>(nx) * ny));
-        mine.clear();
-        for (int dz = -1; dz <= 1; ++dz) {
-          const int z = cz + dz;
-          if (z < 0 || z >= nz) continue;
-          for (int dy = -1; dy <= 1; ++dy) {
-            const int y = cy + dy;
-            if (y < 0 || y >= ny) continue;
-            for (int dx = -1; dx <= 1; ++dx) {
-              const int x = cx + dx;
-              if (x < 0 || x >= nx) continue;
-              for (std::int32_t j = head[(static_cast<std::size_t>(z) * ny + y) * nx + x]; j >= 0; j = next[j]) {
-                if (static_cast<std::size_t>(j) <= i) continue;
-                const double reach = s.radius[i] + s.radius[j] + opt.skin_m;
-                if (Norm2(s.x[j] - s.x[i]) < reach * reach) mine.push_back(j);
-              }
-            }
-          }
-        }
-        std::sort(mine.begin(), mine.end());
-        for (std::int32_t j : mine) {
-          new_i.push_back(static_cast<std::int32_t>(i));
-          new_j.push_back(j);
-        }
-      }
+      nb.new_i.resize(total);
+      nb.new_j.resize(total);
+      nb.new_h.resize(total);
     }
-    // Carry the contact history over (both lists are sorted by (i, j)).
-    std::vector<ContactHistory> new_h(new_i.size());
-    std::size_t o = 0;
-    const std::size_t no = s.pair_i.size();
-    for (std::size_t k = 0; k < new_i.size(); ++k) {
-      while (o < no && (s.pair_i[o] < new_i[k] || (s.pair_i[o] == new_i[k] && s.pair_j[o] < new_j[k]))) ++o;
-      if (o < no && s.pair_i[o] == new_i[k] && s.pair_j[o] == new_j[k]) new_h[k] = s.pair_history[o];
-    }
-    s.pair_i = std::move(new_i);
-    s.pair_j = std::move(new_j);
-    s.pair_history = std::move(new_h);
+    sync();
+    CarryHistory(nb.part_i[tid], nb.part_j[tid], nb.offset[tid]);
+    sync();
+    if (tid != 0) return;
+    s.pair_i.swap(nb.new_i);
+    s.pair_j.swap(nb.new_j);
+    s.pair_history.swap(nb.new_h);
     s.x_ref = s.x;
     if (has_mesh) {
       const double c = std::cos(angle), sn = std::sin(angle);
@@ -420,6 +422,128 @@ struct DemEngine::Impl {
     }
     ++s.rebuilds;
     neighbours_valid = true;
+  }
+
+  // The cell list of the particles (master): cells of at least 2 R_max + skin, linked lists in
+  // particle order.
+  void BinParticles(int threads) {
+    const std::size_t np = n();
+    max_radius = 0.0;
+    for (double r : s.radius) max_radius = std::max(max_radius, r);
+    nb.part_i.resize(threads);
+    nb.part_j.resize(threads);
+    nb.mine.resize(threads);
+    nb.offset.resize(threads);
+    Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    for (const auto& p : s.x) {
+      lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+      hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+    }
+    double cell = 2.0 * max_radius + opt.skin_m;
+    const Vec3 ext = hi - lo;
+    while ((ext.x / cell + 1) * (ext.y / cell + 1) * (ext.z / cell + 1) > 4.0 * static_cast<double>(np) + 1e5)
+      cell *= 1.5;
+    nb.lo = lo;
+    nb.cell = cell;
+    nb.nx = static_cast<int>(ext.x / cell) + 1;
+    nb.ny = static_cast<int>(ext.y / cell) + 1;
+    nb.nz = static_cast<int>(ext.z / cell) + 1;
+    const std::size_t cells = static_cast<std::size_t>(nb.nx) * nb.ny * nb.nz;
+    nb.head.assign(cells, -1);
+    nb.next.resize(np);
+    nb.cell_of.resize(np);
+    for (std::size_t i = np; i-- > 0;) {
+      const int cx = std::min(nb.nx - 1, static_cast<int>((s.x[i].x - lo.x) / cell));
+      const int cy = std::min(nb.ny - 1, static_cast<int>((s.x[i].y - lo.y) / cell));
+      const int cz = std::min(nb.nz - 1, static_cast<int>((s.x[i].z - lo.z) / cell));
+      const std::size_t c = (static_cast<std::size_t>(cz) * nb.ny + cy) * nb.nx + cx;
+      nb.cell_of[i] = static_cast<std::int32_t>(c);
+      nb.next[i] = nb.head[c];
+      nb.head[c] = static_cast<std::int32_t>(i);
+    }
+    // Particle i walks the 27 cells around it and keeps its partners j > i, so equal ranges of i
+    // are not equal work: weigh i by the mean pairs per particle (the walk) plus 0.6 x its pairs in
+    // the last list (callgrind, paper drum: the walk ~60 % of the search). The list itself does not
+    // depend on the split.
+    nb.start.assign(static_cast<std::size_t>(threads) + 1, np);
+    nb.start[0] = 0;
+    if (threads > 1) {
+      nb.occupancy.assign(np, 0);
+      for (std::int32_t i : s.pair_i)
+        if (static_cast<std::size_t>(i) < np) ++nb.occupancy[static_cast<std::size_t>(i)];
+      const double walk = static_cast<double>(s.pair_i.size()) / static_cast<double>(std::max<std::size_t>(np, 1)) + 1.0;
+      const double total = walk * static_cast<double>(np) + 0.6 * static_cast<double>(s.pair_i.size());
+      double done = 0.0;
+      int t = 1;
+      for (std::size_t i = 0; i < np && t < threads; ++i) {
+        while (t < threads && done >= total * t / threads) nb.start[t++] = i;
+        done += walk + 0.6 * nb.occupancy[i];
+      }
+    }
+  }
+
+  // The pairs (i, j > i) of particles i in [i0, i1), sorted.
+  void FindPairs(std::size_t i0, std::size_t i1, std::vector<std::int32_t>& out_i, std::vector<std::int32_t>& out_j,
+                 std::vector<std::int32_t>& mine) const {
+    out_i.clear();
+    out_j.clear();
+    if (n() < 2) return;
+    const int nx = nb.nx, ny = nb.ny, nz = nb.nz;
+    for (std::size_t i = i0; i < i1; ++i) {
+      const std::size_t c = static_cast<std::size_t>(nb.cell_of[i]);
+      const int cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny),
+                cz = static_cast<int>(c / (static_cast<std::size_t>(nx) * ny));
+      mine.clear();
+      for (int dz = -1; dz <= 1; ++dz) {
+        const int z = cz + dz;
+        if (z < 0 || z >= nz) continue;
+        for (int dy = -1; dy <= 1; ++dy) {
+          const int y = cy + dy;
+          if (y < 0 || y >= ny) continue;
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int x = cx + dx;
+            if (x < 0 || x >= nx) continue;
+            for (std::int32_t j = nb.head[(static_cast<std::size_t>(z) * ny + y) * nx + x]; j >= 0; j = nb.next[j]) {
+              if (static_cast<std::size_t>(j) <= i) continue;
+              const double reach = s.radius[i] + s.radius[j] + opt.skin_m;
+              if (Norm2(s.x[j] - s.x[i]) < reach * reach) mine.push_back(j);
+            }
+          }
+        }
+      }
+      std::sort(mine.begin(), mine.end());
+      for (std::int32_t j : mine) {
+        out_i.push_back(static_cast<std::int32_t>(i));
+        out_j.push_back(j);
+      }
+    }
+  }
+
+  // Copies a thread's pairs into the new list at `offset` with the history of the old list (both
+  // sorted by (i, j)); a pair not listed before starts without history.
+  void CarryHistory(const std::vector<std::int32_t>& pi, const std::vector<std::int32_t>& pj, std::size_t offset) {
+    const std::size_t no = s.pair_i.size();
+    auto before = [&](std::size_t o, std::int32_t i, std::int32_t j) {
+      return s.pair_i[o] < i || (s.pair_i[o] == i && s.pair_j[o] < j);
+    };
+    std::size_t o = 0;
+    if (!pi.empty()) {
+      // First old pair not before this range's first pair.
+      std::size_t lo = 0, hi = no;
+      while (lo < hi) {
+        const std::size_t mid = lo + (hi - lo) / 2;
+        if (before(mid, pi[0], pj[0])) lo = mid + 1;
+        else hi = mid;
+      }
+      o = lo;
+    }
+    for (std::size_t k = 0; k < pi.size(); ++k) {
+      while (o < no && before(o, pi[k], pj[k])) ++o;
+      nb.new_i[offset + k] = pi[k];
+      nb.new_j[offset + k] = pj[k];
+      nb.new_h[offset + k] =
+          (o < no && s.pair_i[o] == pi[k] && s.pair_j[o] == pj[k]) ? s.pair_history[o] : ContactHistory{};
+    }
   }
 
   // ---- the step -----------------------------------------------------------------------------
@@ -633,7 +757,7 @@ struct DemEngine::Impl {
     cst.nw = static_cast<int>(walls.size());
     cst.contain = opt.contain_radius_m > 0;
     cst.half_skin2 = 0.25 * opt.skin_m * opt.skin_m;
-    cst.threads = opt.threads;
+    cst.threads = threads_used;
     run = {};
     run.steps = steps;
     run.first_step = s.step;
@@ -736,12 +860,10 @@ struct DemEngine::Impl {
     double worst = 0.0;
     for (int t = 0; t < cst.threads; ++t) worst = std::max(worst, Scalars(k, t).max_disp2);
     if (worst <= cst.half_skin2) return;
-    if (th.tid == 0) {
-      const double ta = omp_get_wtime();
-      BuildNeighbours(angle);
-      timings.neighbour_s += omp_get_wtime() - ta;
-    }
+    const double ta = th.tid == 0 ? omp_get_wtime() : 0.0;
+    BuildNeighbours(th.tid, cst.threads, cst.threads > 1 ? th.barrier : nullptr, angle);
     th.barrier->Wait();
+    if (th.tid == 0) timings.neighbour_s += omp_get_wtime() - ta;
   }
 
   // Phase B: particle-particle contacts into this thread's buffer.
@@ -1354,6 +1476,7 @@ void DemEngine::TakeFrame(ContactFrame* frame) {
 }
 
 const EngineTimings& DemEngine::timings() const { return impl_->timings; }
+int DemEngine::threads_used() const { return impl_->ThreadsFor(impl_->n()); }
 
 double DemEngine::RayleighStep() const {
   const auto& s = impl_->s;

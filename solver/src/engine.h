@@ -26,7 +26,10 @@ namespace drumlab::solver {
 struct EngineOptions {
   double time_step_s = 1e-5;
   Vec3 gravity_m_s2{0.0, -9.81, 0.0};
-  int threads = 1;
+  int threads = 1;  // at most: see min_particles_per_thread
+  // A step runs on one thread per this many particles at most (issue 26: a second thread slows a
+  // small drum down); 0 runs on every requested thread.
+  int min_particles_per_thread = 1500;
   // Contact sub-models by registry name (drumlab/solver/contact_models.h); resolved once by the
   // constructor, which throws UsageError on an unknown name.
   std::string normal = "hertz";             // Hertz
@@ -199,6 +202,8 @@ class DemEngine {
   // Critical steps: Rayleigh of the smallest particle and Hertz at `speed` for the softest pair.
   double RayleighStep() const;
   const EngineTimings& timings() const;
+  // The threads a step of the current particles runs on (options().threads at most).
+  int threads_used() const;
 
   struct Impl;
 
