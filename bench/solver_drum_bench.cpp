@@ -4,7 +4,7 @@
 //   solver_drum_bench [--particles N] [--rpm R] [--time S] [--threads T] [--settled FILE]
 //                     [--geometry analytic|stl] [--summary] [--set key=value]... [--out DIR]
 //                     [--dump FILE] [--save FILE]
-//   solver_drum_bench --write-stl DIR   writes the drum as ring.stl, back.stl, front.stl
+//   solver_drum_bench --write-stl DIR [--set ...]  writes the drum as ring.stl, back.stl, front.stl
 // --settled FILE stores the settled bed on the first run and reuses it afterwards (any restart
 // works, e.g. one written by --save: a developed flow for a short profile with --warmup 0).
 // --save FILE writes the state at the end as a restart.
@@ -66,6 +66,12 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  if (!sets.empty()) {
+    // Overrides in the config syntax, applied on top of the options above.
+    drumlab::config::Document doc = drumlab::config::Document::FromString(ToToml(c), "bench");
+    doc.Override(sets);
+    c = LoadSimulationConfig(doc);
+  }
   if (!write_stl.empty()) {
     // The drum as ASCII STL (ring, back, front), e.g. for the LIGGGHTS deck.
     std::filesystem::create_directories(write_stl);
@@ -74,12 +80,6 @@ int main(int argc, char** argv) {
     const char* names[3] = {"ring.stl", "back.stl", "front.stl"};
     for (int k = 0; k < 3; ++k) WriteStlAscii(std::filesystem::path(write_stl) / names[k], meshes[k]);
     return 0;
-  }
-  if (!sets.empty()) {
-    // Overrides in the config syntax, applied on top of the options above.
-    drumlab::config::Document doc = drumlab::config::Document::FromString(ToToml(c), "bench");
-    doc.Override(sets);
-    c = LoadSimulationConfig(doc);
   }
   if (c.drum.geometry == "stl") {
     const auto dir = std::filesystem::temp_directory_path() / "drumlab_bench_stl";
@@ -94,7 +94,7 @@ int main(int argc, char** argv) {
   }
   c.run.log_every_steps = 1000000000;
   drumlab::Progress::SetQuiet(true);
-  spdlog::set_level(spdlog::level::warn);
+  spdlog::set_level(spdlog::level::info);  // the run header and the engine's thread choice
   try {
     DemSimulation sim = [&]() {
       if (!settled.empty() && std::filesystem::exists(settled)) return DemSimulation::FromRestart(c, settled);

@@ -4,7 +4,7 @@ target_include_directories(solver_thermal_network_test PRIVATE ${PROJECT_SOURCE_
 drumlab_add_test(solver_thermal_window_test SOURCES thermal_window_test.cpp LIBS drumlab::solver drumlab::core drumlab::h5)
 # Mechanics tests (DEM engine, contact law, walls, drum): one executable per file.
 # They test the engine and the contact law, which are internal (solver/src).
-foreach(name contact_model_test dem_mechanics_test dem_drum_test)
+foreach(name contact_model_test dem_mechanics_test dem_drum_test dem_threads_test)
   drumlab_add_test(solver_${name} SOURCES ${name}.cpp LIBS drumlab::solver drumlab::core drumlab::h5)
   target_include_directories(solver_${name} PRIVATE ${PROJECT_SOURCE_DIR}/solver/src)
 endforeach()

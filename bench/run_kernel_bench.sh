@@ -1,0 +1,143 @@
+#!/usr/bin/env bash
+# The DEM kernel against LIGGGHTS 3.8 (issue 26), both codes in this one script, alternating:
+# for each drum size and each of RUNS runs, drumlab on 1 and 2 threads and LIGGGHTS on 1 and 2
+# MPI ranks, then per run the ratio of the faster drumlab to the faster LIGGGHTS configuration.
+#
+#   bench/run_kernel_bench.sh [--force] [BUILD_DIR]          (default: build)
+# Environment: SIZES (default "800 8000"; add 80000 for the largest drum, about an hour), SHAPE
+# (wide: the scaled diameter below, the default; deep: the paper's diameter and rpm, a drum
+# 12.7 mm x N / 800 deep, as issue 26's 8,000-particle case, ten grains deep),
+# RUNS (3), RUN_S (drumlab timed drum time, 0.5 s after 0.2 s of warm-up), LIGGGHTS_RUN_S (0.2 s
+# after 0.4 s of settling and 0.1 s of rotation).
+#
+# Timings hold only on an idle machine: the load average is printed before the first run and
+# before each run, and with a 1-minute load above 0.5 before any run the script reports no ratio
+# (only the raw rates, marked) unless --force is given. Nothing else of ours may run beside it.
+#
+# The scaled drums (issue 26 item 3) keep the physics of the paper's drum: the same particles,
+# contact law, time step, fill fraction (N grows with D^2: D = 0.25 m x sqrt(N / 800)) and the
+# two-grain depth (12.7 mm), and the same Froude number omega^2 R / g (rpm = 55 x sqrt(0.25 m /
+# D)), so the bed flows in the same regime: 800 -> 0.25 m at 55 rpm, 8,000 -> 0.7906 m at 30.93
+# rpm, 80,000 -> 2.5 m at 17.39 rpm. LIGGGHTS runs the same drum (bench/liggghts/in.drum with
+# drum_radius, count and the STL meshes written by solver_drum_bench --write-stl for that drum).
+set -euo pipefail
+force=0
+if [[ "${1:-}" == "--force" ]]; then
+  force=1
+  shift
+fi
+here="$(cd "$(dirname "$0")" && pwd)"
+build="${1:-$here/../build}"
+bench="$build/solver_drum_bench"
+[[ -x "$bench" ]] || { echo "error: $bench not found (build the solver_drum_bench target)" >&2; exit 2; }
+command -v liggghts > /dev/null || { echo "error: liggghts not found (Debian package liggghts)" >&2; exit 2; }
+sizes="${SIZES:-800 8000}"
+runs="${RUNS:-3}"
+run_s="${RUN_S:-0.5}"
+lig_run_steps=$(python3 -c "print(int(round(${LIGGGHTS_RUN_S:-0.2} / 1e-5)))")
+work="$(mktemp -d /tmp/drumlab-kernel.XXXXXX)"
+trap 'rm -rf "$work"' EXIT
+load1() { cut -d' ' -f1 /proc/loadavg; }
+echo "load average before the first run: $(cut -d' ' -f1-3 /proc/loadavg) (1, 5, 15 min); $(nproc) cores"
+idle=1
+rate_of() { sed -n 's/.*particle_steps_per_s=\([0-9.e+-]*\).*/\1/p' | tail -1; }
+
+shape="${SHAPE:-wide}"
+drum() {  # N -> "diameter_m depth_m rpm"
+  python3 -c "
+import math
+n = $1
+if '$shape' == 'deep':
+    print(f'0.25 {0.0127 * n / 800:.6g} 55')
+else:
+    d = 0.25 * math.sqrt(n / 800)
+    print(f'{d:.6g} 0.0127 {55 * math.sqrt(0.25 / d):.6g}')"
+}
+
+results="$work/results.txt"
+: > "$results"
+for n in $sizes; do
+  read -r diameter depth rpm <<< "$(drum "$n")"
+  sets=(--particles "$n" --rpm "$rpm" --set "drum.inner_diameter_m=$diameter" --set "drum.depth_m=$depth")
+  echo "== $n particles ($shape): drum ${diameter} m x ${depth} m, $rpm rpm"
+  # drumlab settles once; LIGGGHTS settles in every run (its deck has no restart).
+  "$bench" "${sets[@]}" --threads 1 --time 0.001 --warmup 0 --settled "$work/settled_$n.h5" > "$work/settle_$n.log" 2>&1 ||
+    { echo "drumlab failed:" >&2; tail -5 "$work/settle_$n.log" >&2; exit 1; }
+  "$bench" "${sets[@]}" --write-stl "$work/stl_$n"
+  for run in $(seq 1 "$runs"); do
+    l=$(load1)
+    echo "-- run $run, load $l"
+    python3 -c "import sys; sys.exit(0 if float('$l') <= 0.5 else 1)" || idle=0
+    for threads in 1 2; do
+      out="$("$bench" "${sets[@]}" --threads "$threads" --time "$run_s" --warmup 0.2 --settled "$work/settled_$n.h5" 2>&1)"
+      r=$(echo "$out" | grep '^drumlab' | rate_of)
+      used=$(echo "$out" | sed -n 's/.*DEM engine: \(.*\)/\1/p' | tail -1)
+      used_threads=$(echo "$used" | grep -o '^[0-9]*')
+      echo "drumlab  n=$n threads=$threads rate=$r (engine: $used)"
+      echo "$n $run drumlab $threads $r ${used_threads:-$threads}" >> "$results"
+    done
+    for ranks in 1 2; do
+      launcher=()
+      [[ $ranks -gt 1 ]] && launcher=(mpirun --allow-run-as-root --oversubscribe -np "$ranks")
+      log="$work/lig_${n}_${run}_$ranks.log"
+      (cd "$work" && timeout 7200 "${launcher[@]}" liggghts -in "$here/liggghts/in.drum" -var stldir "$work/stl_$n" \
+          -var settle_steps 40000 -var warm_steps 10000 -var run_steps "$lig_run_steps" -var rpm "$rpm" \
+          -var drum_radius "$(python3 -c "print($diameter / 2)")" -var drum_depth "$depth" -var count "$n" \
+          -log "$log" > "$log.out" 2>&1) ||
+        { echo "LIGGGHTS failed, see $log.out:" >&2; tail -5 "$log.out" >&2; exit 1; }
+      r=$(python3 - "$log" <<'PY'
+import re, sys
+m = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", open(sys.argv[1]).read())
+t, p, n, a = m[-1]
+print(f"{int(n) * int(a) / float(t):.4g}")
+PY
+)
+      echo "LIGGGHTS n=$n ranks=$ranks rate=$r"
+      echo "$n $run liggghts $ranks $r $ranks" >> "$results"
+    done
+  done
+done
+l=$(load1)
+echo "load average after the last run: $(cut -d' ' -f1-3 /proc/loadavg)"
+python3 -c "import sys; sys.exit(0 if float('$l') <= 0.5 else 1)" || idle=0
+
+echo
+python3 - "$results" "$idle" "$force" <<'PY'
+import statistics, sys
+rows = [l.split() for l in open(sys.argv[1])]
+idle, force = sys.argv[2] == "1", sys.argv[3] == "1"
+rate = {(int(n), int(run), code, int(k)): float(r) for n, run, code, k, r, _ in rows}
+used = {(int(n), int(run), code, int(k)): int(u) for n, run, code, k, _, u in rows}
+sizes = sorted({k[0] for k in rate})
+runs = sorted({k[1] for k in rate})
+print(f"{'particles':>9} {'code':<22} " + " ".join(f"{'run ' + str(r):>10}" for r in runs) + f" {'per core':>10}")
+print(f"{'':>9} {'':<22} particle-steps/s; per core: the median over the runs / threads (or ranks) used")
+for n in sizes:
+    for code, k, unit in (("drumlab", 1, "thread"), ("drumlab", 2, "threads"), ("liggghts", 1, "rank"), ("liggghts", 2, "ranks")):
+        v = [rate[(n, r, code, k)] for r in runs]
+        cores = used[(n, runs[0], code, k)]
+        print(f"{n:>9} {code + ' ' + str(k) + ' ' + unit:<22} " + " ".join(f"{x:>10.4g}" for x in v) +
+              f" {statistics.median(v) / cores:>10.4g}")
+    if all(used[(n, r, 'drumlab', 2)] == 2 for r in runs):
+        eff = [rate[(n, r, 'drumlab', 2)] / (2 * rate[(n, r, 'drumlab', 1)]) for r in runs]
+        print(f"{n:>9} drumlab parallel efficiency on 2 threads: " + " ".join(f"{100 * e:.0f} %" for e in eff))
+    else:
+        slower = [rate[(n, r, 'drumlab', 2)] / rate[(n, r, 'drumlab', 1)] for r in runs]
+        print(f"{n:>9} drumlab: 2 requested, the engine chose 1 thread (too small to pay); 2/1 rate " +
+              " ".join(f"{x:.3f}" for x in slower))
+print()
+if not idle and not force:
+    print("NO RATIO: the 1-minute load average was above 0.5 before a run (the machine was not idle); "
+          "the rates above are not results. Rerun on an idle machine, or give --force.")
+    sys.exit(0)
+if not idle:
+    print("WARNING (--force): the machine was not idle; these ratios measure the scheduler as much as the codes.")
+for n in sizes:
+    ratios = []
+    for r in runs:
+        ours = max(rate[(n, r, 'drumlab', 1)], rate[(n, r, 'drumlab', 2)])
+        theirs = max(rate[(n, r, 'liggghts', 1)], rate[(n, r, 'liggghts', 2)])
+        ratios.append(ours / theirs)
+    print(f"{n} particles: drumlab (faster of 1 and 2 threads) / LIGGGHTS (faster of 1 and 2 ranks), per run: " +
+          ", ".join(f"{x:.2f}" for x in ratios) + f"; floor 3, goal 5: {'met' if min(ratios) >= 3 else 'NOT met'}")
+PY

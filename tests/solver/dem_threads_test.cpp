@@ -1,0 +1,81 @@
+// Threads that pay (issue 26): the engine's thread choice, and a step on two threads against one
+// (the neighbour list built by the step's threads is the same list; the state equal to round-off;
+// two runs on two threads bit for bit).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include "engine.h"
+
+namespace drumlab::solver {
+namespace {
+
+EngineOptions Options(int threads, int min_particles_per_thread) {
+  EngineOptions o;
+  o.time_step_s = 1e-5;
+  o.threads = threads;
+  o.min_particles_per_thread = min_particles_per_thread;
+  Material m;
+  m.youngs_modulus_Pa = 1e8;
+  m.poisson_ratio = 0.25;
+  m.density_kg_m3 = 7750.0;
+  o.materials = {m};
+  o.skin_m = 4e-4;
+  o.max_overlap_ratio = 0.2;
+  return o;
+}
+
+// A lattice of spheres with random velocities in a cylinder on a floor: they collide and move
+// far enough for the neighbour list to be rebuilt several times.
+DemEngine Bed(int threads, int min_particles_per_thread, int count) {
+  DemEngine e(Options(threads, min_particles_per_thread));
+  WallSpec ring;
+  ring.kind = WallSpec::Kind::kCylinder;
+  ring.radius_m = 0.05;
+  e.AddWall(ring);
+  WallSpec floor;
+  floor.kind = WallSpec::Kind::kPlane;
+  floor.point = {0.0, -0.03, 0.0};
+  floor.normal = {0.0, 1.0, 0.0};
+  e.AddWall(floor);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-0.2, 0.2);
+  const double r = 0.002, gap = 2.1 * r;
+  for (int k = 0; k < count; ++k) {
+    const Vec3 x{(k % 10 - 4.5) * gap, -0.028 + r + (k / 100) * gap, ((k / 10) % 10) * gap};
+    e.AddParticle(x, r, 0, {u(rng), u(rng), u(rng)}, {0.0, 0.0, 0.0});
+  }
+  return e;
+}
+
+TEST(Threads, ASmallBedRunsOnOneThreadALargeOneOnTwo) {
+  EXPECT_EQ(Bed(2, 1500, 400).threads_used(), 1);  // 400 < 2 x 1500
+  EXPECT_EQ(Bed(2, 0, 400).threads_used(), 2);     // 0: every requested thread
+  EXPECT_EQ(Bed(2, 100, 400).threads_used(), 2);
+  EXPECT_EQ(Bed(1, 100, 400).threads_used(), 1);   // never more than requested
+}
+
+TEST(Threads, TwoThreadsBuildTheSameNeighbourListAndAgreeToRoundOff) {
+  DemEngine one = Bed(1, 0, 400), two = Bed(2, 0, 400), again = Bed(2, 0, 400);
+  for (DemEngine* e : {&one, &two, &again}) e->Step(1000);
+  const EngineState &a = one.state(), &b = two.state(), &c = again.state();
+  ASSERT_GT(a.rebuilds, 3);
+  EXPECT_EQ(a.rebuilds, b.rebuilds);
+  EXPECT_EQ(a.pair_i, b.pair_i);
+  EXPECT_EQ(a.pair_j, b.pair_j);
+  double dissipated = 0.0;  // the spheres collided
+  for (double d : b.dissipated_total_J) dissipated += d;
+  EXPECT_GT(dissipated, 0.0);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.x.size(); ++i) worst = std::max(worst, Norm(a.x[i] - b.x[i]));
+  EXPECT_LT(worst, 1e-9);
+  // Deterministic for a given thread count.
+  EXPECT_EQ(std::memcmp(b.x.data(), c.x.data(), b.x.size() * sizeof(Vec3)), 0);
+  EXPECT_EQ(std::memcmp(b.v.data(), c.v.data(), b.v.size() * sizeof(Vec3)), 0);
+  EXPECT_EQ(b.dissipated_total_J, c.dissipated_total_J);
+}
+
+}  // namespace
+}  // namespace drumlab::solver
