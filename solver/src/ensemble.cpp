@@ -1,11 +1,16 @@
 #include "ensemble.h"
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <exception>
 #include <map>
+#include <thread>
 
 #include <fmt/format.h>
 
 #include "drumlab/core/errors.h"
+#include "engine.h"
 
 namespace drumlab::solver::internal {
 
@@ -168,6 +173,38 @@ MechanicsSummary MeanMechanics(const std::vector<const MechanicsSummary*>& summa
       MeanOf(p, m, out.settled_packing);
   }
   return out;
+}
+
+int PackingsSideBySide(const SimulationConfig& config) {
+  const int threads = std::max(1, config.run.threads);
+  const int per_thread = EngineOptions{}.min_particles_per_thread;
+  if (config.particles.packings < 2 || threads < 2 || config.particles.count >= 2 * per_thread) return 1;
+  return std::min(threads, config.particles.packings);
+}
+
+void RunSideBySide(int count, int workers, const std::function<void(int k)>& run) {
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(std::max(count, 0)));
+  std::atomic<int> next{0};
+  auto work = [&]() {
+    for (int k = next++; k < count; k = next++) {
+      try {
+        run(k);
+      } catch (...) {
+        errors[static_cast<std::size_t>(k)] = std::current_exception();
+      }
+    }
+  };
+  if (workers <= 1) {
+    for (int k = 0; k < count; ++k) run(k);  // the first failure stops the run, as before
+    return;
+  }
+  {
+    std::vector<std::thread> pool;
+    for (int w = 0; w < std::min(workers, count); ++w) pool.emplace_back(work);
+    for (std::thread& t : pool) t.join();
+  }
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
 }
 
 }  // namespace drumlab::solver::internal

@@ -4,8 +4,10 @@
 #ifndef DRUMLAB_SOLVER_SRC_ENSEMBLE_H_
 #define DRUMLAB_SOLVER_SRC_ENSEMBLE_H_
 
+#include <functional>
 #include <vector>
 
+#include "drumlab/solver/config.h"
 #include "drumlab/solver/dem.h"
 #include "drumlab/solver/thermal.h"
 
@@ -22,6 +24,18 @@ struct MeanStd {
   double mean = 0.0, std = 0.0;
 };
 MeanStd MeanAndStd(const std::vector<double>& values);
+
+// How many packings of `config` run side by side, each on one thread (issue 26): a drum too small
+// for a second thread to pay (fewer than 2 x EngineOptions::min_particles_per_thread particles)
+// runs one per thread, up to run.threads packings at once; a larger drum runs its packings one
+// after the other on all its threads (returns 1).
+int PackingsSideBySide(const SimulationConfig& config);
+
+// Calls run(k) for k = 0 .. count - 1, on `workers` threads side by side (1: in order on this
+// thread). Each call must depend on k alone (its own drum, seed and output folder), so every
+// packing's result is the sequential one. After all calls have ended, the exception of the lowest
+// failing k is rethrown.
+void RunSideBySide(int count, int workers, const std::function<void(int k)>& run);
 
 }  // namespace drumlab::solver::internal
 

@@ -1,13 +1,18 @@
-// Threads that pay (issue 26): the engine's thread choice, and a step on two threads against one
-// (the neighbour list built by the step's threads is the same list; the state equal to round-off;
-// two runs on two threads bit for bit).
+// Threads that pay (issue 26): the engine's thread choice, a step on two threads against one (the
+// neighbour list built by the step's threads is the same list; the state equal to round-off; two
+// runs on two threads bit for bit), and packings side by side against one after the other.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <random>
 
+#include "drumlab/core/errors.h"
+#include "drumlab/core/progress.h"
+#include "drumlab/solver/dem.h"
 #include "engine.h"
+#include "ensemble.h"
 
 namespace drumlab::solver {
 namespace {
@@ -75,6 +80,57 @@ TEST(Threads, TwoThreadsBuildTheSameNeighbourListAndAgreeToRoundOff) {
   EXPECT_EQ(std::memcmp(b.x.data(), c.x.data(), b.x.size() * sizeof(Vec3)), 0);
   EXPECT_EQ(std::memcmp(b.v.data(), c.v.data(), b.v.size() * sizeof(Vec3)), 0);
   EXPECT_EQ(b.dissipated_total_J, c.dissipated_total_J);
+}
+
+TEST(Threads, SmallDrumsRunTheirPackingsSideBySide) {
+  SimulationConfig c;
+  c.particles.count = 60;
+  c.particles.packings = 3;
+  c.run.threads = 2;
+  EXPECT_EQ(internal::PackingsSideBySide(c), 2);
+  c.run.threads = 1;
+  EXPECT_EQ(internal::PackingsSideBySide(c), 1);
+  c.run.threads = 2;
+  c.particles.count = 8000;  // a second thread pays: one packing at a time on both
+  EXPECT_EQ(internal::PackingsSideBySide(c), 1);
+}
+
+TEST(Threads, PackingsSideBySideGiveTheSequentialResults) {
+  Progress::SetQuiet(true);
+  SimulationConfig c;
+  c.particles.count = 60;
+  c.drum.rpm = 60.0;
+  c.run.threads = 1;
+  c.run.log_every_steps = 1000000000;
+  auto packings = [&](int workers) {
+    std::vector<std::vector<Vec3>> x(3);
+    internal::RunSideBySide(3, workers, [&](int k) {
+      SimulationConfig one = c;
+      one.particles.seed += static_cast<std::uint64_t>(k);
+      DemSimulation sim(one);
+      sim.FillAndSettle();
+      sim.Advance(0.01);
+      const auto p = sim.particles().position_m;
+      x[static_cast<std::size_t>(k)].assign(p.begin(), p.end());
+    });
+    return x;
+  };
+  const auto sequential = packings(1), side_by_side = packings(2);
+  for (std::size_t k = 0; k < 3; ++k) {
+    ASSERT_EQ(sequential[k].size(), 60u);
+    ASSERT_EQ(side_by_side[k].size(), 60u);
+    EXPECT_EQ(std::memcmp(sequential[k].data(), side_by_side[k].data(), 60 * sizeof(Vec3)), 0) << "packing " << k;
+  }
+  EXPECT_NE(std::memcmp(sequential[0].data(), sequential[1].data(), 60 * sizeof(Vec3)), 0);  // other seeds
+  // The lowest failing packing's error comes back after the others have run.
+  std::atomic<int> ran{0};
+  EXPECT_THROW(internal::RunSideBySide(4, 2,
+                                       [&](int k) {
+                                         if (k == 1) throw RuntimeFailure("packing 1 failed");
+                                         ++ran;
+                                       }),
+               RuntimeFailure);
+  EXPECT_EQ(ran.load(), 3);
 }
 
 }  // namespace
