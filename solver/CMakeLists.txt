@@ -23,3 +23,6 @@ set(DRUMLAB_SOLVER_SOURCES
 drumlab_add_library(solver SOURCES ${DRUMLAB_SOLVER_SOURCES}
   PUBLIC_LIBS drumlab::core
   PRIVATE_LIBS drumlab::h5 OpenMP::OpenMP_CXX fmt::fmt spdlog::spdlog)
+# The DEM kernel never reads errno: without it, std::sqrt is the bare instruction (no error branch
+# per call), the same results (issue 26).
+set_source_files_properties(src/dem_engine.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)

@@ -583,7 +583,8 @@ struct DemEngine::Impl {
   // the history slots and of the force sums). Analytic walls are read from the frame's compact
   // table; kMesh adds the mesh candidates of the last build.
   template <bool kMesh>
-  int FindWallHits(std::size_t i, const WallFrame& wf, WallHit* hits, int capacity, MeshHit* mesh_scratch) const {
+  [[gnu::always_inline]] inline int FindWallHits(std::size_t i, const WallFrame& wf, WallHit* hits, int capacity,
+                                                 MeshHit* mesh_scratch) const {
     const double cos_a = wf.cos_a, sin_a = wf.sin_a;
     int count = 0;
     const Vec3 x = s.x[i];
@@ -1117,7 +1118,7 @@ struct DemEngine::Impl {
   }
 
   // NaN and containment checks of particle i (overlaps are checked where they are computed).
-  void CheckParticle(ThreadScalars& sc, std::size_t i) const {
+  [[gnu::always_inline]] inline void CheckParticle(ThreadScalars& sc, std::size_t i) const {
     if (sc.fail_particle >= 0) return;
     const Vec3 x = s.x[i];
     const double ri = s.radius[i];
