@@ -30,7 +30,7 @@ for f in "$work"/callgrind.out*; do
   echo "== $(basename "$f"): instructions per particle-step (800 particles, $steps steps), inclusive"
   callgrind_annotate --inclusive=yes "$f" 2>/dev/null |
     grep -E "DemEngine::(Step\(long\) \[clone|Impl::(PairForces|WallsKickChecks|FindWallHits|BuildNeighbours|FindPairs))" |
-    sed -E 's/drumlab::solver::contact::ContactModel<[^>]*>/Model/g; s/drumlab::solver:://g; s/\((drumlab|unsigned|int)[^)]*\)//g; s/ \[\/.*//' |
+    sed -E 's/drumlab::solver::contact::ContactModel<[^>]*>/Model/g; s/drumlab::solver:://g; s/(\?\?\?:[^(]*)\(.*$/\1/' |
     awk -v d=$((steps * 800)) '{gsub(",", "", $1); printf "%8.1f  %s\n", $1 / d, $0}' | cut -c1-120
 done
 echo "(Step's own instructions are the kick + drift and the step's bookkeeping; files in $work)"
