@@ -3,9 +3,11 @@
 //
 //   solver_drum_bench [--particles N] [--rpm R] [--time S] [--threads T] [--settled FILE]
 //                     [--geometry analytic|stl] [--summary] [--set key=value]... [--out DIR]
-//                     [--dump FILE]
-//   solver_drum_bench --write-stl DIR   writes the drum as ring.stl, back.stl, front.stl
-// --settled FILE stores the settled bed on the first run and reuses it afterwards.
+//                     [--dump FILE] [--save FILE]
+//   solver_drum_bench --write-stl DIR [--set ...]  writes the drum as ring.stl, back.stl, front.stl
+// --settled FILE stores the settled bed on the first run and reuses it afterwards (any restart
+// works, e.g. one written by --save: a developed flow for a short profile with --warmup 0).
+// --save FILE writes the state at the end as a restart.
 // --dump FILE writes the final positions, velocities, angular velocities, absorbed heat and the
 // energy ledger as hex floats, one particle a line: two builds are bit-identical when the files are.
 #include <cstdio>
@@ -35,6 +37,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> sets;
   std::string write_stl;
   std::string dump;
+  std::string save;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     auto next = [&]() -> std::string {
@@ -56,11 +59,18 @@ int main(int argc, char** argv) {
     else if (a == "--set") sets.push_back(next());
     else if (a == "--write-stl") write_stl = next();
     else if (a == "--dump") dump = next();
+    else if (a == "--save") save = next();
     else if (a == "--max-overlap") c.run.max_overlap_ratio = c.run.max_wall_overlap_ratio = std::stod(next());
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
     }
+  }
+  if (!sets.empty()) {
+    // Overrides in the config syntax, applied on top of the options above.
+    drumlab::config::Document doc = drumlab::config::Document::FromString(ToToml(c), "bench");
+    doc.Override(sets);
+    c = LoadSimulationConfig(doc);
   }
   if (!write_stl.empty()) {
     // The drum as ASCII STL (ring, back, front), e.g. for the LIGGGHTS deck.
@@ -70,12 +80,6 @@ int main(int argc, char** argv) {
     const char* names[3] = {"ring.stl", "back.stl", "front.stl"};
     for (int k = 0; k < 3; ++k) WriteStlAscii(std::filesystem::path(write_stl) / names[k], meshes[k]);
     return 0;
-  }
-  if (!sets.empty()) {
-    // Overrides in the config syntax, applied on top of the options above.
-    drumlab::config::Document doc = drumlab::config::Document::FromString(ToToml(c), "bench");
-    doc.Override(sets);
-    c = LoadSimulationConfig(doc);
   }
   if (c.drum.geometry == "stl") {
     const auto dir = std::filesystem::temp_directory_path() / "drumlab_bench_stl";
@@ -90,7 +94,7 @@ int main(int argc, char** argv) {
   }
   c.run.log_every_steps = 1000000000;
   drumlab::Progress::SetQuiet(true);
-  spdlog::set_level(spdlog::level::warn);
+  spdlog::set_level(spdlog::level::info);  // the run header and the engine's thread choice
   try {
     DemSimulation sim = [&]() {
       if (!settled.empty() && std::filesystem::exists(settled)) return DemSimulation::FromRestart(c, settled);
@@ -141,6 +145,7 @@ int main(int argc, char** argv) {
                    static_cast<long long>(after.neighbour_rebuilds));
       std::fclose(f);
     }
+    if (!save.empty()) sim.SaveRestart(save);
     if (summary) std::printf("%s\n", ToJson(after).dump(2).c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

@@ -16,6 +16,7 @@
 #include <numeric>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "drumlab/core/errors.h"
 #include "contact/registry.h"
@@ -31,6 +32,8 @@ using internal::TriangleRegion;
 namespace {
 
 constexpr std::int64_t kKeyShift = 24;  // key = wall << 24 | triangle
+// 1 - 1e-12: fl(a / b) > m implies a > kRatioGuard * fl(m * b) (two roundings of 2^-53 each).
+constexpr double kRatioGuard = 1.0 - 1e-12;
 
 // Per-thread scratch, padded so threads do not share cache lines for the scalars.
 struct alignas(64) ThreadScalars {
@@ -135,7 +138,8 @@ struct DemEngine::Impl {
   using Phase = void (Impl::*)(StepThread&);
   Phase pair_forces[2] = {nullptr, nullptr};  // [uniform]: one radius and material, or any
   Phase pair_phase = nullptr;                  // the one of this Step call
-  Phase walls_kick_checks = nullptr;
+  Phase walls_kick_checks[2] = {nullptr, nullptr};  // [has_mesh]
+  Phase walls_phase = nullptr;                        // the one of this Step call
   double (*elastic_force)(double e_star, double r_eff, double delta) = nullptr;
   double (*elastic_energy)(double e_star, double r_eff, double delta) = nullptr;
   // 1/m, 1/I, dt/(2m), dt/(2I) per particle, refreshed at each Step call.
@@ -153,16 +157,27 @@ struct DemEngine::Impl {
   std::vector<std::uint32_t> stamp;
   std::uint32_t stamp_value = 0;
   std::vector<std::int64_t> stamp_keys;
+  // An analytic wall at the current angle: a plane (point p, unit normal n towards the
+  // particles, lab frame) or a cylinder about the z axis.
+  struct AnalyticWall {
+    bool plane = true;
+    int index = 0;          // in `walls`
+    std::int64_t key = 0;   // index << kKeyShift
+    Vec3 p, n;
+    double radius_m = 0.0;
+  };
   // Wall geometry at the current angle, one copy per thread (threads run a step apart at most).
   struct WallFrame {
     double cos_a = 1.0, sin_a = 0.0;
-    std::vector<Vec3> plane_n, plane_p;
+    std::vector<AnalyticWall> analytic;  // in wall order
   };
   std::vector<WallFrame> frames;
   std::vector<WallScratch> scratch;
   bool uniform = false;  // one radius and one material: pair constants precomputed
   double uniform_r_eff = 0.0, uniform_m_eff = 0.0, uniform_sqrt_r_eff = 0.0;
   EngineTimings timings;
+  int threads_used = 1;     // ThreadsFor(particle count), set by EnsureBuffers
+  int threads_logged = -1;  // the last choice written to the log
 
   explicit Impl(EngineOptions o) : opt(std::move(o)) {
     if (opt.threads < 1) opt.threads = 1;
@@ -207,9 +222,31 @@ struct DemEngine::Impl {
 
   std::size_t n() const { return s.x.size(); }
 
+  // Threads that pay (issue 26): a second thread costs two barriers per step and the force
+  // buffers' cache lines moving between the cores, about as much as the contact work of ~1,500
+  // particles of the paper's bed on this project's 2-core machine (idle, main a523709: 800
+  // particles ran at 0.84x on 2 threads, 8,000 at 1.42x). So a step runs on at most one thread per
+  // min_particles_per_thread particles, and never more than requested.
+  int ThreadsFor(std::size_t np) const {
+    if (opt.min_particles_per_thread <= 0) return opt.threads;
+    const std::size_t paying = np / static_cast<std::size_t>(opt.min_particles_per_thread);
+    return static_cast<int>(std::clamp<std::size_t>(paying, 1, static_cast<std::size_t>(opt.threads)));
+  }
+
   void EnsureBuffers() {
     const std::size_t np = n();
-    const int nt = opt.threads;
+    threads_used = ThreadsFor(np);
+    if (threads_used != threads_logged && np > 0) {
+      threads_logged = threads_used;
+      if (threads_used < opt.threads) {
+        spdlog::info("DEM engine: {} of the {} requested threads for {} particles (a thread pays from {} particles "
+                     "each: EngineOptions::min_particles_per_thread)",
+                     threads_used, opt.threads, np, opt.min_particles_per_thread);
+      } else {
+        spdlog::info("DEM engine: {} thread(s) for {} particles", threads_used, np);
+      }
+    }
+    const int nt = threads_used;
     if (static_cast<int>(buffers.size()) != nt || (nt > 0 && buffers[0].acc.size() != np)) {
       buffers.assign(nt, {});
       for (auto& b : buffers) b.acc.assign(np, {});
@@ -324,77 +361,54 @@ struct DemEngine::Impl {
     s.mesh_candidates_offset[np] = static_cast<std::int32_t>(s.mesh_candidates.size());
   }
 
-  void BuildNeighbours(double angle) {
-    const std::size_t np = n();
-    max_radius = 0.0;
-    for (double r : s.radius) max_radius = std::max(max_radius, r);
+  // The neighbour list: pairs (i < j) within R_i + R_j + skin, sorted by (i, j), with the contact
+  // history of the pairs already listed carried over. The threads of a step share the work (each
+  // searches and carries over the pairs of its own range of i; the ranges are concatenated in
+  // order), so the list is the same for any thread count; `barrier` is null for one thread. The
+  // arrays are kept between builds and swapped with the state's: no allocation once they have
+  // grown.
+  struct NeighbourBuild {
+    Vec3 lo;
+    double cell = 1.0;
+    int nx = 1, ny = 1, nz = 1;
+    std::vector<std::int32_t> head, next, cell_of;
+    std::vector<std::vector<std::int32_t>> part_i, part_j, mine;  // per thread
+    std::vector<std::size_t> offset;                               // per thread, into the new list
+    std::vector<std::size_t> start;  // thread t searches the partners of i in [start[t], start[t + 1])
+    std::vector<std::int32_t> occupancy;  // pairs of particle i in the last list
     std::vector<std::int32_t> new_i, new_j;
-    if (np > 1) {
-      Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
-      for (const auto& p : s.x) {
-        lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
-        hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+    std::vector<ContactHistory> new_h;
+  } nb;
+
+  void BuildNeighbours(double angle) { BuildNeighbours(0, 1, nullptr, angle); }
+
+  void BuildNeighbours(int tid, int threads, YieldingBarrier* barrier, double angle) {
+    auto sync = [&]() {
+      if (barrier != nullptr) barrier->Wait();
+    };
+    const std::size_t np = n();
+    if (tid == 0) BinParticles(threads);
+    sync();
+    const std::size_t i0 = nb.start[tid], i1 = nb.start[tid + 1];
+    FindPairs(i0, i1, nb.part_i[tid], nb.part_j[tid], nb.mine[tid]);
+    sync();
+    if (tid == 0) {
+      std::size_t total = 0;
+      for (int t = 0; t < threads; ++t) {
+        nb.offset[t] = total;
+        total += nb.part_i[t].size();
       }
-      double cell = 2.0 * max_radius + opt.skin_m;
-      const Vec3 ext = hi - lo;
-      while ((ext.x / cell + 1) * (ext.y / cell + 1) * (ext.z / cell + 1) > 4.0 * static_cast<double>(np) + 1e5)
-        cell *= 1.5;
-      const int nx = static_cast<int>(ext.x / cell) + 1, ny = static_cast<int>(ext.y / cell) + 1,
-                nz = static_cast<int>(ext.z / cell) + 1;
-      const std::size_t cells = static_cast<std::size_t>(nx) * ny * nz;
-      std::vector<std::int32_t> head(cells, -1), next(np, -1), cell_of(np);
-      for (std::size_t i = np; i-- > 0;) {
-        const int cx = std::min(nx - 1, static_cast<int>((s.x[i].x - lo.x) / cell));
-        const int cy = std::min(ny - 1, static_cast<int>((s.x[i].y - lo.y) / cell));
-        const int cz = std::min(nz - 1, static_cast<int>((s.x[i].z - lo.z) / cell));
-        const std::size_t c = (static_cast<std::size_t>(cz) * ny + cy) * nx + cx;
-        cell_of[i] = static_cast<std::int32_t>(c);
-        next[i] = head[c];
-        head[c] = static_cast<std::int32_t>(i);
-      }
-      std::vector<std::int32_t> mine;
-      new_i.reserve(np * 8);
-      new_j.reserve(np * 8);
-      for (std::size_t i = 0; i < np; ++i) {
-        const std::size_t c = static_cast<std::size_t>(cell_of[i]);
-        const int cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny),
-                  cz = static_cast<int>(c / (static_cast<std::size_t>(nx) * ny));
-        mine.clear();
-        for (int dz = -1; dz <= 1; ++dz) {
-          const int z = cz + dz;
-          if (z < 0 || z >= nz) continue;
-          for (int dy = -1; dy <= 1; ++dy) {
-            const int y = cy + dy;
-            if (y < 0 || y >= ny) continue;
-            for (int dx = -1; dx <= 1; ++dx) {
-              const int x = cx + dx;
-              if (x < 0 || x >= nx) continue;
-              for (std::int32_t j = head[(static_cast<std::size_t>(z) * ny + y) * nx + x]; j >= 0; j = next[j]) {
-                if (static_cast<std::size_t>(j) <= i) continue;
-                const double reach = s.radius[i] + s.radius[j] + opt.skin_m;
-                if (Norm2(s.x[j] - s.x[i]) < reach * reach) mine.push_back(j);
-              }
-            }
-          }
-        }
-        std::sort(mine.begin(), mine.end());
-        for (std::int32_t j : mine) {
-          new_i.push_back(static_cast<std::int32_t>(i));
-          new_j.push_back(j);
-        }
-      }
+      nb.new_i.resize(total);
+      nb.new_j.resize(total);
+      nb.new_h.resize(total);
     }
-    // Carry the contact history over (both lists are sorted by (i, j)).
-    std::vector<ContactHistory> new_h(new_i.size());
-    std::size_t o = 0;
-    const std::size_t no = s.pair_i.size();
-    for (std::size_t k = 0; k < new_i.size(); ++k) {
-      while (o < no && (s.pair_i[o] < new_i[k] || (s.pair_i[o] == new_i[k] && s.pair_j[o] < new_j[k]))) ++o;
-      if (o < no && s.pair_i[o] == new_i[k] && s.pair_j[o] == new_j[k]) new_h[k] = s.pair_history[o];
-    }
-    s.pair_i = std::move(new_i);
-    s.pair_j = std::move(new_j);
-    s.pair_history = std::move(new_h);
+    sync();
+    CarryHistory(nb.part_i[tid], nb.part_j[tid], nb.offset[tid]);
+    sync();
+    if (tid != 0) return;
+    s.pair_i.swap(nb.new_i);
+    s.pair_j.swap(nb.new_j);
+    s.pair_history.swap(nb.new_h);
     s.x_ref = s.x;
     if (has_mesh) {
       const double c = std::cos(angle), sn = std::sin(angle);
@@ -410,16 +424,147 @@ struct DemEngine::Impl {
     neighbours_valid = true;
   }
 
+  // The cell list of the particles (master): cells of at least 2 R_max + skin, linked lists in
+  // particle order.
+  void BinParticles(int threads) {
+    const std::size_t np = n();
+    max_radius = 0.0;
+    for (double r : s.radius) max_radius = std::max(max_radius, r);
+    nb.part_i.resize(threads);
+    nb.part_j.resize(threads);
+    nb.mine.resize(threads);
+    nb.offset.resize(threads);
+    Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    for (const auto& p : s.x) {
+      lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+      hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+    }
+    double cell = 2.0 * max_radius + opt.skin_m;
+    const Vec3 ext = hi - lo;
+    while ((ext.x / cell + 1) * (ext.y / cell + 1) * (ext.z / cell + 1) > 4.0 * static_cast<double>(np) + 1e5)
+      cell *= 1.5;
+    nb.lo = lo;
+    nb.cell = cell;
+    nb.nx = static_cast<int>(ext.x / cell) + 1;
+    nb.ny = static_cast<int>(ext.y / cell) + 1;
+    nb.nz = static_cast<int>(ext.z / cell) + 1;
+    const std::size_t cells = static_cast<std::size_t>(nb.nx) * nb.ny * nb.nz;
+    nb.head.assign(cells, -1);
+    nb.next.resize(np);
+    nb.cell_of.resize(np);
+    for (std::size_t i = np; i-- > 0;) {
+      const int cx = std::min(nb.nx - 1, static_cast<int>((s.x[i].x - lo.x) / cell));
+      const int cy = std::min(nb.ny - 1, static_cast<int>((s.x[i].y - lo.y) / cell));
+      const int cz = std::min(nb.nz - 1, static_cast<int>((s.x[i].z - lo.z) / cell));
+      const std::size_t c = (static_cast<std::size_t>(cz) * nb.ny + cy) * nb.nx + cx;
+      nb.cell_of[i] = static_cast<std::int32_t>(c);
+      nb.next[i] = nb.head[c];
+      nb.head[c] = static_cast<std::int32_t>(i);
+    }
+    // Particle i walks the 27 cells around it and keeps its partners j > i, so equal ranges of i
+    // are not equal work: weigh i by the mean pairs per particle (the walk) plus 0.6 x its pairs in
+    // the last list (callgrind, paper drum: the walk ~60 % of the search). The list itself does not
+    // depend on the split.
+    nb.start.assign(static_cast<std::size_t>(threads) + 1, np);
+    nb.start[0] = 0;
+    if (threads > 1) {
+      nb.occupancy.assign(np, 0);
+      for (std::int32_t i : s.pair_i)
+        if (static_cast<std::size_t>(i) < np) ++nb.occupancy[static_cast<std::size_t>(i)];
+      const double walk = static_cast<double>(s.pair_i.size()) / static_cast<double>(std::max<std::size_t>(np, 1)) + 1.0;
+      const double total = walk * static_cast<double>(np) + 0.6 * static_cast<double>(s.pair_i.size());
+      double done = 0.0;
+      int t = 1;
+      for (std::size_t i = 0; i < np && t < threads; ++i) {
+        while (t < threads && done >= total * t / threads) nb.start[t++] = i;
+        done += walk + 0.6 * nb.occupancy[i];
+      }
+    }
+  }
+
+  // The pairs (i, j > i) of particles i in [i0, i1), sorted.
+  void FindPairs(std::size_t i0, std::size_t i1, std::vector<std::int32_t>& out_i, std::vector<std::int32_t>& out_j,
+                 std::vector<std::int32_t>& mine) const {
+    out_i.clear();
+    out_j.clear();
+    if (n() < 2) return;
+    const int nx = nb.nx, ny = nb.ny, nz = nb.nz;
+    for (std::size_t i = i0; i < i1; ++i) {
+      const std::size_t c = static_cast<std::size_t>(nb.cell_of[i]);
+      const int cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny),
+                cz = static_cast<int>(c / (static_cast<std::size_t>(nx) * ny));
+      mine.clear();
+      for (int dz = -1; dz <= 1; ++dz) {
+        const int z = cz + dz;
+        if (z < 0 || z >= nz) continue;
+        for (int dy = -1; dy <= 1; ++dy) {
+          const int y = cy + dy;
+          if (y < 0 || y >= ny) continue;
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int x = cx + dx;
+            if (x < 0 || x >= nx) continue;
+            for (std::int32_t j = nb.head[(static_cast<std::size_t>(z) * ny + y) * nx + x]; j >= 0; j = nb.next[j]) {
+              if (static_cast<std::size_t>(j) <= i) continue;
+              const double reach = s.radius[i] + s.radius[j] + opt.skin_m;
+              if (Norm2(s.x[j] - s.x[i]) < reach * reach) mine.push_back(j);
+            }
+          }
+        }
+      }
+      std::sort(mine.begin(), mine.end());
+      for (std::int32_t j : mine) {
+        out_i.push_back(static_cast<std::int32_t>(i));
+        out_j.push_back(j);
+      }
+    }
+  }
+
+  // Copies a thread's pairs into the new list at `offset` with the history of the old list (both
+  // sorted by (i, j)); a pair not listed before starts without history.
+  void CarryHistory(const std::vector<std::int32_t>& pi, const std::vector<std::int32_t>& pj, std::size_t offset) {
+    const std::size_t no = s.pair_i.size();
+    auto before = [&](std::size_t o, std::int32_t i, std::int32_t j) {
+      return s.pair_i[o] < i || (s.pair_i[o] == i && s.pair_j[o] < j);
+    };
+    std::size_t o = 0;
+    if (!pi.empty()) {
+      // First old pair not before this range's first pair.
+      std::size_t lo = 0, hi = no;
+      while (lo < hi) {
+        const std::size_t mid = lo + (hi - lo) / 2;
+        if (before(mid, pi[0], pj[0])) lo = mid + 1;
+        else hi = mid;
+      }
+      o = lo;
+    }
+    for (std::size_t k = 0; k < pi.size(); ++k) {
+      while (o < no && before(o, pi[k], pj[k])) ++o;
+      nb.new_i[offset + k] = pi[k];
+      nb.new_j[offset + k] = pj[k];
+      nb.new_h[offset + k] =
+          (o < no && s.pair_i[o] == pi[k] && s.pair_j[o] == pj[k]) ? s.pair_history[o] : ContactHistory{};
+    }
+  }
+
   // ---- the step -----------------------------------------------------------------------------
   void PrepareWalls(double angle, WallFrame& wf) const {
     wf.cos_a = std::cos(angle);
     wf.sin_a = std::sin(angle);
-    wf.plane_n.resize(walls.size());
-    wf.plane_p.resize(walls.size());
+    wf.analytic.clear();  // keeps its capacity: no allocation after the first step
     for (std::size_t w = 0; w < walls.size(); ++w) {
-      if (walls[w].kind != WallSpec::Kind::kPlane) continue;
-      wf.plane_n[w] = RotateZ(walls[w].normal, wf.cos_a, wf.sin_a);
-      wf.plane_p[w] = RotateZ(walls[w].point, wf.cos_a, wf.sin_a);
+      const WallSpec& spec = walls[w];
+      if (spec.kind == WallSpec::Kind::kMesh) continue;
+      AnalyticWall a;
+      a.plane = spec.kind == WallSpec::Kind::kPlane;
+      a.index = static_cast<int>(w);
+      a.key = static_cast<std::int64_t>(w) << kKeyShift;
+      if (a.plane) {
+        a.n = RotateZ(spec.normal, wf.cos_a, wf.sin_a);
+        a.p = RotateZ(spec.point, wf.cos_a, wf.sin_a);
+      } else {
+        a.radius_m = spec.radius_m;
+      }
+      wf.analytic.push_back(a);
     }
   }
 
@@ -434,68 +579,76 @@ struct DemEngine::Impl {
     }
   }
 
-  // Wall hits of particle i at the current positions (lab frame).
-  int FindWallHits(std::size_t i, const WallFrame& wf, WallHit* hits, int capacity, MeshHit* mesh_scratch) const {
-    const std::vector<Vec3>& plane_p = wf.plane_p;
-    const std::vector<Vec3>& plane_n = wf.plane_n;
+  // Wall hits of particle i at the current positions (lab frame), in wall order (the order of
+  // the history slots and of the force sums). Analytic walls are read from the frame's compact
+  // table; kMesh adds the mesh candidates of the last build.
+  template <bool kMesh>
+  [[gnu::always_inline]] inline int FindWallHits(std::size_t i, const WallFrame& wf, WallHit* hits, int capacity,
+                                                 MeshHit* mesh_scratch) const {
     const double cos_a = wf.cos_a, sin_a = wf.sin_a;
     int count = 0;
     const Vec3 x = s.x[i];
     const double r = s.radius[i];
-    for (int w = 0; w < static_cast<int>(walls.size()); ++w) {
-      const auto& wall = walls[w];
-      if (wall.kind == WallSpec::Kind::kPlane) {
-        const double h = Dot(x - plane_p[w], plane_n[w]);
-        if (h < r && count < capacity) {
-          hits[count++] = {static_cast<std::int64_t>(w) << kKeyShift, w, -plane_n[w], x - h * plane_n[w], r - h};
-        }
-      } else if (wall.kind == WallSpec::Kind::kCylinder) {
+    for (const AnalyticWall& wall : wf.analytic) {
+      if (count >= capacity) break;
+      if (wall.plane) {
+        const double h = Dot(x - wall.p, wall.n);
+        if (h < r) hits[count++] = {wall.key, wall.index, -wall.n, x - h * wall.n, r - h};
+      } else {
         const double r2 = x.x * x.x + x.y * x.y;
         const double inner = wall.radius_m - r;
         if (inner < 0 || r2 > inner * inner) {
           const double rho = std::sqrt(r2);
-          if (rho > 0 && count < capacity) {
+          if (rho > 0) {
             const Vec3 nrm{x.x / rho, x.y / rho, 0.0};
-            hits[count++] = {static_cast<std::int64_t>(w) << kKeyShift, w, nrm,
-                             Vec3{nrm.x * wall.radius_m, nrm.y * wall.radius_m, x.z}, rho + r - wall.radius_m};
+            hits[count++] = {wall.key, wall.index, nrm, Vec3{nrm.x * wall.radius_m, nrm.y * wall.radius_m, x.z},
+                             rho + r - wall.radius_m};
           }
         }
       }
     }
-    if (!has_mesh) return count;
-    // Mesh walls: candidates from the last build, in the wall frame.
-    const Vec3 p = RotateZ(x, cos_a, -sin_a);
-    const int first_mesh = count;
-    MeshHit* local = mesh_scratch;
-    int nl = 0;
-    for (std::int32_t k = s.mesh_candidates_offset[i]; k < s.mesh_candidates_offset[i + 1]; ++k) {
-      const std::int64_t key = s.mesh_candidates[k];
-      const auto& t = Triangle(key);
-      TriangleRegion region;
-      const Vec3 q = ClosestOnTriangle(p, t[0], t[1], t[2], &region);
-      const double d2 = Norm2(q - p);
-      if (d2 >= r * r || d2 <= 0 || nl >= kMaxMeshHits) continue;
-      local[nl++] = {key, q, d2, region == TriangleRegion::kFace};
-    }
-    // Edge and vertex hits of a wall with a face hit are the same contact seen from a neighbour;
-    // edge/vertex hits at the same point (shared edges, fan centres) count once.
-    for (int a = 0; a < nl; ++a) {
-      const int wall_a = static_cast<int>(local[a].key >> kKeyShift);
-      bool keep = true;
-      if (!local[a].face) {
-        for (int b = 0; b < nl && keep; ++b) {
-          if (b == a || (local[b].key >> kKeyShift) != wall_a) continue;
-          if (local[b].face) keep = false;
-          else if (b < a && Norm2(local[b].q - local[a].q) <= 1e-18 + 1e-12 * local[a].d2) keep = false;
-        }
+    if constexpr (!kMesh) {
+      (void)cos_a;
+      (void)sin_a;
+      (void)mesh_scratch;
+      return count;
+    } else {
+      // Mesh walls: candidates from the last build, in the wall frame.
+      const Vec3 p = RotateZ(x, cos_a, -sin_a);
+      MeshHit* local = mesh_scratch;
+      int nl = 0;
+      for (std::int32_t k = s.mesh_candidates_offset[i]; k < s.mesh_candidates_offset[i + 1]; ++k) {
+        const std::int64_t key = s.mesh_candidates[k];
+        const auto& t = Triangle(key);
+        TriangleRegion region;
+        const Vec3 q = ClosestOnTriangle(p, t[0], t[1], t[2], &region);
+        const double d2 = Norm2(q - p);
+        if (d2 >= r * r || d2 <= 0 || nl >= kMaxMeshHits) continue;
+        local[nl++] = {key, q, d2, region == TriangleRegion::kFace};
       }
-      if (!keep || count >= capacity) continue;
-      const double d = std::sqrt(local[a].d2);
-      const Vec3 nw = (1.0 / d) * (local[a].q - p);
-      hits[count++] = {local[a].key, wall_a, RotateZ(nw, cos_a, sin_a), RotateZ(local[a].q, cos_a, sin_a), r - d};
+      // Edge and vertex hits of a wall with a face hit are the same contact seen from a neighbour;
+      // edge/vertex hits at the same point (shared edges, fan centres) count once.
+      for (int a = 0; a < nl; ++a) {
+        const int wall_a = static_cast<int>(local[a].key >> kKeyShift);
+        bool keep = true;
+        if (!local[a].face) {
+          for (int b = 0; b < nl && keep; ++b) {
+            if (b == a || (local[b].key >> kKeyShift) != wall_a) continue;
+            if (local[b].face) keep = false;
+            else if (b < a && Norm2(local[b].q - local[a].q) <= 1e-18 + 1e-12 * local[a].d2) keep = false;
+          }
+        }
+        if (!keep || count >= capacity) continue;
+        const double d = std::sqrt(local[a].d2);
+        const Vec3 nw = (1.0 / d) * (local[a].q - p);
+        hits[count++] = {local[a].key, wall_a, RotateZ(nw, cos_a, sin_a), RotateZ(local[a].q, cos_a, sin_a), r - d};
+      }
+      return count;
     }
-    (void)first_mesh;
-    return count;
+  }
+  int FindWallHits(std::size_t i, const WallFrame& wf, WallHit* hits, int capacity, MeshHit* mesh_scratch) const {
+    return has_mesh ? FindWallHits<true>(i, wf, hits, capacity, mesh_scratch)
+                    : FindWallHits<false>(i, wf, hits, capacity, mesh_scratch);
   }
 
   // Energy stored in a contact's springs (normal model plus the Mindlin spring).
@@ -519,7 +672,8 @@ struct DemEngine::Impl {
     contact::WithContactModel(model, [&]<class Model>() {
       pair_forces[0] = &Impl::PairForces<Model, false>;
       pair_forces[1] = &Impl::PairForces<Model, true>;
-      walls_kick_checks = &Impl::WallsKickChecks<Model>;
+      walls_kick_checks[0] = &Impl::WallsKickChecks<Model, false>;
+      walls_kick_checks[1] = &Impl::WallsKickChecks<Model, true>;
       elastic_force = &Model::Normal::ElasticForce;
       elastic_energy = &Model::Normal::ElasticEnergy;
     });
@@ -579,6 +733,7 @@ struct DemEngine::Impl {
     }
     PrepareUniform();
     pair_phase = pair_forces[uniform ? 1 : 0];
+    walls_phase = walls_kick_checks[has_mesh ? 1 : 0];
     const std::size_t np = n();
     const double half = 0.5 * opt.time_step_s;
     inv_mass.resize(np);
@@ -603,7 +758,7 @@ struct DemEngine::Impl {
     cst.nw = static_cast<int>(walls.size());
     cst.contain = opt.contain_radius_m > 0;
     cst.half_skin2 = 0.25 * opt.skin_m * opt.skin_m;
-    cst.threads = opt.threads;
+    cst.threads = threads_used;
     run = {};
     run.steps = steps;
     run.first_step = s.step;
@@ -706,19 +861,17 @@ struct DemEngine::Impl {
     double worst = 0.0;
     for (int t = 0; t < cst.threads; ++t) worst = std::max(worst, Scalars(k, t).max_disp2);
     if (worst <= cst.half_skin2) return;
-    if (th.tid == 0) {
-      const double ta = omp_get_wtime();
-      BuildNeighbours(angle);
-      timings.neighbour_s += omp_get_wtime() - ta;
-    }
+    const double ta = th.tid == 0 ? omp_get_wtime() : 0.0;
+    BuildNeighbours(th.tid, cst.threads, cst.threads > 1 ? th.barrier : nullptr, angle);
     th.barrier->Wait();
+    if (th.tid == 0) timings.neighbour_s += omp_get_wtime() - ta;
   }
 
   // Phase B: particle-particle contacts into this thread's buffer.
   template <class Model, bool kUniform>
   void PairForces(StepThread& th) {
     ThreadForces& buf = *th.buf;
-    ThreadScalars& sc = *th.sc;
+    ThreadScalars sc = *th.sc;  // a local the buffer writes cannot alias; stored back at the end
     const double dt = cst.dt;
     const std::size_t npairs = s.pair_i.size();
     constexpr int kSlide = HeatIndex(Mechanism::kSliding, Partner::kParticleParticle);
@@ -753,10 +906,15 @@ struct DemEngine::Impl {
       const Vec3 nrm = (1.0 / dist) * d;
       const double delta = rsum - dist;
       const double ri = s.radius[i], rj = s.radius[j];
-      const double ratio = delta / std::min(ri, rj);
-      if (ratio > sc.max_ratio) {
-        sc.max_ratio = ratio;
-        sc.max_ratio_particle = i;
+      // The overlap check divides only when the overlap may be the thread's largest so far: the
+      // bound below the division's rounding keeps the maximum bit for bit.
+      const double r_min = std::min(ri, rj);
+      if (delta > kRatioGuard * (sc.max_ratio * r_min)) {
+        const double ratio = delta / r_min;
+        if (ratio > sc.max_ratio) {
+          sc.max_ratio = ratio;
+          sc.max_ratio_particle = i;
+        }
       }
       const double ai = ri - 0.5 * delta, aj = rj - 0.5 * delta;
       const Vec3 vrel = vp[i] - vp[j] + Cross(ai * wp[i] + aj * wp[j], nrm);
@@ -798,27 +956,37 @@ struct DemEngine::Impl {
       acc_i.heat[2] += si * o.d_vis;
       acc_j.heat[2] += sj * o.d_vis;
     }
+    *th.sc = sc;
   }
 
   // Phase C, per particle: the pair forces of every thread's buffer, the wall contacts, the
   // second half kick and the checks (no barrier after: phase A of the next step touches only this
-  // thread's particles).
-  template <class Model>
+  // thread's particles). The thread's scalars and the particle's dissipated energy are held in
+  // locals, which the per-particle arrays written here cannot alias; they take the same additions
+  // in the same order as before, so results are bit for bit those of the array updates.
+  template <class Model, bool kMesh>
   void WallsKickChecks(StepThread& th) {
     const std::size_t np = n();
+    ThreadScalars sc = *th.sc;
 #pragma omp for schedule(static) nowait
     for (std::size_t i = 0; i < np; ++i) {
       Vec3 f = s.mass[i] * cst.g;
       Vec3 t{};
-      GatherPairForces(i, f, t);
-      if (cst.nw > 0) WallContacts<Model>(th, i, f, t);
+      double dissipated = s.dissipated_J[i];
+      GatherPairForces(i, f, t, dissipated);
+      if (cst.nw > 0) WallContacts<Model, kMesh>(th, sc, i, f, t, dissipated);
+      s.dissipated_J[i] = dissipated;
       SecondHalfKick(i, f, t);
-      CheckParticle(*th.sc, i);
+      CheckParticle(sc, i);
     }
+    *th.sc = sc;
   }
 
   // Sums particle i's pair forces, torques and heat over the thread buffers and clears them.
-  void GatherPairForces(std::size_t i, Vec3& f, Vec3& t) {
+  void GatherPairForces(std::size_t i, Vec3& f, Vec3& t, double& dissipated) {
+    double heat[kMechanisms];
+    for (int mech = 0; mech < kMechanisms; ++mech)
+      heat[mech] = s.heat_J[HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleParticle)][i];
     for (int b = 0; b < cst.threads; ++b) {
       PairAccumulator& a = buffers[b].acc[i];
       f += a.f;
@@ -828,30 +996,33 @@ struct DemEngine::Impl {
       for (int mech = 0; mech < kMechanisms; ++mech) {
         const double q = a.heat[mech];
         if (q != 0.0) {
-          s.heat_J[HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleParticle)][i] += q;
-          s.dissipated_J[i] += q;
+          heat[mech] += q;
+          dissipated += q;
           a.heat[mech] = 0.0;
         }
       }
     }
+    for (int mech = 0; mech < kMechanisms; ++mech)
+      s.heat_J[HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleParticle)][i] = heat[mech];
   }
 
-  // Wall contacts of particle i with history slots (keys contiguous from slot 0).
-  template <class Model>
-  void WallContacts(StepThread& th, std::size_t i, Vec3& f, Vec3& t) {
-    ThreadScalars& sc = *th.sc;
+  // Wall contacts of particle i with history slots (keys contiguous from slot 0). A particle
+  // without a wall contact now or in the last step returns after the geometric tests.
+  template <class Model, bool kMesh>
+  [[gnu::always_inline]] inline void WallContacts(StepThread& th, ThreadScalars& sc, std::size_t i, Vec3& f, Vec3& t,
+                                                  double& dissipated) {
     WallScratch& ws = *th.scratch;
+    WallHit* hits = ws.hits;
+    const int nh = FindWallHits<kMesh>(i, *th.wf, hits, kWallSlots, ws.mesh);
+    std::int64_t* keys = &s.wall_key[i * kWallSlots];
+    if (nh == 0 && keys[0] < 0) return;
     const double dt = cst.dt;
     const int nw = cst.nw;
     const double omega = cst.omega;
-    WallHit* hits = ws.hits;
-    const int nh = FindWallHits(i, *th.wf, hits, kWallSlots, ws.mesh);
-    std::int64_t* keys = &s.wall_key[i * kWallSlots];
     ContactHistory* hist = &s.wall_history[i * kWallSlots];
     int old_count = 0;
     while (old_count < kWallSlots && keys[old_count] >= 0) ++old_count;
     ContactHistory* new_hist = ws.new_hist;
-    for (int k2 = 0; k2 < nh; ++k2) new_hist[k2] = ContactHistory{};
     bool matched[kWallSlots] = {};
     bool found[kWallSlots] = {};
     for (int k2 = 0; k2 < nh; ++k2) {
@@ -873,7 +1044,13 @@ struct DemEngine::Impl {
           matched[slot] = found[k2] = true;
           break;
         }
+      if (!found[k2]) new_hist[k2] = ContactHistory{};
     }
+    constexpr int kIdx[kMechanisms] = {HeatIndex(Mechanism::kSliding, Partner::kParticleWall),
+                                       HeatIndex(Mechanism::kRolling, Partner::kParticleWall),
+                                       HeatIndex(Mechanism::kViscous, Partner::kParticleWall)};
+    double heat[kMechanisms];
+    for (int mech = 0; mech < kMechanisms; ++mech) heat[mech] = s.heat_J[kIdx[mech]][i];
     const double ri = s.radius[i];
     const double sqrt_ri = std::sqrt(ri);
     for (int k2 = 0; k2 < nh; ++k2) {
@@ -905,10 +1082,9 @@ struct DemEngine::Impl {
       const double sp_share = c.share_i, sw = 1.0 - c.share_i;
       const double dd[3] = {o.d_slide, roll.d_roll, o.d_vis};
       for (int mech = 0; mech < kMechanisms; ++mech) {
-        const int idx = HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleWall);
-        sc.dissipated[idx] += dd[mech];
-        s.heat_J[idx][i] += sp_share * dd[mech];
-        s.dissipated_J[i] += sp_share * dd[mech];
+        sc.dissipated[kIdx[mech]] += dd[mech];
+        heat[mech] += sp_share * dd[mech];
+        dissipated += sp_share * dd[mech];
         sc.wall_share[mech] += sw * dd[mech];
       }
     }
@@ -918,12 +1094,12 @@ struct DemEngine::Impl {
       const double q = hist[slot].tangential_energy_J;
       const int wall = static_cast<int>(keys[slot] >> kKeyShift);
       const double share = pw_const[s.material[i] * nw + wall].share_i;
-      const int idx = HeatIndex(Mechanism::kSliding, Partner::kParticleWall);
-      sc.dissipated[idx] += q;
-      s.heat_J[idx][i] += share * q;
-      s.dissipated_J[i] += share * q;
+      sc.dissipated[kIdx[0]] += q;
+      heat[0] += share * q;
+      dissipated += share * q;
       sc.wall_share[0] += (1.0 - share) * q;
     }
+    for (int mech = 0; mech < kMechanisms; ++mech) s.heat_J[kIdx[mech]][i] = heat[mech];
     for (int slot = 0; slot < nh; ++slot) {
       keys[slot] = hits[slot].key;
       hist[slot] = new_hist[slot];
@@ -942,7 +1118,7 @@ struct DemEngine::Impl {
   }
 
   // NaN and containment checks of particle i (overlaps are checked where they are computed).
-  void CheckParticle(ThreadScalars& sc, std::size_t i) const {
+  [[gnu::always_inline]] inline void CheckParticle(ThreadScalars& sc, std::size_t i) const {
     if (sc.fail_particle >= 0) return;
     const Vec3 x = s.x[i];
     const double ri = s.radius[i];
@@ -1144,7 +1320,7 @@ void DemEngine::Step(std::int64_t steps) {
       (m.*m.pair_phase)(th);
       barrier.Wait();
       th.Lap(&m.timings.pair_s);
-      (m.*m.walls_kick_checks)(th);
+      (m.*m.walls_phase)(th);
       th.Lap(&m.timings.particle_s);
     }
 #pragma omp barrier
@@ -1301,6 +1477,7 @@ void DemEngine::TakeFrame(ContactFrame* frame) {
 }
 
 const EngineTimings& DemEngine::timings() const { return impl_->timings; }
+int DemEngine::threads_used() const { return impl_->ThreadsFor(impl_->n()); }
 
 double DemEngine::RayleighStep() const {
   const auto& s = impl_->s;
