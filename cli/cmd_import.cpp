@@ -38,6 +38,7 @@ struct ImportArgs {
   std::optional<double> every_s;
   std::optional<double> sample_tolerance_s;
   std::string drum;
+  std::string rotation = "ccw";
   bool roi_in_bed = false;
   bool repeats = false;
   std::string unit = "K";
@@ -81,6 +82,7 @@ int RunImport(const ImportArgs& a) {
   o.sequence.read.tlinear_kelvin_per_count = a.tlinear_resolution_K;
   o.sequence.read.csv_celsius = !a.csv_kelvin;
   if (!a.drum.empty()) o.drum = th::ParseDrumCircle(a.drum);
+  o.bed.rotation = th::ParseRotationSense(a.rotation);
   o.roi_within_bed = a.roi_in_bed;
   o.threads = a.threads;
   if (auto why = o.Validate(); !why.empty()) throw UsageError(why);
@@ -155,6 +157,10 @@ int RunImport(const ImportArgs& a) {
     if (o.drum) {
       th::WriteBedCsv(dir / "bed.csv", m.frames);
       outputs.push_back((dir / "bed.csv").string());
+      th::WriteFlowCsv(dir / "flow.csv", m.frames);
+      outputs.push_back((dir / "flow.csv").string());
+      th::WriteFlowJson(dir / "flow.json", m.frames, o.bed.rotation);
+      outputs.push_back((dir / "flow.json").string());
     }
     th::WriteImportHdf5(dir / "roi.h5", m.frames, o, m.summary);
     outputs.push_back((dir / "roi.h5").string());
@@ -208,7 +214,13 @@ void AddImport(CLI::App& root, Action& action) {
   app->add_flag("--csv-kelvin", a->csv_kelvin, "CSV matrices are in kelvin (default degrees Celsius)");
   app->add_option("--every-s", a->every_s, "also sample the ROI at 0, N, 2N, ... seconds (samples.csv)");
   app->add_option("--sample-tolerance-s", a->sample_tolerance_s, "largest |frame time - sampling time| accepted");
-  app->add_option("--drum", a->drum, "drum circle CX,CY,R [px]: bed mask, free surface and angle of repose (bed.csv)");
+  app->add_option("--drum", a->drum,
+                  "drum circle CX,CY,R [px]: bed mask, free surface, angle of repose (bed.csv) and flow observables "
+                  "(flow.csv, flow.json)");
+  app->add_option("--rotation", a->rotation,
+                  "which way the drum turns as the camera sees it (signs of the flow observables)")
+      ->check(CLI::IsMember({"ccw", "cw"}))
+      ->capture_default_str();
   app->add_flag("--roi-in-bed", a->roi_in_bed, "ROI statistics only over bed pixels");
   app->add_flag("--repeats", a->repeats, "each INPUT is one repeat recording of the same condition");
   app->add_option("--unit", a->unit, "temperatures in roi.csv and samples.csv: K (kelvin) or C (degrees Celsius)")

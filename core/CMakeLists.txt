@@ -6,7 +6,7 @@ add_custom_target(drumlab_git_describe
   COMMENT "git describe for the run metadata")
 
 drumlab_add_library(core
-  SOURCES src/config.cpp src/curves.cpp src/files.cpp src/folder_lock.cpp src/progress.cpp src/record.cpp src/run_info.cpp src/text.cpp
+  SOURCES src/blocking.cpp src/config.cpp src/curves.cpp src/files.cpp src/folder_lock.cpp src/progress.cpp src/record.cpp src/run_info.cpp src/text.cpp
           ${DRUMLAB_GIT_SOURCE}
   PUBLIC_LIBS nlohmann_json::nlohmann_json
   PRIVATE_LIBS tomlplusplus::tomlplusplus fmt::fmt)

@@ -2,6 +2,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/formats.cmake)
 set(DRUMLAB_THERMOGRAPHY_SOURCES
   src/convert.cpp
   src/experiment_frames.cpp
+  src/flow.cpp
   src/fff.cpp
   src/import.cpp
   src/iso18434.cpp

@@ -15,6 +15,7 @@
 #include <spdlog/spdlog.h>
 
 #include "drumlab/calibration/solver_model.h"
+#include "drumlab/core/blocking.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
 #include "drumlab/solver/dem.h"
@@ -113,24 +114,6 @@ std::string MechanicsToml(solver::SimulationConfig c) {
 }
 
 }  // namespace
-
-std::pair<double, double> WindowMeanAndError(std::vector<double> x) {
-  if (x.empty()) return {0.0, 0.0};
-  double mean = 0.0;
-  for (double v : x) mean += v;
-  mean /= static_cast<double>(x.size());
-  double error = 0.0;
-  while (x.size() >= 4) {
-    double ss = 0.0;
-    for (double v : x) ss += (v - mean) * (v - mean);
-    const double n = static_cast<double>(x.size());
-    error = std::max(error, std::sqrt(ss / (n - 1.0) / n));
-    std::vector<double> half(x.size() / 2);
-    for (std::size_t k = 0; k < half.size(); ++k) half[k] = 0.5 * (x[2 * k] + x[2 * k + 1]);
-    x = std::move(half);
-  }
-  return {mean, error};
-}
 
 DemMechanicsSource::DemMechanicsSource(std::filesystem::path store_dir, int threads_per_run)
     : store_dir_(std::move(store_dir)), threads_per_run_(std::max(1, threads_per_run)) {}
@@ -242,9 +225,10 @@ StoredMechanics DemMechanicsSource::Get(const solver::SimulationConfig& config_i
   auto window = std::make_shared<solver::ThermalWindow>(recorder.Finish());
   const solver::MechanicsSummary summary = sim.Summary();
   for (const auto& [name, values] : series) {
-    const auto [mean, error] = WindowMeanAndError(values);
-    out.observables[name] = mean;
-    out.observable_std[name] = error;
+    // A window's samples are correlated over an avalanche or a cataract: blocked error.
+    const BlockedMean blocked = BlockedMeanAndError(values);
+    out.observables[name] = blocked.mean;
+    out.observable_std[name] = blocked.standard_error;
   }
   out.lumped = solver::LumpedModelFromWindow(*window, config.thermal);
   out.drive_power_W = (summary.energy.input_work_J - work_before_J) / config.thermal.window_length_s;

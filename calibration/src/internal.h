@@ -15,12 +15,6 @@ namespace drumlab::calibration {
 std::pair<EvaluationRecord, std::vector<ConditionResponse>> EvaluatePointWithResponses(
     const Problem& problem, const std::vector<double>& x, int threads, double failure_penalty);
 
-// Mean of a window's series and its standard error. Samples are correlated over an avalanche or
-// a cataract, so the plain s/sqrt(n) is optimistic; blocking (Flyvbjerg & Petersen, J. Chem.
-// Phys. 91 (1989) 461): average pairs of consecutive samples repeatedly and take the largest
-// standard error of the block means over the levels that keep at least 4 blocks.
-std::pair<double, double> WindowMeanAndError(std::vector<double> x);
-
 // The flow observables a job may target, by name, and where each is in the solver's
 // FlowObservables: the one table behind FlowObservableNames() and the DEM window's sampling.
 struct FlowObservableField {

@@ -5,6 +5,7 @@
 #include <map>
 #include <sstream>
 
+#include "drumlab/core/blocking.h"
 #include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
 #include "internal.h"
@@ -46,8 +47,9 @@ double WindowGainVariance(const solver::ThermalWindow& window) {
     }
     power.push_back(joules / b.covered_s);
   }
-  const auto [mean, error] = WindowMeanAndError(std::move(power));
-  return mean > 0.0 ? (error / mean) * (error / mean) : 0.0;
+  const BlockedMean blocked = BlockedMeanAndError(power);
+  const double relative = blocked.mean > 0.0 ? blocked.standard_error / blocked.mean : 0.0;
+  return relative * relative;
 }
 
 }  // namespace

@@ -1,3 +1,4 @@
+drumlab_add_test(core_blocking_test SOURCES blocking_test.cpp LIBS drumlab::core)
 drumlab_add_test(core_config_test SOURCES config_test.cpp LIBS drumlab::core)
 drumlab_add_test(core_curves_test SOURCES curves_test.cpp LIBS drumlab::core)
 drumlab_add_test(core_files_test SOURCES files_test.cpp LIBS drumlab::core)

@@ -2,6 +2,7 @@
 set(DRUMLAB_THERMOGRAPHY_TESTS
   exiftool
   experiment_frames
+  flow
   formats
   import
   png16

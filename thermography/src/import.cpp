@@ -98,6 +98,8 @@ FrameResult ProcessFrame(const Recording& rec, std::size_t i, const ImportOption
   if (options.drum) {
     bed = AnalyseBed(wk.kelvin, w, h, *options.drum, options.bed);
     r.bed_found = bed.found;
+    r.bed_reason = bed.reason;
+    r.bed_flow = bed.flow;
     r.bed_angle_deg = bed.found ? bed.angle_deg : std::nan("");
     r.bed_fill_fraction = bed.fill_fraction;
     r.bed_pixels = bed.pixels;
@@ -319,6 +321,31 @@ void WriteBedCsv(const std::filesystem::path& path, const std::vector<FrameResul
   WriteFileAtomically(path, s);
 }
 
+void WriteFlowCsv(const std::filesystem::path& path, const std::vector<FrameResult>& frames) {
+  std::string s = "frame,time_s,found";
+  for (const BedFlowField& field : BedFlowFields()) s += std::string(",") + field.name;
+  s += ",reason\n";
+  for (const FrameResult& f : frames) {
+    s += fmt::format("{},{:.6f},{}", f.frame, f.time_s, f.bed_found ? 1 : 0);
+    for (const BedFlowField& field : BedFlowFields()) s += fmt::format(",{:.6g}", f.bed_flow.*field.member);
+    s += "," + f.bed_reason + "\n";  // fixed phrases without commas (AnalyseBed)
+  }
+  WriteFileAtomically(path, s);
+}
+
+FlowSummary SummariseFlow(const std::vector<FrameResult>& frames, RotationSense rotation) {
+  std::vector<BedFlow> flows;
+  flows.reserve(frames.size());
+  for (const FrameResult& f : frames) flows.push_back({f.bed_found, f.bed_reason, f.bed_flow});
+  return SummariseFlow(flows, rotation);
+}
+
+void WriteFlowJson(const std::filesystem::path& path, const std::vector<FrameResult>& frames, RotationSense rotation) {
+  nlohmann::json j = SummariseFlow(frames, rotation).ToJson();
+  if (!frames.empty()) j["time_span_s"] = {frames.front().time_s, frames.back().time_s};
+  WriteJsonAtomically(path, j);
+}
+
 void WriteImportHdf5(const std::filesystem::path& path, const std::vector<FrameResult>& frames,
                      const ImportOptions& options, const ImportSummary& summary) {
   h5::WriteAtomically(path, [&](h5::File& file) {
@@ -365,6 +392,11 @@ void WriteImportHdf5(const std::filesystem::path& path, const std::vector<FrameR
       b.WriteDoubles("angle_deg", ang, {n}, "deg");
       b.WriteDoubles("fill_fraction", fill, {n});
       b.WriteInts("found", found, {n});
+      for (const BedFlowField& field : BedFlowFields()) {
+        std::vector<double> v(n);
+        for (std::size_t i = 0; i < n; ++i) v[i] = frames[i].bed_flow.*field.member;
+        b.WriteDoubles(field.name, v, {n}, field.unit);
+      }
     }
     file.SetAttribute("summary", DumpJson(summary.ToJson(options)));
   });

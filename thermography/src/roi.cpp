@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <numeric>
 #include <sstream>
 
@@ -28,6 +29,21 @@ std::vector<double> ParseNumbers(const std::string& text, char sep, const std::s
     }
   }
   return out;
+}
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+// Angle from horizontal of a Huber line through image points (x, row): degrees, positive when the
+// line rises to the right with y up.
+double LineAngleDeg(std::vector<cv::Point2f>::const_iterator first, std::vector<cv::Point2f>::const_iterator last) {
+  cv::Vec4f line;
+  cv::fitLine(std::vector<cv::Point2f>(first, last), line, cv::DIST_HUBER, 0, 0.01, 0.01);
+  double vx = line[0], vy = -line[1];  // image y points down
+  if (vx < 0) {
+    vx = -vx;
+    vy = -vy;
+  }
+  return std::atan2(vy, vx) * kDeg;
 }
 
 }  // namespace
@@ -188,8 +204,12 @@ BedAnalysis AnalyseBed(std::span<const float> kelvin, int width, int height, con
     out.reason = "drum circle too small";
     return out;
   }
-  cv::circle(circle, cv::Point(static_cast<int>(std::lround(drum.center_x_px)), static_cast<int>(std::lround(drum.center_y_px))),
-             static_cast<int>(r), cv::Scalar(1), cv::FILLED);
+  // Pixel centres inside the circle (pixel x covers [x, x+1)): a circle rounded to whole pixels
+  // would move the bed's centroid by up to half a pixel, a degree of the centre-of-mass angle.
+  for (int y = 0; y < height; ++y) {
+    std::uint8_t* c = circle.ptr<std::uint8_t>(y);
+    for (int x = 0; x < width; ++x) c[x] = std::hypot(x + 0.5 - drum.center_x_px, y + 0.5 - drum.center_y_px) < r;
+  }
   cv::Mat finite = (t == t);  // NaN != NaN
   cv::Mat in = circle & (finite / 255);
   cv::Mat smooth;
@@ -248,8 +268,7 @@ BedAnalysis AnalyseBed(std::span<const float> kelvin, int width, int height, con
   out.threshold_K = lo + (best_b + 1) / scale;
   out.contrast_K = o.bed_warmer ? m1_best - m0_best : m0_best - m1_best;
   if (!(out.contrast_K >= o.min_contrast_K)) {
-    out.reason = "bed/background contrast " + std::to_string(out.contrast_K) + " K below " +
-                 std::to_string(o.min_contrast_K) + " K";
+    out.reason = "bed/background contrast below the minimum";  // contrast_K says by how much
     return out;
   }
   cv::Mat bed = o.bed_warmer ? (smooth > out.threshold_K) : (smooth <= out.threshold_K);
@@ -272,6 +291,15 @@ BedAnalysis AnalyseBed(std::span<const float> kelvin, int width, int height, con
     out.reason = "no bed region found";
     return out;
   }
+  // Every blob but the largest is in flight; the centre of mass is over all of them (the solver's
+  // is over every particle). Centroids are in pixel indices: +0.5 to the pixel centre.
+  double area_x = 0.0, area_y = 0.0;
+  for (int l = 1; l < nlab; ++l) {
+    const int area = stats.at<int>(l, cv::CC_STAT_AREA);
+    if (l != best_label) out.flight_pixels += area;
+    area_x += area * (centroids.at<double>(l, 0) + 0.5);
+    area_y += area * (centroids.at<double>(l, 1) + 0.5);
+  }
   for (int y = 0; y < height; ++y) {
     const int* l = labels.ptr<int>(y);
     for (int x = 0; x < width; ++x)
@@ -279,32 +307,59 @@ BedAnalysis AnalyseBed(std::span<const float> kelvin, int width, int height, con
   }
   out.pixels = best_area;
   out.fill_fraction = static_cast<double>(best_area) / static_cast<double>(cv::countNonZero(circle));
-  // Free surface: first bed pixel from the top in each central column (GranuTools-style chord).
-  const double half = o.surface_half_width * 2 * drum.radius_px;
-  std::vector<cv::Point2f> pts;
-  for (int x = std::max(0, static_cast<int>(drum.center_x_px - half));
-       x <= std::min(width - 1, static_cast<int>(drum.center_x_px + half)); ++x) {
+  // Free surface: the first main-bed pixel from the top in each column, the columns at the ends
+  // (where the surface meets the ring) trimmed as the solver trims its surface columns.
+  std::vector<cv::Point2f> top;
+  for (int x = 0; x < width; ++x) {
     for (int y = 0; y < height; ++y)
       if (out.mask[static_cast<std::size_t>(y) * width + x]) {
-        pts.emplace_back(x + 0.5f, static_cast<float>(y));
-        out.surface.emplace_back(x + 0.5, y);
+        top.emplace_back(x + 0.5f, static_cast<float>(y));
         break;
       }
   }
-  if (pts.size() < 3) {
-    out.reason = "free surface has fewer than 3 points in the central columns";
+  const auto drop = static_cast<std::ptrdiff_t>(
+      std::min(std::floor(std::clamp(o.surface_trim, 0.0, 1.0) * static_cast<double>(top.size())),
+               static_cast<double>(top.size() / 2)));
+  const std::vector<cv::Point2f> pts(top.begin() + drop, top.end() - drop);
+  if (pts.size() < 6) {
+    out.reason = "free surface has fewer than 6 points in the central columns";
     return out;
   }
-  cv::Vec4f line;
-  cv::fitLine(pts, line, cv::DIST_HUBER, 0, 0.01, 0.01);
-  double vx = line[0], vy = -line[1];  // image y points down
-  if (vx < 0) {
-    vx = -vx;
-    vy = -vy;
-  }
-  out.angle_deg = std::atan2(vy, vx) * 180.0 / M_PI;
+  for (const cv::Point2f& p : pts) out.surface.emplace_back(p.x, p.y);
+  const std::size_t mid = pts.size() / 2;
+  out.angle_deg = LineAngleDeg(pts.begin(), pts.end());
+  const double left_deg = LineAngleDeg(pts.begin(), pts.begin() + static_cast<std::ptrdiff_t>(mid));
+  const double right_deg = LineAngleDeg(pts.begin() + static_cast<std::ptrdiff_t>(mid), pts.end());
+  const double sense = o.rotation == RotationSense::kClockwise ? -1.0 : 1.0;
+  const double total = static_cast<double>(out.pixels + out.flight_pixels);
+  out.flow.dynamic_angle_deg = sense * out.angle_deg;
+  // From the downward vertical (image rows grow downwards), as solver::ComputeFlowObservables.
+  out.flow.centre_of_mass_angle_deg =
+      sense * std::atan2(area_x / total - drum.center_x_px, area_y / total - drum.center_y_px) * kDeg;
+  // Upper minus lower half in the frame mirrored for a clockwise drum: the upper half is on the
+  // right for either sense once the slopes are mirrored too, so the difference is sense-free.
+  out.flow.surface_curvature_deg = right_deg - left_deg;
+  out.flow.area_in_flight = static_cast<double>(out.flight_pixels) / total;
   out.found = true;
   return out;
+}
+
+RotationSense ParseRotationSense(const std::string& text) {
+  if (text == "ccw") return RotationSense::kCounterClockwise;
+  if (text == "cw") return RotationSense::kClockwise;
+  throw UsageError("rotation sense must be ccw (counter-clockwise as the camera sees the drum) or cw, got `" + text +
+                   "`");
+}
+
+const char* ToString(RotationSense sense) { return sense == RotationSense::kClockwise ? "cw" : "ccw"; }
+
+std::span<const BedFlowField> BedFlowFields() {
+  static const BedFlowField fields[] = {
+      {"dynamic_angle_deg", &BedFlowObservables::dynamic_angle_deg, "deg"},
+      {"centre_of_mass_angle_deg", &BedFlowObservables::centre_of_mass_angle_deg, "deg"},
+      {"surface_curvature_deg", &BedFlowObservables::surface_curvature_deg, "deg"},
+      {"area_in_flight", &BedFlowObservables::area_in_flight, ""}};
+  return fields;
 }
 
 }  // namespace drumlab::thermography

@@ -1,4 +1,4 @@
-// Import of a recording: frames -> kelvin -> ROI statistics (and the bed) per frame; sampling at
+// Import of a recording: frames -> kelvin -> ROI statistics (and the bed, its flow observables) per frame; sampling at
 // given times (the paper: every 5 minutes); repeats of one condition -> ExperimentCurve.
 #ifndef DRUMLAB_THERMOGRAPHY_IMPORT_H_
 #define DRUMLAB_THERMOGRAPHY_IMPORT_H_
@@ -12,6 +12,7 @@
 
 #include "drumlab/core/curves.h"
 #include "drumlab/thermography/convert.h"
+#include "drumlab/thermography/flow.h"
 #include "drumlab/thermography/readers.h"
 #include "drumlab/thermography/roi.h"
 
@@ -36,9 +37,11 @@ struct FrameResult {
   double time_s = 0.0;
   std::vector<RoiStats> rois;  // one per ImportOptions::rois
   bool bed_found = false;
+  std::string bed_reason;  // why not found
   double bed_angle_deg = 0.0;
   double bed_fill_fraction = 0.0;
   std::int64_t bed_pixels = 0;
+  BedFlowObservables bed_flow;  // the flow observables (flow.h), NaN where the bed was not found
 };
 
 struct ImportSummary {
@@ -93,6 +96,12 @@ void WriteRoiCsv(const std::filesystem::path& path, const std::vector<FrameResul
                  CsvTemperatureUnit unit = CsvTemperatureUnit::kKelvin);
 // bed.csv: `frame,time_s,found,angle_deg,fill_fraction,pixels`.
 void WriteBedCsv(const std::filesystem::path& path, const std::vector<FrameResult>& frames);
+// flow.csv: `frame,time_s,found,dynamic_angle_deg,centre_of_mass_angle_deg,surface_curvature_deg,
+// area_in_flight,reason` (BedFlowFields() order; NaN and the reason where the bed was not found).
+void WriteFlowCsv(const std::filesystem::path& path, const std::vector<FrameResult>& frames);
+// The frames' flow summary (flow.h) and flow.json, its ToJson() with the frames' time span.
+FlowSummary SummariseFlow(const std::vector<FrameResult>& frames, RotationSense rotation);
+void WriteFlowJson(const std::filesystem::path& path, const std::vector<FrameResult>& frames, RotationSense rotation);
 // roi.h5: /frames/{frame,time_s}, /roi_<k>/{mean_K,std_K,median_K,min_K,max_K,pixels} (+ attributes), /bed/...
 void WriteImportHdf5(const std::filesystem::path& path, const std::vector<FrameResult>& frames,
                      const ImportOptions& options, const ImportSummary& summary);
