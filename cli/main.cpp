@@ -175,9 +175,18 @@ int main(int argc, char** argv) {
 
   cli::Action action;
   cli::AddAllSubcommands(app, action);
-  // Calibration jobs may name frame folders; the thermography import reads them.
+  // Calibration jobs may name frame folders; the thermography import reads them, and the flow
+  // observables of their flow recording (the bed analysis with its default options).
   calibration::SetFramesImporter([](const std::filesystem::path& folder, const std::string& condition) {
-    return thermography::ImportConditionRecordings(folder, condition, 0.0, 0);
+    calibration::FrameFolder out;
+    out.curve = thermography::ImportConditionRecordings(folder, condition, 0.0, 0);
+    if (const auto recording = thermography::ConditionFlowRecording(folder)) {
+      out.flow_recording = recording->dir;
+      const thermography::FlowSummary flow = *thermography::ImportConditionFlow(folder);
+      for (const auto& [name, stat] : flow.observables)
+        out.observables[name] = {stat.mean, stat.standard_error, flow.frames_used};
+    }
+    return out;
   });
 
   try {

@@ -48,6 +48,15 @@ const std::vector<std::string>& FlowObservableNames() {
   return names;
 }
 
+const std::vector<std::string>& JobObservableNames() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n = FlowObservableNames();
+    n.emplace_back("area_in_flight");
+    return n;
+  }();
+  return names;
+}
+
 std::vector<double> ConditionResponse::RiseAt(double lambda) const {
   std::vector<double> rise(unit_K.size());
   for (std::size_t k = 0; k < rise.size(); ++k) rise[k] = offset_K[k] + lambda * unit_K[k];

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <mutex>
 #include <sstream>
 
@@ -17,6 +18,29 @@ std::mutex importer_mutex;
 FramesImporter& Importer() {
   static FramesImporter importer;
   return importer;
+}
+
+// The observables an experiment takes from its frame folder's flow recording: those listed in
+// `observables_from_frames`, or every one the recording measures when the key is absent.
+std::vector<std::string> ObservablesFromFrames(const config::Document& doc, const std::string& key,
+                                               const ExperimentSpec& spec, const FrameFolder& folder,
+                                               const std::function<void(const std::string&, std::string)>& add) {
+  const std::string list_key = key + ".observables_from_frames";
+  if (!doc.Has(list_key)) {
+    std::vector<std::string> all;
+    if (folder.flow_recording.empty()) return all;
+    for (const auto& [name, observable] : folder.observables) all.push_back(name);
+    return all;
+  }
+  if (spec.frames.empty()) {
+    add(list_key, "needs `frames`: a frame folder with a flow recording");
+    return {};
+  }
+  if (folder.flow_recording.empty() && !spec.observables_from_frames.empty()) {
+    add(list_key, "the frame folder " + spec.frames + " has no flow recording (its manifest names no `flow`)");
+    return {};
+  }
+  return spec.observables_from_frames;
 }
 
 }  // namespace
@@ -189,6 +213,7 @@ Job LoadJob(const config::Document& doc) {
     const std::string key = "experiments." + name;
     const std::string wanted = spec.condition.empty() ? name : spec.condition;
     ExperimentCurve curve;
+    FrameFolder folder;
     bool have = false;
     if (!spec.curves.empty()) {
       const std::filesystem::path csv = base / spec.curves;
@@ -223,7 +248,8 @@ Job LoadJob(const config::Document& doc) {
             "with `drumlab import` and give `curves`");
         continue;
       }
-      curve = importer(base / spec.frames, wanted);
+      folder = importer(base / spec.frames, wanted);
+      curve = folder.curve;
       have = true;
     } else {
       continue;  // reported by ExperimentSpec::Check
@@ -248,17 +274,48 @@ Job LoadJob(const config::Document& doc) {
       continue;
     }
     ConditionData data = MakeConditionData(curve, job.spec.targets, name);
-    const auto& known = FlowObservableNames();
+    const auto& known = JobObservableNames();
+    auto is_known = [&](const std::string& o) { return std::find(known.begin(), known.end(), o) != known.end(); };
+    std::string expected;
+    for (std::size_t k = 0; k < known.size(); ++k) {
+      expected += (k == 0 ? "" : (k + 1 == known.size() ? " or " : ", ")) + known[k];
+    }
+    const std::vector<std::string> from_frames = ObservablesFromFrames(doc, key, spec, folder, add);
     for (const auto& [oname, ospec] : spec.observables) {
-      if (std::find(known.begin(), known.end(), oname) == known.end()) {
-        std::string expected;
-        for (std::size_t k = 0; k < known.size(); ++k) {
-          expected += (k == 0 ? "" : (k + 1 == known.size() ? " or " : ", ")) + known[k];
-        }
+      if (!is_known(oname)) {
         add(key + ".observables." + oname, "unknown flow observable; expected " + expected);
         continue;
       }
+      if (std::find(from_frames.begin(), from_frames.end(), oname) != from_frames.end()) {
+        add(key + ".observables." + oname,
+            "ambiguous: also measured from the frames (" + folder.flow_recording.string() +
+                "); remove this table, or list the frames' observables in `observables_from_frames` without it");
+        continue;
+      }
       data.observables.push_back(Observable{oname, ospec.value, ospec.std});
+    }
+    for (const std::string& oname : from_frames) {
+      if (!is_known(oname)) {
+        add(key + ".observables_from_frames", "unknown flow observable `" + oname + "`; expected " + expected);
+        continue;
+      }
+      const auto it = folder.observables.find(oname);
+      if (it == folder.observables.end()) {
+        add(key + ".observables_from_frames",
+            "`" + oname + "` is not measured by the flow recording " + folder.flow_recording.string());
+        continue;
+      }
+      const FrameObservable& f = it->second;
+      if (!std::isfinite(f.mean) || !std::isfinite(f.standard_error)) {
+        add(key + ".observables_from_frames",
+            "`" + oname + "`: the flow recording " + folder.flow_recording.string() + " has " +
+                std::to_string(f.frames) + " frames with a bed, too few for a blocked error (4 or more)");
+        continue;
+      }
+      // The frames' blocked error ⊕ the camera floor the frames cannot show (TargetsSpec).
+      const double floor =
+          oname == "area_in_flight" ? job.spec.targets.frame_area_floor : job.spec.targets.frame_angle_floor_deg;
+      data.observables.push_back(Observable{oname, f.mean, std::hypot(f.standard_error, floor)});
     }
     job.data.push_back(std::move(data));
   }

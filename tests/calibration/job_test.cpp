@@ -1,5 +1,6 @@
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 
 #include <unistd.h>
@@ -178,23 +179,118 @@ TEST_F(CalibrationJob, MissingConditionNamesWhatTheCsvHas) {
   }
 }
 
+// A frame folder's curve, and with `flow` its flow recording's four observables.
+FrameFolder Folder(const std::string& name, bool flow) {
+  FrameFolder f;
+  f.curve.condition = name;
+  f.curve.time_s = {0, 600};
+  f.curve.temperature_rise_K = {0, 1};
+  f.curve.std_K = {0, 0.1};
+  f.curve.repeats = 5;
+  if (flow) {
+    f.flow_recording = "frames/flow";
+    f.observables = {{"dynamic_angle_deg", {31.0, 0.3, 30}},
+                     {"centre_of_mass_angle_deg", {28.0, 0.4, 30}},
+                     {"surface_curvature_deg", {1.5, 0.6, 30}},
+                     {"area_in_flight", {0.01, 0.0015, 30}}};
+  }
+  return f;
+}
+
+// The hook is process-wide: set for one test, cleared after it even when it fails.
+class FramesHook {
+ public:
+  explicit FramesHook(bool flow) {
+    SetFramesImporter([flow](const fs::path&, const std::string& name) { return Folder(name, flow); });
+  }
+  ~FramesHook() { SetFramesImporter(nullptr); }
+};
+
 TEST_F(CalibrationJob, FrameFoldersNeedTheImportHook) {
   const std::string text = "[experiments.a]\nframes = \"frames\"\nrpm = 15\nparticles = 600\n";
   EXPECT_THROW(LoadJob(Write(text)), config::ConfigError);
-  SetFramesImporter([](const fs::path&, const std::string& name) {
-    ExperimentCurve c;
-    c.condition = name;
-    c.time_s = {0, 600};
-    c.temperature_rise_K = {0, 1};
-    c.std_K = {0, 0.1};
-    c.repeats = 5;
-    return c;
-  });
+  const FramesHook hook(false);
   const Job job = LoadJob(Write(text));
-  SetFramesImporter(nullptr);
   ASSERT_EQ(job.data.size(), 1u);
   EXPECT_DOUBLE_EQ(job.data[0].rise_K[1], 1.0);
   EXPECT_DOUBLE_EQ(job.data[0].condition.rpm, 15.0);
+  EXPECT_TRUE(job.data[0].observables.empty());  // no flow recording, nothing typed
+}
+
+// With a flow recording every observable it measures is taken, σ = blocked error ⊕ camera floor;
+// `observables_from_frames` picks some, the others may be typed.
+TEST_F(CalibrationJob, FrameFoldersGiveTheirFlowObservables) {
+  const FramesHook hook(true);
+  std::string text = "[targets]\nframe_angle_floor_deg = 0.4\n[experiments.a]\nframes = \"frames\"\nrpm = 15\n"
+                     "particles = 600\n";
+  Job job = LoadJob(Write(text));
+  std::map<std::string, Observable> got;
+  for (const Observable& o : job.data[0].observables) got[o.name] = o;
+  ASSERT_EQ(got.size(), 4u);
+  EXPECT_DOUBLE_EQ(got.at("dynamic_angle_deg").value, 31.0);
+  EXPECT_DOUBLE_EQ(got.at("dynamic_angle_deg").std, 0.5);  // 0.3 ⊕ 0.4
+  EXPECT_DOUBLE_EQ(got.at("area_in_flight").value, 0.01);
+  EXPECT_DOUBLE_EQ(got.at("area_in_flight").std, 0.0025);  // 0.0015 ⊕ the default 0.002
+  const std::uint64_t all_four = job.fingerprint;
+
+  text += "observables_from_frames = [\"dynamic_angle_deg\"]\n"
+          "[experiments.a.observables.centre_of_mass_angle_deg]\nvalue = 27.0\nstd = 1.0\n";
+  job = LoadJob(Write(text));
+  ASSERT_EQ(job.data[0].observables.size(), 2u);
+  EXPECT_EQ(job.data[0].observables[0].name, "centre_of_mass_angle_deg");
+  EXPECT_DOUBLE_EQ(job.data[0].observables[0].value, 27.0);
+  EXPECT_EQ(job.data[0].observables[1].name, "dynamic_angle_deg");
+  EXPECT_NE(job.fingerprint, all_four);
+}
+
+// The same observable typed in the job and measured from the frames is refused, naming the
+// table's file and line.
+TEST_F(CalibrationJob, ATypedObservableTheFramesAlsoGiveIsAmbiguous) {
+  const FramesHook hook(true);
+  const std::string text = "[experiments.a]\nframes = \"frames\"\nrpm = 15\nparticles = 600\n"
+                           "[experiments.a.observables.dynamic_angle_deg]\nvalue = 30.0\nstd = 0.5\n";  // line 5
+  try {
+    LoadJob(Write(text));
+    FAIL() << "a typed duplicate of a measured observable was accepted";
+  } catch (const config::ConfigError& e) {
+    ASSERT_EQ(e.problems().size(), 1u) << e.what();
+    EXPECT_EQ(e.problems()[0].key, "experiments.a.observables.dynamic_angle_deg");
+    EXPECT_EQ(e.problems()[0].where.line, 5);
+    EXPECT_NE(std::string(e.what()).find("job.toml:5"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("ambiguous"), std::string::npos) << e.what();
+  }
+  // Listed explicitly it is as ambiguous; an unknown or unmeasured name in the list is named.
+  std::string listed = text;
+  listed.insert(listed.find("[experiments.a.observables"), "observables_from_frames = [\"dynamic_angle_deg\"]\n");
+  EXPECT_THROW(LoadJob(Write(listed)), config::ConfigError);
+  std::string unknown = "[experiments.a]\nframes = \"frames\"\nrpm = 15\nparticles = 600\n"
+                        "observables_from_frames = [\"angle_of_repose\"]\n";
+  try {
+    LoadJob(Write(unknown));
+    FAIL();
+  } catch (const config::ConfigError& e) {
+    EXPECT_EQ(e.problems()[0].key, "experiments.a.observables_from_frames");
+    EXPECT_EQ(e.problems()[0].where.line, 5);
+    EXPECT_NE(std::string(e.what()).find("area_in_flight"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(CalibrationJob, ObservablesFromFramesNeedAFlowRecording) {
+  const std::string text = "[experiments.a]\nframes = \"frames\"\nrpm = 15\nparticles = 600\n"
+                           "observables_from_frames = [\"dynamic_angle_deg\"]\n";
+  {
+    const FramesHook hook(false);
+    try {
+      LoadJob(Write(text));
+      FAIL();
+    } catch (const config::ConfigError& e) {
+      EXPECT_EQ(e.problems()[0].key, "experiments.a.observables_from_frames");
+      EXPECT_NE(std::string(e.what()).find("no flow recording"), std::string::npos) << e.what();
+    }
+  }
+  std::string csv = kGoodJob;
+  csv.insert(csv.find("[experiments.rpm15_n600.observables"), "observables_from_frames = [\"dynamic_angle_deg\"]\n");
+  EXPECT_THROW(LoadJob(Write(csv)), config::ConfigError);
 }
 
 }  // namespace

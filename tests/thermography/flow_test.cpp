@@ -11,6 +11,7 @@
 #include <cmath>
 #include <fstream>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <span>
 #include <vector>
@@ -309,6 +310,48 @@ TEST(FlowImport, FlowCsvAndJsonAreWrittenAndFramesWithoutABedAreCounted) {
   EXPECT_FALSE(results[4].bed_found);
   EXPECT_TRUE(std::isnan(results[4].bed_flow.dynamic_angle_deg));
   EXPECT_THROW(FlowSummary::FromJson(nlohmann::json::object(), "flow.json"), InputError);
+}
+
+// A condition folder's manifest names its flow recording and the rotation; ImportConditionFlow
+// measures it (a clockwise drum's bed, mirrored, keeps positive angles).
+TEST(FlowImport, AConditionFolderGivesItsFlowRecordingsObservables) {
+  const SceneOptions camera = Camera();
+  const auto dir = testing::TempDir("flow_condition");
+  ExperimentCurve curve;
+  curve.condition = "rpm15_n600";
+  curve.rpm = 15;
+  curve.particles = 600;
+  curve.time_s = {0, 300};
+  curve.repeats_K = {{0.0, 1.0}};
+  curve.AggregateRepeats(1);
+  WriteConditionRecordings(curve, camera, SynthFormat("seq"), dir);
+  EXPECT_FALSE(ImportConditionFlow(dir, Analysis()));  // the manifest names none
+  std::mt19937_64 rng(21);
+  std::vector<Frame> frames;
+  for (int k = 0; k < 8; ++k) {
+    ParticleFrame p = MakeBed(32.0, 600, 2, 2, rng);
+    for (double& x : p.x_m) x = -x;
+    SceneOptions s = camera;
+    s.particles = ProjectParticles(p.x_m, p.y_m, p.radius_m, p.temperature_K, kDrumRadiusM, camera);
+    frames.push_back(RenderFrame(s, k / 30.0, 0.0, k).frame);
+  }
+  WriteRecording(camera, frames, SynthFormat("seq"), dir / "flow");
+  { std::ofstream(dir / "recording.toml", std::ios::app) << "flow = \"flow\"\nflow_frame_rate_hz = 30\nflow_frames = 8\nrotation = \"cw\"\n"; }
+  const std::optional<FlowSummary> flow = ImportConditionFlow(dir, Analysis());
+  ASSERT_TRUE(flow);
+  EXPECT_EQ(flow->frames_used, 8u);
+  EXPECT_EQ(flow->rotation, RotationSense::kClockwise);
+  EXPECT_NEAR(flow->observables.at("dynamic_angle_deg").mean, 32.0, 1.0);
+  EXPECT_GT(flow->observables.at("dynamic_angle_deg").standard_error, 0.0);
+  std::string manifest = ReadFile(dir / "recording.toml");
+  manifest.replace(manifest.find("flow_frames = 8"), 15, "flow_frames = 9");
+  WriteFileAtomically(dir / "recording.toml", manifest);
+  try {
+    ImportConditionFlow(dir, Analysis());
+    FAIL() << "a flow recording shorter than its manifest says was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("flow_frames = 9"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -28,6 +28,10 @@ struct Manifest {
   double tolerance_s = 1.0;
   std::string format;
   int repeats = 0;
+  std::string flow;  // sub-folder of the flow recording; empty: none (manifests before it)
+  double flow_frame_rate_hz = 0.0;
+  int flow_frames = 0;
+  std::string rotation = "ccw";  // as the camera sees the drum
   template <class V>
   void Visit(V& v) {
     v.Field("condition", condition, "condition name");
@@ -40,10 +44,24 @@ struct Manifest {
     v.Field("tolerance_s", tolerance_s, "largest distance of a frame from a reading time [s]", config::Positive());
     v.Field("format", format, "file format of the recordings");
     v.Field("repeats", repeats, "number of repeat folders", config::InRange(1, 1000));
+    v.Field("flow", flow, "sub-folder of the flow recording (the bed at the camera's frame rate)");
+    v.Field("flow_frame_rate_hz", flow_frame_rate_hz, "frame rate of the flow recording [Hz]", config::NonNegative());
+    v.Field("flow_frames", flow_frames, "frames of the flow recording", config::InRange(0, 1e6));
+    v.Field("rotation", rotation, "which way the drum turns as the camera sees it", config::OneOf({"ccw", "cw"}));
   }
 };
 
 std::string RepeatFolder(int r) { return fmt::format("repeat_{}", r + 1); }
+
+Manifest ReadManifest(const std::filesystem::path& folder) {
+  const std::filesystem::path manifest_path = folder / kManifest;
+  if (!std::filesystem::exists(manifest_path))
+    throw InputError(fmt::format("{}: missing; a frame folder needs a manifest naming its ROI and readings",
+                                 manifest_path.string()));
+  Manifest m;
+  config::Read(config::Document::FromFile(manifest_path), m);
+  return m;
+}
 
 }  // namespace
 
@@ -86,14 +104,50 @@ Roi WriteConditionRecordings(const ExperimentCurve& curve, const SceneOptions& s
   return roi;
 }
 
+std::optional<FlowRecording> ConditionFlowRecording(const std::filesystem::path& folder) {
+  const Manifest m = ReadManifest(folder);
+  if (m.flow.empty()) return std::nullopt;
+  const std::filesystem::path dir = folder / m.flow;
+  if (!std::filesystem::is_directory(dir))
+    throw InputError(fmt::format("{}: missing flow recording folder (the manifest names `flow = \"{}\"`)", dir.string(), m.flow));
+  if (!(m.flow_frame_rate_hz > 0) || m.flow_frames < 1)
+    throw InputError(fmt::format("{}: `flow` needs a positive flow_frame_rate_hz and flow_frames", (folder / kManifest).string()));
+  return FlowRecording{dir, m.flow_frame_rate_hz, m.flow_frames, m.format};
+}
+
+std::optional<FlowSummary> ImportConditionFlow(const std::filesystem::path& folder, const BedOptions& bed,
+                                               int threads) {
+  const std::optional<FlowRecording> flow = ConditionFlowRecording(folder);
+  if (!flow) return std::nullopt;
+  const Manifest m = ReadManifest(folder);
+  const std::filesystem::path manifest_path = folder / kManifest;
+  ImportOptions options;
+  try {
+    options.drum = ParseDrumCircle(m.drum);
+  } catch (const std::exception& e) {
+    throw InputError(fmt::format("{}: key `drum` (the flow recording needs the drum circle): {}", manifest_path.string(),
+                                 e.what()));
+  }
+  try {
+    options.rois = {Roi::Parse(m.roi)};  // the import's ROI statistics are not used here
+  } catch (const std::exception& e) {
+    throw InputError(fmt::format("{}: key `roi`: {}", manifest_path.string(), e.what()));
+  }
+  options.bed = bed;
+  options.bed.rotation = ParseRotationSense(m.rotation);
+  options.sequence.frame_rate_hz = flow->frame_rate_hz;
+  options.threads = threads;
+  const Recording recording = Recording::Open({flow->dir}, options.sequence);
+  if (recording.size() != static_cast<std::size_t>(flow->frames))
+    throw InputError(fmt::format("{}: {} frames, the manifest says flow_frames = {}", flow->dir.string(),
+                                 recording.size(), flow->frames));
+  return SummariseFlow(ImportRecording(recording, options), options.bed.rotation);
+}
+
 ExperimentCurve ImportConditionRecordings(const std::filesystem::path& folder, const std::string& condition,
                                           double rpm, int particles, int threads) {
+  const Manifest m = ReadManifest(folder);
   const std::filesystem::path manifest_path = folder / kManifest;
-  if (!std::filesystem::exists(manifest_path))
-    throw InputError(fmt::format("{}: missing; a frame folder needs a manifest naming its ROI and readings",
-                                 manifest_path.string()));
-  Manifest m;
-  config::Read(config::Document::FromFile(manifest_path), m);
   ImportOptions options;
   try {
     options.rois = {Roi::Parse(m.roi)};

@@ -78,6 +78,12 @@ struct ConditionResponse {
 //   centre_of_mass_angle_deg  angle of the bed's centre of mass from the downward vertical [deg]
 //   surface_curvature_deg     upper minus lower half of the free surface's slope [deg]
 const std::vector<std::string>& FlowObservableNames();
+// Every flow observable a job may target: FlowObservableNames(), then those only a camera's frames
+// give (thermography's bed analysis, flow.json; a model gives them by the same analysis of its
+// particles drawn through the camera, thermography::AnalyseParticleBed):
+//   area_in_flight            share of the bed's image area in blobs detached from the main bed
+//                             (an area share, not fraction_in_flight's particle count)
+const std::vector<std::string>& JobObservableNames();
 
 // Implementations must be safe to call from several threads at once, throw (any std::exception)
 // when a simulation fails — the calibration logs and penalises the point, it never stops — and

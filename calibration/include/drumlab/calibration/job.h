@@ -10,6 +10,8 @@
 //   [experiments.rpm15_n600.observables.dynamic_angle_deg]
 //   value = 28.0
 //   std = 1.0
+//   observables_from_frames = [...]          # with frames: from the folder's flow recording
+//                                             # (default: all it has; a typed duplicate is an error)
 //   [parameters.dynamic_friction]             # static_friction, dynamic_friction, restitution,
 //   lower = 0.1                               # rolling_friction -> contact.<pair>.<name>
 //   upper = 0.9
@@ -59,6 +61,8 @@ struct ExperimentSpec {
   double rpm = 0.0;       // 0 = from the CSV
   int particles = 0;      // 0 = from the CSV
   std::map<std::string, ObservableSpec> observables;
+  // Flow observables measured from the frame folder's flow recording; absent = every one it has.
+  std::vector<std::string> observables_from_frames;
   template <class V>
   void Visit(V& v) {
     v.Field("curves", curves, "temperature-rise curves CSV");
@@ -67,6 +71,8 @@ struct ExperimentSpec {
     v.Field("rpm", rpm, "drum speed [rev/min]", config::NonNegative());
     v.Field("particles", particles, "particle count", config::NonNegative());
     v.Map("observables", observables);
+    v.Field("observables_from_frames", observables_from_frames,
+            "flow observables measured from the frame folder's flow recording (absent: every one it has)");
   }
   void Check(config::Problems& p) const;
 };
@@ -111,6 +117,11 @@ struct TargetsSpec {
   // other (the import does this), less when the reference is an average of many frames.
   double reference_noise_share = 0.5;
   double observable_weight = 1.0;
+  // Added in quadrature to the blocked error of an observable measured from frames: what the
+  // frames' scatter cannot show (the camera's levelling moves every angle alike; a local
+  // reflection, the segmentation's pixel steps). area_in_flight takes the area floor.
+  double frame_angle_floor_deg = 0.5;
+  double frame_area_floor = 0.002;
   template <class V>
   void Visit(V& v) {
     v.Field("std_floor_K", std_floor_K, "uncertainty floor added in quadrature [K]", config::Positive());
@@ -120,6 +131,10 @@ struct TargetsSpec {
             config::InRange(0.0, 1.0));
     v.Field("observable_weight", observable_weight, "weight of the flow observables",
             config::NonNegative());
+    v.Field("frame_angle_floor_deg", frame_angle_floor_deg,
+            "camera floor added in quadrature to an angle measured from frames [deg]", config::NonNegative());
+    v.Field("frame_area_floor", frame_area_floor,
+            "camera floor added in quadrature to area_in_flight measured from frames", config::NonNegative());
   }
 };
 
@@ -268,10 +283,22 @@ struct Job {
 // The objective's view of one measured curve: σ = std/sqrt(repeats) (or std) ⊕ the floor.
 ConditionData MakeConditionData(const ExperimentCurve& curve, const TargetsSpec& targets, std::string name = {});
 
+// A flow observable measured from a frame folder's flow recording (thermography/flow.h).
+struct FrameObservable {
+  double mean = 0.0;
+  double standard_error = std::nan("");  // blocked over the frames; NaN with too few of them
+  std::size_t frames = 0;                // frames with a bed, used
+};
+// What a frame folder gives a job: its temperature-rise curve and, when the folder has a flow
+// recording, the flow observables measured from it by name (JobObservableNames()).
+struct FrameFolder {
+  ExperimentCurve curve;
+  std::filesystem::path flow_recording;  // empty: the folder has none
+  std::map<std::string, FrameObservable> observables;
+};
 // Reads an experiment given as a frame folder (thermography import). Set by the CLI when the
-// thermography module provides its import; without it such an experiment is a UsageError.
-using FramesImporter = std::function<ExperimentCurve(const std::filesystem::path& folder,
-                                                     const std::string& condition)>;
+// thermography module provides its import; without it such an experiment is a ConfigError.
+using FramesImporter = std::function<FrameFolder(const std::filesystem::path& folder, const std::string& condition)>;
 void SetFramesImporter(FramesImporter importer);
 
 // Parses, checks and resolves a job. Throws config::ConfigError (file:line:column and key) for

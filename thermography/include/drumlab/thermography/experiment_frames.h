@@ -6,14 +6,19 @@
 //   <folder>/recording.toml   roi = "X,Y,W,H", drum = "CX,CY,R", every_s, end_s, format, ...
 //   <folder>/repeat_1/...     a SEQ/CSQ file or single-frame files, in time order
 //   <folder>/repeat_2/...
+//   <folder>/flow/...         optional: the flow recording, the bed at the camera's frame rate
+//                             (manifest: flow = "flow", flow_frame_rate_hz, flow_frames; a
+//                             manifest without them has none; rotation = "ccw" | "cw", default ccw)
 #ifndef DRUMLAB_THERMOGRAPHY_EXPERIMENT_FRAMES_H_
 #define DRUMLAB_THERMOGRAPHY_EXPERIMENT_FRAMES_H_
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "drumlab/core/curves.h"
+#include "drumlab/thermography/flow.h"
 #include "drumlab/thermography/synth.h"
 
 namespace drumlab::thermography {
@@ -29,6 +34,21 @@ SceneOptions ConditionScene(int width_px, int particles, double background_K, do
 // Each repeat gets its own noise seed (scene.seed + repeat).
 Roi WriteConditionRecordings(const ExperimentCurve& curve, const SceneOptions& scene, SynthFormat format,
                              const std::filesystem::path& folder);
+
+// The flow recording a condition folder's manifest names; nullopt when it names none.
+struct FlowRecording {
+  std::filesystem::path dir;  // the recording's folder (inside the condition folder)
+  double frame_rate_hz = 0.0;
+  int frames = 0;
+  std::string format;
+};
+std::optional<FlowRecording> ConditionFlowRecording(const std::filesystem::path& folder);
+
+// The flow observables of a condition folder's flow recording: every frame through AnalyseBed
+// with `bed` on the manifest's drum circle and rotation sense, summarised (flow.h); nullopt when
+// the manifest names no flow recording. InputError naming the folder or manifest key otherwise.
+std::optional<FlowSummary> ImportConditionFlow(const std::filesystem::path& folder, const BedOptions& bed = {},
+                                               int threads = 1);
 
 // Imports every repeat of a condition folder, samples each at the manifest's reading times and
 // aggregates the repeats (rise over each repeat's first reading, std with ddof 1, n).
