@@ -17,7 +17,11 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
+#include "drumlab/core/curves.h"
 #include "drumlab/thermography/convert.h"
+#include "drumlab/thermography/experiment_frames.h"
 #include "drumlab/thermography/readers.h"
 #include "drumlab/thermography/synth.h"
 #include "run_drumlab.h"
@@ -189,6 +193,63 @@ TEST_F(ImportContract, ObjectParameterOverridesReplaceTheFilesAndMoveTheExpected
     for (std::size_t i = 0; i < rows.size() && i < base.size(); ++i)
       EXPECT_GT(cases[k].sign * (rows[i].mean_K - base[i].mean_K), 0.1) << cases[k].option << " frame " << i;
   }
+}
+
+// `--drum` writes the flow observables beside roi.csv: flow.csv per frame, flow.json the summary
+// (3 frames: too few for a blocked error, which is null); `--rotation cw` mirrors the signs.
+TEST_F(ImportContract, DrumWritesFlowCsvAndFlowJson) {
+  for (const std::string rotation : {"ccw", "cw"}) {
+    std::string out;
+    const auto d = dir_ / ("flow_" + rotation);
+    ASSERT_EQ(RunDrumlab("import " + files_[0].string() + " --roi " + kRoi + " --out " + d.string() +
+                             " --drum 80,60,50 --rotation " + rotation,
+                         &out),
+              0)
+        << out;
+    std::ifstream csv(d / "flow.csv");
+    std::string line;
+    std::getline(csv, line);
+    EXPECT_EQ(line,
+              "frame,time_s,found,dynamic_angle_deg,centre_of_mass_angle_deg,surface_curvature_deg,area_in_flight,"
+              "reason");
+    int rows = 0;
+    while (std::getline(csv, line)) ++rows;
+    EXPECT_EQ(rows, 3);
+    const nlohmann::json j = nlohmann::json::parse(std::ifstream(d / "flow.json"));
+    EXPECT_EQ(j.at("frames"), 3);
+    EXPECT_EQ(j.at("frames_used"), 3);
+    EXPECT_EQ(j.at("rotation"), rotation);
+    const nlohmann::json& angle = j.at("observables").at("dynamic_angle_deg");
+    EXPECT_NEAR(angle.at("mean").get<double>(), rotation == "ccw" ? 30.0 : -30.0, 1.5) << angle;
+    EXPECT_TRUE(angle.at("standard_error").is_null()) << angle;
+    EXPECT_TRUE(std::filesystem::exists(d / "bed.csv"));  // kept as it was
+  }
+}
+
+// Through the executable's own import hook: a job on a frame folder with a flow recording takes
+// its observables from the frames, so the same observable typed in the job is refused, naming
+// the job file and the table's line.
+TEST_F(ImportContract, AJobRefusesATypedObservableItsFramesMeasure) {
+  ExperimentCurve curve;
+  curve.condition = "rpm15_n600";
+  curve.rpm = 15;
+  curve.particles = 600;
+  curve.time_s = {0, 300};
+  curve.repeats_K = {{0.0, 1.0}};
+  curve.AggregateRepeats(1);
+  const auto folder = dir_ / "job" / "frames";
+  WriteConditionRecordings(curve, scene_, SynthFormat("seq"), folder);
+  std::vector<double> times;
+  for (int k = 0; k < 8; ++k) times.push_back(k / 30.0);
+  RenderRecording(scene_, times, [](double) { return 310.0; }, SynthFormat("seq"), folder / "flow");
+  std::ofstream(folder / "recording.toml", std::ios::app) << "flow = \"flow\"\nflow_frame_rate_hz = 30\nflow_frames = 8\n";
+  const auto job = dir_ / "job" / "job.toml";
+  std::ofstream(job) << "name = \"frames\"\n[experiments.a]\nframes = \"frames\"\n"
+                        "[experiments.a.observables.dynamic_angle_deg]\nvalue = 30.0\nstd = 0.5\n";  // line 4
+  std::string out;
+  EXPECT_EQ(RunDrumlab("calibrate " + job.string() + " --out " + (dir_ / "job" / "out").string(), &out), 2) << out;
+  EXPECT_NE(out.find("job.toml:4"), std::string::npos) << out;
+  EXPECT_NE(out.find("ambiguous"), std::string::npos) << out;
 }
 
 }  // namespace
