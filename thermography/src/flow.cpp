@@ -64,7 +64,8 @@ nlohmann::json FlowSummary::ToJson() const {
   j["standard_error"] = "blocked (Flyvbjerg & Petersen 1989) over the frames used, in order";
   j["observables"] = nlohmann::json::object();
   for (const BedFlowField& field : BedFlowFields()) {
-    const FlowStatistic& stat = observables.at(field.name);
+    const auto it = observables.find(field.name);
+    const FlowStatistic stat = it == observables.end() ? FlowStatistic{} : it->second;
     j["observables"][field.name] = {{"mean", NullIfNan(stat.mean)},
                                     {"frame_std", NullIfNan(stat.frame_std)},
                                     {"standard_error", NullIfNan(stat.standard_error)}};

@@ -336,8 +336,8 @@ BedAnalysis AnalyseBed(std::span<const float> kelvin, int width, int height, con
   // From the downward vertical (image rows grow downwards), as solver::ComputeFlowObservables.
   out.flow.centre_of_mass_angle_deg =
       sense * std::atan2(area_x / total - drum.center_x_px, area_y / total - drum.center_y_px) * kDeg;
-  // Upper minus lower half in the frame mirrored for a clockwise drum: the upper half is on the
-  // right for either sense once the slopes are mirrored too, so the difference is sense-free.
+  // Upper minus lower half, as the solver's, in the frame mirrored for a clockwise drum; mirroring
+  // swaps the halves and negates their angles, so for either sense it is right minus left here.
   out.flow.surface_curvature_deg = right_deg - left_deg;
   out.flow.area_in_flight = static_cast<double>(out.flight_pixels) / total;
   out.found = true;
