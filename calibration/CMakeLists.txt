@@ -1,7 +1,7 @@
 drumlab_add_library(calibration
-  SOURCES src/calibrate.cpp src/dem_mechanics.cpp src/forward_model.cpp src/job.cpp src/mpi_farm.cpp
+  SOURCES src/bed_render.cpp src/calibrate.cpp src/dem_mechanics.cpp src/forward_model.cpp src/job.cpp src/mpi_farm.cpp
           src/objective.cpp src/residual.cpp src/solver_model.cpp src/synth.cpp
-  PUBLIC_LIBS drumlab::core drumlab::solver nlohmann_json::nlohmann_json
+  PUBLIC_LIBS drumlab::core drumlab::solver drumlab::thermography nlohmann_json::nlohmann_json
   PRIVATE_LIBS drumlab::h5 ${NLOPT_LIBRARIES} OpenMP::OpenMP_CXX Eigen3::Eigen spdlog::spdlog fmt::fmt)
 
 # MPI farming of evaluations (issue 6 item 5): on when an MPI implementation is found.

@@ -2,7 +2,8 @@
 // A synthetic experiment with effects the calibrated model is not told about (issue 7 item 4):
 // DIR/curves.csv (five repeats per condition), DIR/truth.json, DIR/provenance.json (origin
 // synthetic, core/provenance.h), DIR/drum.toml (the truth with every effect off) and DIR/job.toml,
-// so that `drumlab diagnose DIR/job.toml --out D` runs as is.
+// so that `drumlab diagnose DIR/job.toml --out D` runs as is. With synth.frames, DIR/frames holds
+// each condition's camera files rendered from the truth's DEM windows (calibration/synth.h).
 #include <algorithm>
 #include <iostream>
 #include <memory>
@@ -23,7 +24,7 @@
 #include "drumlab/core/record.h"
 #include "drumlab/core/run_info.h"
 #include "drumlab/solver/config.h"
-#include "drumlab/thermography/experiment_frames.h"
+#include "drumlab/thermography/synth.h"
 
 namespace drumlab::cli {
 
@@ -69,15 +70,10 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
       SynthesizeCurves(spec, model, {}, truth.effects, truth.thermal.lambda, &truth_K);
   WriteCurvesCsv(out / "curves.csv", curves);
   if (spec.frames) {
-    // What the camera would have recorded: every repeat rendered as frames in a real camera file
-    // format (mesh window, reflections, NETD noise, 16-bit quantisation), read back by the job.
-    const thermography::SynthFormat format = thermography::ParseSynthFormat(spec.frames_format);
-    for (const ExperimentCurve& c : curves) {
-      const thermography::SceneOptions scene =
-          thermography::ConditionScene(spec.frame_width_px, c.particles, truth.thermal.initial_temperature_K,
-                                       truth.thermal.wall_temperature_K, spec.seed);
-      thermography::WriteConditionRecordings(c, scene, format, out / "frames" / c.condition);
-    }
+    // What the camera would have recorded: the truth's DEM particles in every reading and a flow
+    // recording per condition, rendered as frames in a real camera file format (mesh window,
+    // reflections, NETD noise, 16-bit quantisation), read back by the job.
+    WriteSynthRecordings(spec, curves, model, truth, mode, out / "frames");
   }
   solver::SimulationConfig baseline = truth;
   baseline.effects = solver::EffectsConfig{};  // the calibrated model is not told about any effect
@@ -108,6 +104,8 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
                  {"seed", spec.seed}};
   t["frames"] = spec.frames;
   t["frames_format"] = spec.frames ? spec.frames_format : "";
+  // How the rendered particles got their temperatures (WriteSynthRecordings).
+  t["frames_particle_temperatures"] = !spec.frames ? "" : mode == "replay" ? "replay per particle" : "bed mean";
   WriteJsonAtomically(out / "truth.json", t);
   // The marker the report's synthetic-data warning reads (and `drumlab reproduce` passes on).
   DataProvenance provenance;

@@ -181,6 +181,11 @@ std::string DemMechanicsSource::StoreKey(const solver::SimulationConfig& config)
   key += fmt::format("\n# window\nwindow_start_s = {}\nwindow_length_s = {}\nsample_interval_s = {}\nreplay_step_s = {}\n",
                      config.thermal.window_start_s, config.thermal.window_length_s, config.thermal.sample_interval_s,
                      config.thermal.replay_step_s);
+  // The bed frames' rate enters the key only when it is not the default: the embedded store was
+  // made before windows kept bed frames, and at the default it is still read (its windows then
+  // have none, ThermalWindow::bed.frame_rate_hz = 0; the same reason as restart_every_s above).
+  if (config.thermal.camera_frame_rate_hz != solver::ThermalConfig{}.camera_frame_rate_hz)
+    key += fmt::format("camera_frame_rate_hz = {}\n", config.thermal.camera_frame_rate_hz);
   if (have_packing_) {
     solver::SimulationConfig p = packing_;
     p.particles.seed = config.particles.seed;  // the settled bed is the asked packing's
@@ -225,14 +230,14 @@ StoredMechanics DemMechanicsSource::Get(const solver::SimulationConfig& config_i
   sim.Advance(config.thermal.window_start_s);
   const double sample = config.thermal.sample_interval_s;
   const int per_block = std::max(1, static_cast<int>(std::lround(config.thermal.replay_step_s / sample)));
-  solver::WindowRecorder recorder(sim.Geometry(), per_block, sample);
+  solver::WindowRecorder recorder(sim.Geometry(), per_block, sample, config.thermal.camera_frame_rate_hz);
   // The flow observables are sampled with the contact frames, so they describe the same window
   // as the thermal model, with their own sampling error (the measured value is compared with a
   // random realisation: the error enters the objective's variance).
   std::map<std::string, std::vector<double>> series;
   sim.SetFrameSink(
       [&recorder, &series, &sim](const solver::ContactFrame& f) {
-        recorder.Add(f);
+        recorder.Add(f, sim.particles().position_m);
         const solver::FlowObservables o = sim.Observables();
         for (const FlowObservableField& field : FlowObservableFields()) series[field.name].push_back(o.*field.member);
       },

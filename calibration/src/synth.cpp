@@ -4,7 +4,11 @@
 #include <random>
 #include <sstream>
 
+#include <fmt/format.h>
+
+#include "drumlab/calibration/bed_render.h"
 #include "drumlab/core/errors.h"
+#include "drumlab/thermography/experiment_frames.h"
 
 namespace drumlab::calibration {
 
@@ -81,6 +85,40 @@ std::vector<ExperimentCurve> SynthesizeCurves(const SynthSpec& spec, ForwardMode
     curves.push_back(std::move(curve));
   }
   return curves;
+}
+
+void WriteSynthRecordings(const SynthSpec& spec, const std::vector<ExperimentCurve>& curves,
+                          SolverForwardModel& model, const solver::SimulationConfig& truth, const std::string& mode,
+                          const std::filesystem::path& frames_dir) {
+  const thermography::SynthFormat format = thermography::ParseSynthFormat(spec.frames_format);
+  const std::vector<Condition> conditions = spec.Conditions();
+  if (conditions.size() != curves.size())
+    throw UsageError(fmt::format("{} curves for {} conditions", curves.size(), conditions.size()));
+  const double drum_radius_m = 0.5 * truth.drum.inner_diameter_m;
+  for (std::size_t c = 0; c < curves.size(); ++c) {
+    const ExperimentCurve& curve = curves[c];
+    const std::shared_ptr<const StoredMechanics> mech = model.Mechanics({}, conditions[c], 0);
+    if (!mech->window || mech->window->bed.frames() == 0)
+      throw RuntimeFailure(fmt::format(
+          "condition {}: the truth's DEM window has no bed frames (stored before drumlab kept them, or "
+          "thermal.camera_frame_rate_hz = 0); remove its stored windows so that the DEM runs again",
+          curve.condition));
+    std::vector<std::vector<double>> deviation_K;
+    if (mode == "replay") {
+      deviation_K = ReplayParticleRises(*mech->window, truth.thermal, truth.effects, truth.thermal.lambda, curve.time_s);
+      for (std::vector<double>& d : deviation_K) {
+        double mean = 0.0;
+        for (double v : d) mean += v;
+        mean /= static_cast<double>(d.size());
+        for (double& v : d) v -= mean;
+      }
+    }
+    const thermography::SceneOptions scene = thermography::ConditionScene(
+        spec.frame_width_px, curve.particles, truth.thermal.initial_temperature_K, truth.thermal.wall_temperature_K,
+        spec.seed);
+    const thermography::ConditionBed bed = WindowConditionBed(mech->window, std::move(deviation_K), drum_radius_m, scene);
+    thermography::WriteConditionRecordings(curve, scene, format, frames_dir / curve.condition, &bed);
+  }
 }
 
 std::string SynthJobToml(const std::vector<ExperimentCurve>& curves, const std::string& curves_file,

@@ -146,6 +146,8 @@ hid_t NativeType();
 template <>
 hid_t NativeType<double>() { return H5T_NATIVE_DOUBLE; }
 template <>
+hid_t NativeType<float>() { return H5T_NATIVE_FLOAT; }
+template <>
 hid_t NativeType<std::int64_t>() { return H5T_NATIVE_INT64; }
 
 template <class T>
@@ -186,7 +188,9 @@ std::vector<T> ReadDataset(const Group& g, const std::string& name, Dims* dims) 
   std::vector<T> values(count);
   if (count > 0 && H5Dread(ds.id(), NativeType<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
     throw InputError(fmt::format("{}: cannot read dataset {} as {}", g.file(), JoinPath(g.path(), name),
-                                 std::is_same_v<T, double> ? "float64" : "int64"));
+                                 std::is_same_v<T, double>  ? "float64"
+                                 : std::is_same_v<T, float> ? "float32"
+                                                            : "int64"));
   if (dims != nullptr) dims->assign(h5dims.begin(), h5dims.end());
   return values;
 }
@@ -265,11 +269,18 @@ void Group::WriteInts(const std::string& name, std::span<const std::int64_t> dat
                       std::string_view unit) {
   WriteDataset<std::int64_t>(*this, name, data, dims, unit);
 }
+void Group::WriteFloats(const std::string& name, std::span<const float> data, const Dims& dims,
+                        std::string_view unit) {
+  WriteDataset<float>(*this, name, data, dims, unit);
+}
 std::vector<double> Group::ReadDoubles(const std::string& name, Dims* dims) const {
   return ReadDataset<double>(*this, name, dims);
 }
 std::vector<std::int64_t> Group::ReadInts(const std::string& name, Dims* dims) const {
   return ReadDataset<std::int64_t>(*this, name, dims);
+}
+std::vector<float> Group::ReadFloats(const std::string& name, Dims* dims) const {
+  return ReadDataset<float>(*this, name, dims);
 }
 
 namespace {

@@ -150,6 +150,20 @@ void SimulationConfig::Check(config::Problems& p) const {
           fmt::format("{:g} s of DEM every {} s are {:.3g} restart files, more than the {:g} allowed "
                       "(kMaxRestarts in solver/src/config.cpp)",
                       dem_s, run.restart_every_s, dem_s / run.restart_every_s, kMaxRestarts));
+  // A window keeps a bed frame at the contact sample nearest each camera time: the samples must
+  // come at least as often as the camera's frames, and the frames' positions fit in memory.
+  if (thermal.camera_frame_rate_hz * thermal.sample_interval_s > 1.0)
+    p.Add("thermal.camera_frame_rate_hz",
+          fmt::format("a bed frame every {:.4g} s is more often than the contact samples every {} s "
+                      "(thermal.sample_interval_s); lower the rate or the interval",
+                      1.0 / thermal.camera_frame_rate_hz, thermal.sample_interval_s));
+  const double bed_values = std::floor(thermal.window_length_s * thermal.camera_frame_rate_hz) * particles.count;
+  if (lengths_bounded && thermal.mode != "direct" && bed_values > ThermalConfig::kMaxBedFrameValues)
+    p.Add("thermal.camera_frame_rate_hz",
+          fmt::format("{:g} s of window at {} Hz for {} particles are {:.3g} particle positions to keep, more than "
+                      "the {:g} allowed (ThermalConfig::kMaxBedFrameValues in solver/include/drumlab/solver/config.h)",
+                      thermal.window_length_s, thermal.camera_frame_rate_hz, particles.count, bed_values,
+                      ThermalConfig::kMaxBedFrameValues));
   if (thermal.sample_interval_s < run.time_step_s)
     p.Add("thermal.sample_interval_s", fmt::format("must be at least one time step ({} s)", run.time_step_s));
 }

@@ -516,7 +516,7 @@ void Run(const RunOptions& options, RunSummary* summary) {
     std::optional<WindowRecorder> recorder;
     if (windowed) {
       recorder.emplace(geometry, static_cast<int>(WholeMultiple(th.replay_step_s, th.sample_interval_s)),
-                       th.sample_interval_s);
+                       th.sample_interval_s, th.camera_frame_rate_hz);
     }
     if (th.enabled && th.mode == "direct") direct.emplace(geometry, th, cfg.effects);
     if (restart) {
@@ -558,7 +558,10 @@ void Run(const RunOptions& options, RunSummary* summary) {
       sim->SetFrameSink(
           [&](const ContactFrame& f) {
             out.heat.Add(f);
-            if (f.time_s - f.interval_s >= record_from - eps && recorder->blocks() < blocks) recorder->Add(f);
+            // The positions are a view of the state at the frame's step; the recorder copies
+            // them only at the camera's frames (its bed frames).
+            if (f.time_s - f.interval_s >= record_from - eps && recorder->blocks() < blocks)
+              recorder->Add(f, sim->particles().position_m);
           },
           th.sample_interval_s);
       // run.duration_s is the thermal integration's length here, not the DEM's: say so, since a

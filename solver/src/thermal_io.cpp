@@ -53,6 +53,38 @@ std::vector<std::int64_t> ReadExactInts(const h5::Group& g, const std::string& n
   return v;
 }
 
+// The optional /bed_frames group of a window (docs/thermal.md): absent in windows recorded
+// without bed frames or before drumlab kept them.
+void WriteBedFrames(h5::Group& group, const BedFrames& bed, std::size_t n) {
+  h5::Group g = group.CreateGroup("bed_frames");
+  const std::size_t nf = bed.frames();
+  g.SetAttribute("frame_rate_hz", bed.frame_rate_hz);
+  g.SetAttribute("frames", static_cast<std::int64_t>(nf));
+  g.SetAttribute("axes", "x right, y up in the cross-section seen from the front (+z), drum axis at the origin; "
+                         "axial_m: z from the back wall");
+  g.WriteDoubles("time_s", bed.time_s, {nf}, "s");
+  g.WriteFloats("position_m", bed.position_m, {nf, n, 2}, "m");
+  g.WriteFloats("axial_m", bed.axial_m, {nf, n}, "m");
+}
+
+BedFrames ReadBedFrames(const h5::Group& group, std::size_t n) {
+  BedFrames bed;
+  if (!group.Exists("bed_frames")) return bed;
+  const h5::Group g = group.OpenGroup("bed_frames");
+  bed.frame_rate_hz = g.DoubleAttribute("frame_rate_hz");
+  if (!(bed.frame_rate_hz >= 0.0)) Bad(g, "", "attribute frame_rate_hz must be >= 0");
+  const std::int64_t nf64 = g.IntAttribute("frames");
+  if (nf64 < 0) Bad(g, "", "attribute frames must be >= 0");
+  const auto nf = static_cast<std::size_t>(nf64);
+  bed.time_s = ReadExact(g, "time_s", {nf});
+  h5::Dims dims;
+  bed.position_m = g.ReadFloats("position_m", &dims);
+  if (dims != h5::Dims{nf, n, 2}) Bad(g, "position_m", fmt::format("shape {}, expected {}x{}x2", fmt::join(dims, "x"), nf, n));
+  bed.axial_m = g.ReadFloats("axial_m", &dims);
+  if (dims != h5::Dims{nf, n}) Bad(g, "axial_m", fmt::format("shape {}, expected {}x{}", fmt::join(dims, "x"), nf, n));
+  return bed;
+}
+
 }  // namespace
 
 void WriteThermalWindow(h5::Group& group, const ThermalWindow& w) {
@@ -140,6 +172,7 @@ void WriteThermalWindow(h5::Group& group, const ThermalWindow& w) {
   contacts.WriteInts("j", cj, {nc});
   contacts.WriteDoubles("rc_geometric_m", rg, {nc}, "m");
   contacts.WriteDoubles("rc_hertz_m", rh, {nc}, "m");
+  if (w.bed.frame_rate_hz > 0.0) WriteBedFrames(group, w.bed, n);
 }
 
 ThermalWindow ReadThermalWindow(const h5::Group& group) {
@@ -229,6 +262,7 @@ ThermalWindow ReadThermalWindow(const h5::Group& group) {
     }
     w.blocks.push_back(std::move(blk));
   }
+  w.bed = ReadBedFrames(group, n);
   return w;
 }
 
@@ -472,10 +506,13 @@ void WindowRecorder::SaveState(h5::Group& g) const {
   g.SetAttribute("window_start_s", window_.window_start_s);
   g.SetAttribute("covered_s", covered_s_);
   g.SetAttribute("wall_share_J", std::span<const double>(wall_share_sum_));
-  // The window file form holds whole blocks only, and needs one.
+  // The window file form holds whole blocks only, and needs one; the bed frames, which may come
+  // before the first block closes, go with it or on their own.
   if (!window_.blocks.empty()) {
     h5::Group w = g.CreateGroup("window");
     WriteThermalWindow(w, window_);
+  } else if (window_.bed.frame_rate_hz > 0.0) {
+    WriteBedFrames(g, window_.bed, n);
   }
   std::vector<std::int64_t> keys;
   std::vector<double> geo, hertz;
@@ -497,6 +534,7 @@ void WindowRecorder::SaveState(h5::Group& g) const {
 
 void WindowRecorder::LoadState(const h5::Group& g) {
   const std::size_t n = speed_sum_.size();
+  const double rate = window_.bed.frame_rate_hz;
   frames_in_block_ = static_cast<int>(g.IntAttribute("frames_in_block"));
   covered_s_ = g.DoubleAttribute("covered_s");
   ReadArray(g, "wall_share_J", wall_share_sum_);
@@ -506,7 +544,12 @@ void WindowRecorder::LoadState(const h5::Group& g) {
     if (w.particles() != n || w.frames_per_block != window_.frames_per_block)
       Bad(g, "window", "recorded with another particle count or block length");
     window_.blocks = std::move(w.blocks);
+    window_.bed = std::move(w.bed);
+  } else {
+    window_.bed = ReadBedFrames(g, n);
   }
+  if (window_.bed.frame_rate_hz != rate)
+    Bad(g, "bed_frames", fmt::format("bed frames kept at {} Hz, this recorder keeps them at {} Hz", window_.bed.frame_rate_hz, rate));
   window_.window_start_s = g.DoubleAttribute("window_start_s");
   const std::vector<std::int64_t> keys = g.ReadInts("entry_key");
   const std::vector<double> geo = ReadExact(g, "entry_rc_geometric_m", {keys.size()});

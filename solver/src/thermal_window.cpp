@@ -6,6 +6,8 @@
 #include <random>
 #include <tuple>
 
+#include <fmt/format.h>
+
 #include "drumlab/core/errors.h"
 #include "drumlab/solver/thermal.h"
 
@@ -19,6 +21,18 @@ std::uint64_t PairKey(std::int32_t i, std::int32_t j) {
 }
 
 }  // namespace
+
+std::span<const float> BedFrames::Positions(std::size_t k) const {
+  if (k >= frames()) throw UsageError(fmt::format("bed frame {} of {}", k, frames()));
+  const std::size_t n = position_m.size() / frames() / 2;
+  return std::span<const float>(position_m).subspan(k * 2 * n, 2 * n);
+}
+
+std::span<const float> BedFrames::Axial(std::size_t k) const {
+  if (k >= frames()) throw UsageError(fmt::format("bed frame {} of {}", k, frames()));
+  const std::size_t n = axial_m.size() / frames();
+  return std::span<const float>(axial_m).subspan(k * n, n);
+}
 
 double ThermalWindow::length_s() const {
   double s = 0.0;
@@ -54,8 +68,13 @@ double ThermalWindow::MeanContacts() const {
 // ---------------------------------------------------------------------------------------------
 
 WindowRecorder::WindowRecorder(const ThermalGeometry& geometry, int frames_per_block,
-                               double sample_interval_s) {
+                               double sample_interval_s, double camera_frame_rate_hz) {
   if (frames_per_block < 1) throw UsageError("WindowRecorder: frames_per_block must be at least 1");
+  if (!(camera_frame_rate_hz >= 0.0) || camera_frame_rate_hz * sample_interval_s > 1.0)
+    throw UsageError(fmt::format("WindowRecorder: camera frame rate {} Hz must be >= 0 and at most one frame per "
+                                 "sample of {} s",
+                                 camera_frame_rate_hz, sample_interval_s));
+  window_.bed.frame_rate_hz = camera_frame_rate_hz;
   window_.geometry = geometry;
   window_.frames_per_block = frames_per_block;
   window_.sample_interval_s = sample_interval_s;
@@ -66,10 +85,33 @@ WindowRecorder::WindowRecorder(const ThermalGeometry& geometry, int frames_per_b
   for (auto& a : absorbed_sum_) a.assign(n, 0.0);
 }
 
-void WindowRecorder::Add(const ContactFrame& frame) {
+void WindowRecorder::Add(const ContactFrame& frame, std::span<const Vec3> position_m) {
   const auto& g = window_.geometry;
   const std::size_t n = g.radius_m.size();
   if (frames_in_block_ == 0 && window_.blocks.empty()) window_.window_start_s = frame.time_s - frame.interval_s;
+  BedFrames& bed = window_.bed;
+  if (bed.frame_rate_hz > 0.0) {
+    // This sample ends `samples` intervals into the window; camera frame k is due at the sample
+    // nearest (k + 1) / rate (strictly increasing in k: at most one camera frame per sample).
+    const auto samples = static_cast<std::int64_t>(window_.blocks.size()) * window_.frames_per_block + frames_in_block_ + 1;
+    const double per_frame = 1.0 / (bed.frame_rate_hz * window_.sample_interval_s);
+    const auto due = std::max<std::int64_t>(1, std::llround(static_cast<double>(bed.frames() + 1) * per_frame));
+    if (samples == due) {
+      if (position_m.size() != n)
+        throw RuntimeFailure(fmt::format("thermal window: a bed frame is due at t = {} s but {} positions were given "
+                                         "for {} particles", frame.time_s, position_m.size(), n));
+      if (static_cast<double>((bed.frames() + 1) * n) > ThermalConfig::kMaxBedFrameValues)
+        throw RuntimeFailure(fmt::format("thermal window: more than {:g} particle positions in bed frames (the bound "
+                                         "is ThermalConfig::kMaxBedFrameValues)",
+                                         ThermalConfig::kMaxBedFrameValues));
+      bed.time_s.push_back(frame.time_s);
+      for (const Vec3& x : position_m) {
+        bed.position_m.push_back(static_cast<float>(x.x));
+        bed.position_m.push_back(static_cast<float>(x.y));
+        bed.axial_m.push_back(static_cast<float>(x.z));
+      }
+    }
+  }
   for (const ContactSample& c : frame.contacts) {
     std::int32_t i = c.i, j = c.j;
     if (i < 0 || static_cast<std::size_t>(i) >= n || j >= static_cast<std::int32_t>(n)) {
@@ -148,7 +190,18 @@ void WindowRecorder::CloseBlock() {
 }
 
 ThermalWindow WindowRecorder::Finish() {
-  // An incomplete last block would bias the cycle; it is dropped.
+  // An incomplete last block would bias the cycle; it is dropped, and the bed frames in it.
+  if (frames_in_block_ > 0 && window_.bed.frames() > 0) {
+    const double per_frame = 1.0 / (window_.bed.frame_rate_hz * window_.sample_interval_s);
+    const auto samples = static_cast<std::int64_t>(window_.blocks.size()) * window_.frames_per_block;
+    BedFrames& bed = window_.bed;
+    std::size_t keep = bed.frames();
+    while (keep > 0 && std::max<std::int64_t>(1, std::llround(static_cast<double>(keep) * per_frame)) > samples) --keep;
+    const std::size_t n = window_.particles();
+    bed.time_s.resize(keep);
+    bed.position_m.resize(keep * 2 * n);
+    bed.axial_m.resize(keep * n);
+  }
   entries_.clear();
   frames_in_block_ = 0;
   if (window_.blocks.empty()) throw RuntimeFailure("thermal window: no complete block was recorded");
@@ -214,7 +267,7 @@ std::vector<std::vector<std::int32_t>> IdenticalGroups(const ThermalGeometry& g)
 
 ThermalCurve IntegrateReplay(const ThermalWindow& window, const ReplayModel& model,
                              const ThermalConfig& thermal, const EffectsConfig& effects,
-                             double duration_s, std::uint64_t seed) {
+                             double duration_s, std::uint64_t seed, const ReplayRowObserver& at_row) {
   if (model.links.empty()) throw UsageError("replay: empty replay model");
   ThermalNetwork network(window.geometry, thermal, effects);
   ThermalCurve curve;
@@ -227,6 +280,7 @@ ThermalCurve IntegrateReplay(const ThermalWindow& window, const ReplayModel& mod
   const auto groups = thermal.replay_shuffle ? IdenticalGroups(window.geometry) : std::vector<std::vector<std::int32_t>>{};
   std::mt19937_64 rng(seed);
   std::vector<std::int32_t> from(window.particles());
+  if (at_row) at_row(network);
   std::size_t b = 0;
   bool first_cycle = true;
   while (network.time_s() < duration_s - eps) {
@@ -250,12 +304,16 @@ ThermalCurve IntegrateReplay(const ThermalWindow& window, const ReplayModel& mod
     network.Step(model.links[b], absorbed, model.wall_share_J[b] * scale, model.sqrt_speed[b], dt);
     if (network.time_s() >= next_output - eps) {
       network.Record(curve);
+      if (at_row) at_row(network);
       while (next_output <= network.time_s() + eps) next_output += thermal.output_interval_s;
     }
     b = (b + 1) % nb;
     if (b == 0) first_cycle = false;
   }
-  if (curve.time_s.back() < network.time_s() - eps) network.Record(curve);
+  if (curve.time_s.back() < network.time_s() - eps) {
+    network.Record(curve);
+    if (at_row) at_row(network);
+  }
   network.Finish(curve);
   curve.mode = "replay";
   return curve;

@@ -22,3 +22,6 @@ if(DRUMLAB_WITH_MPI)
     set_property(TEST CalibrationMpiFarm.TwoRanksMatchOneProcess APPEND PROPERTY ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
   endif()
 endif()
+# A stored window's bed frames rendered through the camera geometry (a tiny DEM run).
+drumlab_add_test(calibration_bed_render_test SOURCES bed_render_test.cpp
+                 LIBS drumlab::calibration drumlab::thermography drumlab::core)

@@ -141,6 +141,14 @@ void ExpectSameRun(const fs::path& straight, const fs::path& resumed) {
                         "thermal/final/position_m", "thermal/heat/generated_J"}) {
     EXPECT_EQ(ra.ReadDoubles(d), rb.ReadDoubles(d)) << d;
   }
+  // A stored window keeps the bed frames the recorder took before and after the restart.
+  if (ra.Exists("thermal/window")) {
+    ASSERT_TRUE(ra.Exists("thermal/window/bed_frames"));
+    EXPECT_GT(ra.OpenGroup("thermal/window/bed_frames").IntAttribute("frames"), 1);
+    EXPECT_EQ(ra.ReadDoubles("thermal/window/bed_frames/time_s"), rb.ReadDoubles("thermal/window/bed_frames/time_s"));
+    for (const char* d : {"thermal/window/bed_frames/position_m", "thermal/window/bed_frames/axial_m"})
+      EXPECT_EQ(ra.ReadFloats(d), rb.ReadFloats(d)) << d;
+  }
 }
 
 // Straight through (no restart files) against killed past a restart and resumed, with a

@@ -3,14 +3,18 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <cmath>
 #include <fstream>
+#include <map>
 
 #include <nlohmann/json.hpp>
 
 #include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/progress.h"
+#include "drumlab/solver/dem.h"
 #include "drumlab/solver/run.h"
+#include "drumlab/solver/thermal.h"
 
 namespace drumlab::solver {
 namespace {
@@ -98,6 +102,47 @@ TEST(ThermalRun, ReplayWritesEverythingAndHeatIsLambdaTimesDissipation) {
   EXPECT_NEAR(s3.mean_temperature_rise_K / s.mean_temperature_rise_K, 1.0, 0.1);
   // lambda from the stored parts: the lambda = 1 part scales.
   EXPECT_NEAR(s.curve.MeanRise(s.curve.time_s.size() - 1, 1.0) * 0.19, s.mean_temperature_rise_K, 1e-12);
+}
+
+// The stored window keeps the bed as the DEM placed it: its bed frames are the particles'
+// positions at the samples nearest the camera's times, in the drum's cross-section.
+TEST(ThermalRun, TheWindowKeepsTheDemsParticlePositionsAtTheCameraRate) {
+  Progress::SetQuiet(true);
+  RunOptions o;
+  o.config = Tiny("replay");
+  o.out_dir = OutDir("bed_frames");
+  RunSummary s;
+  solver::Run(o, &s);
+  const ThermalWindow w = ReadThermalWindow(o.out_dir / "results.h5");
+  const ThermalConfig& th = o.config.thermal;
+  ASSERT_EQ(w.bed.frame_rate_hz, 30.0);
+  ASSERT_EQ(w.bed.frames(), 3u);  // 0.1 s of window at 30 Hz
+  // The same DEM again, every particle's position kept at every sample.
+  DemSimulation sim(o.config);
+  sim.FillAndSettle();
+  std::map<long long, std::vector<Vec3>> at_sample;
+  sim.SetFrameSink(
+      [&](const ContactFrame& f) {
+        const ParticleView p = sim.particles();
+        at_sample[std::llround(f.time_s / th.sample_interval_s)].assign(p.position_m.begin(), p.position_m.end());
+      },
+      th.sample_interval_s);
+  sim.Advance(th.window_start_s + th.window_length_s);
+  for (std::size_t k = 0; k < w.bed.frames(); ++k) {
+    EXPECT_NEAR(w.bed.time_s[k], th.window_start_s + (k + 1) / 30.0, 0.5 * th.sample_interval_s + 1e-12) << k;
+    const auto it = at_sample.find(std::llround(w.bed.time_s[k] / th.sample_interval_s));
+    ASSERT_NE(it, at_sample.end()) << k;
+    const std::span<const float> xy = w.bed.Positions(k), z = w.bed.Axial(k);
+    ASSERT_EQ(it->second.size(), w.particles());
+    for (std::size_t i = 0; i < w.particles(); ++i) {
+      EXPECT_EQ(xy[2 * i], static_cast<float>(it->second[i].x)) << k << " " << i;
+      EXPECT_EQ(xy[2 * i + 1], static_cast<float>(it->second[i].y)) << k << " " << i;
+      EXPECT_EQ(z[i], static_cast<float>(it->second[i].z)) << k << " " << i;
+    }
+  }
+  // The bed moves between camera frames.
+  EXPECT_NE(std::vector<float>(w.bed.Positions(0).begin(), w.bed.Positions(0).end()),
+            std::vector<float>(w.bed.Positions(2).begin(), w.bed.Positions(2).end()));
 }
 
 TEST(ThermalRun, DirectModeAndMechanicsOnly) {

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "drumlab/core/errors.h"
+#include "drumlab/h5/h5.h"
 #include "drumlab/solver/thermal.h"
 #include "thermal_test_util.h"
 
@@ -209,6 +210,118 @@ TEST(ThermalWindow, EmptyWindowIsRefused) {
   rec.Add(EmptyFrame(g, 0.01, 0.01));
   EXPECT_THROW(rec.Finish(), RuntimeFailure);
   EXPECT_THROW(WindowRecorder(g, 0, 0.01), UsageError);
+}
+
+// ---- bed frames: the particles' positions at the camera's frame rate ------------------------
+
+// Particle i's position at the end of sample m: distinct in every sample and particle.
+std::vector<Vec3> PositionsAt(std::size_t n, int m) {
+  std::vector<Vec3> x(n);
+  for (std::size_t i = 0; i < n; ++i)
+    x[i] = {0.001 * m + 0.01 * static_cast<double>(i), -0.002 * m, 1e-4 * m + 0.003 * static_cast<double>(i)};
+  return x;
+}
+
+// Samples of 2 ms, blocks of 5, a camera at 30 Hz: camera frame k falls on the sample nearest
+// (k + 1) / 30 s, i.e. samples 17, 33, 50, 67 (per_frame = 16.67).
+ThermalWindow BedWindow(int samples, std::vector<int>* sample_of_frame = nullptr) {
+  const ThermalGeometry g = PaperGeometry(3);
+  WindowRecorder rec(g, 5, 0.002, 30.0);
+  const auto cycle = SyntheticCycle(g, samples, 0.002, 5);
+  for (int m = 0; m < samples; ++m) rec.Add(cycle[m], PositionsAt(3, m + 1));
+  if (sample_of_frame) *sample_of_frame = {17, 33, 50, 67};
+  return rec.Finish();
+}
+
+TEST(ThermalWindow, RecorderKeepsBedFramesAtTheCameraRateFromTheSamplesNearestIt) {
+  std::vector<int> sample;
+  const ThermalWindow w = BedWindow(60, &sample);
+  const BedFrames& bed = w.bed;
+  EXPECT_EQ(bed.frame_rate_hz, 30.0);
+  ASSERT_EQ(bed.frames(), 3u);  // the fourth is due at sample 67, after the window's 60
+  for (std::size_t k = 0; k < bed.frames(); ++k) {
+    EXPECT_NEAR(bed.time_s[k], 0.002 * sample[k], 1e-15);
+    EXPECT_NEAR(bed.time_s[k], (k + 1) / 30.0, 0.001);  // within half a sample of the camera time
+    const std::vector<Vec3> x = PositionsAt(3, sample[k]);
+    const std::span<const float> xy = bed.Positions(k), z = bed.Axial(k);
+    ASSERT_EQ(xy.size(), 6u);
+    for (std::size_t i = 0; i < 3; ++i) {
+      EXPECT_EQ(xy[2 * i], static_cast<float>(x[i].x)) << k << " " << i;
+      EXPECT_EQ(xy[2 * i + 1], static_cast<float>(x[i].y));
+      EXPECT_EQ(z[i], static_cast<float>(x[i].z));
+    }
+  }
+  // A bed frame in the dropped incomplete last block is dropped with it: 68 samples are 13
+  // blocks (65 samples) and 3 more, frame 3 (sample 67) among them.
+  EXPECT_EQ(BedWindow(68).bed.frames(), 3u);
+  EXPECT_EQ(BedWindow(70).bed.frames(), 4u);
+}
+
+TEST(ThermalWindow, BedFramesNeedPositionsAndAtMostOneFramePerSample) {
+  const ThermalGeometry g = PaperGeometry(3);
+  WindowRecorder rec(g, 5, 0.002, 30.0);
+  for (int m = 1; m < 17; ++m) rec.Add(EmptyFrame(g, 0.002 * m, 0.002));  // no frame due yet
+  EXPECT_THROW(rec.Add(EmptyFrame(g, 0.034, 0.002)), RuntimeFailure);
+  EXPECT_THROW(WindowRecorder(g, 5, 0.05, 30.0), UsageError);
+  WindowRecorder none(g, 5, 0.002);  // rate 0: no bed frames, no positions needed
+  for (int m = 1; m <= 20; ++m) none.Add(EmptyFrame(g, 0.002 * m, 0.002));
+  EXPECT_EQ(none.Finish().bed.frames(), 0u);
+}
+
+TEST(ThermalWindow, BedFramesSurviveTheHdf5RoundTripBitForBit) {
+  const ThermalWindow w = BedWindow(70);
+  const auto path = std::filesystem::path(DRUMLAB_BINARY_DIR) / "tests" / "thermal_window_bed.h5";
+  WriteThermalWindow(path, w);
+  const ThermalWindow back = ReadThermalWindow(path);
+  EXPECT_EQ(back.bed.frame_rate_hz, w.bed.frame_rate_hz);
+  EXPECT_EQ(back.bed.time_s, w.bed.time_s);
+  EXPECT_EQ(back.bed.position_m, w.bed.position_m);
+  EXPECT_EQ(back.bed.axial_m, w.bed.axial_m);
+  std::filesystem::remove(path);
+}
+
+// Windows recorded before drumlab kept bed frames (the embedded store) load with none.
+TEST(ThermalWindow, AWindowWithoutBedFramesLoadsWithNone) {
+  const auto store = std::filesystem::path(DRUMLAB_SOURCE_DIR) / "data" / "embedded" / "mechanics";
+  std::filesystem::path old;
+  for (const auto& e : std::filesystem::directory_iterator(store))
+    if (e.path().extension() == ".h5" && (old.empty() || e.path() < old)) old = e.path();
+  ASSERT_FALSE(old.empty());
+  const ThermalWindow w = ReadThermalWindow(old);
+  EXPECT_GT(w.blocks.size(), 0u);
+  EXPECT_EQ(w.bed.frame_rate_hz, 0.0);
+  EXPECT_EQ(w.bed.frames(), 0u);
+  EXPECT_THROW(w.bed.Positions(0), UsageError);
+}
+
+// A recorder saved and loaded mid-window (before its first block closes, when the bed frames are
+// stored on their own, and later, with the blocks) ends with the window of one never stopped.
+TEST(ThermalWindow, RecorderRestartKeepsTheBedFramesBitForBit) {
+  const ThermalGeometry g = PaperGeometry(3);
+  const auto cycle = SyntheticCycle(g, 70, 0.002, 5);
+  WindowRecorder straight(g, 25, 0.002, 30.0);
+  for (int m = 0; m < 70; ++m) straight.Add(cycle[m], PositionsAt(3, m + 1));
+  const ThermalWindow a = straight.Finish();
+  for (int stop : {20, 40}) {
+    WindowRecorder first(g, 25, 0.002, 30.0);
+    for (int m = 0; m < stop; ++m) first.Add(cycle[m], PositionsAt(3, m + 1));
+    h5::File f = h5::File::CreateInMemory("recorder_state.h5");
+    h5::Group state = f.CreateGroup("recorder");
+    first.SaveState(state);
+    WindowRecorder second(g, 25, 0.002, 30.0);
+    second.LoadState(f.OpenGroup("recorder"));
+    for (int m = stop; m < 70; ++m) second.Add(cycle[m], PositionsAt(3, m + 1));
+    const ThermalWindow b = second.Finish();
+    ASSERT_EQ(b.bed.frames(), 3u) << stop;  // samples 17, 33, 50 of the 50 in complete blocks
+    EXPECT_EQ(b.bed.time_s, a.bed.time_s) << stop;
+    EXPECT_EQ(b.bed.position_m, a.bed.position_m) << stop;
+    EXPECT_EQ(b.bed.axial_m, a.bed.axial_m) << stop;
+    ASSERT_EQ(b.blocks.size(), a.blocks.size());
+    EXPECT_EQ(b.blocks[1].absorbed_J, a.blocks[1].absorbed_J);
+    // Another camera rate does not continue it.
+    WindowRecorder other(g, 25, 0.002, 25.0);
+    EXPECT_THROW(other.LoadState(f.OpenGroup("recorder")), InputError) << stop;
+  }
 }
 
 }  // namespace

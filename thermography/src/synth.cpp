@@ -285,6 +285,26 @@ RecordingFiles RenderRecording(const SceneOptions& scene, const std::vector<doub
   return files;
 }
 
+RecordingFiles RenderParticleRecording(const SceneOptions& scene, const std::vector<double>& times,
+                                       const std::function<std::vector<Particle>(std::size_t)>& particles,
+                                       const SynthFormat& format, const std::filesystem::path& dir) {
+  if (auto why = scene.Validate(); !why.empty()) throw UsageError("synthetic scene: " + why);
+  std::filesystem::create_directories(dir);
+  RecordingFiles files;
+  files.format = format;
+  const auto sink = OpenSink(scene, format, dir);
+  SceneOptions frame_scene = scene;
+  for (std::size_t i = 0; i < times.size(); ++i) {
+    frame_scene.particles = particles(i);
+    if (frame_scene.particles.empty())
+      throw UsageError(fmt::format("RenderParticleRecording: frame {} has no particles", i));
+    const RenderedFrame r = Render(frame_scene, BuildCache(frame_scene), times[i], 0.0, i);
+    sink->Add(r.frame, i);
+  }
+  sink->Finish(&files);
+  return files;
+}
+
 RecordingFiles WriteRecording(const SceneOptions& scene, std::span<const Frame> frames, const SynthFormat& format,
                               const std::filesystem::path& dir) {
   std::filesystem::create_directories(dir);

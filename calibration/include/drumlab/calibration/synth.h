@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "drumlab/calibration/forward_model.h"
+#include "drumlab/calibration/solver_model.h"
 #include "drumlab/core/config.h"
 #include "drumlab/core/curves.h"
 
@@ -77,7 +78,7 @@ struct SynthSpec {
     v.Field("seed", seed, "random seed of the spread and noise");
     v.Field("frames", frames, "render frames through the thermography module and import them");
     // Checked against the thermography format table (SynthFormatNames) by the command that
-    // renders the frames, before it writes anything: calibration does not link thermography.
+    // renders the frames, before it writes anything (no config check reaches the table).
     v.Field("frames_format", frames_format, "file format of the rendered recordings");
     v.Field("frame_width_px", frame_width_px, "width of the rendered frames (4:3) [px]", config::InRange(64, 1024));
     v.Section("outside", outside);
@@ -92,6 +93,20 @@ std::vector<ExperimentCurve> SynthesizeCurves(const SynthSpec& spec, ForwardMode
                                               const MechanicalParameters& theta,
                                               const solver::EffectsConfig& effects, double lambda,
                                               std::vector<std::vector<double>>* truth_K);
+
+// The camera recordings of a synthetic experiment (SynthSpec::frames) in frames_dir/<condition>,
+// rendered from the truth's DEM windows (packing 0 of each condition in `model`):
+// thermography::WriteConditionRecordings with the window's bed frames (WindowConditionBed,
+// bed_render.h), so each reading shows the particles where the DEM put them and each folder gets
+// the flow recording (the window's bed at the camera's frame rate). With mode "replay" each
+// particle is at its own temperature: the bed's reading plus the particle's deviation from the
+// bed mean in the replay of the window at the truth's λ and effects (ReplayParticleRises); with
+// "lumped", which has no particles, every particle is at the bed's reading. RuntimeFailure
+// when a truth window has no bed frames (stored before drumlab kept them, or
+// thermal.camera_frame_rate_hz = 0).
+void WriteSynthRecordings(const SynthSpec& spec, const std::vector<ExperimentCurve>& curves,
+                          SolverForwardModel& model, const solver::SimulationConfig& truth, const std::string& mode,
+                          const std::filesystem::path& frames_dir);
 
 // The calibration job of a synthetic experiment for the baseline model: experiments from
 // `curves_file` (relative to the job), or, when `frames_dir` is given, from the camera recordings

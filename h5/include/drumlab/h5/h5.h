@@ -77,8 +77,12 @@ class Group {
                     std::string_view unit = {});
   void WriteInts(const std::string& name, std::span<const std::int64_t> data, const Dims& dims,
                  std::string_view unit = {});
+  // Single precision (float32), for large arrays whose values are floats already.
+  void WriteFloats(const std::string& name, std::span<const float> data, const Dims& dims,
+                   std::string_view unit = {});
   std::vector<double> ReadDoubles(const std::string& name, Dims* dims = nullptr) const;
   std::vector<std::int64_t> ReadInts(const std::string& name, Dims* dims = nullptr) const;
+  std::vector<float> ReadFloats(const std::string& name, Dims* dims = nullptr) const;
   // A chunked, deflated dataset of shape [unlimited, row_dims...].
   AppendableDataset CreateAppendable(const std::string& name, const Dims& row_dims,
                                      std::string_view unit = {}, std::size_t chunk_rows = 64,

@@ -210,6 +210,9 @@ struct RunConfig {
 };
 
 struct ThermalConfig {
+  // Bound on the particle positions a window's bed frames hold (frames x particles, 12 bytes
+  // each): 4e7 is 480 MB, far above the paper's 4 s at 30 Hz of 800 particles (96e3).
+  static constexpr double kMaxBedFrameValues = 4e7;
   bool enabled = true;
   double lambda = 1.0;  // heat conversion coefficient of eq. 7 (paper: 0.30 at 15 rpm, 0.19 at 55 rpm)
   std::string mode = "replay";  // "direct", "replay", "lumped"
@@ -223,6 +226,12 @@ struct ThermalConfig {
   double window_length_s = 4.0;  // recorded window [s]
   double sample_interval_s = 0.002;  // interval between recorded contact samples [s]
   double replay_step_s = 0.1;    // thermal step of replay and lumped modes [s]
+  // Rate of the bed frames a recorded window keeps (ThermalWindow::bed, the bed as the camera
+  // sees it). 30 Hz: the paper's camera is a FLIR A700-EST (section 2.1, which gives no rate);
+  // the A700 streams full frames at 30 Hz (FLIR's A400/A500/A700 datasheet, unverified here), the
+  // rate of the 30 Hz FLIR sample file (thermography-notes.md §2) and of the synthetic camera
+  // (thermography::SceneOptions::frame_rate_hz). 0 = no bed frames.
+  double camera_frame_rate_hz = 30.0;
   double output_interval_s = 10.0;  // interval of the stored temperature curve [s]
   bool adiabatic_walls = false;  // no particle-wall conduction (energy-balance checks)
   // Replay: relabel identical particles at random at each new cycle of the window, so a particle
@@ -252,6 +261,9 @@ struct ThermalConfig {
             config::InRange(1e-12, kMaxInterval));
     v.Field("replay_step_s", replay_step_s, "thermal step of replay/lumped integration [s]",
             config::InRange(1e-12, kMaxInterval));
+    v.Field("camera_frame_rate_hz", camera_frame_rate_hz,
+            "rate of the bed frames (particle positions as the camera sees them) a window keeps, 0 = none [Hz]",
+            config::InRange(0.0, 1000.0));
     v.Field("output_interval_s", output_interval_s, "interval of the stored temperature curve [s]",
             config::InRange(1e-12, kMaxInterval));
     v.Field("adiabatic_walls", adiabatic_walls, "no particle-wall conduction (energy-balance checks)");

@@ -27,6 +27,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -35,6 +36,7 @@
 #include "drumlab/solver/config.h"
 #include "drumlab/solver/effects.h"
 #include "drumlab/solver/thermal_frame.h"
+#include "drumlab/solver/vec3.h"
 
 namespace drumlab::h5 {
 class Group;  // drumlab/h5/h5.h; the restart state below is read and written in thermal_io.cpp
@@ -292,6 +294,24 @@ struct HeatTally {
 // ---------------------------------------------------------------------------------------------
 // Replay: the stored window of developed flow.
 
+// The bed as the camera sees it through the window: every particle's centre at the camera's
+// frame rate (thermal.camera_frame_rate_hz). Camera frame k is taken at the contact sample
+// nearest window_start_s + (k + 1) / frame_rate_hz (the first one camera period into the window,
+// the last at or before its end); time_s[k] is that sample's drum time.
+struct BedFrames {
+  double frame_rate_hz = 0.0;  // 0: none kept (a window recorded without them, or from before them)
+  std::vector<double> time_s;  // drum time of each frame
+  // Per frame, per particle (particle index as in the window's geometry): x, y in the drum's
+  // cross-section, seen from the front (the camera's side, +z): drum axis at the origin, x right,
+  // y up [m]; `axial_m` the distance from the back wall along the axis (z) [m].
+  std::vector<float> position_m;  // [frame][particle][x, y]
+  std::vector<float> axial_m;     // [frame][particle]
+  std::size_t frames() const { return time_s.size(); }
+  // Frame k's x, y pairs (2 x particles floats) and its axial positions.
+  std::span<const float> Positions(std::size_t k) const;
+  std::span<const float> Axial(std::size_t k) const;
+};
+
 struct ThermalWindow {
   double window_start_s = 0.0;     // drum time at the start of the window
   double block_s = 0.0;            // thermal step = frames_per_block x sample interval
@@ -310,6 +330,7 @@ struct ThermalWindow {
     double covered_s = 0.0;  // sum of the frames' intervals
   };
   std::vector<Block> blocks;
+  BedFrames bed;  // within the complete blocks
 
   std::size_t particles() const { return geometry.radius_m.size(); }
   double length_s() const;
@@ -319,11 +340,17 @@ struct ThermalWindow {
   double MeanContacts() const;
 };
 
-// Accumulates frames into blocks of `frames_per_block` frames.
+// Accumulates frames into blocks of `frames_per_block` frames, and keeps bed frames at
+// `camera_frame_rate_hz` (0 = none; at most one per sample, UsageError otherwise).
 class WindowRecorder {
  public:
-  WindowRecorder(const ThermalGeometry& geometry, int frames_per_block, double sample_interval_s);
-  void Add(const ContactFrame& frame);
+  WindowRecorder(const ThermalGeometry& geometry, int frames_per_block, double sample_interval_s,
+                 double camera_frame_rate_hz = 0.0);
+  // `position_m`: every particle's position at the frame's time (drum frame: DemSimulation::
+  // particles().position_m), needed with bed frames; copied only at the samples nearest the
+  // camera times. Throws RuntimeFailure when a bed frame is due and no positions are given, or
+  // when the bed frames would exceed ThermalConfig::kMaxBedFrameValues.
+  void Add(const ContactFrame& frame, std::span<const Vec3> position_m = {});
   std::size_t blocks() const { return window_.blocks.size(); }
   // Completes the window; an incomplete last block is dropped (its frames are reported).
   ThermalWindow Finish();
@@ -361,12 +388,16 @@ ReplayModel BuildReplayModel(const ThermalWindow& window, const ThermalConfig& t
 // equal radius, mass and material are relabelled at random (seeded by `seed`) at the start of
 // every cycle after the first: the window's heating pattern then falls on different particles
 // each cycle, as mixing would have it, instead of heating the same ones 450 times.
+// `at_row`, when given, sees the network at every row of the curve (each particle's temperature:
+// ThermalNetwork::Temperature_K; particle i is the window's particle i, shuffled or not).
+using ReplayRowObserver = std::function<void(const ThermalNetwork&)>;
 ThermalCurve IntegrateReplay(const ThermalWindow& window, const ThermalConfig& thermal,
                              const EffectsConfig& effects, double duration_s,
                              std::uint64_t seed = 20221121);
 ThermalCurve IntegrateReplay(const ThermalWindow& window, const ReplayModel& model,
                              const ThermalConfig& thermal, const EffectsConfig& effects,
-                             double duration_s, std::uint64_t seed = 20221121);
+                             double duration_s, std::uint64_t seed = 20221121,
+                             const ReplayRowObserver& at_row = {});
 
 // ---------------------------------------------------------------------------------------------
 // Lumped: the bed as one temperature (and the walls as a second with wall heating):

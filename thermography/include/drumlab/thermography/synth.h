@@ -126,6 +126,12 @@ struct RecordingFiles {
 RecordingFiles RenderRecording(const SceneOptions& scene, const std::vector<double>& frame_times_s,
                                const std::function<double(double)>& bed_temperature_K, const SynthFormat& format,
                                const std::filesystem::path& dir);
+// Renders a recording whose bed moves: frame i is `scene` with the discs `particles(i)` as its
+// bed (ProjectParticles' discs, each at its own temperature; must not be empty), at
+// frame_times_s[i], written like RenderRecording.
+RecordingFiles RenderParticleRecording(const SceneOptions& scene, const std::vector<double>& frame_times_s,
+                                       const std::function<std::vector<Particle>(std::size_t)>& particles,
+                                       const SynthFormat& format, const std::filesystem::path& dir);
 // Writes already rendered frames (e.g. from a DEM snapshot sequence).
 RecordingFiles WriteRecording(const SceneOptions& scene, std::span<const Frame> frames, const SynthFormat& format,
                               const std::filesystem::path& dir);

@@ -1,0 +1,188 @@
+// The camera sees the bed the DEM made (issue 25 item 1): a stored window's bed frames rendered
+// through the camera geometry, and the synthetic experiment's recordings made from them.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <unistd.h>
+
+#include "drumlab/calibration/bed_render.h"
+#include "drumlab/calibration/solver_model.h"
+#include "drumlab/calibration/synth.h"
+#include "drumlab/core/errors.h"
+#include "drumlab/core/progress.h"
+#include "drumlab/thermography/experiment_frames.h"
+#include "drumlab/thermography/readers.h"
+
+namespace drumlab::calibration {
+namespace {
+
+namespace fs = std::filesystem;
+
+// 60 grains in a drum 6 cm across (a 22 % fill), 0.2 s of window after 0.1 s of rotation.
+solver::SimulationConfig TinyDrum() {
+  solver::SimulationConfig c;
+  c.drum.inner_diameter_m = 0.06;
+  c.drum.rpm = 30.0;
+  c.particles.count = 60;
+  c.run.threads = 1;
+  c.run.time_step_s = 2e-5;
+  c.run.settle_max_s = 0.15;
+  c.run.log_every_steps = 1000000;
+  c.thermal.mode = "replay";
+  c.thermal.lambda = 0.5;
+  c.thermal.window_start_s = 0.1;
+  c.thermal.window_length_s = 0.2;
+  c.thermal.sample_interval_s = 0.002;
+  c.thermal.replay_step_s = 0.02;
+  c.thermal.output_interval_s = 5.0;
+  return c;
+}
+
+Condition TinyCondition() { return Condition{"rpm30_n60", 30.0, 60, {0.0, 30.0, 60.0}}; }
+
+// One DEM run for the whole file: the source and model live as long as the test binary.
+struct Tiny {
+  fs::path store = fs::temp_directory_path() / ("drumlab_bed_render_" + std::to_string(::getpid()));
+  solver::SimulationConfig base = TinyDrum();
+  DemMechanicsSource source{store, 1, base};
+  SolverForwardModel model{base, &source, "replay"};
+  std::shared_ptr<const solver::ThermalWindow> window;
+  Tiny() {
+    Progress::SetQuiet(true);
+    window = model.Mechanics({}, TinyCondition(), 0)->window;
+  }
+  ~Tiny() { fs::remove_all(store); }
+};
+
+Tiny& Shared() {
+  static Tiny tiny;
+  return tiny;
+}
+
+thermography::SceneOptions QuietScene() {
+  thermography::SceneOptions s = thermography::ConditionScene(160, 60, 293.15, 293.15, 1);
+  s.netd_K = 0.0;
+  return s;
+}
+
+// The bed pixels a window's frame should give: pixel centres inside a particle's disc (its
+// position in the cross-section, x right and y up, scaled to the drum circle) and the drum.
+std::vector<std::uint8_t> ExpectedMask(const solver::ThermalWindow& w, std::size_t frame,
+                                       const thermography::SceneOptions& s, double drum_radius_m) {
+  const double k = s.drum.radius_px / drum_radius_m;
+  std::vector<std::uint8_t> mask(static_cast<std::size_t>(s.width) * s.height, 0);
+  const std::span<const float> xy = w.bed.Positions(frame);
+  for (int y = 0; y < s.height; ++y)
+    for (int x = 0; x < s.width; ++x) {
+      const double px = x + 0.5, py = y + 0.5;
+      if (std::hypot(px - s.drum.center_x_px, py - s.drum.center_y_px) >= s.drum.radius_px) continue;
+      for (std::size_t i = 0; i < w.particles(); ++i) {
+        const double dx = px - (s.drum.center_x_px + k * xy[2 * i]), dy = py - (s.drum.center_y_px - k * xy[2 * i + 1]);
+        const double r = k * w.geometry.radius_m[i];
+        if (dx * dx + dy * dy <= r * r) mask[static_cast<std::size_t>(y) * s.width + x] = 1;
+      }
+    }
+  return mask;
+}
+
+// The top of the bed in each image column (the free surface as the camera sees it), -1 where
+// the column holds no bed.
+std::vector<int> FreeSurface(const std::vector<std::uint8_t>& mask, int width, int height) {
+  std::vector<int> top(static_cast<std::size_t>(width), -1);
+  for (int x = 0; x < width; ++x)
+    for (int y = 0; y < height && top[x] < 0; ++y)
+      if (mask[static_cast<std::size_t>(y) * width + x]) top[x] = y;
+  return top;
+}
+
+TEST(BedRender, ARenderedFrameShowsTheWindowsParticlesWhereTheDemPutThem) {
+  const solver::ThermalWindow& w = *Shared().window;
+  ASSERT_EQ(w.bed.frames(), 6u);  // 0.2 s at 30 Hz
+  const thermography::SceneOptions scene = QuietScene();
+  std::vector<double> t(w.particles());
+  for (std::size_t i = 0; i < t.size(); ++i) t[i] = 300.0 + 0.01 * static_cast<double>(i);
+  const double drum_radius_m = 0.03;
+  for (std::size_t frame : {std::size_t{0}, std::size_t{5}}) {
+    const thermography::SceneOptions s = BedScene(scene, w, frame, t, drum_radius_m);
+    ASSERT_EQ(s.particles.size(), w.particles());
+    const thermography::RenderedFrame r = thermography::RenderFrame(s, 0.0, 0.0);
+    const std::vector<std::uint8_t> expected = ExpectedMask(w, frame, scene, drum_radius_m);
+    EXPECT_EQ(r.bed_mask, expected) << frame;
+    std::size_t bed = 0;
+    for (std::size_t p = 0; p < expected.size(); ++p) {
+      bed += expected[p];
+      // Each bed pixel at one particle's own temperature.
+      if (expected[p]) EXPECT_TRUE(r.true_object_K[p] >= 300.0f && r.true_object_K[p] <= 300.6f) << p;
+    }
+    EXPECT_GT(bed, 1000u) << frame;  // 60 discs of about 5 px radius
+  }
+  // The bed moves: the free surface the camera sees differs a sixth of a second later.
+  const auto mask0 = thermography::RenderFrame(BedScene(scene, w, 0, t, drum_radius_m), 0.0, 0.0).bed_mask;
+  const auto mask5 = thermography::RenderFrame(BedScene(scene, w, 5, t, drum_radius_m), 0.0, 0.0).bed_mask;
+  EXPECT_NE(FreeSurface(mask0, scene.width, scene.height), FreeSurface(mask5, scene.width, scene.height));
+  EXPECT_THROW(ProjectBedFrame(w, 6, t, drum_radius_m, scene), UsageError);
+  EXPECT_THROW(ProjectBedFrame(w, 0, std::vector<double>(3, 300.0), drum_radius_m, scene), UsageError);
+}
+
+TEST(BedRender, ReplayGivesEachParticleItsOwnRiseWithTheCurvesMean) {
+  Tiny& tiny = Shared();
+  const solver::ThermalWindow& w = *tiny.window;
+  const std::vector<double> times = {0.0, 30.0, 60.0};
+  const auto rises = ReplayParticleRises(w, tiny.base.thermal, {}, 0.5, times);
+  ASSERT_EQ(rises.size(), 3u);
+  const solver::ThermalCurve curve = solver::IntegrateReplay(w, tiny.base.thermal, {}, 60.0);
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    ASSERT_EQ(rises[k].size(), w.particles());
+    double mean = 0.0, lo = 1e9, hi = -1e9;
+    for (double v : rises[k]) {
+      mean += v / static_cast<double>(w.particles());
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+    std::size_t row = 0;
+    while (curve.time_s[row] < times[k] - 1e-9) ++row;
+    EXPECT_NEAR(mean, curve.MeanRise(row, 0.5), 1e-9 * (1.0 + std::abs(mean))) << k;
+    if (k > 0) EXPECT_GT(hi - lo, 0.0) << "particles differ at " << times[k] << " s";
+  }
+}
+
+TEST(BedRender, TheSyntheticExperimentRendersTheDemBedAndItsFlowRecording) {
+  Tiny& tiny = Shared();
+  SynthSpec spec;
+  spec.rpm = {30.0};
+  spec.particles = {60.0};
+  spec.times_s = {0.0, 30.0, 60.0};
+  spec.repeats = 2;
+  spec.noise_K = 0.0;
+  spec.repeat_gain_spread = 0.0;
+  spec.frames = true;
+  spec.frames_format = "seq";
+  const auto curves = SynthesizeCurves(spec, tiny.model, {}, {}, 0.5, nullptr);
+  const fs::path dir = tiny.store / "frames";
+  WriteSynthRecordings(spec, curves, tiny.model, tiny.base, "replay", dir);
+  const fs::path folder = dir / "rpm30_n60";
+  const auto flow = thermography::ConditionFlowRecording(folder);
+  ASSERT_TRUE(flow.has_value());
+  EXPECT_EQ(flow->dir, folder / "flow");
+  EXPECT_EQ(flow->frame_rate_hz, 30.0);
+  EXPECT_EQ(flow->frames, 6);
+  EXPECT_EQ(flow->format, "seq");
+  EXPECT_TRUE(fs::exists(flow->dir / "recording.seq"));
+  EXPECT_EQ(thermography::Recording::Open({flow->dir}).size(), 6u);
+  // The readings come back through the import, on the ROI the manifest names (mostly bed).
+  const ExperimentCurve back = thermography::ImportConditionRecordings(folder, "", 0, 0);
+  ASSERT_EQ(back.time_s, spec.times_s);
+  EXPECT_EQ(back.repeats, 2);
+  const double truth = curves[0].temperature_rise_K.back();
+  EXPECT_GT(truth, 0.0);
+  EXPECT_GT(back.temperature_rise_K.back(), 0.5 * truth);
+  EXPECT_LT(back.temperature_rise_K.back(), 1.1 * truth);
+  // A manifest written before flow recordings (the embedded data) names none.
+  EXPECT_FALSE(thermography::ConditionFlowRecording(fs::path(DRUMLAB_SOURCE_DIR) / "data" / "embedded" / "frames" /
+                                                    "rpm15_n600")
+                   .has_value());
+}
+
+}  // namespace
+}  // namespace drumlab::calibration
