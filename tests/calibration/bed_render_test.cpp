@@ -19,10 +19,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// 60 grains in a drum 6 cm across (a 22 % fill), 0.2 s of window after 0.1 s of rotation.
+// 60 grains in a drum 8 cm across (13 % of its volume), 0.2 s of window after 0.1 s of rotation.
 solver::SimulationConfig TinyDrum() {
   solver::SimulationConfig c;
-  c.drum.inner_diameter_m = 0.06;
+  c.drum.inner_diameter_m = 0.08;
   c.drum.rpm = 30.0;
   c.particles.count = 60;
   c.run.threads = 1;
@@ -102,7 +102,7 @@ TEST(BedRender, ARenderedFrameShowsTheWindowsParticlesWhereTheDemPutThem) {
   const thermography::SceneOptions scene = QuietScene();
   std::vector<double> t(w.particles());
   for (std::size_t i = 0; i < t.size(); ++i) t[i] = 300.0 + 0.01 * static_cast<double>(i);
-  const double drum_radius_m = 0.03;
+  const double drum_radius_m = 0.04;
   for (std::size_t frame : {std::size_t{0}, std::size_t{5}}) {
     const thermography::SceneOptions s = BedScene(scene, w, frame, t, drum_radius_m);
     ASSERT_EQ(s.particles.size(), w.particles());
@@ -113,9 +113,11 @@ TEST(BedRender, ARenderedFrameShowsTheWindowsParticlesWhereTheDemPutThem) {
     for (std::size_t p = 0; p < expected.size(); ++p) {
       bed += expected[p];
       // Each bed pixel at one particle's own temperature.
-      if (expected[p]) EXPECT_TRUE(r.true_object_K[p] >= 300.0f && r.true_object_K[p] <= 300.6f) << p;
+      if (expected[p]) {
+        EXPECT_TRUE(r.true_object_K[p] >= 300.0f && r.true_object_K[p] <= 300.6f) << p;
+      }
     }
-    EXPECT_GT(bed, 1000u) << frame;  // 60 discs of about 5 px radius
+    EXPECT_GT(bed, 1000u) << frame;  // 60 discs of 4 px radius
   }
   // The bed moves: the free surface the camera sees differs a sixth of a second later.
   const auto mask0 = thermography::RenderFrame(BedScene(scene, w, 0, t, drum_radius_m), 0.0, 0.0).bed_mask;
@@ -143,7 +145,9 @@ TEST(BedRender, ReplayGivesEachParticleItsOwnRiseWithTheCurvesMean) {
     std::size_t row = 0;
     while (curve.time_s[row] < times[k] - 1e-9) ++row;
     EXPECT_NEAR(mean, curve.MeanRise(row, 0.5), 1e-9 * (1.0 + std::abs(mean))) << k;
-    if (k > 0) EXPECT_GT(hi - lo, 0.0) << "particles differ at " << times[k] << " s";
+    if (k > 0) {
+      EXPECT_GT(hi - lo, 0.0) << "particles differ at " << times[k] << " s";
+    }
   }
 }
 
@@ -158,7 +162,10 @@ TEST(BedRender, TheSyntheticExperimentRendersTheDemBedAndItsFlowRecording) {
   spec.repeat_gain_spread = 0.0;
   spec.frames = true;
   spec.frames_format = "seq";
-  const auto curves = SynthesizeCurves(spec, tiny.model, {}, {}, 0.5, nullptr);
+  std::vector<ExperimentCurve> curves = SynthesizeCurves(spec, tiny.model, {}, {}, 0.5, nullptr);
+  // A minute heats 60 grains by a millikelvin; readings of a kelvin show what the ROI reads.
+  curves[0].repeats_K = {{0.0, 1.0, 2.0}, {0.0, 1.1, 2.2}};
+  curves[0].AggregateRepeats(1);
   const fs::path dir = tiny.store / "frames";
   WriteSynthRecordings(spec, curves, tiny.model, tiny.base, "replay", dir);
   const fs::path folder = dir / "rpm30_n60";
@@ -174,10 +181,12 @@ TEST(BedRender, TheSyntheticExperimentRendersTheDemBedAndItsFlowRecording) {
   const ExperimentCurve back = thermography::ImportConditionRecordings(folder, "", 0, 0);
   ASSERT_EQ(back.time_s, spec.times_s);
   EXPECT_EQ(back.repeats, 2);
-  const double truth = curves[0].temperature_rise_K.back();
-  EXPECT_GT(truth, 0.0);
-  EXPECT_GT(back.temperature_rise_K.back(), 0.5 * truth);
-  EXPECT_LT(back.temperature_rise_K.back(), 1.1 * truth);
+  // Between the discs the ROI sees the back wall (at the start temperature), at most 20 % of it.
+  for (std::size_t k = 1; k < 3; ++k) {
+    const double truth = curves[0].temperature_rise_K[k];
+    EXPECT_GT(back.temperature_rise_K[k], 0.8 * truth - 0.01) << k;
+    EXPECT_LT(back.temperature_rise_K[k], truth + 0.01) << k;
+  }
   // A manifest written before flow recordings (the embedded data) names none.
   EXPECT_FALSE(thermography::ConditionFlowRecording(fs::path(DRUMLAB_SOURCE_DIR) / "data" / "embedded" / "frames" /
                                                     "rpm15_n600")
