@@ -76,6 +76,27 @@ TEST(H5, WriteAndReadBack) {
   std::filesystem::remove(path);
 }
 
+// Single precision is stored as float32 and read back bit for bit (as floats or doubles).
+TEST(H5, FloatsRoundTripAsFloat32) {
+  const auto path = TempPath("floats.h5");
+  const std::vector<float> v = {0.1f, -2.5e-7f, 3.4028235e38f, 1.17549435e-38f, 0.0f, -0.0f};
+  {
+    File f = File::Create(path);
+    f.WriteFloats("x", v, {2, 3}, "m");
+  }
+  File f = File::OpenReadOnly(path);
+  Dims dims;
+  const std::vector<float> back = f.ReadFloats("x", &dims);
+  EXPECT_EQ(dims, (Dims{2, 3}));
+  ASSERT_EQ(back.size(), v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) EXPECT_EQ(std::signbit(back[i]), std::signbit(v[i])) << i;
+  EXPECT_EQ(back, v);
+  const std::vector<double> wide = f.ReadDoubles("x");
+  for (std::size_t i = 0; i < v.size(); ++i) EXPECT_EQ(wide[i], static_cast<double>(v[i])) << i;
+  EXPECT_EQ(f.MemberStringAttribute("x", "unit"), "m");
+  std::filesystem::remove(path);
+}
+
 TEST(H5, IdenticalContentGivesIdenticalBytes) {
   const auto a = TempPath("a.h5");
   const auto b = TempPath("b.h5");
