@@ -64,6 +64,31 @@ TEST(SimulationConfig, CrossFieldChecks) {
   }
 }
 
+// The bed frames a window keeps: at most one per contact sample, and bounded in memory.
+TEST(SimulationConfig, CameraFrameRateIsCheckedAgainstTheSamplesAndTheMemoryBound) {
+  auto problems = [](const std::vector<std::string>& overrides) {
+    config::Document doc = config::Document::FromFile(kPaper);
+    doc.Override(overrides);
+    try {
+      LoadSimulationConfig(doc);
+    } catch (const config::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(problems({"thermal.camera_frame_rate_hz=30"}), "");
+  EXPECT_EQ(problems({"thermal.camera_frame_rate_hz=0", "thermal.sample_interval_s=0.05"}), "");
+  std::string text = problems({"thermal.sample_interval_s=0.05"});
+  EXPECT_NE(text.find("`thermal.camera_frame_rate_hz`: a bed frame every 0.03333 s is more often than the contact "
+                      "samples every 0.05 s"),
+            std::string::npos)
+      << text;
+  text = problems({"thermal.camera_frame_rate_hz=500", "thermal.window_length_s=600", "particles.count=800"});
+  EXPECT_NE(text.find("600 s of window at 500 Hz for 800 particles are 2.4e+08 particle positions"), std::string::npos)
+      << text;
+  EXPECT_NE(problems({"thermal.camera_frame_rate_hz=-1"}).find("`thermal.camera_frame_rate_hz`"), std::string::npos);
+}
+
 TEST(SimulationConfig, EffectiveConfigReloadsToTheSameValues) {
   config::Document doc = config::Document::FromFile(kPaper);
   doc.Override("drum.rpm=15");
