@@ -25,3 +25,6 @@ if(DRUMLAB_WITH_MPI)
 endif()
 drumlab_add_test(calibration_emulator_calibration_test SOURCES emulator_calibration_test.cpp
                  LIBS drumlab::calibration drumlab::core nlohmann_json::nlohmann_json)
+# A stored window's bed frames rendered through the camera geometry (a tiny DEM run).
+drumlab_add_test(calibration_bed_render_test SOURCES bed_render_test.cpp
+                 LIBS drumlab::calibration drumlab::thermography drumlab::core)
