@@ -1,5 +1,6 @@
 #include "pipeline.h"
 
+#include <cmath>
 #include <memory>
 
 #include <spdlog/spdlog.h>
@@ -12,6 +13,8 @@
 #include "drumlab/core/folder_lock.h"
 #include "drumlab/core/record.h"
 #include "drumlab/core/run_info.h"
+#include "drumlab/thermography/frame.h"
+#include "drumlab/thermography/readers.h"
 
 namespace drumlab::cli {
 
@@ -54,6 +57,29 @@ void CalibrateJob(const CalibrateJobOptions& options, const calibration::Job& jo
   out->theta = job.Theta(out->summary.best_x);
 }
 
+namespace {
+
+// The emissivity the camera conversion used for the bed: frame folders are imported with the
+// files' own object parameters (no override), so it is the first frame's stated emissivity; NaN
+// when the job reads no frames. `source` names the file.
+double CameraEmissivity(const calibration::Job& job, std::string* source) {
+  for (const auto& [name, spec] : job.spec.experiments) {
+    if (spec.frames.empty()) continue;
+    const std::filesystem::path repeat = job.path.parent_path() / spec.frames / "repeat_1";
+    if (!std::filesystem::is_directory(repeat)) continue;
+    const thermography::Recording recording = thermography::Recording::Open({repeat});
+    if (recording.size() == 0) continue;
+    thermography::Frame frame;
+    recording.Read(0, &frame);
+    if (!frame.camera) continue;
+    *source = "the emissivity the camera conversion used for the bed (" + recording.file(0).string() + ")";
+    return frame.camera->object.emissivity;
+  }
+  return std::nan("");
+}
+
+}  // namespace
+
 void DiagnoseJob(const DiagnoseJobOptions& options, const calibration::Job& job, DiagnoseJobSummary* out) {
   using namespace calibration;
   *out = DiagnoseJobSummary{};
@@ -69,6 +95,25 @@ void DiagnoseJob(const DiagnoseJobOptions& options, const calibration::Job& job,
   problem.model = jm.model.get();
   problem.lambda_lower = job.spec.lambda.lower;
   problem.lambda_upper = job.spec.lambda.upper;
+  // One surface, one emissivity: radiation's emissivity has the camera's as its prior unless the
+  // job states one.
+  {
+    std::string source = "diagnosis.emissivity of the job";
+    const double emissivity = std::isfinite(job.spec.diagnosis.emissivity) ? job.spec.diagnosis.emissivity
+                                                                          : CameraEmissivity(job, &source);
+    if (std::isfinite(emissivity))
+      problem.priors = diagnosis::CameraEmissivityPriors(emissivity, job.spec.diagnosis.emissivity_std, source);
+  }
+  // A new speed or fill is simulated only where its drum windows are stored (no DEM run here).
+  problem.can_evaluate = [&jm, theta = problem.theta](const calibration::Condition& c) {
+    for (int k = 0; k < jm.model->Packings(); ++k) {
+      solver::SimulationConfig config = SolverForwardModel::ConfigFor(jm.model->base(), theta, c);
+      config.particles.seed += static_cast<std::uint64_t>(k);
+      config.particles.packings = 1;
+      if (!std::filesystem::exists(jm.source->StorePath(config))) return false;
+    }
+    return true;
+  };
   diagnosis::DiagnosisFile& file = out->file;
   diagnosis::Diagnose(diagnosis::DiagnosisOptionsFromJob(job), problem, &file.summary);
   file.curves = diagnosis::BeforeAfterCurves(problem, file.summary);

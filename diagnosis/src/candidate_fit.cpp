@@ -66,9 +66,46 @@ std::vector<ConditionResponse> Fitter::Responses(const std::vector<ParamSpec>& s
   solver::EffectsConfig fx = problem_.baseline;
   for (std::size_t i = 0; i < specs.size(); ++i) SetEffectParameter(fx, specs[i].key, values[i]);
   std::vector<ConditionResponse> out;
-  for (int c : use) out.push_back(problem_.model->Evaluate(problem_.theta, problem_.data[c].condition, fx));
+  for (int c : use)
+    out.push_back(problem_.model->Evaluate(problem_.theta, problem_.data[c].condition, EffectsOf(problem_, c, fx)));
   evaluations_ += 1;
   return out;
+}
+
+solver::EffectsConfig AsRead(solver::EffectsConfig effects, ConditionReading reading) {
+  solver::Effects::ForEach([&]<class E>() {
+    if ((reading == ConditionReading::kCovered && E::kAirExchange) ||
+        (reading == ConditionReading::kThermocouple && E::kCameraReading))
+      E::Of(effects).enabled = false;
+  });
+  return effects;
+}
+
+solver::EffectsConfig EffectsOf(const DiagnosisProblem& problem, std::size_t c, const solver::EffectsConfig& effects) {
+  if (problem.readings.empty() || problem.readings[c] == ConditionReading::kCamera) return effects;
+  return AsRead(effects, problem.readings[c]);
+}
+
+double Fitter::PriorChi2(const std::vector<ParamSpec>& specs, const std::vector<double>& values) const {
+  double chi2 = 0.0;
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    if (specs[i].prior_std > 0.0) chi2 += std::pow((values[i] - specs[i].prior_value) / specs[i].prior_std, 2);
+  }
+  if (std::isfinite(problem_.drift_observed_K_h)) {
+    solver::EffectsConfig fx = problem_.baseline;
+    for (std::size_t i = 0; i < specs.size(); ++i) SetEffectParameter(fx, specs[i].key, values[i]);
+    chi2 += std::pow((solver::AmbientDriftRate_K_s(fx) * 3600.0 - problem_.drift_observed_K_h) /
+                         problem_.drift_observed_std_K_h,
+                     2);
+  }
+  return chi2;
+}
+
+double Fitter::Chi2(const std::vector<ParamSpec>& specs, const std::vector<double>& values, const std::vector<int>& use,
+                    double* lambda) const {
+  const auto [l, chi2] = SharedLambdaChi2(Responses(specs, values, use), use);
+  if (lambda) *lambda = l;
+  return chi2 + PriorChi2(specs, values);
 }
 
 std::pair<double, double> Fitter::SharedLambdaChi2(const std::vector<ConditionResponse>& rs,
@@ -79,8 +116,20 @@ std::pair<double, double> Fitter::SharedLambdaChi2(const std::vector<ConditionRe
     d.push_back(&problem_.data[use[k]]);
     r.push_back(&rs[k]);
   }
-  const double lambda = OptimalLambda(d, r, problem_.lambda_lower, problem_.lambda_upper);
+  double lambda = OptimalLambda(d, r, problem_.lambda_lower, problem_.lambda_upper);
   double chi2 = 0.0;
+  if (std::isfinite(problem_.lambda_observed)) {
+    // One more datum of λ: the GLS estimate λ̂ (weight Σ(Wu)²) and the observation (weight 1/σ²)
+    // combine as a weighted mean, clamped like the closed form.
+    const double free = OptimalLambda(d, r, -std::numeric_limits<double>::max(), std::numeric_limits<double>::max());
+    double uu = 0.0;
+    for (std::size_t k = 0; k < use.size(); ++k)
+      for (double z : Whiten(*d[k], rs[k].unit_K)) uu += z * z;
+    const double w = 1.0 / (problem_.lambda_observed_std * problem_.lambda_observed_std);
+    lambda = std::clamp((uu * free + w * problem_.lambda_observed) / (uu + w), problem_.lambda_lower,
+                        problem_.lambda_upper);
+    chi2 += w * (lambda - problem_.lambda_observed) * (lambda - problem_.lambda_observed);
+  }
   for (std::size_t k = 0; k < use.size(); ++k) {
     const ConditionData& cd = *d[k];
     for (double z : Whiten(cd, RiseResidual(cd, rs[k], lambda))) chi2 += z * z;
@@ -100,8 +149,8 @@ Fitter::Fit Fitter::Run(const std::vector<ParamSpec>& specs, const std::vector<i
     std::vector<double> v(n);
     for (int i = 0; i < n; ++i) v[i] = FromUnit(specs[i], z[i]);
     try {
-      const auto rs = Responses(specs, v, use);
-      const auto [lambda, chi2] = SharedLambdaChi2(rs, use);
+      double lambda = 0.0;
+      const double chi2 = Chi2(specs, v, use, &lambda);
       if (std::isfinite(chi2) && chi2 < best.chi2) {
         best.chi2 = chi2;
         best.values = v;
@@ -239,6 +288,7 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
     for (std::size_t p = 0; p < parts.size(); ++p) {
       for (const ParamSpec& s : SpecsOf(parts[p], forms[p])) trial.push_back(s);
     }
+    ApplyPriors(problem.priors, &trial);
     Fitter::Fit f = fitter.Run(trial, all);
     evaluations += f.evaluations;
     if (specs.empty() || f.chi2 < fit.chi2) {
@@ -262,6 +312,7 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
   out.evaluations = fit.evaluations;
   out.lambda = fit.lambda;
   out.chi2 = fit.chi2;
+  out.prior_chi2 = specs.empty() ? 0.0 : fitter.PriorChi2(specs, fit.values);
   const int k = static_cast<int>(specs.size()) + 1;
   out.aicc = Aicc(fit.chi2, k, n_points);
   // Per-condition residuals, and per-condition λ with the effect's parameters held.
@@ -290,7 +341,9 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
   // parameters held) a right model gains only noise: χ²(shared) − χ²(per condition) ~ χ²(nc − 1).
   out.chi2_lambda_per_condition = Chi2WithConditionLambdas(problem.data, rs);
   out.lambda_homogeneity_p =
-      nc > 1 ? Chi2PValue(std::max(0.0, out.chi2 - out.chi2_lambda_per_condition), static_cast<double>(nc - 1)) : 1.0;
+      nc > 1 ? Chi2PValue(std::max(0.0, out.chi2 - out.prior_chi2 - out.chi2_lambda_per_condition),
+                          static_cast<double>(nc - 1))
+             : 1.0;
   out.lambda_cv = CoefficientOfVariation(out.lambda_per_condition);
   // Uncertainty: Jacobian σ and 2σ profile intervals (uncertainty.cpp).
   EstimateUncertainty(problem, fitter, specs, fit, rs, n_points, &out);
@@ -300,7 +353,11 @@ CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, 
   // interval reaching into it is noted (`point_plausible`), and loses ties to one inside.
   for (std::size_t i = 0; i < specs.size(); ++i) {
     const ParamSpec& s = specs[i];
-    const FittedEffectParameter& p = out.params[i];
+    FittedEffectParameter& p = out.params[i];
+    p.plausible_lo = s.plausible_lo;
+    p.plausible_hi = s.plausible_hi;
+    p.prior_value = s.prior_value;
+    p.prior_std = s.prior_std;
     const double v = fit.values[i];
     const double span = s.upper - s.lower;
     if (p.upper_2sigma < s.plausible_lo || p.lower_2sigma > s.plausible_hi) {

@@ -18,9 +18,29 @@ std::vector<ParamSpec> SpecsOf(const std::string& effect, const std::string& for
   std::vector<ParamSpec> specs;
   for (const solver::EffectParameter& p : solver::EffectParameters(effect)) {
     if (!p.form.empty() && p.form != form) continue;
-    specs.push_back({effect + "." + p.key, p.lower, p.upper, p.start, p.log_scale, p.plausible_lo, p.plausible_hi});
+    specs.push_back({effect + "." + p.key, p.lower, p.upper, p.start, p.log_scale, p.plausible_lo, p.plausible_hi, 0.0, 0.0});
   }
   return specs;
+}
+
+void ApplyPriors(const std::vector<ParameterPrior>& priors, std::vector<ParamSpec>* specs) {
+  for (ParamSpec& s : *specs) {
+    for (const ParameterPrior& p : priors) {
+      if (p.key != s.key) continue;
+      if (!(p.std > 0.0)) throw UsageError("diagnosis: the prior of " + p.key + " needs a std > 0");
+      s.prior_value = p.value;
+      s.prior_std = p.std;
+    }
+  }
+}
+
+std::vector<ParameterPrior> CameraEmissivityPriors(double emissivity, double std, const std::string& source) {
+  std::vector<ParameterPrior> priors;
+  solver::Effects::ForEach([&]<class E>() {
+    if constexpr (E::kCameraEmissivityParameter != nullptr)
+      priors.push_back({std::string(E::kName) + "." + E::kCameraEmissivityParameter, emissivity, std, source});
+  });
+  return priors;
 }
 
 std::vector<std::string> FormsOf(const std::string& effect) {

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstddef>
 #include <functional>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -36,11 +37,14 @@ struct ParamSpec {
   double lower, upper, start;
   bool log_scale;
   double plausible_lo, plausible_hi;
+  double prior_value = 0.0, prior_std = 0.0;  // a ParameterPrior on it; std 0 = none
 };
 
 // The parameters of one effect in one of its forms (FormsOf). Throws UsageError for an unknown
 // effect.
 std::vector<ParamSpec> SpecsOf(const std::string& effect, const std::string& form);
+// Sets the prior of every spec a prior names (by key).
+void ApplyPriors(const std::vector<ParameterPrior>& priors, std::vector<ParamSpec>* specs);
 // The forms of an effect ({"fixed", "ranz_marshall"} for convection), {""} when it has one.
 std::vector<std::string> FormsOf(const std::string& effect);
 // "convection+wall_heating" -> {"convection", "wall_heating"}.
@@ -59,6 +63,9 @@ double UnitScale(const ParamSpec& s, double v);
 double Polish(const std::function<double(const std::vector<double>&)>& f, std::vector<double>& z, int fixed,
               int budget, double step);
 
+// The effects condition c of the problem sees (its ConditionReading).
+solver::EffectsConfig EffectsOf(const DiagnosisProblem& problem, std::size_t c, const solver::EffectsConfig& effects);
+
 class Fitter {
  public:
   Fitter(const DiagnosisProblem& problem, int max_evaluations)
@@ -74,9 +81,15 @@ class Fitter {
   // Responses of the conditions in `use` (all when empty) for parameters `values`.
   std::vector<ConditionResponse> Responses(const std::vector<ParamSpec>& specs, const std::vector<double>& values,
                                            const std::vector<int>& use) const;
-  // The shared λ of the conditions in `use` and the whitened χ² it leaves.
+  // The shared λ of the conditions in `use` and the whitened χ² it leaves (with the design's λ
+  // observation, when it has one, as one more datum).
   std::pair<double, double> SharedLambdaChi2(const std::vector<ConditionResponse>& rs,
                                              const std::vector<int>& use) const;
+  // The χ² of the data that are not rise curves: the specs' priors and the design's drift
+  // observation, at parameters `values`.
+  double PriorChi2(const std::vector<ParamSpec>& specs, const std::vector<double>& values) const;
+  double Chi2(const std::vector<ParamSpec>& specs, const std::vector<double>& values, const std::vector<int>& use,
+              double* lambda = nullptr) const;
   // Grid over the unit cube, then a bounded local polish from the best grid points.
   Fit Run(const std::vector<ParamSpec>& specs, const std::vector<int>& use) const;
   // Profile-likelihood interval of parameter `i` (uncertainty.cpp): {lower, upper} values.
@@ -104,6 +117,18 @@ double CoefficientOfVariation(const std::vector<double>& values);
 // convection form, per-condition statistics, uncertainty, plausibility flags, leave-one-out.
 CandidateResult Evaluate(const DiagnosisProblem& problem, const Fitter& fitter, const std::string& effect,
                          int n_points);
+
+// ---- Verdict and next measurement (verdict.cpp, next_measurement.cpp) ---------------------------
+
+// The fitted curves of a candidate (its parameters and λ as fitted) at every condition of
+// problem.data.
+std::vector<std::vector<double>> FittedCurves(const DiagnosisProblem& problem, const CandidateResult& candidate);
+// Whitened squared distance between two candidates' fitted curves over every reading.
+double CurveDistance2(const DiagnosisProblem& problem, const CandidateResult& a, const CandidateResult& b);
+// The feasible additional measurements ranked by how well they separate `members` (effect names
+// of candidates in `fits`; "baseline" for the calibrated model).
+std::vector<NextMeasurement> RankNextMeasurements(const DiagnosisOptions& options, const DiagnosisProblem& problem,
+                                                  const std::vector<const CandidateResult*>& members);
 
 // ---- Uncertainty (uncertainty.cpp) --------------------------------------------------------------
 

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "drumlab/core/errors.h"
 #include "internal.h"
 
 namespace drumlab::diagnosis {
@@ -26,6 +27,13 @@ constexpr record::EnumName<VerdictKind> kVerdictNames[] = {
     {VerdictKind::kNoGap, "no_gap"},
     {VerdictKind::kUnexplained, "unexplained"},
     {VerdictKind::kEnergy, "energy_bound"},
+    {VerdictKind::kIndistinguishable, "indistinguishable"},
+};
+
+constexpr record::EnumName<ConditionReading> kReadingNames[] = {
+    {ConditionReading::kCamera, "camera"},
+    {ConditionReading::kCovered, "covered"},
+    {ConditionReading::kThermocouple, "thermocouple"},
 };
 
 template <class E>
@@ -41,21 +49,30 @@ std::span<const record::EnumName<FlagKind>> EnumNames(FlagKind) { return kFlagNa
 std::span<const record::EnumName<VerdictKind>> EnumNames(VerdictKind) { return kVerdictNames; }
 const char* ToString(FlagKind kind) { return NameOf(EnumNames(kind), kind); }
 const char* ToString(VerdictKind kind) { return NameOf(EnumNames(kind), kind); }
+const char* ToString(ConditionReading reading) { return NameOf<ConditionReading>(kReadingNames, reading); }
+ConditionReading ParseConditionReading(const std::string& text) {
+  for (const auto& n : kReadingNames)
+    if (text == n.name) return n.value;
+  throw UsageError("unknown condition reading `" + text + "` (known: camera, covered, thermocouple)");
+}
 
 nlohmann::json DiagnosisSummary::ToJson() const { return record::ToJson(*this); }
 
 std::map<std::string, BeforeAfterCurve> BeforeAfterCurves(const DiagnosisProblem& problem,
                                                           const DiagnosisSummary& summary) {
+  // The verdict's model: its first member when it is a set (files before issue 28: the verdict).
+  const std::string& best_effect = summary.members.empty() ? summary.verdict : summary.members.front().effect;
   const CandidateResult* winner = nullptr;
   for (const CandidateResult& c : summary.ranking) {
-    if (c.effect == summary.verdict) winner = &c;
+    if (c.effect == best_effect) winner = &c;
   }
   solver::EffectsConfig best = problem.baseline;
   if (winner != nullptr) {
     for (const FittedEffectParameter& p : winner->params) SetEffectParameter(best, p.key, p.value);
   }
   std::map<std::string, BeforeAfterCurve> curves;
-  for (const calibration::ConditionData& d : problem.data) {
+  for (std::size_t index = 0; index < problem.data.size(); ++index) {
+    const calibration::ConditionData& d = problem.data[index];
     BeforeAfterCurve c;
     c.time_s = d.condition.time_s;
     c.measured_K = d.rise_K;
@@ -67,7 +84,7 @@ std::map<std::string, BeforeAfterCurve> BeforeAfterCurves(const DiagnosisProblem
       dense.time_s.push_back(last_s * static_cast<double>(k) / (kDenseModelPoints - 1));
     c.model_time_s = dense.time_s;
     auto rise = [&](const calibration::Condition& at, const solver::EffectsConfig& effects, double lambda) {
-      return problem.model->Evaluate(problem.theta, at, effects).RiseAt(lambda);
+      return problem.model->Evaluate(problem.theta, at, EffectsOf(problem, index, effects)).RiseAt(lambda);
     };
     c.baseline_K = rise(d.condition, problem.baseline, summary.baseline.lambda);
     c.baseline_model_K = rise(dense, problem.baseline, summary.baseline.lambda);
@@ -119,6 +136,22 @@ std::string DiagnosisSummary::ToMarkdown() const {
   }
   o << "\nSparse regression (second opinion): " << sparse_verdict << "\n\n";
   for (const auto& n : notes) o << "- " << n << "\n";
+  if (!next_measurements.empty()) {
+    o << "\nNext measurement (expected dAICc between " << next_measurements.front().candidates
+      << ", the least over which of them is true; >= 10 is decisive):\n\n"
+         "| measurement | what to do | expected dAICc | dAICc if each is true |\n|---|---|---|---|\n";
+    for (const NextMeasurement& m : next_measurements) {
+      o << "| " << m.measurement << " | " << m.description << " | ";
+      if (m.feasible) {
+        o << m.expected_delta_aicc << " | ";
+        for (std::size_t i = 0; i < m.delta_aicc_if_true.size(); ++i) o << (i ? ", " : "") << m.delta_aicc_if_true[i];
+      } else {
+        o << "- | " << m.note;
+      }
+      o << " |\n";
+    }
+  }
+  if (!next_measurement_text.empty()) o << "\n" << next_measurement_text << "\n";
   return o.str();
 }
 

@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 
+#include "drumlab/solver/effects.h"
 #include "internal.h"
 
 namespace drumlab::diagnosis {
@@ -123,15 +124,24 @@ ConditionWhere Where(const ConditionData& d, const std::vector<double>& model, d
 // thresholded (|coef/std| < 3 dropped).
 std::vector<SparseTerm> SparseRegression(const std::vector<ConditionData>& data,
                                          const std::vector<std::vector<double>>& model, std::string* verdict) {
+  // The effects each term stands for come from the effect headers (RegressionTerms()).
+  auto effects_with = [](const std::string& term) {
+    std::string names;
+    solver::Effects::ForEach([&]<class E>() {
+      for (const std::string& t : E::RegressionTerms())
+        if (t == term) names += (names.empty() ? "" : "|") + std::string(E::kName);
+    });
+    return names;
+  };
   struct Term {
     const char* name;
-    const char* effect;
+    std::string effect;
   };
-  const Term terms[] = {{"-(N/600) * int(dT dt)", "convection|radiation"},
-                        {"-(N/600) * sqrt(rpm/35) * int(dT dt)", "convection"},
-                        {"t", "ambient_drift"},
-                        {"(N/600) * int(int(dT dt) dt)", "wall_heating"},
-                        {"model rise (scale)", "camera_gain|lambda"}};
+  const Term terms[] = {{"-(N/600) * int(dT dt)", effects_with("loss")},
+                        {"-(N/600) * sqrt(rpm/35) * int(dT dt)", effects_with("speed_loss")},
+                        {"t", effects_with("drift")},
+                        {"(N/600) * int(int(dT dt) dt)", effects_with("wall")},
+                        {"model rise (scale)", effects_with("scale") + "|lambda"}};
   const int nt = 5;
   std::vector<std::vector<double>> rows;
   std::vector<double> rhs;

@@ -33,7 +33,7 @@ std::pair<double, double> Fitter::ProfileInterval(const std::vector<ParamSpec>& 
       std::vector<double> v(n);
       for (int k = 0; k < n; ++k) v[k] = FromUnit(specs[k], k == i ? zi : z[k]);
       try {
-        const double c = SharedLambdaChi2(Responses(specs, v, use), use).second;
+        const double c = Chi2(specs, v, use);
         return std::isfinite(c) ? c : 1e300;
       } catch (const std::exception&) {
         return 1e300;
@@ -83,8 +83,16 @@ void EstimateUncertainty(const DiagnosisProblem& problem, const Fitter& fitter, 
     return r;
   };
   const std::vector<double> r0 = residuals(fit.values, fit.lambda);
-  const std::size_t m = r0.size(), q = specs.size() + 1;
-  Eigen::MatrixXd jac(m, q);
+  // A prior is one more residual (v − prior)/σ, whose derivative in z is dv/dz / σ.
+  std::vector<std::size_t> with_prior;
+  for (std::size_t i = 0; i < specs.size(); ++i)
+    if (specs[i].prior_std > 0.0) with_prior.push_back(i);
+  const std::size_t m = r0.size() + with_prior.size(), q = specs.size() + 1;
+  Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(m, q);
+  for (std::size_t k = 0; k < with_prior.size(); ++k) {
+    const std::size_t i = with_prior[k];
+    jac(r0.size() + k, i) = UnitScale(specs[i], fit.values[i]) / specs[i].prior_std;
+  }
   for (std::size_t i = 0; i < specs.size(); ++i) {
     const double z0 = ToUnit(specs[i], fit.values[i]);
     const double zp = std::min(1.0, z0 + 1e-4), zm = std::max(0.0, z0 - 1e-4);
@@ -92,7 +100,7 @@ void EstimateUncertainty(const DiagnosisProblem& problem, const Fitter& fitter, 
     vp[i] = FromUnit(specs[i], zp);
     vm[i] = FromUnit(specs[i], zm);
     const auto rp = residuals(vp, fit.lambda), rm = residuals(vm, fit.lambda);
-    for (std::size_t j = 0; j < m; ++j) jac(j, i) = (rp[j] - rm[j]) / (zp - zm);
+    for (std::size_t j = 0; j < r0.size(); ++j) jac(j, i) = (rp[j] - rm[j]) / (zp - zm);
   }
   std::size_t row = 0;
   for (std::size_t c = 0; c < nc; ++c) {

@@ -22,7 +22,60 @@ std::string GapShrunk(const CandidateResult& baseline, const CandidateResult& r)
   return o.str();
 }
 
+// "convection+wall_heating" and "wall_heating" share an effect: one is not an alternative to the other.
+bool SharesAnEffect(const std::string& a, const std::string& b) {
+  for (const std::string& x : Split(a))
+    for (const std::string& y : Split(b))
+      if (x == y) return true;
+  return false;
+}
+
+// "radiation: emissivity = 0.98 [0.81, 1.1] (plausible 0.02-1, prior 0.38 ± 0.05), dAICc -511".
+std::string MemberText(const CandidateResult& r) {
+  std::ostringstream o;
+  o.precision(3);
+  o << r.effect;
+  if (!r.convection_model.empty()) o << " (" << r.convection_model << ")";
+  o << ":";
+  for (std::size_t i = 0; i < r.params.size(); ++i) {
+    const FittedEffectParameter& p = r.params[i];
+    o << (i ? "," : "") << " " << p.key << " = " << p.value << " [" << p.lower_2sigma << ", " << p.upper_2sigma
+      << "] (plausible " << p.plausible_lo << "-" << p.plausible_hi;
+    if (p.prior_std > 0.0) o << ", prior " << p.prior_value << " ± " << p.prior_std;
+    o << ")";
+  }
+  o << (r.plausible ? (r.point_plausible ? ", plausible" : ", plausible within its interval only")
+                    : ", implausible")
+    << ", dAICc " << r.delta_aicc;
+  return o.str();
+}
+
+VerdictMember Member(const CandidateResult& r) {
+  return {r.effect, r.convection_model, r.params, r.delta_aicc, r.plausible, r.point_plausible, MemberText(r)};
+}
+
 }  // namespace
+
+std::vector<std::vector<double>> FittedCurves(const DiagnosisProblem& problem, const CandidateResult& candidate) {
+  solver::EffectsConfig fx = problem.baseline;
+  for (const FittedEffectParameter& p : candidate.params) SetEffectParameter(fx, p.key, p.value);
+  std::vector<std::vector<double>> curves;
+  for (std::size_t c = 0; c < problem.data.size(); ++c)
+    curves.push_back(
+        problem.model->Evaluate(problem.theta, problem.data[c].condition, EffectsOf(problem, c, fx)).RiseAt(candidate.lambda));
+  return curves;
+}
+
+double CurveDistance2(const DiagnosisProblem& problem, const CandidateResult& a, const CandidateResult& b) {
+  const auto ca = FittedCurves(problem, a), cb = FittedCurves(problem, b);
+  double d2 = 0.0;
+  for (std::size_t c = 0; c < problem.data.size(); ++c) {
+    std::vector<double> diff(ca[c].size());
+    for (std::size_t k = 0; k < diff.size(); ++k) diff[k] = ca[c][k] - cb[c][k];
+    for (double z : Whiten(problem.data[c], diff)) d2 += z * z;
+  }
+  return d2;
+}
 
 std::string DiagnosisOptions::Validate() const {
   const std::vector<std::string> known = solver::EffectNames();
@@ -31,6 +84,7 @@ std::string DiagnosisOptions::Validate() const {
       return "unknown candidate effect `" + c + "`";
   }
   if (max_evaluations_per_fit < 10) return "max_evaluations_per_fit must be at least 10";
+  if (!(tie_delta_aicc >= 0.0) || !(tie_curve_chi2 >= 0.0)) return "tie_delta_aicc and tie_curve_chi2 must be >= 0";
   return {};
 }
 
@@ -50,6 +104,8 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& calibrate
   if (summary == nullptr) throw UsageError("Diagnose: summary is null");
   if (const std::string why = options.Validate(); !why.empty()) throw UsageError("diagnosis: " + why);
   if (calibrated.model == nullptr || calibrated.data.empty()) throw UsageError("diagnosis: no model or no data");
+  if (!calibrated.readings.empty() && calibrated.readings.size() != calibrated.data.size())
+    throw UsageError("diagnosis: readings must name one reading per condition");
   const auto start = std::chrono::steady_clock::now();
   // The model's sampling error at the calibrated mechanics, held for every candidate fit (one
   // covariance for all of them, so their χ² and AICc compare).
@@ -282,38 +338,130 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& calibrate
     for (const auto& r : s.ranking) {
       if (r.effect == s.verdict) chosen = &r;
     }
+    // The candidates the data do not separate from the chosen one (within tie_delta_aicc, or
+    // curves within the noise) are alternatives: the verdict is their set. One that would tie
+    // but physics rules out is named on the same line with the reason.
+    std::vector<const CandidateResult*> members{chosen};
+    std::ostringstream tied, ruled_out;
+    tied.precision(3);
+    ruled_out.precision(3);
     bool second_named = false;
     for (const auto& r : s.ranking) {
-      if (!chosen || &r == chosen) continue;
-      const bool contains = r.effect.find(s.verdict) != std::string::npos;
+      if (&r == chosen) continue;
+      const bool nested = SharesAnEffect(r.effect, chosen->effect);
+      if (nested) {
+        if (!second_named && r.plausible && r.identifiable && r.aicc < chosen->aicc + options.tie_delta_aicc &&
+            r.effect.find(chosen->effect) != std::string::npos) {
+          second_named = true;
+          reason << "; " << r.effect << " fits about as well (dAICc " << r.aicc - chosen->aicc
+                 << "): a second effect is neither required nor excluded";
+        }
+        continue;
+      }
+      if (std::any_of(members.begin(), members.end(),
+                      [&](const CandidateResult* m) { return SharesAnEffect(r.effect, m->effect); }))
+        continue;
+      const double d_aicc = r.aicc - chosen->aicc;
+      const bool by_aicc = std::abs(d_aicc) < options.tie_delta_aicc;
+      const double d2 = by_aicc || is_pair(r) ? 0.0 : CurveDistance2(problem, *chosen, r);
+      const bool tie = by_aicc || (!is_pair(r) && d2 < options.tie_curve_chi2);
+      if (tie && eligible(r)) {
+        members.push_back(&r);
+        tied << "; " << r.effect << " explains the data alike (" << (by_aicc ? "dAICc " : "curves within the noise, distance^2 ")
+             << (by_aicc ? d_aicc : d2) << ")";
+        continue;
+      }
       const auto magnitude = std::find_if(r.flags.begin(), r.flags.end(), [](const CandidateFlag& f) {
         return f.kind == FlagKind::kOutsidePlausibleRange;
       });
-      if (eligible(r) && std::abs(r.aicc - chosen->aicc) < 2.0 && !contains) {
-        // A runner-up within 2 in AICc is as good an explanation: the data cannot tell them apart.
-        reason << "; " << r.effect << " explains the data about as well (|dAICc| < 2): indistinguishable here";
-      } else if (contains && !second_named && r.plausible && r.identifiable && r.aicc < chosen->aicc + 2.0) {
-        second_named = true;
-        reason << "; " << r.effect << " fits about as well (dAICc " << r.aicc - chosen->aicc
-               << "): a second effect is neither required nor excluded";
-      } else if (!contains && !is_pair(r) && std::abs(r.chi2 - chosen->chi2) < 1.0 && magnitude != r.flags.end()) {
+      if (!is_pair(r) && (tie || std::abs(r.chi2 - chosen->chi2) < 1.0) && magnitude != r.flags.end()) {
         // Same curves (fixed-h convection and linearised radiation), told apart by magnitude only.
-        reason << "; " << r.effect << " gives the same curves but is ruled out by magnitude (" << magnitude->text
-               << ")";
+        ruled_out << "; " << r.effect << " gives the same curves but is ruled out by magnitude (" << magnitude->text
+                  << ")";
+      } else if (!is_pair(r) && r.prior_chi2 > 4.0) {
+        // The prior (the camera's emissivity) is a measurement: a fit that has to leave it by more
+        // than 2σ to follow the curves is contradicted by it.
+        for (const FittedEffectParameter& p : r.params) {
+          if (p.prior_std <= 0.0) continue;
+          ruled_out << "; " << r.effect << " is ruled out by its prior: " << p.key << " would have to be " << p.value
+                    << " against " << p.prior_value << " ± " << p.prior_std
+                    << " (the emissivity the camera conversion used for the bed), and with the prior it fits worse by "
+                    << d_aicc << " in AICc";
+        }
+      }
+    }
+    if (members.size() > 1) {
+      s.verdict_kind = VerdictKind::kIndistinguishable;
+      std::string set;
+      for (const CandidateResult* m : members) set += (set.empty() ? "" : "|") + m->effect;
+      const std::string single_reason = reason.str();
+      reason.str("");
+      reason << "indistinguishable: " << set << " explain the gap alike and the data do not separate them (|dAICc| < "
+             << options.tie_delta_aicc << " or curves within the noise); " << single_reason << tied.str()
+             << "; the members:";
+      for (const CandidateResult* m : members) reason << " " << MemberText(*m) << ";";
+      s.verdict = set;
+    }
+    reason << ruled_out.str();
+    for (const CandidateResult* m : members) s.members.push_back(Member(*m));
+  }
+  s.verdict_reason = reason.str();
+  // The ranking is ordered as the verdict reasons: its members (or the partial candidate) first,
+  // then the candidates that qualified, then those ruled out, each group by AICc; so row 1 is never
+  // a candidate the verdict ruled out.
+  {
+    auto group = [&](const CandidateResult& r) {
+      for (std::size_t i = 0; i < s.members.size(); ++i)
+        if (s.members[i].effect == r.effect) return static_cast<int>(i);
+      if (r.effect == s.partial) return static_cast<int>(s.members.size());
+      return eligible(r) ? 1000 : 1001;
+    };
+    std::stable_sort(s.ranking.begin(), s.ranking.end(),
+                     [&](const CandidateResult& a, const CandidateResult& b) { return group(a) < group(b); });
+  }
+  // What to measure next: for the candidates the verdict leaves (a set, or an unexplained gap's
+  // partial candidate against its closest alternative, or against the baseline when there is none).
+  if (options.next_measurement) {
+    std::vector<const CandidateResult*> left;
+    for (const VerdictMember& m : s.members)
+      for (const auto& r : s.ranking)
+        if (r.effect == m.effect) left.push_back(&r);
+    if (s.verdict_kind == VerdictKind::kUnexplained && !s.partial.empty()) {
+      const CandidateResult* partial = nullptr;
+      for (const auto& r : s.ranking)
+        if (r.effect == s.partial) partial = &r;
+      const CandidateResult* alternative = &s.baseline;
+      for (const auto& r : s.ranking) {
+        if (&r != partial && r.plausible && r.identifiable && !SharesAnEffect(r.effect, partial->effect) &&
+            std::abs(r.aicc - partial->aicc) < options.tie_delta_aicc) {
+          alternative = &r;
+          break;
+        }
+      }
+      left = {partial, alternative};
+    }
+    if (left.size() > 1) {
+      s.next_measurements = RankNextMeasurements(options, problem, left);
+      const auto top = std::find_if(s.next_measurements.begin(), s.next_measurements.end(),
+                                    [](const NextMeasurement& m) { return m.feasible && m.measurement != "none"; });
+      if (top != s.next_measurements.end()) {
+        const NextMeasurement& best = *top;
+        std::ostringstream t;
+        t.precision(3);
+        std::string names = best.candidates;
+        std::replace(names.begin(), names.end(), '|', '/');
+        t << "to tell " << names << " apart: " << best.description << " (expected dAICc " << best.expected_delta_aicc
+          << (best.expected_delta_aicc >= options.min_delta_aicc ? ", decisive" : ", not decisive") << ")";
+        s.next_measurement_text = t.str();
       }
     }
   }
-  s.verdict_reason = reason.str();
-  s.notes.push_back(
-      "camera_gain: a gain on the measured rise multiplies the curve exactly as lambda does, so temperature data "
-      "cannot detect it (the fitted lambda absorbs it: lambda_fit = gain x lambda); check the emissivity setting or "
-      "compare with a thermocouple");
-  s.notes.push_back(
-      "convection is fitted with a fixed h and with the Ranz-Marshall h of each particle's speed, and the better "
-      "form is kept (convection_model). Fixed-h convection and linearised radiation are both losses proportional to "
-      "T - T_ambient over the exposed surface: their curves differ only through the magnitude, and the ranking "
-      "between them rests on the plausible ranges of h and emissivity. The Ranz-Marshall loss grows with the drum "
-      "speed, so the rpm series separates it from radiation");
+  // What each candidate's effect says about reading its fit (the effect header's DiagnosisNote).
+  solver::Effects::ForEach([&]<class E>() {
+    const bool candidate = std::find(options.candidates.begin(), options.candidates.end(), E::kName) !=
+                           options.candidates.end();
+    if (const std::string note = E::DiagnosisNote(); candidate && !note.empty()) s.notes.push_back(note);
+  });
   {
     std::ostringstream n;
     n.precision(3);

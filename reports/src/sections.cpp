@@ -1623,6 +1623,25 @@ Section DiagnosisSection(const JobResults& job) {
     for (const auto& n : d.notes) s.html += "<li>" + Escape(WithConditionLabels(n, d.conditions)) + "</li>\n";
     s.html += "</ul>\n";
   }
+  // What would tell the verdict's candidates apart (issue 28): the table, then the sentence the
+  // section ends with.
+  if (!d.next_measurements.empty()) {
+    Table t;
+    t.id = "diagnosis-next-measurement";
+    t.header = {"measurement", "what to do", "expected ΔAICc", "ΔAICc if each is the truth", "note"};
+    for (const diagnosis::NextMeasurement& m : d.next_measurements) {
+      std::string each;
+      for (double v : m.delta_aicc_if_true) each += (each.empty() ? "" : ", ") + Num(v, 3);
+      t.rows.push_back({Escape(m.measurement), Escape(WithConditionLabels(m.description, d.conditions)),
+                        m.feasible ? Value(m.expected_delta_aicc) : std::string("—"), each.empty() ? "—" : each,
+                        m.note.empty() ? "—" : Escape(m.note)});
+    }
+    s.html += fmt::format("<h3>The next measurement: what would tell {} apart</h3>\n", Escape(d.next_measurements.front().candidates)) +
+              t.Html();
+  }
+  if (!d.next_measurement_text.empty())
+    s.html += "<p class=\"next-measurement\" id=\"diagnosis-next\">" +
+              Escape(WithConditionLabels(d.next_measurement_text, d.conditions)) + "</p>\n";
   s.html += "</section>\n";
   return s;
 }
@@ -1632,9 +1651,11 @@ Section DiagnosisSection(const JobResults& job) {
 
 namespace {
 
+// The verdict's model: its first member when the verdict is a set.
 const diagnosis::CandidateResult* VerdictCandidate(const diagnosis::DiagnosisSummary& d) {
+  const std::string& effect = d.members.empty() ? d.verdict : d.members.front().effect;
   for (const diagnosis::CandidateResult& c : d.ranking)
-    if (c.effect == d.verdict) return &c;
+    if (c.effect == effect) return &c;
   return nullptr;
 }
 
@@ -1687,6 +1708,14 @@ Section SummarySection(const JobResults& job) {
             params += (params.empty() ? "" : "; ") + Escape(EffectParameterText(p));
         verdict = fmt::format("<strong>{}</strong> explains the gap{} — {}", Escape(d->verdict),
                               params.empty() ? "" : ": " + params, reason);
+        break;
+      }
+      case diagnosis::VerdictKind::kIndistinguishable: {
+        std::string members;
+        for (const diagnosis::VerdictMember& m : d->members)
+          members += (members.empty() ? "" : "; ") + Escape(m.text);
+        verdict = fmt::format("<strong>{}</strong>: the data do not tell these apart ({}) — {}", Escape(d->verdict),
+                              members, reason);
         break;
       }
       case diagnosis::VerdictKind::kNoGap: verdict = "<strong>no gap</strong> to explain — " + reason; break;

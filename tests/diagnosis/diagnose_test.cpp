@@ -319,6 +319,13 @@ TEST(CalibrationDiagnose, WithheldMeshFrontLossIsFitted) {
   // Not a default candidate: its loss has the shape of fixed-h convection.
   const auto defaults = CandidateEffects();
   EXPECT_EQ(std::find(defaults.begin(), defaults.end(), "mesh_front"), defaults.end());
+  // Issue 28 item 4: the diagnosis names no effect itself; the sparse regression's terms and the
+  // notes come from the effect headers (RegressionTerms, DiagnosisNote), so mesh_front's loss is
+  // listed with the others and the camera gain's note appears only when it is a candidate.
+  ASSERT_FALSE(s.sparse.empty());
+  EXPECT_EQ(s.sparse[0].effect, "convection|radiation|mesh_front");
+  EXPECT_EQ(s.sparse[4].effect, "camera_gain|lambda");
+  for (const auto& n : s.notes) EXPECT_EQ(n.find("camera_gain"), std::string::npos) << n;
 }
 
 // Ranz-Marshall convection grows with the particles' speed, so unlike fixed-h convection its
@@ -383,6 +390,113 @@ TEST(CalibrationDiagnose, HeatingBeyondTheDissipationIsAnEnergyGapNotAThermalOne
     EXPECT_NEAR(b.lambda_required, 1.6, 0.2) << b.condition;
   }
   EXPECT_NE(s.verdict_reason.find("not in the thermal model"), std::string::npos) << s.verdict_reason;
+}
+
+}  // namespace
+}  // namespace drumlab::diagnosis
+
+namespace drumlab::diagnosis {
+namespace {
+
+using namespace calibration;
+
+// Issue 28: fixed-h convection just below its plausible range and radiation just above a black
+// body give the same curves, both plausible within their intervals: the verdict is the set.
+DiagnosisSummary DiagnoseTie(const std::vector<ParameterPrior>& priors = {}, DiagnosisOptions options = {}) {
+  solver::EffectsConfig truth;
+  truth.convection.enabled = true;
+  truth.convection.h_W_m2K = 6.0;
+  FunctionMechanicsSource source(testing::PaperMechanics, "paper stand-in");
+  SolverForwardModel model(solver::SimulationConfig{}, &source, "lumped");
+  SynthSpec spec;
+  spec.seed = 1;
+  TargetsSpec targets;
+  const auto curves = SynthesizeCurves(spec, model, {}, truth, 0.25, nullptr);
+  DiagnosisProblem problem;
+  for (const auto& c : curves) problem.data.push_back(MakeConditionData(c, targets));
+  problem.model = &model;
+  problem.priors = priors;
+  DiagnosisSummary s;
+  Diagnose(options, problem, &s);
+  return s;
+}
+
+bool IsMember(const DiagnosisSummary& s, const std::string& effect) {
+  return std::any_of(s.members.begin(), s.members.end(), [&](const VerdictMember& m) { return m.effect == effect; });
+}
+
+TEST(DiagnosisTies, CandidatesTheDataDoNotSeparateAreOneSetVerdict) {
+  const DiagnosisSummary s = DiagnoseTie();
+  EXPECT_EQ(s.verdict_kind, VerdictKind::kIndistinguishable) << s.verdict_reason;
+  EXPECT_EQ(s.verdict, "convection|radiation") << s.verdict_reason;
+  ASSERT_EQ(s.members.size(), 2u);
+  for (const VerdictMember& m : s.members) {
+    ASSERT_EQ(m.params.size(), 1u) << m.effect;
+    EXPECT_LT(m.params[0].lower_2sigma, m.params[0].value);
+    EXPECT_GT(m.params[0].upper_2sigma, m.params[0].value);
+    EXPECT_TRUE(m.plausible) << m.text;
+    EXPECT_NE(s.verdict_reason.find(m.text), std::string::npos) << m.text << "\n" << s.verdict_reason;
+  }
+  // The record reads back with the set and its members.
+  DiagnosisSummary back;
+  record::FromJson(s.ToJson(), "test", &back);
+  EXPECT_EQ(back.members, s.members);
+  EXPECT_EQ(back.next_measurements, s.next_measurements);
+}
+
+TEST(DiagnosisTies, TheRankingStartsWithTheVerdict) {
+  const DiagnosisSummary s = DiagnoseTie();
+  ASSERT_FALSE(s.ranking.empty());
+  EXPECT_TRUE(IsMember(s, s.ranking[0].effect)) << s.ranking[0].effect << " vs " << s.verdict;
+  // A single verdict whose twin ruled out by magnitude has the lower AICc (convection h = 15 and
+  // radiation at ε = 2.6 fit alike; seed 3 gives radiation the lower AICc by a hair).
+  solver::EffectsConfig truth;
+  truth.convection.enabled = true;
+  truth.convection.h_W_m2K = 15.0;
+  const DiagnosisSummary one = DiagnoseTwin(truth, 3);
+  ASSERT_EQ(one.verdict, "convection") << one.verdict_reason;
+  EXPECT_LT(Find(one, "radiation").aicc, Find(one, "convection").aicc);
+  EXPECT_EQ(one.ranking[0].effect, "convection");
+}
+
+// One surface, one emissivity: with the camera's emissivity as radiation's prior, radiation cannot
+// take convection's magnitude any more, and physics names one effect, saying why on the same line.
+TEST(DiagnosisTies, TheCameraEmissivityRulesRadiationOut) {
+  const std::vector<ParameterPrior> priors = CameraEmissivityPriors(0.38, 0.05, "camera");
+  ASSERT_EQ(priors.size(), 1u);
+  EXPECT_EQ(priors[0].key, "radiation.emissivity");
+  const DiagnosisSummary s = DiagnoseTie(priors);
+  EXPECT_EQ(s.verdict, "convection") << s.verdict_reason;
+  EXPECT_EQ(s.verdict_kind, VerdictKind::kEffect) << s.verdict_reason;
+  EXPECT_NE(s.verdict_reason.find("radiation is ruled out by its prior"), std::string::npos) << s.verdict_reason;
+  const CandidateResult& r = Find(s, "radiation");
+  ASSERT_EQ(r.params.size(), 1u);
+  EXPECT_EQ(r.params[0].prior_value, 0.38);
+  EXPECT_GT(r.prior_chi2, 4.0);
+  EXPECT_LT(r.params[0].value, 0.7);  // pulled to the camera's value, away from the ~1 the curves want
+  EXPECT_EQ(s.ranking[0].effect, "convection");
+}
+
+// The next measurement: only a covered mesh front stops convection and leaves radiation; another
+// speed, fill or a longer or denser recording changes both alike (fixed h and linearised radiation
+// are the same conductance ∝ N at every rpm).
+TEST(DiagnosisTies, TheNextMeasurementThatSeparatesThePairRanksFirst) {
+  const DiagnosisSummary s = DiagnoseTie();
+  ASSERT_EQ(s.verdict_kind, VerdictKind::kIndistinguishable) << s.verdict_reason;
+  ASSERT_FALSE(s.next_measurements.empty());
+  auto row = [&](const std::string& id) {
+    for (const NextMeasurement& m : s.next_measurements)
+      if (m.measurement == id) return m;
+    throw std::runtime_error("no row " + id);
+  };
+  EXPECT_EQ(s.next_measurements[0].measurement, "covered_front") << s.ToMarkdown();
+  EXPECT_GT(row("covered_front").expected_delta_aicc, 10.0);
+  for (const char* useless : {"speed", "fill", "longer", "every_60s", "torque", "room_logged", "none"})
+    EXPECT_LT(row(useless).expected_delta_aicc, 4.0) << useless;
+  EXPECT_EQ(row("covered_front").delta_aicc_if_true.size(), 2u);
+  EXPECT_EQ(s.next_measurement_text.rfind("to tell convection/radiation apart: repeat ", 0), 0u)
+      << s.next_measurement_text;
+  EXPECT_NE(s.ToMarkdown().find(s.next_measurement_text), std::string::npos);
 }
 
 }  // namespace

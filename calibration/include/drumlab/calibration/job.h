@@ -172,6 +172,10 @@ struct DiagnosisSpec {
   double min_delta_aicc = 10.0;    // a verdict needs AICc at least this much below the baseline
   double min_holdout_gain = 0.3;   // ... and the held-out gap shrunk by at least this fraction
   double min_gap_shrink = 0.7;     // ... and explain the gap: remove at least this share of it
+  // The prior of radiation's emissivity (issue 28): NaN = the emissivity the camera conversion
+  // used for the bed (the frames' stated value), with emissivity_std.
+  double emissivity = std::nan("");
+  double emissivity_std = 0.05;
   template <class V>
   void Visit(V& v) {
     v.Field("candidates", candidates, "candidate effects");
@@ -183,6 +187,9 @@ struct DiagnosisSpec {
             config::InRange(0.0, 1.0));
     v.Field("min_gap_shrink", min_gap_shrink,
             "share of the gap a verdict must remove; below it the gap is unexplained", config::InRange(0.0, 1.0));
+    v.Field("emissivity", emissivity,
+            "prior of the bed's emissivity for radiation (default: the one the camera conversion used)");
+    v.Field("emissivity_std", emissivity_std, "its standard deviation", config::Positive());
   }
   void Check(config::Problems& p) const;
 };

@@ -16,6 +16,8 @@
 #ifndef DRUMLAB_DIAGNOSIS_DIAGNOSE_H_
 #define DRUMLAB_DIAGNOSIS_DIAGNOSE_H_
 
+#include <functional>
+#include <limits>
 #include <map>
 #include <span>
 #include <string>
@@ -47,10 +49,43 @@ struct DiagnosisOptions {
   // it, its fit is not rejected, no parameter sits at a search bound and the conditions then
   // agree on λ; otherwise the gap is "unexplained" and the candidate is named as partial.
   double min_gap_shrink = 0.7;
+  // Candidates the data do not separate: within tie_delta_aicc in AICc (Burnham & Anderson 2002
+  // §2.6: ΔAIC < 2 has "substantial support"), or whose fitted curves differ by less than the
+  // noise (whitened squared distance below tie_curve_chi2 over all readings). The verdict is then
+  // the set of them (VerdictKind::kIndistinguishable).
+  double tie_delta_aicc = 2.0;
+  double tie_curve_chi2 = 1.0;
+  // The next measurement (next_measurement.cpp): rank the feasible measurements by how well they
+  // would separate the candidates left in the verdict. New conditions tried for another speed and
+  // another fill (each at the other's most common value).
+  bool next_measurement = true;
+  std::vector<double> next_rpm = {5.0, 75.0};
+  std::vector<int> next_particles = {300, 1000};
   int threads = 2;
   std::string Validate() const;
 };
 DiagnosisOptions DiagnosisOptionsFromJob(const calibration::Job& job);
+
+// A Gaussian prior of a fitted parameter, as a datum: ((value − prior) / std)² is added to χ².
+struct ParameterPrior {
+  std::string key;  // "radiation.emissivity"
+  double value = 0.0;
+  double std = 0.0;
+  std::string source;  // where it comes from, for the reason and the report
+};
+
+// The priors of every effect parameter that is the bed surface's emissivity (the effect header's
+// kCameraEmissivityParameter: radiation's), from the emissivity the camera conversion used.
+std::vector<ParameterPrior> CameraEmissivityPriors(double emissivity, double std, const std::string& source);
+
+// How a condition's curve is read: by the camera; by the camera with the mesh front covered by an
+// IR-transparent film (no air exchange: the effects with kAirExchange are off); or by a
+// thermocouple in the bed (the effects with kCameraReading, the camera's gain, are off).
+enum class ConditionReading { kCamera, kCovered, kThermocouple };
+const char* ToString(ConditionReading reading);
+ConditionReading ParseConditionReading(const std::string& text);  // UsageError naming the known ones
+// The effects as a curve read that way sees them.
+solver::EffectsConfig AsRead(solver::EffectsConfig effects, ConditionReading reading);
 
 struct DiagnosisProblem {
   std::vector<calibration::ConditionData> data;
@@ -59,6 +94,18 @@ struct DiagnosisProblem {
   calibration::ForwardModel* model = nullptr;
   double lambda_lower = 0.0;
   double lambda_upper = 1.0;
+  std::vector<ParameterPrior> priors;  // usually CameraEmissivityPriors of the job's camera
+  std::vector<ConditionReading> readings;  // per condition of `data`; empty = all by the camera
+  // Direct observations beside the curves (NaN = none): λ from the drive torque, which pins the
+  // bed's dissipation, and the room's drift from a logged room temperature.
+  double lambda_observed = std::numeric_limits<double>::quiet_NaN();
+  double lambda_observed_std = 0.0;
+  double drift_observed_K_h = std::numeric_limits<double>::quiet_NaN();
+  double drift_observed_std_K_h = 0.0;
+  // Whether the model can evaluate a condition not in `data` without a new drum run (a stored
+  // window); null = every condition (analytic mechanics). The next measurement tries another
+  // speed or fill only where it can.
+  std::function<bool(const calibration::Condition&)> can_evaluate;
 };
 
 struct FittedEffectParameter {
@@ -71,6 +118,8 @@ struct FittedEffectParameter {
   // bound and along curved valleys where the Jacobian σ does not; a search bound when open.
   double lower_2sigma = 0.0, upper_2sigma = 0.0;
   double lower = 0.0, upper = 0.0;  // search range
+  double plausible_lo = 0.0, plausible_hi = 0.0;  // physical range (docs/effects.md gives the sources)
+  double prior_value = 0.0, prior_std = 0.0;      // ParameterPrior; std 0 = none
 
   template <class V>
   void Visit(V& v) {
@@ -83,6 +132,10 @@ struct FittedEffectParameter {
     v.Field("upper_2sigma", upper_2sigma);
     v.Field("lower", lower);
     v.Field("upper", upper);
+    v.Optional("plausible_lo", plausible_lo);  // files before issue 28 leave these out
+    v.Optional("plausible_hi", plausible_hi);
+    v.Optional("prior_value", prior_value);
+    v.Optional("prior_std", prior_std);
   }
   bool operator==(const FittedEffectParameter&) const = default;
 };
@@ -129,7 +182,8 @@ struct CandidateResult {
   // disagree on λ, a dependency across conditions the effect does not produce.
   double chi2_lambda_per_condition = 0.0;
   double lambda_homogeneity_p = 1.0;
-  double chi2 = 0.0;
+  double chi2 = 0.0;     // includes prior_chi2
+  double prior_chi2 = 0.0;  // the priors' part of chi2 (ParameterPrior)
   std::vector<double> chi2_per_condition;
   std::vector<double> rmse_per_condition;
   double rmse_K = 0.0;
@@ -171,6 +225,7 @@ struct CandidateResult {
     v.Field("chi2_lambda_per_condition", chi2_lambda_per_condition);
     v.Field("lambda_homogeneity_p", lambda_homogeneity_p);
     v.Field("chi2", chi2);
+    v.Optional("prior_chi2", prior_chi2);
     v.Field("rmse_K", rmse_K);
     v.Field("aicc", aicc);
     v.Field("delta_aicc", delta_aicc);
@@ -246,6 +301,9 @@ enum class VerdictKind {
   kNoGap,        // the baseline is within the measured spread: nothing to explain, or too small to see
   kUnexplained,  // a gap exists and no candidate explains it (the residual's signature says how it looks)
   kEnergy,       // the measured heating needs more heat than the drive delivers: mechanics or measurement
+  // Several candidates explain the gap and the data do not separate them (DiagnosisOptions::
+  // tie_delta_aicc, tie_curve_chi2): the verdict is the set, "convection|radiation".
+  kIndistinguishable,
 };
 const char* ToString(VerdictKind kind);
 std::span<const record::EnumName<VerdictKind>> EnumNames(VerdictKind);  // the names diagnosis.json stores
@@ -306,6 +364,84 @@ struct ResidualSignature {
   bool operator==(const ResidualSignature&) const = default;
 };
 
+// One candidate of the verdict: the effect with its fit, so that a set verdict states each member's
+// parameter, interval and plausibility.
+struct VerdictMember {
+  std::string effect;
+  std::string convection_model;
+  std::vector<FittedEffectParameter> params;
+  double delta_aicc = 0.0;
+  bool plausible = true, point_plausible = true;
+  std::string text;  // "radiation: emissivity = 0.98 [0.8, 1.1], plausible [0.02, 1]"
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("effect", effect);
+    v.Optional("convection_model", convection_model);
+    v.Field("params", params);
+    v.Field("delta_aicc", delta_aicc);
+    v.Field("plausible", plausible);
+    v.Field("point_plausible", point_plausible);
+    v.Field("text", text);
+  }
+  bool operator==(const VerdictMember&) const = default;
+};
+
+// One feasible additional measurement and how well it would tell the verdict's candidates apart:
+// simulated with each fitted model as the truth (noise-free data on the augmented design, the
+// measurement's noise in the covariance), every other candidate refitted to it. The expected
+// ΔAICc is the smallest over the ordered pairs (whichever candidate is true, the others lose at
+// least this much); ≥ 10 is decisive.
+// A curve a measurement adds (or, `replaces`, measures anew instead of the existing ones).
+struct PlannedCurve {
+  std::string condition;
+  double rpm = 0.0;
+  int particles = 0;
+  std::string reading = "camera";  // ToString(ConditionReading)
+  double every_s = 0.0, end_s = 0.0;
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("condition", condition);
+    v.Field("rpm", rpm);
+    v.Field("particles", particles);
+    v.Field("reading", reading);
+    v.Field("every_s", every_s);
+    v.Field("end_s", end_s);
+  }
+  bool operator==(const PlannedCurve&) const = default;
+};
+
+struct NextMeasurement {
+  std::string measurement;  // "covered_front", "speed", "fill", "longer", "every_60s", "thermocouple", "torque", "room_logged", "none"
+  std::string description;  // what to do, with the noise assumed
+  std::string candidates;   // the set it separates, "convection|radiation"
+  double expected_delta_aicc = 0.0;
+  std::vector<double> delta_aicc_if_true;  // per candidate (in `candidates` order) as the truth
+  bool feasible = true;     // false: the model cannot simulate it here (why in `note`)
+  std::string note;
+  std::vector<PlannedCurve> curves;  // the curves it adds
+  bool replaces = false;             // they replace the existing curves (a longer or denser reading)
+  double lambda_observed_std_relative = 0.0;  // the torque's λ observation, relative σ (0 = none)
+  double drift_observed_std_K_h = 0.0;        // the room logger's drift observation (0 = none)
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("measurement", measurement);
+    v.Field("description", description);
+    v.Field("candidates", candidates);
+    v.Field("expected_delta_aicc", expected_delta_aicc);
+    v.Field("delta_aicc_if_true", delta_aicc_if_true);
+    v.Field("feasible", feasible);
+    v.Field("note", note);
+    v.Field("curves", curves);
+    v.Field("replaces", replaces);
+    v.Field("lambda_observed_std_relative", lambda_observed_std_relative);
+    v.Field("drift_observed_std_K_h", drift_observed_std_K_h);
+  }
+  bool operator==(const NextMeasurement&) const = default;
+};
+
 struct DiagnosisSummary {
   std::vector<std::string> conditions;
   CandidateResult baseline;  // the model as calibrated, shared λ (effect "baseline")
@@ -318,6 +454,14 @@ struct DiagnosisSummary {
   // verdict: it leaves a significant misfit), and how much of the gap it removes.
   std::string partial;  // empty when there is none
   double partial_shrink_percent = 0.0;
+  // The candidates of the verdict (one for an effect or a pair, several when indistinguishable),
+  // in the verdict's order; the ranking's first rows are these.
+  std::vector<VerdictMember> members;
+  // The feasible additional measurements, best separating first, and the sentence that ends the
+  // report's diagnosis section ("to tell X from Y: do Z (expected ΔAICc …)"); empty when the
+  // verdict leaves nothing to separate.
+  std::vector<NextMeasurement> next_measurements;
+  std::string next_measurement_text;
   ResidualSignature signature;
   std::vector<EnergyBound> energy;  // empty when the model does not give drive power and heat capacity
   // The smallest smooth gap these data would detect (p = 0.01), in σ of the mean curves and in K.
@@ -344,6 +488,9 @@ struct DiagnosisSummary {
     v.Field("verdict_reason", verdict_reason);
     v.Field("partial", partial);
     v.Field("partial_shrink_percent", partial_shrink_percent);
+    v.Optional("verdict_members", members);  // absent in files before issue 28
+    v.Optional("next_measurements", next_measurements);
+    v.Optional("next_measurement_text", next_measurement_text);
     v.Field("signature", signature);
     v.Field("energy_bound", energy);
     v.Field("detectable_gap_sigma", detectable_gap_sigma);
@@ -370,7 +517,7 @@ void Diagnose(const DiagnosisOptions& options, const DiagnosisProblem& problem,
 struct BeforeAfterCurve {
   std::vector<double> time_s, measured_K, std_K, baseline_K;
   std::vector<double> best_K;  // empty without a verdict
-  std::string best_effect;     // the verdict; empty without one
+  std::string best_effect;     // the verdict (its first member when a set); empty without one
   // The same models on kDenseModelPoints times from 0 to the last reading, so the figure draws
   // them as curves rather than lines through the readings; empty in files written before.
   std::vector<double> model_time_s, baseline_model_K, best_model_K;

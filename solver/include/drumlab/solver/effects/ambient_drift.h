@@ -2,6 +2,7 @@
 #ifndef DRUMLAB_SOLVER_EFFECTS_AMBIENT_DRIFT_H_
 #define DRUMLAB_SOLVER_EFFECTS_AMBIENT_DRIFT_H_
 
+#include <string>
 #include <vector>
 
 #include "drumlab/solver/effects/effect.h"
@@ -31,6 +32,7 @@ struct AmbientDrift : EffectDefaults {
   static std::vector<EffectParameter> Parameters() { return {{"K_per_h", "", -6.0, 6.0, 0.0, false, -3.0, 3.0}}; }
 
   static double DriftRate_K_s(const Config& a) { return a.enabled ? a.K_per_h / 3600.0 : 0.0; }
+  static std::vector<std::string> RegressionTerms() { return {"drift"}; }
 };
 
 }  // namespace drumlab::solver

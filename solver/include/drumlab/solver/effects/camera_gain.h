@@ -3,6 +3,7 @@
 #ifndef DRUMLAB_SOLVER_EFFECTS_CAMERA_GAIN_H_
 #define DRUMLAB_SOLVER_EFFECTS_CAMERA_GAIN_H_
 
+#include <string>
 #include <vector>
 
 #include "drumlab/solver/effects/effect.h"
@@ -33,6 +34,13 @@ struct CameraGain : EffectDefaults {
 
   static constexpr bool kScalesLikeLambda = true;
   static double MeasurementGain(const Config& g) { return g.enabled ? g.factor : 1.0; }
+  static constexpr bool kCameraReading = true;
+  static std::vector<std::string> RegressionTerms() { return {"scale"}; }
+  static std::string DiagnosisNote() {
+    return "camera_gain: a gain on the measured rise multiplies the curve exactly as lambda does, so temperature "
+           "data cannot detect it (the fitted lambda absorbs it: lambda_fit = gain x lambda); check the emissivity "
+           "setting or compare with a thermocouple";
+  }
 };
 
 }  // namespace drumlab::solver

@@ -81,6 +81,20 @@ struct Convection : EffectDefaults {
   }
   static double Reservoir_K(const Config& c) { return c.air_temperature_K; }
   static bool NeedsSpeed(const Config& c) { return c.enabled && c.model == "ranz_marshall"; }
+
+  // The loss goes to the room's air: a covered mesh front (no air exchange) lets the enclosed
+  // air, a few J/K against the bed's hundreds, follow the bed, and the loss stops.
+  static constexpr bool kAirExchange = true;
+  static std::vector<std::string> RegressionTerms() { return {"loss", "speed_loss"}; }
+  static std::string DiagnosisNote() {
+    return "convection is fitted with a fixed h and with the Ranz-Marshall h of each particle's speed, and the "
+           "better form is kept (convection_model). Fixed-h convection and linearised radiation are both losses "
+           "proportional to T - T_ambient over the exposed surface: their curves differ only through the "
+           "magnitude, so the data alone cannot tell them apart; the verdict names both unless physics (the "
+           "plausible ranges, the camera's emissivity) rules one out. The Ranz-Marshall loss grows with the drum "
+           "speed, so the rpm series separates it from radiation; a covered mesh front (no air exchange) stops "
+           "convection and leaves radiation";
+  }
 };
 
 }  // namespace drumlab::solver

@@ -17,7 +17,16 @@
 //     the exposure, so that sum is the window mean of the network's bed conductance);
 //   the walls as a heat capacity (kWallNode, WallNode(config));
 //   a drift of every ambient temperature (DriftRate_K_s(config));
-//   a gain on the measured rise (MeasurementGain(config)).
+//   a gain on the measured rise (MeasurementGain(config));
+// and what the gap diagnosis needs to know about it without naming it (docs/effects.md):
+//   RegressionTerms(): the terms of the diagnosis' sparse regression its loss looks like
+//     ("loss": −∫ΔT dt per particle, "speed_loss": the same × √rpm, "drift": t, "wall": ∫∫ΔT,
+//     "scale": the model rise itself);
+//   DiagnosisNote(): what a user should know when reading its fit (empty: nothing);
+//   kAirExchange (its loss goes to the room air: gone when the mesh front is covered),
+//   kCameraReading (it acts on the camera's reading, not on the bed: a thermocouple does not see
+//     it), kCameraEmissivityParameter (its parameter that is the bed surface's emissivity, which
+//     the camera conversion of the same job states: the diagnosis takes it as the prior).
 #ifndef DRUMLAB_SOLVER_EFFECTS_EFFECT_H_
 #define DRUMLAB_SOLVER_EFFECTS_EFFECT_H_
 
@@ -70,6 +79,11 @@ struct EffectDefaults {
   static double MeasurementGain(const C&) { return 1.0; }
   template <class C>
   static bool NeedsSpeed(const C&) { return false; }
+  static constexpr bool kAirExchange = false;
+  static constexpr bool kCameraReading = false;
+  static constexpr const char* kCameraEmissivityParameter = nullptr;
+  static std::vector<std::string> RegressionTerms() { return {}; }
+  static std::string DiagnosisNote() { return {}; }
 };
 
 }  // namespace drumlab::solver

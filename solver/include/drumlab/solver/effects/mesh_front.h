@@ -82,6 +82,9 @@ struct MeshFront : EffectDefaults {
     return {m.enabled ? m.h_W_m2K * m.open_fraction : 0.0};
   }
   static double Reservoir_K(const Config& m) { return m.room_temperature_K; }
+
+  static constexpr bool kAirExchange = true;  // free convection through the mesh's open area
+  static std::vector<std::string> RegressionTerms() { return {"loss"}; }
 };
 
 }  // namespace drumlab::solver

@@ -57,6 +57,11 @@ struct Radiation : EffectDefaults {
     return {4.0 * r.emissivity * kStefanBoltzmann_W_m2K4 * ts * ts * ts * r.exposed_fraction};
   }
   static double Reservoir_K(const Config& r) { return r.surroundings_K; }
+
+  // The particles' surface is the one the camera reads: the emissivity its conversion used for
+  // the bed is the prior of this parameter (same surface, same job).
+  static constexpr const char* kCameraEmissivityParameter = "emissivity";
+  static std::vector<std::string> RegressionTerms() { return {"loss"}; }
 };
 
 }  // namespace drumlab::solver

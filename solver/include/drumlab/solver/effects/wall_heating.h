@@ -3,6 +3,7 @@
 #ifndef DRUMLAB_SOLVER_EFFECTS_WALL_HEATING_H_
 #define DRUMLAB_SOLVER_EFFECTS_WALL_HEATING_H_
 
+#include <string>
 #include <vector>
 
 #include "drumlab/solver/effects/effect.h"
@@ -43,6 +44,7 @@ struct WallHeating : EffectDefaults {
 
   static constexpr bool kWallNode = true;
   static WallNodeParams WallNode(const Config& w) { return {w.enabled, w.heat_capacity_J_K, w.loss_W_K}; }
+  static std::vector<std::string> RegressionTerms() { return {"wall"}; }
 };
 
 }  // namespace drumlab::solver
