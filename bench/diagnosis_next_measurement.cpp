@@ -55,23 +55,29 @@ ConditionData Measure(const PlannedCurve& planned, ForwardModel& model, const so
 
 int main(int argc, char** argv) {
   int seeds = 5;
+  int first_case = 0;
   std::string out;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--seeds") seeds = std::atoi(argv[i + 1]);
     else if (a == "--out") out = argv[i + 1];
+    else if (a == "--first-case") first_case = std::atoi(argv[i + 1]);
     else { std::cerr << "unknown option " << a << "\n"; return 2; }
   }
-  const std::vector<Case> cases = {{"convection h=5.5", "convection", "convection.h_W_m2K", 5.5},
-                                   {"convection h=6", "convection", "convection.h_W_m2K", 6.0},
-                                   {"convection h=6.5", "convection", "convection.h_W_m2K", 6.5},
+  // Truths inside the plausible ranges (docs/effects.md): fixed h at the conduction limit's margin,
+  // where radiation needs ε just above 1 and its interval reaches 1, and radiation near a black
+  // body, where convection needs h just under 7 and its interval reaches 7.
+  const std::vector<Case> cases = {{"convection h=7", "convection", "convection.h_W_m2K", 7.0},
+                                   {"convection h=7.5", "convection", "convection.h_W_m2K", 7.5},
+                                   {"radiation eps=0.9", "radiation", "radiation.emissivity", 0.9},
                                    {"radiation eps=0.95", "radiation", "radiation.emissivity", 0.95},
                                    {"radiation eps=1", "radiation", "radiation.emissivity", 1.0}};
   FunctionMechanicsSource source(testing::PaperMechanics, "paper stand-in");
   SolverForwardModel model(solver::SimulationConfig{}, &source, "lumped");
   std::ostringstream rows;
   int sets = 0, collapsed = 0;
-  for (const Case& c : cases) {
+  for (std::size_t ci = static_cast<std::size_t>(first_case); ci < cases.size(); ++ci) {
+    const Case& c = cases[ci];
     for (int seed = 1; seed <= seeds; ++seed) {
       solver::EffectsConfig truth;
       SetEffectParameter(truth, c.key, c.value);
@@ -118,7 +124,7 @@ int main(int argc, char** argv) {
       rows << top->measurement << " | " << top->expected_delta_aicc << " | " << after.verdict << " | "
            << (right ? "collapsed to the truth" : "NO") << " |\n";
       std::cerr << c.name << " seed " << seed << ": " << before.verdict << " -> " << top->measurement << " -> "
-                << after.verdict << "\n";
+                << after.verdict << (right ? "" : " (" + after.verdict_reason + ")") << "\n";
     }
   }
   std::ostringstream table;
