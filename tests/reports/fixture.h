@@ -85,6 +85,7 @@ struct FixtureParts {
   bool diagnosis = true;
   bool diagnosis_curves = true;  // the before/after curves (empty: none to draw)
   bool dense_models = true;      // ... with the models on a dense grid (false: a file written before)
+  bool tie = false;              // the verdict is the set convection|radiation, with its next measurement
 };
 
 inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts = {}) {
@@ -290,6 +291,18 @@ inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts
     d.verdict = "convection";
     d.verdict_kind = diagnosis::VerdictKind::kEffect;
     d.verdict_reason = "largest AICc gain and held-out RMSE gain above the thresholds, most of it at rpm55_n800";
+    if (parts.tie) {
+      d.verdict = "convection|radiation";
+      d.verdict_kind = diagnosis::VerdictKind::kIndistinguishable;
+      d.members = {{"convection", "fixed", convection.params, -18.5, true, true, "convection: h in range"},
+                   {"radiation", "", radiation.params, -12.25, true, true, "radiation: emissivity in range"}};
+      d.next_measurements = {{"covered_front", "repeat rpm55_n800 with the mesh front covered", "convection|radiation",
+                              131.5, {131.5, 140.0}, true, "", {}, false, 0.0, 0.0},
+                             {"speed", "add a condition at 75 rpm", "convection|radiation", 0.1, {0.1, 0.2}, true, "",
+                              {}, false, 0.0, 0.0}};
+      d.next_measurement_text = "to tell convection/radiation apart: repeat rpm55_n800 with the mesh front covered "
+                                "(expected dAICc 131.5, decisive)";
+    }
     d.notes = {"camera_gain is absorbed by lambda and never a verdict"};
     d.evaluations = 420;
     d.wall_s = 12.5;

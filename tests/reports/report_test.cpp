@@ -1142,6 +1142,28 @@ TEST(ReportsDiagnosis, AnOlderDiagnosisWithoutDenseModelsIsDrawnThroughTheReadin
             std::string::npos);
 }
 
+// Issue 28: a set verdict names its members, the next-measurement table follows, and the section
+// ends with the sentence that says what to do.
+TEST(ReportsDiagnosis, ASetVerdictEndsWithTheMeasurementThatTellsItsMembersApart) {
+  const fs::path dir = TestDir("tie");
+  CleanUpIfPassed cleanup{dir};
+  WriteFixtureJob(dir / "job", {.simulations = false, .calibration = false, .tie = true});
+  ReportOptions options;
+  options.job_dir = dir / "job";
+  options.gnuplot = "no-such-gnuplot";
+  ReportSummary summary;
+  WriteReport(options, &summary);
+  const auto doc = ParseOrFail(dir / "job" / "report" / "index.html");
+  const pugi::xml_node section = doc.select_node("//section[@id='diagnosis']").node();
+  ASSERT_TRUE(section);
+  EXPECT_TRUE(doc.select_node("//table[@id='diagnosis-next-measurement']"));
+  const pugi::xml_node last = section.last_child();
+  EXPECT_EQ(std::string(last.attribute("id").value()), "diagnosis-next");
+  EXPECT_EQ(AllText(last).rfind("to tell convection/radiation apart: repeat", 0), 0u) << AllText(last);
+  EXPECT_NE(AllText(doc.select_node("//dd[@id='summary-verdict']").node()).find("radiation: emissivity in range"),
+            std::string::npos);
+}
+
 // The page's text without file paths (<code>) and raw stored values (<details>, which show the
 // stored keys as they are).
 std::string ReadersText(const pugi::xml_node& node) {
