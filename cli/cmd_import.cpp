@@ -92,6 +92,8 @@ int RunImport(const ImportArgs& a) {
                                  *a.sample_tolerance_s));
   if (!(a.rpm >= 0 && std::isfinite(a.rpm))) throw UsageError(fmt::format("--rpm must be >= 0, got {}", a.rpm));
   if (a.particles < 0) throw UsageError(fmt::format("--particles must be >= 0, got {}", a.particles));
+  if (const std::string why = ConditionNameProblem(a.condition); !a.condition.empty() && !why.empty())
+    throw UsageError("--condition: " + why);
   const th::CsvTemperatureUnit unit = th::ParseCsvTemperatureUnit(a.unit);
   if (a.out_dir.empty()) throw UsageError("--out DIR is required");
   const std::filesystem::path out(a.out_dir);

@@ -19,6 +19,7 @@
 #include "drumlab/calibration/solver_model.h"
 #include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
 #include "drumlab/core/folder_lock.h"
 #include "drumlab/core/provenance.h"
 #include "drumlab/core/record.h"
@@ -177,9 +178,11 @@ int RunReproduce(const ReproduceArgs& args) {
       const std::string& name = d.curve.condition;
       solver::RunOptions options;
       options.config = calibration::SolverForwardModel::ConfigFor(jm.base, calibrated.theta, d.condition);
-      options.config.thermal.lambda = calibrated.file.lambda.at(name);
+      // λ is stored under the job's name of the condition, which a job may set apart from the
+      // curve's condition (`condition = ...` in an [experiments.NAME] table).
+      options.config.thermal.lambda = calibrated.file.lambda.at(d.condition.name);
       if (args.threads > 0) options.config.run.threads = args.threads;
-      options.out_dir = out / "simulations" / name;
+      options.out_dir = ChildPath(out / "simulations", name, "condition");
       solver::RunSummary simulated;
       if (name == fullest) {
         step("simulate " + name + " (DEM)", [&] { Simulate(options, &simulated); });

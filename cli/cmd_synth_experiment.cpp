@@ -76,7 +76,7 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
       const thermography::SceneOptions scene =
           thermography::ConditionScene(spec.frame_width_px, c.particles, truth.thermal.initial_temperature_K,
                                        truth.thermal.wall_temperature_K, spec.seed);
-      thermography::WriteConditionRecordings(c, scene, format, out / "frames" / c.condition);
+      thermography::WriteConditionRecordings(c, scene, format, ChildPath(out / "frames", c.condition, "condition"));
     }
   }
   solver::SimulationConfig baseline = truth;

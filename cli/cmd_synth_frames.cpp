@@ -50,8 +50,8 @@ struct SynthFramesArgs {
 
 // Rows of numbers from a small CSV with a header line.
 std::vector<std::vector<double>> ReadTable(const std::string& path, std::size_t cols) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open");
+  // Regular files only, bounded: a FIFO would block, /dev/zero never end.
+  std::istringstream in(ReadFile(path, std::uint64_t{256} << 20, "table"));
   std::vector<std::vector<double>> rows;
   std::string line;
   int no = 0;

@@ -28,7 +28,12 @@ struct IsoArgs {
   std::string out_dir;
 };
 
+th::ConversionOptions Settings(const IsoArgs& a);
+
 th::Frame ReadFrame(const IsoArgs& a) {
+  // The settings given on the command line are checked before the file is read, as import does.
+  if (const std::string why = Settings(a).overrides.Validate(); !why.empty())
+    throw UsageError("object parameters: " + why);
   th::SequenceOptions so;
   so.time_source = th::TimeSource::kFrameRate;
   so.frame_rate_hz = 1.0;  // times are irrelevant here

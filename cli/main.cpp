@@ -1,7 +1,16 @@
 // drumlab: one executable, one subcommand per job.
+#include <fcntl.h>
+#include <signal.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <array>
+#include <atomic>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <exception>
+#include <mutex>
 #include <iostream>
 #include <string_view>
 #include <vector>
@@ -10,12 +19,13 @@
 #include <fmt/ranges.h>
 
 #include <CLI/CLI.hpp>
-#include <spdlog/sinks/basic_file_sink.h>
+#include <spdlog/sinks/base_sink.h>
 #include <spdlog/spdlog.h>
 
 #include "commands.h"
 #include "drumlab/core/config.h"
 #include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
 #include "drumlab/core/progress.h"
 #include "drumlab/core/run_info.h"
 #include "drumlab/calibration/job.h"
@@ -35,7 +45,8 @@ void AddConfigOptions(CLI::App& app, ConfigArgs& args, bool config_required) {
 }
 
 void AddThreadsOption(CLI::App& app, int& threads, const std::string& what) {
-  app.add_option("--threads", threads, "threads: " + what)->check(CLI::NonNegativeNumber);
+  // The bound of `run.threads`, checked here so no command sizes anything by a runaway count.
+  app.add_option("--threads", threads, "threads: " + what)->check(CLI::Range(0, config::kMaxThreads));
 }
 
 namespace {
@@ -122,6 +133,44 @@ std::string Misspelling(CLI::App& app, int argc, char** argv) {
 }  // namespace
 
 namespace {
+
+// The descriptors of the folder logs now open, plus one (0: a free slot), for the signal handler,
+// which may take no lock.
+std::array<std::atomic<int>, 16> folder_log_fds{};
+
+// FOLDER/drumlab.log, opened as every output file is (OpenOutputFile: never through a link), each
+// line written at once.
+class FolderLogSink final : public spdlog::sinks::base_sink<std::mutex> {
+ public:
+  explicit FolderLogSink(const std::filesystem::path& path)
+      : path_(path), fd_(OpenOutputFile(path, OutputMode::kAppend)) {
+    for (auto& slot : folder_log_fds) {
+      int expected = 0;
+      if (slot.compare_exchange_strong(expected, fd_ + 1)) break;
+    }
+  }
+  ~FolderLogSink() override {
+    for (auto& slot : folder_log_fds) {
+      int expected = fd_ + 1;
+      slot.compare_exchange_strong(expected, 0);
+    }
+    ::close(fd_);
+  }
+
+ protected:
+  void sink_it_(const spdlog::details::log_msg& msg) override {
+    spdlog::memory_buf_t line;
+    formatter_->format(msg, line);
+    if (!WriteAll(fd_, std::string_view(line.data(), line.size())))
+      throw spdlog::spdlog_ex(fmt::format("cannot append to {}: {}", path_.string(), std::strerror(errno)));
+  }
+  void flush_() override {}
+
+ private:
+  std::filesystem::path path_;
+  int fd_;
+};
+
 // Sinks of folder logs whose command is ending with an error: main() writes the error into them.
 std::vector<std::shared_ptr<spdlog::sinks::sink>>& FailedSinks() {
   static std::vector<std::shared_ptr<spdlog::sinks::sink>> sinks;
@@ -131,7 +180,9 @@ std::vector<std::shared_ptr<spdlog::sinks::sink>>& FailedSinks() {
 
 FolderLog::FolderLog(const std::filesystem::path& folder, bool flush_every_line)
     : exceptions_(std::uncaught_exceptions()), flush_level_(spdlog::default_logger()->flush_level()) {
-  auto sink = std::make_shared<spdlog::sinks::basic_file_sink_mt>((folder / "drumlab.log").string(), false);
+  std::error_code ec;
+  std::filesystem::create_directories(folder, ec);  // a failure is named by the open that follows
+  auto sink = std::make_shared<FolderLogSink>(folder / "drumlab.log");
   sink->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%l] %v");
   sink->set_level(spdlog::level::info);  // the file keeps the info lines also under --quiet
   if (flush_every_line) spdlog::default_logger()->flush_on(spdlog::level::info);
@@ -159,6 +210,65 @@ void LogFailure(const std::string& message) {
   }
   FailedSinks().clear();
 }
+
+namespace {
+
+// Async-signal-safe: the message is put together with plain copies, written with write(2).
+void AppendText(char* buffer, std::size_t size, std::size_t* used, const char* text) {
+  for (; *text != '\0' && *used + 1 < size; ++text) buffer[(*used)++] = *text;
+}
+
+// SIGINT, SIGTERM and SIGHUP end the command as an error that names the signal, on stderr and in
+// every open folder log; exit status 128 + N, as a shell reports a process killed by N. Results
+// already written are complete (each is renamed into place whole); a temporary a write left
+// behind is removed by the next command that locks the folder.
+extern "C" void OnTerminatingSignal(int signal_number) {
+  const char* name = signal_number == SIGINT ? "SIGINT" : signal_number == SIGTERM ? "SIGTERM" : "SIGHUP";
+  char exit_status[4] = {static_cast<char>('0' + (128 + signal_number) / 100),
+                         static_cast<char>('0' + (128 + signal_number) / 10 % 10),
+                         static_cast<char>('0' + (128 + signal_number) % 10), '\0'};
+  char message[256];
+  std::size_t n = 0;
+  AppendText(message, sizeof message, &n, "interrupted by ");
+  AppendText(message, sizeof message, &n, name);
+  AppendText(message, sizeof message, &n, ": the results written so far are complete, the others are missing (exit ");
+  AppendText(message, sizeof message, &n, exit_status);
+  AppendText(message, sizeof message, &n, ")\n");
+  const std::string_view text(message, n);
+  for (auto& slot : folder_log_fds) {
+    const int fd = slot.load() - 1;
+    if (fd < 0) continue;
+    WriteAll(fd, "[signal] [error] ");
+    WriteAll(fd, text);
+  }
+  WriteAll(STDERR_FILENO, "error: ");
+  WriteAll(STDERR_FILENO, text);
+  ::_exit(128 + signal_number);
+}
+
+void InstallSignalHandlers() {
+  struct sigaction action {};
+  action.sa_handler = OnTerminatingSignal;
+  sigemptyset(&action.sa_mask);
+  for (const int s : {SIGINT, SIGTERM, SIGHUP}) ::sigaction(s, &action, nullptr);
+  // Past `ulimit -f` a write fails with EFBIG, and that error names the file, instead of the
+  // process ending silently on SIGXFSZ.
+  ::signal(SIGXFSZ, SIG_IGN);
+}
+
+// What the command wrote to the standard output must have arrived (`drumlab config > /dev/full`).
+int FlushStandardOutput(int status) {
+  // errno is not reset: a write that failed before (the stream's buffer filled) set it last.
+  std::cout.flush();
+  const bool stdio_ok = std::fflush(stdout) == 0 && std::ferror(stdout) == 0;
+  const int error = errno;
+  if (std::cout.good() && stdio_ok) return status;
+  std::cerr << "error: cannot write the standard output: " << (error != 0 ? std::strerror(error) : "write failed")
+            << '\n';
+  return status == 0 ? 1 : status;
+}
+
+}  // namespace
 
 }  // namespace drumlab::cli
 
@@ -221,8 +331,9 @@ int main(int argc, char** argv) {
   spdlog::set_level(std::min(console, spdlog::level::info));
   Progress::SetQuiet(quiet);
   if (!action) return 2;
+  cli::InstallSignalHandlers();
   try {
-    return action();
+    return cli::FlushStandardOutput(action());
   } catch (const config::ConfigError& e) {
     std::cerr << e.what() << '\n';
     cli::LogFailure(e.what());

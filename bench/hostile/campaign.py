@@ -49,17 +49,25 @@ TINY = ["particles.count=40", "drum.inner_diameter_m=0.08", "thermal.window_star
         "thermal.window_length_s=0.1", "run.duration_s=10", "run.threads=1"]
 
 
-def limit():
-    resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE, ADDRESS_SPACE))
-    os.setsid()
+def limit(extra=()):
+    def apply():
+        resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE, ADDRESS_SPACE))
+        for which, value in extra:
+            resource.setrlimit(which, (value, value))
+        os.setsid()
+    return apply
 
 
-def run(exe, args, cwd):
-    """(status, peak_rss_bytes, wall_s, output); status is -N for signal N, None for a hang."""
+def run(exe, args, cwd, wall_s=WALL_S, rlimits=(), signal_after=None):
+    """(status, peak_rss_bytes, wall_s, output); status is -N for signal N, None for a hang.
+
+    `rlimits`: (resource, value) pairs set in the child; `signal_after`: (seconds, signal) sent once
+    the child has run that long."""
     start = time.monotonic()
     with tempfile.TemporaryFile() as log:
-        p = subprocess.Popen([exe, "-q"] + args, cwd=cwd, stdout=log, stderr=subprocess.STDOUT, preexec_fn=limit)
-        status, rss = None, 0
+        p = subprocess.Popen([exe, "-q"] + args, cwd=cwd, stdout=log, stderr=subprocess.STDOUT,
+                             preexec_fn=limit(rlimits))
+        status, rss, signalled = None, 0, False
         while True:
             pid, st, usage = os.wait4(p.pid, os.WNOHANG)
             if pid == p.pid:  # wait4 gives this child's own peak RSS
@@ -67,7 +75,10 @@ def run(exe, args, cwd):
                 rss = usage.ru_maxrss * 1024
                 p.returncode = status
                 break
-            if time.monotonic() - start > WALL_S:
+            if signal_after and not signalled and time.monotonic() - start > signal_after[0]:
+                os.kill(p.pid, signal_after[1])
+                signalled = True
+            if time.monotonic() - start > wall_s:
                 os.killpg(p.pid, signal.SIGKILL)
                 _, _, usage = os.wait4(p.pid, 0)
                 p.returncode = -9
@@ -133,20 +144,36 @@ class Campaign:
         self.results = []
         self.counter = 0
 
-    def case(self, family, expect, args, names, out_dir):
-        """Runs one case. `names`: strings of which one must appear in a refusal's message."""
+    def case(self, family, expect, args, names, out_dir, keep_out=False, victims=(), wall_s=WALL_S, rlimits=(),
+             signal_after=None, logged=None):
+        """Runs one case. `names`: strings of which one must appear in a refusal's message.
+
+        `victims`: files outside --out whose content must be what it was (a write through a link is a
+        silent wrong result); `keep_out`: the output folder is prepared by the caller; `logged`: a
+        file that must hold the refusal's message too (the folder log of an interrupted run)."""
         self.counter += 1
-        shutil.rmtree(out_dir, ignore_errors=True)
+        if not keep_out:
+            shutil.rmtree(out_dir, ignore_errors=True)
         canary = os.path.join(self.work, "PWNED")
-        status, rss, wall, output = run(self.exe, args, self.work)
+        before = {v: open(v, "rb").read() for v in victims}
+        status, rss, wall, output = run(self.exe, args, self.work, wall_s, rlimits, signal_after)
+        spoiled = [v for v in victims if not os.path.exists(v) or open(v, "rb").read() != before[v]]
+        escaped = os.path.join(self.work, "ESCAPED")
         first = next((l for l in output.splitlines() if "error" in l), output.strip().splitlines()[-1:] or [""])
         first = first if isinstance(first, str) else (first[0] if first else "")
         if os.path.exists(canary):
             cls = "silent wrong"
             first = "a command from the input ran (PWNED exists)"
             os.remove(canary)
+        elif spoiled:
+            cls, first = "silent wrong", f"wrote through a link to {spoiled[0]}"
+        elif os.path.exists(escaped):
+            cls, first = "silent wrong", "a name from the data made a path outside --out (ESCAPED exists)"
+            shutil.rmtree(escaped, ignore_errors=True)
         elif status is None:
             cls = "hang"
+        elif signal_after and status == -signal_after[1]:
+            cls = "unnamed"  # the signal's default action: ended with no message, nothing logged
         elif status < 0:
             cls = "crash"
         elif "bad_alloc" in output or "out of memory" in output.lower() or rss > RSS_BOUND:
@@ -161,6 +188,11 @@ class Campaign:
                 cls = "accepted"
         elif status in (1, 2):
             cls = "refused" if any(n in output for n in names) else "unnamed"
+        elif signal_after and status == 128 + signal_after[1]:
+            # Ended by the signal it was sent, as an error: named on stderr and in the folder log.
+            in_log = logged is not None and os.path.exists(logged) and \
+                any(n in open(logged, encoding="utf-8", errors="replace").read() for n in names)
+            cls = "refused" if any(n in output for n in names) and in_log else "unnamed"
         else:
             cls = "crash"  # exit codes other than 0, 1, 2 are not part of the contract
         rec = {"family": family, "class": cls, "status": status, "rss_MB": round(rss / 2**20),
@@ -319,22 +351,228 @@ class Campaign:
             self.case("report folder name", ANY, ["report", job], [job], os.path.join(job, "report"))
 
 
+    # --- issue 27: the second round ---------------------------------------------------------
+    def tiny_drum(self):
+        """A drum config file of the tiny run (the base of the config family), made once."""
+        path = os.path.join(self.work, "tiny.toml")
+        if not os.path.exists(path):
+            drum = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", "data", "paper", "drum.toml"))
+            base = os.path.join(self.work, "tiny-base")
+            status, _, _, out = run(self.exe, ["simulate", drum, "--out", base] + sum((["--set", s] for s in TINY), []),
+                                    self.work)
+            if status != 0:
+                raise SystemExit(f"the tiny base run failed: {out}")
+            shutil.copy(os.path.join(base, "config.toml"), path)
+        return path
+
+    def recording(self):
+        frames = os.path.join(self.work, "rec")
+        if not os.path.isdir(frames):
+            status, _, _, out = run(self.exe, ["synth", "frames", "--format", "csv", "--every-s", "600",
+                                               "--duration-s", "1800", "--width", "64", "--height", "48",
+                                               "--drum", "32,24,20", "--out", frames], self.work)
+            if status != 0:
+                raise SystemExit(f"synth frames failed: {out}")
+        return sorted(os.path.join(root, n) for root, _, names in os.walk(frames) for n in names
+                      if n.endswith(".csv") and n != "truth.csv")
+
+    def job(self, d, names=("rpm15_n40",), csv_names=None, drum=None):
+        os.makedirs(d, exist_ok=True)
+        csv_names = csv_names or names
+        rows = "".join(f"{c},15,40,0,0,0.1,3\n{c},15,40,900,1,0.1,3\n{c},15,40,1800,2,0.1,3\n" for c in csv_names)
+        with open(os.path.join(d, "curves.csv"), "w", encoding="utf-8", errors="surrogateescape") as fh:
+            fh.write("condition,rpm,particles,time_s,temperature_rise_K,std_K,repeats\n" + rows)
+        text = f'name = "hostile"\ndrum_config = "{drum or self.tiny_drum()}"\n'
+        for n, c in zip(names, csv_names):
+            key = json.dumps(n)  # a TOML basic string is a JSON string
+            text += f'[experiments.{key}]\ncurves = "curves.csv"\ncondition = {json.dumps(c)}\nrpm = 15\nparticles = 40\n'
+        text += '[lambda]\nmode = "fixed"\nvalue = 0.3\n[algorithm]\nmax_evaluations = 1\n'
+        with open(os.path.join(d, "job.toml"), "w", encoding="utf-8", errors="surrogateescape") as fh:
+            fh.write(text)
+        return os.path.join(d, "job.toml")
+
+    def links_in_out(self):
+        """A symbolic link planted in --out, where drumlab writes a file, to a user's file outside."""
+        victim = os.path.join(self.work, "victim.txt")
+        rec = self.recording()
+        tiny = self.tiny_drum()
+        job = self.job(os.path.join(self.work, "links-job"))
+        out = os.path.join(self.work, "links-out")
+        cases = [(["simulate", tiny, "--out", out], n) for n in
+                 (".drumlab.lock", "drumlab.log", "snapshots.h5", "timeseries.csv", "summary.json", "results.h5",
+                  f"summary.json.{os.getpid()}.tmp")]
+        cases += [(["import", rec[0], "--roi", "24,18,16,12", "--out", out], n) for n in
+                  (".drumlab.lock", "drumlab.log", "roi.csv", "roi.h5")]
+        cases += [(["calibrate", job, "--out", out], n) for n in ("evaluations.jsonl", "drumlab.log")]
+        for args, name in cases:
+            with open(victim, "w") as fh:
+                fh.write("a user's file\n")
+            shutil.rmtree(out, ignore_errors=True)
+            os.makedirs(out)
+            os.symlink(victim, os.path.join(out, name))
+            self.case("links in --out", ANY, args, [name], out, keep_out=True, victims=[victim])
+
+    def names_as_paths(self):
+        """Experiment and condition names from a job file and a curves CSV that are paths."""
+        escape = os.path.join(self.work, "ESCAPED")
+        rel = os.path.relpath(escape, os.path.join(self.work, "names-out", "simulations"))
+        for kind, names in [("condition", [rel + "/x"]), ("condition", ["../ESCAPED"]), ("condition", [escape]),
+                            ("condition", ["a\tb"]), ("condition", [".."]), ("experiment", ["rpm1.5_n40"])]:
+            d = os.path.join(self.work, "names-job")
+            shutil.rmtree(d, ignore_errors=True)
+            # The dotted experiment name is valid: it must run end to end.
+            csv = names if kind == "condition" else ["rpm15_n40"]
+            self.job(d, names=names if kind == "experiment" else ["rpm15_n40"], csv_names=csv)
+            out = os.path.join(self.work, "names-out")
+            self.case(f"names as paths ({kind})", ANY if kind == "experiment" else BAD,
+                      ["reproduce", "--data", d, "--out", out], ["curves.csv", "job.toml", "condition"], out,
+                      wall_s=600)
+
+    def non_regular_files(self):
+        """A FIFO, /dev/zero or a directory where drumlab reads a file: refused by name, never waited on."""
+        d = os.path.join(self.work, "nonreg")
+        shutil.rmtree(d, ignore_errors=True)
+        os.makedirs(d)
+        fifo = os.path.join(d, "fifo")
+        os.mkfifo(fifo)
+        folder = os.path.join(d, "folder")
+        os.makedirs(folder)
+        tiny = self.tiny_drum()
+        rec = self.recording()
+        out = os.path.join(self.work, "nonreg-out")
+        for path, what in [(fifo, "FIFO"), ("/dev/zero", "device"), (folder, "directory")]:
+            frames = os.path.join(d, "frames-" + what)
+            os.makedirs(frames, exist_ok=True)
+            manifest = os.path.join(frames, "recording.toml")
+            if not os.path.lexists(manifest):
+                os.symlink(path, manifest)
+            frames_job = os.path.join(d, "frames-job-" + what + ".toml")
+            with open(frames_job, "w") as fh:
+                fh.write(f'name = "x"\ndrum_config = "{tiny}"\n[experiments.c]\nframes = "{frames}"\nrpm = 15\n'
+                         f'particles = 40\n[lambda]\nmode = "fixed"\nvalue = 0.3\n')
+            report_job = os.path.join(d, "report-" + what)
+            os.makedirs(os.path.join(report_job, "simulations", "c"), exist_ok=True)
+            for f in ("summary.json", "results.h5"):
+                target = os.path.join(report_job, "simulations", "c", f)
+                if not os.path.lexists(target):
+                    os.symlink(path, target)
+            cases = [
+                ["simulate", path, "--out", out],
+                ["calibrate", path, "--out", out],
+                ["simulate", tiny, "--window", path, "--out", out],
+                ["simulate", tiny, "--set", f"run.restart_from='{path}'", "--out", out],
+                ["synth", "frames", "--format", "csv", "--every-s", "900", "--bed-curve", path, "--out", out],
+                ["synth", "frames", "--format", "csv", "--every-s", "900", "--particles", path, "--out", out],
+                ["import", path, "--roi", "24,18,16,12", "--out", out],
+                ["calibrate", frames_job, "--out", out],
+                ["report", report_job],
+            ]
+            for args in cases:
+                self.case(f"non-regular file ({what})", BAD if args[0] != "report" else ANY, args,
+                          [path, "recording.toml", "summary.json", "results.h5"],
+                          out if args[0] != "report" else os.path.join(report_job, "report"), wall_s=30)
+
+    def options(self):
+        """Counts and coordinates from the command line."""
+        tiny = self.tiny_drum()
+        rec = self.recording()
+        out = os.path.join(self.work, "options-out")
+        job = self.job(os.path.join(self.work, "options-job"))
+        imp = ["import", rec[0], "--out", out]
+        cases = []
+        for t in ["1000000", "-1", "2147483648", "1e3", "nan"]:
+            cases += [(["simulate", tiny, "--threads", t, "--out", out], "--threads"),
+                      (imp + ["--roi", "24,18,16,12", "--threads", t], "--threads"),
+                      (["calibrate", job, "--threads", t, "--out", out], "--threads")]
+        for roi in ["0,0,4294967300,10", "0,0,-1,10", "1e308,0,4,4", "nan,0,4,4", "poly:0,0;nan,1;2,2",
+                    "poly:0,0;1e308,1;2,2", "poly:" + ";".join(["1,1"] * 3), "0,0,4,4,4"]:
+            cases.append((imp + ["--roi", roi], "ROI"))
+        for drum in ["1e308,1e308,1e308", "nan,24,20", "32,24,-1", "32,24,1e9"]:
+            cases.append((imp + ["--roi", "24,18,16,12", "--drum", drum], "drum"))
+            cases.append((["synth", "frames", "--format", "csv", "--every-s", "900", "--drum", drum, "--out", out],
+                          "drum"))
+        for w in ["0", "-1", "100000", "4294967296"]:
+            cases.append((["synth", "frames", "--format", "csv", "--every-s", "900", "--width", w, "--out", out],
+                          "width"))
+        for dist in ["1e30", "-1", "nan", "inf"]:
+            cases.append((["thermography", "emissivity", rec[0], "--roi", "24,18,4,4", "--reference-roi", "4,4,4,4",
+                           "--distance-m", dist], "distance"))
+        cases.append((["thermography", "reflected", rec[0], "--roi", "24,18,4,4", "--frame", "18446744073709551615"],
+                      "--frame"))
+        cases.append((imp + ["--roi", "24,18,16,12", "--every-s", "300", "--condition", "a\nforged,15,40,0,99,0,3",
+                             "--rpm", "15", "--particles", "40", "--curves-csv", os.path.join(out, "c.csv")],
+                      "--condition"))
+        for args, named in cases:
+            bad = not (named == "ROI" and args[-1] == "poly:" + ";".join(["1,1"] * 3))
+            self.case("options", BAD if bad else ANY, args, [named, args[-1][:20]], out, wall_s=60)
+
+    def nesting(self):
+        """Nesting without end: JSON under `report`, TOML arrays and inline tables in a config."""
+        d = os.path.join(self.work, "nesting")
+        shutil.rmtree(d, ignore_errors=True)
+        out = os.path.join(self.work, "nesting-out")
+        for depth in [100, 10000, 2000000]:
+            job = os.path.join(d, f"job{depth}")
+            sim = os.path.join(job, "simulations", "c")
+            os.makedirs(sim)
+            with open(os.path.join(sim, "summary.json"), "w") as fh:
+                fh.write("[" * depth + "]" * depth)
+            self.case("nesting (JSON)", ANY, ["report", job], ["summary.json"], os.path.join(job, "report"))
+            cfg = os.path.join(d, f"nested{depth}.toml")
+            with open(cfg, "w") as fh:
+                fh.write("a = " + "[" * depth + "]" * depth + "\n")
+            self.case("nesting (TOML)", BAD, ["simulate", cfg, "--out", out], [cfg], out)
+            with open(cfg, "w") as fh:
+                fh.write("a = " + "{b = " * depth + "1" + "}" * depth + "\n")
+            self.case("nesting (TOML)", BAD, ["simulate", cfg, "--out", out], [cfg], out)
+
+    def signals(self):
+        """SIGINT, SIGTERM and SIGHUP during a run: an error that names the signal, logged, and the
+        folder reruns cleanly."""
+        drum = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", "data", "paper", "drum.toml"))
+        out = os.path.join(self.work, "signals-out")
+        long_run = ["simulate", drum, "--set", "particles.count=200", "--set", "run.threads=1", "--out", out]
+        for sig, name in [(signal.SIGINT, "SIGINT"), (signal.SIGTERM, "SIGTERM"), (signal.SIGHUP, "SIGHUP")]:
+            for after in (0.3, 3.0):
+                self.case("signals", ANY, long_run, [name], out, signal_after=(after, sig),
+                          logged=os.path.join(out, "drumlab.log"))
+                # The folder left behind takes the next run (a short one) as if it were new.
+                rerun = ["simulate", self.tiny_drum(), "--out", out]
+                self.case("signals (rerun)", ANY, rerun, [out], out, keep_out=True)
+
+    def resource_limits(self):
+        """A file-size limit (`ulimit -f`) that each command's outputs pass."""
+        tiny = self.tiny_drum()
+        rec = self.recording()
+        job = self.job(os.path.join(self.work, "limits-job"))
+        out = os.path.join(self.work, "limits-out")
+        for limit_bytes in (4096, 65536, 1 << 20):
+            for args in (["simulate", tiny, "--out", out], ["import", rec[0], "--roi", "24,18,16,12", "--out", out],
+                         ["synth", "frames", "--format", "csv", "--every-s", "300", "--out", out],
+                         ["calibrate", job, "--out", out], ["reproduce", "--data", os.path.dirname(job), "--out", out]):
+                self.case("resource limits (file size)", ANY, args, [out, "File too large"], out,
+                          rlimits=[(resource.RLIMIT_FSIZE, limit_bytes)], wall_s=600)
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("drumlab")
     ap.add_argument("work")
     ap.add_argument("--seed", type=int, default=15)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--only", default="", help="comma-separated families: camera, curves, report, config, links, "
+                                                "names, nonregular, options, nesting, signals, limits")
     a = ap.parse_args()
     shutil.rmtree(a.work, ignore_errors=True)
     os.makedirs(a.work)
     c = Campaign(a.drumlab, a.work)
     rng = random.Random(a.seed)
     t0 = time.monotonic()
-    c.camera_files(a.quick, rng)
-    c.curves_files(rng)
-    c.report_folders()
-    c.config_values(a.quick)
+    runs = {"camera": lambda: c.camera_files(a.quick, rng), "curves": lambda: c.curves_files(rng),
+                "report": c.report_folders, "config": lambda: c.config_values(a.quick), "links": c.links_in_out,
+                "names": c.names_as_paths, "nonregular": c.non_regular_files, "options": c.options,
+                "nesting": c.nesting, "signals": c.signals, "limits": c.resource_limits}
+    for name in (a.only.split(",") if a.only else runs):
+        runs[name]()
     classes = ["refused", "accepted", "crash", "hang", "memory", "silent wrong", "unnamed"]
     families = sorted({r["family"] for r in c.results})
     print(f"{'family':28s} {'cases':>6s} " + " ".join(f"{k:>12s}" for k in classes))

@@ -48,8 +48,8 @@ std::filesystem::path MetaOf(std::filesystem::path data) { return data.replace_e
 
 nlohmann::json ReadMeta(const std::filesystem::path& path) {
   try {
-    return nlohmann::json::parse(ReadFile(path));
-  } catch (const nlohmann::json::exception& e) {
+    return ParseJson(ReadFile(path), path.string());
+  } catch (const std::exception& e) {
     throw InputError(fmt::format("{}: not a stored window's JSON ({}); remove it and the .h5 beside it", path.string(), e.what()));
   }
 }

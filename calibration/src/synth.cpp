@@ -4,6 +4,7 @@
 #include <random>
 #include <sstream>
 
+#include "drumlab/core/config.h"
 #include "drumlab/core/errors.h"
 
 namespace drumlab::calibration {
@@ -92,10 +93,10 @@ std::string SynthJobToml(const std::vector<ExperimentCurve>& curves, const std::
     << "drum_config = \"" << drum_config << "\"\n\n";
   for (const ExperimentCurve& c : curves) {
     if (frames_dir.empty()) {
-      o << "[experiments." << c.condition << "]\ncurves = \"" << curves_file << "\"\n\n";
+      o << "[experiments." << config::KeyPart(c.condition) << "]\ncurves = \"" << curves_file << "\"\n\n";
     } else {
-      o << "[experiments." << c.condition << "]\nframes = \"" << frames_dir << "/" << c.condition << "\"\nrpm = "
-        << c.rpm << "\nparticles = " << c.particles << "\n\n";
+      o << "[experiments." << config::KeyPart(c.condition) << "]\nframes = \"" << frames_dir << "/" << c.condition
+        << "\"\nrpm = " << c.rpm << "\nparticles = " << c.particles << "\n\n";
     }
   }
   o << "[lambda]\nmode = \"shared\"\n\n[algorithm]\nname = \"SBPLX\"\nscreen_points = 1\nmax_evaluations = 20\n";

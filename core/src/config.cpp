@@ -1,5 +1,7 @@
 #include "drumlab/core/config.h"
 
+#include "drumlab/core/files.h"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -26,15 +28,21 @@ struct Document::Impl {
 
 namespace {
 
+// The parts of a dotted key; a part in double quotes (as KeyPart writes it) may hold dots.
 std::vector<std::string> SplitKey(std::string_view key) {
-  std::vector<std::string> parts;
-  std::size_t start = 0;
-  while (start <= key.size()) {
-    const std::size_t dot = key.find('.', start);
-    const std::size_t end = dot == std::string_view::npos ? key.size() : dot;
-    parts.emplace_back(key.substr(start, end - start));
-    if (dot == std::string_view::npos) break;
-    start = dot + 1;
+  std::vector<std::string> parts(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < key.size(); ++i) {
+    const char c = key[i];
+    if (quoted && c == '\\' && i + 1 < key.size()) {
+      parts.back() += key[++i];
+    } else if (c == '"' && (quoted || parts.back().empty())) {
+      quoted = !quoted;
+    } else if (c == '.' && !quoted) {
+      parts.emplace_back();
+    } else {
+      parts.back() += c;
+    }
   }
   return parts;
 }
@@ -80,7 +88,8 @@ ConfigError ParseFailure(const toml::parse_error& e, const std::string& source) 
 void CollectLeaves(const toml::table& table, const std::string& prefix,
                    std::vector<std::string>& out) {
   for (const auto& [k, v] : table) {
-    const std::string full = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    // A quoted key stays quoted: `"drum.rpm" = 3` is the key `"drum.rpm"`, not drum.rpm.
+    const std::string full = internal::JoinKey(prefix, KeyPart(k.str()));
     if (const toml::table* sub = v.as_table()) {
       if (sub->empty()) out.push_back(full);
       CollectLeaves(*sub, full, out);
@@ -130,16 +139,17 @@ Document& Document::operator=(const Document& other) {
 }
 
 Document Document::FromFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
+  // Regular files only (a FIFO would block, /dev/zero never end), bounded: far above any config.
+  std::string text;
+  try {
+    text = ReadFile(path, kMaxConfigBytes, "configuration file");
+  } catch (const InputError& e) {
     Problem p;
     p.where.source = path.string();
-    p.message = "cannot open the configuration file";
+    p.message = fmt::format("cannot read the configuration file: {}", e.what());
     throw ConfigError({p});
   }
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  Document doc = FromString(buffer.str(), path.string());
+  Document doc = FromString(text, path.string());
   doc.impl_->base_dir = std::filesystem::absolute(path).parent_path();
   return doc;
 }
@@ -397,6 +407,23 @@ std::string Documenter::Format(const std::vector<std::string>& v) {
   return out + "]";
 }
 
+}  // namespace internal
+
+std::string KeyPart(std::string_view name) {
+  const bool bare = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+  });
+  if (bare) return std::string(name);
+  std::string out = "\"";
+  for (const char c : name) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + '"';
+}
+
+namespace internal {
+
 std::string JoinKey(std::string_view prefix, std::string_view key) {
   if (prefix.empty()) return std::string(key);
   if (key.empty()) return std::string(prefix);
@@ -449,7 +476,9 @@ bool Reader::Get(const std::string& key, int& out) {
   std::int64_t wide = out;
   if (!Get(key, wide)) return false;
   if (wide < std::numeric_limits<int>::min() || wide > std::numeric_limits<int>::max()) {
-    problems_.Add(Relative(key, prefix_), fmt::format("integer {} out of range", wide));
+    problems_.Add(Relative(key, prefix_), fmt::format("expected an integer in [{}, {}], got {}",
+                                                      std::numeric_limits<int>::min(), std::numeric_limits<int>::max(),
+                                                      wide));
     return false;
   }
   out = static_cast<int>(wide);

@@ -10,6 +10,7 @@
 
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
+#include "drumlab/core/text.h"
 
 namespace drumlab {
 
@@ -55,7 +56,22 @@ double InterpolateLinear(std::span<const double> x, std::span<const double> y, d
   return y[lo] + w * (y[hi] - y[lo]);
 }
 
+std::string ConditionNameProblem(std::string_view name) {
+  if (name.empty()) return "a condition name may not be empty";
+  if (name == "." || name == "..") return fmt::format("`{}` is no condition name (it names a folder)", name);
+  if (name.size() > 255) return fmt::format("a condition name may have at most 255 bytes, not {}", name.size());
+  for (const char c : name) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+      return fmt::format("condition name `{}` holds a control character (byte {:#04x})", ValidUtf8(name),
+                         static_cast<unsigned>(static_cast<unsigned char>(c)));
+    if (c == ',' || c == '"' || c == '/' || c == '\\')
+      return fmt::format("condition name `{}` holds `{}`, which a curves CSV cell or a folder name cannot", ValidUtf8(name), c);
+  }
+  return {};
+}
+
 std::string ExperimentCurve::Validate() const {
+  if (std::string why = ConditionNameProblem(condition); !why.empty()) return why;
   const std::size_t n = time_s.size();
   if (n == 0) return fmt::format("condition {}: no points", condition);
   if (temperature_rise_K.size() != n || std_K.size() != n)

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
 
 namespace drumlab {
 
@@ -18,9 +19,9 @@ FolderLock::FolderLock(const std::filesystem::path& folder, const std::filesyste
   std::error_code ec;
   std::filesystem::create_directories(path.parent_path(), ec);
   if (ec) throw RuntimeFailure(fmt::format("cannot create directory {}: {}", path.parent_path().string(), ec.message()));
-  // O_CLOEXEC: a child such as gnuplot must not inherit, and so keep, the lock.
-  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd_ < 0) throw RuntimeFailure(fmt::format("cannot create {}: {}", path.string(), std::strerror(errno)));
+  // Never through a link planted as the lock file; O_CLOEXEC: a child such as gnuplot must not
+  // inherit, and so keep, the lock.
+  fd_ = OpenOutputFile(path, OutputMode::kAppend);
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
     const int error = errno;
     char buffer[32] = {};
@@ -41,6 +42,9 @@ FolderLock::FolderLock(const std::filesystem::path& folder, const std::filesyste
     ::close(fd_);
     throw RuntimeFailure(fmt::format("cannot write {}: {}", path.string(), std::strerror(error)));
   }
+  // The folder is ours now: what a killed writer left there goes (a report's staging folder sits
+  // beside the report, where its lock file is).
+  RemoveStaleTemporaries(path.parent_path());
 }
 
 FolderLock::~FolderLock() { ::close(fd_); }

@@ -68,11 +68,7 @@ void Ragged(std::string_view source, const std::string& path) {
 
 nlohmann::json ParseFile(const std::filesystem::path& path) {
   const std::string text = ReadFile(path, kMaxReadFileBytes, "JSON file");
-  try {
-    return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(fmt::format("{}: not valid JSON (byte {}): {}", path.string(), e.byte, e.what()));
-  }
+  return ParseJson(text, path.string());
 }
 
 void WriteFile(const std::filesystem::path& path, const nlohmann::json& json) { WriteJsonAtomically(path, json); }

@@ -3,6 +3,9 @@
 #include <hdf5.h>
 #include <hdf5_hl.h>
 
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstring>
 #include <numeric>
 
@@ -14,6 +17,10 @@
 namespace drumlab::h5 {
 
 namespace {
+
+// A bound on the HDF5 files drumlab opens, only so InputFile can check they are regular files:
+// snapshot files of long runs grow large, and HDF5 reads what it needs, never the whole file.
+constexpr std::uint64_t kMaxFileBytes = std::uint64_t{1} << 44;
 
 static_assert(sizeof(hid_t) == sizeof(std::int64_t), "hid_t must be 64-bit (HDF5 >= 1.10)");
 
@@ -408,7 +415,11 @@ File::File(Handle handle, std::string file) : Group(std::move(handle), std::move
 File File::Create(const std::filesystem::path& path) {
   Handle fcpl(H5Pcreate(H5P_FILE_CREATE));
   H5Pset_obj_track_times(fcpl.id(), 0);
-  Handle f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.id(), H5P_DEFAULT));
+  // As OpenOutputFile does: the old name goes first (a link planted there goes, not its target),
+  // and H5F_ACC_EXCL (O_CREAT | O_EXCL) creates a new file or fails, never following a link.
+  if (::unlink(path.c_str()) != 0 && errno != ENOENT)
+    throw RuntimeFailure(fmt::format("cannot replace {}: {}", path.string(), std::strerror(errno)));
+  Handle f(H5Fcreate(path.c_str(), H5F_ACC_EXCL, fcpl.id(), H5P_DEFAULT));
   if (!f.valid()) Fail(path.string(), "cannot create file");
   return File(std::move(f), path.string());
 }
@@ -433,6 +444,7 @@ std::string File::Image() {
 
 File File::OpenReadOnly(const std::filesystem::path& path) {
   if (!std::filesystem::exists(path)) throw InputError(fmt::format("{}: no such file", path.string()));
+  { const InputFile regular(path, kMaxFileBytes, "HDF5 file"); }  // a FIFO would block H5Fis_hdf5
   if (H5Fis_hdf5(path.c_str()) <= 0) throw InputError(fmt::format("{}: not an HDF5 file", path.string()));
   Handle f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
   if (!f.valid()) throw InputError(fmt::format("{}: cannot open HDF5 file (truncated or corrupt?)", path.string()));
@@ -441,6 +453,7 @@ File File::OpenReadOnly(const std::filesystem::path& path) {
 
 File File::OpenReadWrite(const std::filesystem::path& path) {
   if (!std::filesystem::exists(path)) throw InputError(fmt::format("{}: no such file", path.string()));
+  { const InputFile regular(path, kMaxFileBytes, "HDF5 file"); }
   Handle f(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT));
   if (!f.valid()) throw InputError(fmt::format("{}: cannot open HDF5 file for writing", path.string()));
   return File(std::move(f), path.string());

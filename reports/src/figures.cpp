@@ -230,16 +230,17 @@ struct Running {
 };
 
 pid_t Spawn(const fs::path& dir, const std::string& gnuplot, const std::string& script, const fs::path& log) {
+  // Opened here, as every output is (never through a link); the child only redirects to it.
+  const int fd = OpenOutputFile(log.is_absolute() ? log : dir / log, OutputMode::kReplace);
   const pid_t pid = ::fork();
-  if (pid != 0) return pid;  // parent (or -1)
+  if (pid != 0) {  // parent (or -1)
+    ::close(fd);
+    return pid;
+  }
   // Child: run in the figures folder so the script's relative paths resolve as for a user.
   if (::chdir(dir.c_str()) != 0) ::_exit(126);
-  const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd >= 0) {
-    ::dup2(fd, 1);
-    ::dup2(fd, 2);
-    ::close(fd);
-  }
+  ::dup2(fd, 1);  // dup2 clears O_CLOEXEC on the copies, so gnuplot keeps them
+  ::dup2(fd, 2);
   const int null_in = ::open("/dev/null", O_RDONLY);
   if (null_in >= 0) ::dup2(null_in, 0);
   ::execl(gnuplot.c_str(), gnuplot.c_str(), script.c_str(), static_cast<char*>(nullptr));

@@ -148,7 +148,7 @@ void CheckOutDir(const fs::path& out) {
   // Only a folder that holds an earlier report is replaced, never an unrelated one.
   const fs::path marker = out / "summary.json";
   try {
-    const auto j = nlohmann::json::parse(ReadFile(marker));
+    const auto j = ParseJson(ReadFile(marker), marker.string());
     if (j.is_object() && j.value("kind", "") == "drumlab report") return;
   } catch (const std::exception&) {
   }
@@ -277,8 +277,9 @@ void WriteReport(const ReportOptions& options, ReportSummary* summary) {
   if (fs::exists(out, ec)) {
     fs::rename(out, old, ec);
     if (ec) {
+      const std::string why = ec.message();  // before remove_all resets `ec`
       fs::remove_all(staging, ec);
-      throw RuntimeFailure(fmt::format("{}: cannot move the previous report aside: {}", out.string(), ec.message()));
+      throw RuntimeFailure(fmt::format("{}: cannot move the previous report aside: {}", out.string(), why));
     }
   }
   fs::rename(staging, out, ec);

@@ -32,9 +32,9 @@ nlohmann::json ReadJsonFile(const fs::path& path, std::string* error) {
     return nullptr;
   }
   try {
-    return nlohmann::json::parse(ReadFile(path));
-  } catch (const nlohmann::json::parse_error& e) {
-    *error = fmt::format("{}: not valid JSON (byte {}): {}", path.string(), e.byte, e.what());
+    return ParseJson(ReadFile(path), path.string());
+  } catch (const InputError& e) {
+    *error = e.what();
   } catch (const std::exception& e) {
     *error = fmt::format("{}: {}", path.string(), e.what());
   }
@@ -221,8 +221,8 @@ std::vector<Evaluation> ReadEvaluationLog(const fs::path& path, CalibrationLogHe
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     nlohmann::json j;
     try {
-      j = nlohmann::json::parse(line);
-    } catch (const nlohmann::json::parse_error& e) {
+      j = ParseJson(line, fmt::format("{}:{}", path.string(), line_no));
+    } catch (const InputError& e) {
       // A killed writer can leave a torn last line; anything else is a corrupt log.
       if (in.peek() == std::char_traits<char>::eof()) break;
       throw InputError(fmt::format("{}:{}: expected one JSON object per line: {}", path.string(), line_no, e.what()));

@@ -43,6 +43,12 @@ void SimulationConfig::Check(config::Problems& p) const {
       p.Add(key, fmt::format("unknown material \"{}\" (known: {})", name, known));
     }
   };
+  // The contact laws are tabulated per pair of materials: their count squared is what a run holds.
+  constexpr std::size_t kMaxMaterials = 256;
+  if (materials.size() > kMaxMaterials)
+    p.Add("materials", fmt::format("{} materials, more than the {} a config may define (kMaxMaterials in "
+                                   "solver/src/config.cpp)",
+                                   materials.size(), kMaxMaterials));
   require_material("particles.material", particles.material);
   require_material("drum.ring.material", drum.ring.material);
   require_material("drum.back_wall.material", drum.back_wall.material);

@@ -907,6 +907,20 @@ EngineState DemSimulation::Impl::ReadDem(const h5::Group& g) const {
     throw UsageError(fmt::format("{}: restart holds {} particles, the config asks for particles.count = {}", file,
                                  s.x.size(), cfg.particles.count));
   }
+  // HDF5 keeps no checksum of its data: a damaged file reads as numbers, which would surface
+  // much later as a DEM blow-up. Every particle must be finite and inside the drum.
+  const double reach = 1.5 * ring_radius;
+  for (std::size_t i = 0; i < s.x.size(); ++i) {
+    const Vec3& x = s.x[i];
+    const bool finite = std::isfinite(x.x + x.y + x.z) && std::isfinite(s.v[i].x + s.v[i].y + s.v[i].z) &&
+                        std::isfinite(s.w[i].x + s.w[i].y + s.w[i].z);
+    const bool inside = std::hypot(x.x, x.y) <= reach && x.z >= -reach && x.z <= cfg.drum.depth_m + reach;
+    if (!finite || !inside || !(s.radius[i] > 0.0) || !(s.mass[i] > 0.0) || !std::isfinite(s.radius[i] + s.mass[i]))
+      throw InputError(fmt::format("{}: the restart file is damaged: particle {} is {} (position {} {} {} m, radius {} "
+                                   "m); delete it and run without --resume",
+                                   file, i, finite ? "outside the drum or without size" : "not finite", x.x, x.y, x.z,
+                                   s.radius[i]));
+  }
   for (int mat : s.material) {
     if (mat < 0 || mat >= static_cast<int>(material_names.size())) {
       throw InputError(fmt::format("{}: particle material index {} out of range for the config's {} materials", file,

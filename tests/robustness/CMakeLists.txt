@@ -18,3 +18,6 @@ drumlab_add_test(robustness_cli_test SOURCES cli_test.cpp LIBS drumlab::thermogr
 add_dependencies(robustness_cli_test drumlab)
 drumlab_add_test(robustness_config_test SOURCES config_test.cpp
                  LIBS drumlab::calibration drumlab::solver drumlab::core fmt::fmt LABELS robustness)
+drumlab_add_test(robustness_hostile_test SOURCES hostile_test.cpp
+                 LIBS drumlab::calibration drumlab::thermography drumlab::h5 drumlab::core fmt::fmt LABELS robustness)
+add_dependencies(robustness_hostile_test drumlab)

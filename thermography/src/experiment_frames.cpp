@@ -32,11 +32,12 @@ struct Manifest {
   void Visit(V& v) {
     v.Field("condition", condition, "condition name");
     v.Field("rpm", rpm, "drum speed [rev/min]", config::NonNegative());
-    v.Field("particles", particles, "particle count", config::NonNegative());
+    v.Field("particles", particles, "particle count", config::InRange(0, 1e7));  // particles.count's bound
     v.Field("roi", roi, "ROI X,Y,W,H of the bed (pixels)");
     v.Field("drum", drum, "drum circle CX,CY,R (pixels)");
-    v.Field("every_s", every_s, "reading interval [s]", config::Positive());
-    v.Field("end_s", end_s, "last reading [s]", config::Positive());
+    // A curves file's bound on time_s: what a drum measurement can last.
+    v.Field("every_s", every_s, "reading interval [s]", config::Positive(), config::InRange(0, 1e6));
+    v.Field("end_s", end_s, "last reading [s]", config::Positive(), config::InRange(0, 1e6));
     v.Field("tolerance_s", tolerance_s, "largest distance of a frame from a reading time [s]", config::Positive());
     v.Field("format", format, "file format of the recordings");
     v.Field("repeats", repeats, "number of repeat folders", config::InRange(1, 1000));
@@ -101,7 +102,12 @@ ExperimentCurve ImportConditionRecordings(const std::filesystem::path& folder, c
     throw InputError(fmt::format("{}: key `roi`: {}", manifest_path.string(), e.what()));
   }
   options.threads = threads;
-  const std::vector<double> times = EveryTimes(m.every_s, m.end_s);
+  std::vector<double> times;
+  try {
+    times = EveryTimes(m.every_s, m.end_s);
+  } catch (const UsageError& e) {
+    throw InputError(fmt::format("{}: keys `every_s` and `end_s`: {}", manifest_path.string(), e.what()));
+  }
   std::vector<std::vector<FrameResult>> repeats;
   for (int r = 0; r < m.repeats; ++r) {
     const std::filesystem::path dir = folder / RepeatFolder(r);

@@ -1,6 +1,7 @@
 #include "metadata.h"
 
 #include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
 #include "drumlab/core/text.h"
 
 namespace drumlab::thermography::detail {
@@ -73,7 +74,7 @@ std::string EncodeTLinearMetadata(const Frame& f) {
 
 void DecodeTLinearMetadata(const std::string& text, const std::string& name, Frame* f) {
   try {
-    const json j = json::parse(text);
+    const json j = ParseJson(text, name);
     if (j.value("format", "") != kTLinearMetadataKey) return;  // someone else's description
     f->kelvin_per_count = j.at("kelvin_per_count").get<double>();
     if (!(f->kelvin_per_count > 0 && f->kelvin_per_count < 10))

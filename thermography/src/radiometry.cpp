@@ -42,7 +42,8 @@ std::string AtmosphereConstants::Validate() const {
 std::string ObjectParameters::Validate() const {
   std::ostringstream s;
   if (!(emissivity > 0 && emissivity <= 1)) s << "emissivity must be in (0, 1], got " << emissivity;
-  else if (!(distance_m >= 0 && std::isfinite(distance_m))) s << "object distance must be >= 0 m, got " << distance_m;
+  // Beyond 10 km the atmospheric transmission (eq. A1) underflows to 0 and every pixel to NaN.
+  else if (!(distance_m >= 0 && distance_m <= 1e4)) s << "object distance must be in [0, 10000] m, got " << distance_m;
   else if (!(reflected_K > 0 && std::isfinite(reflected_K))) s << "reflected temperature must be > 0 K, got " << reflected_K;
   else if (!(atmosphere_K > 0 && std::isfinite(atmosphere_K))) s << "atmospheric temperature must be > 0 K, got " << atmosphere_K;
   else if (!(window_K > 0 && std::isfinite(window_K))) s << "window temperature must be > 0 K, got " << window_K;

@@ -14,6 +14,8 @@ namespace drumlab::thermography {
 
 namespace {
 
+constexpr double kMaxPixelCoordinate = 65536;
+
 std::vector<double> ParseNumbers(const std::string& text, char sep, const std::string& what) {
   std::vector<double> out;
   std::stringstream ss(text);
@@ -26,6 +28,11 @@ std::vector<double> ParseNumbers(const std::string& text, char sep, const std::s
     } catch (const std::exception&) {
       throw UsageError(what + ": '" + item + "' is not a number in '" + text + "'");
     }
+    // Every number here is a pixel coordinate or length: finite, and far within int (frames are at
+    // most 8192 pixels wide), so no cast wraps and no NaN vertex sizes a mask.
+    if (!(std::abs(out.back()) <= kMaxPixelCoordinate))
+      throw UsageError(what + ": '" + item + "' is not a pixel coordinate within +-" +
+                       std::to_string(static_cast<int>(kMaxPixelCoordinate)) + " in '" + text + "'");
   }
   return out;
 }

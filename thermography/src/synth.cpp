@@ -196,7 +196,8 @@ RenderedFrame Render(const SceneOptions& s, const SceneCache& c, double t, doubl
 }  // namespace
 
 std::string SceneOptions::Validate() const {
-  if (width < 8 || height < 8 || width > 16384 || height > 16384) return "image size must be 8..16384 px";
+  if (width < 8 || height < 8 || width > 16384 || height > 16384)
+    return fmt::format("image size (--width, --height) must be 8..16384 px, got {} x {}", width, height);
   if (!(drum.radius_px > 2)) return "drum radius must be > 2 px";
   if (!(fill_fraction > 0 && fill_fraction < 1)) return "fill fraction must be in (0, 1)";
   if (!(std::abs(angle_of_repose_deg) < 90)) return "angle of repose must be in (-90, 90) degrees";

@@ -1,28 +1,37 @@
 #include "synth_files.h"
 
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <utility>
+
 #include <fmt/format.h>
 
 #include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
 
 namespace drumlab::thermography::detail {
 
 std::string FrameName(std::size_t i, double t, const char* ext) { return fmt::format("frame_{:06d}_t{:.3f}s.{}", i, t, ext); }
 
-StreamWriter::StreamWriter(std::filesystem::path path) : path_(std::move(path)), tmp_(path_.string() + ".tmp") {
-  out_.open(tmp_, std::ios::binary | std::ios::trunc);
-  if (!out_) throw RuntimeFailure(tmp_.string() + ": cannot create");
+// Never through a link planted at the temporary's name (OpenOutputFile).
+StreamWriter::StreamWriter(std::filesystem::path path)
+    : path_(std::move(path)), tmp_(path_.string() + ".tmp"), fd_(OpenOutputFile(tmp_, OutputMode::kReplace)) {}
+
+StreamWriter::~StreamWriter() {
+  if (fd_ >= 0) ::close(fd_);
 }
 
 void StreamWriter::Append(const std::string& s) {
-  out_.write(s.data(), static_cast<std::streamsize>(s.size()));
-  if (!out_) throw RuntimeFailure(tmp_.string() + ": write failed");
+  if (!WriteAll(fd_, s)) throw RuntimeFailure(fmt::format("{}: write failed: {}", tmp_.string(), std::strerror(errno)));
 }
 
 void StreamWriter::Commit() { Commit(path_); }
 
 void StreamWriter::Commit(const std::filesystem::path& final_path) {
-  out_.close();
-  if (!out_) throw RuntimeFailure(tmp_.string() + ": write failed");
+  const int fd = std::exchange(fd_, -1);
+  if (::close(fd) != 0) throw RuntimeFailure(fmt::format("{}: write failed: {}", tmp_.string(), std::strerror(errno)));
   std::filesystem::rename(tmp_, final_path);
 }
 

@@ -20,13 +20,16 @@ std::string FrameName(std::size_t i, double t, const char* ext);
 class StreamWriter {
  public:
   explicit StreamWriter(std::filesystem::path path);
+  ~StreamWriter();
+  StreamWriter(const StreamWriter&) = delete;
+  StreamWriter& operator=(const StreamWriter&) = delete;
   void Append(const std::string& s);
   void Commit();
   void Commit(const std::filesystem::path& final_path);  // a name known only at the end
 
  private:
   std::filesystem::path path_, tmp_;
-  std::ofstream out_;
+  int fd_ = -1;
 };
 
 // One file per frame: write(path, frame) for dir / FrameName(index, time, ext).

@@ -112,6 +112,17 @@ class Problems {
   std::shared_ptr<std::vector<Problem>> list_;
 };
 
+// `name` as one part of a dotted key: itself when it is a bare TOML key (letters, digits, `_`,
+// `-`), else in double quotes as TOML writes it (`experiments."run.1"`), so a table name from
+// data with a dot in it (an experiment named `rpm3.5_n800`) stays one part.
+std::string KeyPart(std::string_view name);
+
+// The most threads a run may use: `run.threads` and every `--threads` option share it.
+inline constexpr int kMaxThreads = 1024;
+
+// What Document::FromFile reads at most: far above any drum config or job file.
+inline constexpr std::uint64_t kMaxConfigBytes = std::uint64_t{16} << 20;
+
 // Per-field checks; each returns an error message or an empty string.
 using Checker = std::function<std::string(double)>;
 Checker Positive();

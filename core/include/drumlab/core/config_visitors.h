@@ -31,7 +31,11 @@ class Reader {
     known_->insert(full);
     if (!IsTableOrAbsent(full)) return;
     Reader sub(*doc_, problems_.Nested(key), full, known_);
+    const std::size_t before = problems_.list().size();
     section.Visit(sub);
+    // A field that could not be read keeps its default, and a check across the fields would judge
+    // that default (40.5 particles reported as "800 particles fill 168 %"): name the field only.
+    if (problems_.list().size() != before) return;
     if constexpr (HasCheck<S>) {
       Problems nested = problems_.Nested(key);
       section.Check(nested);
@@ -44,12 +48,12 @@ class Reader {
     known_->insert(full);
     for (const std::string& name : ChildTables(full)) {
       S& item = entries[name];  // an existing default entry is overridden field by field
-      Reader sub(*doc_, problems_.Nested(JoinKey(key, name)), JoinKey(full, name), known_);
+      Reader sub(*doc_, problems_.Nested(JoinKey(key, KeyPart(name))), JoinKey(full, KeyPart(name)), known_);
       item.Visit(sub);
     }
     for (auto& [name, item] : entries) {
       if constexpr (HasCheck<S>) {
-        Problems nested = problems_.Nested(JoinKey(key, name));
+        Problems nested = problems_.Nested(JoinKey(key, KeyPart(name)));
         item.Check(nested);
       }
     }
@@ -109,7 +113,7 @@ class Writer {
   template <class S>
   void Map(std::string_view key, std::map<std::string, S>& entries) {
     for (auto& [name, item] : entries) {
-      Writer sub = Child(JoinKey(key, name));
+      Writer sub = Child(JoinKey(key, KeyPart(name)));
       item.Visit(sub);
     }
   }
@@ -195,7 +199,10 @@ void Read(const Document& doc, T& options, std::string_view prefix) {
 template <class T>
 Loader& Loader::Section(std::string_view prefix, T& options) {
   ReadSection(prefix, [&options](internal::Reader& reader) {
+    const std::size_t before = reader.problems().list().size();
     options.Visit(reader);
+    // As in Reader::Section: no check across fields when a field could not be read.
+    if (reader.problems().list().size() != before) return;
     if constexpr (internal::HasCheck<T>) options.Check(reader.problems());
   });
   return *this;

@@ -4,11 +4,17 @@
 #define DRUMLAB_CORE_CURVES_H_
 
 #include <filesystem>
+#include <string_view>
 #include <span>
 #include <string>
 #include <vector>
 
 namespace drumlab {
+
+// Why `name` cannot be a condition name, or "": a condition is one cell of a curves CSV and a
+// folder under --out, so it must be non-empty, at most 255 bytes, and free of commas, quotes,
+// path separators and control characters (a newline would forge rows in the CSV).
+std::string ConditionNameProblem(std::string_view name);
 
 struct ExperimentCurve {
   std::string condition;  // e.g. "rpm55_n800"

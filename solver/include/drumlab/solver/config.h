@@ -190,7 +190,7 @@ struct RunConfig {
   void Visit(V& v) {
     v.Field("duration_s", duration_s, "drum time to simulate after settling [s]", config::NonNegative());
     v.Field("time_step_s", time_step_s, "mechanical time step [s]", config::InRange(1e-12, 1.0));
-    v.Field("threads", threads, "OpenMP threads", config::InRange(1, 1024));
+    v.Field("threads", threads, "OpenMP threads", config::InRange(1, config::kMaxThreads));
     v.Field("max_critical_fraction", max_critical_fraction,
             "largest allowed dt as a fraction of the Rayleigh/Hertz critical step", config::InRange(1e-6, 1.0));
     v.Field("settle_max_s", settle_max_s, "longest settling time [s]", config::InRange(1e-3, 600.0));
