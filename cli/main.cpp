@@ -283,6 +283,8 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "no progress output");
   app.add_flag("-v,--verbose", verbose, "more log output (repeatable)");
 
+  // First, so that a signal at any moment ends the command as a named error.
+  cli::InstallSignalHandlers();
   cli::Action action;
   cli::AddAllSubcommands(app, action);
   // Calibration jobs may name frame folders; the thermography import reads them.
@@ -331,7 +333,6 @@ int main(int argc, char** argv) {
   spdlog::set_level(std::min(console, spdlog::level::info));
   Progress::SetQuiet(quiet);
   if (!action) return 2;
-  cli::InstallSignalHandlers();
   try {
     return cli::FlushStandardOutput(action());
   } catch (const config::ConfigError& e) {

@@ -14,10 +14,20 @@ and is classified by what came back:
                  in the outputs
   unnamed        refused, but the message names neither the file nor the key nor the option
 
+A write through a link planted in --out to a file outside it, and a name from the data that made a
+path outside --out, are silent wrong results too. A case sent a signal (the `signals` family) is
+refused when it ends with 128 + N, names the signal and has it in drumlab.log; ended by the signal
+itself (no message, nothing logged) it is unnamed.
+
+Families (issue 15): camera files, config values, curves files, report folder names; (issue 27):
+links in --out, names as paths, non-regular files (FIFO, /dev/zero, a directory) wherever a file
+is read, options (counts and coordinates), nesting (JSON and TOML), signals (SIGINT, SIGTERM,
+SIGHUP, and the rerun in the folder left behind), resource limits (`ulimit -f`).
+
 Inputs are made by drumlab itself (synth frames, a small drum config); nothing from outside the
 repository is needed. Usage:
 
-  bench/hostile/campaign.py BUILD/drumlab WORKDIR [--seed N] [--quick]
+  bench/hostile/campaign.py BUILD/drumlab WORKDIR [--seed N] [--quick] [--only FAMILY,...]
 
 Prints one line per class, a table of counts, and writes WORKDIR/cases.jsonl (one line per case:
 class, command, exit status, peak RSS, wall seconds, first error line). Exit status 1 when any

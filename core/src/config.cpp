@@ -327,7 +327,12 @@ std::string Document::ToToml() const {
 }
 
 Problems::Problems(const Document* doc, std::string prefix)
-    : doc_(doc), prefix_(std::move(prefix)), list_(std::make_shared<std::vector<Problem>>()) {}
+    : doc_(doc),
+      prefix_(std::move(prefix)),
+      list_(std::make_shared<std::vector<Problem>>()),
+      unread_(std::make_shared<std::set<std::string>>()) {}
+
+void Problems::MarkUnread(std::string_view relative_key) { unread_->insert(FullKey(relative_key)); }
 
 std::string Problems::FullKey(std::string_view relative_key) const {
   return internal::JoinKey(prefix_, relative_key);
@@ -336,6 +341,7 @@ std::string Problems::FullKey(std::string_view relative_key) const {
 void Problems::Add(std::string_view relative_key, std::string message) {
   Problem p;
   p.key = FullKey(relative_key);
+  if (unread_->count(p.key) != 0) return;
   p.message = std::move(message);
   if (doc_ != nullptr) {
     p.where = doc_->LocationOf(p.key);

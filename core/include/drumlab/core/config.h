@@ -24,6 +24,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -101,6 +102,10 @@ class Problems {
  public:
   Problems(const Document* doc, std::string prefix);
   void Add(std::string_view relative_key, std::string message);
+  // The value of `relative_key` could not be read (its problem is added): the field keeps its
+  // default, and a later problem about the key, from a check across fields, would judge that
+  // default (40.5 particles reported as "800 particles fill 168 %"), so it is not added.
+  void MarkUnread(std::string_view relative_key);
   Problems Nested(std::string_view relative_key) const;
   std::string FullKey(std::string_view relative_key) const;
   bool empty() const { return list_->empty(); }
@@ -110,6 +115,7 @@ class Problems {
   const Document* doc_;
   std::string prefix_;
   std::shared_ptr<std::vector<Problem>> list_;
+  std::shared_ptr<std::set<std::string>> unread_;
 };
 
 // `name` as one part of a dotted key: itself when it is a bare TOML key (letters, digits, `_`,

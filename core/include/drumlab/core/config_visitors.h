@@ -21,7 +21,11 @@ class Reader {
   void Field(std::string_view key, T& value, std::string_view /*doc*/, Checks&&... checks) {
     const std::string full = JoinKey(prefix_, key);
     known_->insert(full);
-    if (!Get(full, value)) return;
+    const std::size_t before = problems_.list().size();
+    if (!Get(full, value)) {
+      if (problems_.list().size() != before) problems_.MarkUnread(key);
+      return;
+    }
     (ApplyCheck(key, value, checks), ...);
   }
 
@@ -31,11 +35,7 @@ class Reader {
     known_->insert(full);
     if (!IsTableOrAbsent(full)) return;
     Reader sub(*doc_, problems_.Nested(key), full, known_);
-    const std::size_t before = problems_.list().size();
     section.Visit(sub);
-    // A field that could not be read keeps its default, and a check across the fields would judge
-    // that default (40.5 particles reported as "800 particles fill 168 %"): name the field only.
-    if (problems_.list().size() != before) return;
     if constexpr (HasCheck<S>) {
       Problems nested = problems_.Nested(key);
       section.Check(nested);
@@ -199,10 +199,7 @@ void Read(const Document& doc, T& options, std::string_view prefix) {
 template <class T>
 Loader& Loader::Section(std::string_view prefix, T& options) {
   ReadSection(prefix, [&options](internal::Reader& reader) {
-    const std::size_t before = reader.problems().list().size();
     options.Visit(reader);
-    // As in Reader::Section: no check across fields when a field could not be read.
-    if (reader.problems().list().size() != before) return;
     if constexpr (internal::HasCheck<T>) options.Check(reader.problems());
   });
   return *this;
