@@ -42,7 +42,7 @@ TEST(RobustnessDiskFull, ImportExitsOneNamingRoiH5AndLeavesNoTemporary) {
   testing::SmallTmpfs disk(MountDir("import"), 256 << 10);
   MOUNT_OR_SKIP(disk);
   const fs::path recording = testing::MakeCsvRecording(MountDir("import-frames"));
-  disk.Fill(8 << 10);  // room for the lock file and roi.csv, not for roi.h5
+  disk.Fill(12 << 10);  // room for the lock file, drumlab.log (written line by line) and roi.csv, not for roi.h5
   std::string output;
   const fs::path out = disk.dir() / "imp";
   EXPECT_EQ(RunDrumlab("import " + recording.string() + " --roi 2,2,20,20 --out " + out.string(), &output), 1)
