@@ -54,12 +54,7 @@ bool ReadPoint(const std::filesystem::path& file, const std::string& identity, c
                const MechanicalParameters& theta, ConditionResponse* out) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec)) return false;
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(ReadFile(file));
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(fmt::format("{}: not a design point file ({}); remove it to recompute the point", file.string(), e.what()));
-  }
+  const nlohmann::json j = ParseJson(ReadFile(file, kMaxReadFileBytes, "design point"), file.string());
   try {
     if (j.at("identity").get<std::string>() != identity || j.at("condition").get<std::string>() != c.name ||
         j.at("theta").get<std::map<std::string, double>>() != theta.values) {

@@ -184,7 +184,7 @@ EvaluationLog ReadEvaluationLog(const std::filesystem::path& path) {
     const std::string where = fmt::format("{}:{}", path.string(), line_no);
     nlohmann::json j;
     try {
-      j = nlohmann::json::parse(line);
+      j = nlohmann::json::parse(line.begin(), line.end(), JsonDepthBound(where));
     } catch (const nlohmann::json::parse_error& e) {
       if (CutShort(e, line)) {
         log.torn_lines.push_back(line_no);

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "drumlab/calibration/bed_render.h"
+#include "drumlab/core/config.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/thermography/experiment_frames.h"
 
@@ -117,7 +118,8 @@ void WriteSynthRecordings(const SynthSpec& spec, const std::vector<ExperimentCur
         spec.frame_width_px, curve.particles, truth.thermal.initial_temperature_K, truth.thermal.wall_temperature_K,
         spec.seed);
     const thermography::ConditionBed bed = WindowConditionBed(mech->window, std::move(deviation_K), drum_radius_m, scene);
-    thermography::WriteConditionRecordings(curve, scene, format, frames_dir / curve.condition, &bed);
+    thermography::WriteConditionRecordings(curve, scene, format, ChildPath(frames_dir, curve.condition, "condition"),
+                                           &bed);
   }
 }
 
@@ -130,10 +132,10 @@ std::string SynthJobToml(const std::vector<ExperimentCurve>& curves, const std::
     << "drum_config = \"" << drum_config << "\"\n\n";
   for (const ExperimentCurve& c : curves) {
     if (frames_dir.empty()) {
-      o << "[experiments." << c.condition << "]\ncurves = \"" << curves_file << "\"\n\n";
+      o << "[experiments." << config::KeyPart(c.condition) << "]\ncurves = \"" << curves_file << "\"\n\n";
     } else {
-      o << "[experiments." << c.condition << "]\nframes = \"" << frames_dir << "/" << c.condition << "\"\nrpm = "
-        << c.rpm << "\nparticles = " << c.particles << "\n\n";
+      o << "[experiments." << config::KeyPart(c.condition) << "]\nframes = \"" << frames_dir << "/" << c.condition
+        << "\"\nrpm = " << c.rpm << "\nparticles = " << c.particles << "\n\n";
     }
   }
   o << "[lambda]\nmode = \"shared\"\n\n[algorithm]\nname = \"SBPLX\"\nscreen_points = 1\nmax_evaluations = 20\n";

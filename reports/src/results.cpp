@@ -31,9 +31,9 @@ nlohmann::json ReadJsonFile(const fs::path& path, std::string* error) {
     return nullptr;
   }
   try {
-    return nlohmann::json::parse(ReadFile(path));
-  } catch (const nlohmann::json::parse_error& e) {
-    *error = fmt::format("{}: not valid JSON (byte {}): {}", path.string(), e.byte, e.what());
+    return ParseJson(ReadFile(path), path.string());
+  } catch (const InputError& e) {
+    *error = e.what();
   } catch (const std::exception& e) {
     *error = fmt::format("{}: {}", path.string(), e.what());
   }

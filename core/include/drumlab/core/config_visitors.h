@@ -21,7 +21,11 @@ class Reader {
   void Field(std::string_view key, T& value, std::string_view /*doc*/, Checks&&... checks) {
     const std::string full = JoinKey(prefix_, key);
     known_->insert(full);
-    if (!Get(full, value)) return;
+    const std::size_t before = problems_.list().size();
+    if (!Get(full, value)) {
+      if (problems_.list().size() != before) problems_.MarkUnread(key);
+      return;
+    }
     (ApplyCheck(key, value, checks), ...);
   }
 
@@ -44,12 +48,12 @@ class Reader {
     known_->insert(full);
     for (const std::string& name : ChildTables(full)) {
       S& item = entries[name];  // an existing default entry is overridden field by field
-      Reader sub(*doc_, problems_.Nested(JoinKey(key, name)), JoinKey(full, name), known_);
+      Reader sub(*doc_, problems_.Nested(JoinKey(key, KeyPart(name))), JoinKey(full, KeyPart(name)), known_);
       item.Visit(sub);
     }
     for (auto& [name, item] : entries) {
       if constexpr (HasCheck<S>) {
-        Problems nested = problems_.Nested(JoinKey(key, name));
+        Problems nested = problems_.Nested(JoinKey(key, KeyPart(name)));
         item.Check(nested);
       }
     }
@@ -109,7 +113,7 @@ class Writer {
   template <class S>
   void Map(std::string_view key, std::map<std::string, S>& entries) {
     for (auto& [name, item] : entries) {
-      Writer sub = Child(JoinKey(key, name));
+      Writer sub = Child(JoinKey(key, KeyPart(name)));
       item.Visit(sub);
     }
   }
