@@ -294,6 +294,8 @@ int main(int argc, char** argv) {
     out.curve = thermography::ImportConditionRecordings(folder, condition, 0.0, 0);
     if (const auto recording = thermography::ConditionFlowRecording(folder)) {
       out.flow_recording = recording->dir;
+      out.camera = {recording->drum.center_x_px, recording->drum.center_y_px, recording->drum.radius_px,
+                    recording->rotation == thermography::RotationSense::kClockwise};
       const thermography::FlowSummary flow = *thermography::ImportConditionFlow(folder);
       for (const auto& [name, stat] : flow.observables)
         out.observables[name] = {stat.mean, stat.standard_error, flow.frames_used};

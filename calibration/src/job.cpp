@@ -281,6 +281,7 @@ Job LoadJob(const config::Document& doc) {
       expected += (k == 0 ? "" : (k + 1 == known.size() ? " or " : ", ")) + known[k];
     }
     const std::vector<std::string> from_frames = ObservablesFromFrames(doc, key, spec, folder, add);
+    if (!from_frames.empty()) data.condition.camera = folder.camera;
     for (const auto& [oname, ospec] : spec.observables) {
       if (!is_known(oname)) {
         add(key + ".observables." + oname, "unknown flow observable; expected " + expected);

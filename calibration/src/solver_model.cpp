@@ -5,14 +5,54 @@
 #include <map>
 #include <sstream>
 
+#include <fmt/format.h>
+
 #include "drumlab/core/blocking.h"
 #include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
+#include "drumlab/thermography/flow.h"
 #include "internal.h"
 
 namespace drumlab::calibration {
 
 namespace {
+
+// The flow observables the camera measures of a window's bed (thermography/flow.h): each bed frame
+// drawn through the camera's view (the drum circle in pixels, the drum's radius in metres) and
+// analysed by the same AnalyseBed as the recording's frames; the mean over the frames and its
+// blocked standard error, as the recording's are summarised.
+FrameFlow MeasureWindowFlow(const solver::ThermalWindow& window, const CameraView& view, double drum_radius_m) {
+  thermography::SceneOptions scene;
+  scene.drum = {view.drum_cx_px, view.drum_cy_px, view.drum_r_px};
+  // The smallest image with the camera's pixel coordinates that holds the drum and its ring: the
+  // analysis only looks inside the drum circle.
+  const double margin = scene.ring_width_px + 2.0;
+  scene.width = static_cast<int>(std::ceil(view.drum_cx_px + view.drum_r_px + margin));
+  scene.height = static_cast<int>(std::ceil(view.drum_cy_px + view.drum_r_px + margin));
+  thermography::BedOptions options;
+  options.rotation = view.clockwise ? thermography::RotationSense::kClockwise
+                                    : thermography::RotationSense::kCounterClockwise;
+  const std::size_t n = window.particles();
+  std::vector<double> x(n), y(n);
+  std::vector<thermography::BedFlow> frames;
+  for (std::size_t k = 0; k < window.bed.frames(); ++k) {
+    const std::span<const float> p = window.bed.Positions(k);
+    for (std::size_t i = 0; i < n; ++i) {
+      x[i] = p[2 * i];
+      y[i] = p[2 * i + 1];
+    }
+    frames.push_back(thermography::FlowOf(
+        thermography::AnalyseParticleBed(x, y, window.geometry.radius_m, drum_radius_m, scene, options)));
+  }
+  const thermography::FlowSummary summary = thermography::SummariseFlow(frames, options.rotation);
+  FrameFlow out;
+  for (const auto& [name, stat] : summary.observables) {
+    if (!std::isfinite(stat.mean) || !std::isfinite(stat.standard_error)) continue;  // absent: the residual says so
+    out.observables[name] = stat.mean;
+    out.observable_std[name] = stat.standard_error;
+  }
+  return out;
+}
 
 double* ContactField(solver::PairCoefficients& pair, const std::string& name) {
   if (name == "static_friction") return &pair.static_friction;
@@ -146,6 +186,28 @@ ConditionResponse SolverForwardModel::EvaluatePacking(const StoredMechanics& mec
   r.drive_power_W = mech.drive_power_W;
   r.heat_capacity_J_K = mech.lumped.heat_capacity_J_K;
   r.model_gain_variance = mech.window_gain_variance;
+  if (condition.camera) {
+    if (!mech.window || mech.window->bed.frames() == 0) {
+      throw RuntimeFailure(fmt::format(
+          "{}: the job measures its flow observables from frames, but this stored window keeps no bed frames "
+          "(recorded before drumlab kept them, or with thermal.camera_frame_rate_hz = 0); remove the window from the "
+          "store to record it anew",
+          condition.name));
+    }
+    std::shared_ptr<const FrameFlow> flow;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      flow = frame_flow_[mech.window.get()];
+    }
+    if (!flow) {
+      auto computed = std::make_shared<FrameFlow>(
+          MeasureWindowFlow(*mech.window, *condition.camera, 0.5 * base_.drum.inner_diameter_m));
+      std::lock_guard<std::mutex> lock(mutex_);
+      flow = frame_flow_.emplace(mech.window.get(), std::move(computed)).first->second;
+    }
+    for (const auto& [name, value] : flow->observables) r.observables[name] = value;
+    for (const auto& [name, value] : flow->observable_std) r.observable_std[name] = value;
+  }
   solver::ThermalCurve curve;
   if (mode_ == "lumped" || !mech.window) {
     curve = solver::LumpedCurve(mech.lumped, base_.thermal, effects, condition.time_s);

@@ -12,6 +12,7 @@
 #include "drumlab/core/errors.h"
 #include "drumlab/core/progress.h"
 #include "drumlab/thermography/experiment_frames.h"
+#include "drumlab/thermography/flow.h"
 #include "drumlab/thermography/readers.h"
 
 namespace drumlab::calibration {
@@ -191,6 +192,49 @@ TEST(BedRender, TheSyntheticExperimentRendersTheDemBedAndItsFlowRecording) {
   EXPECT_FALSE(thermography::ConditionFlowRecording(fs::path(DRUMLAB_SOURCE_DIR) / "data" / "embedded" / "frames" /
                                                     "rpm15_n600")
                    .has_value());
+}
+
+
+// One code path (issue 25 item 2): the model measures its own window through the camera's view
+// with the same bed analysis as the recording's frames, so on frames rendered from that window
+// the measured and the modelled observables agree within their errors. Without the camera's view
+// the model gives the solver's particle-based observables, which have no area in flight.
+TEST(BedRender, TheModelMeasuresItsWindowThroughTheCamerasViewAsTheFramesAre) {
+  Tiny& tiny = Shared();
+  SynthSpec spec;
+  spec.rpm = {30.0};
+  spec.particles = {60.0};
+  spec.times_s = {0.0, 30.0, 60.0};
+  spec.repeats = 1;
+  spec.noise_K = 0.0;
+  spec.repeat_gain_spread = 0.0;
+  spec.frames = true;
+  spec.frames_format = "seq";
+  std::vector<ExperimentCurve> curves = SynthesizeCurves(spec, tiny.model, {}, {}, 0.5, nullptr);
+  curves[0].repeats_K = {{0.0, 1.0, 2.0}};  // a bed warmer than the back wall, as a heated one is
+  curves[0].AggregateRepeats(1);
+  const fs::path dir = tiny.store / "frames_observed";
+  WriteSynthRecordings(spec, curves, tiny.model, tiny.base, "replay", dir);
+  const fs::path folder = dir / "rpm30_n60";
+  const auto flow = thermography::ConditionFlowRecording(folder);
+  ASSERT_TRUE(flow.has_value());
+  const thermography::FlowSummary measured = *thermography::ImportConditionFlow(folder);
+  Condition seen = TinyCondition();
+  seen.camera = CameraView{flow->drum.center_x_px, flow->drum.center_y_px, flow->drum.radius_px, false};
+  const ConditionResponse model = tiny.model.Evaluate({}, seen, {});
+  int compared = 0;
+  for (const auto& [name, stat] : measured.observables) {
+    if (!std::isfinite(stat.mean) || !std::isfinite(stat.standard_error)) continue;
+    ASSERT_TRUE(model.observables.count(name)) << name;
+    const double sigma = std::hypot(stat.standard_error, model.observable_std.at(name));
+    EXPECT_LE(std::abs(stat.mean - model.observables.at(name)), 2.0 * sigma + 1e-9)
+        << name << ": frames " << stat.mean << " ± " << stat.standard_error << ", model " << model.observables.at(name)
+        << " ± " << model.observable_std.at(name);
+    ++compared;
+  }
+  EXPECT_GE(compared, 3);
+  const ConditionResponse particles = tiny.model.Evaluate({}, TinyCondition(), {});
+  EXPECT_EQ(particles.observables.count("area_in_flight"), 0u);
 }
 
 }  // namespace

@@ -188,7 +188,14 @@ std::optional<FlowRecording> ConditionFlowRecording(const std::filesystem::path&
     throw InputError(fmt::format("{}: missing flow recording folder (the manifest names `flow = \"{}\"`)", dir.string(), m.flow));
   if (!(m.flow_frame_rate_hz > 0) || m.flow_frames < 1)
     throw InputError(fmt::format("{}: `flow` needs a positive flow_frame_rate_hz and flow_frames", (folder / kManifest).string()));
-  return FlowRecording{dir, m.flow_frame_rate_hz, m.flow_frames, m.format};
+  FlowRecording out{dir, m.flow_frame_rate_hz, m.flow_frames, m.format, {}, ParseRotationSense(m.rotation)};
+  try {
+    out.drum = ParseDrumCircle(m.drum);
+  } catch (const std::exception& e) {
+    throw InputError(fmt::format("{}: key `drum` (the flow recording needs the drum circle): {}",
+                                 (folder / kManifest).string(), e.what()));
+  }
+  return out;
 }
 
 std::optional<FlowSummary> ImportConditionFlow(const std::filesystem::path& folder, const BedOptions& bed,
@@ -198,19 +205,14 @@ std::optional<FlowSummary> ImportConditionFlow(const std::filesystem::path& fold
   const Manifest m = ReadManifest(folder);
   const std::filesystem::path manifest_path = folder / kManifest;
   ImportOptions options;
-  try {
-    options.drum = ParseDrumCircle(m.drum);
-  } catch (const std::exception& e) {
-    throw InputError(fmt::format("{}: key `drum` (the flow recording needs the drum circle): {}", manifest_path.string(),
-                                 e.what()));
-  }
+  options.drum = flow->drum;
   try {
     options.rois = {Roi::Parse(m.roi)};  // the import's ROI statistics are not used here
   } catch (const std::exception& e) {
     throw InputError(fmt::format("{}: key `roi`: {}", manifest_path.string(), e.what()));
   }
   options.bed = bed;
-  options.bed.rotation = ParseRotationSense(m.rotation);
+  options.bed.rotation = flow->rotation;
   options.sequence.frame_rate_hz = flow->frame_rate_hz;
   options.threads = threads;
   const Recording recording = Recording::Open({flow->dir}, options.sequence);

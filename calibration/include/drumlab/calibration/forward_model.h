@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <limits>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,11 +24,21 @@
 namespace drumlab::calibration {
 
 // One experimental condition and the times its curve is wanted at (the measured times).
+// The camera's view of a condition whose flow observables are measured from frames: the drum
+// circle in the image and the drum's turning sense as the camera sees it. The model draws its own
+// particles through the same geometry and measures them with the same bed analysis
+// (thermography/flow.h AnalyseParticleBed), so the camera's bias cancels.
+struct CameraView {
+  double drum_cx_px = 0.0, drum_cy_px = 0.0, drum_r_px = 0.0;
+  bool clockwise = false;
+};
+
 struct Condition {
   std::string name;  // ConditionName(rpm, particles) unless the job names it otherwise
   double rpm = 0.0;
   int particles = 0;
   std::vector<double> time_s;
+  std::optional<CameraView> camera;  // set when the job takes flow observables from frames
 };
 
 // Values of the fitted mechanical parameters keyed by their full SimulationConfig key, e.g.

@@ -335,6 +335,7 @@ struct FrameFolder {
   ExperimentCurve curve;
   std::filesystem::path flow_recording;  // empty: the folder has none
   std::map<std::string, FrameObservable> observables;
+  CameraView camera;  // of the flow recording (its manifest's drum circle and rotation)
 };
 // Reads an experiment given as a frame folder (thermography import). Set by the CLI when the
 // thermography module provides its import; without it such an experiment is a ConfigError.

@@ -99,6 +99,12 @@ class DemMechanicsSource : public MechanicsSource {
   std::mutex packing_mutex_;
 };
 
+// A window's flow observables as the camera measures them (SolverForwardModel, conditions with a
+// CameraView): mean over the window's bed frames and its blocked standard error, by name.
+struct FrameFlow {
+  std::map<std::string, double> observables, observable_std;
+};
+
 class SolverForwardModel : public ForwardModel {
  public:
   // `mode`: "lumped" (exact bed-level ODE, microseconds per curve) or "replay" (the particle
@@ -137,6 +143,7 @@ class SolverForwardModel : public ForwardModel {
   std::mutex mutex_;
   std::map<std::string, std::shared_future<std::shared_ptr<const StoredMechanics>>> cache_;
   std::map<const solver::ThermalWindow*, std::shared_ptr<const solver::ReplayModel>> replay_;
+  std::map<const solver::ThermalWindow*, std::shared_ptr<const FrameFlow>> frame_flow_;
 };
 
 // The forward model of a job: its drum config (with `overrides`), DEM mechanics stored in

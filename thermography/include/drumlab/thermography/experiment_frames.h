@@ -58,6 +58,8 @@ struct FlowRecording {
   double frame_rate_hz = 0.0;
   int frames = 0;
   std::string format;
+  DrumCircle drum;            // the manifest's drum circle
+  RotationSense rotation = RotationSense::kCounterClockwise;
 };
 std::optional<FlowRecording> ConditionFlowRecording(const std::filesystem::path& folder);
 
