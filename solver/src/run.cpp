@@ -390,14 +390,19 @@ void RunEnsemble(const RunOptions& options, RunSummary* summary) {
     WriteFileAtomically(options.out_dir / "config.toml", ToToml(cfg));
   }
   std::vector<RunSummary> runs(static_cast<std::size_t>(k_max));
-  for (int k = 0; k < k_max; ++k) {
+  // A drum too small for a second thread to pay runs its packings side by side, one per thread;
+  // each packing's result is the one it has alone (ensemble.h).
+  const int side = internal::PackingsSideBySide(cfg);
+  if (side > 1) spdlog::info("{} packings of {} particles: {} side by side, one thread each", k_max, cfg.particles.count, side);
+  internal::RunSideBySide(k_max, side, [&](int k) {
     RunOptions o = options;
     o.config.particles.seed = cfg.particles.seed + static_cast<std::uint64_t>(k);
     o.config.particles.packings = 1;
+    if (side > 1) o.config.run.threads = 1;
     if (write) o.out_dir = options.out_dir / fmt::format("packing_{}", k);
     spdlog::info("packing {} of {} (particles.seed = {})", k + 1, k_max, o.config.particles.seed);
     Run(o, &runs[static_cast<std::size_t>(k)]);
-  }
+  });
   std::vector<const ThermalCurve*> curves;
   std::vector<const HeatTally*> heats, windows;
   std::vector<const LumpedModel*> lumped;
