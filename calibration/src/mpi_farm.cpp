@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "drumlab/core/errors.h"
+#include "internal.h"
 
 #ifdef DRUMLAB_WITH_MPI
 #include <mpi.h>
@@ -110,13 +111,7 @@ void MpiFarm::Serve(const Problem& problem) {
       const ConditionResponse r = problem.model->Evaluate(problem.Theta(x), problem.data.at(c).condition, problem.effects);
       if (const std::string why = r.Validate(problem.data.at(c).condition); !why.empty()) throw RuntimeFailure(why);
       out["ok"] = true;
-      out["offset_K"] = r.offset_K;
-      out["unit_K"] = r.unit_K;
-      out["power_W"] = std::isfinite(r.dissipated_power_W) ? r.dissipated_power_W : -1.0;
-      out["drive_power_W"] = std::isfinite(r.drive_power_W) ? r.drive_power_W : -1.0;
-      out["heat_capacity_J_K"] = std::isfinite(r.heat_capacity_J_K) ? r.heat_capacity_J_K : -1.0;
-      out["observables"] = r.observables;
-      out["observable_std"] = r.observable_std;
+      out["response"] = ResponseToJson(r);  // the log's form: packings and the heat source's variance too
     } catch (const std::exception& e) {
       out["ok"] = false;
       out["error"] = problem.data.at(c).condition.name + ": " + e.what();
@@ -153,16 +148,7 @@ std::vector<EvaluationRecord> MpiFarm::Run(const Problem& problem, const std::ve
     const std::size_t id = r.at("id").get<std::size_t>(), p = id / nc, c = id % nc;
     wall[p] = std::max(wall[p], r.value("wall_s", 0.0));
     if (r.at("ok").get<bool>()) {
-      ConditionResponse& cr = responses[p][c];
-      cr.time_s = problem.data[c].condition.time_s;
-      cr.offset_K = r.at("offset_K").get<std::vector<double>>();
-      cr.unit_K = r.at("unit_K").get<std::vector<double>>();
-      const double power = r.value("power_W", -1.0);
-      if (power >= 0.0) cr.dissipated_power_W = power;
-      if (const double w = r.value("drive_power_W", -1.0); w >= 0.0) cr.drive_power_W = w;
-      if (const double w = r.value("heat_capacity_J_K", -1.0); w >= 0.0) cr.heat_capacity_J_K = w;
-      cr.observables = r.at("observables").get<std::map<std::string, double>>();
-      cr.observable_std = r.value("observable_std", std::map<std::string, double>{});
+      responses[p][c] = ResponseFromJson(r.at("response"), problem.data[c].condition);
     } else {
       errors[p] += (errors[p].empty() ? "" : "; ") + r.value("error", std::string("failed"));
     }
