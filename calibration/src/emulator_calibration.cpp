@@ -342,7 +342,12 @@ void CalibrateWithEmulator(const EmulatorOptions& options, const Options& nlopt,
     EmulatedModel emulated(inner, job.parameters, designs, fit, options.threads);
     const Problem problem = MakeProblem(job, &emulated, effects);
     Options o = nlopt;
-    o.runner = nullptr;  // the emulator answers in microseconds: no farm
+    // The emulator answers in microseconds: no farm, and at least the budget of a thorough search
+    // (a DEM job's budget is sized for minutes per evaluation).
+    o.runner = nullptr;
+    o.screen_points = std::max(o.screen_points, 32);
+    o.local_starts = std::max(o.local_starts, 2);
+    o.max_evaluations = std::max(o.max_evaluations, 400);
     o.log_path = options.out_dir.empty() ? std::filesystem::path{}
                                          : options.out_dir / fmt::format("emulator_round{}.jsonl", round);
     Summary summary;
