@@ -9,6 +9,7 @@
 #include "drumlab/calibration/bed_render.h"
 #include "drumlab/core/config.h"
 #include "drumlab/core/errors.h"
+#include "drumlab/core/files.h"
 #include "drumlab/thermography/experiment_frames.h"
 
 namespace drumlab::calibration {

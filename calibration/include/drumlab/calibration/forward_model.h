@@ -38,7 +38,7 @@ struct Condition {
   double rpm = 0.0;
   int particles = 0;
   std::vector<double> time_s;
-  std::optional<CameraView> camera;  // set when the job takes flow observables from frames
+  std::optional<CameraView> camera = std::nullopt;  // set when the job takes flow observables from frames
 };
 
 // Values of the fitted mechanical parameters keyed by their full SimulationConfig key, e.g.
