@@ -197,10 +197,12 @@ ConditionResponse SolverForwardModel::EvaluatePacking(const StoredMechanics& mec
     std::shared_ptr<const FrameFlow> flow;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      flow = frame_flow_[mech.window.get()];
+      if (const auto it = frame_flow_.find(mech.window.get()); it != frame_flow_.end()) flow = it->second;
     }
     if (!flow) {
-      auto computed = std::make_shared<FrameFlow>(
+      // Measured outside the lock (a few ms a frame); a second thread measuring the same window
+      // gets the same numbers, and the first one stored is kept.
+      auto computed = std::make_shared<const FrameFlow>(
           MeasureWindowFlow(*mech.window, *condition.camera, 0.5 * base_.drum.inner_diameter_m));
       std::lock_guard<std::mutex> lock(mutex_);
       flow = frame_flow_.emplace(mech.window.get(), std::move(computed)).first->second;
