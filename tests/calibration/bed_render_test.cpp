@@ -152,23 +152,36 @@ TEST(BedRender, ReplayGivesEachParticleItsOwnRiseWithTheCurvesMean) {
   }
 }
 
-TEST(BedRender, TheSyntheticExperimentRendersTheDemBedAndItsFlowRecording) {
-  Tiny& tiny = Shared();
+// The tiny drum's synthetic experiment: `repeats` repeats read at 0, 30 and 60 s, no noise, SEQ frames.
+SynthSpec TinySpec(int repeats) {
   SynthSpec spec;
   spec.rpm = {30.0};
   spec.particles = {60.0};
   spec.times_s = {0.0, 30.0, 60.0};
-  spec.repeats = 2;
+  spec.repeats = repeats;
   spec.noise_K = 0.0;
   spec.repeat_gain_spread = 0.0;
   spec.frames = true;
   spec.frames_format = "seq";
+  return spec;
+}
+
+// Its recordings in tiny.store / `folder`, each repeat reading `repeats_K`: a minute heats 60
+// grains by a millikelvin, readings of a kelvin show what the ROI reads.
+std::vector<ExperimentCurve> WriteTinyRecordings(Tiny& tiny, const SynthSpec& spec,
+                                                 std::vector<std::vector<double>> repeats_K, const char* folder) {
   std::vector<ExperimentCurve> curves = SynthesizeCurves(spec, tiny.model, {}, {}, 0.5, nullptr);
-  // A minute heats 60 grains by a millikelvin; readings of a kelvin show what the ROI reads.
-  curves[0].repeats_K = {{0.0, 1.0, 2.0}, {0.0, 1.1, 2.2}};
+  curves[0].repeats_K = std::move(repeats_K);
   curves[0].AggregateRepeats(1);
+  WriteSynthRecordings(spec, curves, tiny.model, tiny.base, "replay", tiny.store / folder);
+  return curves;
+}
+
+TEST(BedRender, TheSyntheticExperimentRendersTheDemBedAndItsFlowRecording) {
+  Tiny& tiny = Shared();
+  const SynthSpec spec = TinySpec(2);
+  const std::vector<ExperimentCurve> curves = WriteTinyRecordings(tiny, spec, {{0.0, 1.0, 2.0}, {0.0, 1.1, 2.2}}, "frames");
   const fs::path dir = tiny.store / "frames";
-  WriteSynthRecordings(spec, curves, tiny.model, tiny.base, "replay", dir);
   const fs::path folder = dir / "rpm30_n60";
   const auto flow = thermography::ConditionFlowRecording(folder);
   ASSERT_TRUE(flow.has_value());
@@ -201,20 +214,9 @@ TEST(BedRender, TheSyntheticExperimentRendersTheDemBedAndItsFlowRecording) {
 // the model gives the solver's particle-based observables, which have no area in flight.
 TEST(BedRender, TheModelMeasuresItsWindowThroughTheCamerasViewAsTheFramesAre) {
   Tiny& tiny = Shared();
-  SynthSpec spec;
-  spec.rpm = {30.0};
-  spec.particles = {60.0};
-  spec.times_s = {0.0, 30.0, 60.0};
-  spec.repeats = 1;
-  spec.noise_K = 0.0;
-  spec.repeat_gain_spread = 0.0;
-  spec.frames = true;
-  spec.frames_format = "seq";
-  std::vector<ExperimentCurve> curves = SynthesizeCurves(spec, tiny.model, {}, {}, 0.5, nullptr);
-  curves[0].repeats_K = {{0.0, 1.0, 2.0}};  // a bed warmer than the back wall, as a heated one is
-  curves[0].AggregateRepeats(1);
+  // A bed warmer than the back wall, as a heated one is.
+  WriteTinyRecordings(tiny, TinySpec(1), {{0.0, 1.0, 2.0}}, "frames_observed");
   const fs::path dir = tiny.store / "frames_observed";
-  WriteSynthRecordings(spec, curves, tiny.model, tiny.base, "replay", dir);
   const fs::path folder = dir / "rpm30_n60";
   const auto flow = thermography::ConditionFlowRecording(folder);
   ASSERT_TRUE(flow.has_value());
