@@ -23,6 +23,16 @@ double FinalUnitRise(const ConditionResponse& r) { return r.unit_K.empty() ? NAN
 
 }  // namespace
 
+ParameterBox BoxOf(const std::vector<FittedParameter>& parameters) {
+  ParameterBox box;
+  for (const auto& p : parameters) {
+    box.names.push_back(p.name);
+    box.lower.push_back(p.lower);
+    box.upper.push_back(p.upper);
+  }
+  return box;
+}
+
 std::vector<OutputSamples> EmulatedOutputs(const ConditionDesign& design) {
   std::vector<OutputSamples> out;
   if (design.responses.empty()) return out;
@@ -58,12 +68,7 @@ std::vector<OutputSamples> EmulatedOutputs(const ConditionDesign& design) {
 
 EmulatedModel::EmulatedModel(ForwardModel* inner, std::vector<FittedParameter> parameters,
                              std::vector<ConditionDesign> designs, const GaussianProcessOptions& fit, int threads)
-    : inner_(inner), parameters_(std::move(parameters)) {
-  for (const auto& p : parameters_) {
-    box_.names.push_back(p.name);
-    box_.lower.push_back(p.lower);
-    box_.upper.push_back(p.upper);
-  }
+    : inner_(inner), parameters_(std::move(parameters)), box_(BoxOf(parameters_)) {
   box_.Validate();
   for (ConditionDesign& d : designs) {
     if (d.x.size() < 2 || d.x.size() != d.responses.size()) {
@@ -133,11 +138,7 @@ ConditionResponse EmulatedModel::Evaluate(const MechanicalParameters& theta, con
     auto it = reference_.find(key);
     if (it == reference_.end()) {
       lock.unlock();
-      MechanicalParameters ref;
-      for (std::size_t i = 0; i < parameters_.size(); ++i) {
-        for (const auto& k : parameters_[i].keys) ref.values[k] = pc.design.x[pc.reference][i];
-      }
-      ConditionResponse computed = inner_->Evaluate(ref, condition, effects);
+      ConditionResponse computed = inner_->Evaluate(ThetaOf(parameters_, pc.design.x[pc.reference]), condition, effects);
       lock.lock();
       it = reference_.emplace(key, std::move(computed)).first;
     }
@@ -173,9 +174,11 @@ std::string EmulatedModel::Identity() const {
   Fnv1a h;
   for (const auto& c : conditions_) {
     h.Add(c.design.condition.name);
-    for (std::size_t k = 0; k < c.design.x.size(); ++k) {
-      h.Add(c.design.x[k]);
-      for (const auto& o : EmulatedOutputs(c.design)) h.Add(o.values[k]), h.Add(o.noise_variance[k]);
+    for (const auto& x : c.design.x) h.Add(x);
+    for (const auto& o : EmulatedOutputs(c.design)) {
+      h.Add(o.name);
+      h.Add(o.values);
+      h.Add(o.noise_variance);
     }
   }
   return fmt::format("emulator {:016x} of {} over {}\n{}", h.value(), conditions_.size(), fmt::join(box_.names, ","),

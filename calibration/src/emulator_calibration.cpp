@@ -27,14 +27,6 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-MechanicalParameters ThetaOf(const std::vector<FittedParameter>& parameters, const std::vector<double>& x) {
-  MechanicalParameters theta;
-  for (std::size_t i = 0; i < parameters.size(); ++i) {
-    for (const auto& key : parameters[i].keys) theta.values[key] = x[i];
-  }
-  return theta;
-}
-
 // One stored design response: the inner model's identity, the condition and θ, bit for bit.
 std::filesystem::path PointFile(const std::filesystem::path& store, const std::string& identity,
                                 const Condition& c, const MechanicalParameters& theta) {
@@ -94,12 +86,7 @@ std::string EmulatorOptions::Validate() const {
 
 std::vector<std::vector<double>> DesignPoints(const EmulatorOptions& options, const std::vector<FittedParameter>& p,
                                               int round, const std::vector<double>& centre) {
-  ParameterBox box;
-  for (const auto& q : p) {
-    box.names.push_back(q.name);
-    box.lower.push_back(q.lower);
-    box.upper.push_back(q.upper);
-  }
+  const ParameterBox box = BoxOf(p);
   if (round == 0) return SobolDesign(box, options.design_points, options.seed).points;
   // Each refinement its own shift, so its points fall between those of the rounds before.
   return RefinementDesign(box, centre, 2.0 * options.refine_fraction, options.refine_points,

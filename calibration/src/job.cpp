@@ -88,13 +88,15 @@ void DiagnosisSpec::Check(config::Problems& p) const {
   }
 }
 
-MechanicalParameters Job::Theta(const std::vector<double>& x) const {
+MechanicalParameters ThetaOf(const std::vector<FittedParameter>& parameters, const std::vector<double>& x) {
   MechanicalParameters theta;
   for (std::size_t i = 0; i < parameters.size() && i < x.size(); ++i) {
     for (const std::string& key : parameters[i].keys) theta.values[key] = x[i];
   }
   return theta;
 }
+
+MechanicalParameters Job::Theta(const std::vector<double>& x) const { return ThetaOf(parameters, x); }
 
 std::vector<double> Job::Start() const {
   std::vector<double> x;

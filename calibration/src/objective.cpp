@@ -145,13 +145,7 @@ void HoldModelVariance(std::vector<ConditionData>& data, const std::vector<Condi
   for (std::size_t c = 0; c < data.size(); ++c) data[c].model_gain_variance = responses[c].model_gain_variance;
 }
 
-MechanicalParameters Problem::Theta(const std::vector<double>& x) const {
-  MechanicalParameters theta;
-  for (std::size_t i = 0; i < parameters.size() && i < x.size(); ++i) {
-    for (const std::string& key : parameters[i].keys) theta.values[key] = x[i];
-  }
-  return theta;
-}
+MechanicalParameters Problem::Theta(const std::vector<double>& x) const { return ThetaOf(parameters, x); }
 
 std::vector<std::string> Problem::ConditionNames() const {
   std::vector<std::string> names;

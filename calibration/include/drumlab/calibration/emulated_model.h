@@ -31,6 +31,9 @@
 
 namespace drumlab::calibration {
 
+// The search box of the fitted parameters (their names and bounds), as designs and emulators take it.
+ParameterBox BoxOf(const std::vector<FittedParameter>& parameters);
+
 // The design's evaluations of one condition (baseline effects), in design order.
 struct ConditionDesign {
   Condition condition;

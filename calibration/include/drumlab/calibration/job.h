@@ -306,6 +306,9 @@ struct FittedParameter {
   double lower = 0.0, upper = 1.0, start = 0.5;
 };
 
+// The mechanical parameters at x (job order): each value under every config key of its parameter.
+MechanicalParameters ThetaOf(const std::vector<FittedParameter>& parameters, const std::vector<double>& x);
+
 // The resolved job: paths absolute, curves read, parameters mapped to config keys.
 struct Job {
   JobFile spec;
