@@ -206,7 +206,7 @@ int main(int argc, char** argv) {
     config::Document doc = config::Document::FromFile(a.truth);
     base = solver::LoadSimulationConfig(doc, {"synth", "calibration", "diagnosis"});
     base.effects = solver::EffectsConfig{};
-    source = std::make_unique<DemMechanicsSource>(a.store, base.run.threads, base);
+    source = std::make_unique<DemMechanicsSource>(WindowStore(a.store), base.run.threads, base);
     mechanics_text = "DEM windows stored in " + a.store + " (" + std::to_string(base.particles.packings) +
                      " packings per condition), " + a.mode + " thermal mode";
   } else {

@@ -1,7 +1,7 @@
 drumlab_add_library(calibration
   SOURCES src/bed_render.cpp src/dem_mechanics.cpp src/driver.cpp src/emulated_model.cpp src/emulator_calibration.cpp
           src/evaluation_log.cpp src/evaluator.cpp src/forward_model.cpp src/job.cpp src/mpi_farm.cpp src/objective.cpp
-          src/problem.cpp src/residual.cpp src/results_output.cpp src/solver_model.cpp src/synth.cpp src/uncertainty.cpp
+          src/problem.cpp src/residual.cpp src/results_output.cpp src/solver_model.cpp src/store.cpp src/synth.cpp src/uncertainty.cpp
   PUBLIC_LIBS drumlab::core drumlab::solver drumlab::thermography nlohmann_json::nlohmann_json
   PRIVATE_LIBS drumlab::h5 ${NLOPT_LIBRARIES} OpenMP::OpenMP_CXX Eigen3::Eigen spdlog::spdlog fmt::fmt)
 

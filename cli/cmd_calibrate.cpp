@@ -1,4 +1,4 @@
-// drumlab calibrate JOB [--out DIR] [--set key=value]... [--store DIR] [--mode replay|lumped]
+// drumlab calibrate JOB [--out DIR] [--set key=value]... [--store DIR] [--read-store DIR]... [--mode replay|lumped]
 // Under `mpirun -np N` rank 0 drives the job and ranks 1..N-1 run the drum evaluations.
 #include <iostream>
 #include <memory>
@@ -16,7 +16,7 @@ struct CalibrateArgs {
   std::vector<std::string> overrides;
   std::vector<std::string> drum_overrides;
   std::string out_dir;
-  std::string store_dir;
+  StoreArgs store;
   std::string mode;
   int threads_per_run = 1;
 };
@@ -26,7 +26,7 @@ int RunCalibrate(const CalibrateArgs& args) {
   CalibrateJobOptions options;
   options.out_dir = args.out_dir.empty() ? job.path.parent_path() / (job.path.stem().string() + "_calibration")
                                          : std::filesystem::path(args.out_dir);
-  options.store_dir = args.store_dir.empty() ? job.path.parent_path() / "mechanics" : std::filesystem::path(args.store_dir);
+  options.store = args.store.Store(job.path);
   options.drum_overrides = args.drum_overrides;
   options.mode = args.mode;
   options.threads_per_run = args.threads_per_run;
@@ -60,7 +60,7 @@ void AddCalibrate(CLI::App& root, Action& action) {
       ->take_all();
   app->add_option("--drum-set", args->drum_overrides, "override a key of the job's drum config")->take_all();
   app->add_option("--out", args->out_dir, "output directory (default: <job>_calibration beside the job)");
-  app->add_option("--store", args->store_dir, "stored mechanics (default: mechanics/ beside the job)");
+  AddStoreOptions(*app, args->store);
   app->add_option("--mode", args->mode, "thermal evaluation: replay or lumped (default: the drum config's)")
       ->check(CLI::IsMember({"replay", "lumped"}));
   AddThreadsOption(*app, args->threads_per_run, "OpenMP threads of each drum run (a window not stored yet)");

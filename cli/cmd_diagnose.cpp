@@ -19,7 +19,7 @@ struct DiagnoseArgs {
   std::vector<std::string> drum_overrides;
   std::string out_dir;
   std::string calibration_dir;
-  std::string store_dir;
+  StoreArgs store;
   std::string mode = "lumped";
   int threads = 1;
 };
@@ -29,7 +29,7 @@ int RunDiagnose(const DiagnoseArgs& args) {
   const calibration::Job job = calibration::LoadJob(args.job, args.overrides);
   DiagnoseJobOptions options;
   options.out_dir = args.out_dir;
-  options.store_dir = args.store_dir.empty() ? job.path.parent_path() / "mechanics" : std::filesystem::path(args.store_dir);
+  options.store = args.store.Store(job.path);
   options.drum_overrides = args.drum_overrides;
   options.mode = args.mode;
   options.threads_per_run = args.threads;
@@ -56,7 +56,7 @@ void AddDiagnose(CLI::App& root, Action& action) {
   app->add_option("--out", args->out_dir, "output directory (diagnosis.json, diagnosis.md, summary.json)");
   app->add_option("--calibration", args->calibration_dir, "output of `drumlab calibrate` (its best mechanics)")
       ->check(CLI::ExistingDirectory);
-  app->add_option("--store", args->store_dir, "stored mechanics (default: mechanics/ beside the job)");
+  AddStoreOptions(*app, args->store);
   app->add_option("--mode", args->mode, "thermal evaluation: lumped (default) or replay")
       ->check(CLI::IsMember({"replay", "lumped"}));
   AddThreadsOption(*app, args->threads, "OpenMP threads of each drum run (a window not stored yet)");

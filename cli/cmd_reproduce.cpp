@@ -101,11 +101,13 @@ int RunReproduce(const ReproduceArgs& args) {
                                  "mechanics/ (regenerate the embedded one with scripts/make-embedded-data)",
                                  data.string()));
   }
-  const std::filesystem::path store = data / "mechanics";
+  // The dataset's store is read, never written: a window it lacks (another thread count's fit,
+  // a user's edited drum) is run once and kept in OUT/mechanics, which a later run reads first.
+  const calibration::WindowStore store(out / "mechanics", {data / "mechanics"});
   auto calibrate_options = [&] {
     CalibrateJobOptions options;
     options.out_dir = out / "calibration";
-    options.store_dir = store;
+    options.store = store;
     options.threads_per_run = std::max(1, args.threads);
     return options;
   };
@@ -152,7 +154,7 @@ int RunReproduce(const ReproduceArgs& args) {
   step("diagnose", [&] {
     DiagnoseJobOptions options;
     options.out_dir = out / "diagnosis";
-    options.store_dir = store;
+    options.store = store;
     options.threads_per_run = std::max(1, args.threads);
     options.x = calibrated.summary.best_x;
     DiagnoseJobSummary diagnosed;
@@ -194,7 +196,7 @@ int RunReproduce(const ReproduceArgs& args) {
       if (!std::filesystem::exists(options.window_from)) {
         spdlog::warn("reproduce: no stored window for {} at the calibrated mechanics ({}) in {} ({}); the report "
                      "shows no simulation of it",
-                     name, calibrated.theta.ToString(), store.string(), options.window_from.filename().string());
+                     name, calibrated.theta.ToString(), store.Describe(), options.window_from.filename().string());
         continue;
       }
       step("simulate " + name, [&] { Simulate(options, &simulated); });

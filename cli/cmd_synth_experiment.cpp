@@ -54,6 +54,27 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
   }
   loader.Finish();
   if (spec.frames) (void)thermography::SynthFormat(spec.frames_format);  // a known format, before any output
+  // The calibrated model's drum config and the job's fit tables, checked before any DEM run.
+  solver::SimulationConfig baseline;
+  {
+    config::Document base_doc = doc;
+    for (const std::string& a : spec.baseline_set) {
+      try {
+        base_doc.Override(a);
+      } catch (const std::exception& e) {
+        throw InputError(fmt::format("{}: synth.baseline_set: `{}`: {}", args.config.config_path, a, e.what()));
+      }
+    }
+    baseline = solver::LoadSimulationConfig(base_doc, {"synth", "calibration", "diagnosis"});
+    if (args.threads > 0) baseline.run.threads = args.threads;
+    baseline.effects = solver::EffectsConfig{};  // the calibrated model is not told about any effect
+  }
+  std::string job_fit;
+  if (!spec.job_fit.empty()) {
+    const std::filesystem::path fit = doc.base_dir() / spec.job_fit;
+    job_fit = ReadFile(fit, kMaxReadFileBytes, "synth.job_fit");
+    (void)config::Document::FromString(job_fit, fit.string());  // valid TOML, named by its file
+  }
   const FolderLock lock(out);
   const FolderLog log(out);
 
@@ -75,12 +96,11 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
     // reflections, NETD noise, 16-bit quantisation), read back by the job.
     WriteSynthRecordings(spec, curves, model, truth, mode, out / "frames");
   }
-  solver::SimulationConfig baseline = truth;
-  baseline.effects = solver::EffectsConfig{};  // the calibrated model is not told about any effect
-  WriteFileAtomically(out / "drum.toml", "# Baseline drum config of the synthetic experiment: every effect off.\n" +
-                                             solver::ToToml(baseline));
+  WriteFileAtomically(out / "drum.toml", "# Baseline drum config of the synthetic experiment: every effect off" +
+                                             std::string(spec.baseline_set.empty() ? "" : ", synth.baseline_set applied") +
+                                             ".\n" + solver::ToToml(baseline));
   WriteFileAtomically(out / "job.toml",
-                      SynthJobToml(curves, "curves.csv", "drum.toml", spec.frames ? "frames" : ""));
+                      SynthJobToml(curves, "curves.csv", "drum.toml", spec.frames ? "frames" : "", job_fit));
   nlohmann::json t;
   t["lambda"] = truth.thermal.lambda;
   solver::EffectsConfig effects = truth.effects;

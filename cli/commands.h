@@ -12,6 +12,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "drumlab/calibration/store.h"
+
 namespace drumlab::cli {
 
 using Action = std::function<int()>;
@@ -35,6 +37,16 @@ struct ConfigArgs {
   std::string out_dir;
 };
 void AddConfigOptions(CLI::App& app, ConfigArgs& args, bool config_required = true);
+
+// `--store DIR` and `--read-store DIR`...: where a command keeps the DEM windows it runs and which
+// shipped stores it also reads (a dataset's, never written). Store() is DIR, by default
+// mechanics/ beside `job`.
+struct StoreArgs {
+  std::string dir;
+  std::vector<std::string> read_only;
+  calibration::WindowStore Store(const std::filesystem::path& job) const;
+};
+void AddStoreOptions(CLI::App& app, StoreArgs& args);
 
 // `--threads N`, the one thread option of every command that runs work; `what` says what the
 // threads do in that command (and what the default means).

@@ -44,6 +44,18 @@ void AddConfigOptions(CLI::App& app, ConfigArgs& args, bool config_required) {
   app.add_option("--out", args.out_dir, "output directory (summary.json and results)");
 }
 
+calibration::WindowStore StoreArgs::Store(const std::filesystem::path& job) const {
+  calibration::WindowStore store(dir.empty() ? job.parent_path() / "mechanics" : std::filesystem::path(dir));
+  for (const std::string& r : read_only) store.read_only.emplace_back(r);
+  return store;
+}
+
+void AddStoreOptions(CLI::App& app, StoreArgs& args) {
+  app.add_option("--store", args.dir, "stored mechanics, where new DEM windows go (default: mechanics/ beside the job)");
+  app.add_option("--read-store", args.read_only, "a store that is read but never written (repeatable)")
+      ->check(CLI::ExistingDirectory);
+}
+
 void AddThreadsOption(CLI::App& app, int& threads, const std::string& what) {
   // The bound of `run.threads`, checked here so no command sizes anything by a runaway count.
   app.add_option("--threads", threads, "threads: " + what)->check(CLI::Range(0, config::kMaxThreads));

@@ -32,7 +32,7 @@ void WriteInputs(const std::filesystem::path& out_dir, const calibration::Job& j
 void CalibrateJob(const CalibrateJobOptions& options, const calibration::Job& job, CalibrateJobSummary* out) {
   using namespace calibration;
   *out = CalibrateJobSummary{};
-  JobModel jm = MakeJobModel(job.drum_config, options.drum_overrides, options.store_dir, options.mode,
+  JobModel jm = MakeJobModel(job.drum_config, options.drum_overrides, options.store, options.mode,
                              options.threads_per_run);
   const Problem problem = MakeProblem(job, jm.model.get(), jm.base.effects);
   Options calibrate = OptionsFromJob(job, options.out_dir);
@@ -52,7 +52,7 @@ void CalibrateJob(const CalibrateJobOptions& options, const calibration::Job& jo
   const FolderLog log(options.out_dir);
   WriteInputs(options.out_dir, job, jm.base);
   if (job.spec.emulator.enabled) {
-    EmulatorOptions emulator = EmulatorOptionsFromJob(job, options.store_dir, options.out_dir);
+    EmulatorOptions emulator = EmulatorOptionsFromJob(job, options.store, options.out_dir);
     emulator.runner = farm.get();
     emulator.pending_particle_steps = [&jm](const MechanicalParameters& theta, const Condition& condition) {
       return jm.model->PendingParticleSteps(theta, condition);
@@ -96,7 +96,7 @@ double CameraEmissivity(const calibration::Job& job, std::string* source) {
 void DiagnoseJob(const DiagnoseJobOptions& options, const calibration::Job& job, DiagnoseJobSummary* out) {
   using namespace calibration;
   *out = DiagnoseJobSummary{};
-  JobModel jm = MakeJobModel(job.drum_config, options.drum_overrides, options.store_dir, options.mode,
+  JobModel jm = MakeJobModel(job.drum_config, options.drum_overrides, options.store, options.mode,
                               options.threads_per_run);
   const FolderLock lock(options.out_dir);
   const FolderLog log(options.out_dir);

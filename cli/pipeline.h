@@ -11,6 +11,7 @@
 
 #include "drumlab/calibration/calibrate.h"
 #include "drumlab/calibration/job.h"
+#include "drumlab/calibration/store.h"
 #include "drumlab/diagnosis/diagnose.h"
 #include "drumlab/reports/report.h"
 #include "drumlab/solver/run.h"
@@ -20,7 +21,7 @@ namespace drumlab::cli {
 // drumlab calibrate: OUT/summary.json, calibration.h5, evaluations.jsonl.
 struct CalibrateJobOptions {
   std::filesystem::path out_dir;
-  std::filesystem::path store_dir;          // stored mechanics
+  calibration::WindowStore store;           // stored mechanics
   std::vector<std::string> drum_overrides;  // --set of the job's drum config
   std::string mode;                         // "replay", "lumped", "" = the drum config's
   int threads_per_run = 1;
@@ -37,7 +38,7 @@ void CalibrateJob(const CalibrateJobOptions& options, const calibration::Job& jo
 // drumlab diagnose: OUT/diagnosis.json, diagnosis.md, summary.json.
 struct DiagnoseJobOptions {
   std::filesystem::path out_dir;
-  std::filesystem::path store_dir;
+  calibration::WindowStore store;
   std::vector<std::string> drum_overrides;
   std::string mode = "lumped";
   int threads_per_run = 1;  // of a drum run, when a window is not stored yet

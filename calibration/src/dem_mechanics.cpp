@@ -39,13 +39,16 @@ double StoredDrivePower(const nlohmann::json& meta) {
 
 // A stored file is found by the hash of its inputs and reused only when it provably belongs to
 // them: the inputs themselves (`key`, TOML text) are kept in its JSON and compared on every read.
-std::filesystem::path StoreFile(const std::filesystem::path& dir, const char* prefix, const std::string& key) {
+// The data file and its JSON are looked up together in the store's folders; a new pair goes to
+// its writable folder.
+std::filesystem::path MetaOf(std::filesystem::path data) { return data.replace_extension(".json"); }
+
+std::filesystem::path StoreFile(const WindowStore& store, const char* prefix, const std::string& key) {
   Fnv1a h;
   h.Add(key);
-  return dir / fmt::format("{}_{:016x}.h5", prefix, h.value());
+  const std::filesystem::path name = fmt::format("{}_{:016x}.h5", prefix, h.value());
+  return store.FolderHolding({name, MetaOf(name)}) / name;
 }
-
-std::filesystem::path MetaOf(std::filesystem::path data) { return data.replace_extension(".json"); }
 
 nlohmann::json ReadMeta(const std::filesystem::path& path) {
   try {
@@ -115,12 +118,12 @@ std::string MechanicsToml(solver::SimulationConfig c) {
 
 }  // namespace
 
-DemMechanicsSource::DemMechanicsSource(std::filesystem::path store_dir, int threads_per_run)
-    : store_dir_(std::move(store_dir)), threads_per_run_(std::max(1, threads_per_run)) {}
+DemMechanicsSource::DemMechanicsSource(WindowStore store, int threads_per_run)
+    : store_(std::move(store)), threads_per_run_(std::max(1, threads_per_run)) {}
 
-DemMechanicsSource::DemMechanicsSource(std::filesystem::path store_dir, int threads_per_run,
+DemMechanicsSource::DemMechanicsSource(WindowStore store, int threads_per_run,
                                        solver::SimulationConfig packing)
-    : store_dir_(std::move(store_dir)),
+    : store_(std::move(store)),
       threads_per_run_(std::max(1, threads_per_run)),
       have_packing_(true),
       packing_(std::move(packing)) {}
@@ -135,7 +138,7 @@ std::filesystem::path DemMechanicsSource::SettledPacking(const solver::Simulatio
   // Settling runs on the job's threads per run; the summation order is part of the packing.
   const std::string key = MechanicsToml(c) + fmt::format("\n# settling\nthreads = {}\n", threads_per_run_);
   c.run.threads = threads_per_run_;
-  const std::filesystem::path path = StoreFile(store_dir_, "settled", key);
+  const std::filesystem::path path = StoreFile(store_, "settled", key);
   const std::filesystem::path meta = MetaOf(path);
   std::lock_guard<std::mutex> lock(packing_mutex_);  // one settling per packing, others wait
   if (std::filesystem::exists(path) && std::filesystem::exists(meta)) {
@@ -144,7 +147,7 @@ std::filesystem::path DemMechanicsSource::SettledPacking(const solver::Simulatio
     spdlog::info("settling the packing of {} particles once: {}", c.particles.count, path.filename().string());
     solver::DemSimulation sim(c);
     sim.FillAndSettle();
-    std::filesystem::create_directories(store_dir_);
+    std::filesystem::create_directories(store_.dir);
     const std::filesystem::path tmp = path.string() + ".tmp";
     sim.SaveRestart(tmp);
     std::filesystem::rename(tmp, path);
@@ -154,7 +157,13 @@ std::filesystem::path DemMechanicsSource::SettledPacking(const solver::Simulatio
 }
 
 std::string DemMechanicsSource::Describe() const {
-  return "DEM runs, windows stored in " + store_dir_.string();
+  return "DEM runs, windows stored in " + store_.Describe();
+}
+
+std::string DemMechanicsSource::Identity() const {
+  // Not the store's folders: a design made in one folder is the same design when the dataset moves
+  // (each window's inputs are in its own key, confirmed on reading).
+  return "DEM windows (solver store keys)";
 }
 
 std::string DemMechanicsSource::StoreKey(const solver::SimulationConfig& config) const {
@@ -178,7 +187,7 @@ std::string DemMechanicsSource::StoreKey(const solver::SimulationConfig& config)
 }
 
 std::filesystem::path DemMechanicsSource::StorePath(const solver::SimulationConfig& config) const {
-  return StoreFile(store_dir_, "mechanics", StoreKey(config));
+  return StoreFile(store_, "mechanics", StoreKey(config));
 }
 
 double DemMechanicsSource::PendingParticleSteps(const solver::SimulationConfig& config) const {
@@ -193,7 +202,7 @@ StoredMechanics DemMechanicsSource::Get(const solver::SimulationConfig& config_i
   solver::SimulationConfig config = config_in;
   config.run.threads = threads_per_run_;
   const std::string key = StoreKey(config);
-  const std::filesystem::path path = StoreFile(store_dir_, "mechanics", key);
+  const std::filesystem::path path = StoreFile(store_, "mechanics", key);
   const std::filesystem::path meta = MetaOf(path);
   StoredMechanics out;
   if (std::filesystem::exists(path) && std::filesystem::exists(meta)) {
@@ -244,7 +253,7 @@ StoredMechanics DemMechanicsSource::Get(const solver::SimulationConfig& config_i
   }
   out.lumped = solver::LumpedModelFromWindow(*window, config.thermal);
   out.drive_power_W = (summary.energy.input_work_J - work_before_J) / config.thermal.window_length_s;
-  std::filesystem::create_directories(store_dir_);
+  std::filesystem::create_directories(store_.dir);
   solver::WriteThermalWindow(path, *window);
   nlohmann::json j;
   j["condition"] = condition.name;

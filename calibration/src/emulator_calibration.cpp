@@ -28,7 +28,7 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 }
 
 // One stored design response: the inner model's identity, the condition and θ, bit for bit.
-std::filesystem::path PointFile(const std::filesystem::path& store, const std::string& identity,
+std::filesystem::path PointFile(const WindowStore& store, const std::string& identity,
                                 const Condition& c, const MechanicalParameters& theta) {
   Fnv1a h;
   h.Add(identity);
@@ -37,13 +37,16 @@ std::filesystem::path PointFile(const std::filesystem::path& store, const std::s
   h.Add(static_cast<std::int64_t>(c.particles));
   h.Add(c.time_s);
   h.Add(static_cast<std::int64_t>(theta.Hash()));
-  return store / "design" / fmt::format("point_{:016x}.json", h.value());
+  const std::filesystem::path name = std::filesystem::path("design") / fmt::format("point_{:016x}.json", h.value());
+  return store.FolderHolding({name}) / name;
 }
 
 // A stored response is reused only when it was written for the same inputs (the hash names the
-// file; the stored identity, condition and θ confirm it).
+// file; the stored identity, condition and θ confirm it). A point whose simulation failed for its
+// inputs (SimulationFailure: a blow-up) is stored with its error and not run again: `error` is
+// set and `out` left alone.
 bool ReadPoint(const std::filesystem::path& file, const std::string& identity, const Condition& c,
-               const MechanicalParameters& theta, ConditionResponse* out) {
+               const MechanicalParameters& theta, ConditionResponse* out, std::string* error) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec)) return false;
   const nlohmann::json j = ParseJson(ReadFile(file, kMaxReadFileBytes, "design point"), file.string());
@@ -53,21 +56,29 @@ bool ReadPoint(const std::filesystem::path& file, const std::string& identity, c
       throw InputError(fmt::format("{}: this design point belongs to other inputs (model, condition or θ differ); "
                                    "use another store", file.string()));
     }
-    *out = ResponseFromJson(j.at("response"), c);
+    if (j.contains("error")) {
+      *error = j.at("error").get<std::string>();
+      if (error->empty()) throw InputError(fmt::format("{}: `error`: expected the failed run's message", file.string()));
+    } else {
+      *out = ResponseFromJson(j.at("response"), c);
+    }
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(fmt::format("{}: `identity`, `condition`, `theta`, `response`: {}", file.string(), e.what()));
+    throw InputError(fmt::format("{}: `identity`, `condition`, `theta`, `response` or `error`: {}", file.string(),
+                                 e.what()));
   }
   return true;
 }
 
+// `r` null: the point's simulation failed for its inputs with `error`.
 void WritePoint(const std::filesystem::path& file, const std::string& identity, const Condition& c,
-                const MechanicalParameters& theta, const ConditionResponse& r) {
+                const MechanicalParameters& theta, const ConditionResponse* r, const std::string& error = {}) {
   std::filesystem::create_directories(file.parent_path());
   nlohmann::json j;
   j["identity"] = identity;
   j["condition"] = c.name;
   j["theta"] = theta.values;
-  j["response"] = ResponseToJson(r);
+  if (r != nullptr) j["response"] = ResponseToJson(*r);
+  else j["error"] = error;
   WriteJsonAtomically(file, j);
 }
 
@@ -112,7 +123,7 @@ void EvaluateDesign(const EmulatorOptions& options, const std::vector<ConditionD
   for (std::size_t k = 0; k < points.size(); ++k) {
     const MechanicalParameters theta = ThetaOf(parameters, points[k]);
     for (std::size_t c = 0; c < data.size(); ++c) {
-      tasks.push_back({k, c, theta, PointFile(options.store_dir, identity, data[c].condition, theta)});
+      tasks.push_back({k, c, theta, PointFile(options.store, identity, data[c].condition, theta)});
     }
   }
   std::vector<std::optional<ConditionResponse>> result(tasks.size());
@@ -121,8 +132,8 @@ void EvaluateDesign(const EmulatorOptions& options, const std::vector<ConditionD
   double pending = 0.0;
   for (std::size_t t = 0; t < tasks.size(); ++t) {
     ConditionResponse r;
-    if (ReadPoint(tasks[t].file, identity, data[tasks[t].condition].condition, tasks[t].theta, &r)) {
-      result[t] = std::move(r);
+    if (ReadPoint(tasks[t].file, identity, data[tasks[t].condition].condition, tasks[t].theta, &r, &error[t])) {
+      if (error[t].empty()) result[t] = std::move(r);
       continue;
     }
     todo.push_back(t);
@@ -146,7 +157,7 @@ void EvaluateDesign(const EmulatorOptions& options, const std::vector<ConditionD
   std::mutex mutex;
   std::size_t done = 0;
   auto finish = [&](std::size_t t, ConditionResponse r) {
-    WritePoint(tasks[t].file, identity, data[tasks[t].condition].condition, tasks[t].theta, r);
+    WritePoint(tasks[t].file, identity, data[tasks[t].condition].condition, tasks[t].theta, &r);
     std::lock_guard<std::mutex> lock(mutex);
     result[t] = std::move(r);
     progress.Update(static_cast<double>(++done));
@@ -184,6 +195,9 @@ void EvaluateDesign(const EmulatorOptions& options, const std::vector<ConditionD
         const std::string why = r.Validate(data[tasks[t].condition].condition);
         if (!why.empty()) throw RuntimeFailure(why);
         finish(t, std::move(r));
+      } catch (const SimulationFailure& e) {
+        error[t] = e.what();
+        WritePoint(tasks[t].file, identity, data[tasks[t].condition].condition, tasks[t].theta, nullptr, error[t]);
       } catch (const std::exception& e) {
         error[t] = e.what();
       }
@@ -380,7 +394,7 @@ void CalibrateWithEmulator(const EmulatorOptions& options, const Options& nlopt,
   }
 }
 
-EmulatorOptions EmulatorOptionsFromJob(const Job& job, const std::filesystem::path& store_dir,
+EmulatorOptions EmulatorOptionsFromJob(const Job& job, const WindowStore& store,
                                        const std::filesystem::path& out_dir) {
   const EmulatorSpec& e = job.spec.emulator;
   EmulatorOptions o;
@@ -394,7 +408,7 @@ EmulatorOptions EmulatorOptionsFromJob(const Job& job, const std::filesystem::pa
   o.burn_in = e.burn_in;
   o.seed = job.spec.algorithm.seed;
   o.threads = job.spec.algorithm.threads;
-  o.store_dir = store_dir;
+  o.store = store;
   o.out_dir = out_dir;
   return o;
 }

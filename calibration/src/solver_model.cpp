@@ -293,7 +293,7 @@ ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta
 std::string SolverForwardModel::Identity() const {
   solver::SimulationConfig c = base_;
   c.run.threads = 1;  // threads do not change a result's identity
-  return "mode = " + mode_ + "\nsource = " + source_->Describe() + "\n" + solver::ToToml(c);
+  return "mode = " + mode_ + "\nsource = " + source_->Identity() + "\n" + solver::ToToml(c);
 }
 
 std::string SolverForwardModel::Describe() const {
@@ -301,7 +301,7 @@ std::string SolverForwardModel::Describe() const {
 }
 
 JobModel MakeJobModel(const std::filesystem::path& drum_config, const std::vector<std::string>& overrides,
-                      const std::filesystem::path& store_dir, const std::string& mode, int threads_per_run) {
+                      const WindowStore& store, const std::string& mode, int threads_per_run) {
   if (drum_config.empty()) throw UsageError("the job names no drum_config; the solver model needs one");
   config::Document doc = config::Document::FromFile(drum_config);
   doc.Override(overrides);
@@ -309,7 +309,7 @@ JobModel MakeJobModel(const std::filesystem::path& drum_config, const std::vecto
   m.base = solver::LoadSimulationConfig(doc, {"calibration", "diagnosis", "synth"});
   std::string use = mode;
   if (use.empty()) use = (m.base.thermal.mode == "lumped" || m.base.thermal.mode == "replay") ? m.base.thermal.mode : "replay";
-  m.source = std::make_unique<DemMechanicsSource>(store_dir, threads_per_run, m.base);
+  m.source = std::make_unique<DemMechanicsSource>(store, threads_per_run, m.base);
   m.model = std::make_unique<SolverForwardModel>(m.base, m.source.get(), use);
   return m;
 }

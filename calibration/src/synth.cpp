@@ -125,10 +125,11 @@ void WriteSynthRecordings(const SynthSpec& spec, const std::vector<ExperimentCur
 }
 
 std::string SynthJobToml(const std::vector<ExperimentCurve>& curves, const std::string& curves_file,
-                         const std::string& drum_config, const std::string& frames_dir) {
+                         const std::string& drum_config, const std::string& frames_dir, const std::string& fit_tables) {
   std::ostringstream o;
   o << "# Calibration job of a synthetic experiment for the baseline model (all effects off).\n"
-    << "# `drumlab diagnose job.toml --out D` runs as is; `drumlab calibrate` fits lambda.\n"
+    << "# `drumlab calibrate job.toml` fits " << (fit_tables.empty() ? "lambda" : "the tables at the end")
+    << "; `drumlab diagnose job.toml --out D` runs as is.\n"
     << "name = \"synthetic\"\n"
     << "drum_config = \"" << drum_config << "\"\n\n";
   for (const ExperimentCurve& c : curves) {
@@ -139,7 +140,11 @@ std::string SynthJobToml(const std::vector<ExperimentCurve>& curves, const std::
         << "\"\nrpm = " << c.rpm << "\nparticles = " << c.particles << "\n\n";
     }
   }
-  o << "[lambda]\nmode = \"shared\"\n\n[algorithm]\nname = \"SBPLX\"\nscreen_points = 1\nmax_evaluations = 20\n";
+  if (!fit_tables.empty()) {
+    o << fit_tables;
+  } else {
+    o << "[lambda]\nmode = \"shared\"\n\n[algorithm]\nname = \"SBPLX\"\nscreen_points = 1\nmax_evaluations = 20\n";
+  }
   return o.str();
 }
 

@@ -20,6 +20,7 @@
 
 #include "drumlab/calibration/calibrate.h"
 #include "drumlab/calibration/emulated_model.h"
+#include "drumlab/calibration/store.h"
 
 namespace drumlab::calibration {
 
@@ -35,9 +36,9 @@ struct EmulatorOptions {
   int burn_in = 500;
   int threads = 2;              // design windows run side by side, one drum per thread
   BatchRunner* runner = nullptr;  // MPI: design points farmed over ranks
-  // Where the design's responses are kept (design_<key>.json): computed once per drum, read by
-  // every later job with the same drum, box and design; killed runs resume from it.
-  std::filesystem::path store_dir;
+  // Where the design's responses are kept (design/point_<key>.json): computed once per drum, read
+  // by every later job with the same drum, box and design; killed runs resume from it.
+  WindowStore store;
   // DEM particle-steps still to run for (θ, condition) (0 when stored or analytic); for the
   // up-front estimate. Null = no estimate.
   std::function<double(const MechanicalParameters&, const Condition&)> pending_particle_steps;
@@ -95,7 +96,7 @@ std::vector<std::vector<double>> DesignPoints(const EmulatorOptions& options, co
 
 // Evaluates `points` on every condition through `inner` (baseline effects) and appends them to
 // `designs` (one per condition, in data order); failed points are logged and left out. The
-// design file in options.store_dir is rewritten after every point, so a killed run resumes.
+// design file in options.store is rewritten after every point, so a killed run resumes.
 void EvaluateDesign(const EmulatorOptions& options, const std::vector<ConditionData>& data,
                     const std::vector<FittedParameter>& parameters, ForwardModel* inner,
                     const solver::EffectsConfig& effects, const std::vector<std::vector<double>>& points,
@@ -106,9 +107,9 @@ void EvaluateDesign(const EmulatorOptions& options, const std::vector<ConditionD
 Posterior SamplePosterior(const EmulatorOptions& options, const Problem& problem, const std::vector<double>& start_x,
                           const std::vector<double>& start_lambda);
 
-// The job's [emulator] table and [algorithm] seed and threads; the design kept in `store_dir`,
+// The job's [emulator] table and [algorithm] seed and threads; the design kept in `store`,
 // the rounds' NLopt logs in `out_dir`.
-EmulatorOptions EmulatorOptionsFromJob(const Job& job, const std::filesystem::path& store_dir,
+EmulatorOptions EmulatorOptionsFromJob(const Job& job, const WindowStore& store,
                                        const std::filesystem::path& out_dir);
 
 // summary.json-side record of an EmulatorRun (calibration/emulator.json).

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "drumlab/calibration/forward_model.h"
+#include "drumlab/calibration/store.h"
 #include "drumlab/solver/config.h"
 #include "drumlab/solver/thermal.h"
 
@@ -42,6 +43,10 @@ class MechanicsSource {
   virtual StoredMechanics Get(const solver::SimulationConfig& config, const MechanicalParameters& theta,
                               const Condition& condition) = 0;
   virtual std::string Describe() const = 0;
+  // What the source's results depend on beyond the config it is asked with (part of a forward
+  // model's identity, which names stored design responses); Describe() unless it says where the
+  // results are kept.
+  virtual std::string Identity() const { return Describe(); }
   // DEM particle-steps a Get of `config` would still run (0 when its window is stored), for the
   // up-front estimate of a design.
   virtual double PendingParticleSteps(const solver::SimulationConfig& /*config*/) const { return 0.0; }
@@ -66,8 +71,9 @@ class FunctionMechanicsSource : public MechanicsSource {
 };
 
 // Runs the DEM (fill, settle, thermal.window_start_s of rotation, then records
-// thermal.window_length_s as a ThermalWindow) and keeps each window in `store_dir`
-// (mechanics_<key>.h5 + .json), so a later job with the same mechanics reads it instead.
+// thermal.window_length_s as a ThermalWindow) and keeps each window in the store
+// (mechanics_<key>.h5 + .json), so a later job with the same mechanics reads it instead; a window
+// or packing in one of the store's read-only folders is read from there.
 //
 // Every θ of a condition starts from the same packing (calibration notes §5.2: common random
 // numbers): the bed is filled and settled once with the `packing` config's coefficients (the
@@ -75,24 +81,26 @@ class FunctionMechanicsSource : public MechanicsSource {
 // continues from that restart. Each packing of an ensemble is its own Get (its own seed).
 class DemMechanicsSource : public MechanicsSource {
  public:
-  DemMechanicsSource(std::filesystem::path store_dir, int threads_per_run);
-  DemMechanicsSource(std::filesystem::path store_dir, int threads_per_run, solver::SimulationConfig packing);
+  DemMechanicsSource(WindowStore store, int threads_per_run);
+  DemMechanicsSource(WindowStore store, int threads_per_run, solver::SimulationConfig packing);
   StoredMechanics Get(const solver::SimulationConfig& config, const MechanicalParameters& theta,
                       const Condition& condition) override;
   std::string Describe() const override;
+  std::string Identity() const override;
   // Rotation to the window's end × particles, when the window is not stored yet.
   double PendingParticleSteps(const solver::SimulationConfig& config) const override;
   // The inputs a window of `config` is made from (TOML text): stored with the window and
   // compared on every read; its hash names the file StorePath.
   std::string StoreKey(const solver::SimulationConfig& config) const;
-  // The file a (config, θ, condition) window is stored in.
+  // The file a (config, θ, condition) window is stored in (in a read-only folder when one holds
+  // it, else where a new one is written).
   std::filesystem::path StorePath(const solver::SimulationConfig& config) const;
 
  private:
   // The settled packing of `config`'s particle count (created once, shared by every θ).
   std::filesystem::path SettledPacking(const solver::SimulationConfig& config);
 
-  std::filesystem::path store_dir_;
+  WindowStore store_;
   int threads_per_run_;
   bool have_packing_ = false;
   solver::SimulationConfig packing_;
@@ -146,8 +154,7 @@ class SolverForwardModel : public ForwardModel {
   std::map<const solver::ThermalWindow*, std::shared_ptr<const FrameFlow>> frame_flow_;
 };
 
-// The forward model of a job: its drum config (with `overrides`), DEM mechanics stored in
-// `store_dir`, thermal evaluation in `mode` ("" = thermal.mode of the drum config when it is
+// The forward model of a job: its drum config (with `overrides`), DEM mechanics kept in `store`, thermal evaluation in `mode` ("" = thermal.mode of the drum config when it is
 // replay or lumped, else replay).
 struct JobModel {
   solver::SimulationConfig base;
@@ -155,7 +162,7 @@ struct JobModel {
   std::unique_ptr<SolverForwardModel> model;
 };
 JobModel MakeJobModel(const std::filesystem::path& drum_config, const std::vector<std::string>& overrides,
-                      const std::filesystem::path& store_dir, const std::string& mode, int threads_per_run);
+                      const WindowStore& store, const std::string& mode, int threads_per_run);
 
 }  // namespace drumlab::calibration
 

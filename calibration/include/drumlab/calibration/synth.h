@@ -67,6 +67,12 @@ struct SynthSpec {
   std::string frames_format = "csq"; // a name of thermography::SynthFormatNames()
   int frame_width_px = 160;          // small frames keep the embedded dataset small
   OutsidePerturbations outside;      // [synth.outside]
+  // The calibrated model's drum config (drum.toml) is the truth with every effect off and these
+  // "dotted.key=value" assignments applied: its mechanics' start values, its packings.
+  std::vector<std::string> baseline_set;
+  // The job's fit tables ([parameters.*], [lambda], [algorithm], [emulator], ...) as TOML in this
+  // file, relative to the truth file; empty: λ alone, shared, by SBPLX.
+  std::string job_fit;
   template <class V>
   void Visit(V& v) {
     v.Field("rpm", rpm, "drum speed of each condition [rev/min]", config::Positive());
@@ -82,6 +88,8 @@ struct SynthSpec {
     v.Field("frames_format", frames_format, "file format of the rendered recordings");
     v.Field("frame_width_px", frame_width_px, "width of the rendered frames (4:3) [px]", config::InRange(64, 1024));
     v.Section("outside", outside);
+    v.Field("baseline_set", baseline_set, "assignments that make the calibrated model's drum config from the truth");
+    v.Field("job_fit", job_fit, "TOML file of the job's fit tables (relative to the truth file)");
   }
   void Check(config::Problems& p) const;
   std::vector<Condition> Conditions() const;
@@ -111,9 +119,10 @@ void WriteSynthRecordings(const SynthSpec& spec, const std::vector<ExperimentCur
 // The calibration job of a synthetic experiment for the baseline model: experiments from
 // `curves_file` (relative to the job), or, when `frames_dir` is given, from the camera recordings
 // in `frames_dir/<condition>` (read through the thermography import); `drum_config` relative
-// too, shared λ.
+// too; then `fit_tables` (SynthSpec::job_fit's text), or a shared λ fitted alone when empty.
 std::string SynthJobToml(const std::vector<ExperimentCurve>& curves, const std::string& curves_file,
-                         const std::string& drum_config, const std::string& frames_dir = {});
+                         const std::string& drum_config, const std::string& frames_dir = {},
+                         const std::string& fit_tables = {});
 
 }  // namespace drumlab::calibration
 

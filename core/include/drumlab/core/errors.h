@@ -27,6 +27,13 @@ class RuntimeFailure : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A simulation that failed because of its inputs (a DEM blow-up): the same inputs fail the same
+// way, so a store of results may keep the failure instead of running it again.
+class SimulationFailure : public RuntimeFailure {
+ public:
+  using RuntimeFailure::RuntimeFailure;
+};
+
 }  // namespace drumlab
 
 #endif  // DRUMLAB_CORE_ERRORS_H_
