@@ -142,12 +142,15 @@ void EvaluateDesign(const EmulatorOptions& options, const std::vector<ConditionD
     }
   }
   const int threads = std::max(1, std::min<int>(options.threads, static_cast<int>(todo.size())));
+  // Side by side: the threads, or the worker ranks of an MPI farm.
+  const int slots = options.runner != nullptr ? std::max(1, options.runner->Slots()) : threads;
   if (!todo.empty()) {
     if (options.pending_particle_steps) {
       spdlog::info("emulator design: {} of {} windows stored; {} to run, {:.3g} DEM particle-steps, about {:.1f} min "
-                   "on {} thread(s) at {:.2g} particle-steps/s each",
+                   "on {} {} at {:.2g} particle-steps/s each",
                    tasks.size() - todo.size(), tasks.size(), todo.size(), pending,
-                   pending / (options.particle_steps_per_s * threads) / 60.0, threads, options.particle_steps_per_s);
+                   pending / (options.particle_steps_per_s * slots) / 60.0, slots,
+                   options.runner != nullptr ? "MPI worker slot(s)" : "thread(s)", options.particle_steps_per_s);
     } else {
       spdlog::info("emulator design: {} of {} points stored; {} to evaluate", tasks.size() - todo.size(), tasks.size(),
                    todo.size());

@@ -15,6 +15,7 @@ SummaryFile Summary::ToFile(const Problem& problem) const {
   SummaryFile f;
   f.status = status;
   for (std::size_t i = 0; i < names.size() && i < best_x.size(); ++i) f.best[names[i]] = best_x[i];
+  if (best_x.size() == problem.parameters.size()) f.best_config = problem.Theta(best_x).values;
   f.objective = objective;
   f.evaluations = evaluations;
   f.new_evaluations = new_evaluations;

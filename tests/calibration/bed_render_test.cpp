@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <unistd.h>
 
 #include "drumlab/calibration/bed_render.h"
@@ -201,10 +202,13 @@ TEST(BedRender, TheSyntheticExperimentRendersTheDemBedAndItsFlowRecording) {
     EXPECT_GT(back.temperature_rise_K[k], 0.8 * truth - 0.01) << k;
     EXPECT_LT(back.temperature_rise_K[k], truth + 0.01) << k;
   }
-  // A manifest written before flow recordings (the embedded data) names none.
-  EXPECT_FALSE(thermography::ConditionFlowRecording(fs::path(DRUMLAB_SOURCE_DIR) / "data" / "embedded" / "frames" /
-                                                    "rpm15_n600")
-                   .has_value());
+  // A manifest written before flow recordings names none.
+  const fs::path old = tiny.store / "old_manifest";
+  fs::create_directories(old);
+  std::ofstream(old / "recording.toml") << "condition = \"rpm15_n600\"\nrpm = 15\nparticles = 600\nroi = \"86,78,20,20\"\n"
+                                           "drum = \"80,60,50.4\"\nevery_s = 300\nend_s = 1800\nformat = \"csq\"\n"
+                                           "repeats = 5\n";
+  EXPECT_FALSE(thermography::ConditionFlowRecording(old).has_value());
 }
 
 

@@ -1,3 +1,4 @@
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "drumlab/calibration/calibrate.h"
+#include "drumlab/calibration/emulator_calibration.h"
 #include "drumlab/calibration/solver_model.h"
 #include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
@@ -327,31 +329,82 @@ TEST(CalibrationDemMechanics, AStoredWindowOfOtherInputsIsNotReused) {
   EXPECT_THROW(source.Get(config, {}, condition), InputError);
 }
 
-// `drumlab reproduce` (README, first command) runs no drum: every window the embedded job needs
-// (each condition of data/embedded/curves.csv, each packing) is in data/embedded/mechanics and
-// belongs to this code's inputs. Fails when a config key added, removed or renamed changes the
-// inputs of the stored mechanics (then regenerate: scripts/make-embedded-data).
-TEST(CalibrationDemMechanics, TheEmbeddedStoreHoldsEveryWindowOfTheEmbeddedJob) {
-  const fs::path data = fs::path(DRUMLAB_SOURCE_DIR) / "data/embedded";
-  JobModel jm = MakeJobModel(data / "drum.toml", {}, data / "mechanics", "", 1);
-  const int packings = std::max(1, jm.base.particles.packings);
-  int windows = 0;
-  for (const ExperimentCurve& curve : ReadCurvesCsv(data / "curves.csv")) {
-    const Condition condition{curve.condition, curve.rpm, curve.particles, curve.time_s};
-    for (int k = 0; k < packings; ++k) {
-      solver::SimulationConfig config = SolverForwardModel::ConfigFor(jm.base, {}, condition);
-      config.particles.seed += static_cast<std::uint64_t>(k);
-      config.particles.packings = 1;
-      const fs::path path = jm.source->StorePath(config);
-      fs::path meta = path;
-      meta.replace_extension(".json");
-      ASSERT_TRUE(fs::exists(path) && fs::exists(meta))
-          << curve.condition << " packing " << k << ": " << path << " is not stored (scripts/make-embedded-data)";
-      EXPECT_EQ(nlohmann::json::parse(ReadFile(meta)).value("store_key", ""), jm.source->StoreKey(config)) << meta;
-      ++windows;
+// A store's read-only folders are read, never written: a window found there is reused as is, and
+// a window none holds is run and written into the store's own folder only.
+TEST(CalibrationDemMechanics, ReadOnlyFoldersOfAStoreAreReadAndNeverWritten) {
+  const fs::path dir = TestDir();
+  const solver::SimulationConfig base = SmallDrum(30, 0.02, 0.01, 0.02, 0.01);
+  const Condition condition{"rpm60_n30", 60.0, 30, {0.0, 60.0}};
+  const solver::SimulationConfig config = SolverForwardModel::ConfigFor(base, {}, condition);
+  DemMechanicsSource shipped(dir / "shipped", 1, base);
+  const StoredMechanics made = shipped.Get(config, {}, condition);
+  auto files = [](const fs::path& folder) {
+    std::set<std::string> names;
+    if (fs::exists(folder)) {
+      for (const auto& e : fs::recursive_directory_iterator(folder)) names.insert(e.path().filename().string());
     }
+    return names;
+  };
+  const std::set<std::string> shipped_files = files(dir / "shipped");
+
+  DemMechanicsSource layered(WindowStore(dir / "out", {dir / "missing", dir / "shipped"}), 1, base);
+  EXPECT_EQ(layered.StorePath(config).parent_path(), dir / "shipped");
+  EXPECT_EQ(layered.PendingParticleSteps(config), 0.0);
+  const StoredMechanics read = layered.Get(config, {}, condition);
+  EXPECT_EQ(read.observables, made.observables);
+  EXPECT_TRUE(files(dir / "out").empty()) << "a window the read-only folder holds was run again";
+
+  solver::SimulationConfig other = config;
+  other.particles.seed += 1;
+  EXPECT_GT(layered.PendingParticleSteps(other), 0.0);
+  layered.Get(other, {}, condition);
+  EXPECT_EQ(layered.StorePath(other).parent_path(), dir / "out");
+  EXPECT_TRUE(fs::exists(layered.StorePath(other)));
+  EXPECT_EQ(files(dir / "shipped"), shipped_files) << "a read-only folder was written";
+  EXPECT_FALSE(fs::exists(dir / "missing"));
+  // The writable folder is read first.
+  const WindowStore both(dir / "out", {dir / "shipped"});
+  EXPECT_EQ(both.FolderHolding({layered.StorePath(other).filename()}), dir / "out");
+  EXPECT_EQ(both.FolderHolding({"nowhere.h5"}), dir / "out");
+}
+
+// The model of a stored design: its identity names the design's files; it runs nothing.
+class StoredOnly : public ForwardModel {
+ public:
+  explicit StoredOnly(const ForwardModel* model) : identity_(model->Identity()) {}
+  ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& c,
+                             const solver::EffectsConfig&) override {
+    ++runs;
+    throw RuntimeFailure(c.name + " at " + theta.ToString() + " is not stored");
   }
-  EXPECT_EQ(windows, 20);  // 5 conditions x 4 packings
+  std::string Describe() const override { return "stored design only"; }
+  std::string Identity() const override { return identity_; }
+  std::atomic<int> runs{0};
+
+ private:
+  std::string identity_;
+};
+
+// `drumlab reproduce` (README, first command) runs no DEM window of its design: every point of
+// the embedded job's design, on every condition, is in data/embedded/mechanics/design and belongs
+// to this code's inputs (or is stored as a blow-up). Fails when a config key added, removed or
+// renamed changes the model's identity (then regenerate: scripts/make-embedded-data).
+TEST(CalibrationDemMechanics, TheEmbeddedStoreHoldsTheDesignOfTheEmbeddedJob) {
+  const fs::path data = fs::path(DRUMLAB_SOURCE_DIR) / "data/embedded";
+  const Job job = LoadJob(data / "job.toml");
+  ASSERT_TRUE(job.spec.emulator.enabled);
+  const fs::path own = TestDir() / "own";
+  const WindowStore store(own, {data / "mechanics"});
+  const JobModel jm = MakeJobModel(data / "drum.toml", {}, store, "", 1);
+  StoredOnly stored(jm.model.get());
+  EmulatorOptions o = EmulatorOptionsFromJob(job, store, TestDir());
+  const auto points = DesignPoints(o, job.parameters, 0, {});
+  std::vector<ConditionDesign> designs;
+  EvaluateDesign(o, job.data, job.parameters, &stored, {}, points, &designs);
+  EXPECT_EQ(stored.runs.load(), 0) << "the embedded design lacks points (scripts/make-embedded-data)";
+  ASSERT_EQ(designs.size(), 5u);
+  for (const ConditionDesign& d : designs) EXPECT_GE(d.x.size(), points.size() - 2) << d.condition.name;
+  EXPECT_FALSE(fs::exists(own));
 }
 
 TEST(CalibrationCalibrate, TemperatureOnlyFitWarnsThatLambdaAndPowerAreAProduct) {

@@ -43,6 +43,7 @@ class Counting : public ForwardModel {
     return inner_->Evaluate(theta, c, effects);
   }
   std::string Describe() const override { return "counting " + inner_->Describe(); }
+  std::string Identity() const override { return inner_->Identity(); }  // counting changes no result
   bool HasSamplingError() const override { return true; }
   std::atomic<int> calls{0};
   int fail_after = -1;
@@ -70,7 +71,7 @@ EmulatorOptions TwinEmulator(const fs::path& dir) {
   o.steps = 600;
   o.burn_in = 200;
   o.threads = 2;
-  o.store_dir = dir / "store";
+  o.store = dir / "store";
   o.out_dir = dir / "out";
   fs::create_directories(o.out_dir);
   return o;
@@ -169,7 +170,7 @@ TEST(CalibrationEmulator, AStoredPointOfOtherInputsIsRefused) {
   std::vector<ConditionDesign> designs;
   EvaluateDesign(o, job.data, job.parameters, &noisy, {}, {points[0]}, &designs);
   fs::path file;
-  for (const auto& e : fs::directory_iterator(o.store_dir / "design")) file = e.path();
+  for (const auto& e : fs::directory_iterator(o.store.dir / "design")) file = e.path();
   ASSERT_FALSE(file.empty());
   nlohmann::json j = nlohmann::json::parse(ReadFile(file));
   j["theta"]["contact.particle_particle.restitution"] = 0.123;
@@ -182,6 +183,76 @@ TEST(CalibrationEmulator, AStoredPointOfOtherInputsIsRefused) {
     EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("other inputs"), std::string::npos) << e.what();
   }
+}
+
+// A point whose simulation failed for its inputs (a blow-up) is stored with its error and left out
+// again without a run; any other failure (a killed run, a full disk) is tried again.
+class FailingAt : public ForwardModel {
+ public:
+  explicit FailingAt(ForwardModel* inner) : inner_(inner) {}
+  ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& c,
+                             const solver::EffectsConfig& effects) override {
+    ++calls;
+    if (theta.Hash() == blow_up.Hash() && c.name == condition) throw SimulationFailure("DEM blow-up (stand-in)");
+    if (theta.Hash() == transient.Hash() && c.name == condition) throw RuntimeFailure("cannot write (stand-in)");
+    return inner_->Evaluate(theta, c, effects);
+  }
+  std::string Describe() const override { return "failing " + inner_->Describe(); }
+  std::string Identity() const override { return inner_->Identity(); }
+  bool HasSamplingError() const override { return true; }
+  std::atomic<int> calls{0};
+  MechanicalParameters blow_up, transient;
+  std::string condition;
+
+ private:
+  ForwardModel* inner_;
+};
+
+TEST(CalibrationEmulator, APointThatBlewUpIsStoredAndNotRunAgain) {
+  const fs::path dir = TestDir();
+  NoisyHeatModel noisy(0.04, 3);
+  const Twin twin = MakeNoisyTwin(noisy, true, 11);
+  const Job job = TwinJob(twin);
+  const EmulatorOptions o = TwinEmulator(dir);
+  const auto points = DesignPoints(o, job.parameters, 0, {});
+  const std::vector<std::vector<double>> three(points.begin(), points.begin() + 3);
+  FailingAt failing(&noisy);
+  failing.blow_up = ThetaOf(job.parameters, three[0]);
+  failing.transient = ThetaOf(job.parameters, three[1]);
+  failing.condition = job.data[0].condition.name;
+  std::vector<ConditionDesign> first;
+  EvaluateDesign(o, job.data, job.parameters, &failing, {}, three, &first);
+  EXPECT_EQ(failing.calls.load(), 6);
+  EXPECT_EQ(first[0].x.size(), 1u);  // two of three points failed on the first condition
+  EXPECT_EQ(first[1].x.size(), 3u);
+  FailingAt again(&noisy);
+  again.blow_up = failing.blow_up;
+  again.transient = failing.transient;
+  again.condition = failing.condition;
+  std::vector<ConditionDesign> second;
+  EvaluateDesign(o, job.data, job.parameters, &again, {}, three, &second);
+  EXPECT_EQ(again.calls.load(), 1) << "only the point that failed without a SimulationFailure is tried again";
+  EXPECT_EQ(second[0].x.size(), 1u);
+}
+
+// A design shipped in a read-only folder of the store is read from there; nothing is run, and the
+// store's own folder gets nothing.
+TEST(CalibrationEmulator, ADesignInAReadOnlyFolderIsReadAndNotWritten) {
+  const fs::path dir = TestDir();
+  NoisyHeatModel noisy(0.04, 3);
+  const Twin twin = MakeNoisyTwin(noisy, true, 11);
+  const Job job = TwinJob(twin);
+  EmulatorOptions o = TwinEmulator(dir);
+  const auto points = DesignPoints(o, job.parameters, 0, {});
+  std::vector<ConditionDesign> made;
+  EvaluateDesign(o, job.data, job.parameters, &noisy, {}, points, &made);
+  o.store = WindowStore(dir / "own", {dir / "store"});
+  Counting counting(&noisy);
+  std::vector<ConditionDesign> read;
+  EvaluateDesign(o, job.data, job.parameters, &counting, {}, points, &read);
+  EXPECT_EQ(counting.calls.load(), 0);
+  EXPECT_EQ(read[0].x.size(), points.size());
+  EXPECT_FALSE(fs::exists(dir / "own"));
 }
 
 // A model with a narrow feature the first design cannot see, right where the smooth emulator puts

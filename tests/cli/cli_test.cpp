@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <vector>
 
 #include "run_drumlab.h"
 
@@ -56,30 +57,39 @@ TEST(Cli, EveryCommandThatRunsWorkTakesThreads) {
   }
 }
 
-// A diagnosis keeps its inputs beside its results: the job after --set and the effective drum
-// config after --drum-set (before, only the version was stored). It reads a copy of the embedded
-// store: a window it cannot find is run and stored, and must not land in the source tree.
-TEST(Cli, DiagnosisStoresTheJobAndDrumConfigItRan) {
-  const std::string out = ::testing::TempDir() + "drumlab_cli_inputs_" + std::to_string(::getpid());
+// The embedded job runs no DEM window: its calibration reads the design and the confirmation
+// windows shipped in data/embedded/mechanics, the diagnosis the windows at the fit, both through
+// --read-store, so the store they write into stays empty. The diagnosis keeps its inputs beside
+// its results: the job after --set and the effective drum config after --drum-set.
+TEST(Cli, TheEmbeddedJobRunsNoDemWindowAndStoresItsInputs) {
+  const std::string out = ::testing::TempDir() + "drumlab_cli_embedded_" + std::to_string(::getpid());
   const std::filesystem::path store = out + "_store";
+  std::filesystem::remove_all(out);
   std::filesystem::remove_all(store);
-  std::filesystem::copy(std::string(DRUMLAB_SOURCE_DIR) + "/data/embedded/mechanics", store);
-  auto files = [&] { return std::distance(std::filesystem::directory_iterator(store), {}); };
-  const auto stored = files();
-  const Result r = RunDrumlab("diagnose " + std::string(DRUMLAB_SOURCE_DIR) + "/data/embedded/job.toml --out " + out +
-                              " --store " + store.string() +
-                              " --set diagnosis.min_gap_shrink=0.6 --drum-set thermal.lambda=0.4");
+  const std::string data = std::string(DRUMLAB_SOURCE_DIR) + "/data/embedded";
+  const std::string stores = " --store " + store.string() + " --read-store " + data + "/mechanics";
+  const Result cal = RunDrumlab("calibrate " + data + "/job.toml --out " + out + "/calibration" + stores);
+  ASSERT_EQ(cal.exit_code, 0) << cal.output;
+  const Result r = RunDrumlab("diagnose " + data + "/job.toml --out " + out + "/diagnosis --calibration " + out +
+                              "/calibration" + stores + " --set diagnosis.min_gap_shrink=0.6 --drum-set thermal.lambda=0.4");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(files(), stored) << "the diagnosis ran a DEM window the embedded store should hold";
-  std::filesystem::remove_all(store);
+  std::vector<std::string> ran;
+  if (std::filesystem::exists(store)) {
+    for (const auto& e : std::filesystem::recursive_directory_iterator(store)) {
+      if (e.path().extension() == ".h5") ran.push_back(e.path().filename().string());
+    }
+  }
+  EXPECT_TRUE(ran.empty()) << ran.size() << " DEM windows ran that data/embedded/mechanics should hold, e.g. "
+                           << ran.front() << " (scripts/make-embedded-data)";
   auto read = [](const std::string& path) {
     std::ifstream in(path);
     return std::string(std::istreambuf_iterator<char>(in), {});
   };
-  const std::string job = read(out + "/job.toml"), drum = read(out + "/drum.toml");
+  const std::string job = read(out + "/diagnosis/job.toml"), drum = read(out + "/diagnosis/drum.toml");
   EXPECT_NE(job.find("min_gap_shrink = 0.6\n"), std::string::npos) << job;
   EXPECT_NE(drum.find("lambda = 0.4\n"), std::string::npos) << drum;
   std::filesystem::remove_all(out);
+  std::filesystem::remove_all(store);
 }
 
 TEST(Cli, UnknownKeyExitsTwoNamingFileKeyAndSuggestion) {

@@ -78,6 +78,36 @@ TEST(CliMpi, ReproduceRunsWithWorkerRanksAndRankZeroAloneWritesTheFolder) {
   fs::remove_all(data);
 }
 
+// `mpirun -np N drumlab calibrate` spreads an emulator's design over the worker ranks (issue 25
+// item 7): the design's windows are run by rank 1 and stored, the fit and its confirmation
+// follow on rank 0, and a second run under mpirun reads the whole design from the store.
+TEST(CliMpi, AnEmulatorDesignIsFarmedOverTheWorkerRanks) {
+  const fs::path data = TinyDataset(fs::temp_directory_path() / "drumlab_mpi_emulator_data");
+  std::ofstream(data / "job.toml", std::ios::app) << "[parameters.dynamic_friction]\nlower = 0.3\nupper = 0.6\n"
+                                                     "[emulator]\nenabled = true\ndesign_points = 6\n"
+                                                     "max_refinements = 0\nsteps = 200\nburn_in = 50\n"
+                                                     "[algorithm]\nname = \"SBPLX\"\n";
+  const fs::path out = fs::temp_directory_path() / "drumlab_mpi_emulator_out";
+  fs::remove_all(out);
+  const std::string command = "calibrate " + (data / "job.toml").string() + " --out " + out.string();
+  const Result r = RunUnderMpi(command);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("MPI: rank 0 drives the job, 1 worker ranks run the evaluations"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("emulator design: 0 of 6 windows stored; 6 to run"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("MPI worker slot(s)"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(out / "emulator.json")) << r.output;
+  int points = 0;
+  for (const auto& e : fs::directory_iterator(data / "mechanics" / "design")) points += e.path().extension() == ".json";
+  EXPECT_EQ(points, 7) << "six design points and the confirmation";
+  fs::remove_all(out);
+  const Result again = RunUnderMpi(command);
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_EQ(again.output.find("to run"), std::string::npos) << "the stored design was run again\n" << again.output;
+  fs::remove_all(out);
+  fs::remove_all(data);
+}
+
 TEST(CliMpi, ACommandWithoutWorkerRanksIsRefusedUnderMpi) {
   const fs::path data = TinyDataset(fs::temp_directory_path() / "drumlab_mpi_diagnose_data");
   const fs::path out = fs::temp_directory_path() / "drumlab_mpi_diagnose_out";

@@ -280,18 +280,20 @@ TEST(ThermalWindow, BedFramesSurviveTheHdf5RoundTripBitForBit) {
   std::filesystem::remove(path);
 }
 
-// Windows recorded before drumlab kept bed frames (the embedded store) load with none.
+// A window recorded without bed frames is written without the /bed_frames group, as every window
+// was before drumlab kept them, and loads with none.
 TEST(ThermalWindow, AWindowWithoutBedFramesLoadsWithNone) {
-  const auto store = std::filesystem::path(DRUMLAB_SOURCE_DIR) / "data" / "embedded" / "mechanics";
-  std::filesystem::path old;
-  for (const auto& e : std::filesystem::directory_iterator(store))
-    if (e.path().extension() == ".h5" && (old.empty() || e.path() < old)) old = e.path();
-  ASSERT_FALSE(old.empty());
-  const ThermalWindow w = ReadThermalWindow(old);
+  const ThermalGeometry g = PaperGeometry(5);
+  WindowRecorder rec(g, 2, 0.02, 0.0);
+  for (const auto& f : SyntheticCycle(g, 6, 0.02, 3)) rec.Add(f);
+  const auto path = std::filesystem::path(DRUMLAB_BINARY_DIR) / "tests" / "thermal_window_no_bed_frames.h5";
+  WriteThermalWindow(path, rec.Finish());
+  const ThermalWindow w = ReadThermalWindow(path);
   EXPECT_GT(w.blocks.size(), 0u);
   EXPECT_EQ(w.bed.frame_rate_hz, 0.0);
   EXPECT_EQ(w.bed.frames(), 0u);
   EXPECT_THROW(w.bed.Positions(0), UsageError);
+  std::filesystem::remove(path);
 }
 
 // A recorder saved and loaded mid-window (before its first block closes, when the bed frames are

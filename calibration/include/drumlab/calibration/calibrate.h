@@ -175,6 +175,9 @@ struct ProfileSurface {  // ParameterUncertainty's response surface
 struct SummaryFile {
   std::string status;
   std::map<std::string, double> best;  // fitted parameter -> best value
+  // The same point as drum config keys (a parameter of pair "both" sets two), as `--drum-set`
+  // takes them; absent in files written before 2026-12-24.
+  std::map<std::string, double> best_config;
   double objective = 0.0;
   int evaluations = 0, new_evaluations = 0, cached_evaluations = 0, failed_evaluations = 0;
   double wall_s = 0.0;
@@ -194,6 +197,7 @@ struct SummaryFile {
   void Visit(V& v) {
     v.Field("status", status);
     v.Field("best", best);
+    v.Optional("best_config", best_config);
     v.Field("objective", objective);
     v.Field("evaluations", evaluations);
     v.Field("new_evaluations", new_evaluations);
