@@ -1,31 +1,12 @@
-// The report's sections: each turns part of the stored results into XHTML (with placeholders for
-// its figures) and the figures' data and scripts. Internal.
+// The report's sections, one file each (section_<id>.cpp): each turns part of the stored results
+// into XHTML (with placeholders for its figures) and the figures' data and scripts. Internal.
 #ifndef DRUMLAB_REPORTS_SRC_SECTIONS_H_
 #define DRUMLAB_REPORTS_SRC_SECTIONS_H_
 
-#include <string>
-#include <vector>
-
-#include <nlohmann/json.hpp>
-
-#include "drumlab/reports/report.h"
 #include "drumlab/reports/results.h"
-#include "figures.h"
+#include "section_builder.h"
 
 namespace drumlab::reports::internal {
-
-struct Section {
-  SectionRecord record;
-  std::string html;  // the <section> element; figures appear as FigurePlaceholder(id)
-  std::vector<FigureSpec> figures;
-};
-
-// XHTML text and attribute escaping (valid UTF-8, no markup, no control characters): every string
-// from data or file names reaching the page goes through it.
-std::string Escape(const std::string& text);
-std::string FigurePlaceholder(const std::string& id);
-// File-name-safe form of a condition name.
-std::string SafeName(const std::string& name);
 
 // The answer first: verdict, gap before and after, λ, what was fitted and where the data came
 // from (with a banner for synthetic data).
