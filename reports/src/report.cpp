@@ -78,6 +78,7 @@ table.data th, table.data td { border: 1px solid #ccc; padding: 0.2em 0.5em; tex
 table.data th { background: #f0f3f7; }
 table.data td:first-child, table.data th:first-child { text-align: left; }
 table.corr span.cell { display: block; padding: 0.1em 0.3em; }
+span.flag { color: #d62728; font-weight: bold; }
 section#summary { background: #f5f9ff; border: 1px solid #1f77b4; padding: 0.1em 1em 0.8em; margin-top: 1em; }
 section#summary h2 { margin-top: 0.6em; }
 dl.summary dt { font-weight: bold; margin-top: 0.6em; }

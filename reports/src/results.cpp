@@ -12,10 +12,27 @@
 #include "drumlab/core/files.h"
 #include "drumlab/core/record.h"
 #include "drumlab/h5/h5.h"
+#include "drumlab/reports/emulator_file.h"
 
 namespace fs = std::filesystem;
 
 namespace drumlab::reports {
+
+std::string CheckEmulatorFile(const EmulatorFile& file) {
+  const EmulatorPosterior& p = file.posterior;
+  const std::size_t n = p.names.size();
+  if (n == 0) return "posterior.names: empty (no sampled quantity)";
+  if (p.mean.size() != n || p.std.size() != n)
+    return fmt::format("posterior: {} means and {} standard deviations for {} names", p.mean.size(), p.std.size(), n);
+  if (p.quantiles.size() != n) return fmt::format("posterior.quantiles: {} rows for {} names", p.quantiles.size(), n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (p.quantiles[i].size() != p.quantiles_percent.size())
+      return fmt::format("posterior.quantiles[{}]: {} values for {} quantiles_percent", i, p.quantiles[i].size(),
+                         p.quantiles_percent.size());
+  for (std::size_t k = 0; k < p.chain.size(); ++k)
+    if (p.chain[k].size() != n) return fmt::format("posterior.chain[{}]: {} values for {} names", k, p.chain[k].size(), n);
+  return {};
+}
 
 std::string HeatSeriesName(int index) {
   return fmt::format("{}_{}", kHeatMechanisms[index / 2], kHeatPartners[index % 2]);
@@ -169,6 +186,91 @@ void LoadParticles(const h5::File& file, SimulationResult* r) {
   r->temperature_K = std::move(temperature);
 }
 
+// k of "emulator_round<k>.jsonl", or -1 for any other file name.
+int EmulatorRound(const fs::path& path) {
+  constexpr std::string_view kPrefix = "emulator_round";
+  const std::string stem = path.stem().string();
+  if (path.extension() != ".jsonl" || stem.rfind(kPrefix, 0) != 0 || stem.size() == kPrefix.size() ||
+      stem.size() > kPrefix.size() + 6)
+    return -1;
+  int k = 0;
+  for (char c : stem.substr(kPrefix.size())) {
+    if (c < '0' || c > '9') return -1;
+    k = 10 * k + (c - '0');
+  }
+  return k;
+}
+
+// The evaluations of a log, in sequence order; throws InputError for a damaged log.
+std::vector<Evaluation> ReadEvaluations(const fs::path& path, calibration::EvaluationLogHeader* header,
+                                        std::vector<int>* torn_lines) {
+  calibration::EvaluationLog log = calibration::ReadEvaluationLog(path);
+  if (log.header && header) *header = std::move(*log.header);
+  if (torn_lines) *torn_lines = std::move(log.torn_lines);
+  std::vector<Evaluation> evaluations;
+  for (calibration::LoggedEvaluation& e : log.evaluations) evaluations.push_back(std::move(e.record));
+  std::stable_sort(evaluations.begin(), evaluations.end(),
+                   [](const Evaluation& a, const Evaluation& b) { return a.sequence < b.sequence; });
+  return evaluations;
+}
+
+// The job's log: the first *.jsonl that is not a round's log of the emulator, else the last round's.
+void LoadEvaluationLogs(const fs::path& cal, CalibrationResult* result, std::vector<fs::path>* inputs) {
+  std::error_code ec;
+  std::vector<fs::path> logs, rounds;
+  if (fs::is_directory(cal, ec))
+    for (const auto& entry : fs::directory_iterator(cal, ec))
+      if (entry.is_regular_file() && entry.path().extension() == ".jsonl")
+        (EmulatorRound(entry.path()) < 0 ? logs : rounds).push_back(entry.path());
+  std::sort(logs.begin(), logs.end());
+  std::sort(rounds.begin(), rounds.end(),
+            [](const fs::path& a, const fs::path& b) { return EmulatorRound(a) < EmulatorRound(b); });
+  if (logs.empty() && !rounds.empty()) logs.push_back(rounds.back());
+  if (logs.empty()) {
+    result->log_error = fmt::format("no evaluation log ({}/*.jsonl)", cal.string());
+    return;
+  }
+  result->log_path = logs.front();
+  try {
+    result->evaluations = ReadEvaluations(logs.front(), &result->header, &result->torn_lines);
+    inputs->push_back(logs.front());
+    if (result->evaluations.empty()) result->log_error = fmt::format("{}: no evaluations", logs.front().string());
+  } catch (const std::exception& e) {
+    result->log_error = e.what();
+  }
+}
+
+// calibration/emulator.json and the rounds' logs.
+void LoadEmulator(const fs::path& cal, EmulatorResult* result, std::vector<fs::path>* inputs) {
+  std::error_code ec;
+  if (fs::is_directory(cal, ec))
+    for (const auto& entry : fs::directory_iterator(cal, ec))
+      if (const int k = EmulatorRound(entry.path()); k >= 0 && entry.is_regular_file())
+        result->rounds.push_back({k, entry.path(), {}, {}});
+  std::sort(result->rounds.begin(), result->rounds.end(),
+            [](const EmulatorRoundLog& a, const EmulatorRoundLog& b) { return a.round < b.round; });
+  for (EmulatorRoundLog& r : result->rounds) {
+    try {
+      r.evaluations = ReadEvaluations(r.path, nullptr, nullptr);
+      // The last round's log may be the job's own log too (LoadEvaluationLogs), listed once.
+      if (std::find(inputs->begin(), inputs->end(), r.path) == inputs->end()) inputs->push_back(r.path);
+      if (r.evaluations.empty()) r.error = fmt::format("{}: no evaluations", r.path.string());
+    } catch (const std::exception& e) {
+      r.error = e.what();
+    }
+  }
+  result->path = cal / "emulator.json";
+  if (!fs::exists(result->path, ec) && result->rounds.empty()) return;  // no calibration on an emulator
+  result->file = ReadRecordFile<EmulatorFile>(result->path, &result->error);
+  if (!result->file) return;
+  if (std::string problem = CheckEmulatorFile(*result->file); !problem.empty()) {
+    result->error = fmt::format("{}: {}", result->path.string(), problem);
+    result->file.reset();
+    return;
+  }
+  inputs->push_back(result->path);
+}
+
 }  // namespace
 
 void LoadSimulationResults(const fs::path& results_h5, SimulationResult* r) {
@@ -247,31 +349,8 @@ JobResults LoadJobResults(const fs::path& dir) {
     job.inputs.push_back(cal / "summary.json");
     job.metadata.push_back({"calibration", cal / "summary.json", record::ToJson(*job.calibration.summary)});
   }
-  {
-    std::vector<fs::path> logs;
-    if (fs::is_directory(cal, ec))
-      for (const auto& entry : fs::directory_iterator(cal, ec))
-        if (entry.is_regular_file() && entry.path().extension() == ".jsonl") logs.push_back(entry.path());
-    std::sort(logs.begin(), logs.end());
-    if (logs.empty()) {
-      job.calibration.log_error = fmt::format("no evaluation log ({}/*.jsonl)", cal.string());
-    } else {
-      job.calibration.log_path = logs.front();
-      try {
-        calibration::EvaluationLog log = calibration::ReadEvaluationLog(logs.front());
-        if (log.header) job.calibration.header = std::move(*log.header);
-        for (calibration::LoggedEvaluation& e : log.evaluations) job.calibration.evaluations.push_back(std::move(e.record));
-        std::stable_sort(job.calibration.evaluations.begin(), job.calibration.evaluations.end(),
-                         [](const Evaluation& a, const Evaluation& b) { return a.sequence < b.sequence; });
-        job.calibration.torn_lines = std::move(log.torn_lines);
-        job.inputs.push_back(logs.front());
-        if (job.calibration.evaluations.empty())
-          job.calibration.log_error = fmt::format("{}: no evaluations", logs.front().string());
-      } catch (const std::exception& e) {
-        job.calibration.log_error = e.what();
-      }
-    }
-  }
+  LoadEvaluationLogs(cal, &job.calibration, &job.inputs);
+  LoadEmulator(cal, &job.calibration.emulator, &job.inputs);
 
   // Diagnosis.
   const fs::path diag = dir / "diagnosis" / "diagnosis.json";

@@ -169,8 +169,13 @@ SectionBuilder::SectionBuilder(std::string id, std::string title) {
   section_.html = fmt::format("<section id=\"{}\">\n<h2>{}</h2>\n", section_.record.id, Escape(section_.record.title));
 }
 
+void SectionBuilder::AddHeading(const std::string& text, const std::string& id) {
+  section_.html += fmt::format("<h3{}>{}</h3>\n", id.empty() ? std::string() : fmt::format(" id=\"{}\"", id),
+                               Escape(text));
+}
+
 void SectionBuilder::AddTable(const Table& table, const std::string& heading) {
-  if (!heading.empty()) section_.html += "<h3>" + Escape(heading) + "</h3>\n";
+  if (!heading.empty()) AddHeading(heading);
   section_.html += table.Html();
 }
 

@@ -88,7 +88,9 @@ class SectionBuilder {
 
   // Markup appended as it is (the caller has escaped what came from data).
   void Add(const std::string& html) { section_.html += html; }
-  // An <h3> heading (escaped here) followed by the table; no heading when empty.
+  // An <h3> heading (escaped here), with an id when given.
+  void AddHeading(const std::string& text, const std::string& id = {});
+  // An <h3> heading followed by the table; no heading when empty.
   void AddTable(const Table& table, const std::string& heading = {});
   // The figure's placeholder here; the figure belongs to this section.
   void AddFigure(FigureSpec figure);

@@ -1,5 +1,6 @@
 // Calibration: the summary, convergence (Fig. 6), parameter uncertainty, the fitted quantities
-// over the evaluations (Fig. 7) and their pairs, correlations and the fit per condition.
+// over the evaluations (Fig. 7) and their pairs, correlations, the fit per condition, and the
+// emulator's part when the calibration ran on one (section_emulator.cpp).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -143,6 +144,7 @@ Section CalibrationSection(const JobResults& job) {
   const std::optional<calibration::SummaryFile>& sum = cal.summary;
   if (!sum && cal.evaluations.empty()) {
     s.Missing("calibration: " + cal.summary_error);
+    AddEmulatorPart(cal.emulator, &s);
     return s.Finish();
   }
   s.SetAvailable();
@@ -156,6 +158,7 @@ Section CalibrationSection(const JobResults& job) {
     AddConditions(*sum, &s);
     s.Add(StoredValuesTable(record::ToJson(*sum), "all stored calibration values"));
   }
+  AddEmulatorPart(cal.emulator, &s);
   return s.Finish();
 }
 

@@ -19,6 +19,10 @@ Section CalibrationSection(const JobResults& job);
 Section DiagnosisSection(const JobResults& job);
 Section MetadataSection(const JobResults& job);
 
+// The calibration section's part on a calibration on an emulator (calibration/emulator.json and
+// the rounds' logs); nothing when the job has neither.
+void AddEmulatorPart(const EmulatorResult& emulator, SectionBuilder* s);
+
 }  // namespace drumlab::reports::internal
 
 #endif  // DRUMLAB_REPORTS_SRC_SECTIONS_H_

@@ -6,6 +6,9 @@ if(pugixml_FOUND)
   drumlab_add_test(reports_report_test SOURCES report_test.cpp
                    LIBS drumlab::reports drumlab::h5 drumlab::core fmt::fmt pugixml::pugixml
                         opencv_core opencv_imgcodecs)
+  # The calibration on an emulator (calibration/emulator.json and the rounds' logs).
+  drumlab_add_test(reports_emulator_test SOURCES emulator_report_test.cpp
+                   LIBS drumlab::reports drumlab::h5 drumlab::core fmt::fmt pugixml::pugixml)
 else()
   message(WARNING "drumlab: pugixml not found (Debian package 'libpugixml-dev'); reports_report_test is not built")
 endif()

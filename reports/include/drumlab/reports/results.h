@@ -10,6 +10,8 @@
 //   simulations/<condition>/results.h5       temperature curve, heat per mechanism, final particles
 //   calibration/summary.json                 `drumlab calibrate` summary (calibration::SummaryFile)
 //   calibration/*.jsonl                      evaluation log (one JSON object per line)
+//   calibration/emulator.json                a calibration on an emulator (emulator_file.h), with
+//   calibration/emulator_round<k>.jsonl      the evaluation log of each round's fit on the emulator
 //   diagnosis/diagnosis.json                 `drumlab diagnose` result (diagnosis::DiagnosisFile)
 #ifndef DRUMLAB_REPORTS_RESULTS_H_
 #define DRUMLAB_REPORTS_RESULTS_H_
@@ -27,6 +29,7 @@
 #include "drumlab/core/curves.h"
 #include "drumlab/core/provenance.h"
 #include "drumlab/diagnosis/diagnose.h"
+#include "drumlab/reports/emulator_file.h"
 
 namespace drumlab::reports {
 
@@ -71,15 +74,36 @@ struct SimulationResult {
 // One evaluation of the calibration's log (calibration/evaluation_log.h reads it).
 using Evaluation = calibration::EvaluationRecord;
 
+// The evaluation log of one round of the fit on the emulator.
+struct EmulatorRoundLog {
+  int round = 0;  // k of emulator_round<k>.jsonl
+  std::filesystem::path path;
+  std::vector<Evaluation> evaluations;  // sequence order
+  std::string error;                    // why the log could not be read
+};
+
+// A calibration on an emulator. Nothing of it is expected (and the report shows nothing) when
+// the calibration folder holds neither emulator.json nor a round's log.
+struct EmulatorResult {
+  std::filesystem::path path;           // calibration/emulator.json
+  std::optional<EmulatorFile> file;     // empty when missing or unreadable
+  std::string error;                    // why it is empty
+  std::vector<EmulatorRoundLog> rounds;  // by round
+  bool expected() const { return file.has_value() || !error.empty(); }
+};
+
 struct CalibrationResult {
   // calibration/summary.json, read through its record; empty when missing or unreadable.
   std::optional<calibration::SummaryFile> summary;
   std::string summary_error;
+  // The job's evaluation log: evaluations.jsonl (any *.jsonl but a round's log of the emulator),
+  // else the last round's log of a calibration on an emulator (the round summary.json describes).
   std::filesystem::path log_path;
   calibration::EvaluationLogHeader header;  // names the columns of Evaluation::x and ::lambda
   std::vector<Evaluation> evaluations;      // completion order
   std::vector<int> torn_lines;              // lines of the log cut short by a kill, skipped
   std::string log_error;
+  EmulatorResult emulator;
 };
 
 struct DiagnosisResult {
