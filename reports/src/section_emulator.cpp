@@ -190,6 +190,24 @@ std::string Histogram(const PosteriorCorner& c, std::size_t i) {
   return data + "\n\n";
 }
 
+// Block 0 (the samples) and the histograms; each quantity's axis range.
+std::string ChainData(PosteriorCorner* c) {
+  std::string data;
+  for (const auto& sample : c->p.chain) {
+    for (std::size_t i = 0; i < sample.size(); ++i) data += fmt::format("{}{}", i == 0 ? "" : " ", Dat(sample[i]));
+    data += "\n";
+  }
+  data += "\n\n";
+  for (std::size_t i = 0; i < c->p.names.size(); ++i) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const auto& sample : c->p.chain)
+      if (std::isfinite(sample[i])) lo = std::min(lo, sample[i]), hi = std::max(hi, sample[i]);
+    c->range.push_back(std::isfinite(lo) ? AxisRange(lo, hi, false) : std::pair<double, double>{0.0, 1.0});
+  }
+  for (std::size_t i = 0; i < c->p.names.size(); ++i) data += Histogram(*c, i);
+  return data;
+}
+
 std::string Ticks(const PosteriorCorner& c, const char* axis, std::size_t k) {
   return fmt::format("set {}tics {}\n", axis, Dat(RoundStep((c.range[k].second - c.range[k].first) / 4.0)));
 }
@@ -239,18 +257,7 @@ FigureSpec PosteriorCornerFigure(const EmulatorPosterior& p) {
   for (const auto& name : p.names) columns += fmt::format(" {}", SafeName(name));
   f.columns = "Block 0:" + columns + " (the sampler's thinned chain, one sample per row); blocks 1.." +
               std::to_string(p.names.size()) + ": each quantity's histogram (bin centre, density).";
-  for (const auto& sample : p.chain) {
-    for (std::size_t i = 0; i < sample.size(); ++i) f.data += fmt::format("{}{}", i == 0 ? "" : " ", Dat(sample[i]));
-    f.data += "\n";
-  }
-  f.data += "\n\n";
-  for (std::size_t i = 0; i < p.names.size(); ++i) {
-    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    for (const auto& sample : p.chain)
-      if (std::isfinite(sample[i])) lo = std::min(lo, sample[i]), hi = std::max(hi, sample[i]);
-    c.range.push_back(std::isfinite(lo) ? AxisRange(lo, hi, false) : std::pair<double, double>{0.0, 1.0});
-  }
-  for (std::size_t i = 0; i < p.names.size(); ++i) f.data += Histogram(c, i);
+  f.data = ChainData(&c);
   const std::size_t n = p.names.size();
   PanelGrid grid;
   grid.columns = static_cast<int>(n);

@@ -80,6 +80,23 @@ std::string MechanismOrder(const std::array<double, kHeatSeries>& power_W) {
   return s;
 }
 
+// The next block of the shares' data file and the condition's panel.
+Panel SharesPanel(const std::string& condition, const HeatShares& shares, const PanelGrid& grid, std::string* data) {
+  const std::size_t block = grid.cells.size();
+  *data += GnuplotComment(fmt::format("block {}: {}", block, condition));
+  for (std::size_t i = 0; i < shares.time_s.size(); ++i) {
+    *data += Dat(shares.time_s[i]);
+    for (int k = 0; k < kHeatSeries; ++k) *data += fmt::format(" {}", Dat(shares.share[static_cast<std::size_t>(k)][i]));
+    *data += "\n";
+  }
+  *data += "\n\n";
+  std::string plot;
+  for (int k = 0; k < kHeatSeries; ++k)
+    plot += fmt::format("{}datafile index {} using 1:(100*${}) {} notitle{}", k == 0 ? "plot " : "     ", block, k + 2,
+                        grid.legend[static_cast<std::size_t>(k)].style, k + 1 < kHeatSeries ? ", \\\n" : "\n");
+  return {ConditionLabel(condition), "set yrange [0:*]\n", plot, {}};
+}
+
 // The shares over time: one panel per condition that stores the heat of each interval. Null when
 // none does.
 std::optional<FigureSpec> SharesFigure(const JobResults& job, MissingParts* missing) {
@@ -111,20 +128,8 @@ std::optional<FigureSpec> SharesFigure(const JobResults& job, MissingParts* miss
       continue;
     }
     dropped += shares.dropped;
-    const std::size_t block = grid.cells.size();
-    f.data += GnuplotComment(fmt::format("block {}: {}", block, sim.condition));
-    for (std::size_t i = 0; i < shares.time_s.size(); ++i) {
-      f.data += Dat(shares.time_s[i]);
-      for (int k = 0; k < kHeatSeries; ++k) f.data += fmt::format(" {}", Dat(shares.share[static_cast<std::size_t>(k)][i]));
-      f.data += "\n";
-    }
-    f.data += "\n\n";
     last_s = std::max(last_s, shares.time_s.back());
-    std::string plot;
-    for (int k = 0; k < kHeatSeries; ++k)
-      plot += fmt::format("{}datafile index {} using 1:(100*${}) {} notitle{}", k == 0 ? "plot " : "     ", block, k + 2,
-                          grid.legend[static_cast<std::size_t>(k)].style, k + 1 < kHeatSeries ? ", \\\n" : "\n");
-    grid.cells.push_back({{ConditionLabel(sim.condition), "set yrange [0:*]\n", plot, {}}});
+    grid.cells.push_back({SharesPanel(sim.condition, shares, grid, &f.data)});
   }
   if (grid.cells.empty()) return std::nullopt;
   grid.columns = GridColumns(grid.cells.size());
