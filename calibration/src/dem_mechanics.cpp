@@ -103,7 +103,7 @@ struct MechanicalSections {
 // The thermal model, the effects and the output are left out, and so are the run's length and log
 // interval, and the restart interval's line (it changes no step, and came after the embedded
 // store): a key added or changed there does not orphan a store (the embedded data's test,
-// CalibrationDemMechanics.TheEmbeddedStoreHoldsEveryWindowOfTheEmbeddedJob, watches the rest).
+// Cli.TheEmbeddedJobRunsNoDemWindowAndStoresItsInputs, watches the rest).
 std::string MechanicsToml(solver::SimulationConfig c) {
   c.run.threads = 1;  // a store is reused for any thread count
   c.run.duration_s = solver::RunConfig{}.duration_s;

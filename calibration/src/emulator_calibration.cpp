@@ -386,8 +386,21 @@ void CalibrateWithEmulator(const EmulatorOptions& options, const Options& nlopt,
     const double scale = u.std[i] > 0.0 ? u.std_scaled[i] / u.std[i] : 1.0;
     u.std[i] = s;
     u.std_scaled[i] = s * scale;
+    // A flat prior on [lower, upper] has σ = range/√12: a posterior about as wide says the data
+    // do not constrain the parameter, whatever the fit's value.
+    if (i < job.parameters.size()) {
+      const FittedParameter& p = job.parameters[i];
+      const double prior_std = (p.upper - p.lower) / std::sqrt(12.0);
+      if (s > 0.8 * prior_std) {
+        run->summary.warnings.push_back(fmt::format(
+            "{} is not identified by these data: its posterior σ {:.3g} is {:.0f} % of a flat prior's on [{}, {}]; "
+            "its fitted value {:.3g} is one point of the box, not a measurement",
+            p.name, s, 100.0 * s / prior_std, p.lower, p.upper, u.value[i]));
+      }
+    }
   }
   run->design_points = designs.empty() ? 0 : static_cast<int>(designs[0].x.size());
+  run->confirm_z = options.confirm_z;
   run->dem_windows = run->design_points * std::max(1, inner->Packings());
   if (!run->confirmations.back().passed) {
     run->summary.warnings.push_back(fmt::format(
@@ -438,7 +451,10 @@ nlohmann::json EmulatorRunJson(const EmulatorRun& run) {
   p["steps"] = q.steps;
   p["burn_in"] = q.burn_in;
   p["warning"] = q.warning;
+  p["chain"] = q.chain;  // thinned samples (about 2000), for the report's corner plot
+  p["log_probability"] = q.log_probability;
   j["posterior"] = p;
+  j["confirm_z"] = run.confirm_z;
   nlohmann::json cs = nlohmann::json::array();
   for (const Confirmation& c : run.confirmations) {
     nlohmann::json cj;

@@ -1,4 +1,3 @@
-#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -11,7 +10,6 @@
 #include <nlohmann/json.hpp>
 
 #include "drumlab/calibration/calibrate.h"
-#include "drumlab/calibration/emulator_calibration.h"
 #include "drumlab/calibration/solver_model.h"
 #include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
@@ -366,45 +364,6 @@ TEST(CalibrationDemMechanics, ReadOnlyFoldersOfAStoreAreReadAndNeverWritten) {
   const WindowStore both(dir / "out", {dir / "shipped"});
   EXPECT_EQ(both.FolderHolding({layered.StorePath(other).filename()}), dir / "out");
   EXPECT_EQ(both.FolderHolding({"nowhere.h5"}), dir / "out");
-}
-
-// The model of a stored design: its identity names the design's files; it runs nothing.
-class StoredOnly : public ForwardModel {
- public:
-  explicit StoredOnly(const ForwardModel* model) : identity_(model->Identity()) {}
-  ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& c,
-                             const solver::EffectsConfig&) override {
-    ++runs;
-    throw RuntimeFailure(c.name + " at " + theta.ToString() + " is not stored");
-  }
-  std::string Describe() const override { return "stored design only"; }
-  std::string Identity() const override { return identity_; }
-  std::atomic<int> runs{0};
-
- private:
-  std::string identity_;
-};
-
-// `drumlab reproduce` (README, first command) runs no DEM window of its design: every point of
-// the embedded job's design, on every condition, is in data/embedded/mechanics/design and belongs
-// to this code's inputs (or is stored as a blow-up). Fails when a config key added, removed or
-// renamed changes the model's identity (then regenerate: scripts/make-embedded-data).
-TEST(CalibrationDemMechanics, TheEmbeddedStoreHoldsTheDesignOfTheEmbeddedJob) {
-  const fs::path data = fs::path(DRUMLAB_SOURCE_DIR) / "data/embedded";
-  const Job job = LoadJob(data / "job.toml");
-  ASSERT_TRUE(job.spec.emulator.enabled);
-  const fs::path own = TestDir() / "own";
-  const WindowStore store(own, {data / "mechanics"});
-  const JobModel jm = MakeJobModel(data / "drum.toml", {}, store, "", 1);
-  StoredOnly stored(jm.model.get());
-  EmulatorOptions o = EmulatorOptionsFromJob(job, store, TestDir());
-  const auto points = DesignPoints(o, job.parameters, 0, {});
-  std::vector<ConditionDesign> designs;
-  EvaluateDesign(o, job.data, job.parameters, &stored, {}, points, &designs);
-  EXPECT_EQ(stored.runs.load(), 0) << "the embedded design lacks points (scripts/make-embedded-data)";
-  ASSERT_EQ(designs.size(), 5u);
-  for (const ConditionDesign& d : designs) EXPECT_GE(d.x.size(), points.size() - 2) << d.condition.name;
-  EXPECT_FALSE(fs::exists(own));
 }
 
 TEST(CalibrationCalibrate, TemperatureOnlyFitWarnsThatLambdaAndPowerAreAProduct) {

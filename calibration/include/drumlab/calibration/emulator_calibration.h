@@ -80,6 +80,7 @@ struct EmulatorRun {
   int rounds = 0;
   int design_points = 0;        // per condition, all rounds
   int dem_windows = 0;          // design + confirmation windows per condition (× packings)
+  double confirm_z = 0.0;       // the bound each confirmation's |z| had to stay within
   double design_wall_s = 0.0, fit_wall_s = 0.0, confirm_wall_s = 0.0;
   nlohmann::json emulator;      // EmulatedModel::Describe of the final round
 };
