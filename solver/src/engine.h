@@ -86,10 +86,10 @@ inline const char* BlowUpCauseName(BlowUpCause cause) {
 }
 
 // A blow-up: the message names the step, the particle and the cause.
-class BlowUpError : public RuntimeFailure {
+class BlowUpError : public SimulationFailure {
  public:
   BlowUpError(const std::string& message, std::int64_t step, int particle, BlowUpCause cause)
-      : RuntimeFailure(message), step_(step), particle_(particle), cause_(cause) {}
+      : SimulationFailure(message), step_(step), particle_(particle), cause_(cause) {}
   std::int64_t step() const { return step_; }
   int particle() const { return particle_; }
   BlowUpCause cause() const { return cause_; }
