@@ -31,15 +31,16 @@ done
 python3 - "$out" $seeds <<'PY'
 import json, sys, pathlib
 out, seeds = pathlib.Path(sys.argv[1]), sys.argv[2:]
-truth = {"dynamic_friction": 0.40, "restitution": 0.70, "rolling_friction": 0.05, "lambda": 0.45}
+# The truth of data/embedded/truth.toml; every lambda (one per condition, or a shared one) is 0.45.
+truth = {"dynamic_friction": 0.40, "restitution": 0.70, "rolling_friction": 0.05}
 # std: the posterior's; std_scaled: the same scaled by sqrt(chi2 / dof) where that exceeds 1.
 inside = {"std": 0, "std_scaled": 0}
 total = 0
 for s in seeds:
     j = json.loads((out / f"seed-{s}" / "calibration" / "summary.json").read_text())
     row = []
-    for name, t in truth.items():
-        u = j["uncertainty"][name]
+    for name, u in j["uncertainty"].items():
+        t = truth.get(name, 0.45 if name.startswith("lambda") else None)
         for kind in inside:
             inside[kind] += abs(u["value"] - t) <= 2.0 * u[kind]
         total += 1
