@@ -117,6 +117,21 @@ TEST(RobustnessConfig, MaterialContactAndIntervalValuesAreWithinPhysicalRanges) 
   }
 }
 
+// The contact laws are tabulated per pair of materials (count squared): 257 materials are refused
+// before any table is sized, naming the key and the bound; 256 load.
+TEST(RobustnessConfig, TheMaterialCountIsBoundedBeforeThePairTablesAreSized) {
+  auto materials = [](int n) {
+    std::string toml;
+    for (int i = 0; i < n; ++i) toml += fmt::format("[materials.m{}]\ndensity_kg_m3 = 7750.0\n", i);
+    return toml;
+  };
+  // The defaults' four materials are part of the count.
+  const std::string refused = ConfigProblem(materials(253));
+  EXPECT_NE(refused.find("key `materials`: 257 materials, more than the 256 a config may define"), std::string::npos)
+      << refused;
+  EXPECT_EQ(ConfigProblem(materials(252)), "(loaded)");
+}
+
 // `--set drum.inner_diameter_m=1000` allocated 3.2 GB before std::bad_alloc.
 TEST(RobustnessConfig, TheDrumSizeIsBoundedRelativeToTheParticles) {
   config::Document doc = config::Document::FromString("", "drum.toml");
