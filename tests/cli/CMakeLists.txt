@@ -1,5 +1,8 @@
 drumlab_add_test(cli_test SOURCES cli_test.cpp LIBS drumlab::core)
 add_dependencies(cli_test drumlab)
+# Every documented job shape through reproduce (issue 27 item 2).
+drumlab_add_test(cli_job_shapes_test SOURCES job_shapes_test.cpp LIBS drumlab::core)
+add_dependencies(cli_job_shapes_test drumlab)
 drumlab_add_test(cli_import_test SOURCES import_contract_test.cpp LIBS drumlab::thermography drumlab::core)
 add_dependencies(cli_import_test drumlab)
 # simulate --resume: kills drumlab processes and resumes them, so it runs the executable.
@@ -11,7 +14,7 @@ if(DRUMLAB_WITH_MPI)
   target_compile_definitions(cli_mpi_test PRIVATE DRUMLAB_MPIEXEC="${MPIEXEC_EXECUTABLE}")
 endif()
 # The executable is run through tests/robustness/run_drumlab.h.
-foreach(t cli_test cli_import_test cli_resume_test)
+foreach(t cli_test cli_job_shapes_test cli_import_test cli_resume_test)
   target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/tests/robustness)
 endforeach()
 if(DRUMLAB_WITH_MPI)

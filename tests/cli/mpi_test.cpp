@@ -12,6 +12,7 @@
 #include <string>
 
 #include "run_drumlab.h"
+#include "tiny_dataset.h"
 
 namespace {
 
@@ -35,30 +36,8 @@ Result RunUnderMpi(const std::string& args) {
   return r;
 }
 
-std::string Replace(std::string text, const std::string& from, const std::string& to) {
-  const auto at = text.find(from);
-  EXPECT_NE(at, std::string::npos) << from;
-  if (at != std::string::npos) text.replace(at, from.size(), to);
-  return text;
-}
-
-// The embedded drum with 30 particles and a 0.1 s window: a whole reproduce in seconds.
 fs::path TinyDataset(const fs::path& dir) {
-  fs::remove_all(dir);
-  fs::create_directories(dir / "mechanics");
-  std::ifstream in(std::string(DRUMLAB_SOURCE_DIR) + "/data/embedded/drum.toml");
-  std::stringstream drum;
-  drum << in.rdbuf();
-  std::string toml = Replace(drum.str(), "settle_max_s = 3.0", "settle_max_s = 0.2");
-  toml = Replace(toml, "window_length_s = 1.0", "window_length_s = 0.1");
-  toml = Replace(toml, "window_start_s = 2.0", "window_start_s = 0.1");
-  std::ofstream(dir / "drum.toml") << toml;
-  std::ofstream(dir / "curves.csv") << "condition,rpm,particles,time_s,temperature_rise_K,std_K,repeats\n"
-                                       "rpm15_n30,15,30,0,0,0.1,3\nrpm15_n30,15,30,1800,0.01,0.1,3\n";
-  std::ofstream(dir / "job.toml") << "name = \"tiny\"\ndrum_config = \"drum.toml\"\n"
-                                     "[experiments.rpm15_n30]\ncurves = \"curves.csv\"\nrpm = 15\nparticles = 30\n"
-                                     "[lambda]\nmode = \"shared\"\n";
-  return dir;
+  return drumlab::testing::TinyDataset(dir, std::string(drumlab::testing::kTinyExperiment) + "[lambda]\nmode = \"shared\"\n");
 }
 
 TEST(CliMpi, ReproduceRunsWithWorkerRanksAndRankZeroAloneWritesTheFolder) {
