@@ -15,3 +15,7 @@ target_include_directories(diagnosis_next_measurement_bench PRIVATE ${PROJECT_SO
 target_link_libraries(diagnosis_next_measurement_bench PRIVATE drumlab::diagnosis drumlab::calibration drumlab::solver
                                                                drumlab::core nlohmann_json::nlohmann_json)
 drumlab_set_warnings(diagnosis_next_measurement_bench)
+# Issue 25: a stored window's flow observables through the model's camera path and the particles' own.
+add_executable(calibration_bed_paths ${CMAKE_CURRENT_SOURCE_DIR}/calibration_bed_paths.cpp)
+target_link_libraries(calibration_bed_paths PRIVATE drumlab::calibration drumlab::solver drumlab::core)
+drumlab_set_warnings(calibration_bed_paths)

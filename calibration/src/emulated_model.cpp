@@ -152,14 +152,18 @@ ConditionResponse EmulatedModel::Evaluate(const MechanicalParameters& theta, con
   if (const auto it = p.find(kLogPower); it != p.end()) r.dissipated_power_W = std::exp(it->second.mean);
   else r.dissipated_power_W *= scale;
   r.drive_power_W = NAN;  // not emulated: the energy bound needs a DEM window
-  // The emulator's own error is the model's: in log space its variance is the relative one.
-  r.model_gain_variance = unit.variance;
+  // The model's error against a measurement of one bed: the emulator's own error of the mean
+  // (the latent variance) and the scatter of one window about the mean beyond its own blocked
+  // error (the fitted nugget), which a DEM window's response carries as its sampling error and a
+  // recording of one bed carries too; the recording's own blocked error is in its std. Without the
+  // nugget the emulator claims a precision no window has. In log space the variance is relative.
+  r.model_gain_variance = unit.observation_variance;
   r.observables.clear();
   r.observable_std.clear();
   for (const auto& [name, q] : p) {
     if (name == kLogUnitRise || name == kLogPower) continue;
     r.observables[name] = q.mean;
-    r.observable_std[name] = std::sqrt(std::max(0.0, q.variance));
+    r.observable_std[name] = std::sqrt(std::max(0.0, q.observation_variance));
   }
   return r;
 }

@@ -315,7 +315,9 @@ Confirmation Confirm(const EmulatorOptions& options, const std::vector<Condition
       row.dem = o.values[0];
       row.dem_std = std::sqrt(std::max(0.0, o.noise_variance[0]));
       row.emulator = it->second.mean;
-      row.emulator_std = std::sqrt(std::max(0.0, it->second.variance));
+      // One window against the emulator's mean: the emulator's error and the scatter of a window
+      // about the mean beyond its own blocked error (the nugget).
+      row.emulator_std = std::sqrt(std::max(0.0, it->second.observation_variance));
       const double s = std::hypot(row.dem_std, row.emulator_std);
       row.z = s > 0.0 ? (row.dem - row.emulator) / s : (row.dem == row.emulator ? 0.0 : INFINITY);
       out.max_abs_z = std::max(out.max_abs_z, std::abs(row.z));
