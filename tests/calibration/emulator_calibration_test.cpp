@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
+#include <string>
 
 #include <unistd.h>
 
@@ -32,7 +33,9 @@ fs::path TestDir() {
   return d;
 }
 
-// Counts the inner model's evaluations (the DEM windows a real design would run).
+// Counts the inner model's evaluations (the DEM windows a real design would run). It can fail
+// like a killed run (every call after `fail_after`), or on `condition` at one θ like a blow-up
+// (SimulationFailure) or like a full disk (RuntimeFailure).
 class Counting : public ForwardModel {
  public:
   explicit Counting(ForwardModel* inner) : inner_(inner) {}
@@ -40,6 +43,8 @@ class Counting : public ForwardModel {
                              const solver::EffectsConfig& effects) override {
     ++calls;
     if (fail_after >= 0 && calls > fail_after) throw std::runtime_error("killed (stand-in)");
+    if (c.name == condition && theta.Hash() == blow_up.Hash()) throw SimulationFailure("DEM blow-up (stand-in)");
+    if (c.name == condition && theta.Hash() == transient.Hash()) throw RuntimeFailure("cannot write (stand-in)");
     return inner_->Evaluate(theta, c, effects);
   }
   std::string Describe() const override { return "counting " + inner_->Describe(); }
@@ -47,6 +52,8 @@ class Counting : public ForwardModel {
   bool HasSamplingError() const override { return true; }
   std::atomic<int> calls{0};
   int fail_after = -1;
+  std::string condition;  // where blow_up and transient fail
+  MechanicalParameters blow_up, transient;
 
  private:
   ForwardModel* inner_;
@@ -187,27 +194,6 @@ TEST(CalibrationEmulator, AStoredPointOfOtherInputsIsRefused) {
 
 // A point whose simulation failed for its inputs (a blow-up) is stored with its error and left out
 // again without a run; any other failure (a killed run, a full disk) is tried again.
-class FailingAt : public ForwardModel {
- public:
-  explicit FailingAt(ForwardModel* inner) : inner_(inner) {}
-  ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& c,
-                             const solver::EffectsConfig& effects) override {
-    ++calls;
-    if (theta.Hash() == blow_up.Hash() && c.name == condition) throw SimulationFailure("DEM blow-up (stand-in)");
-    if (theta.Hash() == transient.Hash() && c.name == condition) throw RuntimeFailure("cannot write (stand-in)");
-    return inner_->Evaluate(theta, c, effects);
-  }
-  std::string Describe() const override { return "failing " + inner_->Describe(); }
-  std::string Identity() const override { return inner_->Identity(); }
-  bool HasSamplingError() const override { return true; }
-  std::atomic<int> calls{0};
-  MechanicalParameters blow_up, transient;
-  std::string condition;
-
- private:
-  ForwardModel* inner_;
-};
-
 TEST(CalibrationEmulator, APointThatBlewUpIsStoredAndNotRunAgain) {
   const fs::path dir = TestDir();
   NoisyHeatModel noisy(0.04, 3);
@@ -216,7 +202,7 @@ TEST(CalibrationEmulator, APointThatBlewUpIsStoredAndNotRunAgain) {
   const EmulatorOptions o = TwinEmulator(dir);
   const auto points = DesignPoints(o, job.parameters, 0, {});
   const std::vector<std::vector<double>> three(points.begin(), points.begin() + 3);
-  FailingAt failing(&noisy);
+  Counting failing(&noisy);
   failing.blow_up = ThetaOf(job.parameters, three[0]);
   failing.transient = ThetaOf(job.parameters, three[1]);
   failing.condition = job.data[0].condition.name;
@@ -225,7 +211,7 @@ TEST(CalibrationEmulator, APointThatBlewUpIsStoredAndNotRunAgain) {
   EXPECT_EQ(failing.calls.load(), 6);
   EXPECT_EQ(first[0].x.size(), 1u);  // two of three points failed on the first condition
   EXPECT_EQ(first[1].x.size(), 3u);
-  FailingAt again(&noisy);
+  Counting again(&noisy);
   again.blow_up = failing.blow_up;
   again.transient = failing.transient;
   again.condition = failing.condition;
