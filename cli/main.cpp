@@ -307,7 +307,7 @@ int main(int argc, char** argv) {
     if (const auto recording = thermography::ConditionFlowRecording(folder)) {
       out.flow_recording = recording->dir;
       out.camera = {recording->drum.center_x_px, recording->drum.center_y_px, recording->drum.radius_px,
-                    recording->rotation == thermography::RotationSense::kClockwise};
+                    recording->rotation == thermography::RotationSense::kClockwise, true, recording->curve_roi};
       const thermography::FlowSummary flow = *thermography::ImportConditionFlow(folder);
       for (const auto& [name, stat] : flow.observables)
         out.observables[name] = {stat.mean, stat.standard_error, flow.frames_used};

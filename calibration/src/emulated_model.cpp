@@ -33,6 +33,23 @@ ParameterBox BoxOf(const std::vector<FittedParameter>& parameters) {
   return box;
 }
 
+std::size_t ReferencePoint(const std::vector<FittedParameter>& parameters, const std::vector<std::vector<double>>& x) {
+  std::size_t reference = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    double r2 = 0.0;
+    for (std::size_t i = 0; i < parameters.size(); ++i) {
+      const double u = (x[k][i] - parameters[i].lower) / (parameters[i].upper - parameters[i].lower) - 0.5;
+      r2 += u * u;
+    }
+    if (r2 < best) {
+      best = r2;
+      reference = k;
+    }
+  }
+  return reference;
+}
+
 std::vector<OutputSamples> EmulatedOutputs(const ConditionDesign& design) {
   std::vector<OutputSamples> out;
   if (design.responses.empty()) return out;
@@ -83,17 +100,22 @@ EmulatedModel::EmulatedModel(ForwardModel* inner, std::vector<FittedParameter> p
       }
     }
     PerCondition pc;
-    // The reference shapes every emulated curve: the point nearest the box centre (range-scaled).
-    double best = std::numeric_limits<double>::infinity();
-    for (std::size_t k = 0; k < d.x.size(); ++k) {
-      double r2 = 0.0;
-      for (std::size_t i = 0; i < parameters_.size(); ++i) {
-        const double u = (d.x[k][i] - parameters_[i].lower) / (parameters_[i].upper - parameters_[i].lower) - 0.5;
-        r2 += u * u;
-      }
-      if (r2 < best) {
-        best = r2;
-        pc.reference = k;
+    pc.reference = ReferencePoint(parameters_, d.x);
+    if (d.beds.size() > 1) {
+      // The scatter from bed to bed at one θ: the beds' spread beyond each window's own noise.
+      const ConditionDesign beds{d.condition, std::vector<std::vector<double>>(d.beds.size(), d.bed_x), d.beds, {}, {}};
+      for (const OutputSamples& o : EmulatedOutputs(beds)) {
+        const double k = static_cast<double>(o.values.size());
+        double mean = 0.0, noise = 0.0, ss = 0.0;
+        for (std::size_t b = 0; b < o.values.size(); ++b) {
+          mean += o.values[b] / k;
+          noise += o.noise_variance[b] / k;
+        }
+        for (double v : o.values) ss += (v - mean) * (v - mean);
+        const double s2 = std::max(0.0, ss / (k - 1.0) - noise);
+        if (!std::isfinite(mean) || !std::isfinite(s2)) continue;
+        pc.bed_shift[o.name] = mean - o.values[0];
+        pc.bed_variance[o.name] = (1.0 + 1.0 / k) * s2;
       }
     }
     pc.emulators = EmulatorSet::Fit(d.condition.name, box_, d.x, EmulatedOutputs(d), fit, threads);
@@ -147,9 +169,17 @@ ConditionResponse EmulatedModel::Evaluate(const MechanicalParameters& theta, con
   const double reference_unit = FinalUnitRise(pc.design.responses[pc.reference]);
   const std::map<std::string, Prediction> p = pc.emulators.Predict(X(theta));
   const Prediction& unit = p.at(kLogUnitRise);
-  const double scale = std::exp(unit.mean) / reference_unit;
+  auto shift = [&](const std::string& name) {
+    const auto it = pc.bed_shift.find(name);
+    return it == pc.bed_shift.end() ? 0.0 : it->second;
+  };
+  auto bed_variance = [&](const std::string& name) {
+    const auto it = pc.bed_variance.find(name);
+    return it == pc.bed_variance.end() ? 0.0 : it->second;
+  };
+  const double scale = std::exp(unit.mean + shift(kLogUnitRise)) / reference_unit;
   for (double& u : r.unit_K) u *= scale;
-  if (const auto it = p.find(kLogPower); it != p.end()) r.dissipated_power_W = std::exp(it->second.mean);
+  if (const auto it = p.find(kLogPower); it != p.end()) r.dissipated_power_W = std::exp(it->second.mean + shift(kLogPower));
   else r.dissipated_power_W *= scale;
   r.drive_power_W = NAN;  // not emulated: the energy bound needs a DEM window
   // The model's error against a measurement of one bed: the emulator's own error of the mean
@@ -157,13 +187,14 @@ ConditionResponse EmulatedModel::Evaluate(const MechanicalParameters& theta, con
   // error (the fitted nugget), which a DEM window's response carries as its sampling error and a
   // recording of one bed carries too; the recording's own blocked error is in its std. Without the
   // nugget the emulator claims a precision no window has. In log space the variance is relative.
-  r.model_gain_variance = unit.observation_variance;
+  // The recording's bed is not the design's: the scatter from bed to bed (EmulatedModel's header).
+  r.model_gain_variance = unit.observation_variance + bed_variance(kLogUnitRise);
   r.observables.clear();
   r.observable_std.clear();
   for (const auto& [name, q] : p) {
     if (name == kLogUnitRise || name == kLogPower) continue;
-    r.observables[name] = q.mean;
-    r.observable_std[name] = std::sqrt(std::max(0.0, q.observation_variance));
+    r.observables[name] = q.mean + shift(name);
+    r.observable_std[name] = std::sqrt(std::max(0.0, q.observation_variance) + bed_variance(name));
   }
   return r;
 }
@@ -184,6 +215,11 @@ std::string EmulatedModel::Identity() const {
       h.Add(o.values);
       h.Add(o.noise_variance);
     }
+    for (const auto& [name, v] : c.bed_shift) {
+      h.Add(name);
+      h.Add(v);
+      h.Add(c.bed_variance.at(name));
+    }
   }
   return fmt::format("emulator {:016x} of {} over {}\n{}", h.value(), conditions_.size(), fmt::join(box_.names, ","),
                      inner_->Identity());
@@ -199,6 +235,7 @@ nlohmann::json EmulatedModel::ToJson(bool with_design) const {
     nlohmann::json cj;
     cj["design_points"] = c.design.x.size();
     cj["reference_point"] = c.reference;
+    cj["beds"] = c.design.beds.size();
     if (with_design) cj["x"] = c.design.x;
     nlohmann::json outs = nlohmann::json::object();
     for (const auto& [name, gp] : c.emulators.emulators()) {
@@ -210,6 +247,10 @@ nlohmann::json EmulatedModel::ToJson(bool with_design) const {
       o["noise_std"] = loo.mean_noise_std;
       o["length_scales"] = gp.hyperparameters().length_scales;
       o["warnings"] = gp.report().warnings;
+      if (const auto it = c.bed_variance.find(name); it != c.bed_variance.end()) {
+        o["bed_to_bed_std"] = std::sqrt(it->second);  // the error (1 + 1/K) s_b² it adds, as a std
+        o["bed_shift"] = c.bed_shift.at(name);
+      }
       if (with_design) {
         o["values"] = gp.data().outputs;
         o["loo_mean"] = loo.mean;

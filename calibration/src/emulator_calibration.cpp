@@ -29,14 +29,17 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 
 // One stored design response: the inner model's identity, the condition and θ, bit for bit.
 std::filesystem::path PointFile(const WindowStore& store, const std::string& identity,
-                                const Condition& c, const MechanicalParameters& theta) {
+                                const Condition& c, const MechanicalParameters& theta, int packing = 0) {
   Fnv1a h;
   h.Add(identity);
   h.Add(c.name);
   h.Add(c.rpm);
   h.Add(static_cast<std::int64_t>(c.particles));
   h.Add(c.time_s);
+  // What the camera sees of the model's bed changes the response (flow observables, ROI share).
+  h.Add(c.camera ? c.camera->ToString() : std::string("no camera"));
   h.Add(static_cast<std::int64_t>(theta.Hash()));
+  if (packing != 0) h.Add(static_cast<std::int64_t>(packing));
   const std::filesystem::path name = std::filesystem::path("design") / fmt::format("point_{:016x}.json", h.value());
   return store.FolderHolding({name}) / name;
 }
@@ -46,14 +49,15 @@ std::filesystem::path PointFile(const WindowStore& store, const std::string& ide
 // inputs (SimulationFailure: a blow-up) is stored with its error and not run again: `error` is
 // set and `out` left alone.
 bool ReadPoint(const std::filesystem::path& file, const std::string& identity, const Condition& c,
-               const MechanicalParameters& theta, ConditionResponse* out, std::string* error) {
+               const MechanicalParameters& theta, ConditionResponse* out, std::string* error, int packing = 0) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec)) return false;
   const nlohmann::json j = ParseJson(ReadFile(file, kMaxReadFileBytes, "design point"), file.string());
   try {
     if (j.at("identity").get<std::string>() != identity || j.at("condition").get<std::string>() != c.name ||
-        j.at("theta").get<std::map<std::string, double>>() != theta.values) {
-      throw InputError(fmt::format("{}: this design point belongs to other inputs (model, condition or θ differ); "
+        j.at("theta").get<std::map<std::string, double>>() != theta.values || j.value("packing", 0) != packing) {
+      throw InputError(fmt::format("{}: this design point belongs to other inputs (model, condition, θ or packing "
+                                   "differ); "
                                    "use another store", file.string()));
     }
     if (j.contains("error")) {
@@ -71,12 +75,14 @@ bool ReadPoint(const std::filesystem::path& file, const std::string& identity, c
 
 // `r` null: the point's simulation failed for its inputs with `error`.
 void WritePoint(const std::filesystem::path& file, const std::string& identity, const Condition& c,
-                const MechanicalParameters& theta, const ConditionResponse* r, const std::string& error = {}) {
+                const MechanicalParameters& theta, const ConditionResponse* r, const std::string& error = {},
+                int packing = 0) {
   std::filesystem::create_directories(file.parent_path());
   nlohmann::json j;
   j["identity"] = identity;
   j["condition"] = c.name;
   j["theta"] = theta.values;
+  if (packing != 0) j["packing"] = packing;
   if (r != nullptr) j["response"] = ResponseToJson(*r);
   else j["error"] = error;
   WriteJsonAtomically(file, j);
@@ -91,6 +97,7 @@ std::string EmulatorOptions::Validate() const {
   if (!(confirm_z > 0.0)) return "emulator.confirm_z must be positive";
   if (walkers != 0 && (walkers < 4 || walkers % 2 != 0)) return "emulator.walkers: 0 (automatic) or an even number >= 4";
   if (steps < 10 || burn_in < 0 || burn_in >= steps) return "emulator.steps >= 10 and 0 <= burn_in < steps";
+  if (beds < 1) return "emulator.beds must be at least 1";
   if (threads < 1) return "emulator threads must be at least 1";
   return {};
 }
@@ -219,6 +226,82 @@ void EvaluateDesign(const EmulatorOptions& options, const std::vector<ConditionD
   }
 }
 
+void EvaluateBeds(const EmulatorOptions& options, const std::vector<ConditionData>& data,
+                  const std::vector<FittedParameter>& parameters, ForwardModel* inner,
+                  const solver::EffectsConfig& effects, std::vector<ConditionDesign>* designs) {
+  if (options.beds < 2 || !inner->HasSamplingError() || inner->Packings() > 1) return;
+  const std::string identity = inner->Identity();
+  struct Task {
+    std::size_t condition;
+    int packing;
+    MechanicalParameters theta;
+    std::filesystem::path file;
+  };
+  std::vector<Task> tasks;
+  for (std::size_t c = 0; c < designs->size() && c < data.size(); ++c) {
+    ConditionDesign& d = (*designs)[c];
+    d.bed_x.clear();
+    d.beds.clear();
+    if (d.x.empty()) continue;
+    const std::size_t k = ReferencePoint(parameters, d.x);
+    d.bed_x = d.x[k];
+    d.beds.push_back(d.responses[k]);
+    const MechanicalParameters theta = ThetaOf(parameters, d.bed_x);
+    for (int b = 1; b < options.beds; ++b) {
+      tasks.push_back({c, b, theta, PointFile(options.store, identity, data[c].condition, theta, b)});
+    }
+  }
+  std::vector<std::optional<ConditionResponse>> result(tasks.size());
+  std::vector<std::string> error(tasks.size());
+  std::vector<std::size_t> todo;
+  for (std::size_t t = 0; t < tasks.size(); ++t) {
+    ConditionResponse r;
+    const Task& task = tasks[t];
+    if (ReadPoint(task.file, identity, data[task.condition].condition, task.theta, &r, &error[t], task.packing)) {
+      if (error[t].empty()) result[t] = std::move(r);
+      continue;
+    }
+    todo.push_back(t);
+  }
+  if (!todo.empty()) {
+    spdlog::info("emulator beds: the reference point on {} more packing(s) per condition, {} windows to run",
+                 options.beds - 1, todo.size());
+  }
+  Progress progress("emulator beds", static_cast<double>(todo.size()));
+  std::mutex mutex;
+  std::size_t done = 0;
+  const int threads = std::max(1, std::min<int>(options.threads, static_cast<int>(todo.size())));
+  const int n = static_cast<int>(todo.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1)
+  for (int q = 0; q < n; ++q) {
+    const std::size_t t = todo[static_cast<std::size_t>(q)];
+    const Task& task = tasks[t];
+    const Condition& condition = data[task.condition].condition;
+    try {
+      ConditionResponse r = inner->EvaluateOnePacking(task.theta, condition, effects, task.packing);
+      if (const std::string why = r.Validate(condition); !why.empty()) throw RuntimeFailure(why);
+      WritePoint(task.file, identity, condition, task.theta, &r, {}, task.packing);
+      std::lock_guard<std::mutex> lock(mutex);
+      result[t] = std::move(r);
+      progress.Update(static_cast<double>(++done));
+    } catch (const SimulationFailure& e) {
+      error[t] = e.what();
+      WritePoint(task.file, identity, condition, task.theta, nullptr, error[t], task.packing);
+    } catch (const std::exception& e) {
+      error[t] = e.what();
+    }
+  }
+  progress.Finish();
+  for (std::size_t t = 0; t < tasks.size(); ++t) {
+    if (result[t]) {
+      (*designs)[tasks[t].condition].beds.push_back(std::move(*result[t]));
+    } else {
+      spdlog::warn("emulator beds: packing {} of {} failed and is left out: {}", tasks[t].packing,
+                   data[tasks[t].condition].condition.name, error[t]);
+    }
+  }
+}
+
 Posterior SamplePosterior(const EmulatorOptions& options, const Problem& problem, const std::vector<double>& start_x,
                           const std::vector<double>& start_lambda) {
   const std::size_t d = problem.parameters.size();
@@ -304,7 +387,7 @@ Confirmation Confirm(const EmulatorOptions& options, const std::vector<Condition
                           std::numeric_limits<double>::infinity()});
       continue;
     }
-    ConditionDesign last{d.condition, {x}, {d.responses.back()}};
+    ConditionDesign last{d.condition, {x}, {d.responses.back()}, {}, {}};
     const auto predicted = emulated.Predict(data[c].condition.name, x);
     for (const OutputSamples& o : EmulatedOutputs(last)) {
       const auto it = predicted.find(o.name);
@@ -340,6 +423,7 @@ void CalibrateWithEmulator(const EmulatorOptions& options, const Options& nlopt,
     auto t0 = std::chrono::steady_clock::now();
     EvaluateDesign(options, job.data, job.parameters, inner, effects, DesignPoints(options, job.parameters, round, centre),
                    &designs);
+    if (round == 0) EvaluateBeds(options, job.data, job.parameters, inner, effects, &designs);
     run->design_wall_s += Seconds(t0);
 
     t0 = std::chrono::steady_clock::now();
@@ -403,7 +487,8 @@ void CalibrateWithEmulator(const EmulatorOptions& options, const Options& nlopt,
   }
   run->design_points = designs.empty() ? 0 : static_cast<int>(designs[0].x.size());
   run->confirm_z = options.confirm_z;
-  run->dem_windows = run->design_points * std::max(1, inner->Packings());
+  run->beds = designs.empty() ? 0 : static_cast<int>(designs[0].beds.size());
+  run->dem_windows = run->design_points * std::max(1, inner->Packings()) + std::max(0, run->beds - 1);
   if (!run->confirmations.back().passed) {
     run->summary.warnings.push_back(fmt::format(
         "the confirmation DEM run at the fit is {:.1f} σ from the emulator after {} refinement(s): the emulator's "
@@ -424,6 +509,7 @@ EmulatorOptions EmulatorOptionsFromJob(const Job& job, const WindowStore& store,
   o.walkers = e.walkers;
   o.steps = e.steps;
   o.burn_in = e.burn_in;
+  o.beds = e.beds;
   o.seed = job.spec.algorithm.seed;
   o.threads = job.spec.algorithm.threads;
   o.store = store;
@@ -436,6 +522,7 @@ nlohmann::json EmulatorRunJson(const EmulatorRun& run) {
   j["rounds"] = run.rounds;
   j["design_points_per_condition"] = run.design_points;
   j["dem_windows_per_condition"] = run.dem_windows;
+  j["beds"] = run.beds;
   j["wall_s"] = {{"design", run.design_wall_s}, {"fit", run.fit_wall_s}, {"confirmation", run.confirm_wall_s}};
   j["emulator"] = run.emulator;
   nlohmann::json p;

@@ -81,6 +81,7 @@ nlohmann::json ResponseToJson(const ConditionResponse& r) {
   if (r.packings > 1) j["packings"] = r.packings;
   // One packing has its window's own error too (solver_model.cpp WindowGainVariance).
   if (r.model_gain_variance != 0.0) j["model_gain_variance"] = r.model_gain_variance;
+  if (r.roi_share != 1.0) j["roi_share"] = r.roi_share;
   return j;
 }
 
@@ -96,6 +97,7 @@ ConditionResponse ResponseFromJson(const nlohmann::json& j, const Condition& c) 
   if (j.contains("observable_std")) r.observable_std = j["observable_std"].get<std::map<std::string, double>>();
   if (j.contains("packings")) r.packings = j["packings"].get<int>();
   if (j.contains("model_gain_variance")) r.model_gain_variance = j["model_gain_variance"].get<double>();
+  if (j.contains("roi_share")) r.roi_share = j["roi_share"].get<double>();
   return r;
 }
 

@@ -4,6 +4,9 @@
 #include <cstring>
 #include <sstream>
 
+#include <fmt/format.h>
+
+#include "drumlab/core/errors.h"
 #include "hash.h"
 #include "internal.h"
 
@@ -27,6 +30,14 @@ std::string MechanicalParameters::ToString() const {
     first = false;
     out << key << '=' << value;
   }
+  return out.str();
+}
+
+std::string CameraView::ToString() const {
+  std::ostringstream out;
+  out.precision(17);
+  out << "drum " << drum_cx_px << ',' << drum_cy_px << ',' << drum_r_px << (clockwise ? " cw" : " ccw")
+      << (flow_observables ? " flow" : "") << " roi " << (curve_roi ? curve_roi->ToString() : "none");
   return out.str();
 }
 
@@ -57,6 +68,12 @@ const std::vector<std::string>& JobObservableNames() {
   return names;
 }
 
+ConditionResponse ForwardModel::EvaluateOnePacking(const MechanicalParameters& theta, const Condition& condition,
+                                                   const solver::EffectsConfig& effects, int packing) {
+  if (packing == 0 && Packings() == 1) return Evaluate(theta, condition, effects);
+  throw UsageError(fmt::format("{}: no packing {} of its own (a deterministic model has one bed)", Describe(), packing));
+}
+
 std::vector<double> ConditionResponse::RiseAt(double lambda) const {
   std::vector<double> rise(unit_K.size());
   for (std::size_t k = 0; k < rise.size(); ++k) rise[k] = offset_K[k] + lambda * unit_K[k];
@@ -77,6 +94,12 @@ std::string ConditionResponse::Validate(const Condition& condition) const {
       out << "response of " << condition.name << " is not finite at t = " << condition.time_s[k] << " s";
       return out.str();
     }
+  }
+  if (!(roi_share > 0.0 && roi_share <= 1.0)) {
+    std::ostringstream out;
+    out << "response of " << condition.name << ": the ROI sees " << roi_share
+        << " of the bed's rise; expected a share in (0, 1] (does the ROI cover the bed?)";
+    return out.str();
   }
   return {};
 }

@@ -283,7 +283,12 @@ Job LoadJob(const config::Document& doc) {
       expected += (k == 0 ? "" : (k + 1 == known.size() ? " or " : ", ")) + known[k];
     }
     const std::vector<std::string> from_frames = ObservablesFromFrames(doc, key, spec, folder, add);
-    if (!from_frames.empty()) data.condition.camera = folder.camera;
+    // A frame folder with a flow recording says how the camera sees the drum: its curves' ROI and,
+    // when the job takes them from the frames, its flow observables are the model's too.
+    if (!folder.flow_recording.empty()) {
+      data.condition.camera = folder.camera;
+      data.condition.camera->flow_observables = !from_frames.empty();
+    }
     for (const auto& [oname, ospec] : spec.observables) {
       if (!is_known(oname)) {
         add(key + ".observables." + oname, "unknown flow observable; expected " + expected);
@@ -332,6 +337,7 @@ Job LoadJob(const config::Document& doc) {
     h.Add(d.condition.rpm);
     h.Add(static_cast<std::int64_t>(d.condition.particles));
     h.Add(d.condition.time_s);
+    h.Add(d.condition.camera ? d.condition.camera->ToString() : std::string("no camera"));
     h.Add(d.rise_K);
     h.Add(d.sigma_K);
     for (const Observable& o : d.observables) {

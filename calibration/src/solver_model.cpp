@@ -17,35 +17,75 @@ namespace drumlab::calibration {
 
 namespace {
 
-// The flow observables the camera measures of a window's bed (thermography/flow.h): each bed frame
-// drawn through the camera's view (the drum circle in pixels, the drum's radius in metres) and
-// analysed by the same AnalyseBed as the recording's frames; the mean over the frames and its
-// blocked standard error, as the recording's are summarised.
-FrameFlow MeasureWindowFlow(const solver::ThermalWindow& window, const CameraView& view, double drum_radius_m) {
+// The camera's view as a scene: the drum circle in the camera's pixel coordinates, in the
+// smallest image that holds the drum, its ring and the curves' ROI (the analysis looks only inside
+// the drum circle, the ROI's mean only at its pixels); no noise, mesh or reflection.
+thermography::SceneOptions CameraScene(const CameraView& view) {
   thermography::SceneOptions scene;
   scene.drum = {view.drum_cx_px, view.drum_cy_px, view.drum_r_px};
-  // The smallest image with the camera's pixel coordinates that holds the drum and its ring: the
-  // analysis only looks inside the drum circle.
   const double margin = scene.ring_width_px + 2.0;
-  scene.width = static_cast<int>(std::ceil(view.drum_cx_px + view.drum_r_px + margin));
-  scene.height = static_cast<int>(std::ceil(view.drum_cy_px + view.drum_r_px + margin));
+  double right = view.drum_cx_px + view.drum_r_px + margin, bottom = view.drum_cy_px + view.drum_r_px + margin;
+  if (view.curve_roi) {
+    const thermography::Roi& roi = *view.curve_roi;
+    if (roi.shape == thermography::Roi::Shape::kRect) {
+      right = std::max(right, static_cast<double>(roi.x) + roi.width);
+      bottom = std::max(bottom, static_cast<double>(roi.y) + roi.height);
+    }
+    for (const auto& [x, y] : roi.vertices) {
+      right = std::max(right, x + 1.0);
+      bottom = std::max(bottom, y + 1.0);
+    }
+  }
+  scene.width = static_cast<int>(std::ceil(right));
+  scene.height = static_cast<int>(std::ceil(bottom));
+  scene.netd_K = 0.0;
+  return scene;
+}
+
+// What the camera sees of a window's bed (thermography/flow.h), each bed frame drawn through the
+// camera's view (the drum circle in pixels, the drum's radius in metres):
+// - the flow observables: the same AnalyseBed as the recording's frames; the mean over the frames
+//   and its blocked standard error, as the recording's are summarised;
+// - the ROI's share of the bed's rise: the particles drawn 1 K above the back wall (RenderFrame's
+//   true temperature, the recordings' own rasterisation), the ROI's mean excess, averaged over the
+//   frames. A recording's ROI mean rises by this share of its bed's rise, since the back wall it
+//   sees between the discs and above the free surface does not heat (the recordings draw it at its
+//   start temperature).
+FrameFlow MeasureWindowView(const solver::ThermalWindow& window, const CameraView& view, double drum_radius_m) {
+  const thermography::SceneOptions scene = CameraScene(view);
   thermography::BedOptions options;
   options.rotation = view.clockwise ? thermography::RotationSense::kClockwise
                                     : thermography::RotationSense::kCounterClockwise;
+  std::vector<std::int32_t> roi_pixels;
+  if (view.curve_roi) roi_pixels = thermography::RoiPixelIndices(*view.curve_roi, scene.width, scene.height);
   const std::size_t n = window.particles();
   std::vector<double> x(n), y(n);
+  const std::vector<double> warm(n, scene.background_K + 1.0);
   std::vector<thermography::BedFlow> frames;
+  double share = 0.0;
   for (std::size_t k = 0; k < window.bed.frames(); ++k) {
     const std::span<const float> p = window.bed.Positions(k);
     for (std::size_t i = 0; i < n; ++i) {
       x[i] = p[2 * i];
       y[i] = p[2 * i + 1];
     }
-    frames.push_back(thermography::FlowOf(
-        thermography::AnalyseParticleBed(x, y, window.geometry.radius_m, drum_radius_m, scene, options)));
+    if (view.flow_observables) {
+      frames.push_back(thermography::FlowOf(
+          thermography::AnalyseParticleBed(x, y, window.geometry.radius_m, drum_radius_m, scene, options)));
+    }
+    if (!roi_pixels.empty()) {
+      thermography::SceneOptions drawn = scene;
+      drawn.particles = thermography::ProjectParticles(x, y, window.geometry.radius_m, warm, drum_radius_m, scene);
+      const thermography::RenderedFrame frame = thermography::RenderFrame(drawn, 0.0, scene.background_K, k);
+      double excess = 0.0;
+      for (std::int32_t q : roi_pixels) excess += frame.true_object_K[static_cast<std::size_t>(q)] - scene.background_K;
+      share += excess / static_cast<double>(roi_pixels.size());
+    }
   }
-  const thermography::FlowSummary summary = thermography::SummariseFlow(frames, options.rotation);
   FrameFlow out;
+  if (!roi_pixels.empty() && window.bed.frames() > 0) out.roi_share = share / static_cast<double>(window.bed.frames());
+  if (!view.flow_observables) return out;
+  const thermography::FlowSummary summary = thermography::SummariseFlow(frames, options.rotation);
   for (const auto& [name, stat] : summary.observables) {
     if (!std::isfinite(stat.mean) || !std::isfinite(stat.standard_error)) continue;  // absent: the residual says so
     out.observables[name] = stat.mean;
@@ -189,7 +229,8 @@ ConditionResponse SolverForwardModel::EvaluatePacking(const StoredMechanics& mec
   if (condition.camera) {
     if (!mech.window || mech.window->bed.frames() == 0) {
       throw RuntimeFailure(fmt::format(
-          "{}: the job measures its flow observables from frames, but this stored window keeps no bed frames "
+          "{}: the job's camera sees the model's bed (flow observables or the curves' ROI from frames), but this "
+          "stored window keeps no bed frames "
           "(recorded before drumlab kept them, or with thermal.camera_frame_rate_hz = 0); remove the window from the "
           "store to record it anew",
           condition.name));
@@ -197,18 +238,22 @@ ConditionResponse SolverForwardModel::EvaluatePacking(const StoredMechanics& mec
     std::shared_ptr<const FrameFlow> flow;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (const auto it = frame_flow_.find(mech.window.get()); it != frame_flow_.end()) flow = it->second;
+      if (const auto it = frame_flow_.find(FrameFlowKey{mech.window.get(), condition.camera->ToString()});
+          it != frame_flow_.end())
+        flow = it->second;
     }
     if (!flow) {
       // Measured outside the lock (a few ms a frame); a second thread measuring the same window
       // gets the same numbers, and the first one stored is kept.
       auto computed = std::make_shared<const FrameFlow>(
-          MeasureWindowFlow(*mech.window, *condition.camera, 0.5 * base_.drum.inner_diameter_m));
+          MeasureWindowView(*mech.window, *condition.camera, 0.5 * base_.drum.inner_diameter_m));
       std::lock_guard<std::mutex> lock(mutex_);
-      flow = frame_flow_.emplace(mech.window.get(), std::move(computed)).first->second;
+      flow = frame_flow_.emplace(FrameFlowKey{mech.window.get(), condition.camera->ToString()}, std::move(computed))
+                 .first->second;
     }
     for (const auto& [name, value] : flow->observables) r.observables[name] = value;
     for (const auto& [name, value] : flow->observable_std) r.observable_std[name] = value;
+    r.roi_share = flow->roi_share;
   }
   solver::ThermalCurve curve;
   if (mode_ == "lumped" || !mech.window) {
@@ -228,9 +273,10 @@ ConditionResponse SolverForwardModel::EvaluatePacking(const StoredMechanics& mec
     r.offset_K = AtTimes(curve.time_s, curve.mean_rise_ambient_K, condition.time_s);
     r.unit_K = AtTimes(curve.time_s, curve.mean_rise_source_K, condition.time_s);
   }
-  // The camera sees gain x the true rise (effects.camera_gain); both linear parts scale.
-  for (double& v : r.offset_K) v *= curve.camera_gain;
-  for (double& v : r.unit_K) v *= curve.camera_gain;
+  // The camera sees gain x the true rise (effects.camera_gain), of which its ROI sees roi_share;
+  // both linear parts scale.
+  for (double& v : r.offset_K) v *= curve.camera_gain * r.roi_share;
+  for (double& v : r.unit_K) v *= curve.camera_gain * r.roi_share;
   return r;
 }
 
@@ -253,6 +299,7 @@ ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta
   r.dissipated_power_W *= inv;
   r.drive_power_W *= inv;
   r.heat_capacity_J_K *= inv;
+  r.roi_share *= inv;
   for (int k = 1; k < k_max; ++k) {
     const ConditionResponse x = EvaluatePacking(*Mechanics(theta, condition, k), condition, effects);
     for (std::size_t i = 0; i < r.offset_K.size(); ++i) {
@@ -262,6 +309,7 @@ ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta
     r.dissipated_power_W += inv * x.dissipated_power_W;
     r.drive_power_W += inv * x.drive_power_W;
     r.heat_capacity_J_K += inv * x.heat_capacity_J_K;
+    r.roi_share += inv * x.roi_share;
     final_unit.push_back(x.unit_K.empty() ? 0.0 : x.unit_K.back());
     add_observables(x);
   }
@@ -288,6 +336,12 @@ ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta
     r.observable_std[name] = std::max(s / std::sqrt(static_cast<double>(k_max)), std::sqrt(err2) / k_max);
   }
   return r;
+}
+
+ConditionResponse SolverForwardModel::EvaluateOnePacking(const MechanicalParameters& theta, const Condition& condition,
+                                                         const solver::EffectsConfig& effects, int packing) {
+  if (packing < 0) throw UsageError(fmt::format("packing {}: expected 0 or more", packing));
+  return EvaluatePacking(*Mechanics(theta, condition, packing), condition, effects);
 }
 
 std::string SolverForwardModel::Identity() const {

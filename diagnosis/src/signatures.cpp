@@ -248,12 +248,13 @@ std::vector<EnergyBound> EnergyBounds(const std::vector<ConditionData>& data,
     b.drive_power_W = r.drive_power_W;
     b.dissipated_power_W = r.dissipated_power_W;
     b.heat_capacity_J_K = r.heat_capacity_J_K;
-    b.stored_heat_J = r.heat_capacity_J_K * d.rise_K.back();
+    // The curve is the camera ROI's rise, roi_share of the bed's (CameraView::curve_roi).
+    b.stored_heat_J = r.heat_capacity_J_K * d.rise_K.back() / r.roi_share;
     b.lambda_lossless = b.stored_heat_J / (r.dissipated_power_W * t);
     const auto [lambda, lambda_std] = ConditionLambda(d, r);
     b.lambda_required = lambda;
     b.drive_fraction = b.stored_heat_J / (r.drive_power_W * t);
-    const double heat_low = r.heat_capacity_J_K * (d.rise_K.back() - 2.0 * d.sigma_K.back());
+    const double heat_low = r.heat_capacity_J_K * (d.rise_K.back() - 2.0 * d.sigma_K.back()) / r.roi_share;
     b.exceeded = lambda - 2.0 * lambda_std > 1.0 || heat_low > r.drive_power_W * t;
     out.push_back(b);
   }

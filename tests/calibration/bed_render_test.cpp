@@ -243,5 +243,36 @@ TEST(BedRender, TheModelMeasuresItsWindowThroughTheCamerasViewAsTheFramesAre) {
   EXPECT_EQ(particles.observables.count("area_in_flight"), 0u);
 }
 
+// The curves' ROI through the same code path (issue 25 item 5): between the discs and above the
+// free surface the recording's ROI sees the back wall, which does not heat, so its rise is a share
+// of the bed's. The model draws its own bed through the manifest's ROI and scales its rise by that
+// share; the imported rise then agrees with the model's, where the bed's own rise does not.
+TEST(BedRender, TheModelsRiseIsItsBedsThroughTheRecordingsRoi) {
+  Tiny& tiny = Shared();
+  WriteTinyRecordings(tiny, TinySpec(1), {{0.0, 1.0, 2.0}}, "frames_roi");
+  const fs::path folder = tiny.store / "frames_roi" / "rpm30_n60";
+  const auto flow = thermography::ConditionFlowRecording(folder);
+  ASSERT_TRUE(flow.has_value());
+  const ExperimentCurve imported = thermography::ImportConditionRecordings(folder, "", 0, 0);
+  Condition seen = TinyCondition();
+  seen.camera = CameraView{flow->drum.center_x_px, flow->drum.center_y_px, flow->drum.radius_px, false, false,
+                           flow->curve_roi};
+  const ConditionResponse through_roi = tiny.model.Evaluate({}, seen, {});
+  const ConditionResponse bed = tiny.model.Evaluate({}, TinyCondition(), {});
+  EXPECT_EQ(bed.roi_share, 1.0);
+  EXPECT_TRUE(through_roi.observables.count("area_in_flight") == 0) << "flow observables were not asked for";
+  const double share = through_roi.roi_share;
+  for (std::size_t k = 0; k < through_roi.unit_K.size(); ++k)
+    EXPECT_NEAR(through_roi.unit_K[k], share * bed.unit_K[k], 1e-12 * (1.0 + bed.unit_K[k])) << k;
+  for (std::size_t k = 1; k < 3; ++k) {
+    const double truth = static_cast<double>(k);  // the bed's rise the recordings were rendered at
+    const double seen_share = imported.temperature_rise_K[k] / truth;
+    // Each reading shows one bed frame, the model's share is the mean over its window's six.
+    EXPECT_NEAR(seen_share, share, 0.03) << "reading " << k;
+    EXPECT_LT(seen_share, 0.9) << "the tiny ROI should see the back wall, or this test shows nothing";
+  }
+  fs::remove_all(tiny.store / "frames_roi");
+}
+
 }  // namespace
 }  // namespace drumlab::calibration

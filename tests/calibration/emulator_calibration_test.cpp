@@ -241,6 +241,86 @@ TEST(CalibrationEmulator, ADesignInAReadOnlyFolderIsReadAndNotWritten) {
   EXPECT_FALSE(fs::exists(dir / "own"));
 }
 
+// A stochastic model whose beds differ: packing b shifts the angle by kBedOffset[b] degrees and
+// scales the heat source by 1 + 0.05 b (a recording shows one bed, the design another).
+constexpr double kBedOffset[] = {0.0, 2.0, -1.0, 3.0};
+class Bedded : public ForwardModel {
+ public:
+  explicit Bedded(ForwardModel* inner) : inner_(inner) {}
+  ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& c,
+                             const solver::EffectsConfig& effects) override {
+    return inner_->Evaluate(theta, c, effects);
+  }
+  ConditionResponse EvaluateOnePacking(const MechanicalParameters& theta, const Condition& c,
+                                       const solver::EffectsConfig& effects, int packing) override {
+    ++calls;
+    ConditionResponse r = inner_->Evaluate(theta, c, effects);
+    r.observables["dynamic_angle_deg"] += kBedOffset[packing];
+    for (double& u : r.unit_K) u *= 1.0 + 0.05 * packing;
+    return r;
+  }
+  std::string Describe() const override { return "bedded " + inner_->Describe(); }
+  std::string Identity() const override { return inner_->Identity(); }
+  bool HasSamplingError() const override { return true; }
+  std::atomic<int> calls{0};
+
+ private:
+  ForwardModel* inner_;
+};
+
+// The reference point on three more beds (EvaluateBeds): stored beside the design and read back
+// without a run; the emulated model moves each output by the beds' mean less the design bed's
+// and adds (1 + 1/K) times their spread beyond their own noise to its error against a recording,
+// while its predictions (what a confirmation on the design's bed is held to) stay.
+TEST(CalibrationEmulator, TheReferencePointOnMoreBedsShiftsAndWidensTheModelsError) {
+  const fs::path dir = TestDir();
+  NoisyHeatModel noisy(0.04, 3);
+  const Twin twin = MakeNoisyTwin(noisy, true, 11);
+  const Job job = TwinJob(twin);
+  const EmulatorOptions o = TwinEmulator(dir);
+  ASSERT_EQ(o.beds, 4);
+  const auto points = DesignPoints(o, job.parameters, 0, {});
+  Bedded bedded(&noisy);
+  std::vector<ConditionDesign> designs;
+  EvaluateDesign(o, job.data, job.parameters, &bedded, {}, points, &designs);
+  EvaluateBeds(o, job.data, job.parameters, &bedded, {}, &designs);
+  EXPECT_EQ(bedded.calls.load(), 2 * 3);
+  ASSERT_EQ(designs[0].beds.size(), 4u);
+  const std::size_t ref = ReferencePoint(job.parameters, designs[0].x);
+  EXPECT_EQ(designs[0].bed_x, designs[0].x[ref]);
+  EXPECT_EQ(designs[0].beds[0].observables, designs[0].responses[ref].observables);
+  EXPECT_DOUBLE_EQ(designs[0].beds[2].observables.at("dynamic_angle_deg"),
+                   designs[0].responses[ref].observables.at("dynamic_angle_deg") - 1.0);
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(o.store.dir / "design")) files += e.path().extension() == ".json";
+  EXPECT_EQ(files, 2 * 16 + 2 * 3);
+  Bedded again(&noisy);
+  std::vector<ConditionDesign> read = designs;
+  EvaluateBeds(o, job.data, job.parameters, &again, {}, &read);
+  EXPECT_EQ(again.calls.load(), 0) << "a stored bed was run again";
+  ASSERT_EQ(read[0].beds.size(), 4u);
+  EXPECT_EQ(read[0].beds[3].unit_K, designs[0].beds[3].unit_K);
+
+  std::vector<ConditionDesign> one_bed = designs;
+  for (ConditionDesign& d : one_bed) d.beds.clear();
+  EmulatedModel with(&noisy, job.parameters, designs, {}, 1), without(&noisy, job.parameters, one_bed, {}, 1);
+  const Condition& c = job.data[0].condition;
+  const MechanicalParameters theta = ThetaOf(job.parameters, designs[0].x[ref]);
+  const ConditionResponse a = with.Evaluate(theta, c, {}), b = without.Evaluate(theta, c, {});
+  // Shift: mean of {0, 2, -1, 3} less the design bed's 0.
+  EXPECT_NEAR(a.observables.at("dynamic_angle_deg") - b.observables.at("dynamic_angle_deg"), 1.0, 1e-9);
+  double noise = 0.0;
+  for (const ConditionResponse& r : designs[0].beds) noise += std::pow(r.observable_std.at("dynamic_angle_deg"), 2) / 4;
+  const double spread = 10.0 / 3.0;  // sample variance of the offsets
+  EXPECT_NEAR(std::pow(a.observable_std.at("dynamic_angle_deg"), 2) - std::pow(b.observable_std.at("dynamic_angle_deg"), 2),
+              1.25 * (spread - noise), 1e-9);
+  EXPECT_GT(a.model_gain_variance, b.model_gain_variance);
+  EXPECT_GT(a.unit_K.back(), b.unit_K.back());  // the other beds' heat sources are larger
+  // Predictions (a confirmation runs on the design's bed) do not move.
+  EXPECT_EQ(with.Predict(c.name, designs[0].x[ref]).at("dynamic_angle_deg").mean,
+            without.Predict(c.name, designs[0].x[ref]).at("dynamic_angle_deg").mean);
+}
+
 // A model with a narrow feature the first design cannot see, right where the smooth emulator puts
 // the fit (the data are the model without the feature at the truth): the confirmation run at the
 // fit falls outside the emulator's error, the design is refined around the fit, and the refined

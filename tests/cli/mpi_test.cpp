@@ -78,7 +78,8 @@ TEST(CliMpi, AnEmulatorDesignIsFarmedOverTheWorkerRanks) {
   EXPECT_TRUE(fs::exists(out / "emulator.json")) << r.output;
   int points = 0;
   for (const auto& e : fs::directory_iterator(data / "mechanics" / "design")) points += e.path().extension() == ".json";
-  EXPECT_EQ(points, 7) << "six design points and the confirmation";
+  // The reference point's other beds run on rank 0 (EvaluateBeds), stored beside the design.
+  EXPECT_EQ(points, 10) << "six design points, the confirmation and the reference point on 3 more beds";
   fs::remove_all(out);
   const Result again = RunUnderMpi(command);
   ASSERT_EQ(again.exit_code, 0) << again.output;

@@ -188,12 +188,17 @@ std::optional<FlowRecording> ConditionFlowRecording(const std::filesystem::path&
     throw InputError(fmt::format("{}: missing flow recording folder (the manifest names `flow = \"{}\"`)", dir.string(), m.flow));
   if (!(m.flow_frame_rate_hz > 0) || m.flow_frames < 1)
     throw InputError(fmt::format("{}: `flow` needs a positive flow_frame_rate_hz and flow_frames", (folder / kManifest).string()));
-  FlowRecording out{dir, m.flow_frame_rate_hz, m.flow_frames, m.format, {}, ParseRotationSense(m.rotation)};
+  FlowRecording out{dir, m.flow_frame_rate_hz, m.flow_frames, m.format, {}, ParseRotationSense(m.rotation), {}};
   try {
     out.drum = ParseDrumCircle(m.drum);
   } catch (const std::exception& e) {
     throw InputError(fmt::format("{}: key `drum` (the flow recording needs the drum circle): {}",
                                  (folder / kManifest).string(), e.what()));
+  }
+  try {
+    out.curve_roi = Roi::Parse(m.roi);
+  } catch (const std::exception& e) {
+    throw InputError(fmt::format("{}: key `roi`: {}", (folder / kManifest).string(), e.what()));
   }
   return out;
 }

@@ -12,8 +12,12 @@
 // the box centre), run through the inner model for the asked effects, and scales its λ-part by
 // the emulated heat-source ratio: with the thermal model linear in temperature and the heat
 // source's distribution over the bed fixed, the λ-response is proportional to the source's scale.
-// The emulator's own predictive variance is the model's error: observable_std for observables,
-// model_gain_variance for the curve.
+// The model's error against a recording: the emulator's observation variance (its latent variance
+// and nugget) and, when the design has beds, the scatter from bed to bed. Every design point
+// starts from the design's one bed, a recording shows another: each output is shifted by the beds'
+// mean minus the design bed's value, and its error gains (1 + 1/K) s_b², with s_b² the beds'
+// sample variance less their own mean noise (K beds; clamped at 0). observable_std for
+// observables, model_gain_variance for the curve.
 #ifndef DRUMLAB_CALIBRATION_EMULATED_MODEL_H_
 #define DRUMLAB_CALIBRATION_EMULATED_MODEL_H_
 
@@ -39,7 +43,15 @@ struct ConditionDesign {
   Condition condition;
   std::vector<std::vector<double>> x;          // fitted parameters, job order
   std::vector<ConditionResponse> responses;    // of the inner model; failed points are left out
+  // The reference point on several beds (packings): the design's own first, then the others
+  // (EvaluateBeds). Empty or one: no scatter from bed to bed is known.
+  std::vector<double> bed_x;
+  std::vector<ConditionResponse> beds;
 };
+
+// The design point nearest the box centre (range-scaled): its curve shapes the emulated ones and
+// its beds give the scatter from bed to bed.
+std::size_t ReferencePoint(const std::vector<FittedParameter>& parameters, const std::vector<std::vector<double>>& x);
 
 // The outputs a condition's design gives, as the emulators are fitted to them: log_unit_rise,
 // log_power_W, then every observable the responses carry (failed or partial points left out of
@@ -72,6 +84,7 @@ class EmulatedModel : public ForwardModel {
     ConditionDesign design;
     std::size_t reference = 0;  // design point whose curve shapes the emulated ones
     EmulatorSet emulators;
+    std::map<std::string, double> bed_shift, bed_variance;  // per output (ConditionDesign::beds)
   };
   const PerCondition& Find(const std::string& condition) const;
   std::vector<double> X(const MechanicalParameters& theta) const;

@@ -34,6 +34,9 @@ struct EmulatorOptions {
   int walkers = 0;              // 0 = max(16, 4 (d + λs)) rounded up to even
   int steps = 1500;
   int burn_in = 500;
+  // Packings (beds) of the design's reference point, the design's own bed among them: every design
+  // point starts from one settled bed (common random numbers), a recording shows another.
+  int beds = 4;
   int threads = 2;              // design windows run side by side, one drum per thread
   BatchRunner* runner = nullptr;  // MPI: design points farmed over ranks
   // Where the design's responses are kept (design/point_<key>.json): computed once per drum, read
@@ -79,7 +82,8 @@ struct EmulatorRun {
   std::vector<Confirmation> confirmations;  // one per round
   int rounds = 0;
   int design_points = 0;        // per condition, all rounds
-  int dem_windows = 0;          // design + confirmation windows per condition (× packings)
+  int dem_windows = 0;          // design + confirmation windows per condition (× packings), + the extra beds
+  int beds = 0;                 // packings of the reference point (ConditionDesign::beds), per condition
   double confirm_z = 0.0;       // the bound each confirmation's |z| had to stay within
   double design_wall_s = 0.0, fit_wall_s = 0.0, confirm_wall_s = 0.0;
   nlohmann::json emulator;      // EmulatedModel::Describe of the final round
@@ -102,6 +106,13 @@ void EvaluateDesign(const EmulatorOptions& options, const std::vector<ConditionD
                     const std::vector<FittedParameter>& parameters, ForwardModel* inner,
                     const solver::EffectsConfig& effects, const std::vector<std::vector<double>>& points,
                     std::vector<ConditionDesign>* designs);
+
+// The design's reference point of every condition on options.beds - 1 more packings
+// (ForwardModel::EvaluateOnePacking), kept in options.store beside the design and appended to
+// each design's `beds`, after its own response there. Needs the first round's design.
+void EvaluateBeds(const EmulatorOptions& options, const std::vector<ConditionData>& data,
+                  const std::vector<FittedParameter>& parameters, ForwardModel* inner,
+                  const solver::EffectsConfig& effects, std::vector<ConditionDesign>* designs);
 
 // Posterior of (θ, λ) on `model`: flat priors on the box and on λ's clamp, the objective's
 // likelihood exp(−χ²/2) with the measured covariance and the model's held error.

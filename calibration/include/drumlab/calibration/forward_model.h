@@ -20,17 +20,27 @@
 #include <vector>
 
 #include "drumlab/solver/config.h"
+#include "drumlab/thermography/roi.h"
 
 namespace drumlab::calibration {
 
 // One experimental condition and the times its curve is wanted at (the measured times).
-// The camera's view of a condition whose flow observables are measured from frames: the drum
-// circle in the image and the drum's turning sense as the camera sees it. The model draws its own
-// particles through the same geometry and measures them with the same bed analysis
-// (thermography/flow.h AnalyseParticleBed), so the camera's bias cancels.
+// The camera's view of a condition recorded as frames: the drum circle in the image and the
+// drum's turning sense as the camera sees it. The model draws its own particles through the same
+// geometry, so the camera's bias cancels:
+// - flow observables measured from the frames: the same bed analysis of the model's rendered bed
+//   (thermography/flow.h AnalyseParticleBed);
+// - curves that are the mean of `curve_roi`: the ROI also sees the back wall between the discs and
+//   above the free surface, which stays at its start temperature as the recordings draw it, so the
+//   model's rise is its bed's rise times the share of the ROI its rendered particles cover
+//   (ConditionResponse::roi_share).
 struct CameraView {
   double drum_cx_px = 0.0, drum_cy_px = 0.0, drum_r_px = 0.0;
   bool clockwise = false;
+  bool flow_observables = true;  // the job takes flow observables from the frames
+  std::optional<thermography::Roi> curve_roi = std::nullopt;
+  // For keys of stored responses: every field, exactly.
+  std::string ToString() const;
 };
 
 struct Condition {
@@ -76,6 +86,9 @@ struct ConditionResponse {
   // gain term (ConditionData::model_gain_variance), not as noise to be fitted.
   int packings = 1;
   double model_gain_variance = 0.0;
+  // The share of the bed's rise that the curves' ROI sees (CameraView::curve_roi); offset_K and
+  // unit_K include it. 1 without a camera's ROI.
+  double roi_share = 1.0;
 
   std::vector<double> RiseAt(double lambda) const;
   // Empty string or the first inconsistency (sizes, non-finite values).
@@ -112,6 +125,10 @@ class ForwardModel {
   virtual std::string Identity() const { return Describe(); }
   // Packings averaged per evaluation (ConditionResponse::packings).
   virtual int Packings() const { return 1; }
+  // One packing's response, `packing` >= 0 (0 is the first of Evaluate's; a stochastic model's
+  // others start from beds of their own). A deterministic model has one: UsageError otherwise.
+  virtual ConditionResponse EvaluateOnePacking(const MechanicalParameters& theta, const Condition& condition,
+                                               const solver::EffectsConfig& effects, int packing);
   // Whether responses carry a model_gain_variance (a stochastic model): the calibration and the
   // diagnosis then take it into their covariance, evaluated once and held for the job.
   virtual bool HasSamplingError() const { return Packings() > 1; }

@@ -193,6 +193,7 @@ struct EmulatorSpec {
   int walkers = 0;
   int steps = 1500;
   int burn_in = 500;
+  int beds = 4;
   template <class V>
   void Visit(V& v) {
     v.Field("enabled", enabled, "fit on an emulator of a designed set of DEM windows instead of on the DEM");
@@ -208,6 +209,10 @@ struct EmulatorSpec {
     v.Field("walkers", walkers, "ensemble sampler walkers (0 = automatic, else even)", config::InRange(0, 100000));
     v.Field("steps", steps, "sampler steps per walker", config::InRange(10, 10000000));
     v.Field("burn_in", burn_in, "sampler steps discarded", config::InRange(0, 10000000));
+    v.Field("beds", beds,
+            "packings of the design's reference point: their spread is the scatter from the design's bed to the "
+            "recording's (1 = none)",
+            config::InRange(1, 64));
   }
 };
 

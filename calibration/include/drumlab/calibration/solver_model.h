@@ -107,10 +107,12 @@ class DemMechanicsSource : public MechanicsSource {
   std::mutex packing_mutex_;
 };
 
-// A window's flow observables as the camera measures them (SolverForwardModel, conditions with a
-// CameraView): mean over the window's bed frames and its blocked standard error, by name.
+// What the camera sees of a window's bed (SolverForwardModel, conditions with a CameraView): its
+// flow observables (mean over the window's bed frames and its blocked standard error, by name)
+// and the share of the bed's rise the curves' ROI sees (ConditionResponse::roi_share).
 struct FrameFlow {
   std::map<std::string, double> observables, observable_std;
+  double roi_share = 1.0;
 };
 
 class SolverForwardModel : public ForwardModel {
@@ -124,6 +126,9 @@ class SolverForwardModel : public ForwardModel {
   std::string Identity() const override;
   int Packings() const override { return std::max(1, base_.particles.packings); }
   bool HasSamplingError() const override { return true; }
+  // Packing `packing`'s window (particles.seed + packing), any packing >= 0.
+  ConditionResponse EvaluateOnePacking(const MechanicalParameters& theta, const Condition& condition,
+                                       const solver::EffectsConfig& effects, int packing) override;
 
   // The drum config of one evaluation: the base with drum.rpm, particles.count and θ applied.
   // Throws UsageError for a key that is not a contact coefficient.
@@ -151,7 +156,8 @@ class SolverForwardModel : public ForwardModel {
   std::mutex mutex_;
   std::map<std::string, std::shared_future<std::shared_ptr<const StoredMechanics>>> cache_;
   std::map<const solver::ThermalWindow*, std::shared_ptr<const solver::ReplayModel>> replay_;
-  std::map<const solver::ThermalWindow*, std::shared_ptr<const FrameFlow>> frame_flow_;
+  using FrameFlowKey = std::pair<const solver::ThermalWindow*, std::string>;  // window, CameraView::ToString()
+  std::map<FrameFlowKey, std::shared_ptr<const FrameFlow>> frame_flow_;
 };
 
 // The forward model of a job: its drum config (with `overrides`), DEM mechanics kept in `store`, thermal evaluation in `mode` ("" = thermal.mode of the drum config when it is

@@ -60,6 +60,7 @@ struct FlowRecording {
   std::string format;
   DrumCircle drum;            // the manifest's drum circle
   RotationSense rotation = RotationSense::kCounterClockwise;
+  Roi curve_roi;              // the manifest's ROI, whose mean the repeats' curves are
 };
 std::optional<FlowRecording> ConditionFlowRecording(const std::filesystem::path& folder);
 
