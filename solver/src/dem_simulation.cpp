@@ -6,197 +6,24 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
-#include <random>
-#include <unordered_map>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "dem_output.h"
+#include "dem_simulation_impl.h"
 #include "drumlab/core/errors.h"
 #include "drumlab/core/files.h"
 #include "drumlab/core/progress.h"
 #include "contact/registry.h"
-#include "drumlab/solver/dem.h"
-#include "engine.h"
-#include "drumlab/solver/observables.h"
 #include "drumlab/solver/stl.h"
-#include "thermal_io.h"
 
 namespace drumlab::solver {
+
+using internal::FillSites;
+using internal::kGravity;
+using internal::MinDiameter;
+
 namespace {
-
-constexpr double kGravity = 9.81;
-
-// splitmix64: a small portable generator, so a seed gives the same filling on every platform.
-struct Rng {
-  std::uint64_t state;
-  std::uint64_t Next() {
-    std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  }
-  double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }  // [0, 1)
-  double Normal() {
-    const double u1 = std::max(Uniform(), 1e-300), u2 = Uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
-  }
-};
-
-double MaxDiameter(const ParticlesConfig& p) {
-  if (p.size_distribution == "uniform") return p.diameter_m + p.diameter_spread_m;
-  if (p.size_distribution == "normal") return p.diameter_m + 3.0 * p.diameter_spread_m;
-  return p.diameter_m;
-}
-double MinDiameter(const ParticlesConfig& p) {
-  if (p.size_distribution == "uniform") return p.diameter_m - p.diameter_spread_m;
-  if (p.size_distribution == "normal") return std::max(0.1 * p.diameter_m, p.diameter_m - 3.0 * p.diameter_spread_m);
-  return p.diameter_m;
-}
-
-struct FillSite {
-  Vec3 x;
-  double diameter_m = 0.0;
-};
-
-// Diameter of the next particle from the configured distribution.
-double DrawDiameter(const ParticlesConfig& p, Rng& rng) {
-  double d = p.diameter_m;
-  if (p.size_distribution == "uniform") {
-    d += p.diameter_spread_m * (2.0 * rng.Uniform() - 1.0);
-  } else if (p.size_distribution == "normal") {
-    const double z = std::clamp(rng.Normal(), -3.0, 3.0);
-    d = std::max(MinDiameter(p), d + p.diameter_spread_m * z);
-  }
-  return d;
-}
-
-// Hexagonal lattice sites inside the drum (spacing 1.02 d_max in the cross-section, layers spread
-// over the depth), lowest first. In a drum two grains deep this gives two flat planes touching the
-// end walls with zero overlap: fill = "lattice" only.
-std::vector<Vec3> LatticePositions(const SimulationConfig& c) {
-  const double d = MaxDiameter(c.particles);
-  const double r = 0.5 * d;
-  const double a = 1.02 * d;
-  const double ring = 0.5 * c.drum.inner_diameter_m;
-  const double inner = ring - r - 0.01 * d;
-  const int layers = std::max(0, static_cast<int>(std::floor((c.drum.depth_m - d) / d + 1.0 + 1e-9)));
-  std::vector<Vec3> sites;
-  if (layers == 0 || inner <= 0) return sites;
-  const double dz = layers > 1 ? (c.drum.depth_m - d) / (layers - 1) : 0.0;
-  const double row = a * std::sqrt(3.0) / 2.0;
-  for (int l = 0; l < layers; ++l) {
-    const double z = layers > 1 ? r + l * dz : 0.5 * c.drum.depth_m;
-    const double shift = (l % 2) * 0.5 * a;
-    int k = 0;
-    for (double y = -inner; y <= inner && sites.size() < static_cast<std::size_t>(c.particles.count); y += row, ++k) {
-      const double half = std::sqrt(std::max(0.0, inner * inner - y * y));
-      const double x0 = (k % 2) * 0.5 * a + shift;
-      const double start = x0 - std::ceil((half + x0) / a) * a;
-      for (double x = start; x <= half; x += a) {
-        if (x * x + y * y <= inner * inner) sites.push_back({x, y, z});
-      }
-    }
-  }
-  std::stable_sort(sites.begin(), sites.end(), [](const Vec3& p, const Vec3& q) {
-    if (p.y != q.y) return p.y < q.y;
-    if (std::abs(p.x) != std::abs(q.x)) return std::abs(p.x) < std::abs(q.x);
-    return p.z < q.z;
-  });
-  return sites;
-}
-
-// Random sequential insertion (the procedure of LIGGGHTS insert/pack): each particle at a uniform
-// random point of the drum volume that keeps it clear of the walls and of every particle placed
-// before it, up to particles.fill_attempts tries. Neighbours are found in a hashed cell grid, so
-// memory is O(count) whatever the drum size.
-std::vector<FillSite> RandomSites(const SimulationConfig& c, Rng& rng) {
-  const ParticlesConfig& p = c.particles;
-  const double d_max = MaxDiameter(p);
-  const double gap = 0.005 * d_max;  // clear of the walls: no initial wall overlap
-  const double ring = 0.5 * c.drum.inner_diameter_m;
-  const double cell = d_max;
-  auto cell_of = [&](double v) { return static_cast<std::int64_t>(std::floor(v / cell)); };
-  auto key_of = [](std::int64_t ix, std::int64_t iy, std::int64_t iz) {
-    return (ix & 0x1fffff) | ((iy & 0x1fffff) << 21) | ((iz & 0x1fffff) << 42);
-  };
-  std::unordered_map<std::int64_t, std::vector<int>> grid;
-  std::vector<FillSite> sites;
-  sites.reserve(static_cast<std::size_t>(p.count));
-  for (int k = 0; k < p.count; ++k) {
-    const double d = DrawDiameter(p, rng);
-    const double r = 0.5 * d;
-    const double radial = ring - r - gap;
-    const double z_lo = r + gap, z_hi = c.drum.depth_m - r - gap;
-    if (radial <= 0.0 || z_hi < z_lo) throw UsageError(fmt::format("particles.diameter_m: a particle of {} m does not fit in the drum", d));
-    bool placed = false;
-    for (int attempt = 0; attempt < p.fill_attempts && !placed; ++attempt) {
-      // Uniform in the disc: radius from sqrt(u).
-      const double rho = radial * std::sqrt(rng.Uniform());
-      const double phi = 2.0 * std::numbers::pi * rng.Uniform();
-      const Vec3 x{rho * std::cos(phi), rho * std::sin(phi), z_lo + (z_hi - z_lo) * rng.Uniform()};
-      const std::int64_t cx = cell_of(x.x), cy = cell_of(x.y), cz = cell_of(x.z);
-      bool clear = true;
-      for (std::int64_t a = cx - 1; a <= cx + 1 && clear; ++a)
-        for (std::int64_t b = cy - 1; b <= cy + 1 && clear; ++b)
-          for (std::int64_t e = cz - 1; e <= cz + 1 && clear; ++e) {
-            auto it = grid.find(key_of(a, b, e));
-            if (it == grid.end()) continue;
-            for (int j : it->second) {
-              const double contact = r + 0.5 * sites[static_cast<std::size_t>(j)].diameter_m;
-              if (Norm2(x - sites[static_cast<std::size_t>(j)].x) < contact * contact) {
-                clear = false;
-                break;
-              }
-            }
-          }
-      if (!clear) continue;
-      grid[key_of(cx, cy, cz)].push_back(k);
-      sites.push_back({x, d});
-      placed = true;
-    }
-    if (!placed) {
-      const double vol = std::numbers::pi * ring * ring * c.drum.depth_m;
-      double solid = 0.0;
-      for (const FillSite& s : sites) solid += std::numbers::pi / 6.0 * std::pow(s.diameter_m, 3);
-      throw UsageError(fmt::format(
-          "particles.count = {} overfills the drum: random insertion placed {} particles ({:.1f} % of the drum volume "
-          "{:.4g} m3 as solid) and found no free place for the next one in particles.fill_attempts = {} tries; "
-          "lower particles.count or raise particles.fill_attempts",
-          p.count, k, 100.0 * solid / vol, vol, p.fill_attempts));
-    }
-  }
-  return sites;
-}
-
-// The filling of a config: positions and diameters of every particle, deterministic for the seed.
-std::vector<FillSite> FillSites(const SimulationConfig& c) {
-  Rng rng{c.particles.seed};
-  if (c.particles.fill == "random") return RandomSites(c, rng);
-  const std::vector<Vec3> lattice = LatticePositions(c);
-  if (lattice.size() < static_cast<std::size_t>(c.particles.count)) {
-    const double ring = 0.5 * c.drum.inner_diameter_m;
-    const double vol = std::numbers::pi * ring * ring * c.drum.depth_m;
-    const double solid = c.particles.count * std::numbers::pi / 6.0 * std::pow(c.particles.diameter_m, 3);
-    throw UsageError(fmt::format(
-        "particles.count = {} overfills the drum: {} particles of diameter {:.4g} m are {:.1f} % of the drum volume "
-        "({:.4g} m3) as solid, but the filling lattice holds at most {} (spacing 1.02 d); try particles.fill = "
-        "\"random\"",
-        c.particles.count, c.particles.count, c.particles.diameter_m, 100.0 * solid / vol, vol, lattice.size()));
-  }
-  const double d_max = MaxDiameter(c.particles);
-  std::vector<FillSite> sites;
-  sites.reserve(static_cast<std::size_t>(c.particles.count));
-  for (int k = 0; k < c.particles.count; ++k) {
-    FillSite s{lattice[static_cast<std::size_t>(k)], DrawDiameter(c.particles, rng)};
-    // In-plane jitter below the lattice gap (0.02 d).
-    s.x.x += 0.009 * d_max * (2.0 * rng.Uniform() - 1.0);
-    s.x.y += 0.009 * d_max * (2.0 * rng.Uniform() - 1.0);
-    sites.push_back(s);
-  }
-  return sites;
-}
 
 double Omega(const SimulationConfig& c) { return c.drum.rpm * 2.0 * std::numbers::pi / 60.0; }
 
@@ -303,206 +130,116 @@ TimeStepLimits ComputeTimeStepLimits(const SimulationConfig& c) {
 
 // ---- the simulation ---------------------------------------------------------------------------
 
-struct DemSimulation::Impl {
-  SimulationConfig cfg;
-  std::vector<std::string> material_names;
-  std::map<std::string, int> material_index;
-  std::unique_ptr<DemEngine> engine;
-  double omega = 0.0;
-  double dt = 1e-5;
-  double ring_radius = 0.0;
-  std::vector<int> support_ignored_walls;  // discs: vertical walls do not carry a particle
-  std::vector<std::string> wall_names;
-  std::vector<int> wall_materials;
-  TimeStepLimits limits;
-  std::vector<FillSite> fill_sites;  // drawn at construction, placed by Fill()
-  double settle_time_s = 0.0;
-  bool have_settled_packing = false;
-  PackingStatistics settled_packing;
-  bool rotating = false;
-  // frames
-  FrameSink sink;
-  std::int64_t frame_steps = 0;
-  bool resumed = false;  // LoadRunState: the engine's frame accumulators hold the frame in progress
-  // restart files of the run
-  std::function<void()> restart_write;
-  std::int64_t restart_steps = 0;
-  // output
-  std::filesystem::path out_dir;
-  std::unique_ptr<AppendOnlyLog> timeseries;
-  std::unique_ptr<internal::SnapshotWriter> snapshots;
-  struct ExtraField {
-    std::string name, unit;
-    std::function<std::vector<double>()> provider;
+DemSimulation::Impl::Impl(const SimulationConfig& c) : cfg(c) {
+  int k = 0;
+  for (const auto& [name, m] : cfg.materials) {
+    material_names.push_back(name);
+    material_index[name] = k++;
+  }
+  auto material_of = [&](const std::string& key, const std::string& name) {
+    auto it = material_index.find(name);
+    if (it == material_index.end()) {
+      throw UsageError(fmt::format("{}: unknown material \"{}\"", key, name));
+    }
+    return it->second;
   };
-  std::vector<ExtraField> extra_fields;
-  // summary
-  std::vector<FlowObservables> samples;
-  double rotation_wall_s = 0.0;
-  double output_s = 0.0;
-  std::int64_t rotation_steps_timed = 0;
-  bool log_header_done = false;
-  EnergyLedger last_log_ledger;
-  double last_log_time = 0.0;
-  double contacts_sum = 0.0;
-  std::int64_t contacts_samples = 0;
+  dt = cfg.run.time_step_s;
+  omega = Omega(cfg);
+  ring_radius = 0.5 * cfg.drum.inner_diameter_m;
+  const int particle_material = material_of("particles.material", cfg.particles.material);
 
-  explicit Impl(const SimulationConfig& c) : cfg(c) {
-    int k = 0;
-    for (const auto& [name, m] : cfg.materials) {
-      material_names.push_back(name);
-      material_index[name] = k++;
+  // Time step against the critical step (refused with the numbers).
+  limits = ComputeTimeStepLimits(cfg);
+  const double allowed = cfg.run.max_critical_fraction * limits.critical_s();
+  if (dt > allowed) {
+    throw UsageError(fmt::format(
+        "run.time_step_s = {:.4g} s is unstable: it exceeds run.max_critical_fraction = {:.3g} of the critical "
+        "step {:.4g} s (Rayleigh {:.4g} s for the smallest particle, Hertz {:.4g} s at an impact of {:.3g} m/s), "
+        "i.e. the largest allowed step is {:.4g} s ({:.1f} % of critical requested)",
+        dt, cfg.run.max_critical_fraction, limits.critical_s(), limits.rayleigh_s, limits.hertz_s,
+        limits.reference_speed_m_s, allowed, 100.0 * dt / limits.critical_s()));
+  }
+  // The filling is drawn here, so an overfilled drum is refused before any step is run.
+  fill_sites = FillSites(cfg);
+
+  EngineOptions o;
+  o.time_step_s = dt;
+  const double tilt = cfg.drum.axis_tilt_deg * std::numbers::pi / 180.0;
+  o.gravity_m_s2 = {0.0, -kGravity * std::cos(tilt), -kGravity * std::sin(tilt)};
+  o.threads = cfg.run.threads;
+  o.normal = cfg.contact.normal;
+  o.damping = cfg.contact.damping;
+  o.rolling = cfg.contact.rolling;
+  o.wall_rotation_in_rolling = cfg.contact.wall_rotation_in_rolling;
+  o.rolling_lever_arm = cfg.contact.rolling_lever_arm;
+  o.friction = cfg.contact.friction;
+  o.friction_decay_s_m = cfg.contact.friction_decay_s_m;
+  o.partition = cfg.thermal.partition;
+  o.skin_m = cfg.run.neighbour_skin_m;
+  o.max_overlap_ratio = cfg.run.max_overlap_ratio;
+  o.max_wall_overlap_ratio = cfg.run.max_wall_overlap_ratio;
+  o.particle_particle = cfg.contact.particle_particle;
+  o.particle_wall = cfg.contact.particle_wall;
+  for (const auto& name : material_names) o.materials.push_back(cfg.materials.at(name));
+  o.material_names = material_names;
+  o.contain_radius_m = ring_radius * 1.02;
+  o.contain_z_min_m = -0.02 * cfg.drum.depth_m;
+  o.contain_z_max_m = 1.02 * cfg.drum.depth_m;
+  engine = std::make_unique<DemEngine>(o);
+
+  if (cfg.drum.geometry == "stl") {
+    if (cfg.drum.stl_materials.size() != cfg.drum.stl_files.size()) {
+      throw UsageError(fmt::format("drum.stl_materials: needs one material per STL file ({} files, {} materials)",
+                                   cfg.drum.stl_files.size(), cfg.drum.stl_materials.size()));
     }
-    auto material_of = [&](const std::string& key, const std::string& name) {
-      auto it = material_index.find(name);
-      if (it == material_index.end()) {
-        throw UsageError(fmt::format("{}: unknown material \"{}\"", key, name));
-      }
-      return it->second;
-    };
-    dt = cfg.run.time_step_s;
-    omega = Omega(cfg);
-    ring_radius = 0.5 * cfg.drum.inner_diameter_m;
-    const int particle_material = material_of("particles.material", cfg.particles.material);
-
-    // Time step against the critical step (refused with the numbers).
-    limits = ComputeTimeStepLimits(cfg);
-    const double allowed = cfg.run.max_critical_fraction * limits.critical_s();
-    if (dt > allowed) {
-      throw UsageError(fmt::format(
-          "run.time_step_s = {:.4g} s is unstable: it exceeds run.max_critical_fraction = {:.3g} of the critical "
-          "step {:.4g} s (Rayleigh {:.4g} s for the smallest particle, Hertz {:.4g} s at an impact of {:.3g} m/s), "
-          "i.e. the largest allowed step is {:.4g} s ({:.1f} % of critical requested)",
-          dt, cfg.run.max_critical_fraction, limits.critical_s(), limits.rayleigh_s, limits.hertz_s,
-          limits.reference_speed_m_s, allowed, 100.0 * dt / limits.critical_s()));
+    for (std::size_t k = 0; k < cfg.drum.stl_files.size(); ++k) {
+      std::filesystem::path p = cfg.drum.stl_files[k];
+      if (p.is_relative() && !cfg.base_dir.empty()) p = std::filesystem::path(cfg.base_dir) / p;
+      WallSpec w;
+      w.kind = WallSpec::Kind::kMesh;
+      w.mesh = ReadStl(p, cfg.drum.stl_scale);
+      w.name = w.mesh.name;
+      w.material = material_of("drum.stl_materials", cfg.drum.stl_materials[k]);
+      AddWall(std::move(w));
     }
-    // The filling is drawn here, so an overfilled drum is refused before any step is run.
-    fill_sites = FillSites(cfg);
-
-    EngineOptions o;
-    o.time_step_s = dt;
-    const double tilt = cfg.drum.axis_tilt_deg * std::numbers::pi / 180.0;
-    o.gravity_m_s2 = {0.0, -kGravity * std::cos(tilt), -kGravity * std::sin(tilt)};
-    o.threads = cfg.run.threads;
-    o.normal = cfg.contact.normal;
-    o.damping = cfg.contact.damping;
-    o.rolling = cfg.contact.rolling;
-    o.wall_rotation_in_rolling = cfg.contact.wall_rotation_in_rolling;
-    o.rolling_lever_arm = cfg.contact.rolling_lever_arm;
-    o.friction = cfg.contact.friction;
-    o.friction_decay_s_m = cfg.contact.friction_decay_s_m;
-    o.partition = cfg.thermal.partition;
-    o.skin_m = cfg.run.neighbour_skin_m;
-    o.max_overlap_ratio = cfg.run.max_overlap_ratio;
-    o.max_wall_overlap_ratio = cfg.run.max_wall_overlap_ratio;
-    o.particle_particle = cfg.contact.particle_particle;
-    o.particle_wall = cfg.contact.particle_wall;
-    for (const auto& name : material_names) o.materials.push_back(cfg.materials.at(name));
-    o.material_names = material_names;
-    o.contain_radius_m = ring_radius * 1.02;
-    o.contain_z_min_m = -0.02 * cfg.drum.depth_m;
-    o.contain_z_max_m = 1.02 * cfg.drum.depth_m;
-    engine = std::make_unique<DemEngine>(o);
-
-    if (cfg.drum.geometry == "stl") {
-      if (cfg.drum.stl_materials.size() != cfg.drum.stl_files.size()) {
-        throw UsageError(fmt::format("drum.stl_materials: needs one material per STL file ({} files, {} materials)",
-                                     cfg.drum.stl_files.size(), cfg.drum.stl_materials.size()));
-      }
-      for (std::size_t k = 0; k < cfg.drum.stl_files.size(); ++k) {
-        std::filesystem::path p = cfg.drum.stl_files[k];
-        if (p.is_relative() && !cfg.base_dir.empty()) p = std::filesystem::path(cfg.base_dir) / p;
-        WallSpec w;
-        w.kind = WallSpec::Kind::kMesh;
-        w.mesh = ReadStl(p, cfg.drum.stl_scale);
-        w.name = w.mesh.name;
-        w.material = material_of("drum.stl_materials", cfg.drum.stl_materials[k]);
-        AddWall(std::move(w));
-      }
-    } else {
-      WallSpec ring;
-      ring.kind = WallSpec::Kind::kCylinder;
-      ring.name = "ring";
-      ring.radius_m = ring_radius;
-      ring.material = material_of("drum.ring.material", cfg.drum.ring.material);
-      AddWall(ring);
-      WallSpec back;
-      back.kind = WallSpec::Kind::kPlane;
-      back.name = "back_wall";
-      back.point = {0, 0, 0};
-      back.normal = {0, 0, 1};
-      back.material = material_of("drum.back_wall.material", cfg.drum.back_wall.material);
-      support_ignored_walls.push_back(AddWall(back));
-      WallSpec front = back;
-      front.name = "front_wall";
-      front.point = {0, 0, cfg.drum.depth_m};
-      front.normal = {0, 0, -1};
-      front.material = material_of("drum.front_wall.material", cfg.drum.front_wall.material);
-      support_ignored_walls.push_back(AddWall(front));
-    }
-    (void)particle_material;
+  } else {
+    WallSpec ring;
+    ring.kind = WallSpec::Kind::kCylinder;
+    ring.name = "ring";
+    ring.radius_m = ring_radius;
+    ring.material = material_of("drum.ring.material", cfg.drum.ring.material);
+    AddWall(ring);
+    WallSpec back;
+    back.kind = WallSpec::Kind::kPlane;
+    back.name = "back_wall";
+    back.point = {0, 0, 0};
+    back.normal = {0, 0, 1};
+    back.material = material_of("drum.back_wall.material", cfg.drum.back_wall.material);
+    support_ignored_walls.push_back(AddWall(back));
+    WallSpec front = back;
+    front.name = "front_wall";
+    front.point = {0, 0, cfg.drum.depth_m};
+    front.normal = {0, 0, -1};
+    front.material = material_of("drum.front_wall.material", cfg.drum.front_wall.material);
+    support_ignored_walls.push_back(AddWall(front));
   }
+  (void)particle_material;
+}
 
-  int AddWall(WallSpec w) {
-    // A mesh wall whose triangles all share one z is a disc: it does not carry particles.
-    bool flat_z = w.kind == WallSpec::Kind::kMesh && !w.mesh.triangles.empty();
-    if (flat_z) {
-      const double z0 = w.mesh.triangles[0][0].z;
-      for (const auto& t : w.mesh.triangles)
-        for (const auto& v : t) flat_z = flat_z && std::abs(v.z - z0) < 1e-9;
-    }
-    wall_names.push_back(w.name);
-    wall_materials.push_back(w.material);
-    const int idx = engine->AddWall(std::move(w));
-    if (flat_z) support_ignored_walls.push_back(idx);
-    return idx;
+int DemSimulation::Impl::AddWall(WallSpec w) {
+  // A mesh wall whose triangles all share one z is a disc: it does not carry particles.
+  bool flat_z = w.kind == WallSpec::Kind::kMesh && !w.mesh.triangles.empty();
+  if (flat_z) {
+    const double z0 = w.mesh.triangles[0][0].z;
+    for (const auto& t : w.mesh.triangles)
+      for (const auto& v : t) flat_z = flat_z && std::abs(v.z - z0) < 1e-9;
   }
-
-  std::vector<bool> InFlight() const {
-    const auto counts = engine->ContactCounts(support_ignored_walls);
-    std::vector<bool> f(counts.size());
-    for (std::size_t i = 0; i < counts.size(); ++i) f[i] = counts[i] == 0;
-    return f;
-  }
-
-  FlowObservables Observe() const {
-    const auto& s = engine->state();
-    FlowObservables o = ComputeFlowObservables(s.x, s.radius, s.mass, InFlight(), omega, ring_radius, kGravity, s.time_s);
-    const auto all = engine->ContactCounts({});
-    o.fraction_free = all.empty() ? 0.0
-                                  : static_cast<double>(std::count(all.begin(), all.end(), 0)) /
-                                        static_cast<double>(all.size());
-    return o;
-  }
-
-  EnergyLedger Ledger() const {
-    EnergyLedger e;
-    const auto& s = engine->state();
-    e.input_work_J = s.input_work_J;
-    e.kinetic_J = engine->KineticEnergy();
-    e.potential_J = engine->PotentialEnergy();
-    e.elastic_J = engine->ElasticEnergy();
-    e.initial_mechanical_J = s.initial_mechanical_J;
-    e.dissipated_J = s.dissipated_total_J;
-    return e;
-  }
-
-  void Fill() {
-    const int pm = material_index.at(cfg.particles.material);
-    for (const FillSite& site : fill_sites) engine->AddParticle(site.x, 0.5 * site.diameter_m, pm);
-    fill_sites = {};
-  }
-
-  void WriteDem(h5::Group& g) const;
-  // The engine state of a WriteDem group, checked against this config.
-  EngineState ReadDem(const h5::Group& g) const;
-
-  void LogHeader() {
-    spdlog::info("{:>10} {:>10} {:>9} {:>11} {:>11} {:>11} {:>11} {:>9} {:>9}", "step", "t_s", "angle_deg", "KE_J",
-                 "P_slide_W", "P_roll_W", "P_visc_W", "wall_s", "ETA_s");
-    log_header_done = true;
-  }
-};
+  wall_names.push_back(w.name);
+  wall_materials.push_back(w.material);
+  const int idx = engine->AddWall(std::move(w));
+  if (flat_z) support_ignored_walls.push_back(idx);
+  return idx;
+}
 
 PackingStatistics DemSimulation::Packing() const {
   const Impl& m = *impl_;
@@ -880,202 +617,6 @@ MechanicsSummary DemSimulation::Summary() const {
   out.timing.output_s = m.output_s;
   out.timing.total_s = t.total_s + m.output_s;
   return out;
-}
-
-void DemSimulation::Impl::WriteDem(h5::Group& g) const {
-  g.SetAttribute("format", "drumlab-dem-restart-1");
-  g.SetAttribute("particles", static_cast<std::int64_t>(engine->particle_count()));
-  g.SetAttribute("time_step_s", dt);
-  g.SetAttribute("rpm", cfg.drum.rpm);
-  g.SetAttribute("threads", static_cast<std::int64_t>(cfg.run.threads));
-  g.SetAttribute("settle_time_s", settle_time_s);
-  g.SetAttribute("rotating", static_cast<std::int64_t>(rotating ? 1 : 0));
-  h5::Group st = g.CreateGroup("state");
-  internal::WriteEngineState(st, engine->state());
-}
-
-EngineState DemSimulation::Impl::ReadDem(const h5::Group& g) const {
-  const std::string file = g.file();
-  const std::int64_t n = g.IntAttribute("particles");
-  const double step = g.DoubleAttribute("time_step_s");
-  if (step != cfg.run.time_step_s) {
-    throw UsageError(fmt::format("{}: restart was written with time step {} s, the config asks for {} s", file, step,
-                                 cfg.run.time_step_s));
-  }
-  EngineState s = internal::ReadEngineState(g.OpenGroup("state"));
-  if (static_cast<std::int64_t>(s.x.size()) != n || n != cfg.particles.count) {
-    throw UsageError(fmt::format("{}: restart holds {} particles, the config asks for particles.count = {}", file,
-                                 s.x.size(), cfg.particles.count));
-  }
-  // HDF5 keeps no checksum of its data: a damaged file reads as numbers, which would surface
-  // much later as a DEM blow-up. Every particle must be finite and inside the drum.
-  const double reach = 1.5 * ring_radius;
-  for (std::size_t i = 0; i < s.x.size(); ++i) {
-    const Vec3& x = s.x[i];
-    const bool finite = std::isfinite(x.x + x.y + x.z) && std::isfinite(s.v[i].x + s.v[i].y + s.v[i].z) &&
-                        std::isfinite(s.w[i].x + s.w[i].y + s.w[i].z);
-    const bool inside = std::hypot(x.x, x.y) <= reach && x.z >= -reach && x.z <= cfg.drum.depth_m + reach;
-    if (!finite || !inside || !(s.radius[i] > 0.0) || !(s.mass[i] > 0.0) || !std::isfinite(s.radius[i] + s.mass[i]))
-      throw InputError(fmt::format("{}: the restart file is damaged: particle {} is {} (position {} {} {} m, radius {} "
-                                   "m); delete it and run without --resume",
-                                   file, i, finite ? "outside the drum or without size" : "not finite", x.x, x.y, x.z,
-                                   s.radius[i]));
-  }
-  for (int mat : s.material) {
-    if (mat < 0 || mat >= static_cast<int>(material_names.size())) {
-      throw InputError(fmt::format("{}: particle material index {} out of range for the config's {} materials", file,
-                                   mat, material_names.size()));
-    }
-  }
-  return s;
-}
-
-void DemSimulation::SaveRestart(const std::filesystem::path& path) const {
-  h5::WriteAtomically(path, [&](h5::File& f) {
-    h5::Group g = f.CreateGroup("dem");
-    impl_->WriteDem(g);
-  });
-}
-
-DemSimulation DemSimulation::FromRestart(const SimulationConfig& config, const std::filesystem::path& path) {
-  auto impl = std::make_unique<Impl>(config);
-  h5::File f = h5::File::OpenReadOnly(path);
-  if (!f.Exists("dem/state")) {
-    throw InputError(fmt::format("{}: not a drumlab DEM restart file (no /dem/state group)", path.string()));
-  }
-  h5::Group g = f.OpenGroup("dem");
-  EngineState s = impl->ReadDem(g);
-  if (g.IntAttribute("threads") != config.run.threads) {
-    spdlog::warn("{}: restart written with {} threads, continuing with {}: results equal to round-off, not bit for bit",
-                 path.string(), g.IntAttribute("threads"), config.run.threads);
-  }
-  // The drum speed of the config applies from now on.
-  s.wall_omega_rad_s = impl->omega;
-  impl->settle_time_s = g.DoubleAttribute("settle_time_s");
-  impl->rotating = true;
-  impl->engine->SetState(std::move(s));
-  return DemSimulation(std::move(impl));
-}
-
-namespace {
-
-// FlowObservables as one row of numbers (the regime apart).
-constexpr std::size_t kSampleColumns = 10;
-std::array<double, kSampleColumns> SampleRow(const FlowObservables& o) {
-  return {o.time_s, o.dynamic_angle_of_repose_deg, o.centre_of_mass_m.x, o.centre_of_mass_m.y, o.centre_of_mass_m.z,
-          o.centre_of_mass_angle_deg, o.fraction_in_flight, o.fraction_free, o.froude_number,
-          o.surface_curvature_deg};
-}
-FlowObservables SampleFromRow(const double* r) {
-  FlowObservables o;
-  o.time_s = r[0];
-  o.dynamic_angle_of_repose_deg = r[1];
-  o.centre_of_mass_m = {r[2], r[3], r[4]};
-  o.centre_of_mass_angle_deg = r[5];
-  o.fraction_in_flight = r[6];
-  o.fraction_free = r[7];
-  o.froude_number = r[8];
-  o.surface_curvature_deg = r[9];
-  return o;
-}
-
-}  // namespace
-
-void DemSimulation::SaveRunState(h5::Group& group) const {
-  const Impl& m = *impl_;
-  h5::Group dem = group.CreateGroup("dem");
-  m.WriteDem(dem);
-  h5::Group run = group.CreateGroup("run");
-  std::vector<double> rows;
-  std::vector<std::string> regimes;
-  for (const FlowObservables& o : m.samples) {
-    const auto r = SampleRow(o);
-    rows.insert(rows.end(), r.begin(), r.end());
-    regimes.push_back(o.regime);
-  }
-  run.WriteDoubles("samples", rows, {m.samples.size(), kSampleColumns});
-  run.SetAttribute("sample_regimes", JoinLines(regimes));
-  run.SetAttribute("contacts_sum", m.contacts_sum);
-  run.SetAttribute("contacts_samples", static_cast<std::int64_t>(m.contacts_samples));
-  run.SetAttribute("have_settled_packing", static_cast<std::int64_t>(m.have_settled_packing));
-  const PackingStatistics& p = m.settled_packing;
-  run.SetAttribute("solid_fraction_of_drum", p.solid_fraction_of_drum);
-  run.SetAttribute("off_plane_share", p.off_plane_share);
-  run.SetAttribute("end_wall_weight_share", p.end_wall_weight_share);
-  std::vector<std::string> names;
-  std::vector<double> force, share;
-  for (const WallLoad& w : p.walls) {
-    names.push_back(w.wall);
-    force.insert(force.end(), {w.force_N.x, w.force_N.y, w.force_N.z});
-    share.push_back(w.weight_share);
-  }
-  run.SetAttribute("wall_names", JoinLines(names));
-  run.WriteDoubles("wall_force_N", force, {p.walls.size(), 3}, "N");
-  run.WriteDoubles("wall_weight_share", share, {p.walls.size()});
-  // AppendOnlyLog flushes every row, so the file's size is the rows written so far.
-  const std::int64_t ts_bytes =
-      m.timeseries ? static_cast<std::int64_t>(std::filesystem::file_size(m.timeseries->path())) : 0;
-  run.SetAttribute("timeseries_bytes", ts_bytes);
-  run.SetAttribute("snapshots", static_cast<std::int64_t>(m.snapshots ? m.snapshots->count() : 0));
-}
-
-void DemSimulation::LoadRunState(const h5::Group& group, const std::filesystem::path& out_dir) {
-  Impl& m = *impl_;
-  if (m.engine->particle_count() > 0) throw UsageError("LoadRunState: the drum is already filled");
-  const h5::Group dem = group.OpenGroup("dem");
-  EngineState s = m.ReadDem(dem);
-  m.settle_time_s = dem.DoubleAttribute("settle_time_s");
-  const h5::Group run = group.OpenGroup("run");
-  h5::Dims dims;
-  const std::vector<double> rows = run.ReadDoubles("samples", &dims);
-  if (dims.size() != 2 || dims[1] != kSampleColumns)
-    throw InputError(fmt::format("{}: {}/samples: expected {} columns", run.file(), run.path(), kSampleColumns));
-  const std::vector<std::string> regimes = SplitLines(run.StringAttribute("sample_regimes"), dims[0]);
-  if (regimes.size() != dims[0])
-    throw InputError(fmt::format("{}: {}: sample_regimes has {} lines for {} samples", run.file(), run.path(),
-                                 regimes.size(), dims[0]));
-  m.samples.clear();
-  for (std::size_t k = 0; k < dims[0]; ++k) {
-    m.samples.push_back(SampleFromRow(&rows[k * kSampleColumns]));
-    m.samples.back().regime = regimes[k];
-  }
-  m.contacts_sum = run.DoubleAttribute("contacts_sum");
-  m.contacts_samples = run.IntAttribute("contacts_samples");
-  m.have_settled_packing = run.IntAttribute("have_settled_packing") != 0;
-  PackingStatistics& p = m.settled_packing;
-  p = {};
-  p.solid_fraction_of_drum = run.DoubleAttribute("solid_fraction_of_drum");
-  p.off_plane_share = run.DoubleAttribute("off_plane_share");
-  p.end_wall_weight_share = run.DoubleAttribute("end_wall_weight_share");
-  const std::vector<double> share = run.ReadDoubles("wall_weight_share");
-  const std::vector<double> force = run.ReadDoubles("wall_force_N");
-  if (force.size() != 3 * share.size())
-    throw InputError(fmt::format("{}: {}/wall_force_N: {} values for {} walls", run.file(), run.path(), force.size(),
-                                 share.size()));
-  const std::vector<std::string> names = SplitLines(run.StringAttribute("wall_names"), share.size());
-  if (names.size() != share.size())
-    throw InputError(fmt::format("{}: {}: wall_names has {} lines for {} walls", run.file(), run.path(), names.size(),
-                                 share.size()));
-  for (std::size_t w = 0; w < share.size(); ++w)
-    p.walls.push_back({names[w], {force[3 * w], force[3 * w + 1], force[3 * w + 2]}, share[w]});
-  m.engine->SetState(std::move(s));
-  m.rotating = true;
-  m.resumed = true;
-  if (out_dir.empty()) return;
-  m.out_dir = out_dir;
-  // Cut the outputs back to the restart point: what the interrupted run wrote after it comes again.
-  const std::int64_t ts_bytes = run.IntAttribute("timeseries_bytes");
-  const std::filesystem::path ts = m.out_dir / "timeseries.csv";
-  m.timeseries.reset();
-  if (!std::filesystem::exists(ts) || static_cast<std::int64_t>(std::filesystem::file_size(ts)) < ts_bytes) {
-    throw InputError(fmt::format("{}: holds fewer rows than the restart {} counts ({} bytes): not the folder of "
-                                 "that run, or damaged",
-                                 ts.string(), run.file(), ts_bytes));
-  }
-  std::filesystem::resize_file(ts, static_cast<std::uintmax_t>(ts_bytes));
-  m.timeseries = std::make_unique<AppendOnlyLog>(ts);
-  const auto snapshots = static_cast<std::size_t>(run.IntAttribute("snapshots"));
-  if (snapshots > 0) m.snapshots = std::make_unique<internal::SnapshotWriter>(m.out_dir / "snapshots.h5", snapshots);
 }
 
 }  // namespace drumlab::solver
