@@ -9,6 +9,7 @@
 #   bench/profile_drum_kernel.sh [BUILD_DIR]      (default: build)
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
+source "$here/lib.sh"
 build="${1:-$here/../build}"
 bench="$build/solver_drum_bench"
 [[ -x "$bench" ]] || { echo "error: $bench not found (build the solver_drum_bench target)" >&2; exit 2; }
@@ -17,6 +18,7 @@ threads="${THREADS:-1}"
 develop_s="${DEVELOP_S:-1.0}"
 profile_s="${PROFILE_S:-0.05}"
 work="${WORK:-$(mktemp -d /tmp/drumlab-profile.XXXXXX)}"
+bench_load "before the start (instruction counts do not depend on it; the rate under valgrind is no result)"
 mkdir -p "$work"
 [[ -f "$work/settled.h5" ]] || "$bench" --threads 1 --time 0.001 --warmup 0 --settled "$work/settled.h5" > /dev/null 2>&1
 [[ -f "$work/developed.h5" ]] ||

@@ -13,7 +13,8 @@ out=${1:-build/emulator-coverage}
 seeds=${SEEDS:-"1 2 3 4 5"}
 drumlab=${DRUMLAB:-build/drumlab}
 mkdir -p "$out"
-echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)"
+source bench/lib.sh
+bench_start
 for s in $seeds; do
   d="$out/seed-$s"
   rm -rf "$d"

@@ -10,9 +10,10 @@
 # RUNS (3), RUN_S (drumlab timed drum time, 0.5 s after 0.2 s of warm-up), LIGGGHTS_RUN_S (0.2 s
 # after 0.4 s of settling and 0.1 s of rotation).
 #
-# Timings hold only on an idle machine: the load average is printed before the first run and
-# before each run, and with a 1-minute load above 0.5 before any run the script reports no ratio
-# (only the raw rates, marked) unless --force is given. Nothing else of ours may run beside it.
+# Timings hold only on an idle machine (bench/lib.sh): the load average is printed before the
+# start and before each run, and with a 1-minute load above 0.5 before the start the script
+# reports no ratio (only the raw rates, marked) unless --force or DRUMLAB_BENCH_ALLOW_LOAD=1 is
+# given. Nothing else of ours may run beside it.
 #
 # The scaled drums (issue 26 item 3) keep the physics of the paper's drum: the same particles,
 # contact law, time step, fill fraction (N grows with D^2: D = 0.25 m x sqrt(N / 800)) and the
@@ -21,12 +22,12 @@
 # rpm, 80,000 -> 2.5 m at 17.39 rpm. LIGGGHTS runs the same drum (bench/liggghts/in.drum with
 # drum_radius, count and the STL meshes written by solver_drum_bench --write-stl for that drum).
 set -euo pipefail
-force=0
 if [[ "${1:-}" == "--force" ]]; then
-  force=1
+  export DRUMLAB_BENCH_ALLOW_LOAD=1
   shift
 fi
 here="$(cd "$(dirname "$0")" && pwd)"
+source "$here/lib.sh"
 build="${1:-$here/../build}"
 bench="$build/solver_drum_bench"
 [[ -x "$bench" ]] || { echo "error: $bench not found (build the solver_drum_bench target)" >&2; exit 2; }
@@ -37,9 +38,7 @@ run_s="${RUN_S:-0.5}"
 lig_run_steps=$(python3 -c "print(int(round(${LIGGGHTS_RUN_S:-0.2} / 1e-5)))")
 work="$(mktemp -d /tmp/drumlab-kernel.XXXXXX)"
 trap 'rm -rf "$work"' EXIT
-load1() { cut -d' ' -f1 /proc/loadavg; }
-echo "load average before the first run: $(cut -d' ' -f1-3 /proc/loadavg) (1, 5, 15 min); $(nproc) cores"
-idle=1
+bench_start
 rate_of() { sed -n 's/.*particle_steps_per_s=\([0-9.e+-]*\).*/\1/p' | tail -1; }
 
 shape="${SHAPE:-wide}"
@@ -65,9 +64,8 @@ for n in $sizes; do
     { echo "drumlab failed:" >&2; tail -5 "$work/settle_$n.log" >&2; exit 1; }
   "$bench" "${sets[@]}" --write-stl "$work/stl_$n"
   for run in $(seq 1 "$runs"); do
-    l=$(load1)
-    echo "-- run $run, load $l"
-    python3 -c "import sys; sys.exit(0 if float('$l') <= 0.5 else 1)" || idle=0
+    echo "-- run $run"
+    bench_load "before run $run"
     for threads in 1 2; do
       out="$("$bench" "${sets[@]}" --threads "$threads" --time "$run_s" --warmup 0.2 --settled "$work/settled_$n.h5" 2>&1)"
       r=$(echo "$out" | grep '^drumlab' | rate_of)
@@ -97,15 +95,15 @@ PY
     done
   done
 done
-l=$(load1)
-echo "load average after the last run: $(cut -d' ' -f1-3 /proc/loadavg)"
-python3 -c "import sys; sys.exit(0 if float('$l') <= 0.5 else 1)" || idle=0
+bench_load "after the last run"
+allowed=1
+verdict="$(bench_ratio_allowed)" || allowed=0
 
 echo
-python3 - "$results" "$idle" "$force" <<'PY'
+python3 - "$results" "$allowed" "$verdict" <<'PY'
 import statistics, sys
 rows = [l.split() for l in open(sys.argv[1])]
-idle, force = sys.argv[2] == "1", sys.argv[3] == "1"
+allowed, verdict = sys.argv[2] == "1", sys.argv[3]
 rate = {(int(n), int(run), code, int(k)): float(r) for n, run, code, k, r, _ in rows}
 used = {(int(n), int(run), code, int(k)): int(u) for n, run, code, k, _, u in rows}
 sizes = sorted({k[0] for k in rate})
@@ -118,6 +116,8 @@ for n in sizes:
         cores = used[(n, runs[0], code, k)]
         print(f"{n:>9} {code + ' ' + str(k) + ' ' + unit:<22} " + " ".join(f"{x:>10.4g}" for x in v) +
               f" {statistics.median(v) / cores:>10.4g}")
+    if not allowed:
+        continue  # the thread scaling is a ratio too
     if all(used[(n, r, 'drumlab', 2)] == 2 for r in runs):
         eff = [rate[(n, r, 'drumlab', 2)] / (2 * rate[(n, r, 'drumlab', 1)]) for r in runs]
         print(f"{n:>9} drumlab parallel efficiency on 2 threads: " + " ".join(f"{100 * e:.0f} %" for e in eff))
@@ -126,12 +126,10 @@ for n in sizes:
         print(f"{n:>9} drumlab: 2 requested, the engine chose 1 thread (too small to pay); 2/1 rate " +
               " ".join(f"{x:.3f}" for x in slower))
 print()
-if not idle and not force:
-    print("NO RATIO: the 1-minute load average was above 0.5 before a run (the machine was not idle); "
-          "the rates above are not results. Rerun on an idle machine, or give --force.")
+if verdict:
+    print(verdict)
+if not allowed:
     sys.exit(0)
-if not idle:
-    print("WARNING (--force): the machine was not idle; these ratios measure the scheduler as much as the codes.")
 for n in sizes:
     ratios = []
     for r in runs:

@@ -10,9 +10,13 @@
 #   bench/run_packing_ensemble.sh [BUILD_DIR]      (default: build)
 # Environment: THREADS (2), PACKINGS (8), RPMS ("15 55"), WINDOW_START_S (2), WINDOW_LENGTH_S (2),
 # SKIP_COST=1, SKIP_SPREAD=1.
+# Timings hold only on an idle machine (bench/lib.sh): the load average is printed before the
+# start and before each timed run; with a 1-minute load above 0.5 before the start the cost ratio
+# is not reported unless DRUMLAB_BENCH_ALLOW_LOAD=1.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$here/.."
+source "$here/lib.sh"
 build="${1:-$root/build}"
 threads="${THREADS:-2}"
 packings="${PACKINGS:-8}"
@@ -26,6 +30,7 @@ py=/usr/bin/python3
 work="$(mktemp -d /tmp/drumlab-ensemble.XXXXXX)"
 trap 'rm -rf "$work"' EXIT
 config="$root/data/paper/drum.toml"
+bench_start
 
 timed() {  # out_dir, then simulate arguments; prints the wall seconds
   local out=$1
@@ -40,14 +45,20 @@ timed() {  # out_dir, then simulate arguments; prints the wall seconds
 if [[ "${SKIP_COST:-0}" != 1 ]]; then
   echo "== cost: 55 rpm, 4 s of rotation, mechanics only, $threads threads"
   common=(--set drum.rpm=55 --set thermal.enabled=false --set run.duration_s=4 --set run.threads="$threads")
+  bench_load "before one drum"
   one=$(timed "$work/one" "${common[@]}" --set particles.packings=1)
+  bench_load "before the ensemble of 4"
   four=$(timed "$work/four" "${common[@]}" --set particles.packings=4)
-  "$py" -c 'import sys; one, four = map(float, sys.argv[1:]); print(f"one drum {one} s, ensemble of 4 {four} s, ratio {four / one:.3f} (floor: at most 4.2)")' "$one" "$four"
+  echo "one drum $one s, ensemble of 4 $four s"
+  if bench_ratio_allowed; then
+    "$py" -c 'import sys; one, four = map(float, sys.argv[1:]); print(f"ratio {four / one:.3f} (floor: at most 4.2)")' "$one" "$four"
+  fi
 fi
 
 if [[ "${SKIP_SPREAD:-0}" != 1 ]]; then
   for rpm in $rpms; do
     echo "== spread: $packings packings at $rpm rpm (window ${start_s} s + ${length_s} s)"
+    bench_load "before $rpm rpm"
     out="$work/spread_$rpm"
     wall=$(timed "$out" --set drum.rpm="$rpm" --set particles.packings="$packings" --set run.threads="$threads" \
       --set thermal.window_start_s="$start_s" --set thermal.window_length_s="$length_s" --set run.duration_s=60)

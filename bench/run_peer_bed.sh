@@ -13,9 +13,13 @@
 # RANKS (LIGGGHTS MPI ranks, default 1), THREADS (drumlab threads, default 2), SEED (drumlab
 # particles.seed, default the config's), SKIP_LIGGGHTS=1 (drumlab only).
 # Installs the Debian package liggghts when it is missing (needs root or sudo).
+# The wall times hold only on an idle machine (bench/lib.sh): the load average is printed before
+# the start and before each run; with a 1-minute load above 0.5 before the start the table gives
+# no wall times unless DRUMLAB_BENCH_ALLOW_LOAD=1.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$here/.."
+source "$here/lib.sh"
 build="${1:-$root/build}"
 rpms="${RPMS:-15 35 55}"
 spin_s="${SPIN_S:-2.4}"
@@ -39,6 +43,7 @@ fi
 work="$(mktemp -d /tmp/drumlab-peer-bed.XXXXXX)"
 trap 'rm -rf "$work"' EXIT
 "$build/solver_drum_bench" --write-stl "$work/stl" > /dev/null
+bench_start
 
 # Numbers from the environment reach Python as arguments, never as code.
 steps() { "$py" -c 'import sys; print(int(round(float(sys.argv[1]) / 1e-5)))' "$1"; }
@@ -58,6 +63,7 @@ for rpm in $rpms; do
   args=()
   for s in "${sets[@]}"; do args+=(--set "$s"); done
   echo "== drumlab $rpm rpm"
+  bench_load "before drumlab at $rpm rpm"
   start=$(date +%s.%N)
   "$build/drumlab" simulate "$root/data/paper/drum.toml" --out "$out" "${args[@]}" > "$out.log" 2>&1 ||
     { echo "drumlab failed, see the tail:" >&2; tail -5 "$out.log" >&2; exit 1; }
@@ -87,6 +93,7 @@ print(f"drumlab {rpm:g} {ang.mean():.2f} {power.mean():.4f} {work:.4f} {diss:.4f
 PY
   if [[ "${SKIP_LIGGGHTS:-0}" != 1 ]]; then
     echo "== LIGGGHTS $rpm rpm ($ranks rank(s))"
+    bench_load "before LIGGGHTS at $rpm rpm"
     launcher=()
     [[ $ranks -gt 1 ]] && launcher=(mpirun --allow-run-as-root --oversubscribe --mca mpi_yield_when_idle 1 -np "$ranks")
     lig="$work/liggghts_$rpm"
@@ -116,14 +123,17 @@ PY
   fi
 done
 
-"$py" - "$results" <<'PY'
+allowed=1
+verdict="$(bench_ratio_allowed)" || allowed=0
+"$py" - "$results" "$allowed" "$verdict" <<'PY'
 import sys
 d, l, wall = {}, {}, {}
+allowed, verdict = sys.argv[2] == "1", sys.argv[3]
 for line in open(sys.argv[1]):
     p = line.split()
     if p[0] == "drumlab": d[p[1]] = [float(v) for v in p[2:]]
     elif p[0] == "liggghts": l[p[1]] = [float(v) for v in p[2:]]
-    else: wall[(p[0], p[1])] = p[2]
+    elif allowed: wall[(p[0], p[1])] = p[2]
 print()
 print("| rpm | drumlab COM angle | LIGGGHTS COM angle | diff | drumlab drive power M g|x|w | LIGGGHTS | diff | drumlab ledger drive power | drumlab dissipated power | wall s drumlab / LIGGGHTS |")
 print("|---|---|---|---|---|---|---|---|---|---|")
@@ -140,4 +150,6 @@ for rpm in d:
         print(f"| {rpm} | {a:.1f} deg | - | - | {p:.3f} W | - | - | {w:.3f} W | {q:.3f} W | {wall.get(('drumlab_wall_s', rpm), '-')} / - |")
 if l:
     print("floor (COM angle within 3 deg, drive power within 10 %):", "met" if ok else "NOT met")
+if verdict:
+    print(verdict)
 PY
