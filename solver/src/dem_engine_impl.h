@@ -163,7 +163,7 @@ struct DemEngine::Impl {
   int ThreadsFor(std::size_t np) const;
   void EnsureBuffers();
 
-  // ---- dem_neighbours.cpp: mesh grid, cell list, Verlet list ------------------------------------
+  // ---- dem_neighbours.cpp: mesh grid, cell list, Verlet list (inline: used in the file only) -----
   void BuildMeshGrid();
   int CellIndex(double offset, int count) const {
     const int c = static_cast<int>(std::floor(offset / grid.cell));
@@ -193,21 +193,27 @@ struct DemEngine::Impl {
   } nb;
   void BuildNeighbours(double angle);
   void BuildNeighbours(int tid, int threads, YieldingBarrier* barrier, double angle);
-  void BinParticles(int threads);
+  inline void BinParticles(int threads);
   // The pairs (i, j > i) of particles i in [i0, i1), sorted.
-  void FindPairs(std::size_t i0, std::size_t i1, std::vector<std::int32_t>& out_i, std::vector<std::int32_t>& out_j,
-                 std::vector<std::int32_t>& mine) const;
-  void CarryHistory(const std::vector<std::int32_t>& pi, const std::vector<std::int32_t>& pj, std::size_t offset);
+  inline void FindPairs(std::size_t i0, std::size_t i1, std::vector<std::int32_t>& out_i,
+                        std::vector<std::int32_t>& out_j, std::vector<std::int32_t>& mine) const;
+  inline void CarryHistory(const std::vector<std::int32_t>& pi, const std::vector<std::int32_t>& pj,
+                           std::size_t offset);
 
-  // ---- dem_walls.h: wall contacts -----------------------------------------------------------------
-  void PrepareWalls(double angle, WallFrame& wf) const;
+  // ---- dem_walls.h: wall contacts (inline) ---------------------------------------------------------
+  inline void PrepareWalls(double angle, WallFrame& wf) const;
   template <bool kMesh>
-  int FindWallHits(std::size_t i, const WallFrame& wf, WallHit* hits, int capacity, MeshHit* mesh_scratch) const;
-  int FindWallHits(std::size_t i, const WallFrame& wf, WallHit* hits, int capacity, MeshHit* mesh_scratch) const;
+  inline int FindWallHits(std::size_t i, const WallFrame& wf, WallHit* hits, int capacity,
+                          MeshHit* mesh_scratch) const;
+  inline int FindWallHits(std::size_t i, const WallFrame& wf, WallHit* hits, int capacity,
+                          MeshHit* mesh_scratch) const;
   template <class Model, bool kMesh>
-  void WallContacts(StepThread& th, ThreadScalars& sc, std::size_t i, Vec3& f, Vec3& t, double& dissipated);
+  inline void WallContacts(StepThread& th, ThreadScalars& sc, std::size_t i, Vec3& f, Vec3& t, double& dissipated);
 
   // ---- dem_step.cpp: the step's phases ----------------------------------------------------------
+  // Those declared inline are defined and used in their file only: inline as they were inside the
+  // class before the split, so the compiler inlines the step's phases as it did (callgrind: 11 %
+  // more instructions per step without).
   // What one thread of Step carries from phase to phase.
   struct StepThread {
     int tid = 0;
@@ -250,29 +256,29 @@ struct DemEngine::Impl {
     double neighbour_before = 0.0;
   } run;
   void SelectPhases();
-  void PrepareUniform();
-  void PrepareStep(std::int64_t steps);
-  StepThread ThreadContext(int tid, YieldingBarrier* barrier);
+  inline void PrepareUniform();
+  inline void PrepareStep(std::int64_t steps);
+  inline StepThread ThreadContext(int tid, YieldingBarrier* barrier);
   // The scalars of step k on thread tid (two sets, by parity: a step's are read during the next).
   ThreadScalars& Scalars(std::int64_t k, int tid) {
     return scalars[static_cast<std::size_t>(k & 1) * cst.threads + tid];
   }
-  void BookStep(std::int64_t k, double angle);
-  bool StepFailed(std::int64_t k);
-  void CheckpointIfDue(StepThread& th, std::int64_t k, double prev_angle);
+  inline void BookStep(std::int64_t k, double angle);
+  inline bool StepFailed(std::int64_t k);
+  inline void CheckpointIfDue(StepThread& th, std::int64_t k, double prev_angle);
   template <bool kMesh>
-  void KickDrift(StepThread& th);
-  void HalfKickAndDrift(StepThread& th, double angle);
-  void UpdateNeighboursIfMoved(StepThread& th, std::int64_t k, double angle);
+  inline void KickDrift(StepThread& th);
+  inline void HalfKickAndDrift(StepThread& th, double angle);
+  inline void UpdateNeighboursIfMoved(StepThread& th, std::int64_t k, double angle);
   template <class Model, bool kUniform>
-  void PairForces(StepThread& th);
+  inline void PairForces(StepThread& th);
   template <class Model, bool kMesh>
-  void WallsKickChecks(StepThread& th);
-  void GatherPairForces(std::size_t i, Vec3& f, Vec3& t, double& dissipated);
-  void SecondHalfKick(std::size_t i, Vec3 f, Vec3 t);
-  void CheckParticle(ThreadScalars& sc, std::size_t i) const;
-  void BookLastStep(double angle, double prev_angle);
-  void FinishTimings();
+  inline void WallsKickChecks(StepThread& th);
+  inline void GatherPairForces(std::size_t i, Vec3& f, Vec3& t, double& dissipated);
+  inline void SecondHalfKick(std::size_t i, Vec3 f, Vec3 t);
+  inline void CheckParticle(ThreadScalars& sc, std::size_t i) const;
+  inline void BookLastStep(double angle, double prev_angle);
+  inline void FinishTimings();
 
   // ---- dem_blowup.cpp: blow-up diagnostics ------------------------------------------------------
   [[noreturn]] void ThrowBlowUp() const;

@@ -93,7 +93,8 @@ template <bool kMesh>
       if (!keep || count >= capacity) continue;
       const double d = std::sqrt(local[a].d2);
       const Vec3 nw = (1.0 / d) * (local[a].q - p);
-      hits[count++] = {local[a].key, wall_a, internal::RotateZ(nw, cos_a, sin_a), internal::RotateZ(local[a].q, cos_a, sin_a), r - d};
+      hits[count++] = {local[a].key, wall_a, internal::RotateZ(nw, cos_a, sin_a),
+                       internal::RotateZ(local[a].q, cos_a, sin_a), r - d};
     }
     return count;
   }
