@@ -121,29 +121,36 @@ template <class Model, bool kMesh>
   ContactHistory* hist = &s.wall_history[i * kWallSlots];
   int old_count = 0;
   while (old_count < kWallSlots && keys[old_count] >= 0) ++old_count;
-  ContactHistory* new_hist = ws.new_hist;
+  // The same contacts in the same slots as in the last step (the bed on its end walls, most
+  // particles in most steps): the histories are updated in place, with nothing to match, to open
+  // or to copy back; the values are those of the general path.
+  bool same = nh == old_count;
+  for (int k2 = 0; k2 < nh && same; ++k2) same = keys[k2] == hits[k2].key;
+  ContactHistory* new_hist = same ? hist : ws.new_hist;
   bool matched[kWallSlots] = {};
-  bool found[kWallSlots] = {};
-  for (int k2 = 0; k2 < nh; ++k2) {
-    for (int slot = 0; slot < old_count; ++slot)
-      if (keys[slot] == hits[k2].key) {
-        new_hist[k2] = hist[slot];
-        matched[slot] = found[k2] = true;
-        break;
-      }
-  }
-  // A contact that moved onto a neighbouring triangle of the same mesh keeps its history
-  // (tangential spring and stick/slip state), or a sliding particle would regain static
-  // friction at every facet.
-  for (int k2 = 0; k2 < nh; ++k2) {
-    if (found[k2]) continue;
-    for (int slot = 0; slot < old_count; ++slot)
-      if (!matched[slot] && (keys[slot] >> internal::kKeyShift) == hits[k2].wall) {
-        new_hist[k2] = hist[slot];
-        matched[slot] = found[k2] = true;
-        break;
-      }
-    if (!found[k2]) new_hist[k2] = ContactHistory{};
+  if (!same) {
+    bool found[kWallSlots] = {};
+    for (int k2 = 0; k2 < nh; ++k2) {
+      for (int slot = 0; slot < old_count; ++slot)
+        if (keys[slot] == hits[k2].key) {
+          new_hist[k2] = hist[slot];
+          matched[slot] = found[k2] = true;
+          break;
+        }
+    }
+    // A contact that moved onto a neighbouring triangle of the same mesh keeps its history
+    // (tangential spring and stick/slip state), or a sliding particle would regain static
+    // friction at every facet.
+    for (int k2 = 0; k2 < nh; ++k2) {
+      if (found[k2]) continue;
+      for (int slot = 0; slot < old_count; ++slot)
+        if (!matched[slot] && (keys[slot] >> internal::kKeyShift) == hits[k2].wall) {
+          new_hist[k2] = hist[slot];
+          matched[slot] = found[k2] = true;
+          break;
+        }
+      if (!found[k2]) new_hist[k2] = ContactHistory{};
+    }
   }
   constexpr int kIdx[kMechanisms] = {HeatIndex(Mechanism::kSliding, Partner::kParticleWall),
                                      HeatIndex(Mechanism::kRolling, Partner::kParticleWall),
@@ -188,7 +195,7 @@ template <class Model, bool kMesh>
     }
   }
   // Slots of contacts that opened: their tangential spring energy is lost (friction).
-  for (int slot = 0; slot < old_count; ++slot) {
+  for (int slot = 0; slot < old_count && !same; ++slot) {
     if (matched[slot] || hist[slot].overlap_m <= 0.0) continue;
     const double q = hist[slot].tangential_energy_J;
     const int wall = static_cast<int>(keys[slot] >> internal::kKeyShift);
@@ -199,6 +206,7 @@ template <class Model, bool kMesh>
     sc.wall_share[0] += (1.0 - share) * q;
   }
   for (int mech = 0; mech < kMechanisms; ++mech) s.heat_J[kIdx[mech]][i] = heat[mech];
+  if (same) return;
   for (int slot = 0; slot < nh; ++slot) {
     keys[slot] = hits[slot].key;
     hist[slot] = new_hist[slot];
