@@ -908,18 +908,35 @@ EngineState DemSimulation::Impl::ReadDem(const h5::Group& g) const {
                                  s.x.size(), cfg.particles.count));
   }
   // HDF5 keeps no checksum of its data: a damaged file reads as numbers, which would surface
-  // much later as a DEM blow-up. Every particle must be finite and inside the drum.
+  // much later as a DEM blow-up (or as an index past an array). Every value the next step reads
+  // must be finite, every particle inside the drum with a size, and every contact between two
+  // particles of the state.
+  const auto damaged = [&](const std::string& what) {
+    return InputError(fmt::format("{}: the restart file is damaged: {}; delete it and run without --resume", file, what));
+  };
+  const auto finite = [](const Vec3& a) { return std::isfinite(a.x + a.y + a.z); };
   const double reach = 1.5 * ring_radius;
   for (std::size_t i = 0; i < s.x.size(); ++i) {
     const Vec3& x = s.x[i];
-    const bool finite = std::isfinite(x.x + x.y + x.z) && std::isfinite(s.v[i].x + s.v[i].y + s.v[i].z) &&
-                        std::isfinite(s.w[i].x + s.w[i].y + s.w[i].z);
-    const bool inside = std::hypot(x.x, x.y) <= reach && x.z >= -reach && x.z <= cfg.drum.depth_m + reach;
-    if (!finite || !inside || !(s.radius[i] > 0.0) || !(s.mass[i] > 0.0) || !std::isfinite(s.radius[i] + s.mass[i]))
-      throw InputError(fmt::format("{}: the restart file is damaged: particle {} is {} (position {} {} {} m, radius {} "
-                                   "m); delete it and run without --resume",
-                                   file, i, finite ? "outside the drum or without size" : "not finite", x.x, x.y, x.z,
-                                   s.radius[i]));
+    const char* problem = nullptr;
+    if (!finite(x) || !finite(s.v[i]) || !finite(s.w[i]) || !finite(s.f[i]) || !finite(s.t[i]) ||
+        !std::isfinite(s.radius[i] + s.mass[i] + s.inertia[i] + s.dissipated_J[i]))
+      problem = "not finite";
+    else if (std::hypot(x.x, x.y) > reach || x.z < -reach || x.z > cfg.drum.depth_m + reach)
+      problem = "outside the drum";
+    else if (!(s.radius[i] > 0.0) || !(s.mass[i] > 0.0) || !(s.inertia[i] > 0.0))
+      problem = "without size or mass";
+    if (problem) {
+      throw damaged(fmt::format("particle {} is {} (position {} {} {} m, radius {} m, mass {} kg, inertia {} kg m2)", i,
+                                problem, x.x, x.y, x.z, s.radius[i], s.mass[i], s.inertia[i]));
+    }
+  }
+  for (std::size_t k = 0; k < s.pair_i.size(); ++k) {
+    const ContactHistory& h = s.pair_history[k];
+    if (s.pair_i[k] < 0 || s.pair_j[k] < 0 || s.pair_i[k] >= n || s.pair_j[k] >= n ||
+        !finite(h.tangential_force_N) || !std::isfinite(h.overlap_m + h.tangential_energy_J))
+      throw damaged(fmt::format("contact {} (particles {} and {}) is not between two of its {} particles or not finite",
+                                k, s.pair_i[k], s.pair_j[k], n));
   }
   for (int mat : s.material) {
     if (mat < 0 || mat >= static_cast<int>(material_names.size())) {

@@ -6,7 +6,8 @@ add_dependencies(cli_job_shapes_test drumlab)
 drumlab_add_test(cli_import_test SOURCES import_contract_test.cpp LIBS drumlab::thermography drumlab::core)
 add_dependencies(cli_import_test drumlab)
 # simulate --resume: kills drumlab processes and resumes them, so it runs the executable.
-drumlab_add_test(cli_resume_test SOURCES resume_test.cpp LIBS drumlab::h5 drumlab::core nlohmann_json::nlohmann_json)
+drumlab_add_test(cli_resume_test SOURCES resume_test.cpp
+                 LIBS drumlab::h5 drumlab::core nlohmann_json::nlohmann_json hdf5::hdf5)
 add_dependencies(cli_resume_test drumlab)
 if(DRUMLAB_WITH_MPI)
   drumlab_add_test(cli_mpi_test SOURCES mpi_test.cpp LIBS drumlab::core)

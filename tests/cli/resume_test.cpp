@@ -12,10 +12,13 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <map>
 #include <string>
 #include <thread>
+#include <vector>
 
+#include <hdf5.h>
 #include <nlohmann/json.hpp>
 
 #include "drumlab/h5/h5.h"
@@ -250,5 +253,69 @@ TEST(Resume, MissingOrDamagedRestartIsRefusedNamingTheFile) {
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("no restart file " + restart.string()), std::string::npos) << r.output;
 }
+
+// Overwrites value `index` of the double dataset `name` in place (H5Dwrite on the existing
+// dataset): the file stays a valid HDF5 file, only its numbers are wrong, as after a bit flip
+// on disk, which HDF5 does not notice (it keeps no checksum of contiguous data).
+void DamageDouble(const fs::path& file, const std::string& name, std::size_t index, double value) {
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0) << file;
+  const hid_t d = H5Dopen2(f, name.c_str(), H5P_DEFAULT);
+  ASSERT_GE(d, 0) << name;
+  const hid_t space = H5Dget_space(d);
+  std::vector<double> data(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
+  ASSERT_LT(index, data.size()) << name;
+  ASSERT_GE(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), 0) << name;
+  data[index] = value;
+  ASSERT_GE(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), 0) << name;
+  H5Sclose(space);
+  H5Dclose(d);
+  ASSERT_GE(H5Fclose(f), 0) << file;
+}
+
+struct Damage {
+  std::string dataset;  // under restart/simulation/dem/state
+  std::size_t index;  // of the value, row-major
+  double value;
+  std::string what;  // the refusal's words after "damaged: "
+};
+
+void PrintTo(const Damage& d, std::ostream* os) { *os << d.dataset << "[" << d.index << "] = " << d.value; }
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+class DamagedRestart : public ::testing::TestWithParam<Damage> {};
+
+// A restart file whose particle data are damaged (HDF5 reads them as numbers) is refused before
+// the run continues, naming the file and the particle, instead of surfacing as a DEM blow-up
+// some steps later (issue 27).
+TEST_P(DamagedRestart, IsRefusedNamingTheFileAndTheParticle) {
+  const Damage& damage = GetParam();
+  fs::path config;
+  const fs::path out = RunWithRestart("damaged_" + damage.dataset + std::to_string(damage.index), &config);
+  const fs::path restart = out / "restart.h5";
+  DamageDouble(restart, "restart/simulation/dem/state/" + damage.dataset, damage.index, damage.value);
+  const Result r = RunDrumlab("simulate " + config.string() + " --out " + out.string() +
+                              " --set run.duration_s=0.05 --resume");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(restart.string() + ": the restart file is damaged: " + damage.what),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("blow-up"), std::string::npos) << r.output;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Resume, DamagedRestart,
+    ::testing::Values(Damage{"position", 7, kNaN, "particle 2 is not finite"},
+                      Damage{"position", 9, 3.0, "particle 3 is outside the drum"},
+                      Damage{"velocity", 4, std::numeric_limits<double>::infinity(), "particle 1 is not finite"},
+                      Damage{"force", 4, kNaN, "particle 1 is not finite"},
+                      Damage{"dissipated", 6, kNaN, "particle 6 is not finite"},
+                      Damage{"radius", 5, 0.0, "particle 5 is without size or mass"},
+                      Damage{"inertia", 5, 0.0, "particle 5 is without size or mass"},
+                      Damage{"pair_overlap", 0, kNaN, "contact 0 (particles "}),
+    [](const ::testing::TestParamInfo<Damage>& info) {
+      return info.param.dataset + "_" + std::to_string(info.param.index);
+    });
 
 }  // namespace
