@@ -1,7 +1,8 @@
 drumlab_add_test(cli_test SOURCES cli_test.cpp LIBS drumlab::core)
 add_dependencies(cli_test drumlab)
 # Every documented job shape through reproduce (issue 27 item 2).
-drumlab_add_test(cli_job_shapes_test SOURCES job_shapes_test.cpp LIBS drumlab::core)
+drumlab_add_test(cli_job_shapes_test SOURCES job_shapes_test.cpp
+                 LIBS drumlab::thermography drumlab::core nlohmann_json::nlohmann_json)
 add_dependencies(cli_job_shapes_test drumlab)
 drumlab_add_test(cli_import_test SOURCES import_contract_test.cpp LIBS drumlab::thermography drumlab::core)
 add_dependencies(cli_import_test drumlab)

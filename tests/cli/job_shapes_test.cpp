@@ -7,10 +7,16 @@
 
 #include <cctype>
 #include <filesystem>
+#include <fstream>
 #include <ostream>
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
+#include "drumlab/core/curves.h"
+#include "drumlab/thermography/experiment_frames.h"
+#include "drumlab/thermography/synth.h"
 #include "run_drumlab.h"
 #include "tiny_dataset.h"
 
@@ -23,6 +29,7 @@ struct JobShape {
   std::string name;
   std::string job;  // after the name and the drum config
   bool two_conditions = false;
+  enum class Frames { kNone, kCurve, kCurveAndFlow } frames = Frames::kNone;  // DIR/frames, see WriteFrameFolder
 };
 
 // gtest prints a parameter in the test's name: the shape's name, not its bytes.
@@ -38,6 +45,31 @@ const std::string kTwo = kFriction + "[parameters.restitution]\nlower = 0.5\nupp
 const std::string kBoth = std::string(kTinyExperiment) +
                           "[experiments.rpm45_n30]\ncurves = \"curves.csv\"\nrpm = 45\nparticles = 30\n";
 
+// DIR/frames: the tiny dataset's condition rpm15_n30 as `drumlab synth experiment` writes it
+// (recording.toml and one SEQ recording per repeat, 160 x 120 px), its mean rise rendered as two
+// repeats 0.05 K either side; with `flow`, a flow recording of 8 frames at 30 Hz too.
+void WriteFrameFolder(const fs::path& dir, bool flow) {
+  using drumlab::thermography::ConditionScene;
+  drumlab::ExperimentCurve curve;
+  for (const drumlab::ExperimentCurve& c : drumlab::ReadCurvesCsv(dir / "curves.csv"))
+    if (c.condition == "rpm15_n30") curve = c;
+  ASSERT_EQ(curve.condition, "rpm15_n30");
+  curve.repeats_K.assign(2, curve.temperature_rise_K);
+  for (std::size_t k = 0; k < curve.time_s.size(); ++k) {
+    curve.repeats_K[0][k] -= 0.05;
+    curve.repeats_K[1][k] += 0.05;
+  }
+  curve.AggregateRepeats(1);
+  const drumlab::thermography::SceneOptions scene = ConditionScene(160, curve.particles, 300.0, 296.0, 7);
+  drumlab::thermography::WriteConditionRecordings(curve, scene, "seq", dir / "frames");
+  if (!flow) return;
+  std::vector<double> times;
+  for (int k = 0; k < 8; ++k) times.push_back(curve.time_s.back() + k / 30.0);
+  drumlab::thermography::RenderRecording(scene, times, [](double) { return 301.0; }, "seq", dir / "frames" / "flow");
+  std::ofstream(dir / "frames" / "recording.toml", std::ios::app)
+      << "flow = \"flow\"\nflow_frame_rate_hz = 30\nflow_frames = 8\n";
+}
+
 std::vector<JobShape> Shapes() {
   std::vector<JobShape> s = {
       {"LambdaAloneShared", std::string(kTinyExperiment) + "[lambda]\nmode = \"shared\"\n"},
@@ -45,6 +77,11 @@ std::vector<JobShape> Shapes() {
       {"LambdaFixed", std::string(kTinyExperiment) + "[lambda]\nmode = \"fixed\"\nvalue = 0.3\n"},
       {"ConditionNamedInsideTheCsv", "[experiments.first]\ncurves = \"curves.csv\"\ncondition = \"rpm15_n30\"\n"},
       {"RpmAndParticlesFromTheCsv", "[experiments.rpm15_n30]\ncurves = \"curves.csv\"\nrpm = 0\n"},
+      {"FrameFolder", "[experiments.rpm15_n30]\nframes = \"frames\"\n", false, JobShape::Frames::kCurve},
+      {"FrameFolderWithFlowRecording",
+       "[experiments.rpm15_n30]\nframes = \"frames\"\nobservables_from_frames = [\"dynamic_angle_deg\"]\n" + Fit(kFriction),
+       false,
+       JobShape::Frames::kCurveAndFlow},
       {"DottedExperimentName", "[experiments.\"run.1\"]\ncurves = \"curves.csv\"\ncondition = \"rpm15_n30\"\n"},
       {"HandTypedObservables",
        std::string(kTinyExperiment) + "[experiments.rpm15_n30.observables.dynamic_angle_deg]\nvalue = 30.0\nstd = 2.0\n" +
@@ -85,6 +122,7 @@ TEST_P(JobShapes, RunsEndToEndThroughReproduce) {
   const JobShape& shape = GetParam();
   const fs::path base = fs::temp_directory_path() / ("drumlab_job_shape_" + std::to_string(::getpid()) + "_" + shape.name);
   const fs::path data = drumlab::testing::TinyDataset(base / "data", shape.job, shape.two_conditions);
+  if (shape.frames != JobShape::Frames::kNone) WriteFrameFolder(data, shape.frames == JobShape::Frames::kCurveAndFlow);
   std::string output;
   const int rc = drumlab::testing::RunShell(std::string(DRUMLAB_BINARY_DIR) + "/drumlab reproduce --data " +
                                                 data.string() + " --out " + (base / "out").string(),
@@ -92,6 +130,20 @@ TEST_P(JobShapes, RunsEndToEndThroughReproduce) {
   ASSERT_EQ(rc, 0) << shape.job << "\n" << output;
   for (const char* file : {"summary.json", "calibration/summary.json", "diagnosis/diagnosis.json", "report/index.html"}) {
     EXPECT_TRUE(fs::exists(base / "out" / file)) << file << "\n" << output;
+  }
+  if (shape.frames != JobShape::Frames::kNone) {
+    // The curve is the frames' (two repeats), not the CSV's (three), and the flow recording's
+    // dynamic angle is a target of the fit.
+    const std::vector<drumlab::ExperimentCurve> curves = drumlab::ReadCurvesCsv(base / "out" / "curves.csv");
+    ASSERT_EQ(curves.size(), 1u);
+    EXPECT_EQ(curves[0].repeats, 2);
+    std::ifstream in(base / "out" / "calibration" / "summary.json");
+    const double chi2_observables = nlohmann::json::parse(in).at("chi2_observables").get<double>();
+    if (shape.frames == JobShape::Frames::kCurveAndFlow) {
+      EXPECT_GT(chi2_observables, 0.0);
+    } else {
+      EXPECT_EQ(chi2_observables, 0.0);
+    }
   }
   fs::remove_all(base);
 }
