@@ -27,7 +27,10 @@ SIGHUP, and the rerun in the folder left behind), resource limits (`ulimit -f`).
 Inputs are made by drumlab itself (synth frames, a small drum config); nothing from outside the
 repository is needed. Usage:
 
-  bench/hostile/campaign.py BUILD/drumlab WORKDIR [--seed N] [--quick] [--only FAMILY,...]
+  bench/hostile/campaign.py BUILD/drumlab WORKDIR [--seed N] [--quick] [--only FAMILY,...] [--subset ci]
+
+`--subset ci` is the robustness subset ctest runs (tests/robustness/CMakeLists.txt): a few cases of
+every family, spread over it (CI_SUBSET), with --quick, in about a minute on 2 cores.
 
 Prints one line per class, a table of counts, and writes WORKDIR/cases.jsonl (one line per case:
 class, command, exit status, peak RSS, wall seconds, first error line). Exit status 1 when any
@@ -50,6 +53,16 @@ import tomllib
 WALL_S = 120             # a case still running then is a hang (valid tiny runs take ~2 s idle, ~40 s on a loaded box)
 ADDRESS_SPACE = 16 << 30  # RLIMIT_AS of each case
 RSS_BOUND = 2 << 30      # peak resident memory a case of these sizes may use
+
+# --subset ci: of each family (the longest prefix of its name here) every STRIDE-th case, at most
+# CAP of them. The strides spread the sample over a family's inputs (keys, values, commands,
+# files, signals, limits); a family not named runs its first case.
+CI_SUBSET = {  # family prefix: (stride, cap)
+    "camera file": (19, 3), "config number": (53, 4), "config string": (37, 3), "config override": (3, 3),
+    "curves file (cell)": (43, 4), "links in --out": (3, 5), "names as paths (condition)": (2, 3),
+    "non-regular file": (2, 5), "options": (4, 11), "nesting": (2, 3), "signals": (2, 3),
+    "resource limits": (4, 4),
+}
 
 BAD = "bad"       # invalid by construction: exit 0 is a silent wrong result
 ANY = "any"       # may be valid: accepted or refused, but never crash/hang/memory/unphysical output
@@ -148,11 +161,23 @@ def outputs_sane(out_dir):
 
 
 class Campaign:
-    def __init__(self, exe, work):
+    def __init__(self, exe, work, subset=None):
         self.exe = os.path.abspath(exe)
         self.work = os.path.abspath(work)
         self.results = []
         self.counter = 0
+        self.subset = subset  # {family prefix: (stride, cap)}, or None for every case
+        self.seen = {}        # family: cases offered so far
+
+    def skipped(self, family):
+        """True when the subset leaves this case of `family` out."""
+        if self.subset is None:
+            return False
+        prefix = max((p for p in self.subset if family.startswith(p)), key=len, default=None)
+        stride, cap = self.subset[prefix] if prefix else (1, 1)
+        k = self.seen.get(family, 0)
+        self.seen[family] = k + 1
+        return k % stride != 0 or k // stride >= cap
 
     def case(self, family, expect, args, names, out_dir, keep_out=False, victims=(), wall_s=WALL_S, rlimits=(),
              signal_after=None, logged=None):
@@ -161,6 +186,8 @@ class Campaign:
         `victims`: files outside --out whose content must be what it was (a write through a link is a
         silent wrong result); `keep_out`: the output folder is prepared by the caller; `logged`: a
         file that must hold the refusal's message too (the folder log of an interrupted run)."""
+        if self.skipped(family):
+            return None
         self.counter += 1
         if not keep_out:
             shutil.rmtree(out_dir, ignore_errors=True)
@@ -573,10 +600,12 @@ def main():
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--only", default="", help="comma-separated families: camera, curves, report, config, links, "
                                                 "names, nonregular, options, nesting, signals, limits")
+    ap.add_argument("--subset", choices=["ci"], help="ci: a few cases of every family (CI_SUBSET), with --quick")
     a = ap.parse_args()
+    a.quick = a.quick or a.subset == "ci"
     shutil.rmtree(a.work, ignore_errors=True)
     os.makedirs(a.work)
-    c = Campaign(a.drumlab, a.work)
+    c = Campaign(a.drumlab, a.work, CI_SUBSET if a.subset == "ci" else None)
     rng = random.Random(a.seed)
     t0 = time.monotonic()
     runs = {"camera": lambda: c.camera_files(a.quick, rng), "curves": lambda: c.curves_files(rng),

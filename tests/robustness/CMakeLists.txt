@@ -21,3 +21,16 @@ drumlab_add_test(robustness_config_test SOURCES config_test.cpp
 drumlab_add_test(robustness_hostile_test SOURCES hostile_test.cpp
                  LIBS drumlab::calibration drumlab::thermography drumlab::h5 drumlab::core fmt::fmt LABELS robustness)
 add_dependencies(robustness_hostile_test drumlab)
+# The hostile campaign's robustness subset (bench/hostile/campaign.py --subset ci: a few cases of
+# every family, about a minute on 2 cores): fails on a crash, hang, memory, silent wrong result or a
+# refusal that names nothing. Needs Python >= 3.11 (tomllib).
+find_package(Python3 3.11 COMPONENTS Interpreter QUIET)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME robustness_campaign_ci
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/hostile/campaign.py $<TARGET_FILE:drumlab>
+                   ${CMAKE_CURRENT_BINARY_DIR}/campaign-ci --subset ci)
+  set_tests_properties(robustness_campaign_ci PROPERTIES LABELS "robustness;campaign" TIMEOUT 300
+                       ENVIRONMENT "OMP_NUM_THREADS=2")
+else()
+  message(STATUS "robustness_campaign_ci: no Python >= 3.11, the campaign's subset is not registered")
+endif()
