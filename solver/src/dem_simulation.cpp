@@ -912,7 +912,8 @@ EngineState DemSimulation::Impl::ReadDem(const h5::Group& g) const {
   // must be finite, every particle inside the drum with a size, and every contact between two
   // particles of the state.
   const auto damaged = [&](const std::string& what) {
-    return InputError(fmt::format("{}: the restart file is damaged: {}; delete it and run without --resume", file, what));
+    return InputError(
+        fmt::format("{}: the restart file is damaged: {}; delete it and run without --resume", file, what));
   };
   const auto finite = [](const Vec3& a) { return std::isfinite(a.x + a.y + a.z); };
   const double reach = 1.5 * ring_radius;

@@ -79,7 +79,8 @@ std::vector<JobShape> Shapes() {
       {"RpmAndParticlesFromTheCsv", "[experiments.rpm15_n30]\ncurves = \"curves.csv\"\nrpm = 0\n"},
       {"FrameFolder", "[experiments.rpm15_n30]\nframes = \"frames\"\n", false, JobShape::Frames::kCurve},
       {"FrameFolderWithFlowRecording",
-       "[experiments.rpm15_n30]\nframes = \"frames\"\nobservables_from_frames = [\"dynamic_angle_deg\"]\n" + Fit(kFriction),
+       "[experiments.rpm15_n30]\nframes = \"frames\"\nobservables_from_frames = [\"dynamic_angle_deg\"]\n" +
+           Fit(kFriction),
        false,
        JobShape::Frames::kCurveAndFlow},
       {"DottedExperimentName", "[experiments.\"run.1\"]\ncurves = \"curves.csv\"\ncondition = \"rpm15_n30\"\n"},
