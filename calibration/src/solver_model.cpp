@@ -60,7 +60,10 @@ FrameFlow MeasureWindowView(const solver::ThermalWindow& window, const CameraVie
   if (view.curve_roi) roi_pixels = thermography::RoiPixelIndices(*view.curve_roi, scene.width, scene.height);
   const std::size_t n = window.particles();
   std::vector<double> x(n), y(n);
-  const std::vector<double> warm(n, scene.background_K + 1.0);
+  // A contrast far above float's resolution at room temperature (RenderFrame's pixels are float).
+  constexpr double kContrastK = 100.0;
+  const std::vector<double> warm(n, scene.background_K + kContrastK);
+  const auto wall_K = static_cast<float>(scene.background_K);
   std::vector<thermography::BedFlow> frames;
   double share = 0.0;
   for (std::size_t k = 0; k < window.bed.frames(); ++k) {
@@ -78,12 +81,21 @@ FrameFlow MeasureWindowView(const solver::ThermalWindow& window, const CameraVie
       drawn.particles = thermography::ProjectParticles(x, y, window.geometry.radius_m, warm, drum_radius_m, scene);
       const thermography::RenderedFrame frame = thermography::RenderFrame(drawn, 0.0, scene.background_K, k);
       double excess = 0.0;
-      for (std::int32_t q : roi_pixels) excess += frame.true_object_K[static_cast<std::size_t>(q)] - scene.background_K;
-      share += excess / static_cast<double>(roi_pixels.size());
+      for (std::int32_t q : roi_pixels) excess += frame.true_object_K[static_cast<std::size_t>(q)] - wall_K;
+      share += excess / (kContrastK * static_cast<double>(roi_pixels.size()));
     }
   }
   FrameFlow out;
-  if (!roi_pixels.empty() && window.bed.frames() > 0) out.roi_share = share / static_cast<double>(window.bed.frames());
+  if (!roi_pixels.empty() && window.bed.frames() > 0) {
+    out.roi_share = share / static_cast<double>(window.bed.frames());
+    if (!(out.roi_share > 1e-3)) {
+      throw RuntimeFailure(fmt::format(
+          "the curves' ROI {} sees {:.2g} of the model's bed drawn through the camera's view (drum circle {},{},{} px; "
+          "{} bed frames): the ROI's mean cannot be the bed's rise; check the recording manifest's `roi` and `drum`",
+          view.curve_roi->ToString(), out.roi_share, view.drum_cx_px, view.drum_cy_px, view.drum_r_px,
+          window.bed.frames()));
+    }
+  }
   if (!view.flow_observables) return out;
   const thermography::FlowSummary summary = thermography::SummariseFlow(frames, options.rotation);
   for (const auto& [name, stat] : summary.observables) {

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "drumlab/core/curves.h"
+#include "drumlab/core/files.h"
 #include "drumlab/thermography/experiment_frames.h"
 #include "drumlab/thermography/synth.h"
 #include "run_drumlab.h"
@@ -63,6 +64,13 @@ void WriteFrameFolder(const fs::path& dir, bool flow) {
   const drumlab::thermography::SceneOptions scene = ConditionScene(160, curve.particles, 300.0, 296.0, 7);
   drumlab::thermography::WriteConditionRecordings(curve, scene, "seq", dir / "frames");
   if (!flow) return;
+  // The model draws its 30 grains through the flow recording's view and scales its rise by the
+  // share of the curves' ROI they cover: the ROI goes where they lie, at the bottom of the drum.
+  std::string manifest = drumlab::ReadFile(dir / "frames" / "recording.toml");
+  const std::size_t at = manifest.find("roi = \"");
+  ASSERT_NE(at, std::string::npos);
+  manifest.replace(at, manifest.find('\n', at) - at, "roi = \"72,103,16,6\"");
+  std::ofstream(dir / "frames" / "recording.toml") << manifest;
   std::vector<double> times;
   for (int k = 0; k < 8; ++k) times.push_back(curve.time_s.back() + k / 30.0);
   drumlab::thermography::RenderRecording(scene, times, [](double) { return 301.0; }, "seq", dir / "frames" / "flow");
