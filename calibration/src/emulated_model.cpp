@@ -166,6 +166,9 @@ ConditionResponse EmulatedModel::Evaluate(const MechanicalParameters& theta, con
     }
     r = it->second;
   }
+  // The design's responses are the bed's rise (EvaluateDesign leaves the curves' ROI out); the
+  // reference curve r, evaluated with it, carries the ROI's share at the reference point, and so
+  // does every emulated curve scaled from it.
   const double reference_unit = FinalUnitRise(pc.design.responses[pc.reference]);
   const std::map<std::string, Prediction> p = pc.emulators.Predict(X(theta));
   const Prediction& unit = p.at(kLogUnitRise);

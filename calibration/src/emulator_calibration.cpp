@@ -73,6 +73,16 @@ bool ReadPoint(const std::filesystem::path& file, const std::string& identity, c
   return true;
 }
 
+// The conditions as the design evaluates them: without the curves' ROI (CameraView::curve_roi),
+// so that a design's responses are the bed's rise and serve any ROI of the same camera view
+// (EmulatedModel takes the ROI's share from its reference point, evaluated with the ROI).
+std::vector<ConditionData> DesignData(const std::vector<ConditionData>& data) {
+  std::vector<ConditionData> out = data;
+  for (ConditionData& d : out)
+    if (d.condition.camera) d.condition.camera->curve_roi.reset();
+  return out;
+}
+
 // `r` null: the point's simulation failed for its inputs with `error`.
 void WritePoint(const std::filesystem::path& file, const std::string& identity, const Condition& c,
                 const MechanicalParameters& theta, const ConditionResponse* r, const std::string& error = {},
@@ -112,10 +122,11 @@ std::vector<std::vector<double>> DesignPoints(const EmulatorOptions& options, co
       .points;
 }
 
-void EvaluateDesign(const EmulatorOptions& options, const std::vector<ConditionData>& data,
+void EvaluateDesign(const EmulatorOptions& options, const std::vector<ConditionData>& job_data,
                     const std::vector<FittedParameter>& parameters, ForwardModel* inner,
                     const solver::EffectsConfig& effects, const std::vector<std::vector<double>>& points,
                     std::vector<ConditionDesign>* designs) {
+  const std::vector<ConditionData> data = DesignData(job_data);
   if (designs->size() != data.size()) {
     designs->assign(data.size(), {});
     for (std::size_t c = 0; c < data.size(); ++c) (*designs)[c].condition = data[c].condition;
@@ -226,10 +237,11 @@ void EvaluateDesign(const EmulatorOptions& options, const std::vector<ConditionD
   }
 }
 
-void EvaluateBeds(const EmulatorOptions& options, const std::vector<ConditionData>& data,
+void EvaluateBeds(const EmulatorOptions& options, const std::vector<ConditionData>& job_data,
                   const std::vector<FittedParameter>& parameters, ForwardModel* inner,
                   const solver::EffectsConfig& effects, std::vector<ConditionDesign>* designs) {
   if (options.beds < 2 || !inner->HasSamplingError() || inner->Packings() > 1) return;
+  const std::vector<ConditionData> data = DesignData(job_data);
   const std::string identity = inner->Identity();
   struct Task {
     std::size_t condition;

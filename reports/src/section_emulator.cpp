@@ -55,13 +55,14 @@ Table LooTable(const EmulatorDescription& d) {
   Table t;
   t.id = "emulator-loo";
   t.header = {"condition", "design points", "output", "LOO RMSE", "window noise σ", "LOO RMSE / noise",
-              "LOO RMS standardised", "flag"};
+              "LOO RMS standardised", "bed-to-bed σ", "flag"};
   for (const auto& [condition, fit] : d.conditions)
     for (const auto& [output, o] : fit.outputs)
       t.rows.push_back({Escape(ConditionLabel(condition)), Value(fit.design_points), Escape(output),
                         Value(o.loo_rmse), Value(o.noise_std),
                         o.noise_std > 0.0 ? Num(o.loo_rmse / o.noise_std, 3) : std::string("—"),
-                        Value(o.loo_rms_standardised), LooFlag(o)});
+                        Value(o.loo_rms_standardised),
+                        std::isfinite(o.bed_to_bed_std) ? Value(o.bed_to_bed_std) : std::string("—"), LooFlag(o)});
   return t;
 }
 
@@ -71,7 +72,9 @@ void AddDesign(const EmulatorFile& f, SectionBuilder* s) {
   s->Add(fmt::format(
       "<p>Per condition and output, the emulator's leave-one-out error over the design (each design window "
       "predicted from the others) against the design windows' own sampling noise, in the output's unit; LOO RMS "
-      "standardised: the held-out errors over the emulator's predictive σ (about 1 when its σ is honest). ▲: the "
+      "standardised: the held-out errors over the emulator's predictive σ (about 1 when its σ is honest); "
+      "bed-to-bed σ: the error the design's reference point on other packings adds against a recording, which "
+      "shows another bed than the design's (—: no beds). ▲: the "
       "LOO error exceeds {} times the window noise, so the emulator, not the windows, limits the fit there.</p>\n",
       Num(kLooNoiseFlag)));
 }

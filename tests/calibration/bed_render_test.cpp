@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "drumlab/calibration/bed_render.h"
+#include "drumlab/calibration/emulator_calibration.h"
 #include "drumlab/calibration/solver_model.h"
 #include "drumlab/calibration/synth.h"
 #include "drumlab/core/errors.h"
@@ -272,6 +273,45 @@ TEST(BedRender, TheModelsRiseIsItsBedsThroughTheRecordingsRoi) {
     EXPECT_LT(seen_share, 0.9) << "the tiny ROI should see the back wall, or this test shows nothing";
   }
   fs::remove_all(tiny.store / "frames_roi");
+}
+
+// An emulator's design is the bed's rise, so that one design serves any ROI of the camera's view;
+// its curves carry the ROI's share at the reference point, from the reference window drawn
+// through the condition's ROI.
+TEST(BedRender, AnEmulatorsDesignIsTheBedsRiseAndItsCurvesCarryTheRoisShare) {
+  Tiny& tiny = Shared();
+  WriteTinyRecordings(tiny, TinySpec(1), {{0.0, 1.0, 2.0}}, "frames_emulated");
+  const auto flow = thermography::ConditionFlowRecording(tiny.store / "frames_emulated" / "rpm30_n60");
+  ASSERT_TRUE(flow.has_value());
+  ConditionData data;
+  data.condition = TinyCondition();
+  data.condition.camera = CameraView{flow->drum.center_x_px, flow->drum.center_y_px, flow->drum.radius_px, false,
+                                     false, flow->curve_roi};
+  const std::vector<FittedParameter> parameters = {
+      FittedParameter{"dynamic_friction", {"contact.particle_particle.dynamic_friction"}, 0.3, 0.6, 0.5}};
+  EmulatorOptions o;
+  o.design_points = 4;
+  o.threads = 1;
+  o.store = tiny.store / "emulated";
+  std::vector<ConditionDesign> designs;
+  EvaluateDesign(o, {data}, parameters, &tiny.model, {}, DesignPoints(o, parameters, 0, {}), &designs);
+  ASSERT_EQ(designs.size(), 1u);
+  ASSERT_EQ(designs[0].responses.size(), 4u);
+  for (const ConditionResponse& r : designs[0].responses) EXPECT_EQ(r.roi_share, 1.0);
+  EmulatedModel emulated(&tiny.model, parameters, designs, {}, 1);
+  const std::size_t ref = ReferencePoint(parameters, designs[0].x);
+  const MechanicalParameters theta = ThetaOf(parameters, designs[0].x[ref]);
+  const ConditionResponse direct = tiny.model.Evaluate(theta, data.condition, {});
+  const ConditionResponse r = emulated.Evaluate(theta, data.condition, {});
+  EXPECT_LT(direct.roi_share, 0.9);
+  EXPECT_EQ(r.roi_share, direct.roi_share);
+  // The direct curve is the design's bed rise times the share; the emulated one the emulated bed
+  // rise times the same share.
+  const double bed = designs[0].responses[ref].unit_K.back();
+  EXPECT_NEAR(direct.unit_K.back(), direct.roi_share * bed, 1e-12 * bed);
+  const double emulated_bed = std::exp(emulated.Predict(data.condition.name, designs[0].x[ref]).at("log_unit_rise").mean);
+  EXPECT_NEAR(r.unit_K.back(), direct.roi_share * emulated_bed, 1e-9 * emulated_bed);
+  fs::remove_all(tiny.store / "frames_emulated");
 }
 
 }  // namespace

@@ -45,7 +45,15 @@ nlohmann::json EmulatorJson(const std::string& odd, const std::string& output) {
       {"rpm15_n800",
        {{"design_points", 16},
         {"reference_point", 3},
-        {"outputs", {{"log_unit_rise", OutputFit(0.05, 0.04, 0.9)}, {"dynamic_angle_deg", OutputFit(1.0, 1.25, 0.8)}}}}},
+        {"beds", 4},
+        {"outputs",
+         {{"log_unit_rise", OutputFit(0.05, 0.04, 0.9)},
+          {"dynamic_angle_deg", [] {
+             nlohmann::json o = OutputFit(1.0, 1.25, 0.8);
+             o["bed_to_bed_std"] = 1.5;  // the beds' scatter, where EmulatedModel::ToJson writes it
+             o["bed_shift"] = -0.5;
+             return o;
+           }()}}}}},
       {odd, {{"design_points", 16}, {"outputs", {{output, OutputFit(0.5, 0.1, 3.5)}}}}}};
   // A deterministic cloud around (0.31, 0.25) for the corner plot.
   nlohmann::json chain = nlohmann::json::array();
@@ -139,13 +147,14 @@ TEST(ReportsEmulator, TheCalibrationShowsTheDesignFitPosteriorAndConfirmation) {
   const auto loo = TableRows(doc, "emulator-loo");
   ASSERT_EQ(loo.size(), 3u);
   EXPECT_EQ(loo[0], (std::vector<std::string>{"15 rpm, 800 particles", "16", "dynamic_angle_deg", "1", "1.25", "0.8",
-                                              "0.8", "—"}));
+                                              "0.8", "1.5", "—"}));
   EXPECT_EQ(loo[1][2], "log_unit_rise");
-  EXPECT_EQ(loo[1][7], "—");
+  EXPECT_EQ(loo[1][7], "—");  // no bed-to-bed scatter stated for it
+  EXPECT_EQ(loo[1][8], "—");
   EXPECT_EQ(loo[2][0], "55 rpm, 800 particles");
   EXPECT_EQ(loo[2][5], "5");
   EXPECT_EQ(loo[2][6], "3.5");
-  EXPECT_EQ(loo[2][7], "▲ LOO error 5 × the window noise");
+  EXPECT_EQ(loo[2][8], "▲ LOO error 5 × the window noise");
   EXPECT_EQ(doc.select_nodes("//table[@id='emulator-loo']//span[@class='flag']").size(), 1u);
 
   // The posterior: mean, σ, the fit and the five quantiles per quantity.

@@ -12,6 +12,9 @@
 // the box centre), run through the inner model for the asked effects, and scales its λ-part by
 // the emulated heat-source ratio: with the thermal model linear in temperature and the heat
 // source's distribution over the bed fixed, the λ-response is proportional to the source's scale.
+// The design's responses are the bed's (EvaluateDesign leaves a camera's curve ROI out, so one
+// design serves any ROI); the reference curve is evaluated with the condition's ROI, so every
+// emulated curve carries the ROI's share of the rise at the reference point (roi_share).
 // The model's error against a recording: the emulator's observation variance (its latent variance
 // and nugget) and, when the design has beds, the scatter from bed to bed. Every design point
 // starts from the design's one bed, a recording shows another: each output is shifted by the beds'

@@ -101,7 +101,8 @@ std::vector<std::vector<double>> DesignPoints(const EmulatorOptions& options, co
 
 // Evaluates `points` on every condition through `inner` (baseline effects) and appends them to
 // `designs` (one per condition, in data order); failed points are logged and left out. The
-// design file in options.store is rewritten after every point, so a killed run resumes.
+// design file in options.store is rewritten after every point, so a killed run resumes. The
+// conditions are evaluated without a camera's curve ROI: the responses are the bed's rise.
 void EvaluateDesign(const EmulatorOptions& options, const std::vector<ConditionData>& data,
                     const std::vector<FittedParameter>& parameters, ForwardModel* inner,
                     const solver::EffectsConfig& effects, const std::vector<std::vector<double>>& points,

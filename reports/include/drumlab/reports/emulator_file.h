@@ -20,11 +20,15 @@ struct EmulatorOutputFit {
   double loo_rmse = 0.0;
   double loo_rms_standardised = 0.0;  // RMS of (held-out value - prediction) / predictive σ
   double noise_std = 0.0;             // the design windows' sampling error
+  // The error the scatter from bed to bed adds against a recording ((1 + 1/K) s_b², as a σ); NaN
+  // in files without beds.
+  double bed_to_bed_std = std::numeric_limits<double>::quiet_NaN();
   template <class V>
   void Visit(V& v) {
     v.Field("loo_rmse", loo_rmse);
     v.Field("loo_rms_standardised", loo_rms_standardised);
     v.Field("noise_std", noise_std);
+    v.Optional("bed_to_bed_std", bed_to_bed_std);
   }
 };
 
