@@ -77,6 +77,35 @@ std::size_t DemEngine::particle_count() const { return impl_->n(); }
 const std::vector<WallSpec>& DemEngine::walls() const { return impl_->walls; }
 
 void DemEngine::SetState(EngineState state) {
+  // A state read from a file indexes the walls and their triangles: every index is checked
+  // before a step reads through it (a damaged restart must not read past an array).
+  const std::vector<WallSpec>& walls = impl_->walls;
+  const auto valid_key = [&](std::int64_t key) {
+    const std::int64_t w = key >> internal::kKeyShift, t = key & ((std::int64_t{1} << internal::kKeyShift) - 1);
+    if (w < 0 || w >= static_cast<std::int64_t>(walls.size())) return false;
+    const WallSpec& wall = walls[static_cast<std::size_t>(w)];
+    return wall.kind == WallSpec::Kind::kMesh ? t < static_cast<std::int64_t>(wall.mesh.triangles.size()) : t == 0;
+  };
+  // A state of another wall geometry starts its wall contacts afresh (below): its keys are not read.
+  const bool same_walls = !impl_->has_mesh || state.x_ref_wall.size() == state.x.size();
+  for (std::size_t k = 0; same_walls && k < state.wall_key.size(); ++k) {
+    if (state.wall_key[k] >= 0 && !valid_key(state.wall_key[k]))
+      throw InputError(fmt::format("engine state: wall contact {} names wall {} triangle {}, which a drum of {} walls "
+                                   "does not have",
+                                   k, state.wall_key[k] >> internal::kKeyShift,
+                                   state.wall_key[k] & ((std::int64_t{1} << internal::kKeyShift) - 1), walls.size()));
+  }
+  const std::vector<std::int32_t>& offset = state.mesh_candidates_offset;
+  if (impl_->has_mesh && same_walls && !offset.empty()) {
+    bool ok = offset.size() == state.x.size() + 1 && offset.front() == 0 &&
+              offset.back() == static_cast<std::int32_t>(state.mesh_candidates.size());
+    for (std::size_t i = 1; ok && i < offset.size(); ++i) ok = offset[i] >= offset[i - 1];
+    for (std::size_t k = 0; ok && k < state.mesh_candidates.size(); ++k) ok = valid_key(state.mesh_candidates[k]);
+    if (!ok)
+      throw InputError(fmt::format("engine state: the mesh candidate lists ({} offsets, {} entries) do not index {} "
+                                   "particles and the drum's triangles",
+                                   offset.size(), state.mesh_candidates.size(), state.x.size()));
+  }
   impl_->s = std::move(state);
   impl_->max_radius = 0.0;
   for (double r : impl_->s.radius) impl_->max_radius = std::max(impl_->max_radius, r);

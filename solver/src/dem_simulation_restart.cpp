@@ -29,6 +29,21 @@ void DemSimulation::Impl::WriteDem(h5::Group& g) const {
   internal::WriteEngineState(st, engine->state());
 }
 
+namespace {
+
+// The engine checks the wall and triangle indices a state holds (DemEngine::SetState); a restart
+// names its file.
+void SetRestoredState(DemEngine& engine, EngineState s, const std::string& file) {
+  try {
+    engine.SetState(std::move(s));
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("{}: the restart file is damaged: {}; delete it and run without --resume", file,
+                                 e.what()));
+  }
+}
+
+}  // namespace
+
 EngineState DemSimulation::Impl::ReadDem(const h5::Group& g) const {
   const std::string file = g.file();
   const std::int64_t n = g.IntAttribute("particles");
@@ -106,7 +121,7 @@ DemSimulation DemSimulation::FromRestart(const SimulationConfig& config, const s
   s.wall_omega_rad_s = impl->omega;
   impl->settle_time_s = g.DoubleAttribute("settle_time_s");
   impl->rotating = true;
-  impl->engine->SetState(std::move(s));
+  SetRestoredState(*impl->engine, std::move(s), path.string());
   return DemSimulation(std::move(impl));
 }
 
@@ -211,7 +226,7 @@ void DemSimulation::LoadRunState(const h5::Group& group, const std::filesystem::
                                  share.size()));
   for (std::size_t w = 0; w < share.size(); ++w)
     p.walls.push_back({names[w], {force[3 * w], force[3 * w + 1], force[3 * w + 2]}, share[w]});
-  m.engine->SetState(std::move(s));
+  SetRestoredState(*m.engine, std::move(s), run.file());
   m.rotating = true;
   m.resumed = true;
   if (out_dir.empty()) return;
