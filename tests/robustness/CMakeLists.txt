@@ -23,9 +23,13 @@ drumlab_add_test(robustness_hostile_test SOURCES hostile_test.cpp
 add_dependencies(robustness_hostile_test drumlab)
 # The hostile campaign's robustness subset (bench/hostile/campaign.py --subset ci: a few cases of
 # every family, about a minute on 2 cores): fails on a crash, hang, memory, silent wrong result or a
-# refusal that names nothing. Needs Python >= 3.11 (tomllib).
+# refusal that names nothing. Needs Python >= 3.11 (tomllib). Not in a sanitizer build: each case
+# runs under an address-space limit (ulimit -v) to catch unbounded allocations, and AddressSanitizer
+# cannot map its shadow memory under one; the Release build runs it.
 find_package(Python3 3.11 COMPONENTS Interpreter QUIET)
-if(Python3_Interpreter_FOUND)
+if(DRUMLAB_SANITIZE)
+  message(STATUS "robustness_campaign_ci: not in a sanitizer build (the campaign's address-space limit)")
+elseif(Python3_Interpreter_FOUND)
   add_test(NAME robustness_campaign_ci
            COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/hostile/campaign.py $<TARGET_FILE:drumlab>
                    ${CMAKE_CURRENT_BINARY_DIR}/campaign-ci --subset ci)
