@@ -46,9 +46,9 @@ thermography::SceneOptions CameraScene(const CameraView& view) {
 // camera's view (the drum circle in pixels, the drum's radius in metres):
 // - the flow observables: the same AnalyseBed as the recording's frames; the mean over the frames
 //   and its blocked standard error, as the recording's are summarised;
-// - the ROI's share of the bed's rise: the particles drawn 1 K above the back wall (RenderFrame's
-//   true temperature, the recordings' own rasterisation), the ROI's mean excess, averaged over the
-//   frames. A recording's ROI mean rises by this share of its bed's rise, since the back wall it
+// - the ROI's share of the bed's rise: the particles drawn kContrastK above the back wall
+//   (RenderFrame's true temperature, the recordings' own rasterisation), the ROI's mean excess in
+//   units of that contrast, averaged over the frames. A recording's ROI mean rises by this share of its bed's rise, since the back wall it
 //   sees between the discs and above the free surface does not heat (the recordings draw it at its
 //   start temperature).
 FrameFlow MeasureWindowView(const solver::ThermalWindow& window, const CameraView& view, double drum_radius_m) {
