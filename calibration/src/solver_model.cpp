@@ -48,9 +48,9 @@ thermography::SceneOptions CameraScene(const CameraView& view) {
 //   and its blocked standard error, as the recording's are summarised;
 // - the ROI's share of the bed's rise: the particles drawn kContrastK above the back wall
 //   (RenderFrame's true temperature, the recordings' own rasterisation), the ROI's mean excess in
-//   units of that contrast, averaged over the frames. A recording's ROI mean rises by this share of its bed's rise, since the back wall it
-//   sees between the discs and above the free surface does not heat (the recordings draw it at its
-//   start temperature).
+//   units of that contrast, averaged over the frames. A recording's ROI mean rises by this share
+//   of its bed's rise, since the back wall it sees between the discs and above the free surface
+//   does not heat (the recordings draw it at its start temperature).
 FrameFlow MeasureWindowView(const solver::ThermalWindow& window, const CameraView& view, double drum_radius_m) {
   const thermography::SceneOptions scene = CameraScene(view);
   thermography::BedOptions options;
