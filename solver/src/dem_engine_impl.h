@@ -208,7 +208,8 @@ struct DemEngine::Impl {
   inline int FindWallHits(std::size_t i, const WallFrame& wf, WallHit* hits, int capacity,
                           MeshHit* mesh_scratch) const;
   template <class Model, bool kMesh>
-  inline void WallContacts(StepThread& th, ThreadScalars& sc, std::size_t i, Vec3& f, Vec3& t, double& dissipated);
+  inline void WallContacts(const Model& law, StepThread& th, ThreadScalars& sc, std::size_t i, Vec3& f, Vec3& t,
+                           double& dissipated);
 
   // ---- dem_step.cpp: the step's phases ----------------------------------------------------------
   // Those declared inline are defined and used in their file only: inline as they were inside the

@@ -28,7 +28,6 @@ ContactConst DemEngine::Impl::MakeConst(const Material& a, const Material& b, co
   c.mu_s = std::max(pc.static_friction, pc.dynamic_friction);
   c.mu_d = pc.dynamic_friction;
   c.mu_r = pc.rolling_friction;
-  c.friction_decay_s_m = opt.friction_decay_s_m;
   c.ct_ratio = std::sqrt(4.0 * c.g_star / c.e_star);
   if (opt.partition == "conductivity") {
     c.share_i = a.conductivity_W_mK / (a.conductivity_W_mK + b.conductivity_W_mK);
@@ -58,9 +57,9 @@ double DemEngine::Impl::SpringEnergy(const ContactConst& c, double r_eff, const 
   return elastic_energy(c.e_star, r_eff, h.overlap_m) + h.tangential_energy_J;
 }
 
-// Resolves the option names through the registry and instantiates the contact phases for the
-// chosen combination (SelectPhases); an unknown name is a UsageError naming the key and the known
-// names.
+// Resolves the option names and the models' parameters through the registry and instantiates the
+// contact phases for the chosen combination (SelectPhases); an unknown name or parameter, or a
+// value out of range, is a UsageError naming the key.
 void DemEngine::Impl::ResolveContactModel() {
   contact::ContactModelChoice names;
   names.normal = opt.normal;
@@ -68,6 +67,7 @@ void DemEngine::Impl::ResolveContactModel() {
   names.friction = opt.friction;
   names.rolling = opt.rolling;
   names.rolling_lever_arm = opt.rolling_lever_arm;
+  names.parameters = opt.model_parameters;
   std::string reason;
   if (!contact::ResolveContactModel(names, &model, &reason)) throw UsageError("DemEngine: " + reason);
   SelectPhases();

@@ -106,6 +106,7 @@ TimeStepLimits ComputeTimeStepLimits(const SimulationConfig& c) {
   names.friction = c.contact.friction;
   names.rolling = c.contact.rolling;
   names.rolling_lever_arm = c.contact.rolling_lever_arm;
+  names.parameters = c.contact.model_parameters;
   contact::ResolvedContactModel model;
   std::string reason;
   if (!contact::ResolveContactModel(names, &model, &reason)) throw UsageError(reason);
@@ -173,7 +174,7 @@ DemSimulation::Impl::Impl(const SimulationConfig& c) : cfg(c) {
   o.wall_rotation_in_rolling = cfg.contact.wall_rotation_in_rolling;
   o.rolling_lever_arm = cfg.contact.rolling_lever_arm;
   o.friction = cfg.contact.friction;
-  o.friction_decay_s_m = cfg.contact.friction_decay_s_m;
+  o.model_parameters = cfg.contact.model_parameters;
   o.partition = cfg.thermal.partition;
   o.skin_m = cfg.run.neighbour_skin_m;
   o.max_overlap_ratio = cfg.run.max_overlap_ratio;

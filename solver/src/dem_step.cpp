@@ -194,6 +194,7 @@ void DemEngine::Impl::PairForces(StepThread& th) {
     if constexpr (kUniform) return *uniform_const;
     return pp_const[s.material[i] * nm + s.material[j]];
   };
+  const Model law = contact::MakeContactModel<Model>(model.parameters);
 #pragma omp for schedule(static) nowait
   for (std::size_t p = 0; p < npairs; ++p) {
     ContactHistory& h = s.pair_history[p];
@@ -240,7 +241,7 @@ void DemEngine::Impl::PairForces(StepThread& th) {
       sqrt_r_eff = std::sqrt(r_eff);
     }
     const ContactConst& c = pair_const(i, j);
-    const contact::ContactForce o = Model::Force(c, sqrt_r_eff, m_eff, delta, nrm, vrel, dt, h);
+    const contact::ContactForce o = law.Force(c, sqrt_r_eff, m_eff, delta, nrm, vrel, dt, h);
     PairAccumulator& acc_i = buf.acc[i];
     PairAccumulator& acc_j = buf.acc[j];
     acc_i.f += o.force;
@@ -250,7 +251,7 @@ void DemEngine::Impl::PairForces(StepThread& th) {
     acc_j.t += aj * tq;
     // Rolling: the torque that stops the relative rotation in a step has the reduced inertia.
     contact::RollingResult roll;
-    if (Model::Roll(c, Model::Lever::Pair(ri, rj, r_eff), o, wp[i] - wp[j], dt,
+    if (law.Roll(c, law.lever.Pair(ri, rj, r_eff), o, wp[i] - wp[j], dt,
                     [&](double sp) { return sp / (dt * (inv_inertia[i] + inv_inertia[j])); }, &roll)) {
       acc_i.t -= roll.torque;
       acc_j.t += roll.torque;
@@ -327,13 +328,14 @@ template <class Model, bool kMesh>
 void DemEngine::Impl::WallsKickChecks(StepThread& th) {
   const std::size_t np = n();
   ThreadScalars sc = *th.sc;
+  const Model law = contact::MakeContactModel<Model>(model.parameters);
 #pragma omp for schedule(static) nowait
   for (std::size_t i = 0; i < np; ++i) {
     Vec3 f = s.mass[i] * cst.g;
     Vec3 t{};
     double dissipated = s.dissipated_J[i];
     GatherPairForces(i, f, t, dissipated);
-    if (cst.nw > 0) WallContacts<Model, kMesh>(th, sc, i, f, t, dissipated);
+    if (cst.nw > 0) WallContacts<Model, kMesh>(law, th, sc, i, f, t, dissipated);
     s.dissipated_J[i] = dissipated;
     SecondHalfKick(i, f, t);
     CheckParticle(sc, i);

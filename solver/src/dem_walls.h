@@ -106,10 +106,12 @@ inline int DemEngine::Impl::FindWallHits(std::size_t i, const WallFrame& wf, Wal
 }
 
 // Wall contacts of particle i with history slots (keys contiguous from slot 0). A particle
-// without a wall contact now or in the last step returns after the geometric tests.
+// without a wall contact now or in the last step returns after the geometric tests. `law` is the
+// contact model with its sub-models' parameters (MakeContactModel).
 template <class Model, bool kMesh>
-[[gnu::always_inline]] inline void DemEngine::Impl::WallContacts(StepThread& th, ThreadScalars& sc, std::size_t i,
-                                                                 Vec3& f, Vec3& t, double& dissipated) {
+[[gnu::always_inline]] inline void DemEngine::Impl::WallContacts(const Model& law, StepThread& th, ThreadScalars& sc,
+                                                                 std::size_t i, Vec3& f, Vec3& t,
+                                                                 double& dissipated) {
   WallScratch& ws = *th.scratch;
   WallHit* hits = ws.hits;
   const int nh = FindWallHits<kMesh>(i, *th.wf, hits, kWallSlots, ws.mesh);
@@ -171,14 +173,13 @@ template <class Model, bool kMesh>
     const Vec3 vrel = vp[i] + arm * Cross(wp[i], hit.normal) - vw;
     const ContactConst& c = pw_const[s.material[i] * nw + hit.wall];
     // A wall is a partner of infinite radius and mass: R* = R_i, m* = m_i.
-    const contact::ContactForce o = Model::Force(c, sqrt_ri, s.mass[i], hit.overlap, hit.normal, vrel, dt,
-                                                 new_hist[k2]);
+    const contact::ContactForce o = law.Force(c, sqrt_ri, s.mass[i], hit.overlap, hit.normal, vrel, dt, new_hist[k2]);
     f += o.force;
     t += arm * Cross(hit.normal, o.ft);
     sc.input_work += Dot(o.force, vw) * dt;
     // Rolling against the wall's spin; the wall's inertia is infinite.
     contact::RollingResult roll;
-    if (Model::Roll(c, Model::Lever::Wall(ri), o, wp[i] - cst.wall_spin, dt,
+    if (law.Roll(c, law.lever.Wall(ri), o, wp[i] - cst.wall_spin, dt,
                     [&](double sp) { return sp * s.inertia[i] / dt; }, &roll)) {
       t -= roll.torque;
       // A spinning wall does work through the rolling torque too: the particle gains

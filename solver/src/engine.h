@@ -38,7 +38,9 @@ struct EngineOptions {
   bool wall_rotation_in_rolling = true;     // false: the wall's spin is ignored (Kratos)
   std::string rolling_lever_arm = "min_radius";  // min(R_i, R_j) (Kratos), or "effective_radius"
   std::string friction = "stick_slip";      // or "velocity_decay" (Kratos FRICTION_DECAY law)
-  double friction_decay_s_m = 500.0;        // velocity_decay: decay of mu_s -> mu_k with the slip speed [s/m]
+  // The models' own parameters by [contact] key (ContactConfig::model_parameters); checked by the
+  // constructor, which throws UsageError on an unknown key or a value out of range.
+  ContactModelParameters model_parameters = DefaultContactModelParameters();
   std::string partition = "equal";          // heat share 0.5, or "conductivity" k_i/(k_i + k_j)
   double skin_m = 0.0008;
   double max_overlap_ratio = 0.05;          // blow-up: particle-particle overlap above this fraction of R

@@ -1,5 +1,6 @@
 // Contact sub-models: the registry (names, unknown-name errors from the engine and the config),
-// the time-step limit supplied by the normal model, and the one tangential and one rolling code
+// the models' own parameters (config keys, checks, read by the engine), the time-step limit
+// supplied by the normal model, and the one tangential and one rolling code
 // path of particle-particle and particle-wall contacts (a sphere at a rigid plane against its
 // symmetric image, the exact pair equivalent of the wall).
 #include <gtest/gtest.h>
@@ -69,6 +70,119 @@ TEST(ContactRegistry, ConfigRefusesAnUnknownModel) {
   } catch (const config::ConfigError& e) {
     EXPECT_TRUE(Contains(e.what(), "\"hertz\"")) << e.what();
   }
+}
+
+// ---- the models' own parameters ----------------------------------------------------------------
+// velocity_decay friction owns friction_decay_s_m (friction_velocity_decay.h): the registry makes it
+// a key of [contact], with its doc, default and range, and the engine reads it from the config.
+
+TEST(ContactModelParameters, TheRegistryListsEachModelsParameters) {
+  const std::vector<ContactModelParameter>& list = ContactModelParameterList();
+  ASSERT_EQ(list.size(), 1u);
+  EXPECT_EQ(list[0].kind, ContactModelKind::kFriction);
+  EXPECT_EQ(list[0].model, "velocity_decay");
+  EXPECT_EQ(list[0].key, "friction_decay_s_m");
+  EXPECT_EQ(list[0].default_value, 500.0);
+  EXPECT_EQ(list[0].check(-1.0), "must be >= 0, got -1");
+  EXPECT_EQ(list[0].check(0.0), "");
+  EXPECT_EQ(DefaultContactModelParameters(), (ContactModelParameters{{"friction_decay_s_m", 500.0}}));
+}
+
+// The key path, value and place of the parameter in the serialised config are those of the stored
+// DEM windows' hashes: [contact] friction_decay_s_m = 500.0, listed right after `friction`.
+TEST(ContactModelParameters, AreKeysOfTheContactSection) {
+  SimulationConfig c;
+  const std::string toml = ToToml(c);
+  const std::string header = "[contact]\n";
+  std::size_t table = toml.find(header);
+  while (table != std::string::npos && table > 0 && toml[table - 1] != '\n') table = toml.find(header, table + 1);
+  ASSERT_NE(table, std::string::npos) << toml;
+  // The table's own keys: up to the blank line before its subtables.
+  const std::string contact = toml.substr(table, toml.find("\n\n", table) - table + 1);
+  EXPECT_TRUE(Contains(contact, "\nfriction_decay_s_m = 500.0\n")) << contact;
+  const std::vector<config::ReferenceRow> rows = config::Reference(c);
+  std::vector<std::string> keys;
+  for (const config::ReferenceRow& r : rows) keys.push_back(r.key);
+  const auto at = std::find(keys.begin(), keys.end(), "contact.friction_decay_s_m");
+  ASSERT_NE(at, keys.end());
+  EXPECT_EQ(*(at - 1), "contact.friction");
+  EXPECT_EQ(rows[at - keys.begin()].default_value, "500");
+  EXPECT_EQ(rows[at - keys.begin()].doc, "decay of static to dynamic friction with slip speed [s/m]");
+  // No model parameter shadows another key.
+  std::sort(keys.begin(), keys.end());
+  EXPECT_EQ(std::adjacent_find(keys.begin(), keys.end()), keys.end());
+}
+
+TEST(ContactModelParameters, TheConfigReadsWritesAndChecksThem) {
+  SimulationConfig c = LoadSimulationConfig(
+      config::Document::FromString("[contact]\nfriction = \"velocity_decay\"\nfriction_decay_s_m = 20.5\n", "drum.toml"));
+  EXPECT_EQ(c.contact.model_parameters.at("friction_decay_s_m"), 20.5);
+  EXPECT_TRUE(Contains(ToToml(c), "\nfriction_decay_s_m = 20.5\n"));
+  try {
+    (void)LoadSimulationConfig(config::Document::FromString("[contact]\nfriction_decay_s_m = -1.0\n", "drum.toml"));
+    FAIL() << "a negative decay was accepted";
+  } catch (const config::ConfigError& e) {
+    ASSERT_EQ(e.problems().size(), 1u) << e.what();
+    EXPECT_EQ(e.problems()[0].key, "contact.friction_decay_s_m");
+    EXPECT_EQ(e.problems()[0].where.line, 2);
+    EXPECT_EQ(e.problems()[0].message, "must be >= 0, got -1");
+  }
+}
+
+TEST(ContactModelParameters, TheEngineRefusesAnUnknownKeyOrAValueOutOfRange) {
+  EngineOptions o;
+  o.materials = {Material{}};
+  o.model_parameters["friction_decay_s_m"] = -1.0;
+  try {
+    DemEngine engine(o);
+    FAIL() << "a negative decay was accepted";
+  } catch (const UsageError& e) {
+    EXPECT_TRUE(Contains(e.what(), "contact.friction_decay_s_m: must be >= 0, got -1")) << e.what();
+  }
+  o.model_parameters = {{"friction_decay", 5.0}};
+  try {
+    DemEngine engine(o);
+    FAIL() << "an unknown parameter was accepted";
+  } catch (const UsageError& e) {
+    EXPECT_TRUE(Contains(e.what(), "contact.friction_decay: no contact model has this parameter")) << e.what();
+    EXPECT_TRUE(Contains(e.what(), "friction_decay_s_m (velocity_decay)")) << e.what();
+  }
+}
+
+// A sphere sliding on a plane under gravity decelerates at mu g: with velocity_decay, mu = mu_s at
+// decay 0 and mu_k at a decay so fast that exp(-decay |v_t|) vanishes.
+TEST(ContactModelParameters, VelocityDecayFrictionUsesItsDecay) {
+  constexpr double kG = 9.81, kMuS = 0.8, kMuK = 0.4, kV0 = 0.5, kTime = 0.01, kRadius = 0.003175;
+  Material soft;
+  soft.youngs_modulus_Pa = 4e7;
+  EngineOptions o;
+  o.time_step_s = 1e-6;
+  o.gravity_m_s2 = {0, -kG, 0};
+  o.materials = {soft};
+  o.friction = "velocity_decay";
+  o.rolling = "none";
+  o.particle_wall.static_friction = kMuS;
+  o.particle_wall.dynamic_friction = kMuK;
+  auto slowdown = [&](double decay_s_m) {
+    o.model_parameters["friction_decay_s_m"] = decay_s_m;
+    DemEngine e(o);
+    // Resting at the static Hertz overlap: m g = 4/3 E* sqrt(R) delta^1.5, E* of two equal materials.
+    const double mass = soft.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * kRadius * kRadius * kRadius;
+    const double e_star = EffectiveYoung(soft.youngs_modulus_Pa, soft.poisson_ratio, soft.youngs_modulus_Pa,
+                                         soft.poisson_ratio);
+    const double delta = std::pow(mass * kG / (4.0 / 3.0 * e_star * std::sqrt(kRadius)), 2.0 / 3.0);
+    e.AddParticle({0, kRadius - delta, 0}, kRadius, 0, {kV0, 0, 0});
+    WallSpec plane;
+    plane.kind = WallSpec::Kind::kPlane;
+    plane.point = {0, 0, 0};
+    plane.normal = {0, 1, 0};
+    e.AddWall(plane);
+    e.Step(static_cast<int>(std::lround(kTime / o.time_step_s)));
+    return kV0 - e.state().v[0].x;
+  };
+  // Still sliding at the end: the slip speed falls at 3.5 mu g (the friction torque spins the sphere up).
+  EXPECT_NEAR(slowdown(0.0), kMuS * kG * kTime, 0.05 * kMuS * kG * kTime);
+  EXPECT_NEAR(slowdown(1e4), kMuK * kG * kTime, 0.05 * kMuK * kG * kTime);
 }
 
 // The normal model gives the critical steps: Rayleigh of the smallest particle and the Hertz

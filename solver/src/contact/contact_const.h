@@ -10,7 +10,6 @@ struct ContactConst {
   double g_star = 0.0;  // effective shear modulus
   double damp = 0.0;    // the damping model's coefficient of the restitution (Thornton gamma, Tsuji eta)
   double mu_s = 0.0, mu_d = 0.0, mu_r = 0.0;
-  double friction_decay_s_m = 0.0;  // velocity-decay friction: decay of mu_s -> mu_k with the slip speed
   double share_i = 0.5;   // heat share of the first partner (particle i, or the particle at a wall)
   double ct_ratio = 0.0;  // c_t / c_n = sqrt(K_t / K_n) = sqrt(4 G* / E*)
 };

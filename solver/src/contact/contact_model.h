@@ -1,7 +1,10 @@
 // A contact model composed of its sub-models (normal elastic, damping, tangential friction,
 // rolling resistance, rolling lever arm), as LIGGGHTS composes its granular models at compile
 // time. The engine's kernels are instantiated once per combination (registry.h) and choose one
-// before the step loop, so no contact ever tests a model name or flag.
+// before the step loop, so no contact ever tests a model name or flag. The model holds one object
+// of each sub-model: a sub-model with parameters of its own reads them from its object
+// (MakeContactModel in registry.h fills them from the config), one without them is empty and
+// costs nothing.
 #ifndef DRUMLAB_SOLVER_SRC_CONTACT_CONTACT_MODEL_H_
 #define DRUMLAB_SOLVER_SRC_CONTACT_CONTACT_MODEL_H_
 
@@ -31,13 +34,19 @@ struct ContactModel {
   using Rolling = RollingModel;
   using Lever = LeverModel;
 
+  [[no_unique_address]] Normal normal;
+  [[no_unique_address]] Damping damping;
+  [[no_unique_address]] Friction friction;
+  [[no_unique_address]] Rolling rolling;
+  [[no_unique_address]] Lever lever;
+
   // Paper eqs. 4-5 at overlap `delta`: `n` points from i towards the partner, `vrel` is the
   // velocity of i relative to the partner at the contact point. Updates the history.
-  static ContactForce Force(const ContactConst& c, double sqrt_r_eff, double m_eff, double delta, Vec3 n,
-                            Vec3 vrel, double dt, ContactHistory& h) {
+  ContactForce Force(const ContactConst& c, double sqrt_r_eff, double m_eff, double delta, Vec3 n, Vec3 vrel,
+                     double dt, ContactHistory& h) const {
     ContactForce o;
-    const typename Normal::Spring s = Normal::At(c, sqrt_r_eff, delta);
-    const double cn = Damping::Normal(c, sqrt_r_eff, m_eff, s);
+    const typename Normal::Spring s = normal.At(c, sqrt_r_eff, delta);
+    const double cn = damping.Normal(c, sqrt_r_eff, m_eff, s);
     const double ct = cn * c.ct_ratio;  // sqrt(K_t / K_n) = sqrt(4 G* / E*)
     const double ddot = Dot(vrel, n);   // approach rate
     double fvis = cn * ddot;
@@ -48,7 +57,7 @@ struct ContactModel {
     }
     o.d_vis = fvis * ddot * dt;
     const Vec3 vt = vrel - ddot * n;
-    const TangentialResult t = Tangential::Apply(c, s, ct, fn, delta, n, vt, dt, h);
+    const TangentialResult t = Tangential::Apply(friction, c, s, ct, fn, delta, n, vt, dt, h);
     o.ft = t.ft;
     o.d_vis += t.d_vis;
     o.d_slide = t.d_slide;
@@ -59,9 +68,9 @@ struct ContactModel {
 
   // Rolling torque of a contact whose force is `f`; see ConstantTorqueRolling::Apply.
   template <class StopTorque>
-  static bool Roll(const ContactConst& c, double lever, const ContactForce& f, Vec3 wrel, double dt, StopTorque stop,
-                   RollingResult* out) {
-    return Rolling::Apply(c.mu_r, lever, f.fn, wrel, dt, stop, out);
+  bool Roll(const ContactConst& c, double lever_arm, const ContactForce& f, Vec3 wrel, double dt, StopTorque stop,
+            RollingResult* out) const {
+    return rolling.Apply(c.mu_r, lever_arm, f.fn, wrel, dt, stop, out);
   }
 };
 

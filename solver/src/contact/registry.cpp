@@ -2,11 +2,51 @@
 
 #include <fmt/format.h>
 
+#include <set>
+#include <stdexcept>
+#include <type_traits>
+
 #include "drumlab/solver/dem.h"
 
 namespace drumlab::solver {
 
 namespace {
+
+// Lists the fields of a model's Parameters (ContactModelParameterList).
+struct ParameterCollector {
+  ContactModelKind kind;
+  std::string_view model;
+  std::vector<ContactModelParameter>* out;
+  template <class T, class... Checks>
+  void Field(std::string_view key, T& value, std::string_view doc, Checks&&... checks) {
+    static_assert(std::is_same_v<T, double>, "a contact model's parameters are doubles (ContactModelParameters)");
+    std::vector<config::Checker> all{config::Checker(checks)...};
+    config::Checker check = [all](double x) {
+      for (const config::Checker& c : all) {
+        std::string why = c(x);
+        if (!why.empty()) return why;
+      }
+      return std::string();
+    };
+    out->push_back({kind, std::string(model), std::string(key), std::string(doc), value, std::move(check)});
+  }
+};
+
+// Takes a model's parameters from the values by key, checking each; the first problem goes to
+// *reason.
+struct ParameterAssigner {
+  const ContactModelParameters* values;
+  std::string* reason;
+  template <class T, class... Checks>
+  void Field(std::string_view key, T& field, std::string_view, Checks&&... checks) {
+    const auto it = values->find(std::string(key));
+    if (it == values->end()) return;
+    field = it->second;
+    std::string why;
+    ((why.empty() ? void(why = checks(field)) : void()), ...);
+    if (!why.empty() && reason->empty()) *reason = fmt::format("contact.{}: {}", key, why);
+  }
+};
 
 template <class F>
 auto WithList(ContactModelKind kind, F&& f) {
@@ -56,6 +96,30 @@ std::string CheckContactModelName(ContactModelKind kind, const std::string& name
   return fmt::format("contact.{}: unknown model \"{}\" (known: {})", ContactModelKey(kind), name, known);
 }
 
+const std::vector<ContactModelParameter>& ContactModelParameterList() {
+  static const std::vector<ContactModelParameter> list = [] {
+    std::vector<ContactModelParameter> out;
+    contact::ForEachModel([&]<class M>(ContactModelKind kind) {
+      contact::ParametersOf<M> defaults;
+      ParameterCollector collector{kind, M::kName, &out};
+      defaults.Visit(collector);
+    });
+    // Two models may not claim one key: the config could not tell whose value it is.
+    std::set<std::string> keys;
+    for (const ContactModelParameter& p : out)
+      if (!keys.insert(p.key).second)
+        throw std::logic_error("contact model parameter `" + p.key + "` is declared twice (" + p.model + ")");
+    return out;
+  }();
+  return list;
+}
+
+ContactModelParameters DefaultContactModelParameters() {
+  ContactModelParameters values;
+  for (const ContactModelParameter& p : ContactModelParameterList()) values[p.key] = p.default_value;
+  return values;
+}
+
 namespace contact {
 
 bool ResolveContactModel(const ContactModelChoice& names, ResolvedContactModel* out, std::string* reason) {
@@ -72,23 +136,46 @@ bool ResolveContactModel(const ContactModelChoice& names, ResolvedContactModel* 
       return false;
     }
   }
+  for (const auto& [key, value] : names.parameters) {
+    bool known = false;
+    std::string list;
+    for (const ContactModelParameter& p : ContactModelParameterList()) {
+      known = known || p.key == key;
+      list += (list.empty() ? "" : ", ") + p.key + " (" + p.model + ")";
+    }
+    if (!known) {
+      if (reason != nullptr) *reason = fmt::format("contact.{}: no contact model has this parameter (known: {})", key, list);
+      return false;
+    }
+  }
+  ModelParameters parameters;
+  std::string why;
+  ForEachModel([&]<class M>(ContactModelKind) {
+    ParameterAssigner assign{&names.parameters, &why};
+    parameters.Of<M>().Visit(assign);
+  });
+  if (!why.empty()) {
+    if (reason != nullptr) *reason = std::move(why);
+    return false;
+  }
   out->normal = NormalModels::IndexOf(names.normal);
   out->damping = DampingModels::IndexOf(names.damping);
   out->friction = FrictionModels::IndexOf(names.friction);
   out->rolling = RollingModels::IndexOf(names.rolling);
   out->lever = LeverArms::IndexOf(names.rolling_lever_arm);
+  out->parameters = parameters;
   return true;
 }
 
 double DampingCoefficient(const ResolvedContactModel& r, double restitution) {
   double value = 0.0;
-  DampingModels::With(r.damping, [&]<class D>() { value = D::Coefficient(restitution); });
+  DampingModels::With(r.damping, [&]<class D>() { value = MakeModel<D>(r.parameters).Coefficient(restitution); });
   return value;
 }
 
 TimeStepLimits NormalTimeStepLimits(const ResolvedContactModel& r, const TimeStepInput& in) {
   TimeStepLimits lim;
-  NormalModels::With(r.normal, [&]<class N>() { lim = N::Limits(in); });
+  NormalModels::With(r.normal, [&]<class N>() { lim = MakeModel<N>(r.parameters).Limits(in); });
   return lim;
 }
 

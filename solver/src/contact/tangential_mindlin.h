@@ -22,10 +22,11 @@ struct TangentialResult {
 
 template <class Friction>
 struct MindlinTangential {
-  // `fn` is the total normal force, `vt` the tangential relative velocity of i at the contact, `ct`
-  // the tangential dashpot; updates the history (spring, overlap, stick/slip, stored energy).
-  static TangentialResult Apply(const ContactConst& c, const HertzNormal::Spring& s, double ct, double fn,
-                                double delta, Vec3 n, Vec3 vt, double dt, ContactHistory& h) {
+  // `friction` is the chosen friction model (with its parameters), `fn` the total normal force,
+  // `vt` the tangential relative velocity of i at the contact, `ct` the tangential dashpot; updates
+  // the history (spring, overlap, stick/slip, stored energy).
+  static TangentialResult Apply(const Friction& friction, const ContactConst& c, const HertzNormal::Spring& s,
+                                double ct, double fn, double delta, Vec3 n, Vec3 vt, double dt, ContactHistory& h) {
     TangentialResult o;
     const double kt = 8.0 * c.g_star * s.sqrt_rd;  // Mindlin tangential stiffness
     Vec3 ft{};
@@ -48,7 +49,7 @@ struct MindlinTangential {
     // first touch of a fast-slipping contact, where the spring is still small.
     const Vec3 damped = trial - ct * vt;
     const double damped2 = Norm2(damped);
-    const typename Friction::Coefficients mu = Friction::Of(c, h, vt);
+    const typename Friction::Coefficients mu = friction.Of(c, h, vt);
     const double limit = mu.mu * fn;
     if (damped2 > limit * limit) {
       // Sliding: the whole tangential force is the Coulomb force (mu_k F_n for stick/slip) along

@@ -144,27 +144,32 @@ struct ContactConfig {
   bool wall_rotation_in_rolling = true;  // false reproduces Kratos, which ignores the wall's spin
   std::string rolling_lever_arm = "min_radius";  // Kratos min(R_i, R_j); "effective_radius" R* (LIGGGHTS)
   // "stick_slip": mu_s breaks sticking, mu_k while sliding (per-contact state); "velocity_decay":
-  // mu = mu_k + (mu_s - mu_k) exp(-friction_decay_s_m |v_t|) as in Kratos' Coulomb laws.
+  // mu decays from mu_s to mu_k with the slip speed as in Kratos' Coulomb laws.
   std::string friction = "stick_slip";
-  double friction_decay_s_m = 500.0;
+  // The models' own parameters (e.g. velocity_decay's friction_decay_s_m), declared by each model
+  // and visited after its kind's key.
+  ContactModelParameters model_parameters = DefaultContactModelParameters();
   PairCoefficients particle_particle;
   PairCoefficients particle_wall;
 
   template <class V>
   void Visit(V& v) {
     v.Field("normal", normal, "normal elastic model", config::OneOf(ContactModelNames(ContactModelKind::kNormal)));
+    VisitContactModelParameters(v, ContactModelKind::kNormal, model_parameters);
     v.Field("damping", damping, "normal/tangential damping model",
             config::OneOf(ContactModelNames(ContactModelKind::kDamping)));
+    VisitContactModelParameters(v, ContactModelKind::kDamping, model_parameters);
     v.Field("rolling", rolling, "rolling resistance model",
             config::OneOf(ContactModelNames(ContactModelKind::kRolling)));
+    VisitContactModelParameters(v, ContactModelKind::kRolling, model_parameters);
     v.Field("wall_rotation_in_rolling", wall_rotation_in_rolling,
             "use the wall's angular velocity in the relative rolling velocity");
     v.Field("rolling_lever_arm", rolling_lever_arm, "lever arm of the rolling torque",
             config::OneOf(ContactModelNames(ContactModelKind::kRollingLeverArm)));
+    VisitContactModelParameters(v, ContactModelKind::kRollingLeverArm, model_parameters);
     v.Field("friction", friction, "Coulomb friction law",
             config::OneOf(ContactModelNames(ContactModelKind::kFriction)));
-    v.Field("friction_decay_s_m", friction_decay_s_m, "decay of static to dynamic friction with slip speed [s/m]",
-            config::NonNegative());
+    VisitContactModelParameters(v, ContactModelKind::kFriction, model_parameters);
     v.Section("particle_particle", particle_particle);
     v.Section("particle_wall", particle_wall);
   }
