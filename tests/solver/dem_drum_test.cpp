@@ -231,6 +231,25 @@ TEST_F(DrumTest, RestartContinuesBitForBit) {
   EXPECT_LT(worst, 1e-6);
 }
 
+// A contact model's own parameter goes from the config to the engine: velocity_decay friction
+// with two decays (500 s/m, and 0: a constant mu_s) moves the bed differently.
+TEST_F(DrumTest, ContactModelParametersReachTheEngine) {
+  SimulationConfig c = SmallBed();
+  c.contact.friction = "velocity_decay";
+  auto positions = [&](double decay_s_m) {
+    c.contact.model_parameters["friction_decay_s_m"] = decay_s_m;
+    DemSimulation sim = DemSimulation::FromRestart(c, *settled_);
+    sim.Advance(0.02);
+    const auto p = sim.particles().position_m;
+    return std::vector<Vec3>(p.begin(), p.end());
+  };
+  const std::vector<Vec3> a = positions(500.0), b = positions(0.0);
+  ASSERT_EQ(a.size(), b.size());
+  double moved = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) moved = std::max(moved, Norm(a[i] - b[i]));
+  EXPECT_GT(moved, 1e-9);
+}
+
 TEST_F(DrumTest, BlowUpStopsWithStepParticleCauseAndSavesLastGoodState) {
   const fs::path dir = TempDir("blowup");
   SimulationConfig c = SmallBed();
