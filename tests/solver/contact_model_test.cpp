@@ -114,8 +114,8 @@ TEST(ContactModelParameters, AreKeysOfTheContactSection) {
 }
 
 TEST(ContactModelParameters, TheConfigReadsWritesAndChecksThem) {
-  SimulationConfig c = LoadSimulationConfig(
-      config::Document::FromString("[contact]\nfriction = \"velocity_decay\"\nfriction_decay_s_m = 20.5\n", "drum.toml"));
+  const std::string text = "[contact]\nfriction = \"velocity_decay\"\nfriction_decay_s_m = 20.5\n";
+  SimulationConfig c = LoadSimulationConfig(config::Document::FromString(text, "drum.toml"));
   EXPECT_EQ(c.contact.model_parameters.at("friction_decay_s_m"), 20.5);
   EXPECT_TRUE(Contains(ToToml(c), "\nfriction_decay_s_m = 20.5\n"));
   try {

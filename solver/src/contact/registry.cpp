@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <set>
 #include <stdexcept>
 #include <type_traits>
@@ -136,17 +137,15 @@ bool ResolveContactModel(const ContactModelChoice& names, ResolvedContactModel* 
       return false;
     }
   }
+  const std::vector<ContactModelParameter>& known = ContactModelParameterList();
   for (const auto& [key, value] : names.parameters) {
-    bool known = false;
+    if (std::any_of(known.begin(), known.end(), [&](const ContactModelParameter& p) { return p.key == key; }))
+      continue;
     std::string list;
-    for (const ContactModelParameter& p : ContactModelParameterList()) {
-      known = known || p.key == key;
-      list += (list.empty() ? "" : ", ") + p.key + " (" + p.model + ")";
-    }
-    if (!known) {
-      if (reason != nullptr) *reason = fmt::format("contact.{}: no contact model has this parameter (known: {})", key, list);
-      return false;
-    }
+    for (const ContactModelParameter& p : known) list += (list.empty() ? "" : ", ") + p.key + " (" + p.model + ")";
+    if (reason != nullptr)
+      *reason = fmt::format("contact.{}: no contact model has this parameter (known: {})", key, list);
+    return false;
   }
   ModelParameters parameters;
   std::string why;

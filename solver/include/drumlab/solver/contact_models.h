@@ -46,11 +46,12 @@ using ContactModelParameters = std::map<std::string, double>;
 ContactModelParameters DefaultContactModelParameters();
 
 // Visits the parameters of the models of `kind` as fields of the visitor's section ([contact]),
-// with their docs and range checks: reading, writing and the configuration reference.
+// with their docs and range checks: reading, writing and the configuration reference. A value
+// missing from `values` is taken at its default.
 template <class V>
 void VisitContactModelParameters(V& v, ContactModelKind kind, ContactModelParameters& values) {
   for (const ContactModelParameter& p : ContactModelParameterList())
-    if (p.kind == kind) v.Field(p.key, values[p.key], p.doc, p.check);
+    if (p.kind == kind) v.Field(p.key, values.try_emplace(p.key, p.default_value).first->second, p.doc, p.check);
 }
 
 }  // namespace drumlab::solver
