@@ -275,7 +275,8 @@ void Calibrate(const Options& options, const Problem& job_problem, Summary* summ
       responses = EvaluateEntry(problem, best->record.x, options.threads, options.failure_penalty).responses;
     }
     if (responses.size() == problem.data.size()) {
-      summary->best_fit = ProjectLambda(problem.data, responses, problem.lambda, problem.observable_weight);
+      summary->best_fit = ProjectLambda(problem.data, responses, problem.lambda, problem.observable_weight,
+                                 problem.curves_inform_mechanics);
     }
     bool converged = false;
     for (const auto& s : searches) converged = converged || s.converged;

@@ -83,10 +83,41 @@ std::vector<OutputSamples> EmulatedOutputs(const ConditionDesign& design) {
   return out;
 }
 
+namespace {
+
+// One output's beds in one condition: their sum of squares about their mean, degrees of freedom
+// and mean own (blocked) noise variance.
+struct BedSpread {
+  double mean = 0.0, ss = 0.0, noise = 0.0, design_value = 0.0;
+  int dof = 0;
+};
+
+std::map<std::string, BedSpread> SpreadOfBeds(const ConditionDesign& d) {
+  std::map<std::string, BedSpread> out;
+  if (d.beds.size() < 2) return out;
+  const ConditionDesign beds{d.condition, std::vector<std::vector<double>>(d.beds.size(), d.bed_x), d.beds, {}, {}};
+  for (const OutputSamples& o : EmulatedOutputs(beds)) {
+    const double k = static_cast<double>(o.values.size());
+    BedSpread s;
+    for (std::size_t b = 0; b < o.values.size(); ++b) {
+      s.mean += o.values[b] / k;
+      s.noise += o.noise_variance[b] / k;
+    }
+    for (double v : o.values) s.ss += (v - s.mean) * (v - s.mean);
+    s.dof = static_cast<int>(o.values.size()) - 1;
+    s.design_value = o.values[0];
+    if (std::isfinite(s.mean) && std::isfinite(s.ss) && std::isfinite(s.noise)) out[o.name] = s;
+  }
+  return out;
+}
+
+}  // namespace
+
 EmulatedModel::EmulatedModel(ForwardModel* inner, std::vector<FittedParameter> parameters,
                              std::vector<ConditionDesign> designs, const GaussianProcessOptions& fit, int threads)
     : inner_(inner), parameters_(std::move(parameters)), box_(BoxOf(parameters_)) {
   box_.Validate();
+  std::vector<std::map<std::string, BedSpread>> spreads;
   for (ConditionDesign& d : designs) {
     if (d.x.size() < 2 || d.x.size() != d.responses.size()) {
       throw RuntimeFailure(fmt::format("emulator of {}: {} usable design points; the design needs more that run",
@@ -99,29 +130,53 @@ EmulatedModel::EmulatedModel(ForwardModel* inner, std::vector<FittedParameter> p
                                          d.condition.name, k, u));
       }
     }
+    spreads.push_back(SpreadOfBeds(d));
+  }
+  // How far the windows' own error is to be trusted, output by output, pooled over the
+  // conditions: the beds' scatter at one θ against their blocked noise. A blocked error of a
+  // chaotic flow's mean is an upper estimate where the flow's blocks correlate beyond the block
+  // length (the heat source: avalanches; 2-5x the beds' spread on data/embedded); a design
+  // fitted with it smooths the response as if it were noise. Scaled down to the beds' spread,
+  // never up: a scatter beyond the noise is the scatter from bed to bed, below.
+  // With fewer than kMinPooledDof degrees of freedom the ratio is too uncertain to act on (a χ²
+  // of 3 dof is below a tenth of its mean one time in 50).
+  constexpr int kMinPooledDof = 6;
+  struct Pooled {
+    double ss = 0.0, noise = 0.0;  // Σ ss, Σ dof · noise
+    int dof = 0;
+  };
+  std::map<std::string, Pooled> pooled;
+  for (const auto& s : spreads)
+    for (const auto& [name, b] : s) {
+      pooled[name].ss += b.ss;
+      pooled[name].noise += b.dof * b.noise;
+      pooled[name].dof += b.dof;
+    }
+  for (const auto& [name, p] : pooled) {
+    if (p.noise > 0.0 && p.dof >= kMinPooledDof) noise_scale_[name] = std::min(1.0, p.ss / p.noise);
+  }
+  for (std::size_t c = 0; c < designs.size(); ++c) {
+    ConditionDesign& d = designs[c];
     PerCondition pc;
     pc.reference = ReferencePoint(parameters_, d.x);
-    if (d.beds.size() > 1) {
+    for (const auto& [name, b] : spreads[c]) {
       // The scatter from bed to bed at one θ: the beds' spread beyond each window's own noise.
-      const ConditionDesign beds{d.condition, std::vector<std::vector<double>>(d.beds.size(), d.bed_x), d.beds, {}, {}};
-      for (const OutputSamples& o : EmulatedOutputs(beds)) {
-        const double k = static_cast<double>(o.values.size());
-        double mean = 0.0, noise = 0.0, ss = 0.0;
-        for (std::size_t b = 0; b < o.values.size(); ++b) {
-          mean += o.values[b] / k;
-          noise += o.noise_variance[b] / k;
-        }
-        for (double v : o.values) ss += (v - mean) * (v - mean);
-        const double s2 = std::max(0.0, ss / (k - 1.0) - noise);
-        if (!std::isfinite(mean) || !std::isfinite(s2)) continue;
-        pc.bed_shift[o.name] = mean - o.values[0];
-        pc.bed_variance[o.name] = (1.0 + 1.0 / k) * s2;
-      }
+      const double s2 = std::max(0.0, b.ss / b.dof - NoiseScale(name) * b.noise);
+      pc.bed_shift[name] = b.mean - b.design_value;
+      pc.bed_variance[name] = (1.0 + 1.0 / (b.dof + 1.0)) * s2;
     }
-    pc.emulators = EmulatorSet::Fit(d.condition.name, box_, d.x, EmulatedOutputs(d), fit, threads);
+    std::vector<OutputSamples> outputs = EmulatedOutputs(d);
+    for (OutputSamples& o : outputs)
+      for (double& v : o.noise_variance) v *= NoiseScale(o.name);
+    pc.emulators = EmulatorSet::Fit(d.condition.name, box_, d.x, outputs, fit, threads);
     pc.design = std::move(d);
     conditions_.push_back(std::move(pc));
   }
+}
+
+double EmulatedModel::NoiseScale(const std::string& output) const {
+  const auto it = noise_scale_.find(output);
+  return it == noise_scale_.end() ? 1.0 : it->second;
 }
 
 const EmulatedModel::PerCondition& EmulatedModel::Find(const std::string& condition) const {
@@ -224,6 +279,10 @@ std::string EmulatedModel::Identity() const {
       h.Add(c.bed_variance.at(name));
     }
   }
+  for (const auto& [name, scale] : noise_scale_) {
+    h.Add(name);
+    h.Add(scale);
+  }
   return fmt::format("emulator {:016x} of {} over {}\n{}", h.value(), conditions_.size(), fmt::join(box_.names, ","),
                      inner_->Identity());
 }
@@ -250,6 +309,7 @@ nlohmann::json EmulatedModel::ToJson(bool with_design) const {
       o["noise_std"] = loo.mean_noise_std;
       o["length_scales"] = gp.hyperparameters().length_scales;
       o["warnings"] = gp.report().warnings;
+      o["noise_scale"] = NoiseScale(name);
       if (const auto it = c.bed_variance.find(name); it != c.bed_variance.end()) {
         o["bed_to_bed_std"] = std::sqrt(it->second);  // the error (1 + 1/K) s_b² it adds, as a std
         o["bed_shift"] = c.bed_shift.at(name);

@@ -314,8 +314,18 @@ void EvaluateBeds(const EmulatorOptions& options, const std::vector<ConditionDat
   }
 }
 
-Posterior SamplePosterior(const EmulatorOptions& options, const Problem& problem, const std::vector<double>& start_x,
+Posterior SamplePosterior(const EmulatorOptions& options, const Problem& unheld, const std::vector<double>& start_x,
                           const std::vector<double>& start_lambda) {
+  // The model's error of the heat source (the emulator's, the window's, the beds') held at the
+  // start point for every θ, as Calibrate holds it (driver.cpp): without it λ's posterior would be
+  // the measurement's alone.
+  Problem problem = unheld;
+  if (problem.model->HasSamplingError() && start_x.size() == problem.parameters.size()) {
+    const MechanicalParameters at = problem.Theta(start_x);
+    std::vector<ConditionResponse> held;
+    for (const ConditionData& c : problem.data) held.push_back(problem.model->Evaluate(at, c.condition, problem.effects));
+    HoldModelVariance(problem.data, held);
+  }
   const std::size_t d = problem.parameters.size();
   const std::size_t nc = problem.data.size();
   // λ as the objective has it: one shared, one per condition, or fixed (then not sampled).
@@ -342,14 +352,22 @@ Posterior SamplePosterior(const EmulatorOptions& options, const Problem& problem
     }
     const MechanicalParameters theta = problem.Theta(std::vector<double>(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(d)));
     double chi2 = 0.0;
+    std::vector<ConditionResponse> responses(nc);
     for (std::size_t c = 0; c < nc; ++c) {
-      const ConditionResponse r = problem.model->Evaluate(theta, problem.data[c].condition, problem.effects);
+      responses[c] = problem.model->Evaluate(theta, problem.data[c].condition, problem.effects);
+      const ConditionResponse& r = responses[c];
       const double lambda = nl == 0 ? problem.lambda.fixed_value : v[d + (nl == 1 ? 0 : c)];
       for (double z : Whiten(problem.data[c], RiseResidual(problem.data[c], r, lambda))) chi2 += z * z;
       for (const Observable& o : problem.data[c].observables) {
         const double z = ObservableResidual(o, r, problem.data[c].condition.name);
         chi2 += problem.observable_weight * z * z;
       }
+    }
+    // The cut (TargetsSpec::curves_inform_mechanics): the curves' χ² less its minimum over λ at
+    // this θ is λ's conditional likelihood and carries no information on θ, which the flow
+    // observables alone give.
+    if (!problem.curves_inform_mechanics && nl > 0) {
+      chi2 -= ProjectLambda(problem.data, responses, problem.lambda, problem.observable_weight).chi2_temperature;
     }
     return -0.5 * chi2;
   };
@@ -408,7 +426,9 @@ Confirmation Confirm(const EmulatorOptions& options, const std::vector<Condition
       row.condition = data[c].condition.name;
       row.output = o.name;
       row.dem = o.values[0];
-      row.dem_std = std::sqrt(std::max(0.0, o.noise_variance[0]));
+      // The window's own error as the emulator was fitted with it (NoiseScale: the blocked error
+      // scaled to the beds' spread), so that the check is as sharp as the emulator's claim.
+      row.dem_std = std::sqrt(std::max(0.0, o.noise_variance[0] * emulated.NoiseScale(o.name)));
       row.emulator = it->second.mean;
       // One window against the emulator's mean: the emulator's error and the scatter of a window
       // about the mean beyond its own blocked error (the nugget).

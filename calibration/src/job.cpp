@@ -327,6 +327,19 @@ Job LoadJob(const config::Document& doc) {
     }
     job.data.push_back(std::move(data));
   }
+  if (!job.spec.targets.curves_inform_mechanics) {
+    // The cut posterior is sampled on the emulator; the DEM-direct path's Jacobian has no cut.
+    if (!job.spec.emulator.enabled) {
+      add("targets.curves_inform_mechanics", "false needs `emulator.enabled = true` (the posterior of the mechanics "
+                                             "from the observables alone is sampled on the emulator)");
+    }
+    const bool observed = std::any_of(job.data.begin(), job.data.end(),
+                                      [](const ConditionData& d) { return !d.observables.empty(); });
+    if (!observed && !job.parameters.empty()) {
+      add("targets.curves_inform_mechanics", "false needs flow observables (a flow recording beside the frames, or "
+                                             "[experiments.<name>.observables]): without them nothing fits the mechanics");
+    }
+  }
   if (!problems.empty()) throw config::ConfigError(std::move(problems));
 
   // Fingerprint of everything the objective values depend on, so a log is never reused for
@@ -355,6 +368,7 @@ Job LoadJob(const config::Document& doc) {
   h.Add(job.spec.lambda.lower);
   h.Add(job.spec.lambda.upper);
   h.Add(job.spec.targets.observable_weight);
+  if (!job.spec.targets.curves_inform_mechanics) h.Add(std::string("curves do not inform the mechanics"));
   if (!job.drum_config.empty()) h.Add(ReadFile(job.drum_config));
   job.fingerprint = h.value();
   return job;

@@ -166,7 +166,8 @@ std::vector<EvaluationRecord> MpiFarm::Run(const Problem& problem, const std::ve
     rec.error = errors[p];
     if (errors[p].empty()) {
       try {
-        const ProjectedFit fit = ProjectLambda(problem.data, responses[p], problem.lambda, problem.observable_weight);
+        const ProjectedFit fit = ProjectLambda(problem.data, responses[p], problem.lambda, problem.observable_weight,
+                                                 problem.curves_inform_mechanics);
         rec.ok = std::isfinite(fit.objective);
         rec.objective = fit.objective;
         rec.lambda = fit.lambda;

@@ -86,19 +86,30 @@ double OptimalLambda(const std::vector<const ConditionData*>& data,
   return std::clamp(num / den, lower, upper);
 }
 
-double ObservableResidual(const Observable& measured, const ConditionResponse& model, const std::string& condition) {
+ObservableFit FitOfObservable(const Observable& measured, const ConditionResponse& model, const std::string& condition) {
   auto it = model.observables.find(measured.name);
   if (it == model.observables.end()) {
     throw RuntimeFailure("the forward model gives no observable `" + measured.name + "` for " + condition);
   }
   auto s = model.observable_std.find(measured.name);
-  const double model_std = s == model.observable_std.end() ? 0.0 : s->second;
-  return (measured.value - it->second) / std::hypot(measured.std, model_std);
+  ObservableFit f;
+  f.condition = condition;
+  f.name = measured.name;
+  f.measured = measured.value;
+  f.measured_std = measured.std;
+  f.model = it->second;
+  f.model_std = s == model.observable_std.end() ? 0.0 : s->second;
+  f.z = (f.measured - f.model) / std::hypot(f.measured_std, f.model_std);
+  return f;
+}
+
+double ObservableResidual(const Observable& measured, const ConditionResponse& model, const std::string& condition) {
+  return FitOfObservable(measured, model, condition).z;
 }
 
 ProjectedFit ProjectLambda(const std::vector<ConditionData>& data,
                            const std::vector<ConditionResponse>& responses,
-                           const LambdaOptions& lambda, double observable_weight) {
+                           const LambdaOptions& lambda, double observable_weight, bool curves_inform_mechanics) {
   const std::size_t n = data.size();
   ProjectedFit fit;
   fit.lambda.assign(n, lambda.fixed_value);
@@ -130,13 +141,13 @@ ProjectedFit ProjectLambda(const std::vector<ConditionData>& data,
     fit.rmse_per_condition.push_back(model.empty() ? 0.0 : std::sqrt(sq / model.size()));
     fit.chi2_temperature += chi2;
     for (const Observable& o : d.observables) {
-      const double z = ObservableResidual(o, responses[c], d.condition.name);
-      fit.chi2_observables += z * z;
+      fit.observables.push_back(FitOfObservable(o, responses[c], d.condition.name));
+      fit.chi2_observables += fit.observables.back().z * fit.observables.back().z;
     }
     fit.model_K.push_back(std::move(model));
     fit.residual_K.push_back(std::move(residual));
   }
-  fit.objective = fit.chi2_temperature + observable_weight * fit.chi2_observables;
+  fit.objective = (curves_inform_mechanics ? fit.chi2_temperature : 0.0) + observable_weight * fit.chi2_observables;
   return fit;
 }
 
@@ -186,7 +197,8 @@ std::pair<EvaluationRecord, std::vector<ConditionResponse>> EvaluatePointWithRes
   }
   if (record.error.empty()) {
     try {
-      const ProjectedFit fit = ProjectLambda(problem.data, responses, problem.lambda, problem.observable_weight);
+      const ProjectedFit fit = ProjectLambda(problem.data, responses, problem.lambda, problem.observable_weight,
+                                 problem.curves_inform_mechanics);
       record.ok = std::isfinite(fit.objective);
       if (!record.ok) record.error = "objective is not finite";
       record.objective = fit.objective;

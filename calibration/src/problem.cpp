@@ -15,6 +15,7 @@ Problem MakeProblem(const Job& job, ForwardModel* model, const solver::EffectsCo
   p.lambda.lower = job.spec.lambda.lower;
   p.lambda.upper = job.spec.lambda.upper;
   p.observable_weight = job.spec.targets.observable_weight;
+  p.curves_inform_mechanics = job.spec.targets.curves_inform_mechanics;
   p.effects = effects;
   p.model = model;
   // The evaluation log is reused only by the same job on the same model: its data, parameters and

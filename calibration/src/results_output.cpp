@@ -33,6 +33,7 @@ SummaryFile Summary::ToFile(const Problem& problem) const {
   }
   f.chi2_temperature = best_fit.chi2_temperature;
   f.chi2_observables = best_fit.chi2_observables;
+  f.observables = best_fit.observables;
   const ParameterUncertainty& u = uncertainty;
   const std::size_t p = problem.parameters.size();
   for (std::size_t i = 0; i < u.names.size(); ++i) {

@@ -128,6 +128,16 @@ void AddConditions(const calibration::SummaryFile& sum, SectionBuilder* s) {
     }
     s->AddTable(t, "Best fit per condition");
   }
+  if (!sum.observables.empty()) {
+    Table t;
+    t.id = "calibration-observables";
+    t.header = {"condition", "flow observable", "measured", "σ", "model", "σ", "z"};
+    for (const calibration::ObservableFit& o : sum.observables) {
+      t.rows.push_back({Escape(ConditionLabel(o.condition)), Escape(o.name), Num(o.measured), Num(o.measured_std),
+                        Num(o.model), Num(o.model_std), Num(o.z, 3)});
+    }
+    s->AddTable(t, "Flow observables at the best fit (z = (measured − model) / √(σ² + σ²): which pull the fit)");
+  }
   if (sum.warnings.empty()) return;
   s->Add("<ul class=\"notes\">\n");
   std::vector<std::string> conditions;

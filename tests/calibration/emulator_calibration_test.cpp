@@ -321,6 +321,154 @@ TEST(CalibrationEmulator, TheReferencePointOnMoreBedsShiftsAndWidensTheModelsErr
             without.Predict(c.name, designs[0].x[ref]).at("dynamic_angle_deg").mean);
 }
 
+// A window's blocked error of the heat source is an upper estimate (the power's blocks correlate
+// beyond the block length): where the beds scatter less than their own stated noise, pooled over
+// the conditions, the design's noise of that output is scaled down to the beds' spread before the
+// emulator is fitted (never up: a larger spread is the scatter from bed to bed), and a scale below
+// kMinPooledDof degrees of freedom is not acted on.
+TEST(CalibrationEmulator, ABlockedNoiseTheBedsDoNotShowIsScaledDownToTheirSpread) {
+  const fs::path dir = TestDir();
+  NoisyHeatModel noisy(0.04, 3);
+  const Twin twin = MakeNoisyTwin(noisy, true, 11);
+  const Job job = TwinJob(twin);
+  const EmulatorOptions o = TwinEmulator(dir);
+  std::vector<ConditionDesign> designs;
+  EvaluateDesign(o, job.data, job.parameters, &noisy, {}, DesignPoints(o, job.parameters, 0, {}), &designs);
+  ASSERT_EQ(designs.size(), 2u);
+  // Every window claims a 20 % heat-source error; four beds at the reference point differ by
+  // factors whose logs scatter by about 1 %; their angles by ± 3 degrees against a stated 0.5.
+  const double factors[] = {1.0, 1.01, 0.99, 1.02};
+  const double angle_offsets[] = {0.0, 3.0, -3.0, 1.0};
+  double ss = 0.0, mean = 0.0;
+  for (double f : factors) mean += std::log(f) / 4.0;
+  for (double f : factors) ss += std::pow(std::log(f) - mean, 2);
+  for (ConditionDesign& d : designs) {
+    for (ConditionResponse& r : d.responses) {
+      r.model_gain_variance = 0.04;
+      r.observable_std["dynamic_angle_deg"] = 0.5;
+    }
+    const std::size_t ref = ReferencePoint(job.parameters, d.x);
+    d.bed_x = d.x[ref];
+    d.beds.clear();
+    for (int b = 0; b < 4; ++b) {
+      ConditionResponse r = d.responses[ref];
+      for (double& u : r.unit_K) u *= factors[b];
+      r.observables["dynamic_angle_deg"] += angle_offsets[b];
+      d.beds.push_back(r);
+    }
+  }
+  const EmulatedModel scaled(&noisy, job.parameters, designs, {}, 1);
+  // Σ ss over the two conditions / Σ dof · noise: (2 ss) / (2 · 3 · 0.04).
+  EXPECT_NEAR(scaled.NoiseScale("log_unit_rise"), ss / (3.0 * 0.04), 1e-12);
+  EXPECT_LT(scaled.NoiseScale("log_unit_rise"), 0.01);
+  EXPECT_EQ(scaled.NoiseScale("dynamic_angle_deg"), 1.0) << "a spread beyond the noise scaled the noise up";
+  const nlohmann::json j = scaled.ToJson(false);
+  EXPECT_NEAR(j["conditions"][designs[0].condition.name]["outputs"]["log_unit_rise"]["noise_scale"].get<double>(),
+              ss / (3.0 * 0.04), 1e-12);
+  // The emulator is fitted to the scaled noise: its noise at the design points is the beds'.
+  const LeaveOneOut loo = scaled.Emulators(designs[0].condition.name).emulators().at("log_unit_rise").LeaveOneOutPredictions();
+  EXPECT_NEAR(loo.mean_noise_std, std::sqrt(ss / 3.0), 1e-9);
+  // One condition alone has 3 degrees of freedom: too few, the stated noise stands.
+  const EmulatedModel one(&noisy, job.parameters, {designs[0]}, {}, 1);
+  EXPECT_EQ(one.NoiseScale("log_unit_rise"), 1.0);
+}
+
+// A model whose curve shape and one observable both move with μ_k: the curves' time constant
+// τ = 600 s + 1200 s μ_k, the angle 30° + 10° μ_k.
+class ShapeAndAngle : public ForwardModel {
+ public:
+  ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& c,
+                             const solver::EffectsConfig&) override {
+    const double mu = testing::Coefficient(theta, "dynamic_friction", 0.5);
+    ConditionResponse r;
+    r.time_s = c.time_s;
+    for (double t : c.time_s) {
+      r.offset_K.push_back(0.0);
+      r.unit_K.push_back(1.0 - std::exp(-t / (600.0 + 1200.0 * mu)));
+    }
+    r.dissipated_power_W = 1.0;
+    r.observables["dynamic_angle_deg"] = 30.0 + 10.0 * mu;
+    return r;
+  }
+  std::string Describe() const override { return "shape and angle"; }
+};
+
+// The cut (TargetsSpec::curves_inform_mechanics = false): precise curves made at μ_k = 0.8 and
+// an angle measured at μ_k = 0.5 ± 0.05. With the curves informing the mechanics the posterior
+// is pulled towards 0.8; cut, it is the angle's, and λ still follows the curves.
+TEST(CalibrationEmulator, TheCutPosteriorOfTheMechanicsIsTheObservablesAlone) {
+  ShapeAndAngle model;
+  Problem problem;
+  problem.parameters = {FittedParameter{"dynamic_friction", {"contact.particle_particle.dynamic_friction"}, 0.0, 1.0, 0.5}};
+  problem.lambda = LambdaOptions{LambdaMode::kPerCondition};
+  problem.model = &model;
+  ConditionData d;
+  d.condition = Condition{"c", 35.0, 600, testing::PaperTimes()};
+  const ConditionResponse at = model.Evaluate(ThetaOf(problem.parameters, {0.8}), d.condition, {});
+  for (double u : at.unit_K) {
+    d.rise_K.push_back(0.4 * u);
+    d.sigma_K.push_back(0.002);
+  }
+  d.observables = {{"dynamic_angle_deg", 35.0, 0.5}};
+  problem.data = {d};
+  EmulatorOptions o;
+  o.steps = 1500;
+  o.burn_in = 300;
+  o.seed = 5;
+  const Posterior joint = SamplePosterior(o, problem, {0.8}, {0.4});
+  problem.curves_inform_mechanics = false;
+  const Posterior cut = SamplePosterior(o, problem, {0.5}, {0.4});
+  ASSERT_EQ(cut.names.size(), 2u);
+  // Joint: the curves pull μ_k from the angle's 0.5 towards their 0.8 (here to 0.66 ± 0.03).
+  EXPECT_GT(joint.mean[0], 0.6);
+  EXPECT_LT(joint.std[0], 0.04);
+  // Cut: the angle alone, 0.5 ± 0.05.
+  EXPECT_NEAR(cut.mean[0], 0.5, 0.02);
+  EXPECT_NEAR(cut.std[0], 0.05, 0.01);
+  // λ follows the curves at each μ_k: below the 0.4 of μ_k = 0.8, where τ is shorter.
+  EXPECT_GT(cut.mean[1], 0.3);
+  EXPECT_LT(cut.mean[1], joint.mean[1]);
+}
+
+// The posterior holds the model's error of the heat source (model_gain_variance, at the start
+// point, as the NLopt fit does): a 5 % error of the model's scale widens λ's posterior to about
+// 5 % of λ, where the measurement alone pins it far tighter.
+TEST(CalibrationEmulator, ThePosteriorOfLambdaHoldsTheModelsErrorOfTheHeatSource) {
+  class Noisy : public ShapeAndAngle {
+   public:
+    ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& c,
+                               const solver::EffectsConfig& effects) override {
+      ConditionResponse r = ShapeAndAngle::Evaluate(theta, c, effects);
+      r.model_gain_variance = 0.05 * 0.05;
+      return r;
+    }
+    bool HasSamplingError() const override { return true; }
+  };
+  ShapeAndAngle exact;
+  Noisy noisy;
+  Problem problem;
+  problem.parameters = {FittedParameter{"dynamic_friction", {"contact.particle_particle.dynamic_friction"}, 0.0, 1.0, 0.5}};
+  problem.lambda = LambdaOptions{LambdaMode::kPerCondition};
+  ConditionData d;
+  d.condition = Condition{"c", 35.0, 600, testing::PaperTimes()};
+  for (double u : exact.Evaluate(ThetaOf(problem.parameters, {0.5}), d.condition, {}).unit_K) {
+    d.rise_K.push_back(0.4 * u);
+    d.sigma_K.push_back(0.002);
+  }
+  d.observables = {{"dynamic_angle_deg", 35.0, 0.5}};
+  problem.data = {d};
+  EmulatorOptions o;
+  o.steps = 1500;
+  o.burn_in = 300;
+  o.seed = 5;
+  problem.model = &exact;
+  const Posterior measured = SamplePosterior(o, problem, {0.5}, {0.4});
+  problem.model = &noisy;
+  const Posterior held = SamplePosterior(o, problem, {0.5}, {0.4});
+  EXPECT_LT(measured.std[1], 0.006);
+  EXPECT_NEAR(held.std[1], 0.05 * 0.4, 0.006);
+}
+
 // A model with a narrow feature the first design cannot see, right where the smooth emulator puts
 // the fit (the data are the model without the feature at the truth): the confirmation run at the
 // fit falls outside the emulator's error, the design is refined around the fit, and the refined

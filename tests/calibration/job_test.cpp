@@ -108,6 +108,36 @@ TEST_F(CalibrationJob, OverridesChangeTheFingerprint) {
   EXPECT_NE(a.fingerprint, c.fingerprint);
 }
 
+// The cut (targets.curves_inform_mechanics = false) changes the objective, so the fingerprint; it
+// is sampled on the emulator and needs observables to fit the mechanics to: each lack is refused
+// naming the key.
+TEST_F(CalibrationJob, TheCutOfTheCurvesNeedsTheEmulatorAndObservables) {
+  const fs::path p = Write(kGoodJob);
+  const Job base = LoadJob(p, {"emulator.enabled=true"});
+  const Job cut = LoadJob(p, {"emulator.enabled=true", "targets.curves_inform_mechanics=false"});
+  EXPECT_FALSE(cut.spec.targets.curves_inform_mechanics);
+  EXPECT_NE(base.fingerprint, cut.fingerprint);
+  auto refused = [&](const std::vector<std::string>& sets, const std::string& expected) {
+    try {
+      LoadJob(p, sets);
+      ADD_FAILURE() << "accepted: " << expected;
+    } catch (const config::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("targets.curves_inform_mechanics"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+    }
+  };
+  refused({"targets.curves_inform_mechanics=false"}, "emulator.enabled = true");
+  std::string without = kGoodJob;
+  without.erase(without.find("[experiments.rpm15_n600.observables"), std::string("[experiments.rpm15_n600.observables.dynamic_angle_deg]\nvalue = 32.5\nstd = 0.5\n").size());
+  const fs::path q = Write(without);
+  try {
+    LoadJob(q, {"emulator.enabled=true", "targets.curves_inform_mechanics=false"});
+    ADD_FAILURE() << "a cut without observables was accepted";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("needs flow observables"), std::string::npos) << e.what();
+  }
+}
+
 // A typo is an error naming the file, the line and the key.
 TEST_F(CalibrationJob, UnknownKeyIsRejectedWithFileLineAndKey) {
   std::string text = kGoodJob;

@@ -50,6 +50,39 @@ double Chi2(const Case& k, const std::vector<double>& lambda) {
   return chi2;
 }
 
+// The fit reports every flow observable it weighed (measured, model, both errors, z), and with
+// `curves_inform_mechanics` off its objective is the observables' alone: the curves then give λ
+// at each θ and nothing else (TargetsSpec).
+TEST(CalibrationLambda, TheFitListsItsObservablesAndTheCutLeavesTheCurvesOutOfTheObjective) {
+  Case k = MakeCase(0.30, 0.19, 11);
+  k.data[0].observables = {{"dynamic_angle_deg", 41.0, 0.6}, {"centre_of_mass_angle_deg", 45.0, 0.8}};
+  k.data[1].observables = {{"dynamic_angle_deg", 52.0, 1.0}};
+  k.responses[0].observables = {{"dynamic_angle_deg", 40.0}, {"centre_of_mass_angle_deg", 45.4}};
+  k.responses[0].observable_std = {{"dynamic_angle_deg", 0.8}};
+  k.responses[1].observables = {{"dynamic_angle_deg", 54.0}};
+  const LambdaOptions lambda{LambdaMode::kPerCondition};
+  const ProjectedFit fit = ProjectLambda(k.data, k.responses, lambda, 2.0);
+  ASSERT_EQ(fit.observables.size(), 3u);
+  const ObservableFit& a = fit.observables[0];
+  EXPECT_EQ(a.condition, k.data[0].condition.name);
+  EXPECT_EQ(a.name, "dynamic_angle_deg");
+  EXPECT_EQ(a.measured, 41.0);
+  EXPECT_EQ(a.measured_std, 0.6);
+  EXPECT_EQ(a.model, 40.0);
+  EXPECT_EQ(a.model_std, 0.8);
+  EXPECT_DOUBLE_EQ(a.z, 1.0);  // 1 / hypot(0.6, 0.8)
+  EXPECT_NEAR(fit.observables[1].z, -0.5, 1e-12);
+  EXPECT_EQ(fit.observables[2].condition, k.data[1].condition.name);
+  EXPECT_DOUBLE_EQ(fit.observables[2].z, -2.0);
+  EXPECT_NEAR(fit.chi2_observables, 1.0 + 0.25 + 4.0, 1e-12);
+  EXPECT_NEAR(fit.objective, fit.chi2_temperature + 2.0 * 5.25, 1e-9);
+  const ProjectedFit cut = ProjectLambda(k.data, k.responses, lambda, 2.0, /*curves_inform_mechanics=*/false);
+  EXPECT_GT(cut.chi2_temperature, 0.0);
+  EXPECT_EQ(cut.chi2_temperature, fit.chi2_temperature);
+  EXPECT_EQ(cut.lambda, fit.lambda) << "the cut still fits λ to the curves";
+  EXPECT_NEAR(cut.objective, 2.0 * 5.25, 1e-11);
+}
+
 TEST(CalibrationLambda, SharedClosedFormEqualsBruteForceScan) {
   const Case k = MakeCase(0.30, 0.19, 11);
   const ProjectedFit fit = ProjectLambda(k.data, k.responses, LambdaOptions{LambdaMode::kShared});

@@ -193,6 +193,7 @@ inline void WriteFixtureJob(const std::filesystem::path& dir, FixtureParts parts
     summary.lambda_mode = "shared";
     summary.conditions = {{"rpm15_n800", {8.5, 0.0875, 31}}, {"rpm55_n800", {8.75, 0.0925, 31}}};
     summary.chi2_temperature = 17.25;
+    summary.observables = {{"rpm15_n800", "dynamic_angle_deg", 41.0, 0.6, 40.0, 0.8, 1.0}};
     summary.uncertainty = {{"dynamic_friction", {0.3125, 0.0125, 0.025, 0.0125, 0.0}},
                            {"lambda", {0.25, 0.01, 0.02, 0.01, 0.0, 0.006, 0.004}},
                            {"rolling_friction", {0.0421, 0.0042, 0.0084, 0.0042, 0.0}}};

@@ -267,6 +267,10 @@ TEST_F(ReportsFixtureJob, StoredValuesAppearInTheTables) {
   const auto per = TableRows(*doc_, "calibration-conditions");
   ASSERT_EQ(per.size(), 2u);
   EXPECT_EQ(per[0], (std::vector<std::string>{"15 rpm, 800 particles", "8.5", "0.0875", "31", "0.25"}));
+  const auto observed = TableRows(*doc_, "calibration-observables");
+  ASSERT_EQ(observed.size(), 1u);
+  EXPECT_EQ(observed[0], (std::vector<std::string>{"15 rpm, 800 particles", "dynamic_angle_deg", "41", "0.6", "40",
+                                                    "0.8", "1"}));
   const auto best = TableRows(*doc_, "calibration-best");
   ASSERT_NE(FindRow(best, "dynamic_friction"), nullptr);
   EXPECT_EQ((*FindRow(best, "dynamic_friction"))[1], "0.3125");

@@ -49,6 +49,7 @@ struct Problem {
   std::vector<FittedParameter> parameters;
   LambdaOptions lambda;
   double observable_weight = 1.0;
+  bool curves_inform_mechanics = true;  // TargetsSpec::curves_inform_mechanics
   solver::EffectsConfig effects;  // the model's effects (the baseline: all off)
   ForwardModel* model = nullptr;
   std::uint64_t fingerprint = 0;  // identifies the job in the log header: a hash of the parts below
@@ -186,6 +187,9 @@ struct SummaryFile {
   std::string lambda_mode;               // "shared", "per_condition", "fixed"
   std::map<std::string, ConditionFit> conditions;
   double chi2_temperature = 0.0, chi2_observables = 0.0;
+  // Each flow observable at the best point: which of them pull the fit, and how hard; absent in
+  // files written before 2026-12-24 (session 13).
+  std::vector<ObservableFit> observables;
   std::map<std::string, ParameterStd> uncertainty;  // empty when not estimated
   bool uncertainty_valid = false;
   Correlation correlation;
@@ -210,6 +214,7 @@ struct SummaryFile {
     v.Field("conditions", conditions);
     v.Field("chi2_temperature", chi2_temperature);
     v.Field("chi2_observables", chi2_observables);
+    v.Optional("observables", observables);
     v.Field("uncertainty", uncertainty);
     v.Field("uncertainty_valid", uncertainty_valid);
     v.Field("correlation", correlation);

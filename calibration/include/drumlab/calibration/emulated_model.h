@@ -20,7 +20,10 @@
 // starts from the design's one bed, a recording shows another: each output is shifted by the beds'
 // mean minus the design bed's value, and its error gains (1 + 1/K) s_b², with s_b² the beds'
 // sample variance less their own mean noise (K beds; clamped at 0). observable_std for
-// observables, model_gain_variance for the curve.
+// observables, model_gain_variance for the curve. Where the beds scatter less than their own
+// blocked noise says, pooled over the conditions, that output's design noise is scaled down to
+// the beds' spread before the fit (NoiseScale): the blocked error of the heat source is an upper
+// estimate, and a Gaussian process given too much noise smooths the response away.
 #ifndef DRUMLAB_CALIBRATION_EMULATED_MODEL_H_
 #define DRUMLAB_CALIBRATION_EMULATED_MODEL_H_
 
@@ -81,6 +84,9 @@ class EmulatedModel : public ForwardModel {
   // Per condition, per output: the emulator's leave-one-out error against the design's noise.
   nlohmann::json ToJson(bool with_design) const;
   const EmulatorSet& Emulators(const std::string& condition) const;
+  // The factor on an output's design noise (its windows' blocked variance) the emulator was
+  // fitted with: the beds' pooled spread over that noise where it is smaller, else 1.
+  double NoiseScale(const std::string& output) const;
 
  private:
   struct PerCondition {
@@ -98,6 +104,7 @@ class EmulatedModel : public ForwardModel {
   std::map<std::string, ConditionResponse> reference_;  // per condition and effects (their TOML)
   ParameterBox box_;
   std::vector<PerCondition> conditions_;
+  std::map<std::string, double> noise_scale_;  // NoiseScale, per output
 };
 
 }  // namespace drumlab::calibration

@@ -117,6 +117,10 @@ struct TargetsSpec {
   // other (the import does this), less when the reference is an average of many frames.
   double reference_noise_share = 0.5;
   double observable_weight = 1.0;
+  // false: the mechanics are fitted to the flow observables alone and the curves give λ at each θ
+  // (a "cut" of the curves' feedback on θ, Plummer 2015): where the curves miss an effect (the
+  // baseline model of a drum that loses heat), their shape would bend θ to mimic it.
+  bool curves_inform_mechanics = true;
   // Added in quadrature to the blocked error of an observable measured from frames: what the
   // frames' scatter cannot show (the camera's levelling moves every angle alike; a local
   // reflection, the segmentation's pixel steps). area_in_flight takes the area floor.
@@ -131,6 +135,8 @@ struct TargetsSpec {
             config::InRange(0.0, 1.0));
     v.Field("observable_weight", observable_weight, "weight of the flow observables",
             config::NonNegative());
+    v.Field("curves_inform_mechanics", curves_inform_mechanics,
+            "false: fit the mechanics to the flow observables alone, the curves give lambda (emulator only)");
     v.Field("frame_angle_floor_deg", frame_angle_floor_deg,
             "camera floor added in quadrature to an angle measured from frames [deg]", config::NonNegative());
     v.Field("frame_area_floor", frame_area_floor,

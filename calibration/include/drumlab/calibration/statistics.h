@@ -39,10 +39,30 @@ double OptimalLambda(const std::vector<const ConditionData*>& data,
                      const std::vector<const ConditionResponse*>& responses, double lower,
                      double upper);
 
+// One flow observable of one condition at a fitted point: what the camera measured, what the
+// model gives, their errors and the whitened residual z (ObservableResidual).
+struct ObservableFit {
+  std::string condition, name;
+  double measured = 0.0, measured_std = 0.0, model = 0.0, model_std = 0.0, z = 0.0;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("condition", condition);
+    v.Field("name", name);
+    v.Field("measured", measured);
+    v.Field("measured_std", measured_std);
+    v.Field("model", model);
+    v.Field("model_std", model_std);
+    v.Field("z", z);
+  }
+  bool operator==(const ObservableFit&) const = default;
+};
+
 // Whitened residual of a measured flow observable, (measured − model) / √(σ_measured² + σ_model²):
 // σ_model is the model's own sampling error (ConditionResponse::observable_std; a DEM window's
 // mean is one random realisation). Throws RuntimeFailure when the model does not give it.
 double ObservableResidual(const Observable& measured, const ConditionResponse& model, const std::string& condition);
+// The same with the values it was formed from.
+ObservableFit FitOfObservable(const Observable& measured, const ConditionResponse& model, const std::string& condition);
 
 // The objective at one θ with λ projected out.
 struct ProjectedFit {
@@ -53,12 +73,15 @@ struct ProjectedFit {
   std::vector<std::vector<double>> residual_K;  // measured - model
   double chi2_temperature = 0.0;
   double chi2_observables = 0.0;
-  double objective = 0.0;  // chi2_temperature + observable_weight * chi2_observables
+  std::vector<ObservableFit> observables;  // condition by condition, in the data's order
+  // chi2_temperature (unless the curves do not inform the mechanics) + observable_weight * chi2_observables
+  double objective = 0.0;
   int points = 0;          // temperature points
 };
 ProjectedFit ProjectLambda(const std::vector<ConditionData>& data,
                            const std::vector<ConditionResponse>& responses,
-                           const LambdaOptions& lambda, double observable_weight = 1.0);
+                           const LambdaOptions& lambda, double observable_weight = 1.0,
+                           bool curves_inform_mechanics = true);
 
 }  // namespace drumlab::calibration
 
