@@ -34,19 +34,25 @@ import json, sys, pathlib
 out, seeds = pathlib.Path(sys.argv[1]), sys.argv[2:]
 # The truth of data/embedded/truth.toml; every lambda (one per condition, or a shared one) is 0.45.
 truth = {"dynamic_friction": 0.40, "restitution": 0.70, "rolling_friction": 0.05}
-# std: the posterior's; std_scaled: the same scaled by sqrt(chi2 / dof) where that exceeds 1.
-inside = {"std": 0, "std_scaled": 0}
+# value: the posterior's mean; std: the posterior's; std_scaled: the same scaled by sqrt(chi2 / dof)
+# where that exceeds 1; interval: the posterior's central 95 % (emulator.json quantiles 2.5, 97.5).
+inside = {"std": 0, "std_scaled": 0, "interval": 0}
 total = 0
 for s in seeds:
-    j = json.loads((out / f"seed-{s}" / "calibration" / "summary.json").read_text())
+    cal = out / f"seed-{s}" / "calibration"
+    j = json.loads((cal / "summary.json").read_text())
+    post = json.loads((cal / "emulator.json").read_text())["posterior"]
     row = []
     for name, u in j["uncertainty"].items():
         t = truth.get(name, 0.45 if name.startswith("lambda") else None)
-        for kind in inside:
+        for kind in ("std", "std_scaled"):
             inside[kind] += abs(u["value"] - t) <= 2.0 * u[kind]
+        q = post["quantiles"][post["names"].index(name)]
+        inside["interval"] += q[0] <= t <= q[-1]
         total += 1
         row.append(f"{name} {u['value']:.4g} ± {u['std']:.2g} (z {(u['value'] - t) / u['std']:+.2f})")
     print(f"seed {s}: " + ", ".join(row))
 for kind, n in inside.items():
-    print(f"within 2 {kind}: {n} of {total} ({100.0 * n / total:.0f} %)")
+    what = "in the 95 % interval" if kind == "interval" else f"within 2 {kind}"
+    print(f"{what}: {n} of {total} ({100.0 * n / total:.0f} %)")
 PY

@@ -39,8 +39,15 @@ int RunCalibrate(const CalibrateArgs& args) {
             << summary.cached_evaluations << " from the log, " << summary.failed_evaluations << " failed) in "
             << summary.wall_s << " s\n";
   for (std::size_t i = 0; i < summary.names.size(); ++i) {
-    std::cout << "  " << summary.names[i] << " = " << summary.best_x[i];
-    if (i < summary.uncertainty.std_scaled.size()) std::cout << " ± " << summary.uncertainty.std_scaled[i];
+    // The value beside σ is the uncertainty's (on an emulator the posterior's mean); the optimum
+    // follows where it differs.
+    const auto& u = summary.uncertainty;
+    if (i < u.std_scaled.size() && i < u.value.size()) {
+      std::cout << "  " << summary.names[i] << " = " << u.value[i] << " ± " << u.std_scaled[i];
+      if (u.value[i] != summary.best_x[i]) std::cout << " (optimum " << summary.best_x[i] << ")";
+    } else {
+      std::cout << "  " << summary.names[i] << " = " << summary.best_x[i];
+    }
     std::cout << "\n";
   }
   for (const auto& [condition, lambda] : result.file.lambda) std::cout << "  lambda[" << condition << "] = " << lambda << "\n";

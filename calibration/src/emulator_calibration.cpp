@@ -500,8 +500,13 @@ void CalibrateWithEmulator(const EmulatorOptions& options, const Options& nlopt,
   for (std::size_t i = 0; i < u.names.size(); ++i) {
     const auto it = std::find(run->posterior.names.begin(), run->posterior.names.end(), u.names[i]);
     if (it == run->posterior.names.end()) continue;
-    const double s = run->posterior.std[static_cast<std::size_t>(it - run->posterior.names.begin())];
+    const std::size_t k = static_cast<std::size_t>(it - run->posterior.names.begin());
+    const double s = run->posterior.std[k];
     const double scale = u.std[i] > 0.0 ? u.std_scaled[i] / u.std[i] : 1.0;
+    // The value beside the posterior's σ is the posterior's mean: the optimum (`best`, where the
+    // confirmation ran) of a posterior piled against a bound sits at the bound, and the σ of that
+    // truncated posterior is no interval about it.
+    u.value[i] = run->posterior.mean[k];
     u.std[i] = s;
     u.std_scaled[i] = s * scale;
     // A flat prior on [lower, upper] has σ = range/√12: a posterior about as wide says the data

@@ -111,8 +111,9 @@ TEST(CalibrationEmulator, NoisyTwinIsFittedBackWithinTwoSigmaFromSixteenWindowsP
     EXPECT_LT(sd, 0.2) << run.posterior.names[i];  // constrained, not the box
     EXPECT_LT(std::abs(run.posterior.mean[i] - truth[i]), 2.0 * sd)
         << run.posterior.names[i] << " = " << run.posterior.mean[i] << " ± " << sd << ", truth " << truth[i];
-    // The summary reports the posterior's σ.
+    // The summary reports the posterior's mean and σ (the optimum stays `best`).
     EXPECT_DOUBLE_EQ(run.summary.uncertainty.std[i], sd);
+    EXPECT_DOUBLE_EQ(run.summary.uncertainty.value[i], run.posterior.mean[i]);
   }
   EXPECT_GT(run.posterior.acceptance, 0.1);
   EXPECT_LT(run.posterior.acceptance, 0.9);
