@@ -51,7 +51,7 @@ if [[ "${SKIP_COST:-0}" != 1 ]]; then
   four=$(timed "$work/four" "${common[@]}" --set particles.packings=4)
   echo "one drum $one s, ensemble of 4 $four s"
   if bench_ratio_allowed; then
-    "$py" -c 'import sys; one, four = map(float, sys.argv[1:]); print(f"ratio {four / one:.3f} (floor: at most 4.2)")' "$one" "$four"
+    "$py" -c 'import sys; one, four = map(float, sys.argv[1:]); print(f"ratio {four / one:.3f} (floor of issue 26: at most 2.2; the drum below 1500 particles per thread runs on one thread, the ensemble side by side, one drum per thread)")' "$one" "$four"
   fi
 fi
 
