@@ -394,28 +394,40 @@ class ShapeAndAngle : public ForwardModel {
   std::string Describe() const override { return "shape and angle"; }
 };
 
-// The cut (TargetsSpec::curves_inform_mechanics = false): precise curves made at μ_k = 0.8 and
-// an angle measured at μ_k = 0.5 ± 0.05. With the curves informing the mechanics the posterior
-// is pulled towards 0.8; cut, it is the angle's, and λ still follows the curves.
-TEST(CalibrationEmulator, TheCutPosteriorOfTheMechanicsIsTheObservablesAlone) {
-  ShapeAndAngle model;
+// One condition: precise curves (0.4 × ShapeAndAngle's at μ_k = curves_mu, σ 0.002 K) and the angle
+// measured at 35 ± 0.5° (μ_k = 0.5); μ_k fitted on [0, 1], one λ per condition.
+Problem ShapeAndAngleProblem(ForwardModel* model, double curves_mu) {
   Problem problem;
   problem.parameters = {FittedParameter{"dynamic_friction", {"contact.particle_particle.dynamic_friction"}, 0.0, 1.0, 0.5}};
   problem.lambda = LambdaOptions{LambdaMode::kPerCondition};
-  problem.model = &model;
+  problem.model = model;
   ConditionData d;
   d.condition = Condition{"c", 35.0, 600, testing::PaperTimes()};
-  const ConditionResponse at = model.Evaluate(ThetaOf(problem.parameters, {0.8}), d.condition, {});
-  for (double u : at.unit_K) {
+  ShapeAndAngle exact;
+  for (double u : exact.Evaluate(ThetaOf(problem.parameters, {curves_mu}), d.condition, {}).unit_K) {
     d.rise_K.push_back(0.4 * u);
     d.sigma_K.push_back(0.002);
   }
   d.observables = {{"dynamic_angle_deg", 35.0, 0.5}};
   problem.data = {d};
+  return problem;
+}
+
+EmulatorOptions ShortSampler() {
   EmulatorOptions o;
   o.steps = 1500;
   o.burn_in = 300;
   o.seed = 5;
+  return o;
+}
+
+// The cut (TargetsSpec::curves_inform_mechanics = false): precise curves made at μ_k = 0.8 and
+// an angle measured at μ_k = 0.5 ± 0.05. With the curves informing the mechanics the posterior
+// is pulled towards 0.8; cut, it is the angle's, and λ still follows the curves.
+TEST(CalibrationEmulator, TheCutPosteriorOfTheMechanicsIsTheObservablesAlone) {
+  ShapeAndAngle model;
+  Problem problem = ShapeAndAngleProblem(&model, 0.8);
+  const EmulatorOptions o = ShortSampler();
   const Posterior joint = SamplePosterior(o, problem, {0.8}, {0.4});
   problem.curves_inform_mechanics = false;
   const Posterior cut = SamplePosterior(o, problem, {0.5}, {0.4});
@@ -447,21 +459,8 @@ TEST(CalibrationEmulator, ThePosteriorOfLambdaHoldsTheModelsErrorOfTheHeatSource
   };
   ShapeAndAngle exact;
   Noisy noisy;
-  Problem problem;
-  problem.parameters = {FittedParameter{"dynamic_friction", {"contact.particle_particle.dynamic_friction"}, 0.0, 1.0, 0.5}};
-  problem.lambda = LambdaOptions{LambdaMode::kPerCondition};
-  ConditionData d;
-  d.condition = Condition{"c", 35.0, 600, testing::PaperTimes()};
-  for (double u : exact.Evaluate(ThetaOf(problem.parameters, {0.5}), d.condition, {}).unit_K) {
-    d.rise_K.push_back(0.4 * u);
-    d.sigma_K.push_back(0.002);
-  }
-  d.observables = {{"dynamic_angle_deg", 35.0, 0.5}};
-  problem.data = {d};
-  EmulatorOptions o;
-  o.steps = 1500;
-  o.burn_in = 300;
-  o.seed = 5;
+  Problem problem = ShapeAndAngleProblem(&exact, 0.5);
+  const EmulatorOptions o = ShortSampler();
   problem.model = &exact;
   const Posterior measured = SamplePosterior(o, problem, {0.5}, {0.4});
   problem.model = &noisy;
