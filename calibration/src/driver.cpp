@@ -162,13 +162,11 @@ void Calibrate(const Options& options, const Problem& job_problem, Summary* summ
   std::vector<double> x0;
   for (const auto& p : job_problem.parameters) x0.push_back(p.start);
   // The model's sampling error (its window's, its packings' spread), taken at the start point and
-  // held for every θ: a covariance that moved with θ would reward parameters whose windows
-  // scatter more.
+  // held for every θ (HoldModelVarianceAt).
   Problem problem = job_problem;
   if (job_problem.model->HasSamplingError()) {
-    const Entry at_start = EvaluateEntry(job_problem, x0, options.threads, options.failure_penalty);
-    if (at_start.record.ok) {
-      HoldModelVariance(problem.data, at_start.responses);
+    const std::string failed = HoldModelVarianceAt(&problem, x0, options.threads, options.failure_penalty);
+    if (failed.empty()) {
       // The held variance weighs every logged objective: a log is reused only with the same one.
       Fnv1a held;
       for (const ConditionData& d : problem.data) held.Add(d.model_gain_variance);
@@ -180,7 +178,7 @@ void Calibrate(const Options& options, const Problem& job_problem, Summary* summ
       all.Add(static_cast<std::int64_t>(held.value()));
       problem.fingerprint = all.value();
     } else {
-      summary->warnings.push_back("the start point failed (" + at_start.record.error +
+      summary->warnings.push_back("the start point failed (" + failed +
                                   "); the model's sampling error is not in the covariance");
     }
   }

@@ -317,14 +317,13 @@ void EvaluateBeds(const EmulatorOptions& options, const std::vector<ConditionDat
 Posterior SamplePosterior(const EmulatorOptions& options, const Problem& unheld, const std::vector<double>& start_x,
                           const std::vector<double>& start_lambda) {
   // The model's error of the heat source (the emulator's, the window's, the beds') held at the
-  // start point for every θ, as Calibrate holds it (driver.cpp): without it λ's posterior would be
-  // the measurement's alone.
+  // start point for every θ, as Calibrate holds it: without it λ's posterior would be the
+  // measurement's alone.
   Problem problem = unheld;
   if (problem.model->HasSamplingError() && start_x.size() == problem.parameters.size()) {
-    const MechanicalParameters at = problem.Theta(start_x);
-    std::vector<ConditionResponse> held;
-    for (const ConditionData& c : problem.data) held.push_back(problem.model->Evaluate(at, c.condition, problem.effects));
-    HoldModelVariance(problem.data, held);
+    const std::string failed =
+        HoldModelVarianceAt(&problem, start_x, options.threads, std::numeric_limits<double>::infinity());
+    if (!failed.empty()) throw RuntimeFailure("posterior: the model at its start point failed: " + failed);
   }
   const std::size_t d = problem.parameters.size();
   const std::size_t nc = problem.data.size();

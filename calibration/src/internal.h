@@ -17,6 +17,11 @@ namespace drumlab::calibration {
 std::pair<EvaluationRecord, std::vector<ConditionResponse>> EvaluatePointWithResponses(
     const Problem& problem, const std::vector<double>& x, int threads, double failure_penalty);
 
+// Holds in problem->data the model's sampling error at x (HoldModelVariance on the responses
+// there), for every θ of a fit or a posterior: a covariance that moved with θ would reward
+// parameters whose windows scatter more. "" or why the evaluation at x failed (nothing held).
+std::string HoldModelVarianceAt(Problem* problem, const std::vector<double>& x, int threads, double failure_penalty);
+
 // A model response as the evaluation log and the design store keep it (its curves, powers,
 // observables with their errors, and the heat source's sampling variance).
 nlohmann::json ResponseToJson(const ConditionResponse& r);

@@ -86,25 +86,35 @@ double OptimalLambda(const std::vector<const ConditionData*>& data,
   return std::clamp(num / den, lower, upper);
 }
 
-ObservableFit FitOfObservable(const Observable& measured, const ConditionResponse& model, const std::string& condition) {
+namespace {
+
+// The model's value of a measured observable and its own error (0 when it states none).
+std::pair<double, double> ModelObservable(const Observable& measured, const ConditionResponse& model,
+                                          const std::string& condition) {
   auto it = model.observables.find(measured.name);
   if (it == model.observables.end()) {
     throw RuntimeFailure("the forward model gives no observable `" + measured.name + "` for " + condition);
   }
   auto s = model.observable_std.find(measured.name);
-  ObservableFit f;
-  f.condition = condition;
-  f.name = measured.name;
-  f.measured = measured.value;
-  f.measured_std = measured.std;
-  f.model = it->second;
-  f.model_std = s == model.observable_std.end() ? 0.0 : s->second;
-  f.z = (f.measured - f.model) / std::hypot(f.measured_std, f.model_std);
-  return f;
+  return {it->second, s == model.observable_std.end() ? 0.0 : s->second};
 }
 
+double Whitened(double measured, double measured_std, double model, double model_std) {
+  return (measured - model) / std::hypot(measured_std, model_std);
+}
+
+}  // namespace
+
+// Kept free of strings: the sampler calls it for every observable at every step.
 double ObservableResidual(const Observable& measured, const ConditionResponse& model, const std::string& condition) {
-  return FitOfObservable(measured, model, condition).z;
+  const auto [value, value_std] = ModelObservable(measured, model, condition);
+  return Whitened(measured.value, measured.std, value, value_std);
+}
+
+ObservableFit FitOfObservable(const Observable& measured, const ConditionResponse& model, const std::string& condition) {
+  const auto [value, value_std] = ModelObservable(measured, model, condition);
+  return {condition, measured.name, measured.value, measured.std, value, value_std,
+          Whitened(measured.value, measured.std, value, value_std)};
 }
 
 ProjectedFit ProjectLambda(const std::vector<ConditionData>& data,
@@ -154,6 +164,13 @@ ProjectedFit ProjectLambda(const std::vector<ConditionData>& data,
 void HoldModelVariance(std::vector<ConditionData>& data, const std::vector<ConditionResponse>& responses) {
   if (responses.size() != data.size()) return;
   for (std::size_t c = 0; c < data.size(); ++c) data[c].model_gain_variance = responses[c].model_gain_variance;
+}
+
+std::string HoldModelVarianceAt(Problem* problem, const std::vector<double>& x, int threads, double failure_penalty) {
+  const auto [record, responses] = EvaluatePointWithResponses(*problem, x, threads, failure_penalty);
+  if (!record.ok) return record.error;
+  HoldModelVariance(problem->data, responses);
+  return "";
 }
 
 MechanicalParameters Problem::Theta(const std::vector<double>& x) const { return ThetaOf(parameters, x); }
