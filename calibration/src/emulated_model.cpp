@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -158,7 +159,11 @@ EmulatedModel::EmulatedModel(ForwardModel* inner, std::vector<FittedParameter> p
   for (std::size_t c = 0; c < designs.size(); ++c) {
     ConditionDesign& d = designs[c];
     PerCondition pc;
-    pc.reference = ReferencePoint(parameters_, d.x);
+    // The first design's point whose beds were run (EvaluateBeds) stays the reference through the
+    // refinements: its curve is stored, and a refinement point nearer the centre would need a window.
+    const auto bed = std::find(d.x.begin(), d.x.end(), d.bed_x);
+    pc.reference = !d.bed_x.empty() && bed != d.x.end() ? static_cast<std::size_t>(bed - d.x.begin())
+                                                        : ReferencePoint(parameters_, d.x);
     for (const auto& [name, b] : spreads[c]) {
       // The scatter from bed to bed at one θ: the beds' spread beyond each window's own noise.
       const double s2 = std::max(0.0, b.ss / b.dof - NoiseScale(name) * b.noise);
@@ -166,8 +171,14 @@ EmulatedModel::EmulatedModel(ForwardModel* inner, std::vector<FittedParameter> p
       pc.bed_variance[name] = (1.0 + 1.0 / (b.dof + 1.0)) * s2;
     }
     std::vector<OutputSamples> outputs = EmulatedOutputs(d);
-    for (OutputSamples& o : outputs)
+    for (OutputSamples& o : outputs) {
       for (double& v : o.noise_variance) v *= NoiseScale(o.name);
+      // One window's sampling error of the heat source, as the design's windows have it on average.
+      if (o.name == kLogUnitRise && !o.noise_variance.empty()) {
+        pc.window_gain_variance = std::accumulate(o.noise_variance.begin(), o.noise_variance.end(), 0.0) /
+                                  static_cast<double>(o.noise_variance.size());
+      }
+    }
     pc.emulators = EmulatorSet::Fit(d.condition.name, box_, d.x, outputs, fit, threads);
     pc.design = std::move(d);
     conditions_.push_back(std::move(pc));
@@ -247,6 +258,7 @@ ConditionResponse EmulatedModel::Evaluate(const MechanicalParameters& theta, con
   // nugget the emulator claims a precision no window has. In log space the variance is relative.
   // The recording's bed is not the design's: the scatter from bed to bed (EmulatedModel's header).
   r.model_gain_variance = unit.observation_variance + bed_variance(kLogUnitRise);
+  r.window_gain_variance = pc.window_gain_variance;
   r.observables.clear();
   r.observable_std.clear();
   for (const auto& [name, q] : p) {

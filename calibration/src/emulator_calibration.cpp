@@ -103,6 +103,9 @@ void WritePoint(const std::filesystem::path& file, const std::string& identity, 
 std::string EmulatorOptions::Validate() const {
   if (design_points < 4) return fmt::format("emulator.design_points = {}: at least 4 points per condition", design_points);
   if (refine_points < 0 || max_refinements < 0) return "emulator.refine_points and max_refinements must not be negative";
+  if (min_refinements < 0 || min_refinements > max_refinements)
+    return fmt::format("emulator.min_refinements = {}: between 0 and max_refinements ({})", min_refinements,
+                       max_refinements);
   if (!(refine_fraction > 0.0 && refine_fraction <= 0.5)) return "emulator.refine_fraction must lie in (0, 0.5]";
   if (!(confirm_z > 0.0)) return "emulator.confirm_z must be positive";
   if (walkers != 0 && (walkers < 4 || walkers % 2 != 0)) return "emulator.walkers: 0 (automatic) or an even number >= 4";
@@ -486,11 +489,13 @@ void CalibrateWithEmulator(const EmulatorOptions& options, const Options& nlopt,
     Confirmation confirmation = Confirm(options, job.data, job.parameters, inner, emulated, effects,
                                         run->summary.best_x, &designs);
     run->confirm_wall_s += Seconds(t0);
-    spdlog::info("emulator round {}: {} design points per condition, fit {}, confirmation max |z| = {:.2f} ({})",
+    const bool refine = round < options.max_refinements && (!confirmation.passed || round < options.min_refinements);
+    spdlog::info("emulator round {}: {} design points per condition, fit {}, confirmation max |z| = {:.2f} ({}{})",
                  round, designs.empty() ? 0 : designs[0].x.size(), problem.Theta(run->summary.best_x).ToString(),
-                 confirmation.max_abs_z, confirmation.passed ? "within the emulator's error" : "outside: refining");
+                 confirmation.max_abs_z, confirmation.passed ? "within the emulator's error" : "outside",
+                 refine ? (confirmation.passed ? "; refining: emulator.min_refinements" : ": refining") : "");
     run->confirmations.push_back(std::move(confirmation));
-    if (run->confirmations.back().passed) break;
+    if (!refine) break;
     centre = run->summary.best_x;
   }
   // The posterior is the reported uncertainty: the emulator's error and the windows' noise are in
@@ -529,7 +534,7 @@ void CalibrateWithEmulator(const EmulatorOptions& options, const Options& nlopt,
     run->summary.warnings.push_back(fmt::format(
         "the confirmation DEM run at the fit is {:.1f} σ from the emulator after {} refinement(s): the emulator's "
         "error is understated near the fit; the posterior is conditional on the emulator",
-        run->confirmations.back().max_abs_z, options.max_refinements));
+        run->confirmations.back().max_abs_z, run->rounds - 1));
   }
 }
 
@@ -540,6 +545,7 @@ EmulatorOptions EmulatorOptionsFromJob(const Job& job, const WindowStore& store,
   o.design_points = e.design_points;
   o.refine_points = e.refine_points;
   o.refine_fraction = e.refine_fraction;
+  o.min_refinements = e.min_refinements;
   o.max_refinements = e.max_refinements;
   o.confirm_z = e.confirm_z;
   o.walkers = e.walkers;

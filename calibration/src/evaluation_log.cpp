@@ -81,6 +81,7 @@ nlohmann::json ResponseToJson(const ConditionResponse& r) {
   if (r.packings > 1) j["packings"] = r.packings;
   // One packing has its window's own error too (solver_model.cpp WindowGainVariance).
   if (r.model_gain_variance != 0.0) j["model_gain_variance"] = r.model_gain_variance;
+  if (r.window_gain_variance != r.model_gain_variance * r.packings) j["window_gain_variance"] = r.window_gain_variance;
   if (r.roi_share != 1.0) j["roi_share"] = r.roi_share;
   return j;
 }
@@ -97,6 +98,10 @@ ConditionResponse ResponseFromJson(const nlohmann::json& j, const Condition& c) 
   if (j.contains("observable_std")) r.observable_std = j["observable_std"].get<std::map<std::string, double>>();
   if (j.contains("packings")) r.packings = j["packings"].get<int>();
   if (j.contains("model_gain_variance")) r.model_gain_variance = j["model_gain_variance"].get<double>();
+  // Left out where it is what a DEM window's response implies (one packing: the window's own
+  // error; K packings: K times the ensemble mean's), as in logs written before it was kept.
+  r.window_gain_variance = j.contains("window_gain_variance") ? j["window_gain_variance"].get<double>()
+                                                               : r.model_gain_variance * r.packings;
   if (j.contains("roi_share")) r.roi_share = j["roi_share"].get<double>();
   return r;
 }

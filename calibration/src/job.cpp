@@ -152,6 +152,7 @@ ConditionData MakeConditionData(const ExperimentCurve& curve, const TargetsSpec&
   for (std::size_t k = 0; k < curve.time_s.size(); ++k) {
     data.white_sigma_K.push_back(std::sqrt(white2 / n + floor * floor));
   }
+  data.recording_is_window = targets.recording_source == "dem_window";
   data.curve = curve;
   return data;
 }
@@ -327,6 +328,11 @@ Job LoadJob(const config::Document& doc) {
     }
     job.data.push_back(std::move(data));
   }
+  if (job.spec.emulator.min_refinements > job.spec.emulator.max_refinements) {
+    add("emulator.min_refinements", std::to_string(job.spec.emulator.min_refinements) +
+                                        " is more than emulator.max_refinements = " +
+                                        std::to_string(job.spec.emulator.max_refinements));
+  }
   if (!job.spec.targets.curves_inform_mechanics) {
     // The cut posterior is sampled on the emulator; the DEM-direct path's Jacobian has no cut.
     if (!job.spec.emulator.enabled) {
@@ -369,6 +375,8 @@ Job LoadJob(const config::Document& doc) {
   h.Add(job.spec.lambda.upper);
   h.Add(job.spec.targets.observable_weight);
   if (!job.spec.targets.curves_inform_mechanics) h.Add(std::string("curves do not inform the mechanics"));
+  // Hashed only when not the default, so that the logs and results of experiment jobs stay valid.
+  if (job.spec.targets.recording_source != "experiment") h.Add("recordings: " + job.spec.targets.recording_source);
   if (!job.drum_config.empty()) h.Add(ReadFile(job.drum_config));
   job.fingerprint = h.value();
   return job;

@@ -163,7 +163,12 @@ ProjectedFit ProjectLambda(const std::vector<ConditionData>& data,
 
 void HoldModelVariance(std::vector<ConditionData>& data, const std::vector<ConditionResponse>& responses) {
   if (responses.size() != data.size()) return;
-  for (std::size_t c = 0; c < data.size(); ++c) data[c].model_gain_variance = responses[c].model_gain_variance;
+  for (std::size_t c = 0; c < data.size(); ++c) {
+    // A recording made from one DEM window (ConditionData::recording_is_window) differs from the
+    // model's mean by that window's sampling error as well as by the model's own.
+    data[c].model_gain_variance = responses[c].model_gain_variance +
+                                  (data[c].recording_is_window ? responses[c].window_gain_variance : 0.0);
+  }
 }
 
 std::string HoldModelVarianceAt(Problem* problem, const std::vector<double>& x, int threads, double failure_penalty) {

@@ -238,6 +238,7 @@ ConditionResponse SolverForwardModel::EvaluatePacking(const StoredMechanics& mec
   r.drive_power_W = mech.drive_power_W;
   r.heat_capacity_J_K = mech.lumped.heat_capacity_J_K;
   r.model_gain_variance = mech.window_gain_variance;
+  r.window_gain_variance = mech.window_gain_variance;
   if (condition.camera) {
     if (!mech.window || mech.window->bed.frames() == 0) {
       throw RuntimeFailure(fmt::format(
@@ -337,7 +338,8 @@ ConditionResponse SolverForwardModel::Evaluate(const MechanicalParameters& theta
   // The spread of the packings' final rises, which holds each window's own error too. Not floored
   // by the windows' blocked errors as the observables are: the heat source oscillates with the
   // avalanches, and ten blocks of a window overstate its error (docs/calibration.md).
-  r.model_gain_variance = u_mean > 0.0 ? u_std * u_std / (k_max * u_mean * u_mean) : 0.0;
+  r.window_gain_variance = u_mean > 0.0 ? u_std * u_std / (u_mean * u_mean) : 0.0;
+  r.model_gain_variance = r.window_gain_variance / k_max;
   // An observable's error: the spread of the packings' means (which holds each window's own
   // sampling error too) over sqrt(K), never below the windows' combined sampling error.
   for (const auto& [name, v] : obs) {

@@ -1,8 +1,10 @@
 #include "drumlab/calibration/synth.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <sstream>
+#include <string_view>
 
 #include <fmt/format.h>
 
@@ -140,11 +142,30 @@ std::string SynthJobToml(const std::vector<ExperimentCurve>& curves, const std::
         << "\"\nrpm = " << c.rpm << "\nparticles = " << c.particles << "\n\n";
     }
   }
-  if (!fit_tables.empty()) {
-    o << fit_tables;
-  } else {
-    o << "[lambda]\nmode = \"shared\"\n\n[algorithm]\nname = \"SBPLX\"\nscreen_points = 1\nmax_evaluations = 20\n";
+  // Every curve and frame of a synthetic experiment is the replay of one DEM window per condition:
+  // its heat source carries that window's sampling error (TargetsSpec::recording_source).
+  const std::string source_key =
+      "# The recordings are replays of one DEM window per condition (their heat source is one window's mean).\n"
+      "recording_source = \"dem_window\"\n";
+  std::string tables = fit_tables.empty()
+                           ? "[lambda]\nmode = \"shared\"\n\n[algorithm]\nname = \"SBPLX\"\nscreen_points = 1\n"
+                             "max_evaluations = 20\n"
+                           : fit_tables;
+  // A [targets] table of the fit tables takes the key; without one the job gets its own.
+  std::size_t at = std::string::npos;
+  for (std::size_t line = 0; line < tables.size();) {
+    const std::size_t end = std::min(tables.find('\n', line), tables.size());
+    std::string_view l(tables.data() + line, end - line);
+    while (!l.empty() && (l.back() == ' ' || l.back() == '\t' || l.back() == '\r')) l.remove_suffix(1);
+    if (l == "[targets]") {
+      if (end == tables.size()) tables += '\n';
+      at = end + 1;
+      break;
+    }
+    line = end + 1;
   }
+  if (at == std::string::npos) o << "[targets]\n" << source_key << "\n" << tables;
+  else o << tables.substr(0, at) << source_key << tables.substr(at);
   return o.str();
 }
 

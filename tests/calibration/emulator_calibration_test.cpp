@@ -358,7 +358,7 @@ TEST(CalibrationEmulator, ABlockedNoiseTheBedsDoNotShowIsScaledDownToTheirSpread
       d.beds.push_back(r);
     }
   }
-  const EmulatedModel scaled(&noisy, job.parameters, designs, {}, 1);
+  EmulatedModel scaled(&noisy, job.parameters, designs, {}, 1);
   // Σ ss over the two conditions / Σ dof · noise: (2 ss) / (2 · 3 · 0.04).
   EXPECT_NEAR(scaled.NoiseScale("log_unit_rise"), ss / (3.0 * 0.04), 1e-12);
   EXPECT_LT(scaled.NoiseScale("log_unit_rise"), 0.01);
@@ -370,8 +370,13 @@ TEST(CalibrationEmulator, ABlockedNoiseTheBedsDoNotShowIsScaledDownToTheirSpread
   const LeaveOneOut loo = scaled.Emulators(designs[0].condition.name).emulators().at("log_unit_rise").LeaveOneOutPredictions();
   EXPECT_NEAR(loo.mean_noise_std, std::sqrt(ss / 3.0), 1e-9);
   // One condition alone has 3 degrees of freedom: too few, the stated noise stands.
-  const EmulatedModel one(&noisy, job.parameters, {designs[0]}, {}, 1);
+  EmulatedModel one(&noisy, job.parameters, {designs[0]}, {}, 1);
   EXPECT_EQ(one.NoiseScale("log_unit_rise"), 1.0);
+  // A window's error of the heat source, as a recording rendered from one window carries it: the
+  // design's noise as the emulator was fitted with it.
+  const MechanicalParameters theta = ThetaOf(job.parameters, designs[0].bed_x);
+  EXPECT_NEAR(scaled.Evaluate(theta, designs[0].condition, {}).window_gain_variance, ss / 3.0, 1e-12);
+  EXPECT_NEAR(one.Evaluate(theta, designs[0].condition, {}).window_gain_variance, 0.04, 1e-12);
 }
 
 // A model whose curve shape and one observable both move with μ_k: the curves' time constant
@@ -467,6 +472,52 @@ TEST(CalibrationEmulator, ThePosteriorOfLambdaHoldsTheModelsErrorOfTheHeatSource
   const Posterior held = SamplePosterior(o, problem, {0.5}, {0.4});
   EXPECT_LT(measured.std[1], 0.006);
   EXPECT_NEAR(held.std[1], 0.05 * 0.4, 0.006);
+}
+
+// emulator.min_refinements: the fit's neighbourhood gets its round of refinement whatever its one
+// confirmation window says; max_refinements still bounds the rounds, and a minimum above it is
+// refused.
+TEST(CalibrationEmulator, AskedForARefinementTheFitGetsOneEvenWhenItsConfirmationPasses) {
+  const fs::path dir = TestDir();
+  NoisyHeatModel noisy(0.04, 3);
+  const Twin twin = MakeNoisyTwin(noisy, true, 11);
+  const Job job = TwinJob(twin);
+  EmulatorOptions o = TwinEmulator(dir);
+  o.min_refinements = 1;
+  o.max_refinements = 1;
+  EmulatorRun run;
+  CalibrateWithEmulator(o, NloptFor(job), job, &noisy, {}, &run);
+  EXPECT_EQ(run.rounds, 2);
+  ASSERT_EQ(run.confirmations.size(), 2u);
+  // The Sobol design, its confirmation, the refinement and the refined fit's confirmation.
+  EXPECT_EQ(run.design_points, o.design_points + 1 + o.refine_points + 1);
+  o.min_refinements = 2;
+  EXPECT_NE(o.Validate().find("min_refinements"), std::string::npos);
+  EXPECT_THROW(CalibrateWithEmulator(o, NloptFor(job), job, &noisy, {}, &run), UsageError);
+}
+
+// A recording rendered from one DEM window (targets.recording_source = "dem_window") differs from
+// the model's mean by that window's sampling error of the heat source: a 5 % window error widens
+// λ's posterior to about 5 % of λ; a recording of a whole experiment is not told about it.
+TEST(CalibrationEmulator, ARecordingRenderedFromOneWindowCarriesThatWindowsErrorOfTheHeatSource) {
+  class Windowed : public ShapeAndAngle {
+   public:
+    ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& c,
+                               const solver::EffectsConfig& effects) override {
+      ConditionResponse r = ShapeAndAngle::Evaluate(theta, c, effects);
+      r.window_gain_variance = 0.05 * 0.05;
+      return r;
+    }
+    bool HasSamplingError() const override { return true; }
+  };
+  Windowed windowed;
+  Problem problem = ShapeAndAngleProblem(&windowed, 0.5);
+  const EmulatorOptions o = ShortSampler();
+  const Posterior experiment = SamplePosterior(o, problem, {0.5}, {0.4});
+  for (ConditionData& d : problem.data) d.recording_is_window = true;
+  const Posterior window = SamplePosterior(o, problem, {0.5}, {0.4});
+  EXPECT_LT(experiment.std[1], 0.006);
+  EXPECT_NEAR(window.std[1], 0.05 * 0.4, 0.006);
 }
 
 // A model with a narrow feature the first design cannot see, right where the smooth emulator puts

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "drumlab/calibration/job.h"
+#include "drumlab/calibration/synth.h"
 #include "drumlab/core/config.h"
 #include "drumlab/core/curves.h"
 #include "drumlab/core/errors.h"
@@ -106,6 +107,46 @@ TEST_F(CalibrationJob, OverridesChangeTheFingerprint) {
   EXPECT_EQ(b.spec.algorithm.max_evaluations, 80);
   EXPECT_EQ(a.fingerprint, b.fingerprint);  // the budget does not change the objective
   EXPECT_NE(a.fingerprint, c.fingerprint);
+}
+
+// Recordings replayed from one DEM window change the heat source's covariance, so the fingerprint;
+// the default (a real experiment) leaves the fingerprint of older jobs as it was; anything else
+// is refused naming the key and the choices.
+TEST_F(CalibrationJob, RecordingsFromDemWindowsAreTheirOwnObjective) {
+  const fs::path p = Write(kGoodJob);
+  const Job experiment = LoadJob(p, {"targets.recording_source=\"experiment\""});
+  const Job window = LoadJob(p, {"targets.recording_source=\"dem_window\""});
+  EXPECT_EQ(experiment.fingerprint, LoadJob(p).fingerprint);
+  EXPECT_NE(experiment.fingerprint, window.fingerprint);
+  for (const ConditionData& d : experiment.data) EXPECT_FALSE(d.recording_is_window);
+  for (const ConditionData& d : window.data) EXPECT_TRUE(d.recording_is_window);
+  try {
+    LoadJob(p, {"targets.recording_source=\"camera\""});
+    ADD_FAILURE() << "an unknown recording source was accepted";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("targets.recording_source"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("dem_window"), std::string::npos) << e.what();
+  }
+}
+
+// A synthetic experiment's job says its recordings are DEM windows, whether its fit tables have a
+// [targets] table of their own (the key goes into it) or not (the job gets one).
+TEST_F(CalibrationJob, ASyntheticExperimentsJobSaysItsRecordingsAreDemWindows) {
+  std::vector<ExperimentCurve> curves(2);
+  curves[0].condition = "rpm15_n600";
+  curves[1].condition = "rpm55_n600";
+  const std::string fit = "[lambda]\nmode = \"per_condition\"\n\n[parameters.dynamic_friction]\nlower = 0.1\n"
+                          "upper = 0.9\n";
+  for (const std::string& tables : {fit, fit + "\n[targets]\nobservable_weight = 2.0"}) {
+    const Job job = LoadJob(Write(SynthJobToml(curves, "curves.csv", "drum.toml", "", tables)));
+    EXPECT_EQ(job.spec.targets.recording_source, "dem_window") << tables;
+    EXPECT_EQ(job.spec.lambda.mode, "per_condition");
+    ASSERT_EQ(job.data.size(), 2u);
+    EXPECT_TRUE(job.data[0].recording_is_window);
+  }
+  EXPECT_EQ(LoadJob(Write(SynthJobToml(curves, "curves.csv", "drum.toml", "", fit + "[targets]\nobservable_weight = 2.0\n")))
+                .spec.targets.observable_weight,
+            2.0);
 }
 
 // The cut (targets.curves_inform_mechanics = false) changes the objective, so the fingerprint; it

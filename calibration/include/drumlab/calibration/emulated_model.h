@@ -9,7 +9,8 @@
 //   log_power_W     log of the dissipated power into the bed at λ = 1
 //   <observable>    every flow observable the design responses carry, noise = observable_std²
 // An evaluation takes the λ-free curve of the condition's reference design point (the one nearest
-// the box centre), run through the inner model for the asked effects, and scales its λ-part by
+// the box centre; with beds, the point they were run at, which stays the reference through the
+// refinements), run through the inner model for the asked effects, and scales its λ-part by
 // the emulated heat-source ratio: with the thermal model linear in temperature and the heat
 // source's distribution over the bed fixed, the λ-response is proportional to the source's scale.
 // The design's responses are the bed's (EvaluateDesign leaves a camera's curve ROI out, so one
@@ -94,6 +95,7 @@ class EmulatedModel : public ForwardModel {
     std::size_t reference = 0;  // design point whose curve shapes the emulated ones
     EmulatorSet emulators;
     std::map<std::string, double> bed_shift, bed_variance;  // per output (ConditionDesign::beds)
+    double window_gain_variance = 0.0;  // the design's mean noise of log_unit_rise, as fitted
   };
   const PerCondition& Find(const std::string& condition) const;
   std::vector<double> X(const MechanicalParameters& theta) const;

@@ -27,8 +27,12 @@ namespace drumlab::calibration {
 struct EmulatorOptions {
   int design_points = 20;       // per condition, the first round (Sobol)
   std::uint64_t seed = 1;       // of the design's digital shift, the emulator fits and the sampler
-  int refine_points = 6;        // added around the fit when the confirmation fails
+  int refine_points = 6;        // added around the fit in each refinement round
   double refine_fraction = 0.25;  // half-width of the refinement box / each parameter's range
+  // Rounds of refinement around the fit: at least min_refinements (a single confirmation window is
+  // one chaotic sample: it can pass where the emulator is off, at an edge of the box most of all),
+  // then more while the confirmation fails, max_refinements at most.
+  int min_refinements = 0;
   int max_refinements = 2;
   double confirm_z = 3.0;       // every output of the confirmation run within this many σ
   int walkers = 0;              // 0 = max(16, 4 (d + λs)) rounded up to even

@@ -86,6 +86,11 @@ struct ConditionResponse {
   // gain term (ConditionData::model_gain_variance), not as noise to be fitted.
   int packings = 1;
   double model_gain_variance = 0.0;
+  // The relative sampling variance of the heat source of one window of this model at θ, one
+  // packing (a packing ensemble: its packings' spread, bed to bed included). 0 for analytic
+  // models. A recording rendered from one DEM window (targets.recording_source = "dem_window")
+  // carries it on top of model_gain_variance: the truth's window is as noisy as the model's.
+  double window_gain_variance = 0.0;
   // The share of the bed's rise that the curves' ROI sees (CameraView::curve_roi); offset_K and
   // unit_K include it. 1 without a camera's ROI.
   double roi_share = 1.0;

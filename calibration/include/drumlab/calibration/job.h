@@ -121,6 +121,12 @@ struct TargetsSpec {
   // (a "cut" of the curves' feedback on θ, Plummer 2015): where the curves miss an effect (the
   // baseline model of a drum that loses heat), their shape would bend θ to mimic it.
   bool curves_inform_mechanics = true;
+  // Where the recordings' heat came from. "experiment": a drum run for the curve's whole length,
+  // whose heat source is averaged over hundreds of turns. "dem_window": recordings rendered from
+  // one DEM window each (`drumlab synth experiment`), replayed for the curve: their heat source is
+  // one window's mean, with that window's sampling error (ConditionResponse::window_gain_variance)
+  // on top of the model's own.
+  std::string recording_source = "experiment";
   // Added in quadrature to the blocked error of an observable measured from frames: what the
   // frames' scatter cannot show (the camera's levelling moves every angle alike; a local
   // reflection, the segmentation's pixel steps). area_in_flight takes the area floor.
@@ -137,6 +143,10 @@ struct TargetsSpec {
             config::NonNegative());
     v.Field("curves_inform_mechanics", curves_inform_mechanics,
             "false: fit the mechanics to the flow observables alone, the curves give lambda (emulator only)");
+    v.Field("recording_source", recording_source,
+            "experiment: a drum run for the whole curve; dem_window: recordings rendered from one DEM window each, "
+            "whose heat source carries that window's sampling error",
+            config::OneOf({"experiment", "dem_window"}));
     v.Field("frame_angle_floor_deg", frame_angle_floor_deg,
             "camera floor added in quadrature to an angle measured from frames [deg]", config::NonNegative());
     v.Field("frame_area_floor", frame_area_floor,
@@ -194,6 +204,7 @@ struct EmulatorSpec {
   int design_points = 20;
   int refine_points = 6;
   double refine_fraction = 0.25;
+  int min_refinements = 0;
   int max_refinements = 2;
   double confirm_z = 3.0;
   int walkers = 0;
@@ -205,10 +216,13 @@ struct EmulatorSpec {
     v.Field("enabled", enabled, "fit on an emulator of a designed set of DEM windows instead of on the DEM");
     v.Field("design_points", design_points, "Sobol design points over the parameter box (per condition)",
             config::InRange(4, 10000));
-    v.Field("refine_points", refine_points, "points added around the fit when the confirmation run fails",
+    v.Field("refine_points", refine_points, "points added around the fit in a refinement round",
             config::InRange(0, 10000));
     v.Field("refine_fraction", refine_fraction, "half-width of the refinement box / parameter range",
             config::InRange(0.01, 0.5));
+    v.Field("min_refinements", min_refinements,
+            "refinement rounds around the fit even when its confirmation run passes (at most max_refinements)",
+            config::InRange(0, 20));
     v.Field("max_refinements", max_refinements, "refinement rounds at most", config::InRange(0, 20));
     v.Field("confirm_z", confirm_z, "confirmation run within this many sigma of the emulator",
             config::InRange(0.5, 100.0));
@@ -306,6 +320,9 @@ struct ConditionData {
   // model_gain_variance), held fixed for a job: it adds model_gain_variance · rise riseᵀ to the
   // covariance (the measured rise stands for the model curve, which it matches at the fit).
   double model_gain_variance = 0.0;
+  // targets.recording_source = "dem_window": the recording's heat source is one window's mean, and
+  // the held model_gain_variance takes that window's sampling error too (HoldModelVariance).
+  bool recording_is_window = false;
   std::vector<Observable> observables;
   ExperimentCurve curve;        // as read
 };
