@@ -448,25 +448,32 @@ TEST(CalibrationEmulator, TheCutPosteriorOfTheMechanicsIsTheObservablesAlone) {
   EXPECT_LT(cut.mean[1], joint.mean[1]);
 }
 
+// ShapeAndAngle with a sampling error of its heat source: the model's own (model_gain_variance)
+// and one window's (window_gain_variance).
+class ScaleError : public ShapeAndAngle {
+ public:
+  ScaleError(double model_variance, double window_variance) : model_(model_variance), window_(window_variance) {}
+  ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& c,
+                             const solver::EffectsConfig& effects) override {
+    ConditionResponse r = ShapeAndAngle::Evaluate(theta, c, effects);
+    r.model_gain_variance = model_;
+    r.window_gain_variance = window_;
+    return r;
+  }
+  bool HasSamplingError() const override { return true; }
+
+ private:
+  double model_, window_;
+};
+
 // The posterior holds the model's error of the heat source (model_gain_variance, at the start
 // point, as the NLopt fit does): a 5 % error of the model's scale widens λ's posterior to about
 // 5 % of λ, where the measurement alone pins it far tighter.
 TEST(CalibrationEmulator, ThePosteriorOfLambdaHoldsTheModelsErrorOfTheHeatSource) {
-  class Noisy : public ShapeAndAngle {
-   public:
-    ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& c,
-                               const solver::EffectsConfig& effects) override {
-      ConditionResponse r = ShapeAndAngle::Evaluate(theta, c, effects);
-      r.model_gain_variance = 0.05 * 0.05;
-      return r;
-    }
-    bool HasSamplingError() const override { return true; }
-  };
   ShapeAndAngle exact;
-  Noisy noisy;
+  ScaleError noisy(0.05 * 0.05, 0.0);
   Problem problem = ShapeAndAngleProblem(&exact, 0.5);
   const EmulatorOptions o = ShortSampler();
-  problem.model = &exact;
   const Posterior measured = SamplePosterior(o, problem, {0.5}, {0.4});
   problem.model = &noisy;
   const Posterior held = SamplePosterior(o, problem, {0.5}, {0.4});
@@ -500,17 +507,7 @@ TEST(CalibrationEmulator, AskedForARefinementTheFitGetsOneEvenWhenItsConfirmatio
 // the model's mean by that window's sampling error of the heat source: a 5 % window error widens
 // λ's posterior to about 5 % of λ; a recording of a whole experiment is not told about it.
 TEST(CalibrationEmulator, ARecordingRenderedFromOneWindowCarriesThatWindowsErrorOfTheHeatSource) {
-  class Windowed : public ShapeAndAngle {
-   public:
-    ConditionResponse Evaluate(const MechanicalParameters& theta, const Condition& c,
-                               const solver::EffectsConfig& effects) override {
-      ConditionResponse r = ShapeAndAngle::Evaluate(theta, c, effects);
-      r.window_gain_variance = 0.05 * 0.05;
-      return r;
-    }
-    bool HasSamplingError() const override { return true; }
-  };
-  Windowed windowed;
+  ScaleError windowed(0.0, 0.05 * 0.05);
   Problem problem = ShapeAndAngleProblem(&windowed, 0.5);
   const EmulatorOptions o = ShortSampler();
   const Posterior experiment = SamplePosterior(o, problem, {0.5}, {0.4});
