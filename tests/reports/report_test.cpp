@@ -435,19 +435,44 @@ TEST_F(ReportsFixtureJob, ThePageCountsTheSectionsWithoutDataHonestly) {
             std::string::npos);
 }
 
+// Runs headless Chromium on the report with `mode` (--screenshot=... or --dump-dom) and its stdout
+// into `stdout_file`. Chromium itself sometimes hangs before its first frame on a loaded CI machine
+// (seen once in 90 s on a fresh Debian 12 CI clone, never locally: the run takes 2.5 s). So each
+// attempt gets its own timeout and a fresh profile (a killed browser can leave its profile locked),
+// and the test fails only when all three attempts fail; a page that hangs the browser still fails.
+// Returns an empty string on success, else every attempt's log.
+std::string RunHeadlessChromium(const fs::path& work, const fs::path& page, const std::string& mode,
+                                const fs::path& stdout_file) {
+  const std::string chromium = HasProgram("chromium") ? "chromium" : "chromium-browser";
+  std::string logs;
+  for (int attempt = 1; attempt <= 3; ++attempt) {
+    const fs::path profile = work / fmt::format("chromium-profile-{}-{}", stdout_file.stem().string(), attempt);
+    const fs::path log = work / fmt::format("chromium-{}-{}.log", stdout_file.stem().string(), attempt);
+    const std::string command = fmt::format(
+        "timeout -k 5 45 {} --headless --no-sandbox --disable-gpu --disable-dev-shm-usage "
+        "--disable-background-networking --disable-component-update --disable-sync --no-first-run "
+        "--hide-scrollbars --user-data-dir='{}' {} 'file://{}' > '{}' 2> '{}'",
+        chromium, profile.string(), mode, page.string(), stdout_file.string(), log.string());
+    const int rc = std::system(command.c_str());
+    if (rc == 0) {
+      if (attempt > 1) std::cout << "chromium succeeded on attempt " << attempt << "\n" << logs;
+      return {};
+    }
+    logs += fmt::format("attempt {} (status {}):\n{}\n", attempt, rc, ReadFile(log));
+  }
+  return logs;
+}
+
+bool HasChromium() { return HasProgram("chromium") || HasProgram("chromium-browser"); }
+
 TEST_F(ReportsFixtureJob, HeadlessChromiumScreenshotIsNotBlank) {
-  const std::string chromium = HasProgram("chromium") ? "chromium" : (HasProgram("chromium-browser") ? "chromium-browser" : "");
-  if (chromium.empty()) GTEST_SKIP() << "chromium not installed";
+  if (!HasChromium()) GTEST_SKIP() << "chromium not installed";
   const fs::path shot = *dir_ / "screenshot.png";
-  const fs::path profile = *dir_ / "chromium-profile";
-  const std::string command = fmt::format(
-      "timeout 90 {} --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --disable-background-networking "
-      "--disable-component-update --disable-sync --no-first-run --hide-scrollbars --user-data-dir='{}' "
-      "--screenshot='{}' --window-size=1280,2400 'file://{}' > '{}' 2>&1",
-      chromium, profile.string(), shot.string(), (report() / "index.html").string(), (*dir_ / "chromium.log").string());
-  const int rc = std::system(command.c_str());
-  ASSERT_EQ(rc, 0) << ReadFile(*dir_ / "chromium.log");
-  ASSERT_TRUE(fs::exists(shot)) << ReadFile(*dir_ / "chromium.log");
+  const std::string failed = RunHeadlessChromium(
+      *dir_, report() / "index.html", fmt::format("--window-size=1280,2400 --screenshot='{}'", shot.string()),
+      *dir_ / "screenshot-stdout.txt");
+  ASSERT_EQ(failed, "");
+  ASSERT_TRUE(fs::exists(shot));
   const PixelStats stats = Pixels(shot);
   EXPECT_GT(stats.non_white, 0.05) << "screenshot is (nearly) blank";
   EXPECT_GT(stats.colours, 20u) << "screenshot has almost no colours: the figures did not draw";
@@ -469,18 +494,11 @@ PlacedText FindText(const std::string& svg, const std::string& text) {
 }
 
 TEST_F(ReportsFixtureJob, HeadlessChromiumShowsEveryAxisLabelWithItsUnitInsideItsFigure) {
-  const std::string chromium = HasProgram("chromium") ? "chromium" : (HasProgram("chromium-browser") ? "chromium-browser" : "");
-  if (chromium.empty()) GTEST_SKIP() << "chromium not installed";
+  if (!HasChromium()) GTEST_SKIP() << "chromium not installed";
   if (!HasProgram("gnuplot")) GTEST_SKIP() << "gnuplot not installed";
   // The page as the browser built it (the DOM after parsing the XHTML and its inline SVGs).
   const fs::path dom = *dir_ / "dom.html";
-  const std::string command = fmt::format(
-      "timeout 90 {} --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --disable-background-networking "
-      "--disable-component-update --disable-sync --no-first-run --user-data-dir='{}' --dump-dom 'file://{}' > '{}' "
-      "2> '{}'",
-      chromium, (*dir_ / "chromium-dom-profile").string(), (report() / "index.html").string(), dom.string(),
-      (*dir_ / "chromium-dom.log").string());
-  ASSERT_EQ(std::system(command.c_str()), 0) << ReadFile(*dir_ / "chromium-dom.log");
+  ASSERT_EQ(RunHeadlessChromium(*dir_, report() / "index.html", "--dump-dom", dom), "");
   const std::string page = ReadFile(dom);
   // Each figure of Figs. 2-5 and the axis labels it must show, each with its unit ("condition"
   // names a categorical axis).
