@@ -21,6 +21,11 @@
 # D)), so the bed flows in the same regime: 800 -> 0.25 m at 55 rpm, 8,000 -> 0.7906 m at 30.93
 # rpm, 80,000 -> 2.5 m at 17.39 rpm. LIGGGHTS runs the same drum (bench/liggghts/in.drum with
 # drum_radius, count and the STL meshes written by solver_drum_bench --write-stl for that drum).
+# LIGGGHTS runs in its fastest setting found on this machine (bench/README.md): the coarsest
+# meshes that keep the geometry (end discs of 20-63 sectors in two bands, ring facets with the
+# chord error of 360 on the paper's drum), the MPI grid split along x (processors * * 1), and the
+# faster of 1 and 2 ranks. LIGGGHTS_MESH=RING,SECTORS,BAND_M overrides the mesh (e.g.
+# 360,120,0.0125, the finer discs used before 2026-12-24, 3x slower in LIGGGHTS).
 set -euo pipefail
 if [[ "${1:-}" == "--force" ]]; then
   export DRUMLAB_BENCH_ALLOW_LOAD=1
@@ -62,7 +67,9 @@ for n in $sizes; do
   # drumlab settles once; LIGGGHTS settles in every run (its deck has no restart).
   "$bench" "${sets[@]}" --threads 1 --time 0.001 --warmup 0 --settled "$work/settled_$n.h5" > "$work/settle_$n.log" 2>&1 ||
     { echo "drumlab failed:" >&2; tail -5 "$work/settle_$n.log" >&2; exit 1; }
-  "$bench" "${sets[@]}" --write-stl "$work/stl_$n"
+  mesh=()
+  [[ -n "${LIGGGHTS_MESH:-}" ]] && mesh=(--stl-mesh "$LIGGGHTS_MESH")
+  "$bench" "${sets[@]}" --write-stl "$work/stl_$n" "${mesh[@]}"
   for run in $(seq 1 "$runs"); do
     echo "-- run $run"
     bench_load "before run $run"

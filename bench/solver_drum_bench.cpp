@@ -4,7 +4,9 @@
 //   solver_drum_bench [--particles N] [--rpm R] [--time S] [--threads T] [--settled FILE]
 //                     [--geometry analytic|stl] [--summary] [--set key=value]... [--out DIR]
 //                     [--dump FILE] [--save FILE]
-//   solver_drum_bench --write-stl DIR [--set ...]  writes the drum as ring.stl, back.stl, front.stl
+//   solver_drum_bench --write-stl DIR [--stl-mesh RING,SECTORS,BAND_M] [--set ...]  writes the drum as
+//       ring.stl, back.stl, front.stl: RING facets round the ring, each disc in bands BAND_M wide of
+//       SECTORS sectors (default: LIGGGHTS's fastest mesh of the same drum, see below)
 // --settled FILE stores the settled bed on the first run and reuses it afterwards (any restart
 // works, e.g. one written by --save: a developed flow for a short profile with --warmup 0).
 // --save FILE writes the state at the end as a restart.
@@ -12,7 +14,10 @@
 // energy ledger as hex floats, one particle a line: two builds are bit-identical when the files are.
 #include <cstdio>
 #include <cstdlib>
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -36,6 +41,8 @@ int main(int argc, char** argv) {
   std::string out_dir;
   std::vector<std::string> sets;
   std::string write_stl;
+  int stl_ring = 0, stl_sectors = 0;  // 0: the default mesh below
+  double stl_band_m = 0.0;
   std::string dump;
   std::string save;
   for (int k = 1; k < argc; ++k) {
@@ -58,6 +65,13 @@ int main(int argc, char** argv) {
     else if (a == "--out") out_dir = next();
     else if (a == "--set") sets.push_back(next());
     else if (a == "--write-stl") write_stl = next();
+    else if (a == "--stl-mesh") {
+      if (std::sscanf(next().c_str(), "%d,%d,%lf", &stl_ring, &stl_sectors, &stl_band_m) != 3 || stl_ring < 3 ||
+          stl_sectors < 3 || !(stl_band_m > 0.0)) {
+        std::fprintf(stderr, "--stl-mesh expects RING,SECTORS,BAND_M (e.g. 360,120,0.0125)\n");
+        return 2;
+      }
+    }
     else if (a == "--dump") dump = next();
     else if (a == "--save") save = next();
     else if (a == "--max-overlap") c.run.max_overlap_ratio = c.run.max_wall_overlap_ratio = std::stod(next());
@@ -75,8 +89,20 @@ int main(int argc, char** argv) {
   if (!write_stl.empty()) {
     // The drum as ASCII STL (ring, back, front), e.g. for the LIGGGHTS deck.
     std::filesystem::create_directories(write_stl);
-    // Discs in 12.5 mm bands of 120 sectors: LIGGGHTS slows down badly with many small triangles.
-    const auto meshes = MakeDrumMeshes(c.drum.inner_diameter_m, c.drum.depth_m, 360, 120, 0.0125);
+    // The default mesh is LIGGGHTS's fastest one of the same drum (bench/README.md, issue 26):
+    // LIGGGHTS pays for every triangle near a particle, and every particle of a drum two grains
+    // deep touches an end disc. The ring keeps the chord error of 360 facets on the paper's drum
+    // (R (1 - cos(pi / N)) = 4.7 um, far below the overlaps), so N grows with sqrt(R). A flat disc
+    // is exact with any triangles: two bands, and enough sectors that the polygon's inradius
+    // covers every particle centre near the ring with half a radius to spare.
+    const double radius = 0.5 * c.drum.inner_diameter_m, r_particle = 0.5 * c.particles.diameter_m;
+    if (stl_ring == 0) {
+      stl_ring = static_cast<int>(std::lround(360.0 * std::sqrt(radius / 0.125)));
+      stl_sectors = std::max(18, static_cast<int>(std::ceil(std::numbers::pi / std::acos(1.0 - 0.5 * r_particle / radius))));
+      stl_band_m = 0.5 * radius;
+    }
+    const auto meshes = MakeDrumMeshes(c.drum.inner_diameter_m, c.drum.depth_m, stl_ring, stl_sectors, stl_band_m);
+    std::printf("drum mesh: %d ring facets, discs of %d sectors in bands of %g m\n", stl_ring, stl_sectors, stl_band_m);
     const char* names[3] = {"ring.stl", "back.stl", "front.stl"};
     for (int k = 0; k < 3; ++k) WriteStlAscii(std::filesystem::path(write_stl) / names[k], meshes[k]);
     return 0;

@@ -183,7 +183,12 @@ struct DemEngine::Impl {
     Vec3 lo;
     double cell = 1.0;
     int nx = 1, ny = 1, nz = 1;
-    std::vector<std::int32_t> head, next, cell_of;
+    std::vector<std::int32_t> cell_of;      // cell of particle i
+    std::vector<std::int32_t> cell_start;   // cells + 1: cell c holds sorted entries [start[c], start[c + 1])
+    std::vector<std::int32_t> fill;         // the counting sort's cursor per cell
+    std::vector<std::int32_t> sorted_index;  // particles by cell
+    std::vector<Vec3> sorted_x;             // their positions
+    std::vector<double> sorted_r;           // their radii
     std::vector<std::vector<std::int32_t>> part_i, part_j, mine;  // per thread
     std::vector<std::size_t> offset;                               // per thread, into the new list
     std::vector<std::size_t> start;  // thread t searches the partners of i in [start[t], start[t + 1])

@@ -147,8 +147,8 @@ void DemEngine::Impl::BuildNeighbours(int tid, int threads, YieldingBarrier* bar
   neighbours_valid = true;
 }
 
-// The cell list of the particles (master): cells of at least 2 R_max + skin, linked lists in
-// particle order.
+// The cell list of the particles (master): cells of at least 2 R_max + skin, the particles
+// sorted by cell (in index order within a cell).
 void DemEngine::Impl::BinParticles(int threads) {
   const std::size_t np = n();
   max_radius = 0.0;
@@ -172,17 +172,28 @@ void DemEngine::Impl::BinParticles(int threads) {
   nb.ny = static_cast<int>(ext.y / cell) + 1;
   nb.nz = static_cast<int>(ext.z / cell) + 1;
   const std::size_t cells = static_cast<std::size_t>(nb.nx) * nb.ny * nb.nz;
-  nb.head.assign(cells, -1);
-  nb.next.resize(np);
+  // Counting sort by cell, particles in index order within a cell: each cell's particles, their
+  // positions and radii lie contiguous for the search, with no list to chase.
+  nb.cell_start.assign(cells + 1, 0);
   nb.cell_of.resize(np);
-  for (std::size_t i = np; i-- > 0;) {
+  for (std::size_t i = 0; i < np; ++i) {
     const int cx = std::min(nb.nx - 1, static_cast<int>((s.x[i].x - lo.x) / cell));
     const int cy = std::min(nb.ny - 1, static_cast<int>((s.x[i].y - lo.y) / cell));
     const int cz = std::min(nb.nz - 1, static_cast<int>((s.x[i].z - lo.z) / cell));
     const std::size_t c = (static_cast<std::size_t>(cz) * nb.ny + cy) * nb.nx + cx;
     nb.cell_of[i] = static_cast<std::int32_t>(c);
-    nb.next[i] = nb.head[c];
-    nb.head[c] = static_cast<std::int32_t>(i);
+    ++nb.cell_start[c + 1];
+  }
+  for (std::size_t c = 0; c < cells; ++c) nb.cell_start[c + 1] += nb.cell_start[c];
+  nb.fill.assign(nb.cell_start.begin(), nb.cell_start.end() - 1);
+  nb.sorted_index.resize(np);
+  nb.sorted_x.resize(np);
+  nb.sorted_r.resize(np);
+  for (std::size_t i = 0; i < np; ++i) {
+    const std::int32_t k = nb.fill[static_cast<std::size_t>(nb.cell_of[i])]++;
+    nb.sorted_index[static_cast<std::size_t>(k)] = static_cast<std::int32_t>(i);
+    nb.sorted_x[static_cast<std::size_t>(k)] = s.x[i];
+    nb.sorted_r[static_cast<std::size_t>(k)] = s.radius[i];
   }
   // Particle i walks the 27 cells around it and keeps its partners j > i, so equal ranges of i
   // are not equal work: weigh i by the mean pairs per particle (the walk) plus 0.6 x its pairs in
@@ -217,20 +228,23 @@ void DemEngine::Impl::FindPairs(std::size_t i0, std::size_t i1, std::vector<std:
     const int cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny),
               cz = static_cast<int>(c / (static_cast<std::size_t>(nx) * ny));
     mine.clear();
+    const Vec3 xi = s.x[i];
+    const double ri = s.radius[i];
+    // The three cells of a row (dx = -1, 0, 1) are contiguous in the sorted arrays.
+    const int x_lo = std::max(cx - 1, 0), x_hi = std::min(cx + 1, nx - 1);
     for (int dz = -1; dz <= 1; ++dz) {
       const int z = cz + dz;
       if (z < 0 || z >= nz) continue;
       for (int dy = -1; dy <= 1; ++dy) {
         const int y = cy + dy;
         if (y < 0 || y >= ny) continue;
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int x = cx + dx;
-          if (x < 0 || x >= nx) continue;
-          for (std::int32_t j = nb.head[(static_cast<std::size_t>(z) * ny + y) * nx + x]; j >= 0; j = nb.next[j]) {
-            if (static_cast<std::size_t>(j) <= i) continue;
-            const double reach = s.radius[i] + s.radius[j] + opt.skin_m;
-            if (Norm2(s.x[j] - s.x[i]) < reach * reach) mine.push_back(j);
-          }
+        const std::size_t row = (static_cast<std::size_t>(z) * ny + y) * nx;
+        const std::int32_t k_end = nb.cell_start[row + x_hi + 1];
+        for (std::int32_t k = nb.cell_start[row + x_lo]; k < k_end; ++k) {
+          const std::int32_t j = nb.sorted_index[static_cast<std::size_t>(k)];
+          if (static_cast<std::size_t>(j) <= i) continue;
+          const double reach = ri + nb.sorted_r[static_cast<std::size_t>(k)] + opt.skin_m;
+          if (Norm2(nb.sorted_x[static_cast<std::size_t>(k)] - xi) < reach * reach) mine.push_back(j);
         }
       }
     }

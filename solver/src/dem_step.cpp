@@ -251,8 +251,8 @@ void DemEngine::Impl::PairForces(StepThread& th) {
     acc_j.t += aj * tq;
     // Rolling: the torque that stops the relative rotation in a step has the reduced inertia.
     contact::RollingResult roll;
-    if (law.Roll(c, law.lever.Pair(ri, rj, r_eff), o, wp[i] - wp[j], dt,
-                 [&](double sp) { return sp / (dt * (inv_inertia[i] + inv_inertia[j])); }, &roll)) {
+    if (law.Roll(c, law.lever.Pair(ri, rj, r_eff), o, wp[i] - wp[j], dt, dt * (inv_inertia[i] + inv_inertia[j]),
+                 &roll)) {
       acc_i.t -= roll.torque;
       acc_j.t += roll.torque;
     }

@@ -179,8 +179,7 @@ template <class Model, bool kMesh>
     sc.input_work += Dot(o.force, vw) * dt;
     // Rolling against the wall's spin; the wall's inertia is infinite.
     contact::RollingResult roll;
-    if (law.Roll(c, law.lever.Wall(ri), o, wp[i] - cst.wall_spin, dt,
-                 [&](double sp) { return sp * s.inertia[i] / dt; }, &roll)) {
+    if (law.Roll(c, law.lever.Wall(ri), o, wp[i] - cst.wall_spin, dt, dt * inv_inertia[i], &roll)) {
       t -= roll.torque;
       // A spinning wall does work through the rolling torque too: the particle gains
       // M.omega_i = -D + M.omega_wall, so M.omega_wall is input work.

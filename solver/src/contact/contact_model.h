@@ -67,10 +67,9 @@ struct ContactModel {
   }
 
   // Rolling torque of a contact whose force is `f`; see ConstantTorqueRolling::Apply.
-  template <class StopTorque>
-  bool Roll(const ContactConst& c, double lever_arm, const ContactForce& f, Vec3 wrel, double dt, StopTorque stop,
+  bool Roll(const ContactConst& c, double lever_arm, const ContactForce& f, Vec3 wrel, double dt, double compliance,
             RollingResult* out) const {
-    return rolling.Apply(c.mu_r, lever_arm, f.fn, wrel, dt, stop, out);
+    return rolling.Apply(c.mu_r, lever_arm, f.fn, wrel, dt, compliance, out);
   }
 };
 

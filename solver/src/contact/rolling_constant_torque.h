@@ -19,18 +19,17 @@ struct RollingResult {
 
 struct ConstantTorqueRolling {
   static constexpr std::string_view kName = "constant_torque";
-  // `wrel` is omega_i - omega_partner, `lever` the lever arm R_r, `stop(speed)` the torque that
-  // stops a relative rotation of that speed in one step (|wrel| times the reduced moment of
-  // inertia over dt). Returns false when no torque acts.
-  template <class StopTorque>
-  static bool Apply(double mu_r, double lever, double fn, Vec3 wrel, double dt, StopTorque stop, RollingResult* out) {
+  // `wrel` is omega_i - omega_partner, `lever` the lever arm R_r, `compliance` the change of the
+  // relative rotation rate a unit torque makes in one step (dt over the reduced moment of
+  // inertia), so |wrel| / compliance is the torque that stops the relative rotation in one step.
+  // Returns false when no torque acts.
+  static bool Apply(double mu_r, double lever, double fn, Vec3 wrel, double dt, double compliance, RollingResult* out) {
     if (!(mu_r > 0.0 && fn > 0.0)) return false;
     const double s2 = Norm2(wrel);
     if (!(s2 > 0.0)) return false;
     const double sp = std::sqrt(s2);
     double mr = mu_r * lever * fn;
-    const double cap = stop(sp);
-    if (mr > cap) mr = cap;
+    if (mr * compliance > sp) mr = sp / compliance;  // divides only when the cap holds
     out->torque = (mr / sp) * wrel;
     out->d_roll = mr * sp * dt;
     return true;

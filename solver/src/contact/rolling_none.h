@@ -11,8 +11,7 @@ namespace drumlab::solver::contact {
 
 struct NoRolling {
   static constexpr std::string_view kName = "none";
-  template <class StopTorque>
-  static bool Apply(double, double, double, Vec3, double, StopTorque, RollingResult*) {
+  static bool Apply(double, double, double, Vec3, double, double, RollingResult*) {
     return false;
   }
 };

@@ -32,16 +32,21 @@ struct MindlinTangential {
     Vec3 ft{};
     if (h.overlap_m > 0.0) {
       ft = h.tangential_force_N;
-      // Unloading: scale with the stiffness, K_t ~ sqrt(delta) (Kratos minoring factor).
-      if (delta < h.overlap_m) ft *= std::sqrt(delta / h.overlap_m);
-      // Rotate into the current tangent plane keeping the magnitude.
+      // Rotate into the current tangent plane keeping the magnitude, and on unloading scale with
+      // the stiffness, K_t ~ sqrt(delta) (Kratos minoring factor): one square root for both.
       const double along = Dot(ft, n);
+      double scale2 = delta < h.overlap_m ? delta : 1.0;
+      double over = delta < h.overlap_m ? h.overlap_m : 1.0;
       if (along != 0.0) {
         const double before = Norm2(ft);
         ft -= along * n;
         const double after = Norm2(ft);
-        if (after > 0.0) ft *= std::sqrt(before / after);
+        if (after > 0.0) {
+          scale2 *= before;
+          over *= after;
+        }
       }
+      if (scale2 != over) ft *= std::sqrt(scale2 / over);
     }
     const Vec3 trial = ft - (kt * dt) * vt;
     // Spring plus dashpot: Coulomb bounds the whole tangential force (Kratos rescales both
