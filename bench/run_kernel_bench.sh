@@ -7,8 +7,8 @@
 # Environment: SIZES (default "800 8000"; add 80000 for the largest drum, about an hour), SHAPE
 # (wide: the scaled diameter below, the default; deep: the paper's diameter and rpm, a drum
 # 12.7 mm x N / 800 deep, as issue 26's 8,000-particle case, ten grains deep),
-# RUNS (3), RUN_S (drumlab timed drum time, 0.5 s after 0.2 s of warm-up), LIGGGHTS_RUN_S (0.2 s
-# after 0.4 s of settling and 0.1 s of rotation).
+# RUNS (3), WARM_S (0.2 s of rotation from the settled bed, untimed) and RUN_S (0.5 s timed): the
+# same window of drum time in both codes (LIGGGHTS settles 0.4 s in its deck before it).
 #
 # Timings hold only on an idle machine (bench/lib.sh): the load average is printed before the
 # start and before each run, and with a 1-minute load above 0.5 before the start the script
@@ -23,8 +23,9 @@
 # drum_radius, count and the STL meshes written by solver_drum_bench --write-stl for that drum).
 # LIGGGHTS runs in its fastest setting found on this machine (bench/README.md): the coarsest
 # meshes that keep the geometry (end discs of 20-63 sectors in two bands, ring facets with the
-# chord error of 360 on the paper's drum), the MPI grid split along x (processors * * 1), and the
-# faster of 1 and 2 ranks. LIGGGHTS_MESH=RING,SECTORS,BAND_M overrides the mesh (e.g.
+# chord error of 360 on the paper's drum), the MPI grid split along x (processors * * 1), a
+# neighbour skin of LIGGGHTS_SKIN (1.6 mm: 10 % faster than drumlab's 0.8 mm in LIGGGHTS, while
+# drumlab's rate is flat from 0.8 to 1.6 mm), and the faster of 1 and 2 ranks. LIGGGHTS_MESH=RING,SECTORS,BAND_M overrides the mesh (e.g.
 # 360,120,0.0125, the finer discs used before 2026-12-24, 3x slower in LIGGGHTS).
 set -euo pipefail
 if [[ "${1:-}" == "--force" ]]; then
@@ -40,7 +41,11 @@ command -v liggghts > /dev/null || { echo "error: liggghts not found (Debian pac
 sizes="${SIZES:-800 8000}"
 runs="${RUNS:-3}"
 run_s="${RUN_S:-0.5}"
-lig_run_steps=$(python3 -c "print(int(round(${LIGGGHTS_RUN_S:-0.2} / 1e-5)))")
+warm_s="${WARM_S:-0.2}"
+# Both codes time the same window of drum time: WARM_S of rotation from the settled bed, then RUN_S
+# (LIGGGHTS settles in its deck first, 0.4 s; drumlab settles once, to rest).
+lig_warm_steps=$(python3 -c 'import sys; print(int(round(float(sys.argv[1]) / 1e-5)))' "$warm_s")
+lig_run_steps=$(python3 -c 'import sys; print(int(round(float(sys.argv[1]) / 1e-5)))' "$run_s")
 work="$(mktemp -d /tmp/drumlab-kernel.XXXXXX)"
 trap 'rm -rf "$work"' EXIT
 bench_start
@@ -74,7 +79,7 @@ for n in $sizes; do
     echo "-- run $run"
     bench_load "before run $run"
     for threads in 1 2; do
-      out="$("$bench" "${sets[@]}" --threads "$threads" --time "$run_s" --warmup 0.2 --settled "$work/settled_$n.h5" 2>&1)"
+      out="$("$bench" "${sets[@]}" --threads "$threads" --time "$run_s" --warmup "$warm_s" --settled "$work/settled_$n.h5" 2>&1)"
       r=$(echo "$out" | grep '^drumlab' | rate_of)
       used=$(echo "$out" | sed -n 's/.*DEM engine: \(.*\)/\1/p' | tail -1)
       used_threads=$(echo "$used" | grep -o '^[0-9]*')
@@ -86,8 +91,8 @@ for n in $sizes; do
       [[ $ranks -gt 1 ]] && launcher=(mpirun --allow-run-as-root --oversubscribe -np "$ranks")
       log="$work/lig_${n}_${run}_$ranks.log"
       (cd "$work" && timeout 7200 "${launcher[@]}" liggghts -in "$here/liggghts/in.drum" -var stldir "$work/stl_$n" \
-          -var settle_steps 40000 -var warm_steps 10000 -var run_steps "$lig_run_steps" -var rpm "$rpm" \
-          -var drum_radius "$(python3 -c "print($diameter / 2)")" -var drum_depth "$depth" -var count "$n" \
+          -var settle_steps 40000 -var warm_steps "$lig_warm_steps" -var run_steps "$lig_run_steps" -var rpm "$rpm" \
+          -var drum_radius "$(python3 -c "print($diameter / 2)")" -var drum_depth "$depth" -var count "$n" -var skin "${LIGGGHTS_SKIN:-0.0016}" \
           -log "$log" > "$log.out" 2>&1) ||
         { echo "LIGGGHTS failed, see $log.out:" >&2; tail -5 "$log.out" >&2; exit 1; }
       r=$(python3 - "$log" <<'PY'
