@@ -69,8 +69,11 @@ for n in $sizes; do
   read -r diameter depth rpm <<< "$(drum "$n")"
   sets=(--particles "$n" --rpm "$rpm" --set "drum.inner_diameter_m=$diameter" --set "drum.depth_m=$depth")
   echo "== $n particles ($shape): drum ${diameter} m x ${depth} m, $rpm rpm"
-  # drumlab settles once; LIGGGHTS settles in every run (its deck has no restart).
-  "$bench" "${sets[@]}" --threads 1 --time 0.001 --warmup 0 --settled "$work/settled_$n.h5" > "$work/settle_$n.log" 2>&1 ||
+  # drumlab settles once; LIGGGHTS settles in every run (its deck has no restart). The fill drops
+  # particles from up to a drum diameter: from 0.79 m a sphere lands at 3.9 m/s, and on the 2 MPa
+  # ring Hertz gives an impact overlap of (15 m v^2 / (16 E* sqrt(R)))^(2/5) = 56 % of its radius,
+  # above the run's 50 % blow-up limit. The settle alone takes 90 %; the timed rotation keeps 50 %.
+  "$bench" "${sets[@]}" --threads 1 --time 0.001 --warmup 0 --max-overlap 0.9 --settled "$work/settled_$n.h5" > "$work/settle_$n.log" 2>&1 ||
     { echo "drumlab failed:" >&2; tail -5 "$work/settle_$n.log" >&2; exit 1; }
   mesh=()
   [[ -n "${LIGGGHTS_MESH:-}" ]] && mesh=(--stl-mesh "$LIGGGHTS_MESH")
