@@ -12,6 +12,12 @@
 BENCH_MAX_LOAD=0.5
 bench_idle=1  # 0 when the load before the start was above BENCH_MAX_LOAD
 
+# Steps of the benchmarks' time step (1e-5 s) in SECONDS of drum time; the value reaches Python as
+# an argument, never as code.
+bench_steps() {  # SECONDS
+  python3 -c 'import sys; print(int(round(float(sys.argv[1]) / 1e-5)))' "$1"
+}
+
 # The 1-minute load average.
 bench_load1() { cut -d' ' -f1 /proc/loadavg; }
 

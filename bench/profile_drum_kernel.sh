@@ -26,7 +26,7 @@ mkdir -p "$work"
 valgrind --tool=callgrind --separate-threads=yes --callgrind-out-file="$work/callgrind.out" \
   "$bench" --threads "$threads" --time "$profile_s" --warmup 0 --settled "$work/developed.h5" > "$work/run.log" 2>&1
 grep '^drumlab' "$work/run.log"
-steps=$(python3 -c "print(round($profile_s / 1e-5))")
+steps=$(bench_steps "$profile_s")
 for f in "$work"/callgrind.out*; do
   [[ -s "$f" ]] || continue
   echo "== $(basename "$f"): instructions per particle-step (800 particles, $steps steps), inclusive"

@@ -35,13 +35,13 @@ echo "== drumlab: settle once, 0.2 s warm-up, ${run_s} s timed, $threads threads
 # Probe both barrier wait policies briefly, then time the better one.
 probe_spin="$("$bench" --threads "$threads" --time 0.02 --warmup 0 --settled "$work/settled.h5" | grep '^drumlab' | rate_of)"
 probe_passive="$(OMP_WAIT_POLICY=passive "$bench" --threads "$threads" --time 0.02 --warmup 0 --settled "$work/settled.h5" | grep '^drumlab' | rate_of)"
-policy=$(python3 -c "print('passive' if float('$probe_passive') > float('$probe_spin') else 'active')")
+policy=$(python3 -c 'import sys; print("passive" if float(sys.argv[1]) > float(sys.argv[2]) else "active")' "$probe_passive" "$probe_spin")
 echo "probe (0.02 s): spinning $probe_spin, passive $probe_passive particle-steps/s -> OMP_WAIT_POLICY=$policy"
 have_liggghts=0
 if command -v liggghts > /dev/null; then
   have_liggghts=1
   "$bench" --write-stl "$work/stl"
-  run_steps=$(python3 -c "print(int(round(${LIGGGHTS_RUN_S:-0.2} / 1e-5)))")
+  run_steps=$(bench_steps "${LIGGGHTS_RUN_S:-0.2}")
   lig() {  # ranks log
     local ranks=$1 log=$2 launcher=()
     if [[ $ranks -gt 1 ]]; then

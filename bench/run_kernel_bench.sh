@@ -44,29 +44,31 @@ run_s="${RUN_S:-0.5}"
 warm_s="${WARM_S:-0.2}"
 # Both codes time the same window of drum time: WARM_S of rotation from the settled bed, then RUN_S
 # (LIGGGHTS settles in its deck first, 0.4 s; drumlab settles once, to rest).
-lig_warm_steps=$(python3 -c 'import sys; print(int(round(float(sys.argv[1]) / 1e-5)))' "$warm_s")
-lig_run_steps=$(python3 -c 'import sys; print(int(round(float(sys.argv[1]) / 1e-5)))' "$run_s")
+lig_warm_steps=$(bench_steps "$warm_s")
+lig_run_steps=$(bench_steps "$run_s")
 work="$(mktemp -d /tmp/drumlab-kernel.XXXXXX)"
 trap 'rm -rf "$work"' EXIT
 bench_start
 rate_of() { sed -n 's/.*particle_steps_per_s=\([0-9.e+-]*\).*/\1/p' | tail -1; }
 
 shape="${SHAPE:-wide}"
-drum() {  # N -> "diameter_m depth_m rpm"
-  python3 -c "
-import math
-n = $1
-if '$shape' == 'deep':
-    print(f'0.25 {0.0127 * n / 800:.6g} 55')
+drum() {  # N -> "diameter_m depth_m rpm" (N and SHAPE reach Python as arguments)
+  python3 -c '
+import math, sys
+n, shape = int(sys.argv[1]), sys.argv[2]
+if shape == "deep":
+    d, depth, rpm = 0.25, 0.0127 * n / 800, 55.0
 else:
     d = 0.25 * math.sqrt(n / 800)
-    print(f'{d:.6g} 0.0127 {55 * math.sqrt(0.25 / d):.6g}')"
+    depth, rpm = 0.0127, 55 * math.sqrt(0.25 / d)
+print(f"{d:.6g} {depth:.6g} {rpm:.6g}")' "$1" "$shape"
 }
 
 results="$work/results.txt"
 : > "$results"
 for n in $sizes; do
   read -r diameter depth rpm <<< "$(drum "$n")"
+  radius=$(python3 -c 'import sys; print(float(sys.argv[1]) / 2)' "$diameter")
   sets=(--particles "$n" --rpm "$rpm" --set "drum.inner_diameter_m=$diameter" --set "drum.depth_m=$depth")
   echo "== $n particles ($shape): drum ${diameter} m x ${depth} m, $rpm rpm"
   # drumlab settles once; LIGGGHTS settles in every run (its deck has no restart). The fill drops
@@ -95,7 +97,7 @@ for n in $sizes; do
       log="$work/lig_${n}_${run}_$ranks.log"
       (cd "$work" && timeout 7200 "${launcher[@]}" liggghts -in "$here/liggghts/in.drum" -var stldir "$work/stl_$n" \
           -var settle_steps 40000 -var warm_steps "$lig_warm_steps" -var run_steps "$lig_run_steps" -var rpm "$rpm" \
-          -var drum_radius "$(python3 -c "print($diameter / 2)")" -var drum_depth "$depth" -var count "$n" -var skin "${LIGGGHTS_SKIN:-0.0016}" \
+          -var drum_radius "$radius" -var drum_depth "$depth" -var count "$n" -var skin "${LIGGGHTS_SKIN:-0.0016}" \
           -log "$log" > "$log.out" 2>&1) ||
         { echo "LIGGGHTS failed, see $log.out:" >&2; tail -5 "$log.out" >&2; exit 1; }
       r=$(python3 - "$log" <<'PY'

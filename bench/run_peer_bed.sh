@@ -46,7 +46,6 @@ trap 'rm -rf "$work"' EXIT
 bench_start
 
 # Numbers from the environment reach Python as arguments, never as code.
-steps() { "$py" -c 'import sys; print(int(round(float(sys.argv[1]) / 1e-5)))' "$1"; }
 since() { "$py" -c 'import sys, time; print(f"{time.time() - float(sys.argv[1]):.1f}")' "$1"; }
 results="$work/results.txt"
 : > "$results"
@@ -100,8 +99,8 @@ PY
     mkdir -p "$lig"
     start=$(date +%s.%N)
     (cd "$lig" && "${launcher[@]}" liggghts -in "$here/liggghts/in.drum" -var stldir "$work/stl" \
-        -var settle_steps "$(steps "$settle_s")" -var warm_steps "$(steps "$spin_s")" \
-        -var run_steps "$(steps "$measure_s")" -var rpm "$rpm" -var dump_every 1000 -var dump_file "$lig/bed.dump" \
+        -var settle_steps "$(bench_steps "$settle_s")" -var warm_steps "$(bench_steps "$spin_s")" \
+        -var run_steps "$(bench_steps "$measure_s")" -var rpm "$rpm" -var dump_every 1000 -var dump_file "$lig/bed.dump" \
         -log "$lig/log" > "$lig/out" 2>&1) || { echo "LIGGGHTS failed, see the tail:" >&2; tail -5 "$lig/out" >&2; exit 1; }
     echo "liggghts_wall_s $rpm $(since "$start")" >> "$results"
     "$py" - "$lig/bed.dump" "$rpm" >> "$results" <<'PY'
