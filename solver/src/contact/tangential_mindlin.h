@@ -33,20 +33,24 @@ struct MindlinTangential {
     if (h.overlap_m > 0.0) {
       ft = h.tangential_force_N;
       // Rotate into the current tangent plane keeping the magnitude, and on unloading scale with
-      // the stiffness, K_t ~ sqrt(delta) (Kratos minoring factor): one square root for both.
+      // the stiffness, K_t ~ sqrt(delta) (Kratos minoring factor): one square root, sqrt(num / den),
+      // for both.
+      double num = 1.0, den = 1.0;
+      if (delta < h.overlap_m) {
+        num = delta;
+        den = h.overlap_m;
+      }
       const double along = Dot(ft, n);
-      double scale2 = delta < h.overlap_m ? delta : 1.0;
-      double over = delta < h.overlap_m ? h.overlap_m : 1.0;
       if (along != 0.0) {
         const double before = Norm2(ft);
         ft -= along * n;
         const double after = Norm2(ft);
         if (after > 0.0) {
-          scale2 *= before;
-          over *= after;
+          num *= before;
+          den *= after;
         }
       }
-      if (scale2 != over) ft *= std::sqrt(scale2 / over);
+      if (num != den) ft *= std::sqrt(num / den);
     }
     const Vec3 trial = ft - (kt * dt) * vt;
     // Spring plus dashpot: Coulomb bounds the whole tangential force (Kratos rescales both
