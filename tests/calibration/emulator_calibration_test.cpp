@@ -90,17 +90,24 @@ Options NloptFor(const Job& job) {
   return o;
 }
 
+// Most tests here start from the same noisy twin (4 % window noise, 3 beds of scatter, seed 11),
+// its job and the emulator's options in a fresh folder of the test.
+class CalibrationEmulatorNoisyTwin : public ::testing::Test {
+ protected:
+  const fs::path dir = TestDir();
+  NoisyHeatModel noisy{0.04, 3};
+  const Twin twin = MakeNoisyTwin(noisy, true, 11);
+  const Job job = TwinJob(twin);
+  EmulatorOptions o = TwinEmulator(dir);
+};
+
 // A twin whose windows are noisy like the DEM's (observables ± window error, heat source ± 4 %):
 // the posterior from 16 design windows per condition covers the truth, and the run costs the
 // design, one reference evaluation and the confirmation, not an NLopt search on the model.
-TEST(CalibrationEmulator, NoisyTwinIsFittedBackWithinTwoSigmaFromSixteenWindowsPerCondition) {
-  const fs::path dir = TestDir();
-  NoisyHeatModel noisy(0.04, 3);
-  const Twin twin = MakeNoisyTwin(noisy, true, 11);
+TEST_F(CalibrationEmulatorNoisyTwin, NoisyTwinIsFittedBackWithinTwoSigmaFromSixteenWindowsPerCondition) {
   Counting model(&noisy);
-  const Job job = TwinJob(twin);
   EmulatorRun run;
-  CalibrateWithEmulator(TwinEmulator(dir), NloptFor(job), job, &model, {}, &run);
+  CalibrateWithEmulator(o, NloptFor(job), job, &model, {}, &run);
   ASSERT_FALSE(run.posterior.mean.empty());
   ASSERT_EQ(run.posterior.names.size(), 3u);
   EXPECT_EQ(run.posterior.names[2], "lambda");
@@ -133,12 +140,7 @@ TEST(CalibrationEmulator, NoisyTwinIsFittedBackWithinTwoSigmaFromSixteenWindowsP
 }
 
 // A killed design resumes from its stored points: nothing done is run again.
-TEST(CalibrationEmulator, AKilledDesignResumesWithNoWindowRunTwice) {
-  const fs::path dir = TestDir();
-  NoisyHeatModel noisy(0.04, 3);
-  const Twin twin = MakeNoisyTwin(noisy, true, 11);
-  const Job job = TwinJob(twin);
-  const EmulatorOptions o = TwinEmulator(dir);
+TEST_F(CalibrationEmulatorNoisyTwin, AKilledDesignResumesWithNoWindowRunTwice) {
   const auto points = DesignPoints(o, job.parameters, 0, {});
   ASSERT_EQ(points.size(), 16u);
   Counting killed(&noisy);
@@ -168,12 +170,7 @@ TEST(CalibrationEmulator, AKilledDesignResumesWithNoWindowRunTwice) {
 }
 
 // A stored point of other inputs is never reused: its file is refused, naming it.
-TEST(CalibrationEmulator, AStoredPointOfOtherInputsIsRefused) {
-  const fs::path dir = TestDir();
-  NoisyHeatModel noisy(0.04, 3);
-  const Twin twin = MakeNoisyTwin(noisy, true, 11);
-  const Job job = TwinJob(twin);
-  const EmulatorOptions o = TwinEmulator(dir);
+TEST_F(CalibrationEmulatorNoisyTwin, AStoredPointOfOtherInputsIsRefused) {
   const auto points = DesignPoints(o, job.parameters, 0, {});
   std::vector<ConditionDesign> designs;
   EvaluateDesign(o, job.data, job.parameters, &noisy, {}, {points[0]}, &designs);
@@ -195,12 +192,7 @@ TEST(CalibrationEmulator, AStoredPointOfOtherInputsIsRefused) {
 
 // A point whose simulation failed for its inputs (a blow-up) is stored with its error and left out
 // again without a run; any other failure (a killed run, a full disk) is tried again.
-TEST(CalibrationEmulator, APointThatBlewUpIsStoredAndNotRunAgain) {
-  const fs::path dir = TestDir();
-  NoisyHeatModel noisy(0.04, 3);
-  const Twin twin = MakeNoisyTwin(noisy, true, 11);
-  const Job job = TwinJob(twin);
-  const EmulatorOptions o = TwinEmulator(dir);
+TEST_F(CalibrationEmulatorNoisyTwin, APointThatBlewUpIsStoredAndNotRunAgain) {
   const auto points = DesignPoints(o, job.parameters, 0, {});
   const std::vector<std::vector<double>> three(points.begin(), points.begin() + 3);
   Counting failing(&noisy);
@@ -224,12 +216,7 @@ TEST(CalibrationEmulator, APointThatBlewUpIsStoredAndNotRunAgain) {
 
 // A design shipped in a read-only folder of the store is read from there; nothing is run, and the
 // store's own folder gets nothing.
-TEST(CalibrationEmulator, ADesignInAReadOnlyFolderIsReadAndNotWritten) {
-  const fs::path dir = TestDir();
-  NoisyHeatModel noisy(0.04, 3);
-  const Twin twin = MakeNoisyTwin(noisy, true, 11);
-  const Job job = TwinJob(twin);
-  EmulatorOptions o = TwinEmulator(dir);
+TEST_F(CalibrationEmulatorNoisyTwin, ADesignInAReadOnlyFolderIsReadAndNotWritten) {
   const auto points = DesignPoints(o, job.parameters, 0, {});
   std::vector<ConditionDesign> made;
   EvaluateDesign(o, job.data, job.parameters, &noisy, {}, points, &made);
@@ -273,12 +260,7 @@ class Bedded : public ForwardModel {
 // without a run; the emulated model moves each output by the beds' mean less the design bed's
 // and adds (1 + 1/K) times their spread beyond their own noise to its error against a recording,
 // while its predictions (what a confirmation on the design's bed is held to) stay.
-TEST(CalibrationEmulator, TheReferencePointOnMoreBedsShiftsAndWidensTheModelsError) {
-  const fs::path dir = TestDir();
-  NoisyHeatModel noisy(0.04, 3);
-  const Twin twin = MakeNoisyTwin(noisy, true, 11);
-  const Job job = TwinJob(twin);
-  const EmulatorOptions o = TwinEmulator(dir);
+TEST_F(CalibrationEmulatorNoisyTwin, TheReferencePointOnMoreBedsShiftsAndWidensTheModelsError) {
   ASSERT_EQ(o.beds, 4);
   const auto points = DesignPoints(o, job.parameters, 0, {});
   Bedded bedded(&noisy);
@@ -327,12 +309,7 @@ TEST(CalibrationEmulator, TheReferencePointOnMoreBedsShiftsAndWidensTheModelsErr
 // the conditions, the design's noise of that output is scaled down to the beds' spread before the
 // emulator is fitted (never up: a larger spread is the scatter from bed to bed), and a scale below
 // kMinPooledDof degrees of freedom is not acted on.
-TEST(CalibrationEmulator, ABlockedNoiseTheBedsDoNotShowIsScaledDownToTheirSpread) {
-  const fs::path dir = TestDir();
-  NoisyHeatModel noisy(0.04, 3);
-  const Twin twin = MakeNoisyTwin(noisy, true, 11);
-  const Job job = TwinJob(twin);
-  const EmulatorOptions o = TwinEmulator(dir);
+TEST_F(CalibrationEmulatorNoisyTwin, ABlockedNoiseTheBedsDoNotShowIsScaledDownToTheirSpread) {
   std::vector<ConditionDesign> designs;
   EvaluateDesign(o, job.data, job.parameters, &noisy, {}, DesignPoints(o, job.parameters, 0, {}), &designs);
   ASSERT_EQ(designs.size(), 2u);
@@ -484,12 +461,7 @@ TEST(CalibrationEmulator, ThePosteriorOfLambdaHoldsTheModelsErrorOfTheHeatSource
 // emulator.min_refinements: the fit's neighbourhood gets its round of refinement whatever its one
 // confirmation window says; max_refinements still bounds the rounds, and a minimum above it is
 // refused.
-TEST(CalibrationEmulator, AskedForARefinementTheFitGetsOneEvenWhenItsConfirmationPasses) {
-  const fs::path dir = TestDir();
-  NoisyHeatModel noisy(0.04, 3);
-  const Twin twin = MakeNoisyTwin(noisy, true, 11);
-  const Job job = TwinJob(twin);
-  EmulatorOptions o = TwinEmulator(dir);
+TEST_F(CalibrationEmulatorNoisyTwin, AskedForARefinementTheFitGetsOneEvenWhenItsConfirmationPasses) {
   o.min_refinements = 1;
   o.max_refinements = 1;
   EmulatorRun run;
