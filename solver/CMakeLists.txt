@@ -11,6 +11,7 @@ set(DRUMLAB_SOLVER_SOURCES
   src/dem_fill.cpp
   src/dem_model.cpp
   src/dem_neighbours.cpp
+  src/dem_spatial_order.cpp
   src/dem_step.cpp
   src/dem_thread_team.cpp
   src/dem_simulation.cpp
@@ -33,4 +34,5 @@ drumlab_add_library(solver SOURCES ${DRUMLAB_SOLVER_SOURCES}
 # The DEM kernel never reads errno: without it, std::sqrt is the bare instruction (no error branch
 # per call), the same results (issue 26).
 set_source_files_properties(src/dem_blowup.cpp src/dem_engine.cpp src/dem_model.cpp src/dem_neighbours.cpp
-                            src/dem_step.cpp src/dem_thread_team.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+                            src/dem_spatial_order.cpp src/dem_step.cpp src/dem_thread_team.cpp
+                            PROPERTIES COMPILE_OPTIONS -fno-math-errno)

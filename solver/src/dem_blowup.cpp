@@ -38,6 +38,8 @@ namespace drumlab::solver {
       wall = true;
     }
   }
+  // The scalars hold the step's index of the particle; the message names its index in the state.
+  if (!s.order.empty()) p = s.order[static_cast<std::size_t>(p)];
   std::string what;
   const Vec3 x = s.x[p];
   switch (cause) {

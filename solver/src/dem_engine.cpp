@@ -42,6 +42,7 @@ int DemEngine::AddParticle(Vec3 position, double radius_m, int material, Vec3 ve
   s.inertia.push_back(0.4 * m * radius_m * radius_m);
   s.material.push_back(material);
   s.dissipated_J.push_back(0.0);
+  if (!s.order.empty()) s.order.push_back(static_cast<std::int32_t>(s.x.size()) - 1);  // the step's last
   for (auto& h : s.heat_J) h.push_back(0.0);
   for (int k = 0; k < kWallSlots; ++k) {
     s.wall_key.push_back(-1);
@@ -95,6 +96,9 @@ void DemEngine::SetState(EngineState state) {
                                    k, state.wall_key[k] >> internal::kKeyShift,
                                    state.wall_key[k] & ((std::int64_t{1} << internal::kKeyShift) - 1), walls.size()));
   }
+  if (!state.order.empty() && !internal::IsPermutation(state.order, state.x.size()))
+    throw InputError(fmt::format("engine state: the step order ({} entries) is not a permutation of the {} particles",
+                                 state.order.size(), state.x.size()));
   const std::vector<std::int32_t>& offset = state.mesh_candidates_offset;
   if (impl_->has_mesh && same_walls && !offset.empty()) {
     bool ok = offset.size() == state.x.size() + 1 && offset.front() == 0 &&

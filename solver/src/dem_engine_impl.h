@@ -25,6 +25,8 @@ namespace internal {
 inline constexpr std::int64_t kKeyShift = 24;  // key = wall << 24 | triangle
 // 1 - 1e-12: fl(a / b) > m implies a > kRatioGuard * fl(m * b) (two roundings of 2^-53 each).
 inline constexpr double kRatioGuard = 1.0 - 1e-12;
+// True when `order` holds each of 0..n-1 once.
+bool IsPermutation(const std::vector<std::int32_t>& order, std::size_t n);
 
 // Per-thread scratch, padded so threads do not share cache lines for the scalars.
 struct alignas(64) ThreadScalars {
@@ -198,6 +200,7 @@ struct DemEngine::Impl {
   } nb;
   void BuildNeighbours(double angle);
   void BuildNeighbours(int tid, int threads, YieldingBarrier* barrier, double angle);
+  void PlaceInCells();
   inline void BinParticles(int threads);
   // The pairs (i, j > i) of particles i in [i0, i1), sorted.
   inline void FindPairs(std::size_t i0, std::size_t i1, std::vector<std::int32_t>& out_i,
@@ -285,6 +288,20 @@ struct DemEngine::Impl {
   inline void CheckParticle(ThreadScalars& sc, std::size_t i) const;
   inline void BookLastStep(double angle, double prev_angle);
   inline void FinishTimings();
+
+  // ---- dem_spatial_order.cpp: the step's particle order -------------------------------------------
+  // Between Step calls the state is in particle order; inside, in s.order's (when it has one).
+  bool in_step_order = false;
+  EngineState spare;  // the state in the other order, kept for its capacity
+  std::vector<std::int32_t> order_scratch;
+  std::vector<std::size_t> pair_sequence;
+  std::vector<Vec3> vec_scratch;
+  std::vector<double> double_scratch;
+  void EnterStepOrder();
+  void LeaveStepOrder();
+  // A copy of the state in particle order (the checkpoints).
+  void CopyInParticleOrder(EngineState& to) const;
+  void SortBySpace();
 
   // ---- dem_blowup.cpp: blow-up diagnostics ------------------------------------------------------
   [[noreturn]] void ThrowBlowUp() const;

@@ -109,9 +109,12 @@ void DemEngine::Impl::BuildNeighbours(int tid, int threads, YieldingBarrier* bar
   auto sync = [&]() {
     if (barrier != nullptr) barrier->Wait();
   };
-  const std::size_t np = n();
-  if (tid == 0) BinParticles(threads);
+  if (tid == 0) {
+    if (opt.sort_every_rebuilds > 0 && s.rebuilds % opt.sort_every_rebuilds == 0) SortBySpace();
+    BinParticles(threads);
+  }
   sync();
+  const std::size_t np = n();
   const std::size_t i0 = nb.start[tid], i1 = nb.start[tid + 1];
   FindPairs(i0, i1, nb.part_i[tid], nb.part_j[tid], nb.mine[tid]);
   sync();
@@ -147,16 +150,12 @@ void DemEngine::Impl::BuildNeighbours(int tid, int threads, YieldingBarrier* bar
   neighbours_valid = true;
 }
 
-// The cell list of the particles (master): cells of at least 2 R_max + skin, the particles
-// sorted by cell (in index order within a cell).
-void DemEngine::Impl::BinParticles(int threads) {
+// The cells of the particles: cells of at least 2 R_max + skin over their bounding box, the cell
+// of each particle (nb.cell_of) and each cell's first entry in cell order (nb.cell_start).
+void DemEngine::Impl::PlaceInCells() {
   const std::size_t np = n();
   max_radius = 0.0;
   for (double r : s.radius) max_radius = std::max(max_radius, r);
-  nb.part_i.resize(threads);
-  nb.part_j.resize(threads);
-  nb.mine.resize(threads);
-  nb.offset.resize(threads);
   Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
   for (const auto& p : s.x) {
     lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
@@ -185,6 +184,17 @@ void DemEngine::Impl::BinParticles(int threads) {
     ++nb.cell_start[c + 1];
   }
   for (std::size_t c = 0; c < cells; ++c) nb.cell_start[c + 1] += nb.cell_start[c];
+}
+
+// The cell list of the particles (master): the particles sorted by cell (in index order within a
+// cell).
+void DemEngine::Impl::BinParticles(int threads) {
+  const std::size_t np = n();
+  nb.part_i.resize(threads);
+  nb.part_j.resize(threads);
+  nb.mine.resize(threads);
+  nb.offset.resize(threads);
+  PlaceInCells();
   nb.fill.assign(nb.cell_start.begin(), nb.cell_start.end() - 1);
   nb.sorted_index.resize(np);
   nb.sorted_x.resize(np);

@@ -63,7 +63,7 @@ void DemEngine::Impl::PrepareStep(std::int64_t steps) {
     half_dt_inv_inertia[i] = half / s.inertia[i];
   }
   if (!checkpoint_valid) {
-    checkpoint = s;
+    CopyInParticleOrder(checkpoint);
     checkpoint_valid = true;
   }
   cst.dt = opt.time_step_s;
@@ -129,7 +129,7 @@ void DemEngine::Impl::CheckpointIfDue(StepThread& th, std::int64_t k, double pre
   th.barrier->Wait();
   if (th.tid == 0 && !StepFailed(k - 1)) {
     BookStep(k - 1, prev_angle);
-    checkpoint = s;
+    CopyInParticleOrder(checkpoint);
   }
   th.barrier->Wait();
 }
@@ -368,6 +368,7 @@ void DemEngine::Impl::FinishTimings() {
 void DemEngine::Step(std::int64_t steps) {
   Impl& m = *impl_;
   if (steps <= 0 || m.n() == 0) return;
+  m.EnterStepOrder();
   m.PrepareStep(steps);
   YieldingBarrier barrier(m.cst.threads);
 
@@ -404,6 +405,7 @@ void DemEngine::Step(std::int64_t steps) {
     m.BookLastStep(angle, prev_angle);
   }
   m.FinishTimings();
+  m.LeaveStepOrder();
   if (m.run.failure) m.ThrowBlowUp();
 }
 

@@ -8,11 +8,14 @@
 
 namespace drumlab::solver {
 
-// Threads that pay (issue 26): a second thread costs two barriers per step and the force
-// buffers' cache lines moving between the cores, about as much as the contact work of ~1,500
-// particles of the paper's bed on this project's 2-core machine (idle, main a523709: 800
-// particles ran at 0.84x on 2 threads, 8,000 at 1.42x). So a step runs on at most one thread per
-// min_particles_per_thread particles, and never more than requested.
+// Threads that pay (issue 26): a second thread costs two barriers per step (~0.25 us each) and
+// the cache lines of the particles its contacts share with the other thread's. In index order
+// those were most of them, and 800 particles ran at 0.84x on 2 threads (main a523709); with the
+// particles sorted by cell (dem_spatial_order.cpp) a thread's contacts stay in its region, and on
+// this project's 2-core machine the paper's drum runs 1.45x faster on 2 threads at 50 particles,
+// 1.66x at 150, 1.71x at 600, 1.72x at 800 (bench/README.md, 2026-12-25). So a step runs on at
+// most one thread per min_particles_per_thread particles (25: the smallest bed measured, halved),
+// and never more than requested.
 int DemEngine::Impl::ThreadsFor(std::size_t np) const {
   if (opt.min_particles_per_thread <= 0) return opt.threads;
   const std::size_t paying = np / static_cast<std::size_t>(opt.min_particles_per_thread);

@@ -27,9 +27,9 @@ struct EngineOptions {
   double time_step_s = 1e-5;
   Vec3 gravity_m_s2{0.0, -9.81, 0.0};
   int threads = 1;  // at most: see min_particles_per_thread
-  // A step runs on one thread per this many particles at most (issue 26: a second thread slows a
-  // small drum down); 0 runs on every requested thread.
-  int min_particles_per_thread = 1500;
+  // A step runs on one thread per this many particles at most (issue 26; dem_thread_team.cpp);
+  // 0 runs on every requested thread.
+  int min_particles_per_thread = 25;
   // Contact sub-models by registry name (drumlab/solver/contact_models.h); resolved once by the
   // constructor, which throws UsageError on an unknown name.
   std::string normal = "hertz";             // Hertz
@@ -43,6 +43,10 @@ struct EngineOptions {
   ContactModelParameters model_parameters = DefaultContactModelParameters();
   std::string partition = "equal";          // heat share 0.5, or "conductivity" k_i/(k_i + k_j)
   double skin_m = 0.0008;
+  // The step renumbers the particles by neighbour cell at every this many neighbour rebuilds
+  // (dem_spatial_order.cpp; about every 1,000 steps in the paper's drum, as LAMMPS sorts its
+  // atoms; a sort costs about one rebuild); 0 never.
+  int sort_every_rebuilds = 10;
   double max_overlap_ratio = 0.05;          // blow-up: particle-particle overlap above this fraction of R
   double max_wall_overlap_ratio = 0.05;     // blow-up: particle-wall overlap above this fraction of R
   PairCoefficients particle_particle;
@@ -131,6 +135,10 @@ struct EngineState {
   std::vector<std::int64_t> wall_key;
   std::vector<ContactHistory> wall_history;
   std::vector<std::int32_t> mesh_candidates_offset, mesh_candidates;  // per particle: wall*2^24+tri
+  // The order the step holds the particles in (LAMMPS atom sort): entry k is the particle at the
+  // step's index k; empty = index order. Every array above is in particle order; the pair list
+  // keeps the step's sequence (sorted by the step's indices), its entries are particle indices.
+  std::vector<std::int32_t> order;
   // energy since the last ledger reset
   double input_work_J = 0.0;
   double initial_mechanical_J = 0.0;

@@ -177,8 +177,7 @@ MechanicsSummary MeanMechanics(const std::vector<const MechanicsSummary*>& summa
 
 int PackingsSideBySide(const SimulationConfig& config) {
   const int threads = std::max(1, config.run.threads);
-  const int per_thread = EngineOptions{}.min_particles_per_thread;
-  if (config.particles.packings < 2 || threads < 2 || config.particles.count >= 2 * per_thread) return 1;
+  if (config.particles.packings < 2 || threads < 2 || config.particles.count >= kSideBySideBelowParticles) return 1;
   return std::min(threads, config.particles.packings);
 }
 

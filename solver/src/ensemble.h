@@ -25,10 +25,12 @@ struct MeanStd {
 };
 MeanStd MeanAndStd(const std::vector<double>& values);
 
-// How many packings of `config` run side by side, each on one thread (issue 26): a drum too small
-// for a second thread to pay (fewer than 2 x EngineOptions::min_particles_per_thread particles)
-// runs one per thread, up to run.threads packings at once; a larger drum runs its packings one
-// after the other on all its threads (returns 1).
+// How many packings of `config` run side by side, each on one thread (issue 26): a drum of fewer
+// than kSideBySideBelowParticles particles runs one per thread, up to run.threads packings at
+// once; a larger drum runs its packings one after the other on all its threads (returns 1). One
+// drum per thread keeps each core busy on its own data; two threads on one drum of 800 particles
+// keep 86 % of each (bench/README.md, 2026-12-25), at 8,000 wide 91 %.
+inline constexpr int kSideBySideBelowParticles = 3000;
 int PackingsSideBySide(const SimulationConfig& config);
 
 // Calls run(k) for k = 0 .. count - 1, on `workers` threads side by side (1: in order on this

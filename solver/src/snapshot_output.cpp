@@ -237,6 +237,7 @@ void WriteEngineState(h5::Group& g, const EngineState& s) {
   write_history("wall", s.wall_history);
   g.WriteInts("mesh_candidates_offset", ToInts(s.mesh_candidates_offset), {s.mesh_candidates_offset.size()});
   g.WriteInts("mesh_candidates", ToInts(s.mesh_candidates), {s.mesh_candidates.size()});
+  g.WriteInts("order", ToInts(s.order), {s.order.size()});
   std::vector<double> heat;
   for (const auto& h : s.heat_J) heat.insert(heat.end(), h.begin(), h.end());
   g.WriteDoubles("frame_heat", heat, {s.heat_J.size(), n}, "J");
@@ -311,6 +312,10 @@ EngineState ReadEngineState(const h5::Group& g) {
   s.wall_history = read_history("wall", s.wall_key.size());
   for (auto v : g.ReadInts("mesh_candidates_offset")) s.mesh_candidates_offset.push_back(static_cast<std::int32_t>(v));
   for (auto v : g.ReadInts("mesh_candidates")) s.mesh_candidates.push_back(static_cast<std::int32_t>(v));
+  // Restarts written before the step sorted its particles (2026-12-25) have none: index order.
+  // (DemEngine::SetState checks that it is a permutation of the particles.)
+  if (g.Exists("order"))
+    for (auto v : g.ReadInts("order")) s.order.push_back(static_cast<std::int32_t>(v));
   const auto heat = g.ReadDoubles("frame_heat");
   check("frame_heat", heat.size(), s.heat_J.size() * n);
   for (std::size_t k = 0; k < s.heat_J.size(); ++k)

@@ -315,7 +315,9 @@ INSTANTIATE_TEST_SUITE_P(
                       Damage{"inertia", 5, 0.0, "particle 5 is without size or mass"},
                       Damage{"pair_overlap", 0, kNaN, "contact 0 (particles "},
                       // An integer dataset, written through HDF5's conversion: a wall index past the drum's.
-                      Damage{"wall_key", 0, 99.0 * (1 << 24), "engine state: wall contact 0 names wall 99 triangle 0"}),
+                      Damage{"wall_key", 0, 99.0 * (1 << 24), "engine state: wall contact 0 names wall 99 triangle 0"},
+                      // The step's particle order: an entry past the particles.
+                      Damage{"order", 3, 1e6, "engine state: the step order (24 entries) is not a permutation of the 24"}),
     [](const ::testing::TestParamInfo<Damage>& info) {
       return info.param.dataset + "_" + std::to_string(info.param.index);
     });

@@ -109,13 +109,16 @@ double EndWallShareWhileRotating(DemSimulation& sim) {
 TEST(DrumFill, RandomFillMakesAThreeDimensionalBed) {
   SimulationConfig c = SmallBed(150, 55.0);
   c.run.threads = 2;
+  // Nearer rest than the default 1e-7 J: the wall loads below are elastic only, and at 1e-7 J the
+  // dashpots of a bed still creeping at ~1 mm/s carry 0-1.3 % of its weight, by round-off.
+  c.run.settle_kinetic_energy_J = 1e-9;
   DemSimulation random(c);
   random.FillAndSettle();
   const PackingStatistics r = random.Packing();
   EXPECT_GT(r.off_plane_share, 0.5);
   double total = 0.0;
   for (const WallLoad& w : r.walls) total += w.weight_share;
-  EXPECT_NEAR(total, 1.0, 0.01);  // a bed at rest: the walls carry all of it
+  EXPECT_NEAR(total, 1.0, 0.002);  // a bed at rest: the walls carry all of it
   const MechanicsSummary summary = random.Summary();
   ASSERT_TRUE(summary.have_settled_packing);
   EXPECT_EQ(summary.settled_packing.off_plane_share, r.off_plane_share);

@@ -1,10 +1,15 @@
 // Threads that pay (issue 26): the engine's thread choice, a step on two threads against one (the
 // neighbour list built by the step's threads is the same list; the state equal to round-off; two
-// runs on two threads bit for bit), and packings side by side against one after the other.
+// runs on two threads bit for bit), packings side by side against one after the other, and the
+// step's particle order (sorted against unsorted steps, the state in particle order, a restart
+// that resumes the order bit for bit, an order that is not a permutation refused).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <map>
+#include <utility>
 #include <cstring>
 #include <random>
 
@@ -17,8 +22,9 @@
 namespace drumlab::solver {
 namespace {
 
-EngineOptions Options(int threads, int min_particles_per_thread) {
+EngineOptions Options(int threads, int min_particles_per_thread, int sort_every_rebuilds = 10) {
   EngineOptions o;
+  o.sort_every_rebuilds = sort_every_rebuilds;
   o.time_step_s = 1e-5;
   o.threads = threads;
   o.min_particles_per_thread = min_particles_per_thread;
@@ -34,8 +40,8 @@ EngineOptions Options(int threads, int min_particles_per_thread) {
 
 // A lattice of spheres with random velocities in a cylinder on a floor: they collide and move
 // far enough for the neighbour list to be rebuilt several times.
-DemEngine Bed(int threads, int min_particles_per_thread, int count) {
-  DemEngine e(Options(threads, min_particles_per_thread));
+DemEngine Bed(int threads, int min_particles_per_thread, int count, int sort_every_rebuilds = 10) {
+  DemEngine e(Options(threads, min_particles_per_thread, sort_every_rebuilds));
   WallSpec ring;
   ring.kind = WallSpec::Kind::kCylinder;
   ring.radius_m = 0.05;
@@ -131,6 +137,93 @@ TEST(Threads, PackingsSideBySideGiveTheSequentialResults) {
                                        }),
                RuntimeFailure);
   EXPECT_EQ(ran.load(), 3);
+}
+
+// The pairs of a state by (lower, higher particle index), with the tangential force on the lower.
+std::map<std::pair<int, int>, Vec3> PairsByParticle(const EngineState& s) {
+  std::map<std::pair<int, int>, Vec3> out;
+  for (std::size_t p = 0; p < s.pair_i.size(); ++p) {
+    const int i = s.pair_i[p], j = s.pair_j[p];
+    const Vec3 ft = s.pair_history[p].tangential_force_N;
+    out[{std::min(i, j), std::max(i, j)}] = i < j ? ft : -1.0 * ft;
+  }
+  return out;
+}
+
+TEST(SpatialOrder, SortedStepsAgreeWithUnsortedOnesToRoundOffInParticleOrder) {
+  // Sorted at every rebuild: the contacts renumbered some 50 times, their springs carried.
+  DemEngine sorted = Bed(1, 0, 400, 1), unsorted = Bed(1, 0, 400, 0);
+  sorted.Step(3000);
+  unsorted.Step(3000);
+  const EngineState &a = sorted.state(), &b = unsorted.state();
+  ASSERT_GT(a.rebuilds, 40);
+  EXPECT_TRUE(b.order.empty());
+  ASSERT_EQ(a.order.size(), 400u);
+  std::vector<std::int32_t> ids(a.order);
+  std::sort(ids.begin(), ids.end());
+  for (std::size_t k = 0; k < ids.size(); ++k) ASSERT_EQ(ids[k], static_cast<std::int32_t>(k));
+  std::size_t moved = 0;  // the step's order is not the particles' (the bed was renumbered)
+  for (std::size_t k = 0; k < a.order.size(); ++k) moved += a.order[k] != static_cast<std::int32_t>(k);
+  EXPECT_GT(moved, 100u);
+  // Particle i is particle i in both states: positions, velocities and absorbed heat agree.
+  double worst_x = 0.0, worst_v = 0.0, worst_q = 0.0, scale_q = 0.0;
+  for (std::size_t i = 0; i < 400; ++i) {
+    worst_x = std::max(worst_x, Norm(a.x[i] - b.x[i]));
+    worst_v = std::max(worst_v, Norm(a.v[i] - b.v[i]));
+    worst_q = std::max(worst_q, std::abs(a.dissipated_J[i] - b.dissipated_J[i]));
+    scale_q = std::max(scale_q, std::abs(b.dissipated_J[i]));
+  }
+  EXPECT_LT(worst_x, 1e-9);
+  EXPECT_LT(worst_v, 1e-6);
+  ASSERT_GT(scale_q, 0.0);
+  EXPECT_LT(worst_q, 1e-6 * scale_q);
+  // The same contacts with the same springs, on the same particle.
+  const auto pa = PairsByParticle(a), pb = PairsByParticle(b);
+  ASSERT_EQ(pa.size(), pb.size());
+  double spring = 0.0, worst_ft = 0.0;
+  for (const auto& [key, ft] : pb) {
+    ASSERT_EQ(pa.count(key), 1u) << key.first << " " << key.second;
+    spring = std::max(spring, Norm(ft));
+    worst_ft = std::max(worst_ft, Norm(pa.at(key) - ft));
+  }
+  ASSERT_GT(spring, 0.0);
+  EXPECT_LT(worst_ft, 1e-6 * spring);
+  for (int k = 0; k < kMechanisms * kPartners; ++k)
+    EXPECT_NEAR(a.dissipated_total_J[k], b.dissipated_total_J[k], 1e-9 * (1e-12 + std::abs(b.dissipated_total_J[k])));
+}
+
+TEST(SpatialOrder, AStateWithItsOrderResumesBitForBit) {
+  DemEngine run = Bed(2, 0, 400, 3);
+  run.Step(500);
+  const EngineState midway = run.state();
+  ASSERT_FALSE(midway.order.empty());
+  DemEngine resumed = Bed(2, 0, 400, 3);
+  resumed.SetState(midway);
+  run.Step(500);
+  resumed.Step(500);
+  const EngineState &a = run.state(), &b = resumed.state();
+  EXPECT_EQ(a.order, b.order);
+  EXPECT_EQ(std::memcmp(a.x.data(), b.x.data(), a.x.size() * sizeof(Vec3)), 0);
+  EXPECT_EQ(std::memcmp(a.w.data(), b.w.data(), a.w.size() * sizeof(Vec3)), 0);
+  EXPECT_EQ(a.dissipated_total_J, b.dissipated_total_J);
+  EXPECT_EQ(a.pair_i, b.pair_i);
+}
+
+TEST(SpatialOrder, AnOrderThatIsNotAPermutationIsRefused) {
+  DemEngine run = Bed(1, 0, 50, 1);
+  run.Step(200);
+  EngineState damaged = run.state();
+  ASSERT_EQ(damaged.order.size(), 50u);
+  damaged.order[0] = damaged.order[1];
+  DemEngine other = Bed(1, 0, 50, 1);
+  try {
+    other.SetState(damaged);
+    FAIL() << "a repeated entry was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a permutation of the 50 particles"), std::string::npos) << e.what();
+  }
+  damaged.order.pop_back();
+  EXPECT_THROW(other.SetState(damaged), InputError);
 }
 
 }  // namespace
