@@ -26,6 +26,12 @@ bench_load() {  # LABEL
   echo "load average $1: $(cut -d' ' -f1-3 /proc/loadavg) (1, 5, 15 min); $(nproc) cores"
 }
 
+# The cache line's round trip between cpus 0 and 1 (bench_core_round_trip in BUILD_DIR, when built):
+# two-thread rates depend on it as much as on the load (core_round_trip.cpp).
+bench_cores() {  # BUILD_DIR
+  [[ -x "$1/bench_core_round_trip" ]] && "$1/bench_core_round_trip" || true
+}
+
 # Before the first run: prints the load and records whether the machine is idle.
 bench_start() {
   bench_load "before the start"

@@ -83,6 +83,7 @@ for n in $sizes; do
   for run in $(seq 1 "$runs"); do
     echo "-- run $run"
     bench_load "before run $run"
+    bench_cores "$build"
     for threads in 1 2; do
       out="$("$bench" "${sets[@]}" --threads "$threads" --time "$run_s" --warmup "$warm_s" --settled "$work/settled_$n.h5" 2>&1)"
       r=$(echo "$out" | grep '^drumlab' | rate_of)
