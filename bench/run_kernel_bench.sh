@@ -74,7 +74,10 @@ for n in $sizes; do
   # drumlab settles once; LIGGGHTS settles in every run (its deck has no restart). The fill drops
   # particles from up to a drum diameter: from 0.79 m a sphere lands at 3.9 m/s, and on the 2 MPa
   # ring Hertz gives an impact overlap of (15 m v^2 / (16 E* sqrt(R)))^(2/5) = 56 % of its radius,
-  # above the run's 50 % blow-up limit. The settle alone takes 90 %; the timed rotation keeps 50 %.
+  # above the default blow-up limit of 15 %. The settle alone takes 90 %. The timed runs take 50 %:
+  # in the rotating wide drum of 8,000 particles the hardest impacts of 0.7 s reach 14-16 % of the
+  # radius (0.139 and 0.158 in two runs, 2026-12-25), and a run that stops at the check times
+  # nothing (the check costs the same at any limit; LIGGGHTS checks none).
   "$bench" "${sets[@]}" --threads 1 --time 0.001 --warmup 0 --max-overlap 0.9 --settled "$work/settled_$n.h5" > "$work/settle_$n.log" 2>&1 ||
     { echo "drumlab failed:" >&2; tail -5 "$work/settle_$n.log" >&2; exit 1; }
   mesh=()
@@ -85,7 +88,8 @@ for n in $sizes; do
     bench_load "before run $run"
     bench_cores "$build"
     for threads in 1 2; do
-      out="$("$bench" "${sets[@]}" --threads "$threads" --time "$run_s" --warmup "$warm_s" --settled "$work/settled_$n.h5" 2>&1)"
+      out="$("$bench" "${sets[@]}" --threads "$threads" --time "$run_s" --warmup "$warm_s" --max-overlap 0.5 \
+        --settled "$work/settled_$n.h5" 2>&1)"
       r=$(echo "$out" | grep '^drumlab' | rate_of)
       used=$(echo "$out" | sed -n 's/.*DEM engine: \(.*\)/\1/p' | tail -1)
       used_threads=$(echo "$used" | grep -o '^[0-9]*')

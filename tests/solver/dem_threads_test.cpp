@@ -190,6 +190,14 @@ TEST(SpatialOrder, SortedStepsAgreeWithUnsortedOnesToRoundOffInParticleOrder) {
   EXPECT_LT(worst_ft, 1e-6 * spring);
   for (int k = 0; k < kMechanisms * kPartners; ++k)
     EXPECT_NEAR(a.dissipated_total_J[k], b.dissipated_total_J[k], 1e-9 * (1e-12 + std::abs(b.dissipated_total_J[k])));
+  // Two threads, each on its region of the sorted bed, agree with one thread on the unsorted bed.
+  DemEngine two = Bed(2, 0, 400, 1);
+  ASSERT_EQ(two.threads_used(), 2);
+  two.Step(3000);
+  double worst_two = 0.0;
+  for (std::size_t i = 0; i < 400; ++i) worst_two = std::max(worst_two, Norm(two.state().x[i] - b.x[i]));
+  EXPECT_LT(worst_two, 1e-9);
+  EXPECT_EQ(PairsByParticle(two.state()).size(), pb.size());
 }
 
 TEST(SpatialOrder, AStateWithItsOrderResumesBitForBit) {
