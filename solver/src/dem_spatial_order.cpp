@@ -108,7 +108,8 @@ void DemEngine::Impl::EnterStepOrder() {
                                  "particles (a particle added or removed through mutable_state?)",
                                  s.order.size(), n()));
   order_scratch.resize(n());
-  for (std::size_t k = 0; k < n(); ++k) order_scratch[static_cast<std::size_t>(s.order[k])] = static_cast<std::int32_t>(k);
+  for (std::size_t k = 0; k < n(); ++k)
+    order_scratch[static_cast<std::size_t>(s.order[k])] = static_cast<std::int32_t>(k);
   PermuteState(s, order_scratch, spare);
   spare.order.swap(s.order);
   std::swap(s, spare);
@@ -159,7 +160,8 @@ void DemEngine::Impl::SortBySpace() {
   pair_sequence.resize(npairs);
   std::iota(pair_sequence.begin(), pair_sequence.end(), std::size_t{0});
   std::sort(pair_sequence.begin(), pair_sequence.end(), [&](std::size_t a, std::size_t b) {
-    return spare.pair_i[a] < spare.pair_i[b] || (spare.pair_i[a] == spare.pair_i[b] && spare.pair_j[a] < spare.pair_j[b]);
+    const std::int32_t ia = spare.pair_i[a], ib = spare.pair_i[b];
+    return ia < ib || (ia == ib && spare.pair_j[a] < spare.pair_j[b]);
   });
   s.pair_i.resize(npairs);
   s.pair_j.resize(npairs);
