@@ -103,13 +103,20 @@ bool internal::IsPermutation(const std::vector<std::int32_t>& order, std::size_t
 
 void DemEngine::Impl::EnterStepOrder() {
   if (s.order.empty()) return;  // index order: the step runs on the state itself
-  if (!internal::IsPermutation(s.order, n()))
+  // The inverse of the order, checked as it is built (each particle once): SetState checked a
+  // restored order, this catches one that mutable_state's caller left out of step.
+  const std::size_t np = n();
+  bool permutation = s.order.size() == np;
+  order_scratch.assign(np, -1);
+  for (std::size_t k = 0; k < np && permutation; ++k) {
+    const std::int32_t id = s.order[k];
+    permutation = id >= 0 && static_cast<std::size_t>(id) < np && order_scratch[static_cast<std::size_t>(id)] < 0;
+    if (permutation) order_scratch[static_cast<std::size_t>(id)] = static_cast<std::int32_t>(k);
+  }
+  if (!permutation)
     throw UsageError(fmt::format("engine state: the step order holds {} entries that are not a permutation of the {} "
                                  "particles (a particle added or removed through mutable_state?)",
-                                 s.order.size(), n()));
-  order_scratch.resize(n());
-  for (std::size_t k = 0; k < n(); ++k)
-    order_scratch[static_cast<std::size_t>(s.order[k])] = static_cast<std::int32_t>(k);
+                                 s.order.size(), np));
   PermuteState(s, order_scratch, spare);
   spare.order.swap(s.order);
   std::swap(s, spare);
