@@ -29,7 +29,8 @@ MeanStd MeanAndStd(const std::vector<double>& values);
 // than kSideBySideBelowParticles particles runs one per thread, up to run.threads packings at
 // once; a larger drum runs its packings one after the other on all its threads (returns 1). One
 // drum per thread keeps each core busy on its own data; two threads on one drum of 800 particles
-// keep 86 % of each (bench/README.md, 2026-12-25), at 8,000 wide 91 %.
+// keep 87 % of each when the cores hand cache lines over fast and 63-65 % when they do not, 83 %
+// at 8,000 (bench/README.md, 2026-12-25).
 inline constexpr int kSideBySideBelowParticles = 3000;
 int PackingsSideBySide(const SimulationConfig& config);
 
