@@ -248,13 +248,11 @@ void Calibrate(const Options& options, const Problem& job_problem, Summary* summ
   }
   progress.Update(evaluator.visited(), "searches done");
 
-  // Best over every evaluation of this job (earlier runs included: same objective).
+  // Best over every evaluation of this job (earlier runs included: same objective); of equal
+  // objectives the first in All()'s order, the smallest x, whichever thread stored it first.
   std::shared_ptr<const Entry> best;
   for (const auto& e : evaluator.All()) {
-    if (e->record.ok && (!best || e->record.objective < best->record.objective ||
-                         (e->record.objective == best->record.objective && e->record.sequence < best->record.sequence))) {
-      best = e;
-    }
+    if (e->record.ok && (!best || e->record.objective < best->record.objective)) best = e;
   }
   if (!best) {
     summary->status = evaluator.stopped() ? "interrupted" : "failed";

@@ -179,8 +179,24 @@ std::shared_ptr<const Entry> Evaluator::Find(std::uint64_t hash, const std::vect
   return nullptr;
 }
 
+std::vector<std::shared_ptr<const Entry>> Evaluator::All() const {
+  std::vector<std::shared_ptr<const Entry>> all;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    all = order_;
+  }
+  std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) {
+    if (a->record.x != b->record.x) return a->record.x < b->record.x;
+    return a->record.sequence < b->record.sequence;
+  });
+  return all;
+}
+
 std::shared_ptr<const Entry> Evaluator::Store(Entry entry) {
   std::lock_guard<std::mutex> lock(mutex_);
+  // Two threads that asked for the same x at once (two local searches) both evaluated it: the
+  // first one stored is the evaluation, so the set of entries does not depend on the timing.
+  if (auto stored = Find(entry.record.hash, entry.record.x)) return stored;
   entry.record.sequence = sequence_++;
   if (log_) {
     log_->Append(EvaluationLine(entry).dump());

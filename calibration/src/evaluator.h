@@ -53,10 +53,10 @@ class Evaluator {
     std::lock_guard<std::mutex> lock(mutex_);
     return static_cast<int>(visited_.size());
   }
-  std::vector<std::shared_ptr<const Entry>> All() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return order_;
-  }
+  // Every entry, ordered by x (lexicographically), then by sequence. Not in the order they were
+  // stored: parallel evaluations finish in an order the scheduler picks, and the best point among
+  // equal objectives, the profile's sums and the history must depend on the evaluations alone.
+  std::vector<std::shared_ptr<const Entry>> All() const;
   int new_evaluations() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return new_;

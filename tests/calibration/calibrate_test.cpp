@@ -1,8 +1,10 @@
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <set>
+#include <thread>
 
 #include <unistd.h>
 
@@ -382,6 +384,47 @@ TEST(CalibrationCalibrate, TemperatureOnlyFitWarnsThatLambdaAndPowerAreAProduct)
   }
   EXPECT_TRUE(product);
   EXPECT_TRUE(identifiability) << "temperature alone cannot separate mu_k, e and lambda";
+}
+
+// A model whose response does not depend on θ, each evaluation taking a random time: every
+// objective ties exactly, and the parallel screen and the two local searches finish in another
+// order in every run.
+struct FlatSlowModel : testing::StandInModel {
+  ConditionResponse Evaluate(const MechanicalParameters&, const Condition& c,
+                             const solver::EffectsConfig& effects) override {
+    thread_local std::mt19937 rng(std::random_device{}());
+    std::this_thread::sleep_for(std::chrono::microseconds(std::uniform_int_distribution<int>(0, 2000)(rng)));
+    return StandInModel::Evaluate(MechanicalParameters{}, c, effects);
+  }
+};
+
+// The fit of a flat objective (a parameter the data do not see) is the same point in every run:
+// of equal objectives the smallest x, not the one whose thread stored it first (a second
+// `mpirun drumlab calibrate` on a full store once landed elsewhere and ran its confirmation again).
+TEST(CalibrationCalibrate, TheBestOfEqualObjectivesDoesNotDependOnWhichThreadFinishedFirst) {
+  const Twin twin = MakeTwin(true);
+  FlatSlowModel model;
+  const Problem problem = MakeTwinProblem(twin, &model);
+  Options o = TwinOptions();
+  o.screen_points = 8;
+  o.max_evaluations = 30;
+  Summary first;
+  Calibrate(o, problem, &first);
+  ASSERT_FALSE(first.history.empty());
+  std::vector<double> smallest;
+  for (const auto& h : first.history) {
+    EXPECT_EQ(h.objective, first.history.front().objective) << "the objective is not flat";
+    // The uncertainty's Jacobian steps about the best point come after it was chosen.
+    if (h.ok && h.phase != "jacobian" && (smallest.empty() || h.x < smallest)) smallest = h.x;
+  }
+  EXPECT_EQ(first.best_x, smallest);
+  for (int run = 0; run < 6; ++run) {
+    Summary s;
+    Calibrate(o, problem, &s);
+    EXPECT_EQ(s.best_x, first.best_x) << "run " << run;
+    ASSERT_EQ(s.history.size(), first.history.size()) << "run " << run;
+    for (std::size_t k = 0; k < s.history.size(); ++k) EXPECT_EQ(s.history[k].x, first.history[k].x) << k;
+  }
 }
 
 // A job killed after k evaluations and started again loses and repeats nothing.

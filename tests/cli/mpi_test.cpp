@@ -83,12 +83,10 @@ TEST(CliMpi, AnEmulatorDesignIsFarmedOverTheWorkerRanks) {
   fs::remove_all(out);
   const Result again = RunUnderMpi(command);
   ASSERT_EQ(again.exit_code, 0) << again.output;
-  // The six design windows come from the store. (The confirmation window sits at the fit; in one
-  // ASan CI run of 2026-12-25, beside another mpirun test, the second fit landed elsewhere and its
-  // confirmation ran again: the fit's reproducibility under load is an open question, see the
-  // closing note of that session.)
-  EXPECT_EQ(again.output.find("of 6 windows stored"), std::string::npos) << "the stored design was run again\n"
-                                                                        << again.output;
+  // Nothing runs again: the six design windows and the beds come from the store, and so does the
+  // confirmation window, since the fit lands on the same point (of the flat objective's equal
+  // values the smallest x, not the one whose thread finished first).
+  EXPECT_EQ(again.output.find("to run"), std::string::npos) << "a stored window was run again\n" << again.output;
   fs::remove_all(out);
   fs::remove_all(data);
 }
