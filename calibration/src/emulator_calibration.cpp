@@ -187,7 +187,8 @@ void EvaluateDesign(const EmulatorOptions& options, const std::vector<ConditionD
     progress.Update(static_cast<double>(++done));
   };
   if (options.runner != nullptr && !todo.empty()) {
-    // MPI: each point farmed whole (every condition of it on the ranks).
+    // MPI: the points' conditions farmed over the ranks, each (point, condition) on its own, as
+    // the threads below do: a blow-up is stored as that task's result and never run again.
     Problem farmed;
     farmed.data = data;
     farmed.parameters = parameters;
@@ -202,12 +203,21 @@ void EvaluateDesign(const EmulatorOptions& options, const std::vector<ConditionD
       farmed_index[tasks[t].point] = static_cast<int>(xs.size());
       xs.push_back(points[tasks[t].point]);
     }
-    std::vector<std::vector<ConditionResponse>> rs;
-    const std::vector<EvaluationRecord> records = options.runner->Run(farmed, xs, 1e12, &rs);
+    const std::vector<std::vector<TaskOutcome>> outcomes = options.runner->RunTasks(farmed, xs);
     for (std::size_t t : todo) {
       const auto k = static_cast<std::size_t>(farmed_index[tasks[t].point]);
-      if (k < rs.size() && tasks[t].condition < rs[k].size()) finish(t, rs[k][tasks[t].condition]);
-      else error[t] = k < records.size() ? records[k].error : "not evaluated";
+      const TaskOutcome* o =
+          k < outcomes.size() && tasks[t].condition < outcomes[k].size() ? &outcomes[k][tasks[t].condition] : nullptr;
+      if (o == nullptr) {
+        error[t] = "not evaluated";
+      } else if (o->ok) {
+        finish(t, o->response);
+      } else {
+        error[t] = o->error;
+        if (o->simulation_failure) {
+          WritePoint(tasks[t].file, identity, data[tasks[t].condition].condition, tasks[t].theta, nullptr, error[t]);
+        }
+      }
     }
   } else {
     const int n = static_cast<int>(todo.size());

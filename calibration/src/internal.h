@@ -3,6 +3,7 @@
 #define DRUMLAB_CALIBRATION_SRC_INTERNAL_H_
 
 #include <cstdint>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -16,6 +17,13 @@ namespace drumlab::calibration {
 // EvaluatePoint that also returns the model responses (for the log and the Jacobian).
 std::pair<EvaluationRecord, std::vector<ConditionResponse>> EvaluatePointWithResponses(
     const Problem& problem, const std::vector<double>& x, int threads, double failure_penalty);
+
+// The record of point x from its responses, one per condition: `errors[c]` non-empty where
+// condition c failed (joined into record.error, each after its condition's name); otherwise λ
+// projected out. Failed records carry `failure_penalty`.
+EvaluationRecord ProjectedRecord(const Problem& problem, const std::vector<double>& x,
+                                 const std::vector<ConditionResponse>& responses,
+                                 const std::vector<std::string>& errors, double failure_penalty);
 
 // Holds in problem->data the model's sampling error at x (HoldModelVariance on the responses
 // there), for every θ of a fit or a posterior: a covariance that moved with θ would reward

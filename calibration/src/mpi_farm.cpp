@@ -38,8 +38,7 @@ bool MpiAvailable() { return false; }
 MpiFarm::MpiFarm() { throw UsageError("this drumlab was built without MPI (configure with DRUMLAB_WITH_MPI=ON)"); }
 MpiFarm::~MpiFarm() = default;
 void MpiFarm::Serve(const Problem&) {}
-std::vector<EvaluationRecord> MpiFarm::Run(const Problem&, const std::vector<std::vector<double>>&, double,
-                                           std::vector<std::vector<ConditionResponse>>*) {
+std::vector<std::vector<TaskOutcome>> MpiFarm::RunTasks(const Problem&, const std::vector<std::vector<double>>&) {
   return {};
 }
 void MpiFarm::StopWorkers() {}
@@ -112,27 +111,28 @@ void MpiFarm::Serve(const Problem& problem) {
       if (const std::string why = r.Validate(problem.data.at(c).condition); !why.empty()) throw RuntimeFailure(why);
       out["ok"] = true;
       out["response"] = ResponseToJson(r);  // the log's form: packings and the heat source's variance too
+    } catch (const SimulationFailure& e) {
+      out["ok"] = false;
+      out["error"] = e.what();
+      out["simulation_failure"] = true;
     } catch (const std::exception& e) {
       out["ok"] = false;
-      out["error"] = problem.data.at(c).condition.name + ": " + e.what();
+      out["error"] = e.what();
     }
     out["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     SendString(out.dump(), 0, kTagResult);
   }
 }
 
-std::vector<EvaluationRecord> MpiFarm::Run(const Problem& problem, const std::vector<std::vector<double>>& points,
-                                           double failure_penalty,
-                                           std::vector<std::vector<ConditionResponse>>* responses_out) {
-  if (rank_ != 0) throw UsageError("MpiFarm::Run is for rank 0");
+std::vector<std::vector<TaskOutcome>> MpiFarm::RunTasks(const Problem& problem,
+                                                        const std::vector<std::vector<double>>& points) {
+  if (rank_ != 0) throw UsageError("MpiFarm::RunTasks is for rank 0");
   const std::size_t nc = problem.data.size();
   std::deque<std::pair<std::size_t, std::size_t>> queue;
   for (std::size_t p = 0; p < points.size(); ++p) {
     for (std::size_t c = 0; c < nc; ++c) queue.emplace_back(p, c);
   }
-  std::vector<std::vector<ConditionResponse>> responses(points.size(), std::vector<ConditionResponse>(nc));
-  std::vector<std::string> errors(points.size());
-  std::vector<double> wall(points.size(), 0.0);
+  std::vector<std::vector<TaskOutcome>> outcomes(points.size(), std::vector<TaskOutcome>(nc));
   auto send = [&](int worker) {
     const auto [p, c] = queue.front();
     queue.pop_front();
@@ -146,47 +146,21 @@ std::vector<EvaluationRecord> MpiFarm::Run(const Problem& problem, const std::ve
     const nlohmann::json r = nlohmann::json::parse(ReceiveString(MPI_ANY_SOURCE, kTagResult, &status));
     --busy;
     const std::size_t id = r.at("id").get<std::size_t>(), p = id / nc, c = id % nc;
-    wall[p] = std::max(wall[p], r.value("wall_s", 0.0));
-    if (r.at("ok").get<bool>()) {
-      responses[p][c] = ResponseFromJson(r.at("response"), problem.data[c].condition);
+    TaskOutcome& o = outcomes.at(p).at(c);
+    o.wall_s = r.value("wall_s", 0.0);
+    o.ok = r.at("ok").get<bool>();
+    if (o.ok) {
+      o.response = ResponseFromJson(r.at("response"), problem.data[c].condition);
     } else {
-      errors[p] += (errors[p].empty() ? "" : "; ") + r.value("error", std::string("failed"));
+      o.error = r.value("error", std::string("failed"));
+      o.simulation_failure = r.value("simulation_failure", false);
     }
     if (!queue.empty()) {
       send(status.MPI_SOURCE);
       ++busy;
     }
   }
-  std::vector<EvaluationRecord> out(points.size());
-  for (std::size_t p = 0; p < points.size(); ++p) {
-    EvaluationRecord& rec = out[p];
-    rec.x = points[p];
-    rec.hash = problem.Theta(points[p]).Hash();
-    rec.wall_s = wall[p];
-    rec.error = errors[p];
-    if (errors[p].empty()) {
-      try {
-        const ProjectedFit fit = ProjectLambda(problem.data, responses[p], problem.lambda, problem.observable_weight,
-                                                 problem.curves_inform_mechanics);
-        rec.ok = std::isfinite(fit.objective);
-        rec.objective = fit.objective;
-        rec.lambda = fit.lambda;
-        rec.chi2_per_condition = fit.chi2_per_condition;
-        rec.rmse_per_condition = fit.rmse_per_condition;
-        rec.chi2_observables = fit.chi2_observables;
-      } catch (const std::exception& e) {
-        rec.error = e.what();
-      }
-    }
-    if (!rec.ok) rec.objective = failure_penalty;
-  }
-  if (responses_out != nullptr) {
-    for (std::size_t p = 0; p < points.size(); ++p) {
-      if (!out[p].ok) responses[p].clear();
-    }
-    *responses_out = std::move(responses);
-  }
-  return out;
+  return outcomes;
 }
 
 #endif

@@ -194,10 +194,7 @@ EvaluationRecord EvaluatePoint(const Problem& problem, const std::vector<double>
 std::pair<EvaluationRecord, std::vector<ConditionResponse>> EvaluatePointWithResponses(
     const Problem& problem, const std::vector<double>& x, int threads, double failure_penalty) {
   const auto start = std::chrono::steady_clock::now();
-  EvaluationRecord record;
-  record.x = x;
   const MechanicalParameters theta = problem.Theta(x);
-  record.hash = theta.Hash();
   const int n = static_cast<int>(problem.data.size());
   std::vector<ConditionResponse> responses(n);
   std::vector<std::string> errors(n);
@@ -209,18 +206,32 @@ std::pair<EvaluationRecord, std::vector<ConditionResponse>> EvaluatePointWithRes
       responses[c] = problem.model->Evaluate(theta, problem.data[c].condition, problem.effects);
       errors[c] = responses[c].Validate(problem.data[c].condition);
     } catch (const std::exception& e) {
-      errors[c] = problem.data[c].condition.name + ": " + e.what();
+      errors[c] = e.what();
     } catch (...) {
-      errors[c] = problem.data[c].condition.name + ": unknown failure";
+      errors[c] = "unknown failure";
     }
   }
-  for (const std::string& e : errors) {
-    if (!e.empty()) record.error += (record.error.empty() ? "" : "; ") + e;
+  EvaluationRecord record = ProjectedRecord(problem, x, responses, errors, failure_penalty);
+  record.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!record.ok) responses.clear();
+  return {std::move(record), std::move(responses)};
+}
+
+EvaluationRecord ProjectedRecord(const Problem& problem, const std::vector<double>& x,
+                                 const std::vector<ConditionResponse>& responses,
+                                 const std::vector<std::string>& errors, double failure_penalty) {
+  EvaluationRecord record;
+  record.x = x;
+  record.hash = problem.Theta(x).Hash();
+  for (std::size_t c = 0; c < errors.size(); ++c) {
+    if (!errors[c].empty()) {
+      record.error += (record.error.empty() ? "" : "; ") + problem.data[c].condition.name + ": " + errors[c];
+    }
   }
   if (record.error.empty()) {
     try {
       const ProjectedFit fit = ProjectLambda(problem.data, responses, problem.lambda, problem.observable_weight,
-                                 problem.curves_inform_mechanics);
+                                             problem.curves_inform_mechanics);
       record.ok = std::isfinite(fit.objective);
       if (!record.ok) record.error = "objective is not finite";
       record.objective = fit.objective;
@@ -233,9 +244,32 @@ std::pair<EvaluationRecord, std::vector<ConditionResponse>> EvaluatePointWithRes
     }
   }
   if (!record.ok) record.objective = failure_penalty;
-  record.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (!record.ok) responses.clear();
-  return {std::move(record), std::move(responses)};
+  return record;
+}
+
+std::vector<EvaluationRecord> BatchRunner::Run(const Problem& problem, const std::vector<std::vector<double>>& points,
+                                               double failure_penalty,
+                                               std::vector<std::vector<ConditionResponse>>* responses_out) {
+  const std::vector<std::vector<TaskOutcome>> outcomes = RunTasks(problem, points);
+  std::vector<EvaluationRecord> out(points.size());
+  std::vector<std::vector<ConditionResponse>> responses(points.size());
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    std::vector<std::string> errors(problem.data.size());
+    responses[p].resize(problem.data.size());
+    double wall = 0.0;
+    for (std::size_t c = 0; c < problem.data.size(); ++c) {
+      const TaskOutcome* o = p < outcomes.size() && c < outcomes[p].size() ? &outcomes[p][c] : nullptr;
+      if (o == nullptr) errors[c] = "not evaluated";
+      else if (!o->ok) errors[c] = o->error.empty() ? "failed" : o->error;
+      else responses[p][c] = o->response;
+      if (o != nullptr) wall = std::max(wall, o->wall_s);
+    }
+    out[p] = ProjectedRecord(problem, points[p], responses[p], errors, failure_penalty);
+    out[p].wall_s = wall;
+    if (!out[p].ok) responses[p].clear();
+  }
+  if (responses_out != nullptr) *responses_out = std::move(responses);
+  return out;
 }
 
 std::vector<std::vector<double>> HaltonDesign(int points, int dims, std::uint64_t seed) {

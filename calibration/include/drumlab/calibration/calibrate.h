@@ -65,16 +65,29 @@ struct Problem {
 EvaluationRecord EvaluatePoint(const Problem& problem, const std::vector<double>& x, int threads,
                                double failure_penalty);
 
+// One (point, condition) task of a batch: the model's response, or why it failed.
+struct TaskOutcome {
+  bool ok = false;
+  ConditionResponse response;
+  std::string error;
+  // The drum run failed for these inputs (SimulationFailure: a blow-up), so the failure belongs
+  // to them and may be stored as their result; any other failure (I/O, a worker's fault) may not.
+  bool simulation_failure = false;
+  double wall_s = 0.0;
+};
+
 // Evaluates batches of points on every condition; the MPI farm implements it across ranks.
 class BatchRunner {
  public:
   virtual ~BatchRunner() = default;
+  // Every condition of every point, each on its own: outcomes[point][condition].
+  virtual std::vector<std::vector<TaskOutcome>> RunTasks(const Problem& problem,
+                                                         const std::vector<std::vector<double>>& points) = 0;
+  virtual int Slots() const = 0;  // how many tasks it evaluates at once
+  // RunTasks with λ projected out per point (a point fails when any of its conditions does).
   // `responses` (may be null) receives each point's model responses (empty for a failed one).
-  virtual std::vector<EvaluationRecord> Run(const Problem& problem,
-                                            const std::vector<std::vector<double>>& points,
-                                            double failure_penalty,
-                                            std::vector<std::vector<ConditionResponse>>* responses) = 0;
-  virtual int Slots() const = 0;  // how many points it evaluates at once
+  std::vector<EvaluationRecord> Run(const Problem& problem, const std::vector<std::vector<double>>& points,
+                                    double failure_penalty, std::vector<std::vector<ConditionResponse>>* responses);
 };
 
 struct Options {

@@ -35,9 +35,8 @@ class MpiFarm : public BatchRunner {
   // Workers: evaluate tasks until rank 0 sends stop (or is destroyed).
   void Serve(const Problem& problem);
   // Rank 0: every (point, condition) of the batch, spread over the worker ranks.
-  std::vector<EvaluationRecord> Run(const Problem& problem, const std::vector<std::vector<double>>& points,
-                                    double failure_penalty,
-                                    std::vector<std::vector<ConditionResponse>>* responses) override;
+  std::vector<std::vector<TaskOutcome>> RunTasks(const Problem& problem,
+                                                 const std::vector<std::vector<double>>& points) override;
   int Slots() const override { return size_ > 1 ? size_ - 1 : 1; }
   // Rank 0: tells the workers to stop (also done by the destructor).
   void StopWorkers();
