@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Packing ensembles of the paper's drum (particles.packings):
-#  1. cost: one drum and an ensemble of 4 (55 rpm, 4 s of rotation, mechanics only, THREADS
-#     threads), one after the other in this run; prints both wall times and their ratio.
+#  1. cost: one drum on one thread, one drum on THREADS threads and an ensemble of 4 on THREADS
+#     threads (55 rpm, 4 s of rotation, mechanics only), one after the other in this run; prints
+#     the wall times and the ensemble's over the one-thread drum's (issue 26's floor: 2.2).
 #  2. spread: PACKINGS packings (default 8) at 15 and 55 rpm, each settled, rotated
 #     WINDOW_START_S and recorded over WINDOW_LENGTH_S (default 2 s + 2 s, the embedded data's
 #     window); prints per packing and as mean +- std the centre-of-mass angle, the dynamic angle
@@ -44,14 +45,16 @@ timed() {  # out_dir, then simulate arguments; prints the wall seconds
 
 if [[ "${SKIP_COST:-0}" != 1 ]]; then
   echo "== cost: 55 rpm, 4 s of rotation, mechanics only, $threads threads"
-  common=(--set drum.rpm=55 --set thermal.enabled=false --set run.duration_s=4 --set run.threads="$threads")
-  bench_load "before one drum"
-  one=$(timed "$work/one" "${common[@]}" --set particles.packings=1)
+  common=(--set drum.rpm=55 --set thermal.enabled=false --set run.duration_s=4)
+  bench_load "before one drum on 1 thread"
+  one=$(timed "$work/one" "${common[@]}" --set run.threads=1 --set particles.packings=1)
+  bench_load "before one drum on $threads threads"
+  both=$(timed "$work/both" "${common[@]}" --set run.threads="$threads" --set particles.packings=1)
   bench_load "before the ensemble of 4"
-  four=$(timed "$work/four" "${common[@]}" --set particles.packings=4)
-  echo "one drum $one s, ensemble of 4 $four s"
+  four=$(timed "$work/four" "${common[@]}" --set run.threads="$threads" --set particles.packings=4)
+  echo "one drum $one s on 1 thread, $both s on $threads threads; ensemble of 4 $four s on $threads threads"
   if bench_ratio_allowed; then
-    "$py" -c 'import sys; one, four = map(float, sys.argv[1:]); print(f"ratio {four / one:.3f} (floor of issue 26: at most 2.2; the drum below 1500 particles per thread runs on one thread, the ensemble side by side, one drum per thread)")' "$one" "$four"
+    "$py" -c 'import sys; one, four = map(float, sys.argv[1:]); print(f"ratio {four / one:.3f} over the drum on one thread (floor of issue 26: at most 2.2; drums below 3,000 particles run side by side in the ensemble, one per thread)")' "$one" "$four"
   fi
 fi
 
