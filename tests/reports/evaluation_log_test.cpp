@@ -2,6 +2,7 @@
 // the report read the same log the same way, torn lines and damage included.
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -93,7 +94,8 @@ TEST(EvaluationLog, TornLineReadsTheSameInTheResumeAndInTheReport) {
   EXPECT_EQ(resumed.calibration.log_error, "");
   EXPECT_EQ(resumed.calibration.torn_lines, std::vector<int>{5});
 
-  // A third start reads all five from the log and runs nothing; its history is what the report read.
+  // A third start reads all five from the log and runs nothing; its history (listed by x) is what
+  // the report read (in the log's order), record by record.
   const int calls = model.calls.load();
   Summary third;
   calibration::Calibrate(ScreenOnly(log, 0), problem, &third);
@@ -101,10 +103,12 @@ TEST(EvaluationLog, TornLineReadsTheSameInTheResumeAndInTheReport) {
   EXPECT_EQ(model.calls.load(), calls);
   ASSERT_EQ(third.history.size(), 5u);
   ASSERT_EQ(resumed.calibration.evaluations.size(), third.history.size());
-  for (std::size_t k = 0; k < third.history.size(); ++k) {
-    const Evaluation& r = resumed.calibration.evaluations[k];
-    const calibration::EvaluationRecord& h = third.history[k];
-    EXPECT_EQ(r.sequence, h.sequence);
+  std::map<std::int64_t, calibration::EvaluationRecord> by_sequence;
+  for (const auto& h : third.history) by_sequence[h.sequence] = h;
+  ASSERT_EQ(by_sequence.size(), third.history.size());
+  for (const Evaluation& r : resumed.calibration.evaluations) {
+    ASSERT_EQ(by_sequence.count(r.sequence), 1u) << r.sequence;
+    const calibration::EvaluationRecord& h = by_sequence.at(r.sequence);
     EXPECT_EQ(r.x, h.x);
     EXPECT_EQ(r.objective, h.objective);
     EXPECT_EQ(r.lambda, h.lambda);
