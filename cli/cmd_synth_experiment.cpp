@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <iostream>
 #include <memory>
+#include <thread>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -86,6 +87,12 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
   packing.effects = solver::EffectsConfig{};
   DemMechanicsSource source(store, truth.run.threads, packing);
   SolverForwardModel model(truth, &source, mode);
+  // The truth's windows side by side, as many as the cores hold drums of run.threads each; the
+  // curves below read them in condition order.
+  const int slots = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / std::max(1, truth.run.threads));
+  spdlog::info("synthetic experiment: {} truth windows, {} side by side", spec.Conditions().size() * model.Packings(),
+               slots);
+  model.Prefetch({}, spec.Conditions(), slots);
   std::vector<std::vector<double>> truth_K;
   const std::vector<ExperimentCurve> curves =
       SynthesizeCurves(spec, model, {}, truth.effects, truth.thermal.lambda, &truth_K);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <map>
 #include <sstream>
 
@@ -226,6 +227,28 @@ std::shared_ptr<const StoredMechanics> SolverForwardModel::Mechanics(const Mecha
     }
   }
   return future.get();
+}
+
+void SolverForwardModel::Prefetch(const MechanicalParameters& theta, const std::vector<Condition>& conditions,
+                                  int slots) {
+  std::vector<std::pair<std::size_t, int>> tasks;
+  for (std::size_t c = 0; c < conditions.size(); ++c) {
+    for (int k = 0; k < Packings(); ++k) tasks.emplace_back(c, k);
+  }
+  const int n = static_cast<int>(tasks.size());
+  std::vector<std::exception_ptr> failed(tasks.size());
+  // Every exception is caught inside the parallel region (one escaping it would end the process).
+#pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, std::min(slots, n))) if (slots > 1 && n > 1)
+  for (int t = 0; t < n; ++t) {
+    try {
+      (void)Mechanics(theta, conditions[tasks[t].first], tasks[t].second);
+    } catch (...) {
+      failed[t] = std::current_exception();
+    }
+  }
+  for (const std::exception_ptr& e : failed) {
+    if (e) std::rethrow_exception(e);
+  }
 }
 
 ConditionResponse SolverForwardModel::EvaluatePacking(const StoredMechanics& mech, const Condition& condition,

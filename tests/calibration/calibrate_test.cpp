@@ -1,3 +1,4 @@
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -327,6 +328,37 @@ TEST(CalibrationDemMechanics, AStoredWindowOfOtherInputsIsNotReused) {
   }
   std::ofstream(meta) << "{ not json";
   EXPECT_THROW(source.Get(config, {}, condition), InputError);
+}
+
+// Prefetch runs every condition's packings (side by side on 2 threads); the evaluations after it
+// run no window and equal those of a model that ran each window in turn.
+TEST(CalibrationDemMechanics, PrefetchedWindowsAreTheOnesRunInTurn) {
+  const fs::path dir = TestDir();
+  solver::SimulationConfig base = SmallDrum(30, 0.02, 0.01, 0.02, 0.01);
+  base.particles.packings = 2;
+  const std::vector<Condition> conditions = {{"rpm30_n30", 30.0, 30, {0.0, 60.0}},
+                                             {"rpm60_n30", 60.0, 30, {0.0, 60.0}}};
+  DemMechanicsSource in_turn_source(dir / "in_turn", 1, base);
+  SolverForwardModel in_turn(base, &in_turn_source, "lumped");
+  DemMechanicsSource dem(dir / "prefetched", 1, base);
+  std::atomic<int> runs{0};
+  FunctionMechanicsSource counted(
+      [&](const solver::SimulationConfig& config, const MechanicalParameters& theta, const Condition& c) {
+        ++runs;
+        return dem.Get(config, theta, c);
+      },
+      "counted DEM");
+  SolverForwardModel prefetched(base, &counted, "lumped");
+  prefetched.Prefetch({}, conditions, 2);
+  EXPECT_EQ(runs.load(), 4) << "two conditions, two packings";
+  for (const Condition& c : conditions) {
+    const ConditionResponse a = in_turn.Evaluate({}, c, {});
+    const ConditionResponse b = prefetched.Evaluate({}, c, {});
+    EXPECT_EQ(a.unit_K, b.unit_K) << c.name;
+    EXPECT_EQ(a.dissipated_power_W, b.dissipated_power_W) << c.name;
+    EXPECT_EQ(a.observables, b.observables) << c.name;
+  }
+  EXPECT_EQ(runs.load(), 4) << "an evaluation after the prefetch ran a window";
 }
 
 // A store's read-only folders are read, never written: a window found there is reused as is, and

@@ -138,6 +138,10 @@ class SolverForwardModel : public ForwardModel {
   // computed once and cached. Evaluate averages the base config's particles.packings packings.
   std::shared_ptr<const StoredMechanics> Mechanics(const MechanicalParameters& theta, const Condition& condition,
                                                    int packing = 0);
+  // Runs the windows Evaluate(θ, c) reads, every condition and packing, `slots` drums side by side
+  // (each on the base config's run.threads), so that the evaluations after it find them cached.
+  // A window does not depend on which thread runs it; the first failure is rethrown after all ran.
+  void Prefetch(const MechanicalParameters& theta, const std::vector<Condition>& conditions, int slots);
   // The drum config of one packing's window (particles.seed + packing, one packing).
   solver::SimulationConfig PackingConfig(const MechanicalParameters& theta, const Condition& condition,
                                          int packing) const;
