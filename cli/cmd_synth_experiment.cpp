@@ -90,9 +90,10 @@ int RunSynthExperiment(const SynthExperimentArgs& args) {
   // The truth's windows side by side, as many as the cores hold drums of run.threads each; the
   // curves below read them in condition order.
   const int slots = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / std::max(1, truth.run.threads));
-  spdlog::info("synthetic experiment: {} truth windows, {} side by side", spec.Conditions().size() * model.Packings(),
+  const std::vector<Condition> truth_conditions = spec.Conditions();
+  spdlog::info("synthetic experiment: {} truth windows, {} side by side", truth_conditions.size() * model.Packings(),
                slots);
-  model.Prefetch({}, spec.Conditions(), slots);
+  model.Prefetch({}, truth_conditions, slots);
   std::vector<std::vector<double>> truth_K;
   const std::vector<ExperimentCurve> curves =
       SynthesizeCurves(spec, model, {}, truth.effects, truth.thermal.lambda, &truth_K);

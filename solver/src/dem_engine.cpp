@@ -96,7 +96,8 @@ void DemEngine::SetState(EngineState state) {
                                    k, state.wall_key[k] >> internal::kKeyShift,
                                    state.wall_key[k] & ((std::int64_t{1} << internal::kKeyShift) - 1), walls.size()));
   }
-  if (!state.order.empty() && !internal::IsPermutation(state.order, state.x.size()))
+  std::vector<std::int32_t> inverse;
+  if (!state.order.empty() && !internal::InvertPermutation(state.order, state.x.size(), &inverse))
     throw InputError(fmt::format("engine state: the step order ({} entries) is not a permutation of the {} particles",
                                  state.order.size(), state.x.size()));
   const std::vector<std::int32_t>& offset = state.mesh_candidates_offset;

@@ -25,8 +25,9 @@ namespace internal {
 inline constexpr std::int64_t kKeyShift = 24;  // key = wall << 24 | triangle
 // 1 - 1e-12: fl(a / b) > m implies a > kRatioGuard * fl(m * b) (two roundings of 2^-53 each).
 inline constexpr double kRatioGuard = 1.0 - 1e-12;
-// True when `order` holds each of 0..n-1 once.
-bool IsPermutation(const std::vector<std::int32_t>& order, std::size_t n);
+// True when `order` holds each of 0..n-1 once; then (*inverse)[order[k]] = k (checked as it is
+// built, one pass).
+bool InvertPermutation(const std::vector<std::int32_t>& order, std::size_t n, std::vector<std::int32_t>* inverse);
 
 // Per-thread scratch, padded so threads do not share cache lines for the scalars.
 struct alignas(64) ThreadScalars {

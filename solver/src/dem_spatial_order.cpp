@@ -91,32 +91,25 @@ void PermuteState(const EngineState& from, const std::vector<std::int32_t>& dst_
 
 }  // namespace
 
-bool internal::IsPermutation(const std::vector<std::int32_t>& order, std::size_t n) {
+bool internal::InvertPermutation(const std::vector<std::int32_t>& order, std::size_t n,
+                                 std::vector<std::int32_t>* inverse) {
   if (order.size() != n) return false;
-  std::vector<char> seen(n, 0);
-  for (std::int32_t k : order) {
-    if (k < 0 || static_cast<std::size_t>(k) >= n || seen[static_cast<std::size_t>(k)]) return false;
-    seen[static_cast<std::size_t>(k)] = 1;
+  inverse->assign(n, -1);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::int32_t id = order[k];
+    if (id < 0 || static_cast<std::size_t>(id) >= n || (*inverse)[static_cast<std::size_t>(id)] >= 0) return false;
+    (*inverse)[static_cast<std::size_t>(id)] = static_cast<std::int32_t>(k);
   }
   return true;
 }
 
 void DemEngine::Impl::EnterStepOrder() {
   if (s.order.empty()) return;  // index order: the step runs on the state itself
-  // The inverse of the order, checked as it is built (each particle once): SetState checked a
-  // restored order, this catches one that mutable_state's caller left out of step.
-  const std::size_t np = n();
-  bool permutation = s.order.size() == np;
-  order_scratch.assign(np, -1);
-  for (std::size_t k = 0; k < np && permutation; ++k) {
-    const std::int32_t id = s.order[k];
-    permutation = id >= 0 && static_cast<std::size_t>(id) < np && order_scratch[static_cast<std::size_t>(id)] < 0;
-    if (permutation) order_scratch[static_cast<std::size_t>(id)] = static_cast<std::int32_t>(k);
-  }
-  if (!permutation)
+  // SetState checked a restored order; this catches one that mutable_state's caller left out of step.
+  if (!internal::InvertPermutation(s.order, n(), &order_scratch))
     throw UsageError(fmt::format("engine state: the step order holds {} entries that are not a permutation of the {} "
                                  "particles (a particle added or removed through mutable_state?)",
-                                 s.order.size(), np));
+                                 s.order.size(), n()));
   PermuteState(s, order_scratch, spare);
   spare.order.swap(s.order);
   std::swap(s, spare);
