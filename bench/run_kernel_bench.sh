@@ -8,7 +8,10 @@
 # (wide: the scaled diameter below, the default; deep: the paper's diameter and rpm, a drum
 # 12.7 mm x N / 800 deep, as issue 26's 8,000-particle case, ten grains deep),
 # RUNS (3), WARM_S (0.2 s of rotation from the settled bed, untimed) and RUN_S (0.5 s timed): the
-# same window of drum time in both codes (LIGGGHTS settles 0.4 s in its deck before it).
+# same window of drum time in both codes, from the same settled bed (drumlab settles it once and
+# writes it for LIGGGHTS, bench/liggghts/in.drum's from_data), and SETTLED_DIR (a folder that
+# keeps the settled beds between invocations, e.g. for the 80,000-particle drum, whose settle
+# takes longer than its timed runs; default: a fresh one).
 #
 # Timings hold only on an idle machine (bench/lib.sh): the load average is printed before the
 # start and before each run, and with a 1-minute load above 0.5 before the start the script
@@ -42,12 +45,14 @@ sizes="${SIZES:-800 8000}"
 runs="${RUNS:-3}"
 run_s="${RUN_S:-0.5}"
 warm_s="${WARM_S:-0.2}"
-# Both codes time the same window of drum time: WARM_S of rotation from the settled bed, then RUN_S
-# (LIGGGHTS settles in its deck first, 0.4 s; drumlab settles once, to rest).
+# Both codes time the same window of drum time: WARM_S of rotation from the same settled bed, then
+# RUN_S.
 lig_warm_steps=$(bench_steps "$warm_s")
 lig_run_steps=$(bench_steps "$run_s")
 work="$(mktemp -d /tmp/drumlab-kernel.XXXXXX)"
 trap 'rm -rf "$work"' EXIT
+settled_dir="${SETTLED_DIR:-$work}"
+mkdir -p "$settled_dir"
 bench_start
 rate_of() { sed -n 's/.*particle_steps_per_s=\([0-9.e+-]*\).*/\1/p' | tail -1; }
 
@@ -71,15 +76,25 @@ for n in $sizes; do
   radius=$(python3 -c 'import sys; print(float(sys.argv[1]) / 2)' "$diameter")
   sets=(--particles "$n" --rpm "$rpm" --set "drum.inner_diameter_m=$diameter" --set "drum.depth_m=$depth")
   echo "== $n particles ($shape): drum ${diameter} m x ${depth} m, $rpm rpm"
-  # drumlab settles once; LIGGGHTS settles in every run (its deck has no restart). The fill drops
-  # particles from up to a drum diameter: from 0.79 m a sphere lands at 3.9 m/s, and on the 2 MPa
-  # ring Hertz gives an impact overlap of (15 m v^2 / (16 E* sqrt(R)))^(2/5) = 56 % of its radius,
-  # above the default blow-up limit of 15 %. The settle alone takes 90 %. The timed runs take 50 %:
-  # in the rotating wide drum of 8,000 particles the hardest impacts of 0.7 s reach 14-16 % of the
-  # radius (0.139 and 0.158 in two runs, 2026-12-25), and a run that stops at the check times
-  # nothing (the check costs the same at any limit; LIGGGHTS checks none).
-  "$bench" "${sets[@]}" --threads 1 --time 0.001 --warmup 0 --max-overlap 0.9 --settled "$work/settled_$n.h5" > "$work/settle_$n.log" 2>&1 ||
+  # drumlab settles the bed once (untimed, on 2 threads) and writes it for LIGGGHTS: both codes
+  # start every run from it. The fill drops particles from up to a drum diameter: from 0.79 m a
+  # sphere lands at 3.9 m/s, and on the 2 MPa ring Hertz gives an impact overlap of
+  # (15 m v^2 / (16 E* sqrt(R)))^(2/5) = 56 % of its radius, above the default blow-up limit of
+  # 15 %; from 2.5 m (80,000 particles) at 7 m/s, 90 % (a settle stopped there, 2026-12-25). The
+  # settle alone allows 300 %. The timed runs take 50 %: in the rotating wide drum of 8,000
+  # particles the hardest impacts of 0.7 s reach 14-16 % of the radius (0.139 and 0.158 in two runs,
+  # 2026-12-25), and a run that stops at the check times nothing (the check costs the same at any
+  # limit; LIGGGHTS checks none). A bed in SETTLED_DIR is reused only when the options it was
+  # settled with (kept beside it) are this drum's.
+  settled="$settled_dir/settled_${shape}_$n.h5"
+  key="${sets[*]}"
+  if [[ -f "$settled" && "$(cat "$settled.key" 2> /dev/null)" != "$key" ]]; then
+    echo "$settled: settled for other options, settling again"
+    rm -f "$settled" "$settled.key"
+  fi
+  "$bench" "${sets[@]}" --threads 2 --max-overlap 3 --settled "$settled" --write-liggghts-data "$work/bed_$n.data" > "$work/settle_$n.log" 2>&1 ||
     { echo "drumlab failed:" >&2; tail -5 "$work/settle_$n.log" >&2; exit 1; }
+  [[ -f "$settled.key" ]] || echo "$key" > "$settled.key"
   mesh=()
   [[ -n "${LIGGGHTS_MESH:-}" ]] && mesh=(--stl-mesh "$LIGGGHTS_MESH")
   "$bench" "${sets[@]}" --write-stl "$work/stl_$n" "${mesh[@]}"
@@ -89,7 +104,7 @@ for n in $sizes; do
     bench_cores "$build"
     for threads in 1 2; do
       out="$("$bench" "${sets[@]}" --threads "$threads" --time "$run_s" --warmup "$warm_s" --max-overlap 0.5 \
-        --settled "$work/settled_$n.h5" 2>&1)"
+        --settled "$settled" 2>&1)"
       r=$(echo "$out" | grep '^drumlab' | rate_of)
       used=$(echo "$out" | sed -n 's/.*DEM engine: \(.*\)/\1/p' | tail -1)
       used_threads=$(echo "$used" | grep -o '^[0-9]*')
@@ -101,7 +116,7 @@ for n in $sizes; do
       [[ $ranks -gt 1 ]] && launcher=(mpirun --allow-run-as-root --oversubscribe -np "$ranks")
       log="$work/lig_${n}_${run}_$ranks.log"
       (cd "$work" && timeout 7200 "${launcher[@]}" liggghts -in "$here/liggghts/in.drum" -var stldir "$work/stl_$n" \
-          -var settle_steps 40000 -var warm_steps "$lig_warm_steps" -var run_steps "$lig_run_steps" -var rpm "$rpm" \
+          -var from_data 1 -var data_file "$work/bed_$n.data" -var warm_steps "$lig_warm_steps" -var run_steps "$lig_run_steps" -var rpm "$rpm" \
           -var drum_radius "$radius" -var drum_depth "$depth" -var count "$n" -var skin "${LIGGGHTS_SKIN:-0.0016}" \
           -log "$log" > "$log.out" 2>&1) ||
         { echo "LIGGGHTS failed, see $log.out:" >&2; tail -5 "$log.out" >&2; exit 1; }

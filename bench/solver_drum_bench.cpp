@@ -7,6 +7,10 @@
 //   solver_drum_bench --write-stl DIR [--stl-mesh RING,SECTORS,BAND_M] [--set ...]  writes the drum as
 //       ring.stl, back.stl, front.stl: RING facets round the ring, each disc in bands BAND_M wide of
 //       SECTORS sectors (default: LIGGGHTS's fastest mesh of the same drum, see below)
+//   solver_drum_bench --settled FILE --write-liggghts-data DATA [--set ...]  writes the settled bed
+//       (filled and settled first when FILE does not exist) as a LIGGGHTS data file (atom_style
+//       granular: id type diameter density x y z, and the velocities), so that LIGGGHTS times the
+//       same bed without settling it again (bench/liggghts/in.drum -var data_file DATA)
 // --settled FILE stores the settled bed on the first run and reuses it afterwards (any restart
 // works, e.g. one written by --save: a developed flow for a short profile with --warmup 0).
 // --save FILE writes the state at the end as a restart.
@@ -28,6 +32,40 @@
 #include "drumlab/solver/dem.h"
 #include "drumlab/solver/stl.h"
 
+namespace {
+
+// The bed as a LIGGGHTS data file of atom_style granular (type 1: the deck's steel), in a box of
+// the deck's size around the drum (bench/liggghts/in.drum: half-width R + 5 mm, z from -1 mm to
+// the depth + 1 mm).
+bool WriteLiggghtsData(const std::string& path, const drumlab::solver::SimulationConfig& c,
+                       const drumlab::solver::DemSimulation& sim) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) {
+    std::fprintf(stderr, "error: cannot write %s\n", path.c_str());
+    return false;
+  }
+  const drumlab::solver::ParticleView p = sim.particles();
+  const double half = 0.5 * c.drum.inner_diameter_m + 0.005;
+  std::fprintf(f, "drumlab settled bed: %zu particles, drum %.17g m x %.17g m\n\n%zu atoms\n4 atom types\n\n", p.size(),
+               c.drum.inner_diameter_m, c.drum.depth_m, p.size());
+  std::fprintf(f, "%.17g %.17g xlo xhi\n%.17g %.17g ylo yhi\n%.17g %.17g zlo zhi\n\nAtoms\n\n", -half, half, -half, half,
+               -0.001, c.drum.depth_m + 0.001);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double r = p.radius_m[i];
+    const double density = p.mass_kg[i] / (4.0 / 3.0 * std::numbers::pi * r * r * r);
+    const drumlab::solver::Vec3 x = p.position_m[i];
+    std::fprintf(f, "%zu 1 %.17g %.17g %.17g %.17g %.17g\n", i + 1, 2.0 * r, density, x.x, x.y, x.z);
+  }
+  std::fprintf(f, "\nVelocities\n\n");
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const drumlab::solver::Vec3 v = p.velocity_m_s[i], w = p.angular_velocity_rad_s[i];
+    std::fprintf(f, "%zu %.17g %.17g %.17g %.17g %.17g %.17g\n", i + 1, v.x, v.y, v.z, w.x, w.y, w.z);
+  }
+  return std::fclose(f) == 0;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace drumlab::solver;
   SimulationConfig c;
@@ -45,6 +83,8 @@ int main(int argc, char** argv) {
   double stl_band_m = 0.0;
   std::string dump;
   std::string save;
+  std::string liggghts_data;
+  double max_overlap = 0.0;  // 0: the config's limits
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     auto next = [&]() -> std::string {
@@ -74,7 +114,8 @@ int main(int argc, char** argv) {
     }
     else if (a == "--dump") dump = next();
     else if (a == "--save") save = next();
-    else if (a == "--max-overlap") c.run.max_overlap_ratio = c.run.max_wall_overlap_ratio = std::stod(next());
+    else if (a == "--write-liggghts-data") liggghts_data = next();
+    else if (a == "--max-overlap") max_overlap = std::stod(next());
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
@@ -86,6 +127,9 @@ int main(int argc, char** argv) {
     doc.Override(sets);
     c = LoadSimulationConfig(doc);
   }
+  // After the config's validation, which caps the limits at one radius: the settle of a large drum
+  // needs more (bench/run_kernel_bench.sh), and the limit only decides when a run stops.
+  if (max_overlap > 0.0) c.run.max_overlap_ratio = c.run.max_wall_overlap_ratio = max_overlap;
   if (!write_stl.empty()) {
     // The drum as ASCII STL (ring, back, front), e.g. for the LIGGGHTS deck.
     std::filesystem::create_directories(write_stl);
@@ -129,6 +173,7 @@ int main(int argc, char** argv) {
       if (!settled.empty()) s.SaveRestart(settled);
       return s;
     }();
+    if (!liggghts_data.empty()) return WriteLiggghtsData(liggghts_data, c, sim) ? 0 : 1;
     if (!out_dir.empty()) sim.SetOutputDirectory(out_dir);
     sim.Advance(warm_s);  // develop the flow before timing
     const MechanicsSummary before = sim.Summary();
