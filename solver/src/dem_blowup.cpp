@@ -10,21 +10,20 @@ namespace drumlab::solver {
 
 // Throws the BlowUpError of the failed step: the particle, the cause and the numbers.
 [[noreturn]] void DemEngine::Impl::ThrowBlowUp() const {
-  const int par = static_cast<int>(run.failed_step & 1);
   const int nt = cst.threads;
   int p = -1;
   BlowUpCause cause = BlowUpCause::kNotFinite;
   double ratio = 0.0, limit = 0.0;
   bool wall = false;
   for (int t = 0; t < nt && p < 0; ++t) {
-    const ThreadScalars& q = scalars[par * nt + t];
+    const ThreadScalars& q = Scalars(run.failed_step, t);
     if (q.fail_particle >= 0) {
       p = q.fail_particle;
       cause = q.fail_cause;
     }
   }
   for (int t = 0; t < nt && p < 0; ++t) {
-    const ThreadScalars& q = scalars[par * nt + t];
+    const ThreadScalars& q = Scalars(run.failed_step, t);
     if (q.max_ratio > opt.max_overlap_ratio) {
       p = q.max_ratio_particle;
       cause = BlowUpCause::kOverlap;

@@ -276,6 +276,9 @@ void DemEngine::TakeFrame(ContactFrame* frame) {
 
 const EngineTimings& DemEngine::timings() const { return impl_->timings; }
 int DemEngine::threads_used() const { return impl_->ThreadsFor(impl_->n()); }
+DemEngine::StepSplit DemEngine::step_split() const {
+  return {impl_->part_start, impl_->pair_start, impl_->shared_start, impl_->shared_index};
+}
 
 double DemEngine::RayleighStep() const {
   const auto& s = impl_->s;

@@ -111,8 +111,9 @@ struct DemEngine::Impl {
   using Phase = void (Impl::*)(StepThread&);
   Phase pair_forces[2] = {nullptr, nullptr};  // [uniform]: one radius and material, or any
   Phase pair_phase = nullptr;                  // the one of this Step call
-  Phase walls_kick_checks[2] = {nullptr, nullptr};  // [has_mesh]
-  Phase walls_phase = nullptr;                        // the one of this Step call
+  using StepPhase = void (Impl::*)(StepThread&, std::int64_t step);
+  StepPhase walls_kick_checks[2] = {nullptr, nullptr};  // [has_mesh]
+  StepPhase walls_phase = nullptr;                        // the one of this Step call
   double (*elastic_force)(double e_star, double r_eff, double delta) = nullptr;
   double (*elastic_energy)(double e_star, double r_eff, double delta) = nullptr;
   // 1/m, 1/I, dt/(2m), dt/(2I) per particle, refreshed at each Step call.
@@ -151,6 +152,15 @@ struct DemEngine::Impl {
   EngineTimings timings;
   int threads_used = 1;     // ThreadsFor(particle count), set by EnsureBuffers
   int threads_logged = -1;  // the last choice written to the log
+  // The step's work split (SplitStepWork): thread t owns the particles [part_start[t],
+  // part_start[t + 1]) in every phase and their pairs (those whose first particle is one of them)
+  // [pair_start[t], pair_start[t + 1]). Its particles that are also partners of lower threads'
+  // pairs, shared_index[shared_start[t] .. shared_start[t + 1]) in index order (shared[i] = 1), it
+  // gathers after those threads' pair phase.
+  std::vector<std::size_t> part_start, pair_start, shared_start;
+  std::vector<std::int32_t> shared_index;
+  std::vector<std::uint8_t> shared;
+  std::vector<double> work_prefix;  // scratch of SplitStepWork
 
   // ---- dem_model.cpp: contact model and pair constants -----------------------------------------
   explicit Impl(EngineOptions o);
@@ -165,6 +175,7 @@ struct DemEngine::Impl {
   // ---- dem_thread_team.cpp: threads per step and their buffers -----------------------------------
   int ThreadsFor(std::size_t np) const;
   void EnsureBuffers();
+  void SplitStepWork(int threads);
 
   // ---- dem_neighbours.cpp: mesh grid, cell list, Verlet list (inline: used in the file only) -----
   void BuildMeshGrid();
@@ -232,6 +243,7 @@ struct DemEngine::Impl {
     WallScratch* scratch = nullptr;
     ThreadScalars* sc = nullptr;  // this step's scalars
     YieldingBarrier* barrier = nullptr;
+    internal::PhaseMarks* marks = nullptr;
     double lap_start = 0.0;
     // The master thread's phase clock: Lap adds the time since the last lap to `*phase`.
     void StartLap() {
@@ -268,10 +280,16 @@ struct DemEngine::Impl {
   void SelectPhases();
   inline void PrepareUniform();
   inline void PrepareStep(std::int64_t steps);
-  inline StepThread ThreadContext(int tid, YieldingBarrier* barrier);
-  // The scalars of step k on thread tid (two sets, by parity: a step's are read during the next).
+  inline StepThread ThreadContext(int tid, YieldingBarrier* barrier, internal::PhaseMarks* marks);
+  // The scalars of step k on thread tid. A step's are read after the next step's barrier, by
+  // which time a thread without a barrier between its steps may have begun the step after: three
+  // sets, by k mod 3.
+  static constexpr int kScalarSets = 3;
   ThreadScalars& Scalars(std::int64_t k, int tid) {
-    return scalars[static_cast<std::size_t>(k & 1) * cst.threads + tid];
+    return scalars[static_cast<std::size_t>(k % kScalarSets) * cst.threads + tid];
+  }
+  const ThreadScalars& Scalars(std::int64_t k, int tid) const {
+    return scalars[static_cast<std::size_t>(k % kScalarSets) * cst.threads + tid];
   }
   inline void BookStep(std::int64_t k, double angle);
   inline bool StepFailed(std::int64_t k);
@@ -283,8 +301,8 @@ struct DemEngine::Impl {
   template <class Model, bool kUniform>
   inline void PairForces(StepThread& th);
   template <class Model, bool kMesh>
-  inline void WallsKickChecks(StepThread& th);
-  inline void GatherPairForces(std::size_t i, Vec3& f, Vec3& t, double& dissipated);
+  inline void WallsKickChecks(StepThread& th, std::int64_t k);
+  inline void GatherPairForces(std::size_t i, int buffers_from, int buffers_to, Vec3& f, Vec3& t, double& dissipated);
   inline void SecondHalfKick(std::size_t i, Vec3 f, Vec3 t);
   inline void CheckParticle(ThreadScalars& sc, std::size_t i) const;
   inline void BookLastStep(double angle, double prev_angle);

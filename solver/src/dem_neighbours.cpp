@@ -148,6 +148,7 @@ void DemEngine::Impl::BuildNeighbours(int tid, int threads, YieldingBarrier* bar
   }
   ++s.rebuilds;
   neighbours_valid = true;
+  SplitStepWork(threads_used);
 }
 
 // The cells of the particles: cells of at least 2 R_max + skin over their bounding box, the cell

@@ -1,6 +1,6 @@
 // The DEM engine's step: the step's phases (half kick and drift, neighbour update, particle-particle
 // contacts, wall contacts with the second half kick and the checks), instantiated for the contact
-// model chosen, and the bookkeeping that keeps the threads of a step in lockstep.
+// model chosen, and the bookkeeping that keeps the threads of a step in step with each other.
 #include <omp.h>
 
 #include <algorithm>
@@ -12,6 +12,7 @@ namespace drumlab::solver {
 
 using contact::ContactConst;
 using internal::kRatioGuard;
+using internal::PhaseMarks;
 using internal::RotateZ;
 using internal::YieldingBarrier;
 
@@ -47,6 +48,7 @@ void DemEngine::Impl::PrepareStep(std::int64_t steps) {
     BuildMeshGrid();
     BuildNeighbours(s.wall_angle_rad);
   }
+  SplitStepWork(threads_used);
   PrepareUniform();
   pair_phase = pair_forces[uniform ? 1 : 0];
   walls_phase = walls_kick_checks[has_mesh ? 1 : 0];
@@ -85,13 +87,14 @@ void DemEngine::Impl::PrepareStep(std::int64_t steps) {
   for (auto& q : scalars) q = {};
 }
 
-DemEngine::Impl::StepThread DemEngine::Impl::ThreadContext(int tid, YieldingBarrier* barrier) {
+DemEngine::Impl::StepThread DemEngine::Impl::ThreadContext(int tid, YieldingBarrier* barrier, PhaseMarks* marks) {
   StepThread th;
   th.tid = tid;
   th.buf = &buffers[tid];
   th.wf = &frames[tid];
   th.scratch = &scratch[tid];
   th.barrier = barrier;
+  th.marks = marks;
   return th;
 }
 
@@ -135,15 +138,14 @@ void DemEngine::Impl::CheckpointIfDue(StepThread& th, std::int64_t k, double pre
 }
 
 // Phase A: first half kick and drift (velocity Verlet), and the end-of-step velocity estimate
-// the damping and friction see; same chunks as phase C.
+// the damping and friction see; the thread's own particles, as in phase C.
 template <bool kMesh>
 void DemEngine::Impl::KickDrift(StepThread& th) {
   const double dt = cst.dt, half = cst.half;
   const WallFrame& wf = *th.wf;
-  const std::size_t np = n();
   double max_disp2 = 0.0;
-#pragma omp for schedule(static) nowait
-  for (std::size_t i = 0; i < np; ++i) {
+  const std::size_t i1 = part_start[th.tid + 1];
+  for (std::size_t i = part_start[th.tid]; i < i1; ++i) {
     const Vec3 a = inv_mass[i] * s.f[i];
     const Vec3 al = inv_inertia[i] * s.t[i];
     s.v[i] += half * a;
@@ -178,13 +180,12 @@ void DemEngine::Impl::UpdateNeighboursIfMoved(StepThread& th, std::int64_t k, do
   if (th.tid == 0) timings.neighbour_s += omp_get_wtime() - ta;
 }
 
-// Phase B: particle-particle contacts into this thread's buffer.
+// Phase B: the contacts of the thread's pairs into its buffer.
 template <class Model, bool kUniform>
 void DemEngine::Impl::PairForces(StepThread& th) {
   ThreadForces& buf = *th.buf;
   ThreadScalars sc = *th.sc;  // a local the buffer writes cannot alias; stored back at the end
   const double dt = cst.dt;
-  const std::size_t npairs = s.pair_i.size();
   constexpr int kSlide = HeatIndex(Mechanism::kSliding, Partner::kParticleParticle);
   constexpr int kRoll = HeatIndex(Mechanism::kRolling, Partner::kParticleParticle);
   constexpr int kVis = HeatIndex(Mechanism::kViscous, Partner::kParticleParticle);
@@ -195,8 +196,8 @@ void DemEngine::Impl::PairForces(StepThread& th) {
     return pp_const[s.material[i] * nm + s.material[j]];
   };
   const Model law = contact::MakeContactModel<Model>(model.parameters);
-#pragma omp for schedule(static) nowait
-  for (std::size_t p = 0; p < npairs; ++p) {
+  const std::size_t p1 = pair_start[th.tid + 1];
+  for (std::size_t p = pair_start[th.tid]; p < p1; ++p) {
     ContactHistory& h = s.pair_history[p];
     const std::int32_t i = s.pair_i[p], j = s.pair_j[p];
     const Vec3 d = s.x[j] - s.x[i];
@@ -271,12 +272,13 @@ void DemEngine::Impl::PairForces(StepThread& th) {
   *th.sc = sc;
 }
 
-// Sums particle i's pair forces, torques and heat over the thread buffers and clears them.
-void DemEngine::Impl::GatherPairForces(std::size_t i, Vec3& f, Vec3& t, double& dissipated) {
+// Sums particle i's pair forces, torques and heat over the buffers of threads [from, to] (the
+// threads whose pairs reach it) and clears them.
+void DemEngine::Impl::GatherPairForces(std::size_t i, int from, int to, Vec3& f, Vec3& t, double& dissipated) {
   double heat[kMechanisms];
   for (int mech = 0; mech < kMechanisms; ++mech)
     heat[mech] = s.heat_J[HeatIndex(static_cast<Mechanism>(mech), Partner::kParticleParticle)][i];
-  for (int b = 0; b < cst.threads; ++b) {
+  for (int b = from; b <= to; ++b) {
     PairAccumulator& a = buffers[b].acc[i];
     f += a.f;
     t += a.t;
@@ -319,22 +321,33 @@ void DemEngine::Impl::SecondHalfKick(std::size_t i, Vec3 f, Vec3 t) {
   }
 }
 
-// Phase C, per particle: the pair forces of every thread's buffer, the wall contacts, the
-// second half kick and the checks (no barrier after: phase A of the next step touches only this
-// thread's particles). The thread's scalars and the particle's dissipated energy are held in
-// locals, which the per-particle arrays written here cannot alias; they take the same additions
-// in the same order as before, so results are bit for bit those of the array updates.
+// Phase C, per particle of the thread: the pair forces of the buffers, the wall contacts, the
+// second half kick and the checks. No barrier before it: the particles only this thread's pairs
+// reach come first; those that lower threads' pairs reach wait for their pair phase (step k's
+// mark), and come last, so that phase A of the next step, which follows without a barrier and
+// moves them, starts only when no pair phase still reads them. The thread's scalars and the
+// particle's dissipated energy are held in locals, which the per-particle arrays written here
+// cannot alias.
 template <class Model, bool kMesh>
-void DemEngine::Impl::WallsKickChecks(StepThread& th) {
-  const std::size_t np = n();
+void DemEngine::Impl::WallsKickChecks(StepThread& th, std::int64_t k) {
   ThreadScalars sc = *th.sc;
   const Model law = contact::MakeContactModel<Model>(model.parameters);
-#pragma omp for schedule(static) nowait
-  for (std::size_t i = 0; i < np; ++i) {
+  const std::size_t begin = part_start[th.tid], end = part_start[th.tid + 1];
+  const std::size_t first_shared = shared_start[th.tid], own = end - begin - (shared_start[th.tid + 1] - first_shared);
+  std::size_t i = begin;
+  for (std::size_t q = 0; q < end - begin; ++q, ++i) {
+    int from = th.tid;
+    if (q < own) {
+      while (shared[i] != 0) ++i;  // own particles are found before `end`: `own` counts them
+    } else {
+      if (q == own) th.marks->WaitBelow(th.tid, k);
+      i = static_cast<std::size_t>(shared_index[first_shared + (q - own)]);
+      from = 0;
+    }
     Vec3 f = s.mass[i] * cst.g;
     Vec3 t{};
     double dissipated = s.dissipated_J[i];
-    GatherPairForces(i, f, t, dissipated);
+    GatherPairForces(i, from, th.tid, f, t, dissipated);
     if (cst.nw > 0) WallContacts<Model, kMesh>(law, th, sc, i, f, t, dissipated);
     s.dissipated_J[i] = dissipated;
     SecondHalfKick(i, f, t);
@@ -362,19 +375,20 @@ void DemEngine::Impl::FinishTimings() {
 // One step is: checkpoint (when due), half kick and drift, neighbour update, particle-particle
 // contacts, then per particle the wall contacts, the second half kick and the checks. The heat of
 // every contact goes to the per-particle ledgers inside the contact phases (the thermal hook).
-// Threads keep step by step in lockstep with two barriers; the checks and the bookkeeping of a step
-// are read during the next, so a failing step is found one step late and the state is the failing
-// one.
+// Threads keep in step with one barrier per step (after the drift: the pairs read every position)
+// and the pair phase's marks (phase C); the checks and the bookkeeping of a step are read during
+// the next, so a failing step is found one step late and the state is the failing one.
 void DemEngine::Step(std::int64_t steps) {
   Impl& m = *impl_;
   if (steps <= 0 || m.n() == 0) return;
   m.EnterStepOrder();
   m.PrepareStep(steps);
   YieldingBarrier barrier(m.cst.threads);
+  PhaseMarks marks(m.cst.threads);
 
 #pragma omp parallel num_threads(m.cst.threads)
   {
-    Impl::StepThread th = m.ThreadContext(omp_get_thread_num(), &barrier);
+    Impl::StepThread th = m.ThreadContext(omp_get_thread_num(), &barrier, &marks);
     double angle = m.s.wall_angle_rad;
     double prev_angle = angle;
     for (std::int64_t k = 0; k < steps; ++k) {
@@ -395,9 +409,9 @@ void DemEngine::Step(std::int64_t steps) {
       m.UpdateNeighboursIfMoved(th, k, angle);
       th.Lap(&m.timings.integrate_s);
       (m.*m.pair_phase)(th);
-      barrier.Wait();
+      marks.Publish(th.tid, k);
       th.Lap(&m.timings.pair_s);
-      (m.*m.walls_phase)(th);
+      (m.*m.walls_phase)(th, k);
       th.Lap(&m.timings.particle_s);
     }
 #pragma omp barrier

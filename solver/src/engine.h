@@ -214,6 +214,15 @@ class DemEngine {
   const EngineTimings& timings() const;
   // The threads a step of the current particles runs on (options().threads at most).
   int threads_used() const;
+  // How the last Step shared its work (in the step's particle order, state().order): thread t
+  // moved the particles [particle_start[t], particle_start[t + 1]) and computed the pairs
+  // [pair_start[t], pair_start[t + 1]) of the list; of its particles, shared[shared_start[t] ..
+  // shared_start[t + 1]) were partners of lower threads' pairs too.
+  struct StepSplit {
+    std::vector<std::size_t> particle_start, pair_start, shared_start;
+    std::vector<std::int32_t> shared;
+  };
+  StepSplit step_split() const;
 
   struct Impl;
 

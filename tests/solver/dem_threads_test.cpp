@@ -1,6 +1,7 @@
 // Threads that pay (issue 26): the engine's thread choice, a step on two threads against one (the
 // neighbour list built by the step's threads is the same list; the state equal to round-off; two
-// runs on two threads bit for bit), packings side by side against one after the other, and the
+// runs on two threads bit for bit), the step's work split (each thread the pairs of its own
+// particles, balanced shares, three threads), packings side by side against one after the other, and the
 // step's particle order (sorted against unsorted steps, the state in particle order, a restart
 // that resumes the order bit for bit, an order that is not a permutation refused).
 #include <gtest/gtest.h>
@@ -85,6 +86,97 @@ TEST(Threads, TwoThreadsBuildTheSameNeighbourListAndAgreeToRoundOff) {
   // Deterministic for a given thread count.
   EXPECT_EQ(std::memcmp(b.x.data(), c.x.data(), b.x.size() * sizeof(Vec3)), 0);
   EXPECT_EQ(std::memcmp(b.v.data(), c.v.data(), b.v.size() * sizeof(Vec3)), 0);
+  EXPECT_EQ(b.dissipated_total_J, c.dissipated_total_J);
+}
+
+// The step's work split: thread t computes the pairs of its own particles, the partners its
+// pairs reach in a higher thread's range are exactly that thread's shared particles (gathered
+// only after the pair phase: the race the marks guard), the ranges tile the particles and the list, and
+// each thread's estimated work (a particle 600, a listed pair 25, a touching one 580 more at the
+// list's build) is its share to within the largest particle's.
+TEST(Threads, EachThreadComputesThePairsOfItsParticlesInBalancedShares) {
+  for (int threads : {2, 3}) {
+    DemEngine e = Bed(threads, 0, 400);
+    e.Step(700);
+    const EngineState& st = e.state();
+    const DemEngine::StepSplit split = e.step_split();
+    const std::size_t n = st.x.size(), npairs = st.pair_i.size();
+    ASSERT_EQ(n, 400u);
+    ASSERT_EQ(split.particle_start.size(), static_cast<std::size_t>(threads) + 1) << threads;
+    ASSERT_EQ(split.pair_start.size(), static_cast<std::size_t>(threads) + 1);
+    ASSERT_EQ(split.shared_start.size(), static_cast<std::size_t>(threads) + 1);
+    ASSERT_EQ(split.shared_start.back(), split.shared.size());
+    EXPECT_EQ(split.particle_start.front(), 0u);
+    EXPECT_EQ(split.particle_start.back(), n);
+    EXPECT_EQ(split.pair_start.front(), 0u);
+    EXPECT_EQ(split.pair_start.back(), npairs);
+    // The state is in particle order; the split in the step's: step index k holds particle order[k].
+    ASSERT_EQ(st.order.size(), n);
+    std::vector<std::size_t> step_index(n);
+    for (std::size_t k = 0; k < n; ++k) step_index[static_cast<std::size_t>(st.order[k])] = k;
+    auto owner = [&](std::size_t k) {
+      int t = 0;
+      while (k >= split.particle_start[t + 1]) ++t;
+      return t;
+    };
+    std::vector<int> marked(n, 0);  // the split's shared particles, checked against its threads
+    for (int t = 0; t < threads; ++t) {
+      for (std::size_t q = split.shared_start[t]; q < split.shared_start[t + 1]; ++q) {
+        const auto k = static_cast<std::size_t>(split.shared[q]);
+        ASSERT_LT(k, n);
+        EXPECT_EQ(owner(k), t) << "shared particle " << k << " listed under thread " << t;
+        if (q > split.shared_start[t]) {
+          EXPECT_LT(split.shared[q - 1], split.shared[q]);
+        }
+        marked[k] = 1;
+      }
+    }
+    std::vector<int> reached(n, 0);  // partners of pairs of a lower thread
+    std::vector<double> work(threads, 0.0);
+    for (std::size_t k = 0; k < n; ++k) work[owner(k)] += 600.0;
+    double largest = 600.0;
+    std::vector<double> particle_work(n, 600.0);
+    for (int t = 0; t < threads; ++t) {
+      EXPECT_LE(split.particle_start[t], split.particle_start[t + 1]);
+      EXPECT_LE(split.shared_start[t], split.shared_start[t + 1]);
+      for (std::size_t p = split.pair_start[t]; p < split.pair_start[t + 1]; ++p) {
+        const std::size_t i = step_index[static_cast<std::size_t>(st.pair_i[p])];
+        const std::size_t j = step_index[static_cast<std::size_t>(st.pair_j[p])];
+        ASSERT_EQ(owner(i), t) << "pair " << p << " of thread " << t << " has its first particle elsewhere";
+        ASSERT_LT(i, j);
+        const int tj = owner(j);
+        if (tj != t) reached[j] = 1;
+        const Vec3 d = st.x_ref[st.pair_j[p]] - st.x_ref[st.pair_i[p]];
+        const double reach = st.radius[st.pair_i[p]] + st.radius[st.pair_j[p]];
+        const double w = 25.0 + (Norm2(d) < reach * reach ? 555.0 : 0.0);
+        work[t] += w;
+        particle_work[i] += w;
+      }
+    }
+    // Exactly the particles lower threads' pairs reach are gathered after their pair phase: one
+    // left out would be read while another thread still adds to it (the race the marks guard).
+    for (std::size_t k = 0; k < n; ++k) EXPECT_EQ(marked[k], reached[k]) << "particle " << k;
+    for (double w : particle_work) largest = std::max(largest, w);
+    double total = 0.0;
+    for (double w : work) total += w;
+    for (int t = 0; t < threads; ++t)
+      EXPECT_NEAR(work[t], total / threads, largest) << threads << " threads, thread " << t;
+    // The bed has contacts across the threads' boundaries, so the shared parts are not empty.
+    EXPECT_GT(split.shared.size(), 0u);
+    EXPECT_EQ(split.shared_start[1], 0u);  // nothing below thread 0
+  }
+}
+
+TEST(Threads, ThreeThreadsAgreeWithOneToRoundOffAndWithThemselvesBitForBit) {
+  DemEngine one = Bed(1, 0, 400), three = Bed(3, 0, 400), again = Bed(3, 0, 400);
+  for (DemEngine* e : {&one, &three, &again}) e->Step(1000);
+  ASSERT_EQ(three.threads_used(), 3);
+  const EngineState &a = one.state(), &b = three.state(), &c = again.state();
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.x.size(); ++i) worst = std::max(worst, Norm(a.x[i] - b.x[i]));
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_EQ(std::memcmp(b.x.data(), c.x.data(), b.x.size() * sizeof(Vec3)), 0);
+  EXPECT_EQ(std::memcmp(b.w.data(), c.w.data(), b.w.size() * sizeof(Vec3)), 0);
   EXPECT_EQ(b.dissipated_total_J, c.dissipated_total_J);
 }
 
