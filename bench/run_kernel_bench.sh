@@ -4,7 +4,9 @@
 # MPI ranks, then per run the ratio of the faster drumlab to the faster LIGGGHTS configuration.
 #
 #   bench/run_kernel_bench.sh [--force] [BUILD_DIR]          (default: build)
-# Environment: SIZES (default "800 8000"; add 80000 for the largest drum, about an hour), SHAPE
+# Environment: SIZES (default "800 8000"; 80000 is the largest drum: its settle takes 35 minutes
+# on 2 threads, once with SETTLED_DIR, and a run of the default window hours, so give it
+# WARM_S=0.05 RUN_S=0.05 TIMED_MAX_OVERLAP=0.95, about 15 minutes a run), SHAPE
 # (wide: the scaled diameter below, the default; deep: the paper's diameter and rpm, a drum
 # 12.7 mm x N / 800 deep, as issue 26's 8,000-particle case, ten grains deep),
 # RUNS (3), WARM_S (0.2 s of rotation from the settled bed, untimed) and RUN_S (0.5 s timed): the
@@ -84,7 +86,8 @@ for n in $sizes; do
   # settle alone allows 300 %. The timed runs take 50 %: in the rotating wide drum of 8,000
   # particles the hardest impacts of 0.7 s reach 14-16 % of the radius (0.139 and 0.158 in two runs,
   # 2026-12-25), and a run that stops at the check times nothing (the check costs the same at any
-  # limit; LIGGGHTS checks none). A bed in SETTLED_DIR is reused only when the options it was
+  # limit; LIGGGHTS checks none). TIMED_MAX_OVERLAP overrides the 50 %: the settled bed of 80,000
+  # particles rests with 69 % on the soft ring at its deepest point (0.9 m of bed). A bed in SETTLED_DIR is reused only when the options it was
   # settled with (kept beside it) are this drum's.
   settled="$settled_dir/settled_${shape}_$n.h5"
   key="${sets[*]}"
@@ -103,8 +106,8 @@ for n in $sizes; do
     bench_load "before run $run"
     bench_cores "$build"
     for threads in 1 2; do
-      out="$("$bench" "${sets[@]}" --threads "$threads" --time "$run_s" --warmup "$warm_s" --max-overlap 0.5 \
-        --settled "$settled" 2>&1)"
+      out="$("$bench" "${sets[@]}" --threads "$threads" --time "$run_s" --warmup "$warm_s" --max-overlap "${TIMED_MAX_OVERLAP:-0.5}" \
+        --settled "$settled" 2>&1)" || { echo "drumlab failed (n=$n, $threads threads):" >&2; echo "$out" | tail -3 >&2; exit 1; }
       r=$(echo "$out" | grep '^drumlab' | rate_of)
       used=$(echo "$out" | sed -n 's/.*DEM engine: \(.*\)/\1/p' | tail -1)
       used_threads=$(echo "$used" | grep -o '^[0-9]*')

@@ -54,13 +54,17 @@ void DemEngine::Impl::EnsureBuffers() {
 // carry equal estimated work, each thread with the pairs of its own particles. Split by count
 // instead, the pairs and the particles part at different places (the lower rows of a bed list up
 // to 64 % of its pairs), and every particle in between had its pair forces written by one core
-// and gathered by the other, every step. The work of particle i: its phases A and C (kick, drift,
-// the gather, the wall tests and the end-wall contact most particles have), its listed pairs, and
-// those of them in contact at the last build (instruction counts of callgrind, bench/README.md:
-// about 600, 25 and 580). A pure function of the list and the positions of its build (both part
-// of the state), so a resumed run splits as the uninterrupted one did.
+// and gathered by the other, every step. The work of particle i (DemEngine::StepWork): its phases
+// A and C (kick, drift, the gather, the wall tests and the end-wall contact most particles have),
+// its listed pairs, and those of them in contact at the last build. callgrind counts about 600,
+// 25 and 580 instructions (bench/README.md); timed per thread on 2 threads, a particle costs as
+// much as 750 units of the pairs' (84 and 82 ns per particle against 0.11 ns per unit, paper drum
+// and the wide drum of 8,000 particles, 2026-12-25). A pure function of the list and the
+// positions of its build (both part of the state), so a resumed run splits as the uninterrupted
+// one did.
 void DemEngine::Impl::SplitStepWork(int threads) {
-  constexpr double kParticleWork = 600.0, kListedWork = 25.0, kContactWork = 555.0;
+  constexpr double kParticleWork = StepWork::kParticle, kListedWork = StepWork::kListedPair,
+                   kContactWork = StepWork::kTouchingPair;
   const std::size_t np = n(), npairs = s.pair_i.size();
   const auto nt = static_cast<std::size_t>(threads);
   part_start.assign(nt + 1, np);

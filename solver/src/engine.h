@@ -222,6 +222,11 @@ class DemEngine {
     std::vector<std::size_t> particle_start, pair_start, shared_start;
     std::vector<std::int32_t> shared;
   };
+  // The work by which a step is split (about 0.1 ns each on the project's machine): a particle's
+  // phases A and C, a listed pair, and a pair touching at the list's build on top of that.
+  struct StepWork {
+    static constexpr double kParticle = 750.0, kListedPair = 25.0, kTouchingPair = 555.0;
+  };
   StepSplit step_split() const;
 
   struct Impl;

@@ -92,8 +92,8 @@ TEST(Threads, TwoThreadsBuildTheSameNeighbourListAndAgreeToRoundOff) {
 // The step's work split: thread t computes the pairs of its own particles, the partners its
 // pairs reach in a higher thread's range are exactly that thread's shared particles (gathered
 // only after the pair phase: the race the marks guard), the ranges tile the particles and the list, and
-// each thread's estimated work (a particle 600, a listed pair 25, a touching one 580 more at the
-// list's build) is its share to within the largest particle's.
+// each thread's estimated work (DemEngine::StepWork: a particle, a listed pair, a touching one at
+// the list's build) is its share to within the largest particle's.
 TEST(Threads, EachThreadComputesThePairsOfItsParticlesInBalancedShares) {
   for (int threads : {2, 3}) {
     DemEngine e = Bed(threads, 0, 400);
@@ -133,9 +133,10 @@ TEST(Threads, EachThreadComputesThePairsOfItsParticlesInBalancedShares) {
     }
     std::vector<int> reached(n, 0);  // partners of pairs of a lower thread
     std::vector<double> work(threads, 0.0);
-    for (std::size_t k = 0; k < n; ++k) work[owner(k)] += 600.0;
-    double largest = 600.0;
-    std::vector<double> particle_work(n, 600.0);
+    using W = DemEngine::StepWork;
+    for (std::size_t k = 0; k < n; ++k) work[owner(k)] += W::kParticle;
+    double largest = W::kParticle;
+    std::vector<double> particle_work(n, W::kParticle);
     for (int t = 0; t < threads; ++t) {
       EXPECT_LE(split.particle_start[t], split.particle_start[t + 1]);
       EXPECT_LE(split.shared_start[t], split.shared_start[t + 1]);
@@ -148,7 +149,7 @@ TEST(Threads, EachThreadComputesThePairsOfItsParticlesInBalancedShares) {
         if (tj != t) reached[j] = 1;
         const Vec3 d = st.x_ref[st.pair_j[p]] - st.x_ref[st.pair_i[p]];
         const double reach = st.radius[st.pair_i[p]] + st.radius[st.pair_j[p]];
-        const double w = 25.0 + (Norm2(d) < reach * reach ? 555.0 : 0.0);
+        const double w = W::kListedPair + (Norm2(d) < reach * reach ? W::kTouchingPair : 0.0);
         work[t] += w;
         particle_work[i] += w;
       }
