@@ -1,7 +1,7 @@
 // Threads that pay (issue 26): the engine's thread choice, a step on two threads against one (the
 // neighbour list built by the step's threads is the same list; the state equal to round-off; two
-// runs on two threads bit for bit), the step's work split (each thread the pairs of its own
-// particles, balanced shares, three threads), packings side by side against one after the other, and the
+// runs on two threads bit for bit; the same on three), the step's work split (each thread the
+// pairs of its own particles, balanced shares), packings side by side against one after the other, and the
 // step's particle order (sorted against unsorted steps, the state in particle order, a restart
 // that resumes the order bit for bit, an order that is not a permutation refused).
 #include <gtest/gtest.h>
@@ -69,24 +69,32 @@ TEST(Threads, ASmallBedRunsOnOneThreadALargeOneOnTwo) {
   EXPECT_EQ(Bed(1, 100, 400).threads_used(), 1);   // never more than requested
 }
 
-TEST(Threads, TwoThreadsBuildTheSameNeighbourListAndAgreeToRoundOff) {
-  DemEngine one = Bed(1, 0, 400), two = Bed(2, 0, 400), again = Bed(2, 0, 400);
-  for (DemEngine* e : {&one, &two, &again}) e->Step(1000);
-  const EngineState &a = one.state(), &b = two.state(), &c = again.state();
+TEST(Threads, TwoAndThreeThreadsBuildTheSameNeighbourListAndAgreeToRoundOff) {
+  DemEngine one = Bed(1, 0, 400);
+  one.Step(1000);
+  const EngineState& a = one.state();
   ASSERT_GT(a.rebuilds, 3);
-  EXPECT_EQ(a.rebuilds, b.rebuilds);
-  EXPECT_EQ(a.pair_i, b.pair_i);
-  EXPECT_EQ(a.pair_j, b.pair_j);
-  double dissipated = 0.0;  // the spheres collided
-  for (double d : b.dissipated_total_J) dissipated += d;
-  EXPECT_GT(dissipated, 0.0);
-  double worst = 0.0;
-  for (std::size_t i = 0; i < a.x.size(); ++i) worst = std::max(worst, Norm(a.x[i] - b.x[i]));
-  EXPECT_LT(worst, 1e-9);
-  // Deterministic for a given thread count.
-  EXPECT_EQ(std::memcmp(b.x.data(), c.x.data(), b.x.size() * sizeof(Vec3)), 0);
-  EXPECT_EQ(std::memcmp(b.v.data(), c.v.data(), b.v.size() * sizeof(Vec3)), 0);
-  EXPECT_EQ(b.dissipated_total_J, c.dissipated_total_J);
+  for (int threads : {2, 3}) {
+    DemEngine many = Bed(threads, 0, 400), again = Bed(threads, 0, 400);
+    ASSERT_EQ(many.threads_used(), threads);
+    for (DemEngine* e : {&many, &again}) e->Step(1000);
+    const EngineState &b = many.state(), &c = again.state();
+    EXPECT_EQ(a.rebuilds, b.rebuilds) << threads;
+    EXPECT_EQ(a.pair_i, b.pair_i) << threads;
+    EXPECT_EQ(a.pair_j, b.pair_j) << threads;
+    double dissipated = 0.0;  // the spheres collided
+    for (double d : b.dissipated_total_J) dissipated += d;
+    EXPECT_GT(dissipated, 0.0);
+    double worst = 0.0;
+    for (std::size_t i = 0; i < a.x.size(); ++i) worst = std::max(worst, Norm(a.x[i] - b.x[i]));
+    EXPECT_LT(worst, 1e-9) << threads;
+    // Deterministic for a given thread count (a thread that gathered a particle before another
+    // thread's pairs were done with it would make two runs differ).
+    EXPECT_EQ(std::memcmp(b.x.data(), c.x.data(), b.x.size() * sizeof(Vec3)), 0) << threads;
+    EXPECT_EQ(std::memcmp(b.v.data(), c.v.data(), b.v.size() * sizeof(Vec3)), 0) << threads;
+    EXPECT_EQ(std::memcmp(b.w.data(), c.w.data(), b.w.size() * sizeof(Vec3)), 0) << threads;
+    EXPECT_EQ(b.dissipated_total_J, c.dissipated_total_J) << threads;
+  }
 }
 
 // The step's work split: thread t computes the pairs of its own particles, the partners its
@@ -166,19 +174,6 @@ TEST(Threads, EachThreadComputesThePairsOfItsParticlesInBalancedShares) {
     EXPECT_GT(split.shared.size(), 0u);
     EXPECT_EQ(split.shared_start[1], 0u);  // nothing below thread 0
   }
-}
-
-TEST(Threads, ThreeThreadsAgreeWithOneToRoundOffAndWithThemselvesBitForBit) {
-  DemEngine one = Bed(1, 0, 400), three = Bed(3, 0, 400), again = Bed(3, 0, 400);
-  for (DemEngine* e : {&one, &three, &again}) e->Step(1000);
-  ASSERT_EQ(three.threads_used(), 3);
-  const EngineState &a = one.state(), &b = three.state(), &c = again.state();
-  double worst = 0.0;
-  for (std::size_t i = 0; i < a.x.size(); ++i) worst = std::max(worst, Norm(a.x[i] - b.x[i]));
-  EXPECT_LT(worst, 1e-9);
-  EXPECT_EQ(std::memcmp(b.x.data(), c.x.data(), b.x.size() * sizeof(Vec3)), 0);
-  EXPECT_EQ(std::memcmp(b.w.data(), c.w.data(), b.w.size() * sizeof(Vec3)), 0);
-  EXPECT_EQ(b.dissipated_total_J, c.dissipated_total_J);
 }
 
 TEST(Threads, SmallDrumsRunTheirPackingsSideBySide) {
