@@ -34,20 +34,22 @@ if not rates:
     sys.exit("no rates found in " + ", ".join(logs))
 with open(out, "w") as f:
     f.write("shape\tparticles\tcode\tcores\truns\tmedian_particle_steps_per_s\tper_core\n")
-    for (shape, n, code, cores), v in sorted(rates.items()):
+    # One series (shape, code, cores) after the other, by size: the plot joins consecutive rows.
+    for (shape, n, code, cores), v in sorted(rates.items(), key=lambda kv: (kv[0][0], kv[0][2], kv[0][3], kv[0][1])):
         med = statistics.median(v)
         f.write(f"{shape}\t{n}\t{code}\t{cores}\t{len(v)}\t{med:.4g}\t{med / cores:.4g}\n")
 PY
 gnuplot <<GP
-set terminal svg size 720,440 font "sans,12"
+set terminal svg size 820,460 font "sans,12"
 set output "$out.svg"
 set datafile separator "\t"
 set logscale x
 set xrange [500:130000]
-set xlabel "particles (wide drums: D = 0.25 m sqrt(N / 800), same Froude number; deep: 0.25 m, N / 800 x 12.7 mm)"
+set xlabel "particles (wide: D = 0.25 m sqrt(N/800), 12.7 mm; deep: 0.25 m, N/800 x 12.7 mm)"
+set yrange [0:*]
 set ylabel "particle-steps/s per core"
-set format y "%.0te%T"
-set key outside right top
+set format y "%.1te%T"
+set key inside top right
 set grid
 f = "$out.tsv"
 plot f using (strcol(1) eq "wide" && strcol(3) eq "drumlab" && \$4 == 1 ? \$2 : 1/0):7 with linespoints lw 2 pt 7 title "drumlab, 1 thread", \
