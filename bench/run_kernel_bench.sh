@@ -87,8 +87,9 @@ for n in $sizes; do
   # particles the hardest impacts of 0.7 s reach 14-16 % of the radius (0.139 and 0.158 in two runs,
   # 2026-12-25), and a run that stops at the check times nothing (the check costs the same at any
   # limit; LIGGGHTS checks none). TIMED_MAX_OVERLAP overrides the 50 %: the settled bed of 80,000
-  # particles rests with 69 % on the soft ring at its deepest point (0.9 m of bed). A bed in SETTLED_DIR is reused only when the options it was
-  # settled with (kept beside it) are this drum's.
+  # particles rests with 69 % on the soft ring at its deepest point (0.9 m of bed). A bed in
+  # SETTLED_DIR is reused only when the options it was settled with (kept beside it) are this
+  # drum's.
   settled="$settled_dir/settled_${shape}_$n.h5"
   key="${sets[*]}"
   if [[ -f "$settled" && "$(cat "$settled.key" 2> /dev/null)" != "$key" ]]; then

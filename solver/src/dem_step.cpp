@@ -1,6 +1,6 @@
 // The DEM engine's step: the step's phases (half kick and drift, neighbour update, particle-particle
 // contacts, wall contacts with the second half kick and the checks), instantiated for the contact
-// model chosen, and the bookkeeping that keeps the threads of a step in step with each other.
+// model chosen, and the bookkeeping that keeps the threads of a step together.
 #include <omp.h>
 
 #include <algorithm>
@@ -46,9 +46,10 @@ void DemEngine::Impl::PrepareStep(std::int64_t steps) {
     max_radius = 0.0;
     for (double r : s.radius) max_radius = std::max(max_radius, r);
     BuildMeshGrid();
-    BuildNeighbours(s.wall_angle_rad);
+    BuildNeighbours(s.wall_angle_rad);  // splits the work for the new list
+  } else {
+    SplitStepWork(threads_used);  // a state set since the last Step, or another thread count
   }
-  SplitStepWork(threads_used);
   PrepareUniform();
   pair_phase = pair_forces[uniform ? 1 : 0];
   walls_phase = walls_kick_checks[has_mesh ? 1 : 0];

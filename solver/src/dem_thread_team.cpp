@@ -63,8 +63,6 @@ void DemEngine::Impl::EnsureBuffers() {
 // positions of its build (both part of the state), so a resumed run splits as the uninterrupted
 // one did.
 void DemEngine::Impl::SplitStepWork(int threads) {
-  constexpr double kParticleWork = StepWork::kParticle, kListedWork = StepWork::kListedPair,
-                   kContactWork = StepWork::kTouchingPair;
   const std::size_t np = n(), npairs = s.pair_i.size();
   const auto nt = static_cast<std::size_t>(threads);
   part_start.assign(nt + 1, np);
@@ -76,13 +74,13 @@ void DemEngine::Impl::SplitStepWork(int threads) {
   pair_start[0] = 0;
   if (threads == 1) return;
   const bool have_ref = s.x_ref.size() == np;
-  work_prefix.assign(np + 1, kParticleWork);
+  work_prefix.assign(np + 1, StepWork::kParticle);
   work_prefix[0] = 0.0;
   for (std::size_t p = 0; p < npairs; ++p) {
     const auto i = static_cast<std::size_t>(s.pair_i[p]), j = static_cast<std::size_t>(s.pair_j[p]);
     const double reach = s.radius[i] + s.radius[j];
     const bool touching = have_ref && Norm2(s.x_ref[j] - s.x_ref[i]) < reach * reach;
-    work_prefix[i + 1] += kListedWork + (touching ? kContactWork : 0.0);
+    work_prefix[i + 1] += StepWork::kListedPair + (touching ? StepWork::kTouchingPair : 0.0);
   }
   for (std::size_t i = 0; i < np; ++i) work_prefix[i + 1] += work_prefix[i];
   for (std::size_t t = 1; t < nt; ++t) {
