@@ -4,7 +4,6 @@
 #include <cmath>
 #include <exception>
 #include <map>
-#include <sstream>
 
 #include <fmt/format.h>
 
@@ -199,17 +198,16 @@ double SolverForwardModel::PendingParticleSteps(const MechanicalParameters& thet
 
 std::shared_ptr<const StoredMechanics> SolverForwardModel::Mechanics(const MechanicalParameters& theta,
                                                                      const Condition& condition, int packing) {
-  std::ostringstream key;
-  key << theta.Hash() << '/' << condition.rpm << '/' << condition.particles << '/' << packing;
+  MechanicsKey key{theta.values, condition.rpm, condition.particles, packing};
   std::promise<std::shared_ptr<const StoredMechanics>> promise;
   std::shared_future<std::shared_ptr<const StoredMechanics>> future;
   bool owner = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    auto it = cache_.find(key.str());
+    auto it = cache_.find(key);
     if (it == cache_.end()) {
       future = promise.get_future().share();
-      cache_.emplace(key.str(), future);
+      cache_.emplace(std::move(key), future);
       owner = true;
     } else {
       future = it->second;

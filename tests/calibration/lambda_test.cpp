@@ -238,6 +238,39 @@ TEST(CalibrationEnsemble, SolverModelAveragesItsPackingsAndReportsTheirSpread) {
   EXPECT_EQ(asked.size(), 3u);  // cached per packing
 }
 
+// The model's window cache hands a window only to exactly its inputs: speeds and parameters that
+// differ in the seventh significant digit (equal when printed with six) get windows of their own.
+TEST(CalibrationSolverModel, WindowsAreReusedOnlyForExactlyTheSameInputs) {
+  solver::SimulationConfig base;
+  std::vector<std::pair<double, double>> asked;  // (rpm, friction) of each run
+  FunctionMechanicsSource source(
+      [&](const solver::SimulationConfig& config, const MechanicalParameters&, const Condition&) {
+        asked.emplace_back(config.drum.rpm, config.contact.particle_particle.dynamic_friction);
+        StoredMechanics s;
+        s.lumped.heat_capacity_J_K = 380.0;
+        s.lumped.absorbed_power_W = config.drum.rpm / 10.0;
+        return s;
+      },
+      "counted");
+  SolverForwardModel model(base, &source, "lumped");
+  const Condition slow{"a", 55.0, 800, {0, 600}};
+  const Condition fast{"b", 55.000001, 800, {0, 600}};
+  MechanicalParameters mu;
+  mu.values["contact.particle_particle.dynamic_friction"] = 0.5;
+  MechanicalParameters mu_next = mu;
+  mu_next.values["contact.particle_particle.dynamic_friction"] = 0.5000001;
+  const double slow_power_W = model.Evaluate(mu, slow, {}).dissipated_power_W;
+  EXPECT_NE(slow_power_W, model.Evaluate(mu, fast, {}).dissipated_power_W);
+  model.Evaluate(mu_next, slow, {});
+  ASSERT_EQ(asked.size(), 3u);
+  EXPECT_EQ(asked[0], std::make_pair(55.0, 0.5));
+  EXPECT_EQ(asked[1], std::make_pair(55.000001, 0.5));
+  EXPECT_EQ(asked[2], std::make_pair(55.0, 0.5000001));
+  model.Evaluate(mu, fast, {});
+  model.Evaluate(mu_next, slow, {});
+  EXPECT_EQ(asked.size(), 3u) << "the same inputs ran their window again";
+}
+
 // One packing: the model curve's scale is one window's realisation, so the solver model reports
 // the window's sampling error of its mean absorbed power as model_gain_variance, by blocking over
 // the window's blocks (correlated blocks: the error of 4-block means, not the naive s/√16).

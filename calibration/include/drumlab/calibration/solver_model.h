@@ -13,6 +13,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "drumlab/calibration/forward_model.h"
@@ -158,7 +159,11 @@ class SolverForwardModel : public ForwardModel {
   MechanicsSource* source_;
   std::string mode_;
   std::mutex mutex_;
-  std::map<std::string, std::shared_future<std::shared_ptr<const StoredMechanics>>> cache_;
+  // A window is reused for exactly its inputs: the parameters' values, the drum speed and the
+  // particle count as they are (a hash or a printed number would let two inputs share one
+  // window), and the packing.
+  using MechanicsKey = std::tuple<std::map<std::string, double>, double, int, int>;
+  std::map<MechanicsKey, std::shared_future<std::shared_ptr<const StoredMechanics>>> cache_;
   std::map<const solver::ThermalWindow*, std::shared_ptr<const solver::ReplayModel>> replay_;
   using FrameFlowKey = std::pair<const solver::ThermalWindow*, std::string>;  // window, CameraView::ToString()
   std::map<FrameFlowKey, std::shared_ptr<const FrameFlow>> frame_flow_;
