@@ -133,13 +133,15 @@ std::string SynthJobToml(const std::vector<ExperimentCurve>& curves, const std::
     << "# `drumlab calibrate job.toml` fits " << (fit_tables.empty() ? "lambda" : "the tables at the end")
     << "; `drumlab diagnose job.toml --out D` runs as is.\n"
     << "name = \"synthetic\"\n"
-    << "drum_config = \"" << drum_config << "\"\n\n";
+    << "drum_config = " << config::TomlString(drum_config) << "\n\n";
   for (const ExperimentCurve& c : curves) {
     if (frames_dir.empty()) {
-      o << "[experiments." << config::KeyPart(c.condition) << "]\ncurves = \"" << curves_file << "\"\n\n";
+      o << "[experiments." << config::KeyPart(c.condition) << "]\ncurves = " << config::TomlString(curves_file)
+        << "\n\n";
     } else {
-      o << "[experiments." << config::KeyPart(c.condition) << "]\nframes = \"" << frames_dir << "/" << c.condition
-        << "\"\nrpm = " << c.rpm << "\nparticles = " << c.particles << "\n\n";
+      o << "[experiments." << config::KeyPart(c.condition) << "]\nframes = "
+        << config::TomlString(frames_dir + "/" + c.condition) << "\nrpm = " << config::TomlNumber(c.rpm)
+        << "\nparticles = " << c.particles << "\n\n";
     }
   }
   // Every curve and frame of a synthetic experiment is the replay of one DEM window per condition:

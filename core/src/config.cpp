@@ -245,6 +245,14 @@ Location Document::LocationOf(std::string_view key) const {
 bool Document::Has(std::string_view key) const { return Find(impl_->root, key) != nullptr; }
 
 namespace {
+// The shortest text that reads back as `v` (fmt's "{}", Ryu-like), with a point that keeps it a
+// TOML float.
+std::string FloatText(double v) {
+  std::string text = fmt::format("{}", v);
+  if (std::isfinite(v) && text.find_first_of(".e") == std::string::npos) text += ".0";
+  return text;
+}
+
 // toml++ prints every double with 17 significant digits (`0.29999999999999999`); the shortest text
 // that reads back as the same double (fmt's "{}", Ryu-like) is what the user wrote. Only number
 // tokens in value position are touched: not keys, table headers or strings.
@@ -300,9 +308,7 @@ std::string ShortestFloats(const std::string& toml) {
       const bool is_float = token.find_first_of(".eE") != std::string::npos && token.find("inf") == std::string::npos &&
                             token.find("nan") == std::string::npos;
       if (is_float) {
-        std::string shortest = fmt::format("{}", std::strtod(token.c_str(), nullptr));
-        if (shortest.find_first_of(".e") == std::string::npos) shortest += ".0";
-        out += shortest;
+        out += FloatText(std::strtod(token.c_str(), nullptr));
       } else {
         out += token;
       }
@@ -427,6 +433,14 @@ std::string KeyPart(std::string_view name) {
   }
   return out + '"';
 }
+
+std::string TomlString(std::string_view text) {
+  std::ostringstream out;
+  out << toml::value<std::string>(std::string(text));
+  return out.str();
+}
+
+std::string TomlNumber(double value) { return FloatText(value); }
 
 namespace internal {
 

@@ -149,6 +149,41 @@ TEST_F(CalibrationJob, ASyntheticExperimentsJobSaysItsRecordingsAreDemWindows) {
             2.0);
 }
 
+// One [experiments.NAME] table of a synthetic job with frames.
+struct SynthExperimentTable {
+  std::string frames;
+  double rpm = 0.0;
+  int particles = 0;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("frames", frames, "frames");
+    v.Field("rpm", rpm, "rpm");
+    v.Field("particles", particles, "particles");
+  }
+};
+
+// The synthetic job's text keeps its values exactly: a speed with more than six digits, and a
+// folder name with a quote (data, never TOML syntax).
+TEST_F(CalibrationJob, ASyntheticJobKeepsItsSpeedsAndNamesExactly) {
+  std::vector<ExperimentCurve> curves(1);
+  curves[0].condition = "rpm33_n600";
+  curves[0].rpm = 100.0 / 3.0;
+  curves[0].particles = 600;
+  const std::string frames = "frames \"x\"\\y\n[evil]\nkey = 1 #";
+  const std::string text = SynthJobToml(curves, "curves.csv", "my \"drum\".toml", frames, {});
+  const config::Document doc = config::Document::FromString(text, "job.toml");
+  EXPECT_FALSE(doc.Has("evil")) << text;
+  SynthExperimentTable e;
+  config::Loader loader(doc);
+  loader.Section("experiments.rpm33_n600", e);
+  for (const char* other : {"name", "drum_config", "targets", "lambda", "algorithm"}) loader.Ignore(other);
+  loader.Finish();  // no key but these: the folder name made none
+  EXPECT_EQ(e.frames, frames + "/rpm33_n600");
+  EXPECT_EQ(e.rpm, 100.0 / 3.0);
+  EXPECT_EQ(e.particles, 600);
+  EXPECT_NE(text.find("drum_config = " + config::TomlString("my \"drum\".toml")), std::string::npos) << text;
+}
+
 // The cut (targets.curves_inform_mechanics = false) changes the objective, so the fingerprint; it
 // is sampled on the emulator and needs observables to fit the mechanics to: each lack is refused
 // naming the key.

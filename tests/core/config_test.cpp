@@ -201,6 +201,28 @@ TEST(Config, EffectiveConfigPrintsShortestFloats) {
   EXPECT_EQ(again.names, m.names);
 }
 
+// Values written into TOML text read back as they were: a name with quotes, backslashes, a
+// newline or a would-be table header stays one string, a number keeps every bit.
+TEST(Config, TomlStringAndNumberReadBackExactly) {
+  const std::string hostile = "frames/a\"b\\c\n[algorithm]\nname = \"x\" # ' \x01";
+  const double rpm = 100.0 / 3.0;
+  const std::string text = "names = [" + TomlString(hostile) + "]\nspeed_rpm = " + TomlNumber(rpm) +
+                           "\nlow = " + TomlNumber(2.0) + "\nhigh = " + TomlNumber(1e300) + "\n";
+  Machine m;
+  Read(Document::FromString(text, "written.toml"), m);
+  EXPECT_EQ(m.speed_rpm, rpm) << text;
+  EXPECT_EQ(m.low, 2.0);
+  EXPECT_EQ(m.high, 1e300);
+  EXPECT_EQ(m.names, std::vector<std::string>{hostile});
+  const Document doc = Document::FromString(text, "written.toml");
+  EXPECT_FALSE(doc.Has("algorithm")) << text;
+  EXPECT_NE(TomlNumber(2.0).find('.'), std::string::npos) << "2.0 must stay a float";
+  EXPECT_EQ(TomlNumber(0.3), "0.3");
+  Machine named;
+  Read(Document::FromString("names = [" + TomlString(hostile) + ", " + TomlString("") + "]\n", "named.toml"), named);
+  EXPECT_EQ(named.names, (std::vector<std::string>{hostile, ""}));
+}
+
 TEST(Config, LoaderIgnoresForeignSectionsButNotTypos) {
   const Document doc = Document::FromString("speed_rpm = 1\n[calibration]\nx = 1\n[calibraton]\ny = 2\n", "j.toml");
   Machine m;

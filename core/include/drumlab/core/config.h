@@ -122,6 +122,11 @@ class Problems {
 // `-`), else in double quotes as TOML writes it (`experiments."run.1"`), so a table name from
 // data with a dot in it (an experiment named `rpm3.5_n800`) stays one part.
 std::string KeyPart(std::string_view name);
+// `text` as a TOML string value and `value` as a TOML number that reads back exactly, for TOML
+// written as text (a file or folder name with a quote or a newline stays one string; a speed of
+// 33.333333333 rpm is not cut to the six digits of a stream's default).
+std::string TomlString(std::string_view text);
+std::string TomlNumber(double value);
 
 // The most threads a run may use: `run.threads` and every `--threads` option share it.
 inline constexpr int kMaxThreads = 1024;
