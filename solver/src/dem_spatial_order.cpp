@@ -6,6 +6,7 @@
 // order is part of the state (restart files keep it), so a resumed run sorts as the uninterrupted
 // one did and stays bit for bit.
 #include <algorithm>
+#include <array>
 #include <numeric>
 
 #include <fmt/format.h>
@@ -133,18 +134,39 @@ void DemEngine::Impl::CopyInParticleOrder(EngineState& to) const {
   to.order = s.order;
 }
 
-// Renumbers the particles by cell (the cells of the neighbour search, z, y, x major to minor; in
-// index order within a cell), and with them the per-particle arrays of the step. A pair whose
-// indices swap keeps its contact: the history holds the tangential force on the first particle,
-// so it changes sign; the list is sorted again by (i, j) for the rebuild's carry-over.
+// Renumbers the particles by cell (the cells of the neighbour search; in index order within a
+// cell), and with them the per-particle arrays of the step. The axis with the most cells is the
+// major one, the axis with the fewest the minor one, so a thread's contiguous range is a slab
+// across the bed's longest extent holding all its layers: in a drum two grains deep the soft end
+// walls let the centres spread over more than one cell (two cells along z), and z major gave one
+// thread the back layer and the other the front one, every particle of the wide 8,000-particle
+// bed touching the other layer shared (1,837 of 4,530 on the second thread, against 1 row of the
+// bed now). A pair whose indices swap keeps its contact: the history holds the tangential force on
+// the first particle, so it changes sign; the list is sorted again by (i, j) for the rebuild's
+// carry-over.
 void DemEngine::Impl::SortBySpace() {
   const std::size_t np = n();
   if (np < 2) return;
   PlaceInCells();
-  std::vector<std::int32_t>& start = nb.cell_start;  // the rebuild's cell list, made again after
+  // The cell's coordinates from its index (z, y, x major to minor), reordered by the axes' cell
+  // counts (a stable order on ties: z before y before x).
+  const std::array<std::size_t, 3> count{static_cast<std::size_t>(nb.nz), static_cast<std::size_t>(nb.ny),
+                                         static_cast<std::size_t>(nb.nx)};
+  std::array<int, 3> axis{0, 1, 2};  // major to minor, indices into `count`
+  std::stable_sort(axis.begin(), axis.end(), [&](int a, int b) { return count[a] > count[b]; });
+  auto key = [&](std::size_t i) {
+    const std::size_t c = static_cast<std::size_t>(nb.cell_of[i]);
+    const std::array<std::size_t, 3> at{c / (count[1] * count[2]), (c / count[2]) % count[1], c % count[2]};
+    return (at[axis[0]] * count[axis[1]] + at[axis[1]]) * count[axis[2]] + at[axis[2]];
+  };
+  // A counting sort by that key in the rebuild's cell list, which is made again after.
+  std::vector<std::int32_t>& start = nb.cell_start;
+  std::fill(start.begin(), start.end(), 0);
+  for (std::size_t i = 0; i < np; ++i) ++start[key(i) + 1];
+  for (std::size_t c = 0; c + 1 < start.size(); ++c) start[c + 1] += start[c];
   std::vector<std::int32_t>& dst = order_scratch;
   dst.resize(np);
-  for (std::size_t i = 0; i < np; ++i) dst[i] = start[static_cast<std::size_t>(nb.cell_of[i])]++;
+  for (std::size_t i = 0; i < np; ++i) dst[i] = start[key(i)]++;
 
   PermuteState(s, dst, spare);
   spare.order.resize(np);
