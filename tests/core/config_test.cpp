@@ -208,14 +208,14 @@ TEST(Config, TomlStringAndNumberReadBackExactly) {
   const double rpm = 100.0 / 3.0;
   const std::string text = "names = [" + TomlString(hostile) + "]\nspeed_rpm = " + TomlNumber(rpm) +
                            "\nlow = " + TomlNumber(2.0) + "\nhigh = " + TomlNumber(1e300) + "\n";
+  const Document doc = Document::FromString(text, "written.toml");
+  EXPECT_FALSE(doc.Has("algorithm")) << text;
   Machine m;
-  Read(Document::FromString(text, "written.toml"), m);
+  Read(doc, m);
   EXPECT_EQ(m.speed_rpm, rpm) << text;
   EXPECT_EQ(m.low, 2.0);
   EXPECT_EQ(m.high, 1e300);
   EXPECT_EQ(m.names, std::vector<std::string>{hostile});
-  const Document doc = Document::FromString(text, "written.toml");
-  EXPECT_FALSE(doc.Has("algorithm")) << text;
   EXPECT_NE(TomlNumber(2.0).find('.'), std::string::npos) << "2.0 must stay a float";
   EXPECT_EQ(TomlNumber(0.3), "0.3");
   Machine named;
